@@ -1,0 +1,72 @@
+// Packing set-up: the options that describe a dry sample, grain-size distributions, the box
+// sized for a target porosity, and import of `x,y,z,radius` CSV packings (MODEL.md §1, §6).
+#pragma once
+#include <mpi.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "wetpack/core/options.hpp"
+#include "wetpack/geometry/box.hpp"
+
+namespace wetpack::geometry {
+
+/// What the user asked for. Lengths in the paper's units (mean diameter ≈ 1).
+struct PackingParams {
+  std::int64_t n_grains = 2500;
+  std::string distribution = "uniform";  ///< uniform | lognormal | sieve
+  double radius_min = 0.475, radius_max = 0.525;
+  double lognormal_median = 0.5, lognormal_sigma = 0.2;  ///< of the radius; clipped to [min,max]
+  std::string sieve_file;        ///< CSV "diameter,passing_fraction" (cumulative by mass)
+  double porosity = 0.37;        ///< target 1 − ΣV_grain / V_box
+  Vec3 aspect{2.0, 1.0, 8.3333}; ///< x : y : z box shape
+  std::uint64_t seed = 1;
+  std::string import_file;       ///< CSV or HDF5 packing to import instead of generating
+  double insertion_solid_fraction = 0.24;  ///< solid fraction of the random insertion
+};
+
+/// Reads and validates the packing options (throws InputError naming the option).
+PackingParams read_packing_params(OptionReader& opts);
+
+/// Radius of grain `id` drawn from the distribution with a counter-based generator, so any
+/// rank can draw the radius of any grain without drawing the others. `cdf` holds the sieve
+/// table (diameter, fraction) when the distribution is "sieve".
+double grain_radius(const PackingParams& p, std::int64_t id,
+                    const std::vector<std::pair<double, double>>& sieve);
+
+/// Reads a sieve curve CSV ("diameter,passing" with passing rising from 0 to 1).
+std::vector<std::pair<double, double>> read_sieve_curve(const std::string& path);
+
+/// Box of the requested aspect whose volume makes 1 − solid_volume / V equal the porosity.
+Box box_for_porosity(double solid_volume, double porosity, const Vec3& aspect);
+
+/// Checks that every box side is at least 4 mean diameters (InputError otherwise).
+void check_box_size(const Box& box, double mean_diameter, const std::string& what);
+
+/// Splitmix64 hash: the counter-based random source used for deterministic set-up.
+std::uint64_t splitmix64(std::uint64_t x);
+/// Uniform double in [0, 1) from a hash value.
+inline double unit_real(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+
+/// A grain read from a file: id is its 0-based row in the file.
+struct ImportedGrain {
+  std::int64_t id;
+  Vec3 x;
+  double radius;
+};
+
+/// Reads an `x,y,z,radius` CSV whose first line is `# box LX LY LZ ...`. Every rank parses
+/// the file and keeps only the grains with `keep(z)` true (its slab), so no rank stores all
+/// grains. Errors name the file and line: missing file, malformed row, grain outside the box.
+std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<bool(double)>& keep);
+
+/// Writes owned grains as CSV in the same format, gathered in rank order through rank 0's
+/// file one rank at a time (collective). Refuses to overwrite unless `overwrite`.
+void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
+                       const std::vector<ImportedGrain>& owned, bool overwrite);
+
+}  // namespace wetpack::geometry

@@ -1,0 +1,29 @@
+// Radical (power / Laguerre) Voronoi tessellation of the owned grains with voro++, periodic in
+// x and y by the container and in z by ghost images (MODEL.md §1). Each rank tessellates only
+// the grains it owns, using ghosts within `halo`; a check proves that no grain outside the halo
+// could cut an owned cell, so the result does not depend on the rank count.
+#pragma once
+#include <mpi.h>
+
+#include "wetpack/dem/particles.hpp"
+#include "wetpack/geometry/box.hpp"
+#include "wetpack/geometry/cell_graph.hpp"
+
+namespace wetpack::geometry {
+
+/// The slab of space whose grains a rank owns, and the ghost halo around it [length].
+struct SlabExtent {
+  double z_lo = 0.0, z_hi = 0.0, halo = 0.0;
+};
+
+/// Tessellates the owned grains of `grains` (ghosts must cover `extent.halo` above and below
+/// the slab, with z shifted across the periodic cut). Collective on `comm` (row numbering).
+/// Throws RunError when the halo is too thin to make every owned cell exact.
+CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box,
+                     const SlabExtent& extent);
+
+/// Volume of the part of sphere i beyond the radical plane shared with sphere j at centre
+/// distance `ell` (0 when the spheres do not overlap) [length^3].
+double radical_cap_volume(double r_i, double r_j, double ell);
+
+}  // namespace wetpack::geometry

@@ -1,0 +1,86 @@
+// Capillary bridges on the directed faces of the owned cells (MODEL.md §2). Every face of an
+// owned cell i towards j carries i's copy of bridge (i,j); when j is owned by another rank,
+// that rank holds the mirror copy and evaluates it from the same numbers, so both agree
+// without communication. Topology is frozen inside a hydraulic step and updated on accepted
+// states only; the angle history is keyed by the grains' global ids so it survives
+// re-tessellation, migration and restart.
+#pragma once
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/water/water_params.hpp"
+
+namespace wetpack::transport {
+
+/// Per-face bridge quantities at one trial water state, with the derivatives with respect to
+/// the water of the face's own cell (i) and of its neighbour (j).
+struct BridgeEval {
+  std::vector<double> V, dV_i, dV_j;           ///< bridge volume
+  std::vector<double> theta, dtheta_i, dtheta_j;  ///< θ^{n+1} [rad]
+  std::vector<double> F, dF_i, dF_j;           ///< Soulié force (total derivatives)
+  std::vector<double> A, dA_i, dA_j;           ///< conduction area
+  std::vector<std::uint8_t> area_fallback;     ///< toroidal rule fell back to the authors'
+  void resize(std::size_t n_faces);
+};
+
+/// One bridge's history for checkpoints and re-tessellation: the pair (lower id first).
+struct BridgeRecord {
+  std::int64_t gid_a = 0, gid_b = 0;
+  double theta = 0.0;
+};
+
+class BridgeNetwork {
+ public:
+  BridgeNetwork() = default;
+  /// Sets up the per-face constants (weights, gaps, shares) for `graph`; no bridge active.
+  BridgeNetwork(const geometry::CellGraph& graph, const water::WaterParams& params);
+
+  /// Forms bridges on every face passing the formation rule at water `V_local` (owned+ghost)
+  /// with θ = θ_min. Used for the initial state.
+  void form_initial(std::span<const double> V_local);
+
+  /// Rupture then formation on an accepted state (V_local owned+ghost, eval at that state).
+  /// Returns the number of faces whose state changed. Newly formed bridges start at θ_min.
+  int update_topology(std::span<const double> V_local, const BridgeEval& eval);
+
+  /// W_i = Σ w over the active bridges of each owned cell (ghost entries are left to the
+  /// caller's ghost exchange).
+  void weight_sums(std::span<double> W_local) const;
+
+  /// Evaluates every active face at trial water `V_local`, with W (owned+ghost) fixed for the
+  /// step and V_prev (owned+ghost) the accepted water of the last step (pair driver).
+  void evaluate(std::span<const double> V_local, std::span<const double> W_local,
+                std::span<const double> V_prev_local, BridgeEval& out) const;
+
+  /// Commits θ^{n+1} and resets V_br^n to the current volumes (after an accepted step).
+  void commit(const BridgeEval& eval);
+
+  /// Rebuilds V_br^n with the current topology (after a topology change, so the jump of the
+  /// other bridges of i and j does not turn their angles).
+  void rebase(std::span<const double> V_local, std::span<const double> W_local);
+
+  /// Active bridges of the owned faces as (lower id, higher id, θ); a pair seen from both
+  /// of its cells on this rank appears twice with the same values.
+  std::vector<BridgeRecord> history() const;
+  void restore(std::span<const BridgeRecord> records);  ///< re-activates bridges by gid pair
+
+  const geometry::CellGraph& graph() const { return *graph_; }
+  const water::WaterParams& params() const { return params_; }
+  bool active(std::size_t f) const { return active_[f] != 0; }
+  double gap(std::size_t f) const { return gap_[f]; }
+  double share(std::size_t f) const { return share_[f]; }
+  double committed_theta(std::size_t f) const { return theta_[f]; }
+  /// Bridges counted once (on the face whose own grain has the lower id).
+  std::int64_t local_bridge_count() const;
+
+ private:
+  const geometry::CellGraph* graph_ = nullptr;  // not owned
+  water::WaterParams params_;
+  std::vector<std::uint8_t> active_;
+  std::vector<double> theta_, V_ref_, weight_, gap_, share_, R_i_, R_j_;
+  std::vector<int> owner_cell_;  ///< owned cell of each face
+};
+
+}  // namespace wetpack::transport

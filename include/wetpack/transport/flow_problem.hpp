@@ -1,0 +1,153 @@
+// The implicit water transport on the distributed cell graph (MODEL.md §4), one backward-Euler
+// step at a time:
+//
+//   R_i(V) = V_w,i − V_w,i^n − Δt [ Σ_j Q_ij(V) + B_i(V) ],
+//   Q_ij  = (K0 A_ij / ℓ_ij) [ (ψ_i − ψ_j) − ρg (z_i − z_j) ]   (Q_ij = −Q_ji),
+//
+// with the water volume V_w of every cell as the primary unknown: it is the conserved
+// quantity, so internal transfer cancels exactly in Σ_i R_i, and ψ_i depends on the water of
+// i's neighbours (bridge volumes) and on the angles, so suction could not be inverted cell by
+// cell anyway. The residual is the sum of three terms (storage, internal flux, boundary
+// flux). The Jacobian is the exact product form
+//
+//   J = I − Δt [ G · D + H ],  G = ∂(Q+B)/∂ψ, D = ∂ψ/∂V, H = ∂(Q+B)/∂V at fixed ψ (via A_ij),
+//
+// where G, D and H live on the Voronoi face graph (neighbours only, exact preallocation) and
+// the product reaches the neighbours of neighbours. Its structure is fixed by the
+// tessellation, so AMG set-ups and FD colourings are reused across steps and topology changes.
+#pragma once
+#include <petscsnes.h>
+
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/transport/bridge_network.hpp"
+#include "wetpack/transport/transport_params.hpp"
+
+namespace wetpack::transport {
+
+/// How water enters or leaves the sample (MODEL.md §5). Chosen by the scene controller.
+struct Loading {
+  enum class Mode { Closed, FixedFlux, Reservoir, Homogeneous };
+  Mode mode = Mode::Closed;
+  int direction = +1;     ///< +1 wetting (top inflow), −1 drainage (bottom outflow)
+  double delta_p = 0.01;  ///< fixed-flux driving: K0 A Δp per boundary bridge
+  double psi_reservoir = 0.0;  ///< reservoir suction (wetting: top, drainage: bottom)
+  double rate = 0.0;      ///< homogeneous: total water rate, split by void volume [volume/time]
+};
+
+/// Sample-level numbers of a state (reductions over all ranks).
+struct SampleState {
+  double water = 0.0, void_volume = 0.0, cell_volume = 0.0;
+  double saturation = 0.0;     ///< S_r
+  double psi = 0.0;            ///< eq. (7)
+  double sum_F_ell = 0.0, sum_du_V = 0.0;
+  double boundary_rate = 0.0;  ///< Σ_i B_i at this state [volume/time]
+  double max_S = 0.0, min_S = 1.0;
+  std::int64_t bridges = 0;
+  std::int64_t calibration_outside = 0;  ///< bridges outside v ≤ 0.05 or θ ≤ 50°
+  std::int64_t area_fallbacks = 0;
+};
+
+class FlowProblem {
+ public:
+  /// Builds vectors, matrices and the SNES (prefix "flow_") for `graph`. Not owned: graph.
+  FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
+              const TransportParams& params);
+  ~FlowProblem();
+  FlowProblem(const FlowProblem&) = delete;
+  FlowProblem& operator=(const FlowProblem&) = delete;
+
+  /// Sets every cell to saturation S (owned cells) and forms the initial bridges.
+  void set_uniform_saturation(double S);
+  /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
+  void set_water(std::span<const double> V_owned, bool form);
+
+  void set_loading(const Loading& loading) { loading_ = loading; }
+  const Loading& loading() const { return loading_; }
+
+  struct StepResult {
+    bool converged = false;
+    int snes_iterations = 0, ksp_iterations = 0;
+    std::string reason;
+    double max_dS = 0.0;       ///< max |ΔS_i| of the step
+    double boundary_in = 0.0;  ///< water that entered through boundaries/sources in the step
+  };
+  /// Tries one step of length dt from the committed state; on success the new water is held
+  /// as the trial state until accept() or reject().
+  StepResult try_step(double dt);
+  /// Commits the trial state: angles, V_br^n, topology (rupture/formation), W, mass balance.
+  void accept();
+  /// Drops the trial state.
+  void reject();
+
+  /// Forward-Euler trial step (baseline): V^{n+1} = V^n + dt (ΣQ + B)(V^n).
+  StepResult try_explicit_step(double dt);
+  /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state.
+  double explicit_stability_limit();
+
+  /// Sample numbers at the committed state.
+  SampleState sample_state();
+  /// Per-owned-cell suction ψ_i and saturation at the committed state.
+  void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du);
+  /// Bridge evaluation at the committed state (per face of owned cells).
+  const BridgeEval& committed_bridges();
+
+  /// Total water added through boundaries and sources since the start.
+  double inflow_cumulative() const { return inflow_cumulative_; }
+  void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
+
+  const geometry::CellGraph& graph() const { return graph_; }
+  BridgeNetwork& bridges() { return bridges_; }
+  SNES snes() const { return snes_; }
+  Vec water() const { return V_; }
+
+  /// Residual and Jacobian at `X` for the current dt (tests: -snes_test_jacobian etc.).
+  PetscErrorCode form_function(Vec X, Vec F);
+  PetscErrorCode form_jacobian(Vec X, Mat Amat, Mat P);
+
+ private:
+  struct Eval;  // per-cell workspace
+  void ghost_update(Vec v);
+  void local_values(Vec v, std::vector<double>& out);  // owned + ghost values
+  bool in_domain(const std::vector<double>& V) const;
+  /// ψ_i, ∂ψ_i/∂V for owned cells at `Vloc` (bridge eval in `be`).
+  void compute_suction(const std::vector<double>& Vloc, BridgeEval& be, bool need_derivatives);
+  /// Fluxes Σ Q + B per owned cell at the current suction (needs ψ ghosts).
+  void compute_fluxes(const std::vector<double>& Vloc, const BridgeEval& be,
+                      std::vector<double>& flux);
+  void assemble_factors(const std::vector<double>& Vloc, const BridgeEval& be);
+  void refresh_topology();
+  void update_bounds();
+  static PetscErrorCode precheck(SNESLineSearch ls, Vec X, Vec Y, PetscBool* changed, void* ctx);
+
+  MPI_Comm comm_;
+  const geometry::CellGraph& graph_;  // not owned
+  water::WaterParams water_;
+  TransportParams params_;
+  BridgeNetwork bridges_;
+  Loading loading_;
+
+  Vec V_ = nullptr;      ///< committed water (ghosted)
+  Vec V_old_ = nullptr;  ///< V^n of the step being solved (ghosted)
+  Vec X_ = nullptr;      ///< trial water (ghosted work copy)
+  Vec psi_ = nullptr;    ///< suction (ghosted)
+  Vec W_ = nullptr;      ///< bridge weight sums (ghosted)
+  Vec trial_ = nullptr;  ///< solution of the last try_step
+  Vec F_ = nullptr, lower_ = nullptr, upper_ = nullptr;
+  Mat G_ = nullptr, D_ = nullptr, H_ = nullptr, J_ = nullptr;
+  SNES snes_ = nullptr;
+  double dt_ = 0.0;
+
+  std::vector<double> Vloc_, Vold_loc_, Wloc_, psi_loc_, dpsi_self_, dpsi_face_, du_, flux_;
+  BridgeEval eval_, committed_eval_;
+  bool committed_eval_valid_ = false;
+  double inflow_cumulative_ = 0.0, trial_inflow_ = 0.0;
+  double void_total_ = 0.0;
+  PetscLogStage stage_bridges_ = 0, stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
+};
+
+}  // namespace wetpack::transport

@@ -1,0 +1,231 @@
+// Packing options, size distributions, box sizing and CSV import/export (MODEL.md §1).
+#include "wetpack/geometry/packing.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::geometry {
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+PackingParams read_packing_params(OptionReader& opts) {
+  PackingParams p;
+  opts.section("Packing");
+  p.n_grains = opts.integer("packing_n", 2500, "number of grains");
+  p.distribution = opts.choice("packing_distribution", "uniform",
+                               {"uniform", "lognormal", "sieve"}, "grain radius distribution");
+  p.radius_min = opts.real("packing_radius_min", 0.475, "length", "smallest grain radius");
+  p.radius_max = opts.real("packing_radius_max", 0.525, "length", "largest grain radius");
+  p.lognormal_median = opts.real("packing_lognormal_median", 0.5, "length",
+                                 "median radius of the lognormal distribution");
+  p.lognormal_sigma = opts.real("packing_lognormal_sigma", 0.2, "",
+                                "standard deviation of ln(radius), lognormal distribution");
+  p.sieve_file = opts.text("packing_sieve_file", "",
+                           "sieve curve CSV 'diameter,passing' (cumulative mass fraction)");
+  p.porosity = opts.real("packing_porosity", 0.37, "", "target porosity 1 - V_grains/V_box");
+  auto aspect = opts.reals("packing_aspect", {2.0, 1.0, 8.3333}, "",
+                           "box shape x:y:z (z vertical)");
+  p.seed = static_cast<std::uint64_t>(opts.integer("seed", 1, "random seed of the packing"));
+  p.import_file = opts.text("packing_file", "",
+                            "import a packing (x,y,z,radius CSV with '# box LX LY LZ') "
+                            "instead of generating one");
+  p.insertion_solid_fraction = opts.real("packing_insertion_fraction", 0.24, "",
+                                         "solid fraction of the random insertion before compaction");
+
+  if (p.n_grains <= 0) throw InputError("option -packing_n must be positive (got " + std::to_string(p.n_grains) + ")");
+  if (!(p.radius_min > 0.0)) throw InputError("option -packing_radius_min must be positive");
+  if (!(p.radius_max >= p.radius_min))
+    throw InputError("option -packing_radius_max (" + std::to_string(p.radius_max) +
+                     ") is below -packing_radius_min (" + std::to_string(p.radius_min) + ")");
+  if (p.radius_max > 10.0 * p.radius_min * (1 + 1e-12))
+    throw InputError("options -packing_radius_min/-packing_radius_max: size ratio above 10 is not supported");
+  if (aspect.size() != 3 || *std::min_element(aspect.begin(), aspect.end()) <= 0.0)
+    throw InputError("option -packing_aspect needs three positive numbers x,y,z");
+  p.aspect = {aspect[0], aspect[1], aspect[2]};
+  if (p.distribution == "lognormal" && !(p.lognormal_sigma > 0.0 && p.lognormal_median > 0.0))
+    throw InputError("options -packing_lognormal_median and -packing_lognormal_sigma must be positive");
+  if (p.distribution == "sieve" && p.sieve_file.empty())
+    throw InputError("option -packing_distribution sieve needs -packing_sieve_file");
+  // Nearly equal spheres cannot pack denser than random close packing, nor stay stable much
+  // looser; wide distributions pack denser (small grains fill the voids).
+  const double ratio = p.radius_max / p.radius_min;
+  const double densest = ratio < 1.5 ? 0.355 : (ratio < 3.0 ? 0.30 : 0.22);
+  if (p.import_file.empty() && !(p.porosity > densest && p.porosity < 0.6))
+    throw InputError("option -packing_porosity " + std::to_string(p.porosity) +
+                     " cannot be reached by this size distribution (needs " +
+                     std::to_string(densest) + " < porosity < 0.6)");
+  if (!(p.insertion_solid_fraction > 0.0 && p.insertion_solid_fraction < 0.35))
+    throw InputError("option -packing_insertion_fraction must lie in (0, 0.35)");
+  return p;
+}
+
+std::vector<std::pair<double, double>> read_sieve_curve(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open sieve curve (option -packing_sieve_file)");
+  std::vector<std::pair<double, double>> table;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0]))) continue;
+    double d = 0, f = 0;
+    char comma = 0;
+    std::istringstream row(line);
+    if (!(row >> d >> comma >> f) || comma != ',' || d <= 0 || f < 0 || f > 1 ||
+        (!table.empty() && (d <= table.back().first || f < table.back().second)))
+      throw InputError(path + ":" + std::to_string(lineno) +
+                       ": expected 'diameter,passing' with both rising and passing in [0,1]");
+    table.emplace_back(d, f);
+  }
+  if (table.size() < 2 || table.front().second > 0.0 || table.back().second < 1.0)
+    throw InputError(path + ": a sieve curve needs at least two rows, passing from 0 to 1");
+  return table;
+}
+
+double grain_radius(const PackingParams& p, std::int64_t id,
+                    const std::vector<std::pair<double, double>>& sieve) {
+  const std::uint64_t h1 = splitmix64(p.seed * 0x100000001b3ULL ^ static_cast<std::uint64_t>(id));
+  const double u = unit_real(h1);
+  if (p.distribution == "uniform") return p.radius_min + u * (p.radius_max - p.radius_min);
+  if (p.distribution == "lognormal") {
+    // Box–Muller with a second independent draw; clipped to [radius_min, radius_max].
+    const double u2 = unit_real(splitmix64(h1));
+    const double z = std::sqrt(-2.0 * std::log(1.0 - u)) * std::cos(2.0 * std::numbers::pi * u2);
+    return std::clamp(p.lognormal_median * std::exp(p.lognormal_sigma * z), p.radius_min,
+                      p.radius_max);
+  }
+  // Sieve: the curve is a cumulative mass fraction; a grain of diameter d weighs ∝ d³, so the
+  // number distribution has density ∝ (dF/dd)/d³. Draw a mass fraction, invert piecewise-linear,
+  // then correct to number frequency by rejection on 1/d³ (deterministic: hash chain).
+  const double d_min = sieve.front().first;
+  std::uint64_t h = h1;
+  for (int attempt = 0; attempt < 10000; ++attempt) {
+    const double f = unit_real(h);
+    h = splitmix64(h);
+    std::size_t k = 1;
+    while (k + 1 < sieve.size() && sieve[k].second < f) ++k;
+    const auto [d0, f0] = sieve[k - 1];
+    const auto [d1, f1] = sieve[k];
+    const double d = f1 > f0 ? d0 + (f - f0) / (f1 - f0) * (d1 - d0) : d1;
+    const double accept = std::pow(d_min / d, 3.0);
+    if (unit_real(h) < accept)
+      return std::clamp(0.5 * d, p.radius_min, p.radius_max);
+    h = splitmix64(h);
+  }
+  return std::clamp(0.5 * d_min, p.radius_min, p.radius_max);
+}
+
+Box box_for_porosity(double solid_volume, double porosity, const Vec3& aspect) {
+  const double volume = solid_volume / (1.0 - porosity);
+  const double scale = std::cbrt(volume / (aspect.x * aspect.y * aspect.z));
+  Box box;
+  box.length = scale * aspect;
+  return box;
+}
+
+void check_box_size(const Box& box, double mean_diameter, const std::string& what) {
+  const double smallest = std::min({box.length.x, box.length.y, box.length.z});
+  if (smallest < 4.0 * mean_diameter)
+    throw InputError(what + ": box side " + std::to_string(smallest) + " is under 4 mean diameters (" +
+                     std::to_string(4.0 * mean_diameter) + "); a cell would meet its own periodic image");
+}
+
+std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<bool(double)>& keep) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open packing file (option -packing_file)");
+  std::string line;
+  int lineno = 0;
+  bool have_box = false, have_header = false;
+  std::vector<ImportedGrain> grains;
+  n_total = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(lineno) + ": ";
+    if (line[0] == '#') {
+      std::istringstream row(line.substr(1));
+      std::string word;
+      if (row >> word && word == "box") {
+        if (!(row >> box.length.x >> box.length.y >> box.length.z) || box.length.x <= 0 ||
+            box.length.y <= 0 || box.length.z <= 0)
+          throw InputError(where + "expected '# box LX LY LZ' with positive lengths");
+        have_box = true;
+      }
+      continue;
+    }
+    if (!have_header) {
+      if (line.rfind("x,y,z,radius", 0) != 0)
+        throw InputError(where + "expected the header 'x,y,z,radius'");
+      if (!have_box) throw InputError(where + "the box line '# box LX LY LZ' must come first");
+      have_header = true;
+      continue;
+    }
+    double v[4];
+    const char* s = line.c_str();
+    char* end = nullptr;
+    for (int k = 0; k < 4; ++k) {
+      v[k] = std::strtod(s, &end);
+      if (end == s || (k < 3 && *end != ',') || !std::isfinite(v[k]))
+        throw InputError(where + "expected four numbers 'x,y,z,radius'");
+      s = end + (k < 3 ? 1 : 0);
+    }
+    while (*s == ' ' || *s == '\t') ++s;
+    if (*s != '\0') throw InputError(where + "expected four numbers 'x,y,z,radius'");
+    if (v[3] <= 0) throw InputError(where + "radius must be positive");
+    for (int k = 0; k < 3; ++k)
+      if (v[k] < 0.0 || v[k] > box.length[k])
+        throw InputError(where + "grain outside the box");
+    const Vec3 x = box.wrap({v[0], v[1], v[2]});
+    if (keep(x.z)) grains.push_back({n_total, x, v[3]});
+    ++n_total;
+  }
+  if (!have_header || n_total == 0) throw InputError(path + ": no grains found");
+  return grains;
+}
+
+void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
+                       const std::vector<ImportedGrain>& owned, bool overwrite) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  long long n = static_cast<long long>(owned.size()), total = 0;
+  MPI_Allreduce(&n, &total, 1, MPI_LONG_LONG, MPI_SUM, comm);
+  const bool exists = std::filesystem::exists(path);
+  require_collective(comm, overwrite || !exists, path + ": exists; refusing to overwrite it");
+  const std::string tmp = path + ".tmp";
+  for (int r = 0; r < size; ++r) {
+    if (r == rank) {
+      std::FILE* f = std::fopen(tmp.c_str(), r == 0 ? "w" : "a");
+      bool ok = f != nullptr;
+      if (f) {
+        if (r == 0)
+          std::fprintf(f, "# box %.17g %.17g %.17g periodic xyz; z vertical; %lld grains\nx,y,z,radius\n",
+                       box.length.x, box.length.y, box.length.z, total);
+        for (const auto& g : owned)
+          std::fprintf(f, "%.17g,%.17g,%.17g,%.17g\n", g.x.x, g.x.y, g.x.z, g.radius);
+        ok = std::fclose(f) == 0;
+      }
+      if (!ok) throw RunError(tmp + ": cannot write");
+    }
+    MPI_Barrier(comm);
+  }
+  if (rank == 0) std::filesystem::rename(tmp, path);
+  MPI_Barrier(comm);
+}
+
+}  // namespace wetpack::geometry

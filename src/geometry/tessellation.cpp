@@ -1,0 +1,198 @@
+// Radical Voronoi tessellation with voro++ (Rycroft 2009) of the grains a rank owns, and the
+// cell graph built from it (MODEL.md §1). Cell i is the set of points whose power distance
+// |p − x_i|² − R_i² is smallest; a non-overlapping sphere lies wholly inside its cell, and the
+// radical plane of two overlapping spheres passes through their intersection circle, so the
+// grain volume of a cell is the sphere minus the caps beyond its radical planes.
+#include "wetpack/geometry/tessellation.hpp"
+
+#include <petscao.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <voro++.hh>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::geometry {
+
+double radical_cap_volume(double r_i, double r_j, double ell) {
+  if (ell >= r_i + r_j) return 0.0;
+  // Distance from centre i to the radical plane.
+  const double d_i = (ell * ell + r_i * r_i - r_j * r_j) / (2.0 * ell);
+  if (d_i >= r_i) return 0.0;
+  const double h = r_i - std::max(d_i, -r_i);
+  return std::numbers::pi * h * h * (3.0 * r_i - h) / 3.0;
+}
+
+namespace {
+
+/// Rows [begin, begin + n_owned) per rank; ghost rows through a memory-scalable AO.
+void number_rows(MPI_Comm comm, CellGraph& g) {
+  PetscInt n_owned = static_cast<PetscInt>(g.n_owned), begin = 0, total = 0;
+  MPI_Exscan(&n_owned, &begin, 1, MPIU_INT, MPI_SUM, comm);
+  MPI_Allreduce(&n_owned, &total, 1, MPIU_INT, MPI_SUM, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) begin = 0;
+  g.row_begin = begin;
+  g.n_global = total;
+  g.row.assign(g.n_local(), -1);
+  std::vector<PetscInt> app(g.n_owned), petsc(g.n_owned);
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    app[i] = static_cast<PetscInt>(g.gid[i]);
+    petsc[i] = begin + static_cast<PetscInt>(i);
+    g.row[i] = petsc[i];
+  }
+  AO ao = nullptr;
+  WP_PETSC(AOCreateMemoryScalable(comm, n_owned, app.data(), petsc.data(), &ao));
+  std::vector<PetscInt> ghost_rows;
+  for (std::size_t k = g.n_owned; k < g.n_local(); ++k)
+    ghost_rows.push_back(static_cast<PetscInt>(g.gid[k]));
+  WP_PETSC(AOApplicationToPetsc(ao, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data()));
+  WP_PETSC(AODestroy(&ao));
+  for (std::size_t k = g.n_owned; k < g.n_local(); ++k) g.row[k] = ghost_rows[k - g.n_owned];
+}
+
+}  // namespace
+
+CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box,
+                     const SlabExtent& extent) {
+  const std::size_t n_owned = grains.n_owned, n_all = grains.size();
+  double r_max = 0.0;
+  for (std::size_t k = 0; k < n_all; ++k) r_max = std::max(r_max, grains.radius[k]);
+  MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+
+  // Container: periodic in x and y, bounded in z by the halo around the slab.
+  const double margin = 1e-9 * box.length.z;
+  const double z0 = extent.z_lo - extent.halo - margin, z1 = extent.z_hi + extent.halo + margin;
+  const double block = std::max(2.0 * r_max, 1e-3);
+  auto blocks = [&](double len) { return std::max(1, static_cast<int>(len / block)); };
+  voro::container_poly con(0.0, box.length.x, 0.0, box.length.y, z0, z1, blocks(box.length.x),
+                           blocks(box.length.y), blocks(z1 - z0), true, true, false, 8);
+  std::vector<Vec3> pos(n_all);
+  for (std::size_t k = 0; k < n_all; ++k) {
+    Vec3 p = grains.x[k];
+    p.x -= box.length.x * std::floor(p.x / box.length.x);
+    p.y -= box.length.y * std::floor(p.y / box.length.y);
+    if (k < n_owned) p.z -= box.length.z * std::floor(p.z / box.length.z);
+    pos[k] = p;
+    con.put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
+  }
+
+  CellGraph g;
+  g.n_owned = n_owned;
+  g.gid.assign(grains.id.begin(), grains.id.begin() + static_cast<long>(n_owned));
+  g.radius.assign(grains.radius.begin(), grains.radius.begin() + static_cast<long>(n_owned));
+  g.centre.resize(n_owned);
+  g.volume.resize(n_owned);
+  g.grain_volume.resize(n_owned);
+  g.void_volume.resize(n_owned);
+
+  std::unordered_map<std::int64_t, int> cell_of_gid;  // owned and ghost cells by grain id
+  for (std::size_t i = 0; i < n_owned; ++i) cell_of_gid[grains.id[i]] = static_cast<int>(i);
+
+  struct Face {
+    int particle;
+    double area;
+  };
+  std::vector<std::vector<Face>> faces(n_owned);
+  std::vector<int> neighbours;
+  std::vector<double> areas;
+  voro::voronoicell_neighbor cell;
+  voro::c_loop_all loop(con);
+  std::string halo_problem;
+  if (loop.start()) do {
+      const int k = loop.pid();
+      if (k < 0 || static_cast<std::size_t>(k) >= n_owned) continue;
+      if (!con.compute_cell(cell, loop)) {
+        halo_problem = "grain " + std::to_string(grains.id[k]) + " has an empty radical cell";
+        continue;
+      }
+      g.centre[k] = pos[k];
+      g.volume[k] = cell.volume();
+      cell.neighbors(neighbours);
+      cell.face_areas(areas);
+      // Exactness: a grain j can cut this cell only within rho + sqrt(rho² + r_max²) of x_k.
+      const double rho = std::sqrt(cell.max_radius_squared());
+      const double reach = rho + std::sqrt(rho * rho + r_max * r_max);
+      const double room = std::min(pos[k].z - (extent.z_lo - extent.halo),
+                                   (extent.z_hi + extent.halo) - pos[k].z);
+      if (reach > room && halo_problem.empty())
+        halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
+                       std::to_string(reach) + " but the ghost halo covers only " +
+                       std::to_string(room);
+      for (std::size_t f = 0; f < neighbours.size(); ++f) {
+        if (neighbours[f] < 0) {
+          if (halo_problem.empty())
+            halo_problem = "the cell of grain " + std::to_string(grains.id[k]) +
+                           " touches the edge of the ghost halo";
+          continue;
+        }
+        faces[k].push_back({neighbours[f], areas[f]});
+      }
+    } while (loop.inc());
+  if (!all_ok(comm, halo_problem.empty()))
+    throw RunError("tessellation: " + (halo_problem.empty() ? std::string("halo too thin on another rank")
+                                                            : halo_problem) +
+                   " (raise -tess_halo)");
+
+  // Faces in CSR form, neighbours mapped to cells, sorted by neighbour grain id.
+  g.face_begin.assign(1, 0);
+  std::string duplicate;
+  for (std::size_t i = 0; i < n_owned; ++i) {
+    std::sort(faces[i].begin(), faces[i].end(), [&](const Face& a, const Face& b) {
+      return grains.id[a.particle] < grains.id[b.particle];
+    });
+    double caps = 0.0;
+    for (std::size_t f = 0; f < faces[i].size(); ++f) {
+      const int p = faces[i][f].particle;
+      const std::int64_t jg = grains.id[p];
+      if (f > 0 && grains.id[faces[i][f - 1].particle] == jg)
+        duplicate = "grain " + std::to_string(grains.id[i]) + " meets grain " +
+                    std::to_string(jg) + " through two faces (box side under 4 diameters?)";
+      auto it = cell_of_gid.find(jg);
+      int c = 0;
+      if (it == cell_of_gid.end()) {
+        c = static_cast<int>(g.gid.size());
+        cell_of_gid.emplace(jg, c);
+        g.gid.push_back(jg);
+        g.radius.push_back(grains.radius[p]);
+      } else {
+        c = it->second;
+      }
+      Vec3 d = box.minimum_image(pos[p] - pos[i], true, true, false);
+      const double ell = norm(d);
+      g.face_cell.push_back(c);
+      g.face_area.push_back(faces[i][f].area);
+      g.face_distance.push_back(ell);
+      g.face_normal.push_back((1.0 / ell) * d);
+      g.face_cut.push_back(pos[p].z >= box.length.z ? 1 : (pos[p].z < 0.0 ? -1 : 0));
+      caps += radical_cap_volume(grains.radius[i], grains.radius[p], ell);
+    }
+    g.face_begin.push_back(static_cast<int>(g.face_cell.size()));
+    const double r = grains.radius[i];
+    g.grain_volume[i] = 4.0 / 3.0 * std::numbers::pi * r * r * r - caps;
+    g.void_volume[i] = g.volume[i] - g.grain_volume[i];
+  }
+  if (!all_ok(comm, duplicate.empty()))
+    throw RunError("tessellation: " + (duplicate.empty() ? std::string("duplicate face on another rank") : duplicate));
+
+  for (std::size_t i = 0; i < n_owned; ++i) {
+    bool top = false, bottom = false;
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      top = top || g.face_cut[f] > 0;
+      bottom = bottom || g.face_cut[f] < 0;
+    }
+    if (top) g.boundary["top"].push_back(static_cast<int>(i));
+    if (bottom) g.boundary["bottom"].push_back(static_cast<int>(i));
+  }
+  g.boundary["top"];
+  g.boundary["bottom"];
+  number_rows(comm, g);
+  return g;
+}
+
+}  // namespace wetpack::geometry

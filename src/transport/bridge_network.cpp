@@ -1,0 +1,172 @@
+// Bridge topology and per-face bridge evaluation (MODEL.md §2): volumes from cell water by
+// the weight rule, contact angles by the clamped eq. (3), Soulié forces, conduction areas.
+#include "wetpack/transport/bridge_network.hpp"
+
+#include <algorithm>
+#include <unordered_map>
+
+#include "wetpack/water/bridge_rules.hpp"
+#include "wetpack/water/capillary_force.hpp"
+#include "wetpack/water/conduction_area.hpp"
+#include "wetpack/water/contact_angle.hpp"
+#include "wetpack/water/suction.hpp"
+
+namespace wetpack::transport {
+
+void BridgeEval::resize(std::size_t n) {
+  for (auto* v : {&V, &dV_i, &dV_j, &theta, &dtheta_i, &dtheta_j, &F, &dF_i, &dF_j, &A, &dA_i, &dA_j})
+    v->assign(n, 0.0);
+  area_fallback.assign(n, 0);
+}
+
+BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::WaterParams& params)
+    : graph_(&graph), params_(params) {
+  const std::size_t nf = graph.n_faces();
+  active_.assign(nf, 0);
+  theta_.assign(nf, params.theta_min);
+  V_ref_.assign(nf, 0.0);
+  weight_.resize(nf);
+  gap_.resize(nf);
+  share_.resize(nf);
+  R_i_.resize(nf);
+  R_j_.resize(nf);
+  owner_cell_.resize(nf);
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
+      const double ri = graph.radius[i], rj = graph.radius[graph.face_cell[f]];
+      owner_cell_[f] = static_cast<int>(i);
+      R_i_[f] = ri;
+      R_j_[f] = rj;
+      weight_[f] = water::bridge_weight(ri, rj);
+      gap_[f] = graph.face_distance[f] - ri - rj;
+      share_[f] = water::bridge_share(ri, rj);
+    }
+}
+
+void BridgeNetwork::form_initial(std::span<const double> V) {
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    active_[f] = water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
+                                     params_.formation_gap, params_.formation_water);
+    theta_[f] = params_.theta_min;
+  }
+}
+
+int BridgeNetwork::update_topology(std::span<const double> V, const BridgeEval& eval) {
+  int changed = 0;
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    if (active_[f]) {
+      if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f])) {
+        active_[f] = 0;
+        ++changed;
+      }
+    } else if (water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
+                                   params_.formation_gap, params_.formation_water)) {
+      active_[f] = 1;
+      theta_[f] = params_.theta_min;  // a re-formed bridge restarts at θ_min
+      ++changed;
+    }
+  }
+  return changed;
+}
+
+void BridgeNetwork::weight_sums(std::span<double> W) const {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    double sum = 0.0;
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
+      if (active_[f]) sum += weight_[f];
+    W[i] = sum;
+  }
+}
+
+void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> W,
+                             std::span<const double> V_prev, BridgeEval& out) const {
+  const std::size_t nf = active_.size();
+  if (out.V.size() != nf) out.resize(nf);
+  const auto& p = params_;
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (!active_[f]) {
+      out.V[f] = out.dV_i[f] = out.dV_j[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
+      out.A[f] = out.dA_i[f] = out.dA_j[f] = out.dtheta_i[f] = out.dtheta_j[f] = 0.0;
+      out.theta[f] = theta_[f];
+      out.area_fallback[f] = 0;
+      continue;
+    }
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    const water::BridgeVolume bv = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]);
+    const water::AngleDriverIncrement dx = water::angle_driver_increment(
+        p.angle_driver, bv.V, V_ref_[f], bv.dV_dVw_i, bv.dV_dVw_j, V[i] + V[j],
+        V_prev[i] + V_prev[j]);
+    const water::AngleUpdate au = water::update_contact_angle(theta_[f], dx.dX, R_i_[f], R_j_[f],
+                                                              p.alpha, p.theta_min, p.theta_max);
+    const water::CapillaryForce cf = water::soulie_force(R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
+    const water::ForceWaterGradient fg = water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
+    const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f], au.theta,
+                                                            bv.V, graph_->face_area[f]);
+    out.V[f] = bv.V;
+    out.dV_i[f] = bv.dV_dVw_i;
+    out.dV_j[f] = bv.dV_dVw_j;
+    out.theta[f] = au.theta;
+    out.dtheta_i[f] = au.dtheta_dX * dx.dX_dVw_i;
+    out.dtheta_j[f] = au.dtheta_dX * dx.dX_dVw_j;
+    out.F[f] = cf.F;
+    out.dF_i[f] = fg.dF_dVw_i;
+    out.dF_j[f] = fg.dF_dVw_j;
+    out.A[f] = ca.A;
+    out.dA_i[f] = ca.dA_dV * bv.dV_dVw_i + ca.dA_dtheta * out.dtheta_i[f];
+    out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * out.dtheta_j[f];
+    out.area_fallback[f] = ca.fallback;
+  }
+}
+
+void BridgeNetwork::commit(const BridgeEval& eval) {
+  for (std::size_t f = 0; f < active_.size(); ++f)
+    if (active_[f]) {
+      theta_[f] = eval.theta[f];
+      V_ref_[f] = eval.V[f];
+    }
+}
+
+void BridgeNetwork::rebase(std::span<const double> V, std::span<const double> W) {
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    if (!active_[f]) continue;
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    V_ref_[f] = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]).V;
+  }
+}
+
+std::vector<BridgeRecord> BridgeNetwork::history() const {
+  std::vector<BridgeRecord> out;
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    if (!active_[f]) continue;
+    const std::int64_t a = graph_->gid[owner_cell_[f]], b = graph_->gid[graph_->face_cell[f]];
+    out.push_back({std::min(a, b), std::max(a, b), theta_[f]});
+  }
+  return out;
+}
+
+void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
+  struct PairHash {
+    std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& k) const {
+      return std::hash<std::int64_t>()(k.first * 1000003 ^ k.second);
+    }
+  };
+  std::unordered_map<std::pair<std::int64_t, std::int64_t>, double, PairHash> by_pair;
+  for (const auto& r : records) by_pair[{r.gid_a, r.gid_b}] = r.theta;
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    const std::int64_t a = graph_->gid[owner_cell_[f]], b = graph_->gid[graph_->face_cell[f]];
+    auto it = by_pair.find({std::min(a, b), std::max(a, b)});
+    active_[f] = it != by_pair.end();
+    theta_[f] = active_[f] ? it->second : params_.theta_min;
+  }
+}
+
+std::int64_t BridgeNetwork::local_bridge_count() const {
+  std::int64_t n = 0;
+  for (std::size_t f = 0; f < active_.size(); ++f)
+    if (active_[f] && graph_->gid[owner_cell_[f]] < graph_->gid[graph_->face_cell[f]]) ++n;
+  return n;
+}
+
+}  // namespace wetpack::transport

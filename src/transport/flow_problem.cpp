@@ -1,0 +1,527 @@
+// FlowProblem: residual terms, product-form Jacobian, SNES set-up and one step at a time.
+// See flow_problem.hpp for the equations (MODEL.md §4–§5).
+#include "wetpack/transport/flow_problem.hpp"
+
+#include <petscsnes.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/water/capillary_force.hpp"
+#include "wetpack/water/entrapped_air.hpp"
+#include "wetpack/water/suction.hpp"
+
+namespace wetpack::transport {
+namespace {
+
+PetscErrorCode function_cb(SNES, Vec X, Vec F, void* ctx) {
+  return static_cast<FlowProblem*>(ctx)->form_function(X, F);
+}
+PetscErrorCode jacobian_cb(SNES, Vec X, Mat A, Mat P, void* ctx) {
+  return static_cast<FlowProblem*>(ctx)->form_jacobian(X, A, P);
+}
+
+/// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and
+/// filled with structural zeros so products and colourings see the whole pattern.
+Mat face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
+  const PetscInt n = static_cast<PetscInt>(g.n_owned);
+  const PetscInt lo = g.row_begin, hi = g.row_begin + n;
+  std::vector<PetscInt> d_nnz(g.n_owned, 1), o_nnz(g.n_owned, 0);
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      const PetscInt c = g.row[g.face_cell[f]];
+      (c >= lo && c < hi ? d_nnz[i] : o_nnz[i]) += 1;
+    }
+  Mat A = nullptr;
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 0, d_nnz.data(), 0,
+                        o_nnz.data(), &A));
+  WP_PETSC(MatSetOption(A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> zeros;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    const PetscInt r = g.row[i];
+    cols.assign(1, r);
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) cols.push_back(g.row[g.face_cell[f]]);
+    zeros.assign(cols.size(), 0.0);
+    WP_PETSC(MatSetValues(A, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(),
+                          INSERT_VALUES));
+  }
+  WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+  return A;
+}
+
+}  // namespace
+
+FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
+                         const water::WaterParams& water, const TransportParams& params)
+    : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water) {
+  WP_PETSC(PetscLogStageRegister("Bridges", &stage_bridges_));
+  WP_PETSC(PetscLogStageRegister("Residual", &stage_residual_));
+  WP_PETSC(PetscLogStageRegister("Jacobian", &stage_jacobian_));
+  WP_PETSC(PetscLogStageRegister("Solve", &stage_solve_));
+  const PetscInt n = static_cast<PetscInt>(graph.n_owned);
+  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
+  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), &V_));
+  for (Vec* v : {&V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_}) WP_PETSC(VecDuplicate(V_, v));
+  G_ = face_graph_matrix(comm, graph);
+  D_ = face_graph_matrix(comm, graph);
+  H_ = face_graph_matrix(comm, graph);
+  WP_PETSC(MatMatMult(G_, D_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &J_));
+  for (std::size_t i = 0; i < graph.n_owned; ++i) void_total_ += graph.void_volume[i];
+  MPI_Allreduce(MPI_IN_PLACE, &void_total_, 1, MPI_DOUBLE, MPI_SUM, comm);
+
+  // Bounds strictly inside (0, 1) for the VI strategy.
+  {
+    PetscScalar *lo = nullptr, *up = nullptr;
+    WP_PETSC(VecGetArray(lower_, &lo));
+    WP_PETSC(VecGetArray(upper_, &up));
+    for (std::size_t i = 0; i < graph.n_owned; ++i) {
+      lo[i] = params.bound_margin * graph.void_volume[i];
+      up[i] = (1.0 - params.bound_margin) * graph.void_volume[i];
+    }
+    WP_PETSC(VecRestoreArray(lower_, &lo));
+    WP_PETSC(VecRestoreArray(upper_, &up));
+  }
+
+  WP_PETSC(SNESCreate(comm, &snes_));
+  WP_PETSC(SNESSetOptionsPrefix(snes_, "flow_"));
+  WP_PETSC(SNESSetFunction(snes_, F_, function_cb, this));
+  WP_PETSC(SNESSetJacobian(snes_, J_, J_, jacobian_cb, this));
+  if (params.bounds == BoundStrategy::VI) WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
+  WP_PETSC(SNESSetFromOptions(snes_));
+  PetscBool is_vi = PETSC_FALSE;
+  WP_PETSC(PetscObjectTypeCompareAny((PetscObject)snes_, &is_vi, SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
+  if (is_vi) {
+    WP_PETSC(SNESVISetVariableBounds(snes_, lower_, upper_));
+  } else {
+    SNESLineSearch ls = nullptr;
+    WP_PETSC(SNESGetLineSearch(snes_, &ls));
+    WP_PETSC(SNESLineSearchSetPreCheck(ls, precheck, this));
+  }
+  eval_.resize(graph.n_faces());
+  const std::size_t nl = graph.n_local();
+  Vloc_.resize(nl);
+  Vold_loc_.resize(nl);
+  Wloc_.resize(nl);
+  psi_loc_.resize(nl);
+  dpsi_self_.resize(graph.n_owned);
+  du_.resize(graph.n_owned);
+  flux_.resize(graph.n_owned);
+  dpsi_face_.resize(graph.n_faces());
+}
+
+FlowProblem::~FlowProblem() {
+  SNESDestroy(&snes_);
+  for (Mat* m : {&G_, &D_, &H_, &J_}) MatDestroy(m);
+  for (Vec* v : {&V_, &V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_}) VecDestroy(v);
+}
+
+void FlowProblem::ghost_update(Vec v) {
+  WP_PETSC(VecGhostUpdateBegin(v, INSERT_VALUES, SCATTER_FORWARD));
+  WP_PETSC(VecGhostUpdateEnd(v, INSERT_VALUES, SCATTER_FORWARD));
+}
+
+void FlowProblem::local_values(Vec v, std::vector<double>& out) {
+  Vec local = nullptr;
+  WP_PETSC(VecGhostGetLocalForm(v, &local));
+  const PetscScalar* a = nullptr;
+  WP_PETSC(VecGetArrayRead(local, &a));
+  out.assign(a, a + graph_.n_local());
+  WP_PETSC(VecRestoreArrayRead(local, &a));
+  WP_PETSC(VecGhostRestoreLocalForm(v, &local));
+}
+
+bool FlowProblem::in_domain(const std::vector<double>& V) const {
+  bool ok = true;
+  for (std::size_t i = 0; i < graph_.n_owned && ok; ++i)
+    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_.void_volume[i];
+  return ok;
+}
+
+void FlowProblem::set_water(std::span<const double> V_owned, bool form) {
+  PetscScalar* a = nullptr;
+  WP_PETSC(VecGetArray(V_, &a));
+  std::copy(V_owned.begin(), V_owned.begin() + static_cast<long>(graph_.n_owned), a);
+  WP_PETSC(VecRestoreArray(V_, &a));
+  ghost_update(V_);
+  local_values(V_, Vloc_);
+  if (form) bridges_.form_initial(Vloc_);
+  refresh_topology();
+}
+
+void FlowProblem::set_uniform_saturation(double S) {
+  std::vector<double> V(graph_.n_owned);
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) V[i] = S * graph_.void_volume[i];
+  set_water(V, true);
+}
+
+void FlowProblem::refresh_topology() {
+  // W from the current topology, exchanged, then V_br^n rebuilt with it (MODEL.md §2).
+  local_values(V_, Vloc_);
+  {
+    PetscScalar* w = nullptr;
+    WP_PETSC(VecGetArray(W_, &w));
+    bridges_.weight_sums(std::span<double>(w, graph_.n_owned));
+    WP_PETSC(VecRestoreArray(W_, &w));
+  }
+  ghost_update(W_);
+  local_values(W_, Wloc_);
+  bridges_.rebase(Vloc_, Wloc_);
+  WP_PETSC(VecCopy(V_, V_old_));
+  ghost_update(V_old_);
+  local_values(V_old_, Vold_loc_);
+  committed_eval_valid_ = false;
+}
+
+void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be, bool) {
+  WP_PETSC(PetscLogStagePush(stage_bridges_));
+  bridges_.evaluate(V, Wloc_, Vold_loc_, be);
+  WP_PETSC(PetscLogStagePop());
+  std::vector<water::BridgeTerm> terms;
+  std::vector<double> dother;
+  PetscScalar* psi = nullptr;
+  WP_PETSC(VecGetArray(psi_, &psi));
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    terms.clear();
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      if (bridges_.active(f))
+        terms.push_back({be.F[f], graph_.face_distance[f], bridges_.share(f), be.dF_i[f],
+                         be.dF_j[f], static_cast<std::size_t>(f)});
+    dother.assign(terms.size(), 0.0);
+    const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
+    const water::AirPressure air = water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
+    const water::CellSuction cs = water::cell_suction(cw, air, terms, dother);
+    psi[i] = cs.psi;
+    dpsi_self_[i] = cs.dpsi_dVw_self;
+    du_[i] = air.du;
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) dpsi_face_[f] = 0.0;
+    for (std::size_t b = 0; b < terms.size(); ++b) dpsi_face_[terms[b].other] = dother[b];
+  }
+  WP_PETSC(VecRestoreArray(psi_, &psi));
+  ghost_update(psi_);
+  local_values(psi_, psi_loc_);
+}
+
+void FlowProblem::compute_fluxes(const std::vector<double>& V, const BridgeEval& be,
+                                 std::vector<double>& flux) {
+  const double K0 = params_.K0, rho_g = params_.rho_g;
+  const Loading& L = loading_;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    double q = 0.0;
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
+      if (!bridges_.active(f)) continue;
+      const int j = graph_.face_cell[f], cut = graph_.face_cut[f];
+      const double ell = graph_.face_distance[f];
+      if (cut == 0) {
+        q += K0 * be.A[f] / ell * (psi_loc_[i] - psi_loc_[j] + rho_g * ell * graph_.face_normal[f].z);
+      } else if (cut == L.direction) {
+        if (L.mode == Loading::Mode::FixedFlux) q += L.direction * K0 * be.A[f] * L.delta_p;
+        if (L.mode == Loading::Mode::Reservoir) q += K0 * be.A[f] / ell * (psi_loc_[i] - L.psi_reservoir);
+      }
+    }
+    if (L.mode == Loading::Mode::Homogeneous)
+      q += L.direction * L.rate * graph_.void_volume[i] / void_total_;
+    flux[i] = q;
+  }
+  (void)V;
+}
+
+PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
+  PetscFunctionBeginUser;
+  try {
+    WP_PETSC(PetscLogStagePush(stage_residual_));
+    WP_PETSC(VecCopy(X, X_));
+    ghost_update(X_);
+    local_values(X_, Vloc_);
+    const bool ok = in_domain(Vloc_);
+    if (!ok) WP_PETSC(SNESSetFunctionDomainError(snes_));
+    compute_suction(Vloc_, eval_, false);
+    compute_fluxes(Vloc_, eval_, flux_);
+    PetscScalar* r = nullptr;
+    const PetscScalar* vo = nullptr;
+    WP_PETSC(VecGetArray(F, &r));
+    WP_PETSC(VecGetArrayRead(V_old_, &vo));
+    for (std::size_t i = 0; i < graph_.n_owned; ++i)
+      r[i] = ok ? Vloc_[i] - vo[i] - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
+    WP_PETSC(VecRestoreArrayRead(V_old_, &vo));
+    WP_PETSC(VecRestoreArray(F, &r));
+    WP_PETSC(PetscLogStagePop());
+  } catch (const PetscFailure& e) {
+    SETERRQ(comm_, e.code, "%s", e.what());
+  }
+  PetscFunctionReturn(0);
+}
+
+void FlowProblem::assemble_factors(const std::vector<double>& V, const BridgeEval& be) {
+  const double K0 = params_.K0, rho_g = params_.rho_g;
+  const Loading& L = loading_;
+  for (Mat M : {G_, D_, H_}) WP_PETSC(MatZeroEntries(M));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> g, d, h;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    const PetscInt r = graph_.row[i];
+    const int nf = graph_.degree(i);
+    cols.assign(1 + nf, r);
+    g.assign(1 + nf, 0.0);
+    d.assign(1 + nf, 0.0);
+    h.assign(1 + nf, 0.0);
+    d[0] = dpsi_self_[i];
+    for (int k = 0; k < nf; ++k) {
+      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f], cut = graph_.face_cut[f];
+      cols[1 + k] = graph_.row[j];
+      if (!bridges_.active(f)) continue;
+      d[1 + k] = dpsi_face_[f];
+      const double ell = graph_.face_distance[f];
+      if (cut == 0) {
+        const double K = K0 * be.A[f] / ell;
+        const double drive = psi_loc_[i] - psi_loc_[j] + rho_g * ell * graph_.face_normal[f].z;
+        g[0] += K;
+        g[1 + k] -= K;
+        h[0] += K0 / ell * be.dA_i[f] * drive;
+        h[1 + k] += K0 / ell * be.dA_j[f] * drive;
+      } else if (cut == L.direction) {
+        if (L.mode == Loading::Mode::FixedFlux) {
+          h[0] += L.direction * K0 * L.delta_p * be.dA_i[f];
+          h[1 + k] += L.direction * K0 * L.delta_p * be.dA_j[f];
+        } else if (L.mode == Loading::Mode::Reservoir) {
+          const double drive = psi_loc_[i] - L.psi_reservoir;
+          g[0] += K0 * be.A[f] / ell;
+          h[0] += K0 / ell * be.dA_i[f] * drive;
+          h[1 + k] += K0 / ell * be.dA_j[f] * drive;
+        }
+      }
+    }
+    const PetscInt nc = static_cast<PetscInt>(cols.size());
+    WP_PETSC(MatSetValues(G_, 1, &r, nc, cols.data(), g.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(D_, 1, &r, nc, cols.data(), d.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(H_, 1, &r, nc, cols.data(), h.data(), ADD_VALUES));
+  }
+  for (Mat M : {G_, D_, H_}) {
+    WP_PETSC(MatAssemblyBegin(M, MAT_FINAL_ASSEMBLY));
+    WP_PETSC(MatAssemblyEnd(M, MAT_FINAL_ASSEMBLY));
+  }
+  (void)V;
+}
+
+PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
+  PetscFunctionBeginUser;
+  try {
+    WP_PETSC(PetscLogStagePush(stage_jacobian_));
+    WP_PETSC(VecCopy(X, X_));
+    ghost_update(X_);
+    local_values(X_, Vloc_);
+    if (!in_domain(Vloc_)) WP_PETSC(SNESSetJacobianDomainError(snes_));
+    compute_suction(Vloc_, eval_, true);
+    assemble_factors(Vloc_, eval_);
+    if (P != J_) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
+    WP_PETSC(MatMatMult(G_, D_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J_));
+    WP_PETSC(MatScale(J_, -dt_));
+    WP_PETSC(MatAXPY(J_, -dt_, H_, SUBSET_NONZERO_PATTERN));
+    WP_PETSC(MatShift(J_, 1.0));
+    if (A != P) {
+      WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+      WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+    }
+    WP_PETSC(PetscLogStagePop());
+  } catch (const PetscFailure& e) {
+    SETERRQ(comm_, e.code, "%s", e.what());
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FlowProblem::precheck(SNESLineSearch, Vec X, Vec Y, PetscBool* changed, void* ctx) {
+  // PETSc's line search tries X − λY. Truncate Y so no cell covers more than the fraction-
+  // to-boundary of its distance to S = 0 or S = 1 (the update keeps its direction, so the
+  // water balance of the Newton step is untouched).
+  PetscFunctionBeginUser;
+  auto* self = static_cast<FlowProblem*>(ctx);
+  const PetscScalar *x = nullptr, *y = nullptr;
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(VecGetArrayRead(Y, &y));
+  double scale = 1.0;
+  const double tau = self->params_.fraction_to_boundary;
+  for (std::size_t i = 0; i < self->graph_.n_owned; ++i) {
+    const double step = -y[i], room = step < 0 ? x[i] : self->graph_.void_volume[i] - x[i];
+    if (step != 0.0 && std::abs(step) > tau * room) scale = std::min(scale, tau * room / std::abs(step));
+  }
+  PetscCall(VecRestoreArrayRead(X, &x));
+  PetscCall(VecRestoreArrayRead(Y, &y));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_MIN, self->comm_));
+  *changed = PETSC_FALSE;
+  if (scale < 1.0) {
+    PetscCall(VecScale(Y, scale));
+    *changed = PETSC_TRUE;
+  }
+  PetscFunctionReturn(0);
+}
+
+FlowProblem::StepResult FlowProblem::try_step(double dt) {
+  StepResult res;
+  dt_ = dt;
+  WP_PETSC(VecCopy(V_, V_old_));
+  ghost_update(V_old_);
+  local_values(V_old_, Vold_loc_);
+  WP_PETSC(VecCopy(V_, trial_));
+  WP_PETSC(PetscLogStagePush(stage_solve_));
+  WP_PETSC(SNESSolve(snes_, nullptr, trial_));
+  WP_PETSC(PetscLogStagePop());
+  SNESConvergedReason reason;
+  WP_PETSC(SNESGetConvergedReason(snes_, &reason));
+  PetscInt its = 0, lits = 0;
+  WP_PETSC(SNESGetIterationNumber(snes_, &its));
+  WP_PETSC(SNESGetLinearSolveIterations(snes_, &lits));
+  res.snes_iterations = static_cast<int>(its);
+  res.ksp_iterations = static_cast<int>(lits);
+  res.reason = SNESConvergedReasons[reason];
+  res.converged = reason > 0;
+  if (!res.converged) return res;
+  // Final residual evaluation: the bridge state and the boundary inflow of the accepted state.
+  WP_PETSC(form_function(trial_, F_));
+  local_values(X_, Vloc_);
+  const bool physical = all_ok(comm_, in_domain(Vloc_));
+  if (!physical) {
+    res.converged = false;
+    res.reason = "STATE_OUTSIDE_(0,1)";
+    return res;
+  }
+  double inflow = 0.0, max_dS = 0.0;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    inflow += flux_[i];
+    max_dS = std::max(max_dS, std::abs(Vloc_[i] - Vold_loc_[i]) / graph_.void_volume[i]);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  trial_inflow_ = dt * inflow;
+  res.boundary_in = trial_inflow_;
+  res.max_dS = max_dS;
+  return res;
+}
+
+FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
+  StepResult res;
+  dt_ = dt;
+  WP_PETSC(VecCopy(V_, V_old_));
+  ghost_update(V_old_);
+  local_values(V_old_, Vold_loc_);
+  WP_PETSC(form_function(V_, F_));  // F = −dt f(V^n)
+  WP_PETSC(VecWAXPY(trial_, -1.0, F_, V_));
+  double inflow = 0.0, max_dS = 0.0;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    inflow += flux_[i];
+    max_dS = std::max(max_dS, dt * std::abs(flux_[i]) / graph_.void_volume[i]);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  std::vector<double> trial;
+  WP_PETSC(VecCopy(trial_, X_));
+  ghost_update(X_);
+  local_values(X_, trial);
+  res.converged = all_ok(comm_, in_domain(trial));
+  res.reason = res.converged ? "EXPLICIT" : "STATE_OUTSIDE_(0,1)";
+  res.max_dS = max_dS;
+  trial_inflow_ = dt * inflow;
+  res.boundary_in = trial_inflow_;
+  if (res.converged) {
+    // Bridge state (θ^{n+1}, V_br^{n+1}) of the new water, committed by accept().
+    dt_ = dt;
+    WP_PETSC(form_function(trial_, F_));
+  }
+  return res;
+}
+
+void FlowProblem::accept() {
+  WP_PETSC(VecCopy(trial_, V_));
+  ghost_update(V_);
+  inflow_cumulative_ += trial_inflow_;
+  bridges_.commit(eval_);
+  local_values(V_, Vloc_);
+  bridges_.update_topology(Vloc_, eval_);
+  refresh_topology();
+}
+
+void FlowProblem::reject() { committed_eval_valid_ = false; }
+
+const BridgeEval& FlowProblem::committed_bridges() {
+  if (!committed_eval_valid_) {
+    local_values(V_, Vloc_);
+    compute_suction(Vloc_, committed_eval_, false);
+    committed_eval_valid_ = true;
+  }
+  return committed_eval_;
+}
+
+double FlowProblem::explicit_stability_limit() {
+  dt_ = 1.0;
+  WP_PETSC(form_jacobian(V_, J_, J_));  // J = I − (G D + H)
+  Mat M = nullptr;
+  WP_PETSC(MatDuplicate(J_, MAT_COPY_VALUES, &M));
+  WP_PETSC(MatShift(M, -1.0));
+  PetscReal norm = 0.0;
+  WP_PETSC(MatNorm(M, NORM_INFINITY, &norm));
+  WP_PETSC(MatDestroy(&M));
+  return norm > 0.0 ? 2.0 / norm : std::numeric_limits<double>::infinity();
+}
+
+void FlowProblem::cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
+  committed_bridges();
+  S.resize(graph_.n_owned);
+  psi.resize(graph_.n_owned);
+  du.resize(graph_.n_owned);
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    S[i] = Vloc_[i] / graph_.void_volume[i];
+    psi[i] = psi_loc_[i];
+    du[i] = du_[i];
+  }
+}
+
+SampleState FlowProblem::sample_state() {
+  const BridgeEval& be = committed_bridges();
+  compute_fluxes(Vloc_, be, flux_);
+  SampleState s;
+  double sums[6] = {0, 0, 0, 0, 0, 0};
+  long long counts[3] = {0, 0, 0};
+  double max_S = 0.0, min_S = 1.0;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    sums[0] += Vloc_[i];
+    sums[1] += graph_.void_volume[i];
+    sums[2] += graph_.volume[i];
+    sums[4] += du_[i] * graph_.volume[i];
+    sums[5] += flux_[i];
+    const double Si = Vloc_[i] / graph_.void_volume[i];
+    max_S = std::max(max_S, Si);
+    min_S = std::min(min_S, Si);
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
+      if (!bridges_.active(f)) continue;
+      sums[3] += bridges_.share(f) * be.F[f] * graph_.face_distance[f];
+      if (graph_.gid[i] < graph_.gid[graph_.face_cell[f]]) {
+        ++counts[0];
+        const double R2 = std::max(graph_.radius[i], graph_.radius[graph_.face_cell[f]]);
+        if (water::outside_calibration(be.V[f] / (R2 * R2 * R2), be.theta[f])) ++counts[1];
+        if (be.area_fallback[f]) ++counts[2];
+      }
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, sums, 6, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_LONG_LONG, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &min_S, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  s.water = sums[0];
+  s.void_volume = sums[1];
+  s.cell_volume = sums[2];
+  s.sum_F_ell = sums[3];
+  s.sum_du_V = sums[4];
+  s.boundary_rate = sums[5];
+  s.saturation = s.water / s.void_volume;
+  s.psi = water::sample_suction(s.sum_F_ell, s.sum_du_V, s.cell_volume, s.saturation);
+  s.max_S = max_S;
+  s.min_S = min_S;
+  s.bridges = counts[0];
+  s.calibration_outside = counts[1];
+  s.area_fallbacks = counts[2];
+  return s;
+}
+
+}  // namespace wetpack::transport

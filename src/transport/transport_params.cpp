@@ -1,0 +1,50 @@
+// Options of the water transport and their validation.
+#include "wetpack/transport/transport_params.hpp"
+
+#include <cmath>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::transport {
+
+TransportParams read_transport_params(OptionReader& opts) {
+  TransportParams p;
+  opts.section("Water transport");
+  p.K0 = opts.real("transport_K0", 5.0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)");
+  p.rho_g = opts.real("transport_rho_g", 0.0, "pressure/length", "rho g of the water (0: no gravity)");
+  p.scheme = opts.choice("transport_scheme", "implicit", {"implicit", "explicit"},
+                         "backward Euler with SNES, or the forward-Euler baseline");
+  const std::string bounds = opts.choice("transport_bounds", "precheck", {"precheck", "vi"},
+                                         "how 0 < S < 1 is kept: truncated update or SNESVI bounds");
+  p.bounds = bounds == "vi" ? BoundStrategy::VI : BoundStrategy::PreCheck;
+  p.bound_margin = opts.real("transport_bound_margin", 1e-6, "", "VI bounds: S within [margin, 1-margin]");
+  p.fraction_to_boundary = opts.real("transport_fraction_to_boundary", 0.9, "",
+                                     "pre-check: max share of the distance to S=0 or S=1 one update may cover");
+  p.dt_initial = opts.real("dt_initial", 0.1, "time", "first hydraulic time step");
+  p.dt_min = opts.real("dt_min", 1e-8, "time", "smallest time step");
+  p.dt_max = opts.real("dt_max", 50.0, "time", "largest time step");
+  p.target_dS = opts.real("dt_target_dS", 0.02, "", "target max |dS| of a cell per step");
+  p.hard_iterations = static_cast<int>(opts.integer("dt_hard_iterations", 8,
+                                       "Newton iterations above which the next step shrinks"));
+  p.max_retries = static_cast<int>(opts.integer("dt_max_retries", 16,
+                                   "halvings of dt after a failed solve before the run stops"));
+
+  if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
+  if (!(p.rho_g >= 0.0)) throw InputError("option -transport_rho_g must be non-negative");
+  if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");
+  if (!(p.dt_min > 0.0)) throw InputError("option -dt_min must be positive");
+  if (!(p.dt_max >= p.dt_min))
+    throw InputError("option -dt_max (" + std::to_string(p.dt_max) + ") is below -dt_min (" +
+                     std::to_string(p.dt_min) + ")");
+  if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
+    throw InputError("option -dt_target_dS must lie in (0, 1)");
+  if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))
+    throw InputError("option -transport_bound_margin must lie in (0, 0.1)");
+  if (!(p.fraction_to_boundary > 0.0 && p.fraction_to_boundary < 1.0))
+    throw InputError("option -transport_fraction_to_boundary must lie in (0, 1)");
+  if (p.hard_iterations < 1) throw InputError("option -dt_hard_iterations must be at least 1");
+  if (p.max_retries < 0) throw InputError("option -dt_max_retries must be non-negative");
+  return p;
+}
+
+}  // namespace wetpack::transport

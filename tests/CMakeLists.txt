@@ -1,0 +1,38 @@
+# Test layers (see README "Tests"):
+#   unit/          pure functions, derivative checks
+#   verification/  closed forms, conservation, convergence order
+#   mpi/           distributed cases, each run at 1, 2 and 3 ranks
+#   regression/    reduced scenes through the wetpack executable
+include(Catch)
+
+set(WETPACK_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
+# Running as root (CI, containers) needs Open MPI's explicit consent.
+set(WETPACK_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+
+file(GLOB SERIAL_TEST_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/verification/*.cpp)
+add_executable(wetpack_tests test_main.cpp ${SERIAL_TEST_SOURCES})
+target_link_libraries(wetpack_tests PRIVATE wetpack_core Catch2::Catch2)
+target_include_directories(wetpack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(wetpack_tests PRIVATE ${WETPACK_WARNINGS})
+catch_discover_tests(wetpack_tests
+  PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV};WETPACK_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared")
+
+file(GLOB MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
+if(MPI_TEST_SOURCES)
+  add_executable(wetpack_mpi_tests test_main.cpp ${MPI_TEST_SOURCES})
+  target_link_libraries(wetpack_mpi_tests PRIVATE wetpack_core Catch2::Catch2)
+  target_include_directories(wetpack_mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(wetpack_mpi_tests PRIVATE ${WETPACK_WARNINGS})
+  foreach(np 1 2 3)
+    add_test(NAME mpi_np${np}
+      COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS}
+              $<TARGET_FILE:wetpack_mpi_tests> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(mpi_np${np} PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
+      PROCESSORS ${np} TIMEOUT 600)
+  endforeach()
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regression/CMakeLists.txt)
+  add_subdirectory(regression)
+endif()

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# wetpack set-up, build and run.
+#   ./wetpack.sh run  [wetpack options]   install missing packages, build (Release), run the default scene
+#   ./wetpack.sh test [ctest options]     install missing packages, build, run the whole ctest suite
+#   ./wetpack.sh build                    install missing packages and build only
+set -euo pipefail
+cd "$(dirname "$0")"
+
+PACKAGES=(build-essential cmake pkg-config git petsc-dev libopenmpi-dev openmpi-bin
+          libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-numpy)
+
+install_missing() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "wetpack.sh: installing ${missing[*]}"
+  if [ "$(id -u)" -ne 0 ]; then
+    echo "wetpack.sh: missing packages and not root; install them: apt-get install ${missing[*]}" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+build() {
+  install_missing
+  if [ ! -f build/CMakeCache.txt ]; then
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+  fi
+  cmake --build build -j "$(nproc)"
+}
+
+# Open MPI refuses to run as root without these; more ranks than cores needs oversubscribe.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_rmaps_base_oversubscribe=1
+
+cmd="${1:-run}"
+shift || true
+case "$cmd" in
+  build) build ;;
+  run)
+    build
+    # The default scene: fig3b's 0.1-0.9 window; its previous default output is replaced.
+    ./build/wetpack -options_file inputs/default.opts -overwrite "$@"
+    ;;
+  test)
+    build
+    ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900 "$@"
+    ;;
+  *) echo "usage: $0 run|test|build [args]" >&2; exit 2 ;;
+esac
