@@ -5,11 +5,14 @@
 #include <catch2/catch.hpp>
 #include <petscsys.h>
 
+#include "wetpack/core/error.hpp"
+
 int main(int argc, char** argv) {
   // PETSc must not see Catch's arguments; pass none (options come from WETPACK_TEST_OPTIONS).
   int petsc_argc = 1;
   char** petsc_argv = argv;
   if (PetscInitialize(&petsc_argc, &petsc_argv, nullptr, nullptr) != 0) return 1;
+  wetpack::install_petsc_error_handler();
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   Catch::Session session;

@@ -62,3 +62,12 @@ void require_collective(MPI_Comm comm, bool local_ok, const std::string& message
 }
 
 }  // namespace wetpack
+
+namespace wetpack {
+PetscLogStage log_stage(const char* name) {
+  PetscLogStage stage = -1;
+  WP_PETSC(PetscLogStageGetId(name, &stage));
+  if (stage < 0) WP_PETSC(PetscLogStageRegister(name, &stage));
+  return stage;
+}
+}  // namespace wetpack

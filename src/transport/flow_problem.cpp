@@ -58,10 +58,10 @@ Mat face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
                          const water::WaterParams& water, const TransportParams& params)
     : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water) {
-  WP_PETSC(PetscLogStageRegister("Bridges", &stage_bridges_));
-  WP_PETSC(PetscLogStageRegister("Residual", &stage_residual_));
-  WP_PETSC(PetscLogStageRegister("Jacobian", &stage_jacobian_));
-  WP_PETSC(PetscLogStageRegister("Solve", &stage_solve_));
+  stage_bridges_ = log_stage("Bridges");
+  stage_residual_ = log_stage("Residual");
+  stage_jacobian_ = log_stage("Jacobian");
+  stage_solve_ = log_stage("Solve");
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);
   std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), &V_));

@@ -48,3 +48,9 @@ void require_collective(MPI_Comm comm, bool local_ok, const std::string& message
     PetscErrorCode wp_ierr_ = (call);                                         \
     if (wp_ierr_) ::wetpack::throw_petsc_failure(wp_ierr_, #call, __FILE__, __LINE__); \
   } while (0)
+
+namespace wetpack {
+/// The PETSc log stage called `name`, registered on first use (stages are global to PETSc,
+/// so objects built several times share one stage).
+PetscLogStage log_stage(const char* name);
+}  // namespace wetpack

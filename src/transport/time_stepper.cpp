@@ -1,0 +1,63 @@
+// Adaptive time-step controller for the implicit transport and the fixed-step explicit baseline.
+#include "wetpack/transport/time_stepper.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::transport {
+
+TimeStepper::TimeStepper(FlowProblem& flow, const TransportParams& params)
+    : flow_(flow), params_(params), implicit_(params.scheme == "implicit") {
+  state_.dt = params.dt_initial;
+}
+
+TimeStepper::Trial TimeStepper::try_step(double dt_limit) {
+  Trial t;
+  t.dt = std::min(implicit_ ? state_.dt : params_.dt_initial, dt_limit);
+  if (!implicit_) {
+    t.result = flow_.try_explicit_step(t.dt);
+    if (!t.result.converged) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg,
+                    "explicit scheme left 0 < S < 1 at t = %.6g with dt = %.3g (stability "
+                    "estimate dt < %.3g); use -transport_scheme implicit or a smaller -dt_initial",
+                    state_.time, t.dt, flow_.explicit_stability_limit());
+      throw RunError(msg);
+    }
+    return t;
+  }
+  for (;;) {
+    t.result = flow_.try_step(t.dt);
+    if (t.result.converged) return t;
+    ++state_.failures;
+    if (t.retries >= params_.max_retries || t.dt * 0.5 < params_.dt_min) {
+      char msg[256];
+      std::snprintf(msg, sizeof msg,
+                    "the water solve failed %d times at t = %.6g (last dt = %.3g, reason %s)",
+                    t.retries + 1, state_.time, t.dt, t.result.reason.c_str());
+      throw RunError(msg);
+    }
+    flow_.reject();
+    t.dt *= 0.5;
+    ++t.retries;
+  }
+}
+
+void TimeStepper::accept(const Trial& t) {
+  flow_.accept();
+  state_.time += t.dt;
+  ++state_.steps;
+  if (!implicit_) return;
+  // Aim at the target |ΔS|: grow at most 2×, shrink after hard or retried steps.
+  double factor = t.result.max_dS > 0 ? params_.target_dS / t.result.max_dS : 2.0;
+  factor = std::clamp(factor, 0.25, 2.0);
+  if (t.result.snes_iterations > params_.hard_iterations) factor = std::min(factor, 0.7);
+  if (t.retries > 0) factor = std::min(factor, 1.0);
+  // A step shortened by the caller (landing on a turning point) keeps the earlier proposal.
+  const double base = (t.retries == 0 && t.dt < state_.dt) ? state_.dt : t.dt;
+  state_.dt = std::clamp(base * factor, params_.dt_min, params_.dt_max);
+}
+
+}  // namespace wetpack::transport

@@ -1,0 +1,281 @@
+// Verification of the implicit water transport (MODEL.md §4): flow direction and equilibrium,
+// hydrostatics, exact conservation, first-order convergence of backward Euler, agreement with
+// the explicit baseline, bounds, and the analytic Jacobian against finite differences.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "support/scoped_options.hpp"
+#include "support/test_graphs.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/time_stepper.hpp"
+
+using namespace wetpack;
+using transport::FlowProblem;
+
+namespace {
+
+std::vector<double> owned_water(const FlowProblem& flow) {
+  const PetscScalar* a = nullptr;
+  PetscInt n = 0;
+  VecGetLocalSize(flow.water(), &n);
+  VecGetArrayRead(flow.water(), &a);
+  std::vector<double> v(a, a + n);
+  VecRestoreArrayRead(flow.water(), &a);
+  return v;
+}
+
+double total(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+
+/// Fixed-Δt backward Euler (no controller): the convergence-order tests need exact steps.
+void run_fixed(FlowProblem& flow, double dt, int steps) {
+  for (int k = 0; k < steps; ++k) {
+    auto r = flow.try_step(dt);
+    REQUIRE(r.converged);
+    flow.accept();
+  }
+}
+
+std::vector<double> random_saturation_water(const geometry::CellGraph& g, double lo, double hi,
+                                            unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(lo, hi);
+  std::vector<double> V(g.n_owned);
+  for (std::size_t i = 0; i < g.n_owned; ++i) V[i] = u(rng) * g.void_volume[i];
+  return V;
+}
+
+}  // namespace
+
+TEST_CASE("two cells: water flows toward higher suction and they end at equal suction",
+          "[transport][verification]") {
+  // Reference: MODEL.md §4, Q_ij ∝ (ψ_i − ψ_j): water flows toward higher suction.
+  test::ScopedOptions o{{"-flow_snes_rtol", "1e-12"}, {"-flow_ksp_rtol", "1e-14"}};
+  auto g = test::chain_graph(2, 1.0, 0.5, 1.0, 0.5);
+  water::WaterParams wp;
+  wp.theta_min = wp.theta_max = water::deg_to_rad(20.0);
+  transport::TransportParams tp;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+  flow.set_water(std::vector<double>{0.15, 0.30}, true);  // S = 0.3 and 0.6
+  std::vector<double> S, psi, du;
+  flow.cell_fields(S, psi, du);
+  REQUIRE(psi[0] > psi[1]);  // the drier cell has the higher suction
+  const double before = 0.45;
+  auto r = flow.try_step(0.5);
+  REQUIRE(r.converged);
+  flow.accept();
+  auto V = owned_water(flow);
+  CHECK(V[0] > 0.15);  // water moved into the higher-suction cell
+  CHECK(total(V) == Approx(before).epsilon(1e-13));
+  run_fixed(flow, 50.0, 60);
+  flow.cell_fields(S, psi, du);
+  CHECK(std::abs(psi[0] - psi[1]) < 1e-9 * std::abs(psi[0]));
+  CHECK(S[0] == Approx(S[1]).epsilon(1e-8));
+}
+
+TEST_CASE("hydrostatic column: steady state has psi_i - psi_j = rho g (z_i - z_j)",
+          "[transport][verification]") {
+  // Reference: MODEL.md §4 equilibrium under gravity.
+  test::ScopedOptions o{{"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-16"},
+                        {"-flow_ksp_rtol", "1e-14"}};
+  const int n = 10;
+  auto g = test::chain_graph(n, 1.0, 0.5, 1.0, 0.5);
+  water::WaterParams wp;
+  wp.theta_min = wp.theta_max = water::deg_to_rad(20.0);
+  transport::TransportParams tp;
+  tp.rho_g = 1e-3;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+  flow.set_uniform_saturation(0.5);
+  auto r = flow.try_step(1.0);
+  REQUIRE(r.converged);
+  flow.accept();
+  // Water drains downward: the centre of mass of the water sinks (without gravity the chain
+  // is symmetric about its middle and the centre of mass stays there).
+  auto V1 = owned_water(flow);
+  double com = 0.0;
+  for (int k = 0; k < n; ++k) com += k * V1[k];
+  com /= total(V1);
+  CHECK(com < 0.5 * (n - 1) - 1e-6);
+  transport::TimeStepper stepper(flow, tp);
+  for (int k = 0; k < 400; ++k) stepper.accept(stepper.try_step(1e4));
+  std::vector<double> S, psi, du;
+  flow.cell_fields(S, psi, du);
+  for (int k = 0; k + 1 < n; ++k) {
+    // z_{k+1} − z_k = 1: suction grows with height by ρg per unit height.
+    CHECK(psi[k + 1] - psi[k] == Approx(tp.rho_g).epsilon(1e-6));
+  }
+  CHECK(total(owned_water(flow)) == Approx(0.25 * n).epsilon(1e-12));
+}
+
+TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps", "[transport][verification]") {
+  // Tolerances: Newton rtol 1e-10 and GMRES rtol 1e-14 (the Newton update of a conservative
+  // residual keeps Σ V_w exactly when the linear solve is tight; see README).
+  test::ScopedOptions o{{"-flow_snes_rtol", "1e-10"}, {"-flow_ksp_rtol", "1e-14"}};
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 6, 7, box);
+  water::WaterParams wp;
+  transport::TransportParams tp;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+  flow.set_water(random_saturation_water(g, 0.2, 0.8, 3), true);
+  const double w0 = total(owned_water(flow));
+  run_fixed(flow, 20.0, 100);
+  const double w1 = total(owned_water(flow));
+  CHECK(std::abs(w1 - w0) / w0 < 1e-12);
+  auto s = flow.sample_state();
+  CHECK(s.bridges > 0);
+}
+
+TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at small dt",
+          "[transport][verification]") {
+  test::ScopedOptions o{{"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"},
+                        {"-flow_ksp_rtol", "1e-14"}};
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 4, 11, box);
+  water::WaterParams wp;
+  wp.theta_min = wp.theta_max = water::deg_to_rad(30.0);  // smooth problem, no angle kinks
+  transport::TransportParams tp;
+  const auto V0 = random_saturation_water(g, 0.3, 0.6, 5);
+  const double T = 0.4;
+  auto solve = [&](double dt, bool implicit) {
+    transport::TransportParams p = tp;
+    p.scheme = implicit ? "implicit" : "explicit";
+    FlowProblem flow(MPI_COMM_SELF, g, wp, p);
+    flow.set_water(V0, true);
+    const int steps = static_cast<int>(std::lround(T / dt));
+    for (int k = 0; k < steps; ++k) {
+      auto r = implicit ? flow.try_step(dt) : flow.try_explicit_step(dt);
+      REQUIRE(r.converged);
+      flow.accept();
+    }
+    return owned_water(flow);
+  };
+  const auto ref = solve(T / 512, true);
+  auto err = [&](const std::vector<double>& v) {
+    double e = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) e = std::max(e, std::abs(v[i] - ref[i]));
+    return e;
+  };
+  const double e1 = err(solve(T / 8, true)), e2 = err(solve(T / 16, true)), e3 = err(solve(T / 32, true));
+  INFO("errors " << e1 << " " << e2 << " " << e3);
+  REQUIRE(e1 > 1e-9);  // the problem is not trivially steady
+  CHECK(e1 / e2 == Approx(2.0).margin(0.35));
+  CHECK(e2 / e3 == Approx(2.0).margin(0.3));
+  // Forward Euler at a small step agrees with the implicit reference to its own O(dt) error.
+  const double ee = err(solve(T / 512, false));
+  CHECK(ee < 0.5 * e3);
+}
+
+TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]") {
+  for (const char* strategy : {"precheck", "vi"}) {
+    DYNAMIC_SECTION("strategy " << strategy) {
+      geometry::Box box;
+      auto g = test::lattice_graph(4, 4, 6, 13, box);
+      water::WaterParams wp;
+      transport::TransportParams tp;
+      tp.bounds = std::string(strategy) == "vi" ? transport::BoundStrategy::VI
+                                                 : transport::BoundStrategy::PreCheck;
+      FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+      // Nearly saturated and nearly dry cells side by side, strong inflow at the top.
+      auto V = random_saturation_water(g, 0.02, 0.97, 17);
+      flow.set_water(V, true);
+      transport::Loading L;
+      L.mode = transport::Loading::Mode::FixedFlux;
+      L.direction = +1;
+      L.delta_p = 0.5;
+      flow.set_loading(L);
+      transport::TimeStepper stepper(flow, tp);
+      for (int k = 0; k < 40; ++k) {
+        stepper.accept(stepper.try_step(5.0));
+        auto s = flow.sample_state();
+        REQUIRE(s.max_S < 1.0);
+        REQUIRE(s.min_S > 0.0);
+      }
+    }
+  }
+}
+
+TEST_CASE("analytic Jacobian matches central finite differences", "[transport][jacobian]") {
+  // States perturbed off the kinks: bridges with free and clamped angles, cells above S_rc.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 4, 19, box);
+  water::WaterParams wp;  // 5–60°, paper driver, S_rc 0.98
+  wp.s_rc = 0.9;          // more cells in the air branch
+  transport::TransportParams tp;
+  tp.rho_g = 1e-3;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+  flow.set_water(random_saturation_water(g, 0.3, 0.95, 23), true);
+  transport::Loading L;
+  L.mode = transport::Loading::Mode::FixedFlux;
+  flow.set_loading(L);
+  // Move the angles off θ_min with a few steps, then evaluate at a perturbed trial state.
+  for (int k = 0; k < 3; ++k) {
+    auto r = flow.try_step(1.0);
+    REQUIRE(r.converged);
+    flow.accept();
+  }
+  auto V = owned_water(flow);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& v : V) v *= 1.0 + 0.01 * u(rng);
+  const std::size_t n = V.size();
+  Vec X, Fp, Fm;
+  VecDuplicate(flow.water(), &X);
+  VecDuplicate(X, &Fp);
+  VecDuplicate(X, &Fm);
+  auto set = [&](const std::vector<double>& v) {
+    PetscScalar* a;
+    VecGetArray(X, &a);
+    std::copy(v.begin(), v.end(), a);
+    VecRestoreArray(X, &a);
+  };
+  // The step being "solved": dt = 2 from the committed state.
+  flow.try_step(2.0);
+  flow.reject();
+  set(V);
+  Mat J;
+  SNESGetJacobian(flow.snes(), &J, nullptr, nullptr, nullptr);
+  REQUIRE(flow.form_jacobian(X, J, J) == 0);
+  int free_angles = 0, clamped = 0;
+  double diff2 = 0.0, norm2 = 0.0;
+  const double h = 1e-7;
+  for (std::size_t k = 0; k < n; ++k) {
+    auto vp = V, vm = V;
+    const double step = h * std::max(V[k], 1e-3);
+    vp[k] += step;
+    vm[k] -= step;
+    set(vp);
+    flow.form_function(X, Fp);
+    set(vm);
+    flow.form_function(X, Fm);
+    const PetscScalar *fp, *fm;
+    VecGetArrayRead(Fp, &fp);
+    VecGetArrayRead(Fm, &fm);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double fd = (fp[i] - fm[i]) / (2.0 * step);
+      PetscScalar a = 0.0;
+      PetscInt row = static_cast<PetscInt>(i), col = static_cast<PetscInt>(k);
+      MatGetValues(J, 1, &row, 1, &col, &a);
+      diff2 += (a - fd) * (a - fd);
+      norm2 += a * a;
+    }
+    VecRestoreArrayRead(Fp, &fp);
+    VecRestoreArrayRead(Fm, &fm);
+  }
+  // Angle classes of the committed state (both must be present for the test to mean something).
+  const auto& net = flow.bridges();
+  for (std::size_t f = 0; f < g.n_faces(); ++f)
+    if (net.active(f)) {
+      const double th = net.committed_theta(f);
+      (th > wp.theta_min + 1e-9 && th < wp.theta_max - 1e-9) ? ++free_angles : ++clamped;
+    }
+  INFO("free " << free_angles << " clamped " << clamped);
+  CHECK(free_angles > 0);
+  CHECK(clamped > 0);
+  CHECK(std::sqrt(diff2 / norm2) < 1e-6);
+  VecDestroy(&X);
+  VecDestroy(&Fp);
+  VecDestroy(&Fm);
+}
