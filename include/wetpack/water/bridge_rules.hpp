@@ -1,0 +1,75 @@
+// Bridge formation, rupture and volume rules (MODEL.md §2; paper text after eq. 10, and
+// the authors' CapDEM code where the paper is silent).
+//
+// Formation  (authors' default): Voronoi neighbours with gap δ ≤ f · min(R_i, R_j) and
+//            V_w,i + V_w,j ≥ threshold, always when overlapping (δ ≤ 0). f = 0.2, threshold 0.1.
+//            Strict contact (paper: "wetted grains in contact"): δ ≤ 0.
+// Rupture    paper (Lian 1993, Soulié 2006): δ > (1 + θ/2) V_br^(1/3), θ in radians (default);
+//            authors' code: δ ≥ min(V_br^(1/3), 0.5).
+// Volume     V_br,ij = w_ij (V_w,i / W_i + V_w,j / W_j), w_ij = R_i R_j (R_i + R_j),
+//            W_i = Σ_k w_ik over the bridges of cell i (so each cell's water is split exactly).
+//
+// Formation and rupture are topology decisions taken on an accepted state (no derivatives).
+// Note: a pair formed by the gap rule may already satisfy a rupture test (e.g. a small V_br at
+// δ close to 0.2 min R); the caller decides in which order the two tests are applied.
+#pragma once
+#include <cstddef>
+#include <span>
+
+namespace wetpack::water {
+
+/// Which formation test decides that a pair of Voronoi neighbours holds a bridge.
+enum class FormationRule {
+  AuthorsGap,   ///< δ ≤ f·min(R_i,R_j) and V_w,i + V_w,j ≥ threshold, or δ ≤ 0 (default)
+  StrictContact ///< δ ≤ 0 only (same as AuthorsGap with f = 0)
+};
+
+/// Which rupture distance ends a bridge.
+enum class RuptureRule {
+  Paper,  ///< rupture when δ > (1 + θ/2) V_br^(1/3) (default)
+  Authors ///< rupture when δ ≥ min(V_br^(1/3), 0.5)
+};
+
+/// True when a bridge forms between neighbours i and j.
+/// @param gap          surface gap δ_ij = ℓ_ij − R_i − R_j (< 0 for overlap)
+/// @param V_w_i, V_w_j cell water volumes
+/// @param gap_factor   f of the authors' rule (≥ 0; default 0.2)
+/// @param water_threshold minimum pair water V_w,i + V_w,j (default 0.1)
+bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double V_w_i,
+                  double V_w_j, double gap_factor = 0.2, double water_threshold = 0.1);
+
+/// Rupture distance of a bridge of volume V_br (≥ 0) and contact angle θ [rad].
+double rupture_distance(RuptureRule rule, double V_br, double theta);
+
+/// True when the bridge breaks: δ > D_rupt (paper) or δ ≥ D_rupt (authors).
+bool ruptures(RuptureRule rule, double gap, double V_br, double theta);
+
+/// Bridge weight w_ij = R_i R_j (R_i + R_j) [length³].
+double bridge_weight(double R_i, double R_j);
+
+/// Cell i's share of bridge (i,j) in the homogenisation: s_bi = R_i / (R_i + R_j); s_bi+s_bj = 1.
+double bridge_share(double R_i, double R_j);
+
+/// One bridge as seen by the weight sum: its two cells and its weight w.
+struct BridgeEnds {
+  std::size_t i = 0, j = 0;
+  double w = 0.0;
+};
+
+/// W_k = Σ_{b ∋ k} w_b for every cell k. `W` is overwritten; its size is the number of cells
+/// and every index in `bridges` must be < W.size().
+void sum_bridge_weights(std::span<const BridgeEnds> bridges, std::span<double> W);
+
+/// A bridge volume and its derivatives with respect to the water of its two cells.
+struct BridgeVolume {
+  double V = 0.0;      ///< V_br = w (V_w,i/W_i + V_w,j/W_j)
+  double dV_dVw_i = 0; ///< w / W_i
+  double dV_dVw_j = 0; ///< w / W_j
+};
+
+/// Bridge volume from the cells' water. Precondition: W_i ≥ w > 0 and W_j ≥ w > 0 (the
+/// bridge itself is part of both weight sums), which holds whenever W comes from
+/// sum_bridge_weights over a list containing this bridge.
+BridgeVolume bridge_volume(double w, double V_w_i, double W_i, double V_w_j, double W_j);
+
+} // namespace wetpack::water

@@ -1,0 +1,46 @@
+// Capillary bridge force between two spheres: the closed-form fit of Soulié et al. (2006)
+// to Young–Laplace bridges, used by the paper as F^cap of eq. (2). Signs and the volume floor
+// follow MODEL.md §2: F > 0 is attraction along the centre line.
+//
+//   F = π γ √(R_i R_j) [c + exp(a D / R2 + b)],   R2 = max(R_i, R_j),  D = max(gap, 0),
+//   v = max(V_br / R2³, 1e-6),
+//   a = −1.1 v^(−0.53),
+//   b = (−0.148 ln v − 0.96) θ² − 0.0082 ln v + 0.48,
+//   c = 0.0018 ln v + 0.078,            θ in radians.
+//
+// The fit was calibrated for v ≤ 0.05 and θ ≤ 50°; outside_calibration() flags bridges beyond
+// that so a run can report how much of it relied on extrapolation.
+#pragma once
+
+namespace wetpack::water {
+
+/// Floor applied to the reduced volume v = V_br / R2³ (the authors' value): a nearly dry bridge
+/// keeps a finite force.
+inline constexpr double kMinReducedVolume = 1e-6;
+
+/// Capillary force and the partial derivatives a Newton Jacobian needs.
+struct CapillaryForce {
+  double F = 0.0;         ///< attractive force [force units: γ × length]; > 0 always
+  double dF_dV = 0.0;     ///< ∂F/∂V_br; 0 where the volume floor is active
+  double dF_dtheta = 0.0; ///< ∂F/∂θ [per radian]
+  double dF_dgap = 0.0;   ///< ∂F/∂gap; 0 for gap < 0 (overlap: D is clamped to 0)
+};
+
+/// Reduced bridge volume v = V_br / max(R_i, R_j)³, *without* the floor.
+double reduced_volume(double V_br, double R_i, double R_j);
+
+/// Soulié et al. (2006) bridge force (paper eq. 2 with MODEL.md §2 conventions).
+/// @param R_i, R_j  grain radii (> 0)
+/// @param gap       surface gap δ = ℓ − R_i − R_j (negative for overlap; clamped to 0)
+/// @param V_br      bridge water volume (≥ 0; values below the floor give the floored force)
+/// @param gamma     surface tension (> 0)
+/// @param theta     contact angle [rad]
+/// At gap = 0 exactly the one-sided (gap → 0⁺) derivative is returned.
+CapillaryForce soulie_force(double R_i, double R_j, double gap, double V_br, double gamma,
+                            double theta);
+
+/// True when (v, θ) is outside the range the Soulié fit was calibrated on:
+/// v > 0.05 or θ > 50° (θ in radians). Used only for run statistics and a warning.
+bool outside_calibration(double v, double theta);
+
+} // namespace wetpack::water
