@@ -115,9 +115,12 @@ CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box
       g.volume[k] = cell.volume();
       cell.neighbors(neighbours);
       cell.face_areas(areas);
-      // Exactness: a grain j can cut this cell only within rho + sqrt(rho² + r_max²) of x_k.
+      // Exactness: grain j cuts this cell only if at some vertex v its power is lower,
+      // |v − x_j|² − R_j² < |v − x_k|² − R_k² ≤ ρ² − R_k², and |v − x_j| ≥ d − ρ, so only
+      // grains within ρ + sqrt(ρ² − R_k² + r_max²) of x_k can.
       const double rho = std::sqrt(cell.max_radius_squared());
-      const double reach = rho + std::sqrt(rho * rho + r_max * r_max);
+      const double r_k = grains.radius[k];
+      const double reach = rho + std::sqrt(rho * rho - r_k * r_k + r_max * r_max);
       const double room = std::min(pos[k].z - (extent.z_lo - extent.halo),
                                    (extent.z_hi + extent.halo) - pos[k].z);
       if (reach > room && halo_problem.empty())

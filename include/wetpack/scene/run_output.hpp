@@ -1,0 +1,86 @@
+// Outputs of one run, in one directory (written as the run goes, so a crash leaves usable
+// partial results): retention.csv, run.log, HDF5 state snapshots with XDMF companions (which
+// double as restartable state), per-stage CSV files for the profile/histogram figures, PNGs.
+#pragma once
+#include <mpi.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wetpack/core/options.hpp"
+#include "wetpack/io/csv_writer.hpp"
+#include "wetpack/io/xdmf.hpp"
+#include "wetpack/scene/sample.hpp"
+#include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/time_stepper.hpp"
+
+namespace wetpack::scene {
+
+struct OutputParams {
+  std::string dir;                   ///< run directory
+  bool overwrite = false;            ///< replace an existing wetpack output directory
+  int snapshot_every = 0;            ///< also snapshot every N steps (0: turning points and end)
+  std::vector<double> stages{0.3, 0.5, 0.7};  ///< S_r at which stage files are written
+  bool plots = true;                 ///< make PNG figures at the end
+  bool quiet = false;
+  double progress_seconds = 2.0;     ///< wall-clock interval of the progress line
+};
+
+/// Reads -output_* options, -overwrite and -quiet.
+OutputParams read_output_params(OptionReader& opts, const std::string& default_dir);
+
+/// Checks, before any work, that `dir` may be written: absent, or a wetpack output directory
+/// and `overwrite` given (then it is emptied). InputError otherwise. Collective.
+void prepare_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite);
+
+/// Schema of the state snapshots (bump on any layout change).
+inline constexpr int kStateSchemaVersion = 1;
+
+class RunRecorder {
+ public:
+  /// Not owned: sample, flow, stepper, controller.
+  RunRecorder(MPI_Comm comm, const OutputParams& params, const std::string& resolved_options,
+              const Sample& sample, transport::FlowProblem& flow, transport::TimeStepper& stepper,
+              ScanController& controller, double gamma);
+
+  void on_step(const StepRecord& r);
+  void on_turn(const StepRecord& r);
+  /// Final snapshot, summary lines in run.log, figures.
+  void finish(const std::string& stop_reason);
+
+  /// Writes a state snapshot now; returns its path.
+  std::string snapshot(const std::string& tag);
+
+ private:
+  void write_stage(const StepRecord& r, double S_stage);
+  void progress(const StepRecord& r, bool force);
+  void log_line(const std::string& line);
+
+  MPI_Comm comm_;
+  int rank_ = 0;
+  OutputParams params_;
+  const Sample& sample_;                 // not owned
+  transport::FlowProblem& flow_;         // not owned
+  transport::TimeStepper& stepper_;      // not owned
+  ScanController& controller_;           // not owned
+  double gamma_;
+  std::optional<io::CsvWriter> csv_, stage_index_;
+  std::unique_ptr<io::XdmfSeries> series_;
+  int n_snapshots_ = 0;
+  std::int64_t steps_ = 0;
+  double last_progress_ = -1e300;
+  double wall_start_ = 0.0;
+  std::vector<std::pair<int, int>> stages_done_;  ///< (cycle·2 + phase, stage index)
+  StepRecord last_;
+};
+
+/// Reads a state snapshot written by RunRecorder into `flow`, `stepper` and `controller`
+/// (water by grain id, bridges with angles, Δt and stepping state, phase, cycle).
+/// InputError when the schema or the sample does not match. Collective.
+void load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
+                transport::TimeStepper& stepper, ScanController& controller);
+
+}  // namespace wetpack::scene

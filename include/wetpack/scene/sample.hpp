@@ -1,0 +1,84 @@
+// The dry sample: grains of a dense periodic packing made by our DEM (or imported, or reused
+// from the packing cache), each in its radical Voronoi cell, owned by ranks by z slabs.
+// The grains (DEM state) and the cell graph are separate owners joined by grain ids, so the
+// water state can sit on the graph while a DEM sub-cycles the grains later.
+#pragma once
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+
+#include "wetpack/core/options.hpp"
+#include "wetpack/dem/compaction.hpp"
+#include "wetpack/dem/dem_solver.hpp"
+#include "wetpack/dem/particles.hpp"
+#include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/geometry/packing.hpp"
+#include "wetpack/io/hdf5_file.hpp"
+#include "wetpack/parallel/slab_decomposition.hpp"
+
+namespace wetpack::scene {
+
+struct SampleOptions {
+  geometry::PackingParams packing;
+  dem::DemParams dem;
+  dem::CompactionParams compaction;
+  double tess_halo = 4.0;            ///< tessellation ghost halo, in largest diameters
+  bool cache = true;                 ///< reuse a packing generated before with the same options
+  std::string cache_dir = "out/packings";
+  std::string export_csv;            ///< write the packing as x,y,z,radius CSV
+  std::string options_key;           ///< the options that define the packing (cache key)
+};
+
+/// Reads -packing_*, -dem_*, -tess_* options (validated).
+SampleOptions read_sample_options(OptionReader& opts);
+
+/// What the set-up did, for the log and the tests.
+struct SampleSummary {
+  std::int64_t n_grains = 0, n_faces = 0;
+  double porosity_nominal = 0.0;   ///< 1 − Σ 4/3πR³ / V_box
+  double porosity_cells = 0.0;     ///< Σ V_void / Σ V_cell (overlap caps removed)
+  double coordination = 0.0;
+  double mean_diameter = 0.0;
+  double box_volume = 0.0, cell_volume_sum = 0.0;
+  std::string origin;              ///< generated | cache | imported
+  std::int64_t dem_steps = 0;
+  double seconds_packing = 0.0, seconds_tessellation = 0.0;
+};
+
+class Sample {
+ public:
+  /// Builds the packing (cache, import or DEM) and tessellates it. Collective.
+  Sample(MPI_Comm comm, const SampleOptions& options);
+
+  const geometry::Box& box() const { return box_; }
+  const geometry::CellGraph& graph() const { return graph_; }
+  const dem::Particles& grains() const { return grains_; }
+  const SampleSummary& summary() const { return summary_; }
+  parallel::SlabDecomposition& decomposition() { return *decomp_; }
+
+  /// Re-tessellates the owned grains (after grains moved). Collective.
+  void tessellate();
+
+  /// Writes /grains, /cells and /faces of the dry sample into `file`. Collective.
+  void write(io::H5File& file) const;
+
+  /// Writes the owned grains as packing CSV (the import format). Collective.
+  void export_csv(const std::string& path, bool overwrite) const;
+
+ private:
+  void generate(const SampleOptions& o);
+  void import_csv(const std::string& path);
+  bool load_cache(const std::string& path);
+  void save_cache(const std::string& path) const;
+
+  MPI_Comm comm_;
+  SampleOptions options_;
+  geometry::Box box_;
+  std::unique_ptr<parallel::SlabDecomposition> decomp_;
+  dem::Particles grains_;   ///< owned grains (+ ghosts while tessellating)
+  geometry::CellGraph graph_;
+  SampleSummary summary_;
+};
+
+}  // namespace wetpack::scene

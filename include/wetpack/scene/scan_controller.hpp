@@ -1,0 +1,98 @@
+// Scanning cycles of wetting and drainage (MODEL.md §5): start from a uniform saturation, wet
+// first (inflow at the top, or a homogeneous source), switch to drainage when the sample
+// reaches S_max and back to wetting at S_min, landing on the turning points by shortening the
+// last step; stop after a number of loops or once two successive loops agree.
+#pragma once
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "wetpack/core/options.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/time_stepper.hpp"
+
+namespace wetpack::scene {
+
+struct ScanParams {
+  double S_initial = 0.5;
+  double S_min = 0.1, S_max = 0.9;
+  int cycles = 2;               ///< full loops (drainage + wetting) after the initial wetting
+  double loop_tolerance = 0.0;  ///< stop early when successive loops differ by less (0: off)
+  std::string loading = "boundary";  ///< boundary (fixed flux) | reservoir | homogeneous
+  double delta_p = 0.0025;      ///< boundary fixed-flux driving Δp (authors: 0.01)
+  double psi_wet = 0.0;         ///< reservoir suction while wetting (top)
+  double psi_dry = 0.1;         ///< reservoir suction while draining (bottom)
+  double rate = 2.5e-4;         ///< homogeneous loading: dS_r/dt
+  double land_tolerance = 1e-6; ///< |S_r − S_turn| accepted as landing
+  double max_time = 1e9;        ///< stop (with a message) beyond this simulated time
+};
+
+/// Reads -scan_* and -load_* options (validated).
+ScanParams read_scan_params(OptionReader& opts);
+
+/// One accepted step as written to retention.csv.
+struct StepRecord {
+  double time = 0.0;
+  int direction = +1;  ///< +1 wetting, −1 drainage
+  int cycle = 0;
+  double Sr = 0.0, psi = 0.0, psi_bar = 0.0, Theta = 0.0;
+  double water = 0.0, inflow_cumulative = 0.0;
+  double dt = 0.0;
+  int snes_its = 0, ksp_its = 0;
+};
+
+/// Controller state that a restart needs.
+struct ControllerState {
+  int direction = +1;
+  int cycle = 0;
+  double water_initial = 0.0;
+  std::vector<double> turning_times;
+};
+
+/// A wetting and a drainage branch, each as (S_r, ψ̄) points in the order they were visited.
+struct Loop {
+  int cycle = 0;
+  std::vector<double> S_drain, psi_drain, S_wet, psi_wet;
+};
+
+/// Loop `cycle` (its drainage and its wetting branch) from the records; empty when missing.
+Loop extract_loop(const std::vector<StepRecord>& records, int cycle);
+/// ψ̄ of a branch at S by linear interpolation in S (NaN outside the branch's range).
+double branch_value(const std::vector<double>& S, const std::vector<double>& psi, double s);
+/// ∮ ψ̄ dS_r: ∫ (ψ̄_drain − ψ̄_wet) dS over the S range both branches cover.
+double loop_area(const Loop& loop);
+/// max |ψ̄_a − ψ̄_b| over both branches at matched S_r, relative to loop a's ψ̄ range.
+double loop_difference(const Loop& a, const Loop& b);
+
+class ScanController {
+ public:
+  using StepHook = std::function<void(const StepRecord&)>;
+  using TurnHook = std::function<void(const StepRecord&)>;
+
+  /// Not owned: flow, stepper. d_mean and gamma give ψ̄ = ψ d̄ / γ.
+  ScanController(transport::FlowProblem& flow, transport::TimeStepper& stepper,
+                 const ScanParams& params, double d_mean, double gamma);
+
+  /// Runs the cycles; calls on_step after every accepted step, on_turn at each switch.
+  void run(const StepHook& on_step, const TurnHook& on_turn);
+
+  const std::vector<StepRecord>& records() const { return records_; }
+  const ControllerState& state() const { return state_; }
+  void set_state(const ControllerState& s) { state_ = s; }
+  /// Why run() stopped: "cycles", "converged" or "time".
+  const std::string& stop_reason() const { return stop_reason_; }
+
+ private:
+  void apply_loading();
+  StepRecord record(const transport::TimeStepper::Trial* trial);
+
+  transport::FlowProblem& flow_;      // not owned
+  transport::TimeStepper& stepper_;   // not owned
+  ScanParams params_;
+  double d_mean_, gamma_;
+  ControllerState state_;
+  std::vector<StepRecord> records_;
+  std::string stop_reason_;
+};
+
+}  // namespace wetpack::scene

@@ -1,0 +1,192 @@
+// The wetpack application: every option is read and validated first; then the sample is set
+// up once and each run of the scene (scanning window × contact-angle pair) is carried out in
+// its own output directory.
+#include "wetpack/scene/application.hpp"
+
+#include <petscsnes.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/core/options.hpp"
+#include "wetpack/io/provenance.hpp"
+#include "wetpack/scene/run_output.hpp"
+#include "wetpack/scene/sample.hpp"
+#include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/time_stepper.hpp"
+#include "wetpack/water/water_options.hpp"
+
+namespace wetpack::scene {
+namespace {
+
+struct RunSpec {
+  std::string label;
+  double S_min, S_max, theta_min_deg, theta_max_deg;
+};
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+/// Runs of the scene: the product of the windows and angle pairs given (each a flat list of
+/// pairs), or the single window / angle pair of the -scan_ and -water_ options.
+std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, const water::WaterParams& wp) {
+  opts.section("Scene");
+  const auto windows = opts.reals("scene_windows", {}, "", "scanning windows as pairs Smin,Smax,... (one run each)");
+  const auto angles = opts.reals("scene_angles", {}, "deg", "contact-angle pairs thmin,thmax,... (one run each)");
+  const auto pick = opts.integer("scene_run", -1, "run only this one of the scene's runs (0-based; -1 all)");
+  if (windows.size() % 2 || angles.size() % 2)
+    throw InputError(std::string("option ") + (windows.size() % 2 ? "-scene_windows" : "-scene_angles") +
+                     " needs pairs of values");
+  std::vector<std::pair<double, double>> w, a;
+  for (std::size_t k = 0; k < windows.size(); k += 2) {
+    if (!(windows[k] > 0 && windows[k + 1] < 1 && windows[k] < windows[k + 1]))
+      throw InputError("option -scene_windows: window " + fmt(windows[k]) + "-" + fmt(windows[k + 1]) +
+                       " must satisfy 0 < Smin < Smax < 1");
+    if (!(scan.S_initial >= windows[k] && scan.S_initial <= windows[k + 1]))
+      throw InputError("option -scene_windows: the initial saturation " + fmt(scan.S_initial) +
+                       " lies outside the window " + fmt(windows[k]) + "-" + fmt(windows[k + 1]));
+    w.emplace_back(windows[k], windows[k + 1]);
+  }
+  for (std::size_t k = 0; k < angles.size(); k += 2) {
+    if (!(angles[k] >= 0 && angles[k + 1] < 180 && angles[k] <= angles[k + 1]))
+      throw InputError("option -scene_angles: pair " + fmt(angles[k]) + "-" + fmt(angles[k + 1]) +
+                       " must satisfy 0 <= thmin <= thmax < 180 deg");
+    a.emplace_back(angles[k], angles[k + 1]);
+  }
+  if (w.empty()) w.emplace_back(scan.S_min, scan.S_max);
+  if (a.empty()) a.emplace_back(water::rad_to_deg(wp.theta_min), water::rad_to_deg(wp.theta_max));
+  std::vector<RunSpec> runs;
+  for (const auto& [lo, hi] : w)
+    for (const auto& [tl, th] : a)
+      runs.push_back({"w" + fmt(lo) + "-" + fmt(hi) + "_t" + fmt(tl) + "-" + fmt(th), lo, hi, tl, th});
+  if (pick >= static_cast<PetscInt>(runs.size()))
+    throw InputError("option -scene_run " + std::to_string(pick) + ": the scene has only " +
+                     std::to_string(runs.size()) + " runs");
+  if (pick >= 0) runs = {runs[static_cast<std::size_t>(pick)]};
+  return runs;
+}
+
+void print_summary(MPI_Comm comm, const SampleSummary& s) {
+  PetscPrintf(comm,
+              "wetpack: sample of %lld grains (%s): porosity %.4f (cells %.4f), coordination %.2f, "
+              "%lld faces; packing %.1f s, tessellation %.2f s\n",
+              static_cast<long long>(s.n_grains), s.origin.c_str(), s.porosity_nominal, s.porosity_cells,
+              s.coordination, static_cast<long long>(s.n_faces), s.seconds_packing, s.seconds_tessellation);
+}
+
+/// With -help, lets PETSc list the options of the flow solver (prefix flow_) too.
+void show_solver_help(MPI_Comm comm) {
+  SNES snes = nullptr;
+  WP_PETSC(SNESCreate(comm, &snes));
+  WP_PETSC(SNESSetOptionsPrefix(snes, "flow_"));
+  WP_PETSC(SNESSetFromOptions(snes));
+  WP_PETSC(SNESDestroy(&snes));
+}
+
+}  // namespace
+
+int run_application(MPI_Comm comm) {
+  OptionReader opts(comm);
+  opts.section("Scene");
+  const std::string scene = opts.text("scene", "custom", "scene name (sets the default output directory)");
+  const std::string mode = opts.choice("run", "scan", {"scan", "dry"},
+                                       "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only");
+  const std::string initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
+  SampleOptions sample_opts = read_sample_options(opts);
+  const water::WaterParams water_params = water::read_water_params(opts);
+  const transport::TransportParams transport_params = transport::read_transport_params(opts);
+  const ScanParams scan_params = read_scan_params(opts);
+  const auto runs = scene_runs(opts, scan_params, water_params);
+  OutputParams out = read_output_params(opts, "out/" + scene);
+  if (opts.help_requested()) {
+    show_solver_help(comm);
+    return 0;
+  }
+  opts.check_unknown();
+  if (water::should_warn_angles(water_params))
+    PetscPrintf(comm, "wetpack: warning: theta_max above 90 deg: the Soulie force stays attractive there "
+                      "although real bridges repel (MODEL.md §2)\n");
+  if (!initial_state.empty() && !std::filesystem::exists(initial_state))
+    throw InputError(initial_state + ": cannot open state file (option -initial_state)");
+  if (!initial_state.empty()) {
+    io::H5File f = io::H5File::open_read(comm, initial_state);
+    io::require_schema(f, "wetpack-state", kStateSchemaVersion, initial_state);
+  }
+
+  // Output directories are checked before any work, so a refused run changes nothing.
+  const bool several = runs.size() > 1;
+  prepare_output_dir(comm, out.dir, out.overwrite);
+  if (several) {
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    if (rank == 0) std::ofstream(out.dir + "/scene.log") << opts.resolved();
+    for (const auto& r : runs) prepare_output_dir(comm, out.dir + "/" + r.label, out.overwrite);
+  }
+
+  Sample sample(comm, sample_opts);
+  print_summary(comm, sample.summary());
+  if (mode == "dry") {
+    io::H5File f = io::H5File::create_atomic(comm, out.dir + "/sample.h5", true);
+    sample.write(f);
+    io::write_provenance(f, io::make_provenance(comm, {"wetpack-sample", 1}, opts.resolved()));
+    const auto snap = io::describe_snapshot(f, "sample.h5", "/grains/position",
+                                            {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume"});
+    f.commit();
+    io::write_xdmf_snapshot(comm, out.dir + "/sample.xmf", snap, true);
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    if (rank == 0) std::ofstream(out.dir + "/run.log") << opts.resolved();
+  } else {
+    for (const auto& spec : runs) {
+      water::WaterParams wp = water_params;
+      wp.theta_min = water::deg_to_rad(spec.theta_min_deg);
+      wp.theta_max = water::deg_to_rad(spec.theta_max_deg);
+      ScanParams sp = scan_params;
+      sp.S_min = spec.S_min;
+      sp.S_max = spec.S_max;
+      OutputParams op = out;
+      if (several) op.dir = out.dir + "/" + spec.label;
+      PetscPrintf(comm, "wetpack: run %s -> %s\n", spec.label.c_str(), op.dir.c_str());
+      transport::FlowProblem flow(comm, sample.graph(), wp, transport_params);
+      transport::TimeStepper stepper(flow, transport_params);
+      ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+      if (initial_state.empty()) {
+        flow.set_uniform_saturation(sp.S_initial);
+      } else {
+        load_state(comm, initial_state, flow, stepper, controller);
+      }
+      RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
+      try {
+        controller.run([&](const StepRecord& r) { recorder.on_step(r); },
+                       [&](const StepRecord& r) { recorder.on_turn(r); });
+      } catch (const RunError& e) {
+        const std::string path = recorder.snapshot("failure");
+        throw RunError(std::string(e.what()) + "; state written to " + path);
+      }
+      recorder.finish(controller.stop_reason());
+    }
+    if (several) {
+      int rank = 0;
+      MPI_Comm_rank(comm, &rank);
+      const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
+      if (rank == 0 && out.plots && std::filesystem::exists(script)) {
+        std::string cmd = "/usr/bin/python3 '" + script + "' retention --overwrite -o '" + out.dir + "/loops.png'";
+        for (const auto& r : runs) cmd += " --label '" + r.label + "'";
+        for (const auto& r : runs) cmd += " '" + out.dir + "/" + r.label + "'";
+        if (std::system((cmd + " >/dev/null 2>&1").c_str()) != 0)
+          PetscPrintf(comm, "wetpack: warning: the scene plot failed (python3-matplotlib?)\n");
+      }
+    }
+  }
+  // Options that nothing used fail the run (a misspelt PETSc option does nothing otherwise).
+  return report_unused_options(comm) > 0 ? 2 : 0;
+}
+
+}  // namespace wetpack::scene

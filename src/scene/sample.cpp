@@ -1,0 +1,284 @@
+// Dry-sample set-up: packing cache, CSV import or DEM generation (random insertion, growth,
+// frictional relaxation), then the radical Voronoi tessellation of the owned grains.
+#include "wetpack/scene/sample.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/dem/insertion.hpp"
+#include "wetpack/geometry/tessellation.hpp"
+#include "wetpack/io/provenance.hpp"
+
+namespace wetpack::scene {
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string hex16(std::uint64_t h) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::uint64_t hash_string(const std::string& s) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+/// Box line of a packing CSV (first `# box` comment), InputError naming the file otherwise.
+geometry::Box csv_box(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open packing file (option -packing_file)");
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line) && ++lineno < 50) {
+    std::istringstream row(line);
+    std::string hash, word;
+    geometry::Box box;
+    if (row >> hash >> word && hash == "#" && word == "box" &&
+        row >> box.length.x >> box.length.y >> box.length.z && box.length.x > 0 &&
+        box.length.y > 0 && box.length.z > 0)
+      return box;
+  }
+  throw InputError(path + ":1: expected a first line '# box LX LY LZ'");
+}
+
+}  // namespace
+
+SampleOptions read_sample_options(OptionReader& opts) {
+  SampleOptions o;
+  o.packing = geometry::read_packing_params(opts);
+  opts.section("DEM");
+  auto& c = o.dem.contact;
+  c.grain_modulus = opts.real("dem_modulus", 1000.0, "stress", "E/(1-nu^2) of a grain (Table 1)");
+  c.poisson = opts.real("dem_poisson", 0.3, "", "Poisson ratio (shear modulus of the Rayleigh time)");
+  c.friction = opts.real("dem_friction", 0.5, "", "Coulomb friction coefficient during relaxation");
+  c.restitution = opts.real("dem_restitution", 0.5, "", "normal restitution coefficient (viscous damping)");
+  o.dem.dt_safety = opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time");
+  o.dem.skin = opts.real("dem_skin", 0.1, "length", "Verlet skin");
+  o.dem.global_damping = opts.real("dem_global_damping", 0.1, "", "Cundall global damping during packing");
+  o.compaction.target_porosity = o.packing.porosity;
+  o.compaction.friction = c.friction;
+  o.compaction.growth_rate = opts.real("dem_growth_rate", 2e-3, "1/time", "radius growth rate of the compaction");
+  o.compaction.ke_threshold = opts.real("dem_ke_threshold", 1e-9, "energy",
+                                        "kinetic energy per grain that ends the relaxation");
+  o.compaction.max_steps = opts.integer("dem_max_steps", 400000, "DEM step budget of the packing");
+  opts.section("Tessellation");
+  o.tess_halo = opts.real("tess_halo", 4.0, "diameters", "ghost halo of the tessellation, in largest diameters");
+  o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
+  o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
+  o.export_csv = opts.text("packing_export", "", "write the packing as x,y,z,radius CSV to this file");
+  if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
+  if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
+  if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
+  if (!(o.dem.dt_safety > 0 && o.dem.dt_safety <= 1)) throw InputError("option -dem_dt_safety must lie in (0, 1]");
+  if (!(o.tess_halo >= 1.5)) throw InputError("option -tess_halo must be at least 1.5 diameters");
+  if (!(o.compaction.growth_rate > 0)) throw InputError("option -dem_growth_rate must be positive");
+  std::ostringstream key;
+  const auto& p = o.packing;
+  key << "v1 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
+      << p.radius_max << " ln=" << p.lognormal_median << "," << p.lognormal_sigma
+      << " sieve=" << p.sieve_file << " phi=" << p.porosity << " aspect=" << p.aspect.x << ","
+      << p.aspect.y << "," << p.aspect.z << " seed=" << p.seed << " ins=" << p.insertion_solid_fraction
+      << " E=" << c.grain_modulus << " nu=" << c.poisson << " mu=" << c.friction
+      << " e=" << c.restitution << " dts=" << o.dem.dt_safety << " gd=" << o.dem.global_damping
+      << " gr=" << o.compaction.growth_rate << " ke=" << o.compaction.ke_threshold;
+  o.options_key = key.str();
+  return o;
+}
+
+Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), options_(options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string cache_path =
+      options.cache_dir + "/packing-" + hex16(hash_string(options.options_key)) + ".h5";
+  if (!options.packing.import_file.empty()) {
+    import_csv(options.packing.import_file);
+    summary_.origin = "imported";
+  } else if (options.cache && load_cache(cache_path)) {
+    summary_.origin = "cache";
+  } else {
+    generate(options);
+    summary_.origin = "generated";
+    if (options.cache) save_cache(cache_path);
+  }
+  summary_.seconds_packing = seconds_since(t0);
+  tessellate();
+  if (!options.export_csv.empty()) export_csv(options.export_csv, false);
+}
+
+void Sample::generate(const SampleOptions& o) {
+  const auto& p = o.packing;
+  if (p.distribution != "uniform")
+    throw InputError("option -packing_distribution " + p.distribution +
+                     ": generating such packings is not available yet; import one with -packing_file");
+  // Box from the expected solid volume; the compaction then sets the radii so that the
+  // nominal porosity is exactly the target.
+  const double a = p.radius_min, b = p.radius_max;
+  const double mean_r3 = b > a ? (std::pow(b, 4) - std::pow(a, 4)) / (4.0 * (b - a)) : a * a * a;
+  const double solid = static_cast<double>(p.n_grains) * 4.0 / 3.0 * std::numbers::pi * mean_r3;
+  box_ = geometry::box_for_porosity(solid, p.porosity, p.aspect);
+  geometry::check_box_size(box_, a + b, "options -packing_n/-packing_aspect");
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, o.tess_halo * 2.0 * b);
+  dem::InsertionParams ins;
+  ins.n_grains = p.n_grains;
+  ins.radius_min = a;
+  ins.radius_max = b;
+  ins.solid_fraction = p.insertion_solid_fraction;
+  ins.seed = p.seed;
+  dem::random_insertion(ins, *decomp_, grains_);
+  const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, o.compaction);
+  summary_.dem_steps = rep.steps_growth + rep.steps_relax;
+  for (auto& v : grains_.v) v = {};
+  for (auto& w : grains_.omega) w = {};
+}
+
+void Sample::import_csv(const std::string& path) {
+  box_ = csv_box(path);
+  // Every rank parses the file and keeps the grains of its slab (the slabs of the
+  // decomposition are the equal z layers used here); the largest radius then sets the halo.
+  int size = 1, rank = 0;
+  MPI_Comm_size(comm_, &size);
+  MPI_Comm_rank(comm_, &rank);
+  const double lo = box_.length.z * rank / size, hi = box_.length.z * (rank + 1) / size;
+  std::int64_t n_total = 0;
+  const auto mine = geometry::read_packing_csv(path, box_, n_total,
+                                               [&](double z) { return z >= lo && z < hi; });
+  double r_max_guess = 0.0;
+  double mean_d = 0.0;
+  for (const auto& g : mine) {
+    r_max_guess = std::max(r_max_guess, g.radius);
+    mean_d += 2.0 * g.radius;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &r_max_guess, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &mean_d, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  mean_d /= static_cast<double>(n_total);
+  geometry::check_box_size(box_, mean_d, path);
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max_guess);
+  grains_ = dem::Particles{};
+  for (const auto& g : mine)
+    grains_.push_back(g.id, g.x, {}, {}, g.radius, 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
+  grains_.n_owned = grains_.size();
+  decomp_->migrate(grains_);
+}
+
+bool Sample::load_cache(const std::string& path) {
+  const bool exists = std::filesystem::exists(path);
+  if (!all_ok(comm_, exists)) return false;
+  io::H5File f = io::H5File::open_read(comm_, path);
+  if (f.read_string_attribute("/", "packing_key") != options_.options_key) return false;
+  box_.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
+                 f.read_double_attribute("/", "box_z")};
+  const std::int64_t n = f.row_count("/grains/id");
+  double r_max = f.read_double_attribute("/", "radius_max");
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max);
+  grains_ = dem::Particles{};
+  // Stream the file in blocks; keep the grains of this rank's slab (no rank holds them all).
+  const std::int64_t block = 1 << 16;
+  for (std::int64_t b = 0; b < n; b += block) {
+    const std::int64_t e = std::min(n, b + block);
+    auto id = f.read_rows<std::int64_t>("/grains/id", b, e);
+    auto x = f.read_vec3_rows("/grains/position", b, e);
+    auto r = f.read_rows<double>("/grains/radius", b, e);
+    for (std::size_t k = 0; k < id.size(); ++k)
+      if (decomp_->owner_of(x[k].z) == decomp_->rank())
+        grains_.push_back(id[k], x[k], {}, {}, r[k], 4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
+  }
+  grains_.n_owned = grains_.size();
+  decomp_->migrate(grains_);
+  return true;
+}
+
+void Sample::save_cache(const std::string& path) const {
+  std::error_code ec;
+  std::filesystem::create_directories(options_.cache_dir, ec);
+  io::H5File f = io::H5File::create_atomic(comm_, path, true);
+  const std::size_t n = grains_.n_owned;
+  f.write_1d("/grains/id", std::span<const std::int64_t>(grains_.id.data(), n));
+  f.write_vec3("/grains/position", std::span<const Vec3>(grains_.x.data(), n));
+  f.write_1d("/grains/radius", std::span<const double>(grains_.radius.data(), n));
+  double r_max = 0.0;
+  for (std::size_t k = 0; k < n; ++k) r_max = std::max(r_max, grains_.radius[k]);
+  MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  f.write_attribute("/", "packing_key", options_.options_key);
+  f.write_attribute("/", "box_x", box_.length.x);
+  f.write_attribute("/", "box_y", box_.length.y);
+  f.write_attribute("/", "box_z", box_.length.z);
+  f.write_attribute("/", "radius_max", r_max);
+  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-packing", 1}, options_.options_key));
+  f.commit();
+}
+
+void Sample::tessellate() {
+  const auto t0 = std::chrono::steady_clock::now();
+  decomp_->migrate(grains_);
+  decomp_->build_ghosts(grains_, decomp_->halo());
+  graph_ = geometry::tessellate(comm_, grains_, box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
+  grains_.clear_ghosts();
+  summary_.seconds_tessellation = seconds_since(t0);
+
+  double sums[5] = {0, 0, 0, 0, 0};  // V_cell, V_void, 4/3πR³, contacts, diameters
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    sums[0] += graph_.volume[i];
+    sums[1] += graph_.void_volume[i];
+    sums[2] += 4.0 / 3.0 * std::numbers::pi * std::pow(graph_.radius[i], 3);
+    sums[4] += 2.0 * graph_.radius[i];
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      if (graph_.face_distance[f] < graph_.radius[i] + graph_.radius[graph_.face_cell[f]]) sums[3] += 1;
+  }
+  long long faces = static_cast<long long>(graph_.n_faces());
+  MPI_Allreduce(MPI_IN_PLACE, sums, 5, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &faces, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  summary_.n_grains = graph_.n_global;
+  summary_.n_faces = faces / 2;
+  summary_.box_volume = box_.volume();
+  summary_.cell_volume_sum = sums[0];
+  summary_.porosity_cells = sums[1] / sums[0];
+  summary_.porosity_nominal = 1.0 - sums[2] / box_.volume();
+  summary_.coordination = sums[3] / static_cast<double>(graph_.n_global);
+  summary_.mean_diameter = sums[4] / static_cast<double>(graph_.n_global);
+}
+
+void Sample::write(io::H5File& f) const {
+  const std::size_t n = graph_.n_owned;
+  f.write_1d("/grains/id", std::span<const std::int64_t>(graph_.gid.data(), n));
+  f.write_vec3("/grains/position", std::span<const Vec3>(graph_.centre.data(), n), "length");
+  f.write_1d("/grains/radius", std::span<const double>(graph_.radius.data(), n), "length");
+  std::vector<Vec3> vel(n);
+  for (std::size_t k = 0; k < n && k < grains_.n_owned; ++k) vel[k] = grains_.v[k];
+  f.write_vec3("/grains/velocity", vel, "length/time");
+  f.write_1d("/cells/volume", std::span<const double>(graph_.volume.data(), n), "length^3");
+  f.write_1d("/cells/void_volume", std::span<const double>(graph_.void_volume.data(), n), "length^3");
+  f.write_1d("/cells/grain_volume", std::span<const double>(graph_.grain_volume.data(), n), "length^3");
+  std::vector<std::int64_t> fi, fj;
+  std::vector<std::int32_t> cut;
+  fi.reserve(graph_.n_faces());
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = graph_.face_begin[i]; k < graph_.face_begin[i + 1]; ++k) {
+      fi.push_back(graph_.gid[i]);
+      fj.push_back(graph_.gid[graph_.face_cell[k]]);
+      cut.push_back(graph_.face_cut[k]);
+    }
+  f.write_1d("/faces/i", fi);
+  f.write_1d("/faces/j", fj);
+  f.write_1d("/faces/area", graph_.face_area, "length^2");
+  f.write_1d("/faces/distance", graph_.face_distance, "length");
+  f.write_1d("/faces/cut", cut);
+}
+
+void Sample::export_csv(const std::string& path, bool overwrite) const {
+  std::vector<geometry::ImportedGrain> owned;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) owned.push_back({graph_.gid[i], graph_.centre[i], graph_.radius[i]});
+  geometry::write_packing_csv(comm_, path, box_, owned, overwrite);
+}
+
+}  // namespace wetpack::scene

@@ -1,0 +1,214 @@
+// Scanning controller and loop analysis (MODEL.md §5).
+#include "wetpack/scene/scan_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/water/suction.hpp"
+
+namespace wetpack::scene {
+
+ScanParams read_scan_params(OptionReader& opts) {
+  ScanParams p;
+  opts.section("Scanning cycles and loading");
+  p.S_initial = opts.real("scan_s_initial", 0.5, "", "initial uniform saturation");
+  p.S_min = opts.real("scan_s_min", 0.1, "", "turning point of drainage (sample S_r)");
+  p.S_max = opts.real("scan_s_max", 0.9, "", "turning point of wetting (sample S_r)");
+  p.cycles = static_cast<int>(opts.integer("scan_cycles", 2, "loops (drainage + wetting) after the initial wetting"));
+  p.loop_tolerance = opts.real("scan_loop_tol", 0.0, "",
+                               "stop once successive loops differ by less than this share of the psi_bar range (0: off)");
+  p.loading = opts.choice("load_mode", "boundary", {"boundary", "reservoir", "homogeneous"},
+                          "fixed boundary flux, boundary reservoir, or homogeneous source");
+  p.delta_p = opts.real("load_delta_p", 0.0025, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)");
+  p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting");
+  p.psi_dry = opts.real("load_psi_dry", 0.1, "pressure", "reservoir suction while draining");
+  p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt");
+  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time");
+  auto in01 = [](double x) { return x > 0.0 && x < 1.0; };
+  if (!in01(p.S_min) || !in01(p.S_max))
+    throw InputError("options -scan_s_min/-scan_s_max: the window must lie inside (0, 1)");
+  if (!(p.S_min < p.S_max))
+    throw InputError("option -scan_s_min (" + std::to_string(p.S_min) + ") must be below -scan_s_max (" +
+                     std::to_string(p.S_max) + ")");
+  if (!(p.S_initial >= p.S_min && p.S_initial <= p.S_max))
+    throw InputError("option -scan_s_initial (" + std::to_string(p.S_initial) + ") lies outside the window [" +
+                     std::to_string(p.S_min) + ", " + std::to_string(p.S_max) + "]");
+  if (p.cycles < 0) throw InputError("option -scan_cycles must be non-negative");
+  if (!(p.delta_p > 0.0)) throw InputError("option -load_delta_p must be positive");
+  if (!(p.rate > 0.0)) throw InputError("option -load_rate must be positive");
+  if (!(p.psi_dry > p.psi_wet)) throw InputError("option -load_psi_dry must exceed -load_psi_wet");
+  if (!(p.loop_tolerance >= 0.0)) throw InputError("option -scan_loop_tol must be non-negative");
+  return p;
+}
+
+Loop extract_loop(const std::vector<StepRecord>& records, int cycle) {
+  Loop loop;
+  loop.cycle = cycle;
+  for (const auto& r : records) {
+    if (r.cycle != cycle) continue;
+    (r.direction < 0 ? loop.S_drain : loop.S_wet).push_back(r.Sr);
+    (r.direction < 0 ? loop.psi_drain : loop.psi_wet).push_back(r.psi_bar);
+  }
+  return loop;
+}
+
+double branch_value(const std::vector<double>& S, const std::vector<double>& psi, double s) {
+  // Branches are monotone in S (S_r changes one way along a branch); search both ways.
+  for (std::size_t k = 0; k + 1 < S.size(); ++k) {
+    const double a = S[k], b = S[k + 1];
+    if ((s - a) * (s - b) <= 0.0 && a != b) return psi[k] + (psi[k + 1] - psi[k]) * (s - a) / (b - a);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+namespace {
+std::pair<double, double> common_range(const Loop& l) {
+  if (l.S_drain.size() < 2 || l.S_wet.size() < 2) return {0.0, 0.0};
+  auto [dl, dh] = std::minmax_element(l.S_drain.begin(), l.S_drain.end());
+  auto [wl, wh] = std::minmax_element(l.S_wet.begin(), l.S_wet.end());
+  return {std::max(*dl, *wl), std::min(*dh, *wh)};
+}
+}  // namespace
+
+double loop_area(const Loop& loop) {
+  auto [lo, hi] = common_range(loop);
+  if (!(hi > lo)) return 0.0;
+  const int n = 400;
+  double area = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double s = lo + (hi - lo) * (k + 0.5) / n;
+    const double d = branch_value(loop.S_drain, loop.psi_drain, s) - branch_value(loop.S_wet, loop.psi_wet, s);
+    if (std::isfinite(d)) area += d * (hi - lo) / n;
+  }
+  return area;
+}
+
+double loop_difference(const Loop& a, const Loop& b) {
+  auto [lo, hi] = common_range(a);
+  auto [lo2, hi2] = common_range(b);
+  lo = std::max(lo, lo2);
+  hi = std::min(hi, hi2);
+  if (!(hi > lo)) return std::numeric_limits<double>::infinity();
+  double range_lo = 1e300, range_hi = -1e300, diff = 0.0;
+  for (double v : a.psi_drain) range_lo = std::min(range_lo, v), range_hi = std::max(range_hi, v);
+  for (double v : a.psi_wet) range_lo = std::min(range_lo, v), range_hi = std::max(range_hi, v);
+  const int n = 50;
+  for (int k = 0; k <= n; ++k) {
+    const double s = lo + (hi - lo) * k / n;
+    const double dd = branch_value(a.S_drain, a.psi_drain, s) - branch_value(b.S_drain, b.psi_drain, s);
+    const double dw = branch_value(a.S_wet, a.psi_wet, s) - branch_value(b.S_wet, b.psi_wet, s);
+    if (std::isfinite(dd)) diff = std::max(diff, std::abs(dd));
+    if (std::isfinite(dw)) diff = std::max(diff, std::abs(dw));
+  }
+  return diff / std::max(range_hi - range_lo, 1e-300);
+}
+
+ScanController::ScanController(transport::FlowProblem& flow, transport::TimeStepper& stepper,
+                               const ScanParams& params, double d_mean, double gamma)
+    : flow_(flow), stepper_(stepper), params_(params), d_mean_(d_mean), gamma_(gamma) {}
+
+void ScanController::apply_loading() {
+  transport::Loading L;
+  L.direction = state_.direction;
+  if (params_.loading == "boundary") {
+    L.mode = transport::Loading::Mode::FixedFlux;
+    L.delta_p = params_.delta_p;
+  } else if (params_.loading == "reservoir") {
+    L.mode = transport::Loading::Mode::Reservoir;
+    L.psi_reservoir = state_.direction > 0 ? params_.psi_wet : params_.psi_dry;
+  } else {
+    L.mode = transport::Loading::Mode::Homogeneous;
+    const auto s = flow_.sample_state();
+    L.rate = params_.rate * s.void_volume;
+  }
+  flow_.set_loading(L);
+}
+
+StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
+  const auto s = flow_.sample_state();
+  StepRecord r;
+  r.time = stepper_.state().time;
+  r.direction = state_.direction;
+  r.cycle = state_.cycle;
+  r.Sr = s.saturation;
+  r.psi = s.psi;
+  r.psi_bar = water::normalised_suction(s.psi, d_mean_, gamma_);
+  r.Theta = s.water / s.cell_volume;
+  r.water = s.water;
+  r.inflow_cumulative = flow_.inflow_cumulative();
+  if (trial) {
+    r.dt = trial->dt;
+    r.snes_its = trial->result.snes_iterations;
+    r.ksp_its = trial->result.ksp_iterations;
+  }
+  return r;
+}
+
+void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
+  apply_loading();
+  if (records_.empty()) {
+    records_.push_back(record(nullptr));
+    on_step(records_.back());
+  }
+  const double tol = params_.land_tolerance;
+  int stalled = 0;
+  for (;;) {
+    const auto s = flow_.sample_state();
+    const double target = state_.direction > 0 ? params_.S_max : params_.S_min;
+    if (state_.direction * (s.saturation - target) >= -tol) {
+      // Turning point reached.
+      on_turn(records_.back());
+      state_.turning_times.push_back(stepper_.state().time);
+      if (state_.direction > 0 && state_.cycle >= 1) {
+        // Loop `cycle` (its drainage then this wetting) is complete.
+        if (state_.cycle >= params_.cycles) {
+          stop_reason_ = "cycles";
+          return;
+        }
+        if (params_.loop_tolerance > 0 && state_.cycle >= 2 &&
+            loop_difference(extract_loop(records_, state_.cycle), extract_loop(records_, state_.cycle - 1)) <
+                params_.loop_tolerance) {
+          stop_reason_ = "converged";
+          return;
+        }
+      }
+      if (state_.direction > 0 && params_.cycles == 0) {
+        stop_reason_ = "cycles";
+        return;
+      }
+      if (state_.direction > 0) ++state_.cycle;  // a drainage starts the next loop
+      state_.direction = -state_.direction;
+      apply_loading();
+      continue;
+    }
+    if (stepper_.state().time > params_.max_time) {
+      stop_reason_ = "time";
+      return;
+    }
+    // Time to the turning point at the present rate; land on it (secant) without overshoot.
+    const double rate = s.boundary_rate / s.void_volume;
+    double dt_limit = std::numeric_limits<double>::infinity();
+    if (rate * state_.direction > 0) dt_limit = (target - s.saturation) / rate;
+    transport::TimeStepper::Trial trial;
+    for (int attempt = 0;; ++attempt) {
+      trial = stepper_.try_step(dt_limit);
+      const double S_trial = (s.water + trial.result.boundary_in) / s.void_volume;
+      const double over = state_.direction * (S_trial - target);
+      if (over <= tol || attempt >= 30) break;
+      stepper_.reject();
+      const double dS = S_trial - s.saturation;
+      dt_limit = trial.dt * std::clamp((target - s.saturation) / dS, 0.05, 0.999);
+    }
+    stepper_.accept(trial);
+    records_.push_back(record(&trial));
+    on_step(records_.back());
+    stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? stalled + 1 : 0;
+    if (stalled > 200)
+      throw RunError("the sample saturation does not change under " + params_.loading +
+                     " loading (no bridges at the driven boundary?)");
+  }
+}
+
+}  // namespace wetpack::scene
