@@ -36,3 +36,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regression/CMakeLists.txt)
   add_subdirectory(regression)
 endif()
+
+# Plotting script (Debian's python3-matplotlib).
+add_test(NAME plot_python
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_tmp)
+set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg")
