@@ -1,0 +1,87 @@
+// XDMF (version 2) companions of HDF5 snapshots, so that ParaView/VisIt open the grains as a
+// Polyvertex point set (one vertex, and one cell, per grain) whose point attributes are the
+// per-grain datasets, referenced as "file.h5:/grains/radius" — the XML holds no heavy data.
+// Any dataset with one row per grain, in the same order as the positions, can be attached
+// (per-cell fields of the tessellation included). A temporal collection lists several
+// snapshots so a run opens as one time series. Only rank 0 writes XML files.
+#pragma once
+#include <mpi.h>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wetpack/io/hdf5_file.hpp"
+
+namespace wetpack::io {
+
+/// One per-grain attribute: name shown by the viewer and the HDF5 dataset that holds it.
+struct XdmfAttribute {
+  std::string name;      ///< e.g. "radius"
+  std::string dataset;   ///< absolute HDF5 path, e.g. "/grains/radius"
+  std::int64_t cols = 1; ///< values per grain: 1 Scalar, 3 Vector, 6 Tensor6, 9 Tensor, else Matrix
+  int ndims = 1;         ///< 1 for an n dataset, 2 for n x cols
+  bool is_integer = false; ///< NumberType "Int" instead of "Float"
+  int element_bytes = 8;   ///< Precision: 4 or 8
+};
+
+/// One snapshot: the point set and its attributes in one HDF5 file.
+struct XdmfSnapshot {
+  std::string h5_reference;  ///< HDF5 file as seen from the .xmf (see h5_reference())
+  std::int64_t n_points = 0; ///< number of grains (rows of every dataset)
+  std::string position_dataset = "/grains/position"; ///< n x 3 doubles
+  std::vector<XdmfAttribute> attributes;
+  std::optional<double> time; ///< simulated time [s], written as <Time Value=...>
+};
+
+/// Path of `h5_path` relative to the directory of `xmf_path` (both taken relative to the
+/// current directory if not absolute), the form XDMF readers resolve. Pure function.
+std::string h5_reference(const std::string& xmf_path, const std::string& h5_path);
+
+/// Describes a snapshot from the datasets of `file`: positions must be n x 3 floating point
+/// and each attribute dataset must have n rows (InputError naming the file otherwise). The
+/// attribute name is the last component of its path. Collective on the file's communicator.
+XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_reference,
+                               const std::string& position_dataset,
+                               const std::vector<std::string>& attribute_datasets,
+                               std::optional<double> time = std::nullopt);
+
+/// XML text of an XDMF file with one uniform grid for `snapshot`. Pure function.
+std::string xdmf_snapshot_text(const XdmfSnapshot& snapshot);
+
+/// XML text of an XDMF file with a temporal collection of `snapshots` (each should carry a
+/// time). Pure function.
+std::string xdmf_series_text(const std::vector<XdmfSnapshot>& snapshots);
+
+/// Rank 0 of `comm` writes `text` atomically to `xmf_path` ("path.tmp" then rename).
+/// InputError naming the file if it exists and `overwrite` is false or it cannot be written.
+/// Collective: every rank returns or throws together.
+void write_text_file(MPI_Comm comm, const std::string& xmf_path, const std::string& text,
+                     bool overwrite = false);
+
+/// Writes the .xmf of one snapshot (collective; rank 0 writes).
+void write_xdmf_snapshot(MPI_Comm comm, const std::string& xmf_path, const XdmfSnapshot& snapshot,
+                         bool overwrite = false);
+
+/// A run's time series: each add() appends a snapshot and rewrites the collection file
+/// atomically, so the file on disk always lists every completed snapshot.
+class XdmfSeries {
+public:
+  /// `comm` is not owned. InputError on the first add() if `xmf_path` exists and
+  /// `overwrite` is false.
+  XdmfSeries(MPI_Comm comm, std::string xmf_path, bool overwrite = false)
+      : comm_(comm), path_(std::move(xmf_path)), overwrite_(overwrite) {}
+  /// Appends `snapshot` and rewrites the file. Collective.
+  void add(const XdmfSnapshot& snapshot);
+  const std::vector<XdmfSnapshot>& snapshots() const { return snapshots_; }
+  const std::string& path() const { return path_; }
+
+private:
+  MPI_Comm comm_; // not owned
+  std::string path_;
+  bool overwrite_;
+  std::vector<XdmfSnapshot> snapshots_;
+};
+
+} // namespace wetpack::io

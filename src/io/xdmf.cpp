@@ -1,0 +1,183 @@
+// XDMF 2 light-data files for grain snapshots: Polyvertex topology (NodesPerElement = 1, so
+// cell i is vertex i), XYZ geometry from the n x 3 position dataset, and one Node-centred
+// attribute per per-grain dataset, all referencing HDF5 ("file.h5:/path").
+#include "wetpack/io/xdmf.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "root_check.hpp"
+#include "wetpack/core/error.hpp"
+#include "wetpack/io/atomic_path.hpp"
+
+namespace wetpack::io {
+
+namespace {
+
+/// Escapes the five XML special characters.
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+    case '&':
+      out += "&amp;";
+      break;
+    case '<':
+      out += "&lt;";
+      break;
+    case '>':
+      out += "&gt;";
+      break;
+    case '"':
+      out += "&quot;";
+      break;
+    case '\'':
+      out += "&apos;";
+      break;
+    default:
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string format_g17(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", v);
+  return text;
+}
+
+const char* attribute_type(std::int64_t cols) {
+  switch (cols) {
+  case 1:
+    return "Scalar";
+  case 3:
+    return "Vector";
+  case 6:
+    return "Tensor6";
+  case 9:
+    return "Tensor";
+  default:
+    return "Matrix";
+  }
+}
+
+/// <DataItem> referencing `dataset` of the snapshot's HDF5 file.
+void data_item(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& dataset,
+               const std::string& dims, bool is_integer, int bytes, const std::string& indent) {
+  xml << indent << "<DataItem Format=\"HDF\" Dimensions=\"" << dims << "\" NumberType=\""
+      << (is_integer ? "Int" : "Float") << "\" Precision=\"" << bytes << "\">"
+      << xml_escape(s.h5_reference) << ':' << xml_escape(dataset) << "</DataItem>\n";
+}
+
+/// One <Grid> element for a snapshot.
+void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& indent) {
+  const std::string n = std::to_string(s.n_points);
+  xml << indent << "<Grid Name=\"grains\" GridType=\"Uniform\">\n";
+  if (s.time)
+    xml << indent << "  <Time Value=\"" << format_g17(*s.time) << "\"/>\n";
+  xml << indent << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\"/>\n";
+  xml << indent << "  <Geometry GeometryType=\"XYZ\">\n";
+  data_item(xml, s, s.position_dataset, n + " 3", false, 8, indent + "    ");
+  xml << indent << "  </Geometry>\n";
+  for (const XdmfAttribute& a : s.attributes) {
+    xml << indent << "  <Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\""
+        << attribute_type(a.cols) << "\" Center=\"Node\">\n";
+    const std::string dims = a.ndims == 1 ? n : n + " " + std::to_string(a.cols);
+    data_item(xml, s, a.dataset, dims, a.is_integer, a.element_bytes, indent + "    ");
+    xml << indent << "  </Attribute>\n";
+  }
+  xml << indent << "</Grid>\n";
+}
+
+const char* kHeader = "<?xml version=\"1.0\" ?>\n"
+                      "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+                      "<Xdmf Version=\"2.0\" xmlns:xi=\"http://www.w3.org/2001/XInclude\">\n"
+                      "  <Domain>\n";
+const char* kFooter = "  </Domain>\n</Xdmf>\n";
+
+} // namespace
+
+std::string h5_reference(const std::string& xmf_path, const std::string& h5_path) {
+  namespace fs = std::filesystem;
+  const fs::path base = fs::absolute(xmf_path).lexically_normal().parent_path();
+  return fs::absolute(h5_path).lexically_normal().lexically_proximate(base).generic_string();
+}
+
+XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
+                               const std::string& position_dataset,
+                               const std::vector<std::string>& attribute_datasets,
+                               std::optional<double> time) {
+  const DatasetShape pos = file.shape(position_dataset);
+  if (pos.ndims != 2 || pos.cols != 3 || pos.is_integer)
+    throw InputError(file.path() + ": " + position_dataset +
+                     ": positions must be an n x 3 floating-point dataset");
+  XdmfSnapshot s{h5_ref, pos.rows, position_dataset, {}, time};
+  for (const std::string& d : attribute_datasets) {
+    const DatasetShape a = file.shape(d);
+    if (a.rows != pos.rows)
+      throw InputError(file.path() + ": " + d + ": " + std::to_string(a.rows) +
+                       " rows, but there are " + std::to_string(pos.rows) + " grains");
+    const std::size_t slash = d.find_last_of('/');
+    s.attributes.push_back({slash == std::string::npos ? d : d.substr(slash + 1), d, a.cols,
+                            a.ndims, a.is_integer, a.element_bytes});
+  }
+  return s;
+}
+
+std::string xdmf_snapshot_text(const XdmfSnapshot& snapshot) {
+  std::ostringstream xml;
+  xml << kHeader;
+  grid(xml, snapshot, "    ");
+  xml << kFooter;
+  return xml.str();
+}
+
+std::string xdmf_series_text(const std::vector<XdmfSnapshot>& snapshots) {
+  std::ostringstream xml;
+  xml << kHeader;
+  xml << "    <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const XdmfSnapshot& s : snapshots)
+    grid(xml, s, "      ");
+  xml << "    </Grid>\n" << kFooter;
+  return xml.str();
+}
+
+void write_text_file(MPI_Comm comm, const std::string& path, const std::string& text,
+                     bool overwrite) {
+  AtomicPath atomic(comm, path, overwrite);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  int status = 0;
+  if (rank == 0) {
+    std::ofstream out(atomic.tmp_path(), std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out)
+      status = 1;
+  }
+  detail::throw_if_root_failed<InputError>(comm, status, path + ": cannot write file");
+  atomic.commit();
+}
+
+void write_xdmf_snapshot(MPI_Comm comm, const std::string& xmf_path, const XdmfSnapshot& snapshot,
+                         bool overwrite) {
+  write_text_file(comm, xmf_path, xdmf_snapshot_text(snapshot), overwrite);
+}
+
+void XdmfSeries::add(const XdmfSnapshot& snapshot) {
+  snapshots_.push_back(snapshot);
+  try {
+    write_text_file(comm_, path_, xdmf_series_text(snapshots_), overwrite_);
+  } catch (...) {
+    snapshots_.pop_back();
+    throw;
+  }
+  overwrite_ = true; // later rewrites replace our own file
+}
+
+} // namespace wetpack::io

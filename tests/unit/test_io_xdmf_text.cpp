@@ -1,0 +1,39 @@
+// Unit tests of the pure XDMF text functions and path helper: the XML of a hand-made snapshot
+// carries the counts, shapes, number types and escaped names it was given.
+#include <catch2/catch.hpp>
+
+#include "wetpack/io/xdmf.hpp"
+
+using namespace wetpack::io;
+
+TEST_CASE("io: XDMF text of a snapshot carries shapes, types and escaped names", "[io][xdmf]") {
+  XdmfSnapshot s;
+  s.h5_reference = "out/a&b.h5";
+  s.n_points = 12;
+  s.attributes = {{"radius", "/grains/radius", 1, 1, false, 8},
+                  {"velocity", "/grains/velocity", 3, 2, false, 8},
+                  {"phase", "/grains/phase", 1, 1, true, 4},
+                  {"fabric", "/grains/fabric", 6, 2, false, 8},
+                  {"odd", "/grains/odd", 4, 2, false, 8}};
+  const std::string text = xdmf_snapshot_text(s);
+  CHECK(text.find("<Xdmf Version=\"2.0\"") != std::string::npos);
+  CHECK(text.find("NumberOfElements=\"12\" NodesPerElement=\"1\"") != std::string::npos);
+  CHECK(text.find("Dimensions=\"12 3\" NumberType=\"Float\" Precision=\"8\">"
+                  "out/a&amp;b.h5:/grains/position<") != std::string::npos);
+  CHECK(text.find("Name=\"velocity\" AttributeType=\"Vector\"") != std::string::npos);
+  CHECK(text.find("Dimensions=\"12\" NumberType=\"Int\" Precision=\"4\"") != std::string::npos);
+  CHECK(text.find("AttributeType=\"Tensor6\"") != std::string::npos);
+  CHECK(text.find("AttributeType=\"Matrix\"") != std::string::npos);
+  CHECK(text.find("<Time") == std::string::npos); // no time given
+  s.time = 1.5;
+  CHECK(xdmf_snapshot_text(s).find("<Time Value=\"1.5\"/>") != std::string::npos);
+  const std::string series = xdmf_series_text({s, s});
+  CHECK(series.find("CollectionType=\"Temporal\"") != std::string::npos);
+}
+
+TEST_CASE("io: h5_reference is relative to the .xmf's directory", "[io][xdmf]") {
+  CHECK(h5_reference("/r/out/snap.xmf", "/r/out/snap.h5") == "snap.h5");
+  CHECK(h5_reference("/r/out/run.xmf", "/r/out/snaps/s1.h5") == "snaps/s1.h5");
+  CHECK(h5_reference("/r/viz/run.xmf", "/r/out/s1.h5") == "../out/s1.h5");
+  CHECK(h5_reference("run.xmf", "s1.h5") == "s1.h5");
+}
