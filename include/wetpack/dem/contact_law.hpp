@@ -1,0 +1,135 @@
+// Dry contact law between two spheres, composed of sub-models chosen at run time by name
+// (MODEL.md §6; LAMMPS `pair granular` style: one small pure function per sub-model).
+//
+//   normal      hertz:   F_n = (4/3) E* √R* δ^{3/2},  dF_n/dδ = 2 E* √(R* δ)
+//                        elastic energy U = (8/15) E* √R* δ^{5/2}
+//   damping     none | viscous (Tsuji, Tanaka & Ishida 1992, Powder Technol. 71:239, eq. 14):
+//                        F_d = −α √(m* k_n) δ^{1/4} dδ/dt,  k_n = (4/3) E* √R*
+//               i.e. −α √(m* F_n/δ) v_n. By scaling, the coefficient of restitution depends on
+//               α only (not on the impact velocity); e(α) is the solution of the dimensionless
+//               ODE u'' = −u^{3/2} − α u^{1/4} u', u(0) = 0, u'(0) = 1, e = −u'(t_end)
+//               (tsuji_restitution), inverted by bisection (tsuji_alpha). Tsuji's polynomial
+//               fit α(e) is kept for reference (tsuji_alpha_fit).
+//   tangential  none | spring: incremental spring ξ (history, rotated into the current tangent
+//               plane with its length kept), F_t = −k_t ξ, k_t = κ dF_n/dδ (κ = kt_over_kn,
+//               default 2/3, Mindlin's 2(1−ν)/(2−ν) for ν = 0.5); Coulomb cone |F_t| ≤ μ F_n
+//               with F_n the elastic Hertz force; on sliding ξ is truncated to the cone.
+//
+// Pair moduli: E* = 1/(1/E1' + 1/E2') with E' = E/(1−ν²) per grain (1000 in the paper's
+// units, so E* = 500 for equal grains), R* = RiRj/(Ri+Rj), m* = mimj/(mi+mj).
+#pragma once
+#include <cmath>
+#include <string>
+#include <string_view>
+
+#include "wetpack/core/vec3.hpp"
+
+namespace wetpack::dem {
+
+enum class NormalModel { hertz };
+enum class TangentialModel { none, spring };
+enum class DampingModel { none, viscous };
+
+/// Parses "hertz"; throws InputError naming the valid choices otherwise.
+NormalModel normal_model_from_name(std::string_view name);
+/// Parses "none" | "spring"; throws InputError otherwise.
+TangentialModel tangential_model_from_name(std::string_view name);
+/// Parses "none" | "viscous"; throws InputError otherwise.
+DampingModel damping_model_from_name(std::string_view name);
+std::string to_string(NormalModel m);
+std::string to_string(TangentialModel m);
+std::string to_string(DampingModel m);
+
+/// User-facing contact parameters (dimensionless paper units unless a scene sets SI data).
+struct ContactParams {
+  NormalModel normal = NormalModel::hertz;
+  TangentialModel tangential = TangentialModel::spring;
+  DampingModel damping = DampingModel::viscous;
+  double grain_modulus = 1000.0;  ///< E/(1−ν²) of one grain [stress]
+  double poisson = 0.3;           ///< ν, used only for the shear modulus in the Rayleigh time
+  double friction = 0.5;          ///< Coulomb coefficient μ [-]
+  double kt_over_kn = 2.0 / 3.0;  ///< κ = k_t / (dF_n/dδ) [-]
+  double restitution = 0.5;       ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
+};
+
+/// Contact model ready to evaluate: parameters plus derived constants. Build with make_contact_model.
+struct ContactModel {
+  ContactParams params;
+  double pair_modulus = 500.0;  ///< E* of two grains of modulus grain_modulus [stress]
+  double alpha = 0.0;           ///< Tsuji damping coefficient α for params.restitution [-]
+};
+
+/// Validates the parameters (throws InputError) and derives E* and α.
+ContactModel make_contact_model(const ContactParams& params);
+
+/// E* = 1/(1/E1' + 1/E2') [stress].
+inline double pair_modulus(double e1, double e2) { return 1.0 / (1.0 / e1 + 1.0 / e2); }
+/// R* = R1 R2 / (R1 + R2) [length].
+inline double reduced_radius(double r1, double r2) { return r1 * r2 / (r1 + r2); }
+/// m* = m1 m2 / (m1 + m2) [mass].
+inline double reduced_mass(double m1, double m2) { return m1 * m2 / (m1 + m2); }
+
+/// Hertz normal force and its tangent stiffness at overlap δ ≥ 0.
+struct HertzForce {
+  double force = 0.0;      ///< F_n = (4/3) E* √R* δ^{3/2} [force], repulsive
+  double stiffness = 0.0;  ///< dF_n/dδ = 2 E* √(R* δ) [force/length]
+};
+inline HertzForce hertz_normal(double e_star, double r_star, double delta) {
+  const double a = std::sqrt(r_star * delta);  // contact radius [length]
+  return {(4.0 / 3.0) * e_star * a * delta, 2.0 * e_star * a};
+}
+/// Elastic energy stored in a Hertz contact, (8/15) E* √R* δ^{5/2} [energy].
+inline double hertz_energy(double e_star, double r_star, double delta) {
+  return (8.0 / 15.0) * e_star * std::sqrt(r_star * delta) * delta * delta;
+}
+
+/// Tsuji viscous normal force α √(m* F_n/δ) v_n [force], counted repulsive like F_n: the
+/// total repulsion is F_n + this. v_n = dδ/dt [length/time] (> 0 while approaching).
+inline double tsuji_damping(double alpha, double m_star, double f_n, double delta, double v_n) {
+  return delta > 0.0 ? alpha * std::sqrt(m_star * f_n / delta) * v_n : 0.0;
+}
+
+/// e(α) for Tsuji damping: RK4 integration of the dimensionless ODE above (relative error
+/// < 1e-7). α ≥ 0 [-]; returns e ∈ (0, 1].
+double tsuji_restitution(double alpha);
+/// Inverse of tsuji_restitution by bisection: α such that e(α) = e, e ∈ (0, 1] [-].
+double tsuji_alpha(double restitution);
+/// Tsuji et al. (1992) polynomial fit α(e) = 1.2728 − 4.2783 e + 11.087 e² − 22.348 e³
+/// + 27.467 e⁴ − 18.022 e⁵ + 4.8218 e⁶, times √2 because Tsuji's α multiplies √(m k) with m
+/// the mass of one of two equal spheres (m = 2 m*). Reference only; tsuji_alpha is exact.
+double tsuji_alpha_fit(double restitution);
+
+/// Rotates a spring ξ into the tangent plane of unit normal n, keeping its length.
+inline Vec3 rotate_spring(const Vec3& xi, const Vec3& n) {
+  const double len2 = dot(xi, xi);
+  if (len2 == 0.0) return xi;
+  Vec3 p = xi - dot(xi, n) * n;
+  const double p2 = dot(p, p);
+  return p2 > 0.0 ? p * std::sqrt(len2 / p2) : Vec3{};
+}
+
+/// Tangential spring with Coulomb limit. `xi` [length] is the history, already rotated and
+/// advanced by v_t dt; on sliding it is truncated to the cone. Returns F_t on grain i [force].
+inline Vec3 tangential_spring(double k_t, double mu, double f_n, Vec3& xi) {
+  Vec3 f = -k_t * xi;
+  const double f2 = dot(f, f);
+  const double limit = mu * f_n;
+  if (f2 > limit * limit) {
+    f *= limit / std::sqrt(f2);
+    xi = (-1.0 / k_t) * f;
+  }
+  return f;
+}
+
+/// Hertz collision duration t_c = 2.868 (m*² / (R* E*² v))^{1/5} at impact speed v [time].
+double hertz_collision_time(double e_star, double r_star, double m_star, double v);
+/// Peak overlap of an undamped head-on Hertz collision from ½ m* v² = (8/15) E* √R* δ^{5/2}.
+double hertz_max_overlap(double e_star, double r_star, double m_star, double v);
+/// Rayleigh time π R √(ρ/G) / (0.1631 ν + 0.8766), G = E'(1−ν)/2 (E' = E/(1−ν²)) [time].
+double rayleigh_time(double radius, double density, double grain_modulus, double poisson);
+/// Critical DEM step safety × t_Rayleigh for a grain of radius r [length], mass m [mass].
+/// Callers take the minimum over all grains (the smallest, lightest grain limits).
+double critical_time_step(const ContactParams& params, double radius, double mass,
+                          double safety = 0.2);
+
+}  // namespace wetpack::dem

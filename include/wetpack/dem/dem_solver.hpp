@@ -1,0 +1,124 @@
+// Explicit DEM of dry spheres: velocity Verlet for translation and rotation (solid spheres,
+// I = 2/5 m R²), contact forces from contact_law.hpp (newton off: every owner evaluates its
+// own side of each pair), optional Cundall global damping and gravity, and a hook through
+// which later models (capillary bridges, air pressure) add forces.
+//
+// Step n → n+1:  v += dt/2 F/m,  ω += dt/2 T/I,  x += dt v,  (rebuild | refresh ghosts),
+//                F, T = forces(x, v_half, ω_half),  v += dt/2 F/m,  ω += dt/2 T/I.
+// The list is rebuilt (wrap, migrate, ghosts, list) when 2 max|Δx| + growth of the contact
+// range since the last build exceeds the skin (max reduced with MPI: exact, so every rank
+// count rebuilds on the same steps). Because ghost copies are exact, neighbour sums run in
+// global-id order and every reduction that drives control flow is order-free, a packing
+// evolves bit-identically on any number of ranks.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "wetpack/dem/contact_law.hpp"
+#include "wetpack/dem/neighbor_list.hpp"
+#include "wetpack/dem/particles.hpp"
+#include "wetpack/geometry/box.hpp"
+#include "wetpack/parallel/slab_decomposition.hpp"
+
+namespace wetpack::dem {
+
+/// A force added to the owned grains after the contact forces, e.g. capillary bridges or air.
+/// `add(p, force_add)` receives the grain store (owned + up-to-date ghosts, positions and
+/// half-step velocities of the current evaluation) and adds into force_add[i], i < n_owned
+/// (zeroed before the call) [force]. To keep runs rank-independent a contribution to grain i
+/// must be computed from grain i and its neighbours in an order that does not depend on the
+/// partition (e.g. by neighbour global id) — never from a non-reproducible reduction.
+struct ForceContribution {
+  std::string name;  ///< for logs
+  std::function<void(const Particles& p, std::vector<Vec3>& force_add)> add;
+};
+
+/// DEM settings. Lengths in grain-diameter units.
+struct DemParams {
+  ContactParams contact;
+  double dt = 0.0;              ///< time step [time]; 0 → dt_safety × min Rayleigh time
+  double dt_safety = 0.2;       ///< fraction of the Rayleigh time
+  double skin = 0.1;            ///< Verlet skin [length]
+  double global_damping = 0.0;  ///< Cundall coefficient γ: F_k −= γ |F_k| sign(v_k) [-]
+  Vec3 gravity{};               ///< body acceleration [length/time²]
+};
+
+/// Global diagnostics (collective, reproducible across rank counts).
+struct DemStats {
+  std::int64_t n_grains = 0;
+  std::int64_t n_contacts = 0;       ///< pairs with δ > 0 (each pair counted once)
+  double kinetic_energy = 0.0;       ///< Σ ½ m v² + ½ I ω² [energy]
+  double elastic_energy = 0.0;       ///< Σ over pairs of (8/15) E* √R* δ^{5/2} [energy]
+  double max_overlap = 0.0;          ///< max δ [length]
+  double coordination = 0.0;         ///< 2 n_contacts / n_grains, rattlers included [-]
+  double coordination_no_rattlers = 0.0;  ///< mean contacts over grains with ≥ 4 contacts [-]
+  double kinetic_energy_per_grain() const {
+    return n_grains > 0 ? kinetic_energy / static_cast<double>(n_grains) : 0.0;
+  }
+};
+
+/// Integrates one rank's grains. Holds the neighbour list of the Particles passed to setup();
+/// call setup() again whenever grains are added, removed or moved from outside.
+class DemSolver {
+ public:
+  /// `decomp` is not owned and must outlive the solver; its box must equal `box`.
+  /// Throws InputError for invalid contact parameters or skin.
+  DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp,
+            const DemParams& params);
+
+  /// Migrates grains to their owners, builds ghosts and the list, chooses dt if params.dt = 0
+  /// (global minimum), and evaluates the forces at the current state. Collective.
+  void setup(Particles& p);
+  /// One velocity-Verlet step (nothing when frozen). Collective.
+  void step(Particles& p);
+  /// n steps. Collective.
+  void run(Particles& p, std::int64_t n);
+  /// Global diagnostics of the last force evaluation and current velocities. Collective.
+  DemStats stats(const Particles& p) const;
+
+  double dt() const { return dt_; }
+  void set_dt(double dt) { dt_ = dt; }
+  /// Common factor applied to every stored radius (grain growth during compaction) [-].
+  void set_radius_scale(double s) { radius_scale_ = s; }
+  double radius_scale() const { return radius_scale_; }
+  void set_friction(double mu) { model_.params.friction = mu; }
+  void set_tangential(TangentialModel m) { model_.params.tangential = m; }
+  void set_global_damping(double gamma) { params_.global_damping = gamma; }
+  /// Frozen: step() does nothing (grains keep their state). Collective in effect: set it on
+  /// every rank alike.
+  void set_frozen(bool frozen) { frozen_ = frozen; }
+  bool frozen() const { return frozen_; }
+  const ContactModel& contact_model() const { return model_; }
+  const NeighborList& neighbor_list() const { return list_; }
+  std::int64_t n_rebuilds() const { return n_rebuilds_; }
+  std::int64_t n_steps() const { return n_steps_; }
+
+  /// Extra forces, applied in this order after the contact forces every evaluation.
+  std::vector<ForceContribution> extra_forces;
+
+ private:
+  void rebuild(Particles& p);
+  void compute_forces(Particles& p);
+  void kick(Particles& p) const;  // half-step velocity update from F, T
+
+  geometry::Box box_;
+  parallel::SlabDecomposition& decomp_;  // not owned
+  DemParams params_;
+  ContactModel model_;
+  NeighborList list_;
+  double dt_ = 0.0;
+  double radius_scale_ = 1.0;
+  double r_max_ = 0.0;  ///< global largest stored radius [length]
+  bool frozen_ = false;
+  std::int64_t n_rebuilds_ = 0, n_steps_ = 0;
+  // Per-owned-grain results of the last force evaluation.
+  std::vector<double> elastic_;          ///< half of the pair energies of grain i
+  std::vector<std::uint16_t> contacts_;  ///< contacts of grain i
+  double max_overlap_ = 0.0;
+  std::vector<ContactSpring> spring_scratch_;
+  std::vector<Vec3> force_add_;
+};
+
+}  // namespace wetpack::dem

@@ -1,0 +1,224 @@
+// Partition-independent random sequential insertion by colour rounds (see insertion.hpp).
+#include "wetpack/dem/insertion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::dem {
+
+namespace {
+
+inline std::uint64_t splitmix64(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+inline double unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+
+struct Grain {
+  std::int64_t cell;  // global cell index (layer-major)
+  int round;
+  Vec3 x;
+  double radius;  // unscaled
+};
+
+int distinct_neighbors(int c, int n, int out[3]) {
+  if (n == 1) { out[0] = 0; return 1; }
+  if (n == 2) { out[0] = 0; out[1] = 1; return 2; }
+  out[0] = (c + n - 1) % n; out[1] = c; out[2] = (c + 1) % n;
+  return 3;
+}
+
+}  // namespace
+
+InsertionResult random_insertion(const InsertionParams& prm,
+                                 const parallel::SlabDecomposition& decomp, Particles& out) {
+  const geometry::Box& box = decomp.box();
+  const MPI_Comm comm = decomp.comm();
+  const int rank = decomp.rank(), P = decomp.size();
+  if (prm.n_grains <= 0 || !(prm.radius_min > 0.0) || prm.radius_max < prm.radius_min ||
+      !(prm.solid_fraction > 0.0 && prm.solid_fraction < 0.5))
+    throw InputError("insertion needs N > 0, 0 < r_min <= r_max and a solid fraction in (0, 0.5)");
+  const double a = prm.radius_min, b = prm.radius_max;
+  const double mean_r3 = b > a ? (b * b * b * b - a * a * a * a) / (4.0 * (b - a)) : a * a * a;
+  const double s0 = std::cbrt(prm.solid_fraction * box.volume() /
+                              (prm.n_grains * 4.0 / 3.0 * std::numbers::pi * mean_r3));
+  const double d_ins = 2.0 * s0 * b;
+  int n[3];
+  for (int k = 0; k < 3; ++k) {
+    n[k] = 2 * static_cast<int>(std::floor(box.length[k] / (2.0 * d_ins)));
+    if (n[k] < 2) {
+      std::ostringstream msg;
+      msg << "box side " << box.length[k] << " is shorter than two inserted diameters " << d_ins;
+      throw InputError(msg.str());
+    }
+  }
+  const int nx = n[0], ny = n[1], nz = n[2];
+  if (nz < P) {
+    std::ostringstream msg;
+    msg << "random insertion needs at least one cell layer per rank: " << nz
+        << " layers for " << P << " ranks";
+    throw InputError(msg.str());
+  }
+  const Vec3 w{box.length.x / nx, box.length.y / ny, box.length.z / nz};
+  auto layer_owner = [&](int l) { return static_cast<int>((static_cast<std::int64_t>(l) * P) / nz); };
+  int l_lo = nz, l_hi = -1;
+  for (int l = 0; l < nz; ++l)
+    if (layer_owner(l) == rank) { l_lo = std::min(l_lo, l); l_hi = std::max(l_hi, l); }
+  // Local storage: owned layers plus one halo layer each side (periodic, deduplicated).
+  std::vector<int> slot(nz, -1);
+  int n_slots = 0;
+  for (int l = l_lo - 1; l <= l_hi + 1; ++l) {
+    const int g = (l % nz + nz) % nz;
+    if (slot[g] < 0) slot[g] = n_slots++;
+  }
+  const std::size_t cells_per_layer = static_cast<std::size_t>(nx) * ny;
+  std::vector<std::vector<Grain>> cells(static_cast<std::size_t>(n_slots) * cells_per_layer);
+  auto cell_at = [&](int l, int iy, int ix) -> std::vector<Grain>& {
+    return cells[static_cast<std::size_t>(slot[l]) * cells_per_layer +
+                 static_cast<std::size_t>(iy) * nx + ix];
+  };
+  // Peers and the layers of mine each peer needs as its halo.
+  std::vector<int> peers;
+  for (int q : {decomp.rank_below(), decomp.rank_above()})
+    if (q != rank && std::find(peers.begin(), peers.end(), q) == peers.end()) peers.push_back(q);
+  std::vector<std::vector<int>> peer_layers(peers.size());
+  for (std::size_t k = 0; k < peers.size(); ++k) {
+    int q_lo = nz, q_hi = -1;
+    for (int l = 0; l < nz; ++l)
+      if (layer_owner(l) == peers[k]) { q_lo = std::min(q_lo, l); q_hi = std::max(q_hi, l); }
+    for (int l : {(q_lo - 1 + nz) % nz, (q_hi + 1) % nz})
+      if (layer_owner(l) == rank &&
+          std::find(peer_layers[k].begin(), peer_layers[k].end(), l) == peer_layers[k].end())
+        peer_layers[k].push_back(l);
+  }
+
+  std::vector<Grain> fresh;  // accepted in the current phase (owned layers)
+  std::int64_t total = 0;
+  int rounds = 0;
+  bool done = false;
+  for (int round = 0; round < prm.max_rounds && !done; ++round) {
+    rounds = round + 1;
+    for (int colour = 0; colour < 8 && !done; ++colour) {
+      fresh.clear();
+      const int cx = colour & 1, cy = (colour >> 1) & 1, cz = (colour >> 2) & 1;
+      for (int l = l_lo; l <= l_hi; ++l) {
+        if (l % 2 != cz) continue;
+        for (int iy = cy; iy < ny; iy += 2)
+          for (int ix = cx; ix < nx; ix += 2) {
+            const std::int64_t cell = (static_cast<std::int64_t>(l) * ny + iy) * nx + ix;
+            const std::uint64_t base =
+                splitmix64(prm.seed ^ splitmix64(static_cast<std::uint64_t>(round) ^
+                                                 splitmix64(static_cast<std::uint64_t>(cell))));
+            const Vec3 x{(ix + unit(splitmix64(base + 1))) * w.x,
+                         (iy + unit(splitmix64(base + 2))) * w.y,
+                         (l + unit(splitmix64(base + 3))) * w.z};
+            const double r = a + (b - a) * unit(splitmix64(base + 4));
+            bool free = true;
+            int dz[3], dy[3], dx[3];
+            const int mz = distinct_neighbors(l, nz, dz), my = distinct_neighbors(iy, ny, dy),
+                      mx = distinct_neighbors(ix, nx, dx);
+            for (int p = 0; p < mz && free; ++p)
+              for (int q = 0; q < my && free; ++q)
+                for (int t = 0; t < mx && free; ++t)
+                  for (const Grain& g : cell_at(dz[p], dy[q], dx[t])) {
+                    const Vec3 d = box.minimum_image(g.x - x);
+                    const double c = s0 * (r + g.radius);
+                    if (dot(d, d) < c * c) { free = false; break; }
+                  }
+            if (!free) continue;
+            const Grain g{cell, round, x, r};
+            cell_at(l, iy, ix).push_back(g);
+            fresh.push_back(g);
+          }
+      }
+      // Share this phase's acceptances in the layers the neighbours hold as halo.
+      std::vector<std::vector<Grain>> send(peers.size()), recv(peers.size());
+      std::vector<std::uint64_t> n_send(peers.size()), n_recv(peers.size(), 0);
+      for (std::size_t k = 0; k < peers.size(); ++k) {
+        for (const Grain& g : fresh) {
+          const int l = static_cast<int>(g.cell / static_cast<std::int64_t>(cells_per_layer));
+          if (std::find(peer_layers[k].begin(), peer_layers[k].end(), l) != peer_layers[k].end())
+            send[k].push_back(g);
+        }
+        n_send[k] = send[k].size();
+      }
+      std::vector<MPI_Request> req;
+      for (std::size_t k = 0; k < peers.size(); ++k) {
+        req.emplace_back();
+        MPI_Irecv(&n_recv[k], 1, MPI_UINT64_T, peers[k], 7201, comm, &req.back());
+        req.emplace_back();
+        MPI_Isend(&n_send[k], 1, MPI_UINT64_T, peers[k], 7201, comm, &req.back());
+      }
+      MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
+      req.clear();
+      for (std::size_t k = 0; k < peers.size(); ++k) {
+        recv[k].resize(n_recv[k]);
+        req.emplace_back();
+        MPI_Irecv(recv[k].data(), static_cast<int>(n_recv[k] * sizeof(Grain)), MPI_BYTE,
+                  peers[k], 7202, comm, &req.back());
+        req.emplace_back();
+        MPI_Isend(send[k].data(), static_cast<int>(n_send[k] * sizeof(Grain)), MPI_BYTE,
+                  peers[k], 7202, comm, &req.back());
+      }
+      MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
+      for (const auto& list : recv)
+        for (const Grain& g : list) {
+          const std::int64_t in_layer = g.cell % static_cast<std::int64_t>(cells_per_layer);
+          const int l = static_cast<int>(g.cell / static_cast<std::int64_t>(cells_per_layer));
+          cell_at(l, static_cast<int>(in_layer / nx), static_cast<int>(in_layer % nx)).push_back(g);
+        }
+      // Global count (exact integer sum); drop the surplus of the last phase in cell order.
+      std::int64_t n_fresh = static_cast<std::int64_t>(fresh.size()), n_phase = 0;
+      MPI_Allreduce(&n_fresh, &n_phase, 1, MPI_INT64_T, MPI_SUM, comm);
+      if (total + n_phase >= prm.n_grains) {
+        std::int64_t offset = 0;  // fresh grains on lower ranks (lower cell indices)
+        MPI_Exscan(&n_fresh, &offset, 1, MPI_INT64_T, MPI_SUM, comm);
+        if (rank == 0) offset = 0;
+        const std::int64_t keep = prm.n_grains - total;
+        for (std::int64_t k = 0; k < n_fresh; ++k) {
+          if (offset + k < keep) continue;
+          const Grain& g = fresh[static_cast<std::size_t>(k)];  // fresh is in cell order
+          const std::int64_t in_layer = g.cell % static_cast<std::int64_t>(cells_per_layer);
+          auto& c = cell_at(static_cast<int>(g.cell / static_cast<std::int64_t>(cells_per_layer)),
+                            static_cast<int>(in_layer / nx), static_cast<int>(in_layer % nx));
+          c.pop_back();  // the last grain of its cell is the one accepted in this phase
+        }
+        done = true;
+      }
+      total += n_phase;
+    }
+  }
+  if (!done) {
+    std::ostringstream msg;
+    msg << "random insertion placed only " << total << " of " << prm.n_grains << " grains in "
+        << prm.max_rounds << " rounds: lower the insertion solid fraction";
+    throw RunError(msg.str());
+  }
+
+  // Owned grains in global (cell, round) order; ids by an exclusive scan over ranks.
+  std::vector<Grain> mine;
+  for (int l = l_lo; l <= l_hi; ++l)
+    for (int iy = 0; iy < ny; ++iy)
+      for (int ix = 0; ix < nx; ++ix)
+        for (const Grain& g : cell_at(l, iy, ix)) mine.push_back(g);
+  std::int64_t n_mine = static_cast<std::int64_t>(mine.size()), first_id = 0;
+  MPI_Exscan(&n_mine, &first_id, 1, MPI_INT64_T, MPI_SUM, comm);
+  if (rank == 0) first_id = 0;
+  out = Particles{};
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    const double r = mine[k].radius;
+    out.push_back(first_id + static_cast<std::int64_t>(k), box.wrap(mine[k].x), {}, {}, r,
+                  prm.density * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+  }
+  out.n_owned = out.size();
+  decomp.migrate(out);
+  return {s0, rounds};
+}
+
+}  // namespace wetpack::dem

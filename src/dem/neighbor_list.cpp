@@ -1,0 +1,112 @@
+// Linked-cell construction of the per-grain, id-sorted Verlet list.
+#include "wetpack/dem/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::dem {
+
+namespace {
+/// Distinct neighbour-cell indices of cell c along a periodic axis with n cells.
+int periodic_neighbors(int c, int n, int out[3]) {
+  if (n == 1) { out[0] = 0; return 1; }
+  if (n == 2) { out[0] = 0; out[1] = 1; return 2; }
+  out[0] = (c + n - 1) % n; out[1] = c; out[2] = (c + 1) % n;
+  return 3;
+}
+}  // namespace
+
+void NeighborList::build(const Particles& p, const geometry::Box& box, double skin,
+                         double radius_scale) {
+  skin_ = skin;
+  radius_scale_ = radius_scale;
+  const std::size_t n_all = p.size(), n_own = p.n_owned;
+  offset_.assign(n_own + 1, 0);
+  neighbor_.clear();
+  image_.clear();
+  x_at_build_.assign(p.x.begin(), p.x.begin() + static_cast<std::ptrdiff_t>(n_own));
+  if (n_all == 0) return;
+
+  double r_max = 0.0, z_min = p.x[0].z, z_max = p.x[0].z;
+  for (std::size_t i = 0; i < n_all; ++i) {
+    r_max = std::max(r_max, p.radius[i]);
+    z_min = std::min(z_min, p.x[i].z);
+    z_max = std::max(z_max, p.x[i].z);
+  }
+  const double range = 2.0 * r_max * radius_scale + skin;  // largest pair cut-off
+  const Vec3 L = box.length;
+  if (L.x < 2.0 * range || L.y < 2.0 * range) {
+    std::ostringstream msg;
+    msg << "box " << L.x << " x " << L.y << " is narrower than twice the interaction range "
+        << range << ": grains would touch through two periodic images";
+    throw InputError(msg.str());
+  }
+  const int nx = std::max(1, static_cast<int>(std::floor(L.x / range)));
+  const int ny = std::max(1, static_cast<int>(std::floor(L.y / range)));
+  const double hz_span = z_max - z_min;
+  const int nz = std::max(1, static_cast<int>(std::floor(hz_span / range)));
+  const double wx = L.x / nx, wy = L.y / ny, wz = hz_span > 0.0 ? hz_span / nz : 1.0;
+  auto cell_of = [&](const Vec3& x, int& ix, int& iy, int& iz) {
+    const double xx = x.x - L.x * std::floor(x.x / L.x), yy = x.y - L.y * std::floor(x.y / L.y);
+    ix = std::min(nx - 1, static_cast<int>(xx / wx));
+    iy = std::min(ny - 1, static_cast<int>(yy / wy));
+    iz = std::clamp(static_cast<int>((x.z - z_min) / wz), 0, nz - 1);
+  };
+  const std::size_t n_cells = static_cast<std::size_t>(nx) * ny * nz;
+  cell_head_.assign(n_cells, -1);
+  cell_next_.assign(n_all, -1);
+  // Insert in reverse so each cell's chain runs in increasing index order.
+  for (std::size_t k = n_all; k-- > 0;) {
+    int ix, iy, iz;
+    cell_of(p.x[k], ix, iy, iz);
+    const std::size_t c = (static_cast<std::size_t>(iz) * ny + iy) * nx + ix;
+    cell_next_[k] = cell_head_[c];
+    cell_head_[c] = static_cast<std::int32_t>(k);
+  }
+
+  for (std::size_t i = 0; i < n_own; ++i) {
+    int ix, iy, iz;
+    cell_of(p.x[i], ix, iy, iz);
+    int cx[3], cy[3];
+    const int mx = periodic_neighbors(ix, nx, cx), my = periodic_neighbors(iy, ny, cy);
+    const Vec3 xi = p.x[i];
+    const double ri = p.radius[i] * radius_scale;
+    scratch_.clear();
+    for (int kz = std::max(0, iz - 1); kz <= std::min(nz - 1, iz + 1); ++kz)
+      for (int a = 0; a < my; ++a)
+        for (int b = 0; b < mx; ++b) {
+          const std::size_t c = (static_cast<std::size_t>(kz) * ny + cy[a]) * nx + cx[b];
+          for (std::int32_t j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
+            if (p.id[j] == p.id[i]) continue;  // itself, or its own periodic image
+            Vec3 d = p.x[j] - xi;
+            const Vec3 img{-L.x * std::nearbyint(d.x / L.x), -L.y * std::nearbyint(d.y / L.y), 0.0};
+            d += img;
+            const double cut = ri + p.radius[j] * radius_scale + skin;
+            if (dot(d, d) < cut * cut) scratch_.push_back({p.id[j], static_cast<std::uint32_t>(j), img});
+          }
+        }
+    std::sort(scratch_.begin(), scratch_.end(), [&](const Candidate& a, const Candidate& b) {
+      return a.id != b.id ? a.id < b.id : p.x[a.j].z < p.x[b.j].z;
+    });
+    for (const Candidate& c : scratch_) {
+      neighbor_.push_back(c.j);
+      image_.push_back(c.image);
+    }
+    offset_[i + 1] = neighbor_.size();
+  }
+}
+
+double NeighborList::max_displacement(const Particles& p) const {
+  double m2 = 0.0;
+  const std::size_t n = std::min(p.n_owned, x_at_build_.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 d = p.x[i] - x_at_build_[i];
+    m2 = std::max(m2, dot(d, d));
+  }
+  return std::sqrt(m2);
+}
+
+}  // namespace wetpack::dem
