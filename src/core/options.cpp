@@ -185,7 +185,7 @@ int report_unused_options(MPI_Comm comm) {
         name.rfind("malloc", 0) == 0 || name == "no_signal_handler")
       continue;
     ++count;
-    WP_PETSC(PetscPrintf(comm, "wetpack: error: option -%s%s%s was given but never used\n",
+    WP_PETSC(PetscFPrintf(comm, PETSC_STDERR, "wetpack: error: option -%s%s%s was given but never used\n",
                          names[k], values[k] ? " " : "", values[k] ? values[k] : ""));
   }
   WP_PETSC(PetscOptionsLeftRestore(nullptr, &n_left, &names, &values));

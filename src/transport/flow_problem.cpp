@@ -91,6 +91,13 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   WP_PETSC(SNESSetFunction(snes_, F_, function_cb, this));
   WP_PETSC(SNESSetJacobian(snes_, J_, J_, jacobian_cb, this));
   if (params.bounds == BoundStrategy::VI) WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
+  {
+    // The critical-point line search needs about half the Newton iterations of backtracking
+    // on this residual (angle clamps and the air barrier make it stiff); options override it.
+    SNESLineSearch ls = nullptr;
+    WP_PETSC(SNESGetLineSearch(snes_, &ls));
+    WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  }
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool is_vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny((PetscObject)snes_, &is_vi, SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
