@@ -49,6 +49,13 @@ PackingParams read_packing_params(OptionReader& opts) {
   if (!(p.radius_max >= p.radius_min))
     throw InputError("option -packing_radius_max (" + std::to_string(p.radius_max) +
                      ") is below -packing_radius_min (" + std::to_string(p.radius_min) + ")");
+  if (p.distribution == "sieve" && !p.sieve_file.empty() && !opts.was_set("packing_radius_min") &&
+      !opts.was_set("packing_radius_max")) {
+    // The curve gives the size range: radii from half its smallest to half its largest sieve.
+    const auto curve = read_sieve_curve(p.sieve_file);
+    p.radius_min = 0.5 * curve.front().first;
+    p.radius_max = 0.5 * curve.back().first;
+  }
   if (p.radius_max > 10.0 * p.radius_min * (1 + 1e-12))
     throw InputError("options -packing_radius_min/-packing_radius_max: size ratio above 10 is not supported");
   if (aspect.size() != 3 || *std::min_element(aspect.begin(), aspect.end()) <= 0.0)
@@ -96,7 +103,12 @@ std::vector<std::pair<double, double>> read_sieve_curve(const std::string& path)
 
 double grain_radius(const PackingParams& p, std::int64_t id,
                     const std::vector<std::pair<double, double>>& sieve) {
-  const std::uint64_t h1 = splitmix64(p.seed * 0x100000001b3ULL ^ static_cast<std::uint64_t>(id));
+  return radius_from_hash(p, splitmix64(p.seed * 0x100000001b3ULL ^ static_cast<std::uint64_t>(id)),
+                          sieve);
+}
+
+double radius_from_hash(const PackingParams& p, std::uint64_t h1,
+                        const std::vector<std::pair<double, double>>& sieve) {
   const double u = unit_real(h1);
   if (p.distribution == "uniform") return p.radius_min + u * (p.radius_max - p.radius_min);
   if (p.distribution == "lognormal") {

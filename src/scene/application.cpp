@@ -162,6 +162,9 @@ int run_application(MPI_Comm comm) {
       } else {
         load_state(comm, initial_state, flow, stepper, controller);
       }
+      if (!stepper.implicit())
+        PetscPrintf(comm, "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the start: dt < %g\n",
+                    transport_params.dt_initial, flow.explicit_stability_limit());
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
       try {
         controller.run([&](const StepRecord& r) { recorder.on_step(r); },

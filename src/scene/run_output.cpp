@@ -140,6 +140,14 @@ void RunRecorder::on_step(const StepRecord& r) {
     }
   ++steps_;
   last_ = r;
+  if (steps_ == 2) {
+    const auto st = flow_.bridge_statistics();
+    if (st.outside_calibration > 0 && rank_ == 0)
+      std::fprintf(stderr,
+                   "wetpack: warning: %.0f %% of the bridges lie outside the range Soulie's force was "
+                   "fitted on (v <= 0.05, theta <= 50 deg); the share over the run is in run.log\n",
+                   100.0 * static_cast<double>(st.outside_calibration) / static_cast<double>(st.bridge_steps));
+  }
   if (params_.snapshot_every > 0 && steps_ % params_.snapshot_every == 0) snapshot("step");
   progress(r, false);
 }
@@ -276,15 +284,16 @@ void RunRecorder::finish(const std::string& stop_reason) {
   snapshot("end");
   progress(last_, true);
   const auto s = flow_.sample_state();
+  const auto st = flow_.bridge_statistics();
+  const double share = st.bridge_steps ? static_cast<double>(st.outside_calibration) / static_cast<double>(st.bridge_steps) : 0.0;
   char line[512];
   std::snprintf(line, sizeof line,
-                "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld, "
-                "outside Soulie calibration %.1f %%, area fallbacks %lld; wall %.1f s",
+                "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld; "
+                "bridge-steps %lld, outside the Soulie calibration %.1f %%, toroidal-area fallbacks %lld; wall %.1f s",
                 stop_reason.c_str(), static_cast<long long>(stepper_.state().steps),
                 static_cast<long long>(stepper_.state().failures), stepper_.state().time, s.saturation,
-                static_cast<long long>(s.bridges),
-                s.bridges ? 100.0 * static_cast<double>(s.calibration_outside) / static_cast<double>(s.bridges) : 0.0,
-                static_cast<long long>(s.area_fallbacks), wall_now() - wall_start_);
+                static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
+                static_cast<long long>(st.area_fallbacks), wall_now() - wall_start_);
   log_line(line);
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";

@@ -15,6 +15,7 @@
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/io/provenance.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::scene {
 namespace {
@@ -86,7 +87,7 @@ SampleOptions read_sample_options(OptionReader& opts) {
   if (!(o.compaction.growth_rate > 0)) throw InputError("option -dem_growth_rate must be positive");
   std::ostringstream key;
   const auto& p = o.packing;
-  key << "v1 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
+  key << "v2 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
       << p.radius_max << " ln=" << p.lognormal_median << "," << p.lognormal_sigma
       << " sieve=" << p.sieve_file << " phi=" << p.porosity << " aspect=" << p.aspect.x << ","
       << p.aspect.y << "," << p.aspect.z << " seed=" << p.seed << " ins=" << p.insertion_solid_fraction
@@ -118,25 +119,50 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
 
 void Sample::generate(const SampleOptions& o) {
   const auto& p = o.packing;
-  if (p.distribution != "uniform")
-    throw InputError("option -packing_distribution " + p.distribution +
-                     ": generating such packings is not available yet; import one with -packing_file");
-  // Box from the expected solid volume; the compaction then sets the radii so that the
-  // nominal porosity is exactly the target.
-  const double a = p.radius_min, b = p.radius_max;
-  const double mean_r3 = b > a ? (std::pow(b, 4) - std::pow(a, 4)) / (4.0 * (b - a)) : a * a * a;
-  const double solid = static_cast<double>(p.n_grains) * 4.0 / 3.0 * std::numbers::pi * mean_r3;
-  box_ = geometry::box_for_porosity(solid, p.porosity, p.aspect);
-  geometry::check_box_size(box_, a + b, "options -packing_n/-packing_aspect");
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, o.tess_halo * 2.0 * b);
   dem::InsertionParams ins;
   ins.n_grains = p.n_grains;
-  ins.radius_min = a;
-  ins.radius_max = b;
+  ins.radius_min = p.radius_min;
+  ins.radius_max = p.radius_max;
   ins.solid_fraction = p.insertion_solid_fraction;
   ins.seed = p.seed;
-  dem::random_insertion(ins, *decomp_, grains_);
-  const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, o.compaction);
+  if (p.distribution != "uniform") {
+    // Lognormal or sieve: radii from the counter-based draw of geometry::radius_from_hash,
+    // a pure function of the insertion's per-candidate hash (rank-independent).
+    std::vector<std::pair<double, double>> sieve;
+    if (p.distribution == "sieve") sieve = geometry::read_sieve_curve(p.sieve_file);
+    ins.radius_sampler = [p, sieve = std::move(sieve)](std::uint64_t h) {
+      return geometry::radius_from_hash(p, h, sieve);
+    };
+  }
+  // Insertion box from the expected solid volume (E[R³] of the distribution, estimated by
+  // averaging the sampler over fixed hashes when it is not uniform).
+  ins.mean_radius_cubed = dem::mean_radius_power(ins, 3);
+  const double mean_d = 2.0 * dem::mean_radius_power(ins, 1);
+  const double four_thirds_pi = 4.0 / 3.0 * std::numbers::pi;
+  const geometry::Box box0 = geometry::box_for_porosity(
+      static_cast<double>(p.n_grains) * four_thirds_pi * ins.mean_radius_cubed, p.porosity, p.aspect);
+  geometry::check_box_size(box0, mean_d, "options -packing_n/-packing_aspect");
+  const double halo = o.tess_halo * 2.0 * p.radius_max;
+  dem::InsertionResult inserted;
+  {
+    parallel::SlabDecomposition decomp0(comm_, box0, halo);
+    inserted = dem::random_insertion(ins, decomp0, grains_);
+  }
+  // Box from the solid volume actually drawn, so the compaction keeps the drawn radii (final
+  // scale 1 up to rounding) and they span exactly [radius_min, radius_max]; the inserted
+  // positions are scaled with the box (non-overlap kept at s0 · min(1, λ)).
+  std::vector<double> volume(grains_.n_owned);
+  for (std::size_t i = 0; i < grains_.n_owned; ++i)
+    volume[i] = four_thirds_pi * std::pow(grains_.radius[i], 3);
+  box_ = geometry::box_for_porosity(parallel::reproducible_sum(comm_, volume), p.porosity, p.aspect);
+  geometry::check_box_size(box_, mean_d, "options -packing_n/-packing_aspect");
+  const double lambda = box_.length.x / box0.length.x;
+  for (std::size_t i = 0; i < grains_.n_owned; ++i) grains_.x[i] = box_.wrap(lambda * grains_.x[i]);
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, halo);
+  decomp_->migrate(grains_);
+  dem::CompactionParams compaction = o.compaction;
+  compaction.initial_radius_scale = inserted.radius_scale * std::min(1.0, lambda);
+  const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, compaction);
   summary_.dem_steps = rep.steps_growth + rep.steps_relax;
   for (auto& v : grains_.v) v = {};
   for (auto& w : grains_.omega) w = {};

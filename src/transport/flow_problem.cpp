@@ -439,7 +439,23 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   return res;
 }
 
+FlowProblem::BridgeStatistics FlowProblem::bridge_statistics() const {
+  long long v[3] = {stats_.bridge_steps, stats_.outside_calibration, stats_.area_fallbacks};
+  MPI_Allreduce(MPI_IN_PLACE, v, 3, MPI_LONG_LONG, MPI_SUM, comm_);
+  return {v[0], v[1], v[2]};
+}
+
 void FlowProblem::accept() {
+  // Statistics of the accepted state's bridges, each counted once (lower grain id side).
+  for (std::size_t i = 0; i < graph_.n_owned; ++i)
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
+      const int j = graph_.face_cell[f];
+      if (!bridges_.active(f) || graph_.gid[i] > graph_.gid[j]) continue;
+      const double R2 = std::max(graph_.radius[i], graph_.radius[j]);
+      ++stats_.bridge_steps;
+      if (water::outside_calibration(eval_.V[f] / (R2 * R2 * R2), eval_.theta[f])) ++stats_.outside_calibration;
+      if (eval_.area_fallback[f]) ++stats_.area_fallbacks;
+    }
   WP_PETSC(VecCopy(trial_, V_));
   ghost_update(V_);
   inflow_cumulative_ += trial_inflow_;

@@ -16,7 +16,13 @@ AngleUpdate update_contact_angle(double theta_n, double dX, double R_i, double R
   const double start = std::clamp(theta_n, theta_min, theta_max);
   const double trial = start + rate * dX;
   AngleUpdate out;
-  if (trial <= theta_min) {
+  // At exactly θ_min (e.g. dX = 0 from a bridge resting at θ_min) the right derivative is
+  // returned: every driver increases with the water (∂ΔX/∂V_w > 0), so this is the derivative
+  // a forward difference sees, and the one a wetting Newton step needs. A fixed angle
+  // (θ_min = θ_max) never moves.
+  if (theta_min == theta_max) {
+    out.theta = theta_min;
+  } else if (trial < theta_min) {
     out.theta = theta_min;
   } else if (trial >= theta_max) {
     out.theta = theta_max;

@@ -97,3 +97,34 @@ set_tests_properties(unused_option PROPERTIES FIXTURES_REQUIRED packing ENVIRONM
 add_test(NAME help COMMAND ${WP} -help)
 set_tests_properties(help PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
   PASS_REGULAR_EXPRESSION "-packing_porosity <0.37>.*-water_theta_min <5>: receding contact angle.*deg")
+
+# Solver alternatives give the same retention curve as the analytic Jacobian: finite-difference
+# colouring, Jacobian-free Newton-Krylov preconditioned by the analytic matrix, SNESVI bounds.
+foreach(alt fd_color mf_operator vi)
+  if(alt STREQUAL "vi")
+    set(ALT_ARGS -transport_bounds vi)
+  else()
+    set(ALT_ARGS -flow_snes_${alt})
+  endif()
+  add_test(NAME solver_${alt}
+    COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+            -output_dir ${RD}/solver_${alt} ${ALT_ARGS})
+  set_tests_properties(solver_${alt} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP solver_${alt}
+                       ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
+  add_test(NAME solver_${alt}_compare
+    COMMAND ${PY} ${CHECK} ${RD}/solver_${alt} 0.4 0.6 --compare ${RD}/ranks_np1 0.02)
+  set_tests_properties(solver_${alt}_compare PROPERTIES FIXTURES_REQUIRED "ranks_np1;solver_${alt}")
+endforeach()
+
+# PETSc's own Jacobian test on the wet sample (first steps of a run, bridges, air, both angle
+# states): the relative Frobenius difference to finite differences must be small.
+add_test(NAME snes_test_jacobian
+  COMMAND sh -c "${WP} ${SMALL_ARGS} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0 -output_dir ${RD}/testjac -scan_max_time 20 -flow_snes_test_jacobian | ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_test_jacobian.py 1e-5")
+set_tests_properties(snes_test_jacobian PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
+
+# The explicit baseline runs and reports its stability estimate.
+add_test(NAME explicit_baseline
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.48 -scan_s_max 0.52 -scan_cycles 0 -output_plots 0
+          -output_dir ${RD}/explicit -transport_scheme explicit -dt_initial 0.05)
+set_tests_properties(explicit_baseline PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}"
+                     TIMEOUT 600 PASS_REGULAR_EXPRESSION "stability estimate at the start: dt < [0-9]")

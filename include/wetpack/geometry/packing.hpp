@@ -17,7 +17,7 @@ namespace wetpack::geometry {
 struct PackingParams {
   std::int64_t n_grains = 2500;
   std::string distribution = "uniform";  ///< uniform | lognormal | sieve
-  double radius_min = 0.475, radius_max = 0.525;
+  double radius_min = 0.475, radius_max = 0.525;  ///< sieve: default half the curve's ends
   double lognormal_median = 0.5, lognormal_sigma = 0.2;  ///< of the radius; clipped to [min,max]
   std::string sieve_file;        ///< CSV "diameter,passing_fraction" (cumulative by mass)
   double porosity = 0.37;        ///< target 1 − ΣV_grain / V_box
@@ -35,6 +35,12 @@ PackingParams read_packing_params(OptionReader& opts);
 /// table (diameter, fraction) when the distribution is "sieve".
 double grain_radius(const PackingParams& p, std::int64_t id,
                     const std::vector<std::pair<double, double>>& sieve);
+
+/// The same draw from a given hash (grain_radius hashes (seed, id) into `hash`): a pure function
+/// of its arguments, usable as a dem::RadiusSampler. Lognormal radii are clipped to
+/// [radius_min, radius_max]; sieve radii are drawn by number (mass fraction / d³) and clipped.
+double radius_from_hash(const PackingParams& p, std::uint64_t hash,
+                        const std::vector<std::pair<double, double>>& sieve);
 
 /// Reads a sieve curve CSV ("diameter,passing" with passing rising from 0 to 1).
 std::vector<std::pair<double, double>> read_sieve_curve(const std::string& path);

@@ -96,6 +96,15 @@ class FlowProblem {
   /// Bridge evaluation at the committed state (per face of owned cells).
   const BridgeEval& committed_bridges();
 
+  /// Bridge-steps accumulated over accepted steps (each bridge counted once per step).
+  struct BridgeStatistics {
+    std::int64_t bridge_steps = 0;
+    std::int64_t outside_calibration = 0;  ///< v > 0.05 or θ > 50° (Soulié's fit extrapolated)
+    std::int64_t area_fallbacks = 0;       ///< toroidal area rule fell back to the authors'
+  };
+  /// Totals over all ranks (collective).
+  BridgeStatistics bridge_statistics() const;
+
   /// Total water added through boundaries and sources since the start.
   double inflow_cumulative() const { return inflow_cumulative_; }
   void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
@@ -147,6 +156,7 @@ class FlowProblem {
   bool committed_eval_valid_ = false;
   double inflow_cumulative_ = 0.0, trial_inflow_ = 0.0;
   double void_total_ = 0.0;
+  BridgeStatistics stats_;
   PetscLogStage stage_bridges_ = 0, stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
 };
 

@@ -26,8 +26,8 @@ struct AngleUpdate {
 
 /// One clamped step of eq. (3). θ^n is itself clamped first (a re-formed bridge restarts at
 /// θ_min, and θ^n outside the range is treated as the nearest limit). The clamp is active
-/// (derivative 0) when the unclamped value is ≤ θ_min or ≥ θ_max, so θ_min = θ_max gives a
-/// fixed angle with zero derivative.
+/// (derivative 0) when the unclamped value is < θ_min or ≥ θ_max (the right derivative at
+/// the clamps), and θ_min = θ_max gives a fixed angle with zero derivative.
 /// @param dX  driver increment (see AngleDriver), volume units
 /// Precondition: θ_min ≤ θ_max, α ≥ 0, R_i, R_j > 0.
 AngleUpdate update_contact_angle(double theta_n, double dX, double R_i, double R_j, double alpha,
