@@ -57,3 +57,4 @@ target_compile_options(wetpack PRIVATE ${WETPACK_WARNINGS})
 
 enable_testing()
 add_subdirectory(tests)
+add_subdirectory(benchmarks)

@@ -13,6 +13,7 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/options.hpp"
 #include "wetpack/io/provenance.hpp"
+#include "wetpack/scene/material_output.hpp"
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
@@ -104,6 +105,7 @@ int run_application(MPI_Comm comm) {
   const transport::TransportParams transport_params = transport::read_transport_params(opts);
   const ScanParams scan_params = read_scan_params(opts);
   const auto runs = scene_runs(opts, scan_params, water_params);
+  const MaterialOptions materials = read_material_options(opts);
   OutputParams out = read_output_params(opts, "out/" + scene);
   if (opts.help_requested()) {
     show_solver_help(comm);
@@ -174,6 +176,9 @@ int run_application(MPI_Comm comm) {
         throw RunError(std::string(e.what()) + "; state written to " + path);
       }
       recorder.finish(controller.stop_reason());
+      for (const auto& line : write_material_tables(comm, op.dir, controller.records(), materials,
+                                                    sample.summary().porosity_cells))
+        PetscPrintf(comm, "wetpack: %s\n", line.c_str() + 2);
     }
     if (several) {
       int rank = 0;

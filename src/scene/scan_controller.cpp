@@ -21,11 +21,13 @@ ScanParams read_scan_params(OptionReader& opts) {
                                "stop once successive loops differ by less than this share of the psi_bar range (0: off)");
   p.loading = opts.choice("load_mode", "boundary", {"boundary", "reservoir", "homogeneous"},
                           "fixed boundary flux, boundary reservoir, or homogeneous source");
-  p.delta_p = opts.real("load_delta_p", 0.0025, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)");
+  p.delta_p = opts.real("load_delta_p", 0.00125, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)");
   p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting");
   p.psi_dry = opts.real("load_psi_dry", 0.1, "pressure", "reservoir suction while draining");
   p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt");
   p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time");
+  p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point");
+  if (!(p.dt_after_turn > 0.0)) throw InputError("option -scan_dt_after_turn must be positive");
   auto in01 = [](double x) { return x > 0.0 && x < 1.0; };
   if (!in01(p.S_min) || !in01(p.S_max))
     throw InputError("options -scan_s_min/-scan_s_max: the window must lie inside (0, 1)");
@@ -44,12 +46,21 @@ ScanParams read_scan_params(OptionReader& opts) {
 }
 
 Loop extract_loop(const std::vector<StepRecord>& records, int cycle) {
+  // A branch starts at the turning point where the previous one ended, so each branch gets
+  // the last record of the branch before it as its first point.
   Loop loop;
   loop.cycle = cycle;
-  for (const auto& r : records) {
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    const auto& r = records[k];
     if (r.cycle != cycle) continue;
-    (r.direction < 0 ? loop.S_drain : loop.S_wet).push_back(r.Sr);
-    (r.direction < 0 ? loop.psi_drain : loop.psi_wet).push_back(r.psi_bar);
+    auto& S = r.direction < 0 ? loop.S_drain : loop.S_wet;
+    auto& psi = r.direction < 0 ? loop.psi_drain : loop.psi_wet;
+    if (S.empty() && k > 0 && records[k - 1].direction != r.direction) {
+      S.push_back(records[k - 1].Sr);
+      psi.push_back(records[k - 1].psi_bar);
+    }
+    S.push_back(r.Sr);
+    psi.push_back(r.psi_bar);
   }
   return loop;
 }
@@ -180,6 +191,10 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
       }
       if (state_.direction > 0) ++state_.cycle;  // a drainage starts the next loop
       state_.direction = -state_.direction;
+      // The reversal changes every angle's direction at once: restart the step control.
+      auto st = stepper_.state();
+      st.dt = std::min(st.dt, params_.dt_after_turn);
+      stepper_.set_state(st);
       apply_loading();
       continue;
     }

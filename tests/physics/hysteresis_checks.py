@@ -12,6 +12,12 @@ loops (-scan_cycles 3) for check (f). The optional window runs are 5-60 deg unde
 (RUN_WINDOW_0.4-0.6 may be RUN_DYN_HOMOG itself). Loop areas are those of the last complete loop
 (benchmarks/study/loop_area.py).
 
+The rate-dependent loop of boundary loading grows with the column height, so the BOUNDARY runs
+should use a column as tall as the scene they stand for (the regression suite uses 1000 grains
+in a 1:1:8.3333 box, 41.7 diameters like the default scene; the 500-grain 1:1:2.5 box is only
+13.7 tall and its fixed-angle loop at the default strength is at noise level, which check (c)
+then reports as a failure rather than pass vacuously).
+
 Checks:
   (a) homogeneous: |area fixed| < 1 % of area 5-60 (no contact-angle hysteresis, no fronts);
   (b) boundary:    |area fixed| < 5 % of area 5-60 (rate-dependent loop kept small);

@@ -31,6 +31,12 @@ wetpack_scene(fig3b 0.4 0.6 -scene_windows 0.45,0.55,0.4,0.6)
 wetpack_scene(fig3a 0.45 0.55 -scene_angles 5,5,60,60 -scan_s_min 0.45 -scan_s_max 0.55)
 wetpack_scene(fig3c 0.45 0.55 -scene_angles 5,30,20,60 -scan_s_min 0.45 -scan_s_max 0.55)
 wetpack_scene(fig6 0.45 0.55 -scene_angles 5,60,70,100 -scan_s_min 0.45 -scan_s_max 0.55)
+wetpack_scene(fig4 0.45 0.55 -scan_s_min 0.45 -scan_s_max 0.55
+              -scene_measured ${CMAKE_CURRENT_SOURCE_DIR}/data/measured_head.csv)
+wetpack_scene(fig5 0.45 0.55 -scan_s_min 0.45 -scan_s_max 0.55)
+set_tests_properties(scene_fig4 PROPERTIES PASS_REGULAR_EXPRESSION "r_c heinse_mix .loop 1.: wetting -?[01][.][0-9]+, drainage -?[01][.][0-9]+")
+add_test(NAME check_fig5_si COMMAND ${PY} -c "import csv,sys; r=list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith('#'))); x=r[-1]; g=0.03075; d=0.27e-3; ok=abs(float(x['psi_Pa'])-float(x['psi_bar'])*g/d)<1e-9*abs(float(x['psi_Pa'])) and abs(float(x['head_m'])-float(x['psi_Pa'])/(989*9.81))<1e-12; print('1 passed, 0 failed' if ok else '0 passed, 1 failed'); sys.exit(0 if ok else 1)" ${RD}/fig5/materials/dury_butanol6.csv)
+set_tests_properties(check_fig5_si PROPERTIES FIXTURES_REQUIRED scene_fig5)
 wetpack_scene(capdem 0.45 0.55 -packing_file ${RD}/dry_packing.csv -scan_s_min 0.45 -scan_s_max 0.55)
 
 add_test(NAME check_fig3b COMMAND ${PY} ${CHECK} ${RD}/fig3b/w0.4-0.6_t5-60 0.4 0.6)
@@ -80,6 +86,8 @@ bad_input(csv_malformed "bad_packing.csv:4:" -packing_file ${CMAKE_CURRENT_SOURC
 bad_input(csv_outside "outside_packing.csv:3: grain outside the box" -packing_file ${CMAKE_CURRENT_SOURCE_DIR}/data/outside_packing.csv)
 bad_input(ranks "no_such_state.h5" -initial_state no_such_state.h5)
 bad_input(ksp_type "PETSc error.*foo" -flow_ksp_type foo)
+bad_input(material "unknown material.*heinse_profile" -scene_materials heinse_sand)
+bad_input(measured "measured_bad.csv:3:" -scene_materials dury_water -scene_measured ${CMAKE_CURRENT_SOURCE_DIR}/data/measured_bad.csv -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1)
 
 # An -initial_state of another schema (the packing cache file) is refused.
 string(REPLACE ";" " " SMALL_ARGS "${SMALL}")
@@ -128,3 +136,33 @@ add_test(NAME explicit_baseline
           -output_dir ${RD}/explicit -transport_scheme explicit -dt_initial 0.05)
 set_tests_properties(explicit_baseline PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}"
                      TIMEOUT 600 PASS_REGULAR_EXPRESSION "stability estimate at the start: dt < [0-9]")
+
+# Issue 5 physics: contact-angle hysteresis against rate-dependent (wetting-front) hysteresis.
+# Homogeneous runs and nested windows on the shared 500-grain packing; boundary runs on a
+# 1000-grain column as tall as the default scene (41.7 diameters).
+set(TALL -packing_n 1000 -packing_aspect 1,1,8.3333 -packing_cache_dir ${RD}/packings -quiet -overwrite -output_plots 0)
+set(PHYS_HOMOG -load_mode homogeneous -load_rate 0.001)
+set(PHYS_FIXED -water_theta_min 45 -water_theta_max 45)
+set(PHYS_W46 -scan_s_min 0.4 -scan_s_max 0.6)
+add_test(NAME physics_packing_tall COMMAND ${WP} -run dry ${TALL} -output_dir ${RD}/physics_dry_tall)
+set_tests_properties(physics_packing_tall PROPERTIES FIXTURES_SETUP packing_tall ENVIRONMENT "${WETPACK_MPI_ENV}")
+function(physics_run name fixture)
+  add_test(NAME physics_run_${name} COMMAND ${WP} ${ARGN} -output_dir ${RD}/physics_${name})
+  set_tests_properties(physics_run_${name} PROPERTIES FIXTURES_REQUIRED ${fixture}
+                       FIXTURES_SETUP physics_${name} ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
+endfunction()
+physics_run(fixed_homog packing ${SMALL} -output_plots 0 ${PHYS_HOMOG} ${PHYS_FIXED} ${PHYS_W46} -scan_cycles 1)
+physics_run(dyn_homog packing ${SMALL} -output_plots 0 ${PHYS_HOMOG} ${PHYS_W46} -scan_cycles 3)
+physics_run(dyn_w0.2-0.8 packing ${SMALL} -output_plots 0 ${PHYS_HOMOG} -scan_s_min 0.2 -scan_s_max 0.8 -scan_cycles 1)
+physics_run(dyn_w0.1-0.9 packing ${SMALL} -output_plots 0 ${PHYS_HOMOG} -scan_s_min 0.1 -scan_s_max 0.9 -scan_cycles 1)
+# Boundary loading at the default -load_delta_p (0.00125) and at half of it.
+physics_run(fixed_boundary packing_tall ${TALL} ${PHYS_FIXED} ${PHYS_W46} -scan_cycles 1)
+physics_run(dyn_boundary packing_tall ${TALL} ${PHYS_W46} -scan_cycles 2)
+physics_run(fixed_boundary_half packing_tall ${TALL} ${PHYS_FIXED} ${PHYS_W46} -scan_cycles 1 -load_delta_p 0.000625)
+add_test(NAME physics_hysteresis
+  COMMAND ${PY} ${CMAKE_SOURCE_DIR}/tests/physics/hysteresis_checks.py
+          ${RD}/physics_fixed_homog ${RD}/physics_dyn_homog ${RD}/physics_fixed_boundary
+          ${RD}/physics_dyn_boundary ${RD}/physics_fixed_boundary_half
+          ${RD}/physics_dyn_homog ${RD}/physics_dyn_w0.2-0.8 ${RD}/physics_dyn_w0.1-0.9)
+set_tests_properties(physics_hysteresis PROPERTIES FIXTURES_REQUIRED
+  "physics_fixed_homog;physics_dyn_homog;physics_dyn_w0.2-0.8;physics_dyn_w0.1-0.9;physics_fixed_boundary;physics_dyn_boundary;physics_fixed_boundary_half")

@@ -19,12 +19,13 @@ struct ScanParams {
   int cycles = 2;               ///< full loops (drainage + wetting) after the initial wetting
   double loop_tolerance = 0.0;  ///< stop early when successive loops differ by less (0: off)
   std::string loading = "boundary";  ///< boundary (fixed flux) | reservoir | homogeneous
-  double delta_p = 0.0025;      ///< boundary fixed-flux driving Δp (authors: 0.01)
+  double delta_p = 0.00125;      ///< boundary fixed-flux driving Δp (authors: 0.01)
   double psi_wet = 0.0;         ///< reservoir suction while wetting (top)
   double psi_dry = 0.1;         ///< reservoir suction while draining (bottom)
   double rate = 2.5e-4;         ///< homogeneous loading: dS_r/dt
   double land_tolerance = 1e-6; ///< |S_r − S_turn| accepted as landing
   double max_time = 1e9;        ///< stop (with a message) beyond this simulated time
+  double dt_after_turn = 0.1;   ///< Δt cap of the first step after a turning point
 };
 
 /// Reads -scan_* and -load_* options (validated).

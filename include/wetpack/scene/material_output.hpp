@@ -1,0 +1,31 @@
+// Figs. 4–5 (MODEL.md §7): without gravity ψ̄ is scale-free, so one dimensionless run serves
+// every Table 2 material; this converts it per material to SI (matric head ψ/(ρg) in metres,
+// suction in Pa, water content Θ = φ S_r) and, when measured data are given, reports the
+// per-branch correlation r_c of the last loop against them.
+#pragma once
+#include <mpi.h>
+
+#include <string>
+#include <vector>
+
+#include "wetpack/scene/measurements.hpp"
+#include "wetpack/scene/scan_controller.hpp"
+
+namespace wetpack::scene {
+
+struct MaterialOptions {
+  std::vector<std::string> names;  ///< Table 2 materials to convert the run to
+  std::string measured;            ///< measured-data CSV (optional)
+  double Theta_min = 0.32, Theta_max = 0.75;  ///< for a measured Θ column (Fig. 4d values)
+};
+
+/// Reads -scene_materials (comma-separated names), -scene_measured, -scene_theta_range.
+MaterialOptions read_material_options(OptionReader& opts);
+
+/// Writes DIR/materials/<name>.csv for every material and, with measured data, appends the
+/// per-branch r_c to DIR/run.log and returns them as text lines. Rank 0 writes.
+std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string& dir,
+                                               const std::vector<StepRecord>& records,
+                                               const MaterialOptions& options, double porosity);
+
+}  // namespace wetpack::scene
