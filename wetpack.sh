@@ -44,7 +44,7 @@ case "$cmd" in
   run)
     build
     # The default scene: fig3b's 0.1-0.9 window; its previous default output is replaced.
-    ./build/wetpack -options_file inputs/default.opts -overwrite "$@"
+    ./build/wetpack -options_file inputs/fig3b.opts -scene_run 0 -overwrite "$@"
     ;;
   test)
     build
