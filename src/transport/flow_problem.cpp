@@ -65,7 +65,8 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);
   std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), &V_));
-  for (Vec* v : {&V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_}) WP_PETSC(VecDuplicate(V_, v));
+  for (Vec* v : {&V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_, &last_change_})
+    WP_PETSC(VecDuplicate(V_, v));
   G_ = face_graph_matrix(comm, graph);
   D_ = face_graph_matrix(comm, graph);
   H_ = face_graph_matrix(comm, graph);
@@ -123,7 +124,7 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
 FlowProblem::~FlowProblem() {
   SNESDestroy(&snes_);
   for (Mat* m : {&G_, &D_, &H_, &J_}) MatDestroy(m);
-  for (Vec* v : {&V_, &V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_}) VecDestroy(v);
+  for (Vec* v : {&V_, &V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_, &last_change_}) VecDestroy(v);
 }
 
 void FlowProblem::ghost_update(Vec v) {
@@ -156,6 +157,7 @@ void FlowProblem::set_water(std::span<const double> V_owned, bool form) {
   ghost_update(V_);
   local_values(V_, Vloc_);
   if (form) bridges_.form_initial(Vloc_);
+  last_dt_ = 0.0;
   refresh_topology();
 }
 
@@ -372,6 +374,21 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   ghost_update(V_old_);
   local_values(V_old_, Vold_loc_);
   WP_PETSC(VecCopy(V_, trial_));
+  if (params_.predictor && last_dt_ > 0.0) {
+    // Initial guess by linear extrapolation of the last step, kept well inside (0, V_void):
+    // the first Newton update restores the exact water balance whatever the guess.
+    PetscScalar* x = nullptr;
+    const PetscScalar* d = nullptr;
+    WP_PETSC(VecGetArray(trial_, &x));
+    WP_PETSC(VecGetArrayRead(last_change_, &d));
+    const double ratio = dt / last_dt_;
+    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+      const double v = x[i], room = graph_.void_volume[i] - v;
+      x[i] = std::clamp(v + ratio * d[i], 0.5 * v, v + 0.5 * room);
+    }
+    WP_PETSC(VecRestoreArrayRead(last_change_, &d));
+    WP_PETSC(VecRestoreArray(trial_, &x));
+  }
   WP_PETSC(PetscLogStagePush(stage_solve_));
   WP_PETSC(SNESSolve(snes_, nullptr, trial_));
   WP_PETSC(PetscLogStagePop());
@@ -446,6 +463,8 @@ FlowProblem::BridgeStatistics FlowProblem::bridge_statistics() const {
 }
 
 void FlowProblem::accept() {
+  WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial_));
+  last_dt_ = dt_;
   // Statistics of the accepted state's bridges, each counted once (lower grain id side).
   for (std::size_t i = 0; i < graph_.n_owned; ++i)
     for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {

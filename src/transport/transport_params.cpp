@@ -29,6 +29,7 @@ TransportParams read_transport_params(OptionReader& opts) {
   p.max_retries = static_cast<int>(opts.integer("dt_max_retries", 16,
                                    "halvings of dt after a failed solve before the run stops"));
 
+  p.predictor = opts.flag("dt_predictor", true, "start Newton from the extrapolated last step");
   if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
   if (!(p.rho_g >= 0.0)) throw InputError("option -transport_rho_g must be non-negative");
   if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");

@@ -66,7 +66,12 @@ class FlowProblem {
   /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
   void set_water(std::span<const double> V_owned, bool form);
 
-  void set_loading(const Loading& loading) { loading_ = loading; }
+  /// Sets the loading; a change of direction also drops the predictor (the last step's
+  /// change points the wrong way after a turning point).
+  void set_loading(const Loading& loading) {
+    if (loading.direction != loading_.direction || loading.mode != loading_.mode) last_dt_ = 0.0;
+    loading_ = loading;
+  }
   const Loading& loading() const { return loading_; }
 
   struct StepResult {
@@ -147,6 +152,8 @@ class FlowProblem {
   Vec W_ = nullptr;      ///< bridge weight sums (ghosted)
   Vec trial_ = nullptr;  ///< solution of the last try_step
   Vec F_ = nullptr, lower_ = nullptr, upper_ = nullptr;
+  Vec last_change_ = nullptr;  ///< V^n − V^{n−1} of the last accepted step (predictor)
+  double last_dt_ = 0.0;       ///< its Δt (0: no predictor yet)
   Mat G_ = nullptr, D_ = nullptr, H_ = nullptr, J_ = nullptr;
   SNES snes_ = nullptr;
   double dt_ = 0.0;

@@ -26,6 +26,7 @@ struct TransportParams {
   double target_dS = 0.02;  ///< aim at this max |ΔS_i| per step
   int hard_iterations = 8;  ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;     ///< halvings of Δt after a diverged solve before giving up
+  bool predictor = true;    ///< initial Newton guess by extrapolating the last step
 };
 
 /// Reads the transport options (-flow_K0, -flow_rho_g, -dt_*, ...), validated.
