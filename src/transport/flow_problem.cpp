@@ -102,6 +102,7 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool is_vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny((PetscObject)snes_, &is_vi, SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
+  is_vi_ = is_vi == PETSC_TRUE;
   if (is_vi) {
     WP_PETSC(SNESVISetVariableBounds(snes_, lower_, upper_));
   } else {
@@ -374,7 +375,9 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   ghost_update(V_old_);
   local_values(V_old_, Vold_loc_);
   WP_PETSC(VecCopy(V_, trial_));
-  if (params_.predictor && last_dt_ > 0.0) {
+  // (Not with SNESVI: from an extrapolated start its active-set iteration was seen to stall,
+  // so the VI solve starts from V^n.)
+  if (params_.predictor && !is_vi_ && last_dt_ > 0.0) {
     // Initial guess by linear extrapolation of the last step, kept well inside (0, V_void):
     // the first Newton update restores the exact water balance whatever the guess.
     PetscScalar* x = nullptr;

@@ -154,6 +154,7 @@ class FlowProblem {
   Vec F_ = nullptr, lower_ = nullptr, upper_ = nullptr;
   Vec last_change_ = nullptr;  ///< V^n − V^{n−1} of the last accepted step (predictor)
   double last_dt_ = 0.0;       ///< its Δt (0: no predictor yet)
+  bool is_vi_ = false;         ///< the SNES is a variational-inequality solver
   Mat G_ = nullptr, D_ = nullptr, H_ = nullptr, J_ = nullptr;
   SNES snes_ = nullptr;
   double dt_ = 0.0;
