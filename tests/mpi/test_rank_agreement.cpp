@@ -56,6 +56,20 @@ struct CellRecord {
   std::vector<std::pair<std::int64_t, double>> faces;  // (neighbour id, area)
 };
 
+/// Gathers every rank's flat double array on rank 0 (test-only), in rank order.
+std::vector<double> gather_to_root(MPI_Comm comm, const std::vector<double>& flat) {
+  int size = 1, rank = 0;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
+  int n = static_cast<int>(flat.size());
+  std::vector<int> counts(size), displs(size);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+  std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
+  MPI_Gatherv(flat.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  return all;
+}
+
 /// Gathers per-cell records by grain id to rank 0 (test-only all-gather).
 std::map<std::int64_t, CellRecord> gather_cells(MPI_Comm comm, const geometry::CellGraph& g) {
   std::vector<double> flat;
@@ -69,15 +83,7 @@ std::map<std::int64_t, CellRecord> gather_cells(MPI_Comm comm, const geometry::C
       flat.push_back(g.face_area[f]);
     }
   }
-  int size = 1, rank = 0;
-  MPI_Comm_size(comm, &size);
-  MPI_Comm_rank(comm, &rank);
-  int n = static_cast<int>(flat.size());
-  std::vector<int> counts(size), displs(size);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-  std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
-  MPI_Gatherv(flat.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  const std::vector<double> all = gather_to_root(comm, flat);
   std::map<std::int64_t, CellRecord> out;
   for (std::size_t k = 0; k < all.size();) {
     const auto id = static_cast<std::int64_t>(all[k]);
@@ -99,15 +105,7 @@ std::map<std::int64_t, double> gather_water(MPI_Comm comm, const geometry::CellG
     flat.push_back(a[i]);
   }
   VecRestoreArrayRead(V, &a);
-  int size = 1, rank = 0;
-  MPI_Comm_size(comm, &size);
-  MPI_Comm_rank(comm, &rank);
-  int n = static_cast<int>(flat.size());
-  std::vector<int> counts(size), displs(size);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
-  std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
-  MPI_Gatherv(flat.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  const std::vector<double> all = gather_to_root(comm, flat);
   std::map<std::int64_t, double> out;
   for (std::size_t k = 0; k < all.size(); k += 2) out[static_cast<std::int64_t>(all[k])] = all[k + 1];
   return out;

@@ -46,6 +46,17 @@ inline geometry::CellGraph chain_graph(int n, double spacing, double r, double v
   return g;
 }
 
+/// Appends the periodic z images (shifted by ±Lz) of the owned grains within `halo` of the
+/// bottom and top of the box, as ghosts: the serial stand-in for the slab decomposition.
+inline void add_z_images(dem::Particles& p, const geometry::Box& box, double halo) {
+  for (std::size_t k = 0; k < p.n_owned; ++k) {
+    const Vec3 x = p.x[k];
+    if (x.z < halo) p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
+    if (x.z > box.length.z - halo)
+      p.push_back(p.id[k], {x.x, x.y, x.z - box.length.z}, {}, {}, p.radius[k], 1.0);
+  }
+}
+
 /// Grains on a jittered nx×ny×nz cubic lattice of spacing `a` with radii uniform in
 /// [r_lo, r_hi], in a periodic box; ghosts are the periodic z images within `halo`.
 inline dem::Particles lattice_grains(int nx, int ny, int nz, double a, double r_lo, double r_hi,
@@ -64,12 +75,7 @@ inline dem::Particles lattice_grains(int nx, int ny, int nz, double a, double r_
         p.push_back(id++, box.wrap(x), {}, {}, r, 1.0);
       }
   p.n_owned = p.size();
-  for (std::size_t k = 0; k < p.n_owned; ++k) {
-    const Vec3 x = p.x[k];
-    if (x.z < halo) p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
-    if (x.z > box.length.z - halo)
-      p.push_back(p.id[k], {x.x, x.y, x.z - box.length.z}, {}, {}, p.radius[k], 1.0);
-  }
+  add_z_images(p, box, halo);
   return p;
 }
 

@@ -112,11 +112,7 @@ TEST_CASE("size ratio 10: tessellation of a bidisperse random packing stays exac
     p.push_back(static_cast<std::int64_t>(k), placed[k].first, {}, {}, placed[k].second, 1.0);
   p.n_owned = p.size();
   const double halo = 8.0;
-  for (std::size_t k = 0; k < p.n_owned; ++k) {
-    const Vec3 x = p.x[k];
-    if (x.z < halo) p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
-    if (x.z > box.length.z - halo) p.push_back(p.id[k], {x.x, x.y, x.z - box.length.z}, {}, {}, p.radius[k], 1.0);
-  }
+  test::add_z_images(p, box, halo);
   auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
   check_graph(g, box);
 }
@@ -137,11 +133,7 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   for (const auto& gr : grains) p.push_back(gr.id, gr.x, {}, {}, gr.radius, 1.0);
   p.n_owned = p.size();
   const double halo = 4.5;
-  for (std::size_t k = 0; k < p.n_owned; ++k) {
-    const Vec3 x = p.x[k];
-    if (x.z < halo) p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
-    if (x.z > box.length.z - halo) p.push_back(p.id[k], {x.x, x.y, x.z - box.length.z}, {}, {}, p.radius[k], 1.0);
-  }
+  test::add_z_images(p, box, halo);
   auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
   check_graph(g, box);
   // MODEL.md §2: the 0.2 min(R) gap rule gives exactly 10 944 candidate bridges on this packing.
