@@ -96,7 +96,9 @@ void show_solver_help(MPI_Comm comm) {
 int run_application(MPI_Comm comm) {
   OptionReader opts(comm);
   opts.section("Scene");
-  const std::string scene = opts.text("scene", "custom", "scene name (sets the default output directory)");
+  const std::string scene = opts.choice("scene", "custom",
+                                        {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem"},
+                                        "scene name (set by inputs/<scene>.opts; sets the default output directory)");
   const std::string mode = opts.choice("run", "scan", {"scan", "dry"},
                                        "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only");
   const std::string initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
@@ -168,6 +170,8 @@ int run_application(MPI_Comm comm) {
         PetscPrintf(comm, "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the start: dt < %g\n",
                     transport_params.dt_initial, flow.explicit_stability_limit());
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
+      // Progress estimate: the saturation path of the whole scan (initial branch + loops).
+      recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) + 2.0 * (sp.S_max - sp.S_min) * sp.cycles);
       try {
         controller.run([&](const StepRecord& r) { recorder.on_step(r); },
                        [&](const StepRecord& r) { recorder.on_turn(r); });

@@ -119,9 +119,12 @@ void RunRecorder::progress(const StepRecord& r, bool force) {
   if (!force && now - last_progress_ < params_.progress_seconds) return;
   last_progress_ = now;
   const double elapsed = now - wall_start_;
-  std::printf("[%s c%d] t %-9.4g Sr %.4f psi_bar %-8.4g step %-6lld dt %-8.3g newton %d  %.0fs\n",
+  char eta[32] = "";
+  if (total_path_ > 0.0 && path_ > 1e-3 * total_path_)
+    std::snprintf(eta, sizeof eta, "  ~%.0fs left", elapsed * std::max(total_path_ / path_ - 1.0, 0.0));
+  std::printf("[%s c%d] t %-9.4g Sr %.4f psi_bar %-8.4g step %-6lld dt %-8.3g newton %d  %.0fs%s\n",
               phase_name(r.direction), r.cycle, r.time, r.Sr, r.psi_bar,
-              static_cast<long long>(stepper_.state().steps), r.dt, r.snes_its, elapsed);
+              static_cast<long long>(stepper_.state().steps), r.dt, r.snes_its, elapsed, eta);
   std::fflush(stdout);
 }
 
@@ -138,6 +141,7 @@ void RunRecorder::on_step(const StepRecord& r) {
           last_.direction == r.direction)
         write_stage(r, s);
     }
+  if (steps_ > 0) path_ += std::abs(r.Sr - last_.Sr);
   ++steps_;
   last_ = r;
   if (steps_ == 2) {

@@ -87,6 +87,7 @@ bad_input(csv_outside "outside_packing.csv:3: grain outside the box" -packing_fi
 bad_input(ranks "no_such_state.h5" -initial_state no_such_state.h5)
 bad_input(ksp_type "PETSc error.*foo" -flow_ksp_type foo)
 bad_input(material "unknown material.*heinse_profile" -scene_materials heinse_sand)
+bad_input(scene "-scene: unknown value 'fig9'" -scene fig9)
 bad_input(measured "measured_bad.csv:3:" -scene_materials dury_water -scene_measured ${CMAKE_CURRENT_SOURCE_DIR}/data/measured_bad.csv -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1)
 
 # An -initial_state of another schema (the packing cache file) is refused.
@@ -166,3 +167,12 @@ add_test(NAME physics_hysteresis
           ${RD}/physics_dyn_homog ${RD}/physics_dyn_w0.2-0.8 ${RD}/physics_dyn_w0.1-0.9)
 set_tests_properties(physics_hysteresis PROPERTIES FIXTURES_REQUIRED
   "physics_fixed_homog;physics_dyn_homog;physics_dyn_w0.2-0.8;physics_dyn_w0.1-0.9;physics_fixed_boundary;physics_dyn_boundary;physics_fixed_boundary_half")
+
+# Restart: a run continues from the end snapshot of another (water by grain id, bridges and
+# angles, stepping and controller state); its first row is the state it was started from.
+add_test(NAME restart_first COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1
+         -output_plots 0 -output_dir ${RD}/restart_a)
+set_tests_properties(restart_first PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP restart_a
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME restart_continue COMMAND sh -c "${WP} ${SMALL_ARGS} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 2 -output_plots 0 -output_dir ${RD}/restart_b -initial_state $(ls ${RD}/restart_a/snapshots/state_*.h5 | tail -n 1) && ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${RD}/restart_a ${RD}/restart_b")
+set_tests_properties(restart_continue PROPERTIES FIXTURES_REQUIRED restart_a ENVIRONMENT "${WETPACK_MPI_ENV}")

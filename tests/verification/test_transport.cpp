@@ -12,6 +12,7 @@
 #include "support/test_graphs.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/time_stepper.hpp"
+#include "wetpack/water/stress.hpp"
 
 using namespace wetpack;
 using transport::FlowProblem;
@@ -278,4 +279,36 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   VecDestroy(&X);
   VecDestroy(&Fp);
   VecDestroy(&Fm);
+}
+
+TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree", "[transport][water][verification]") {
+  // MODEL.md §3: Σ_i V_cell,i S_i ψ_i = V_box S_r ψ and tr(σ_cap + σ_air) = −3 S_r ψ, on a
+  // tessellated 2500-grain sample with bridges and cells above S_rc.
+  geometry::Box box;
+  auto g = test::lattice_graph(10, 10, 25, 31, box);
+  REQUIRE(g.n_owned == 2500);
+  water::WaterParams wp;
+  transport::TransportParams tp;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+  flow.set_water(random_saturation_water(g, 0.05, 0.995, 37), true);
+  std::vector<double> S, psi, du;
+  flow.cell_fields(S, psi, du);
+  const auto s = flow.sample_state();
+  REQUIRE(s.bridges > 5000);
+  double lhs = 0.0, trace = 0.0;
+  int above = 0;
+  const auto& be = flow.committed_bridges();
+  std::vector<water::StressBridge> sb;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    lhs += g.volume[i] * S[i] * psi[i];
+    above += S[i] > wp.s_rc;
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+      if (flow.bridges().active(f)) sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
+  }
+  REQUIRE(above > 0);
+  const Tensor3 cap = water::capillary_stress(box.volume(), sb);
+  const Tensor3 air = water::air_stress(s.sum_du_V, box.volume());
+  trace = water::trace(cap) + water::trace(air);
+  CHECK(lhs == Approx(box.volume() * s.saturation * s.psi).epsilon(1e-12));
+  CHECK(trace == Approx(-3.0 * s.saturation * s.psi).epsilon(1e-12));
 }

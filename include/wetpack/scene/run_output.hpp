@@ -51,6 +51,9 @@ class RunRecorder {
   /// Final snapshot, summary lines in run.log, figures.
   void finish(const std::string& stop_reason);
 
+  /// Total |ΔS_r| the scan will cover, for the remaining-time estimate of the progress line.
+  void set_total_path(double path) { total_path_ = path; }
+
   /// Writes a state snapshot now; returns its path.
   std::string snapshot(const std::string& tag);
 
@@ -75,6 +78,7 @@ class RunRecorder {
   double wall_start_ = 0.0;
   std::vector<std::pair<int, int>> stages_done_;  ///< (cycle·2 + phase, stage index)
   StepRecord last_;
+  double total_path_ = 0.0, path_ = 0.0;
 };
 
 /// Reads a state snapshot written by RunRecorder into `flow`, `stepper` and `controller`
