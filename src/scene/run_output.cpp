@@ -208,6 +208,7 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
 }
 
 std::string RunRecorder::snapshot(const std::string& tag) {
+  WP_PETSC(PetscLogStagePush(log_stage("Output")));
   char name[64];
   std::snprintf(name, sizeof name, "state_%04d.h5", n_snapshots_++);
   const std::string path = params_.dir + "/snapshots/" + name;
@@ -281,6 +282,7 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.commit();
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
+  WP_PETSC(PetscLogStagePop());
   return path;
 }
 

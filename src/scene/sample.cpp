@@ -108,7 +108,9 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
   } else if (options.cache && load_cache(cache_path)) {
     summary_.origin = "cache";
   } else {
+    WP_PETSC(PetscLogStagePush(log_stage("DEM")));
     generate(options);
+    WP_PETSC(PetscLogStagePop());
     summary_.origin = "generated";
     if (options.cache) save_cache(cache_path);
   }
@@ -246,10 +248,12 @@ void Sample::save_cache(const std::string& path) const {
 
 void Sample::tessellate() {
   const auto t0 = std::chrono::steady_clock::now();
+  WP_PETSC(PetscLogStagePush(log_stage("Tessellate")));
   decomp_->migrate(grains_);
   decomp_->build_ghosts(grains_, decomp_->halo());
   graph_ = geometry::tessellate(comm_, grains_, box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
   grains_.clear_ghosts();
+  WP_PETSC(PetscLogStagePop());
   summary_.seconds_tessellation = seconds_since(t0);
 
   double sums[5] = {0, 0, 0, 0, 0};  // V_cell, V_void, 4/3πR³, contacts, diameters
