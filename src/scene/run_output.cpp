@@ -85,8 +85,8 @@ void prepare_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite) {
 RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::string& resolved,
                          const Sample& sample, transport::FlowProblem& flow,
                          transport::TimeStepper& stepper, ScanController& controller, double gamma)
-    : comm_(comm), params_(params), sample_(sample), flow_(flow), stepper_(stepper),
-      controller_(controller), gamma_(gamma) {
+    : comm_(comm), params_(params), resolved_options_(resolved), sample_(sample), flow_(flow),
+      stepper_(stepper), controller_(controller), gamma_(gamma) {
   MPI_Comm_rank(comm, &rank_);
   wall_start_ = wall_now();
   csv_ = io::CsvWriter::open_on_rank0(
@@ -273,7 +273,7 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.write_attribute("/", "water_initial", cs.water_initial);
   f.write_attribute("/", "inflow_cumulative", flow_.inflow_cumulative());
   f.write_attribute("/", "n_grains", static_cast<std::int64_t>(g.n_global));
-  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-state", kStateSchemaVersion}, ""));
+  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-state", kStateSchemaVersion}, resolved_options_));
   const auto snap = io::describe_snapshot(
       f, name, "/grains/position",
       {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume", "/cells/S", "/cells/psi",

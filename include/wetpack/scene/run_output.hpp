@@ -65,6 +65,7 @@ class RunRecorder {
   MPI_Comm comm_;
   int rank_ = 0;
   OutputParams params_;
+  std::string resolved_options_;  ///< every option as "-name value" lines (file provenance)
   const Sample& sample_;                 // not owned
   transport::FlowProblem& flow_;         // not owned
   transport::TimeStepper& stepper_;      // not owned
