@@ -41,6 +41,14 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
       gap_[f] = graph.face_distance[f] - ri - rj;
       share_[f] = water::bridge_share(ri, rj);
     }
+  mirror_.assign(nf, -1);
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
+      const int j = graph.face_cell[f];
+      if (static_cast<std::size_t>(j) >= graph.n_owned || j == static_cast<int>(i)) continue;
+      for (int g = graph.face_begin[j]; g < graph.face_begin[j + 1]; ++g)
+        if (graph.face_cell[g] == static_cast<int>(i)) mirror_[f] = g;
+    }
 }
 
 void BridgeNetwork::form_initial(std::span<const double> V) {
@@ -91,6 +99,24 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
       out.A[f] = out.dA_i[f] = out.dA_j[f] = out.dtheta_i[f] = out.dtheta_j[f] = 0.0;
       out.theta[f] = theta_[f];
       out.area_fallback[f] = 0;
+      continue;
+    }
+    if (mirror_[f] >= 0 && mirror_[f] < static_cast<int>(f) && active_[mirror_[f]]) {
+      // Already evaluated from the other cell: the same bridge with i and j swapped.
+      const int m = mirror_[f];
+      out.V[f] = out.V[m];
+      out.dV_i[f] = out.dV_j[m];
+      out.dV_j[f] = out.dV_i[m];
+      out.theta[f] = out.theta[m];
+      out.dtheta_i[f] = out.dtheta_j[m];
+      out.dtheta_j[f] = out.dtheta_i[m];
+      out.F[f] = out.F[m];
+      out.dF_i[f] = out.dF_j[m];
+      out.dF_j[f] = out.dF_i[m];
+      out.A[f] = out.A[m];
+      out.dA_i[f] = out.dA_j[m];
+      out.dA_j[f] = out.dA_i[m];
+      out.area_fallback[f] = out.area_fallback[m];
       continue;
     }
     const int i = owner_cell_[f], j = graph_->face_cell[f];

@@ -81,6 +81,9 @@ class BridgeNetwork {
   std::vector<std::uint8_t> active_;
   std::vector<double> theta_, V_ref_, weight_, gap_, share_, R_i_, R_j_;
   std::vector<int> owner_cell_;  ///< owned cell of each face
+  /// The face j→i of face i→j when both cells are owned here (−1 otherwise): a pair is
+  /// evaluated once, on its lower face, and copied to its mirror with i and j swapped.
+  std::vector<int> mirror_;
 };
 
 }  // namespace wetpack::transport
