@@ -109,7 +109,10 @@ std::string OptionReader::choice(const std::string& name, const std::string& fal
                                  const std::vector<std::string>& choices,
                                  const std::string& help) {
   std::string list;
-  for (const auto& c : choices) list += (list.empty() ? "" : "|") + c;
+  for (const auto& c : choices) {
+    if (!list.empty()) list += '|';
+    list += c;
+  }
   std::string value = text(name, fallback, help + " (" + list + ")");
   if (std::find(choices.begin(), choices.end(), value) == choices.end())
     throw InputError("option -" + name + ": unknown value '" + value + "' (choose " + list + ")");
@@ -133,7 +136,10 @@ std::vector<double> OptionReader::reals(const std::string& name,
   }
   auto join = [](const std::vector<double>& v) {
     std::string s;
-    for (double x : v) s += (s.empty() ? "" : ",") + format_real(x);
+    for (double x : v) {
+      if (!s.empty()) s += ',';
+      s += format_real(x);
+    }
     return s;
   };
   record(name, join(value), unit, help, join(fallback));

@@ -65,8 +65,11 @@ std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, cons
   if (a.empty()) a.emplace_back(water::rad_to_deg(wp.theta_min), water::rad_to_deg(wp.theta_max));
   std::vector<RunSpec> runs;
   for (const auto& [lo, hi] : w)
-    for (const auto& [tl, th] : a)
-      runs.push_back({"w" + fmt(lo) + "-" + fmt(hi) + "_t" + fmt(tl) + "-" + fmt(th), lo, hi, tl, th});
+    for (const auto& [tl, th] : a) {
+      char label[96];
+      std::snprintf(label, sizeof label, "w%g-%g_t%g-%g", lo, hi, tl, th);
+      runs.push_back({label, lo, hi, tl, th});
+    }
   if (pick >= static_cast<PetscInt>(runs.size()))
     throw InputError("option -scene_run " + std::to_string(pick) + ": the scene has only " +
                      std::to_string(runs.size()) + " runs");
