@@ -37,6 +37,16 @@ std::vector<double> owned_water(transport::FlowProblem& flow) {
   return v;
 }
 
+/// The active bridges of owned cell i as stress contributions (with i's shares).
+void cell_stress_bridges(const transport::FlowProblem& flow, const transport::BridgeEval& be,
+                         std::size_t i, std::vector<water::StressBridge>& out) {
+  const auto& g = flow.graph();
+  out.clear();
+  for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+    if (flow.bridges().active(f))
+      out.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
+}
+
 }  // namespace
 
 OutputParams read_output_params(OptionReader& opts, const std::string& default_dir) {
@@ -185,13 +195,10 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
         }
         std::vector<water::StressBridge> sb;
         for (std::size_t i = 0; i < g.n_owned; ++i) {
-          sb.clear();
-          for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-            if (!net.active(f)) continue;
-            sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], net.share(f)});
-            if (g.gid[i] < g.gid[g.face_cell[f]])
+          cell_stress_bridges(flow_, be, i, sb);
+          for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+            if (net.active(f) && g.gid[i] < g.gid[g.face_cell[f]])
               std::fprintf(fb, "%.6g,%.6g,%.6g\n", water::rad_to_deg(be.theta[f]), be.V[f], be.F[f]);
-          }
           const double cap = water::mean_stress(water::capillary_stress(g.volume[i], sb));
           const double air = water::mean_stress(water::air_stress(du[i] * g.volume[i], g.volume[i]));
           std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, S[i], psi[i], cap, air);
@@ -229,11 +236,9 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   std::vector<double> bgap, bV, bth, bF, bA;
   std::vector<water::StressBridge> sb;
   for (std::size_t i = 0; i < n; ++i) {
-    sb.clear();
+    cell_stress_bridges(flow_, be, i, sb);
     for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k) {
-      if (!net.active(k)) continue;
-      sb.push_back({be.F[k], g.face_distance[k], g.face_normal[k], net.share(k)});
-      if (g.gid[i] < g.gid[g.face_cell[k]]) {
+      if (net.active(k) && g.gid[i] < g.gid[g.face_cell[k]]) {
         bi.push_back(g.gid[i]);
         bj.push_back(g.gid[g.face_cell[k]]);
         bgap.push_back(net.gap(k));

@@ -135,10 +135,13 @@ void ScanController::apply_loading() {
     L.rate = params_.rate * s.void_volume;
   }
   flow_.set_loading(L);
+  state_now_valid_ = false;  // the boundary rate depends on the loading
 }
 
 StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
-  const auto s = flow_.sample_state();
+  state_now_ = flow_.sample_state();
+  state_now_valid_ = true;
+  const auto& s = state_now_;
   StepRecord r;
   r.time = stepper_.state().time;
   r.direction = state_.direction;
@@ -166,7 +169,11 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   const double tol = params_.land_tolerance;
   int stalled = 0;
   for (;;) {
-    const auto s = flow_.sample_state();
+    if (!state_now_valid_) {
+      state_now_ = flow_.sample_state();
+      state_now_valid_ = true;
+    }
+    const transport::SampleState s = state_now_;
     const double target = state_.direction > 0 ? params_.S_max : params_.S_min;
     if (state_.direction * (s.saturation - target) >= -tol) {
       // Turning point reached.

@@ -104,18 +104,17 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     if (mirror_[f] >= 0 && mirror_[f] < static_cast<int>(f) && active_[mirror_[f]]) {
       // Already evaluated from the other cell: the same bridge with i and j swapped.
       const int m = mirror_[f];
-      out.V[f] = out.V[m];
-      out.dV_i[f] = out.dV_j[m];
-      out.dV_j[f] = out.dV_i[m];
-      out.theta[f] = out.theta[m];
-      out.dtheta_i[f] = out.dtheta_j[m];
-      out.dtheta_j[f] = out.dtheta_i[m];
-      out.F[f] = out.F[m];
-      out.dF_i[f] = out.dF_j[m];
-      out.dF_j[f] = out.dF_i[m];
-      out.A[f] = out.A[m];
-      out.dA_i[f] = out.dA_j[m];
-      out.dA_j[f] = out.dA_i[m];
+      using Field = std::vector<double> BridgeEval::*;
+      static constexpr Field triples[][3] = {
+          {&BridgeEval::V, &BridgeEval::dV_i, &BridgeEval::dV_j},
+          {&BridgeEval::theta, &BridgeEval::dtheta_i, &BridgeEval::dtheta_j},
+          {&BridgeEval::F, &BridgeEval::dF_i, &BridgeEval::dF_j},
+          {&BridgeEval::A, &BridgeEval::dA_i, &BridgeEval::dA_j}};
+      for (const auto& t : triples) {
+        (out.*t[0])[f] = (out.*t[0])[m];
+        (out.*t[1])[f] = (out.*t[2])[m];
+        (out.*t[2])[f] = (out.*t[1])[m];
+      }
       out.area_fallback[f] = out.area_fallback[m];
       continue;
     }

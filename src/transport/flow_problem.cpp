@@ -71,8 +71,14 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   D_ = face_graph_matrix(comm, graph);
   H_ = face_graph_matrix(comm, graph);
   WP_PETSC(MatMatMult(G_, D_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &J_));
-  for (std::size_t i = 0; i < graph.n_owned; ++i) void_total_ += graph.void_volume[i];
-  MPI_Allreduce(MPI_IN_PLACE, &void_total_, 1, MPI_DOUBLE, MPI_SUM, comm);
+  double totals[2] = {0.0, 0.0};
+  for (std::size_t i = 0; i < graph.n_owned; ++i) {
+    totals[0] += graph.void_volume[i];
+    totals[1] += graph.volume[i];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, totals, 2, MPI_DOUBLE, MPI_SUM, comm);
+  void_total_ = totals[0];
+  cell_total_ = totals[1];
 
   // Bounds strictly inside (0, 1) for the VI strategy.
   {
@@ -186,12 +192,12 @@ void FlowProblem::refresh_topology() {
   committed_eval_valid_ = false;
 }
 
-void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be, bool) {
+void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be) {
   WP_PETSC(PetscLogStagePush(stage_bridges_));
   bridges_.evaluate(V, Wloc_, Vold_loc_, be);
   WP_PETSC(PetscLogStagePop());
-  std::vector<water::BridgeTerm> terms;
-  std::vector<double> dother;
+  auto& terms = terms_;
+  auto& dother = dpsi_other_;
   PetscScalar* psi = nullptr;
   WP_PETSC(VecGetArray(psi_, &psi));
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
@@ -215,8 +221,7 @@ void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be, 
   local_values(psi_, psi_loc_);
 }
 
-void FlowProblem::compute_fluxes(const std::vector<double>& V, const BridgeEval& be,
-                                 std::vector<double>& flux) {
+void FlowProblem::compute_fluxes(const BridgeEval& be, std::vector<double>& flux) {
   const double K0 = params_.K0, rho_g = params_.rho_g;
   const Loading& L = loading_;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
@@ -236,7 +241,6 @@ void FlowProblem::compute_fluxes(const std::vector<double>& V, const BridgeEval&
       q += L.direction * L.rate * graph_.void_volume[i] / void_total_;
     flux[i] = q;
   }
-  (void)V;
 }
 
 PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
@@ -248,8 +252,8 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
     local_values(X_, Vloc_);
     const bool ok = in_domain(Vloc_);
     if (!ok) WP_PETSC(SNESSetFunctionDomainError(snes_));
-    compute_suction(Vloc_, eval_, false);
-    compute_fluxes(Vloc_, eval_, flux_);
+    compute_suction(Vloc_, eval_);
+    compute_fluxes(eval_, flux_);
     PetscScalar* r = nullptr;
     const PetscScalar* vo = nullptr;
     WP_PETSC(VecGetArray(F, &r));
@@ -265,7 +269,7 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
   PetscFunctionReturn(0);
 }
 
-void FlowProblem::assemble_factors(const std::vector<double>& V, const BridgeEval& be) {
+void FlowProblem::assemble_factors(const BridgeEval& be) {
   const double K0 = params_.K0, rho_g = params_.rho_g;
   const Loading& L = loading_;
   for (Mat M : {G_, D_, H_}) WP_PETSC(MatZeroEntries(M));
@@ -313,7 +317,6 @@ void FlowProblem::assemble_factors(const std::vector<double>& V, const BridgeEva
     WP_PETSC(MatAssemblyBegin(M, MAT_FINAL_ASSEMBLY));
     WP_PETSC(MatAssemblyEnd(M, MAT_FINAL_ASSEMBLY));
   }
-  (void)V;
 }
 
 PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
@@ -324,8 +327,8 @@ PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
     ghost_update(X_);
     local_values(X_, Vloc_);
     if (!in_domain(Vloc_)) WP_PETSC(SNESSetJacobianDomainError(snes_));
-    compute_suction(Vloc_, eval_, true);
-    assemble_factors(Vloc_, eval_);
+    compute_suction(Vloc_, eval_);
+    assemble_factors(eval_);
     if (P != J_) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
     WP_PETSC(MatMatMult(G_, D_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J_));
     WP_PETSC(MatScale(J_, -dt_));

@@ -136,7 +136,7 @@ void FlowProblem::reject() { committed_eval_valid_ = false; }
 const BridgeEval& FlowProblem::committed_bridges() {
   if (!committed_eval_valid_) {
     local_values(V_, Vloc_);
-    compute_suction(Vloc_, committed_eval_, false);
+    compute_suction(Vloc_, committed_eval_);
     committed_eval_valid_ = true;
   }
   return committed_eval_;
@@ -168,48 +168,39 @@ void FlowProblem::cell_fields(std::vector<double>& S, std::vector<double>& psi, 
 
 SampleState FlowProblem::sample_state() {
   const BridgeEval& be = committed_bridges();
-  compute_fluxes(Vloc_, be, flux_);
+  compute_fluxes(be, flux_);
   SampleState s;
-  double sums[6] = {0, 0, 0, 0, 0, 0};
-  long long counts[3] = {0, 0, 0};
+  double sums[4] = {0, 0, 0, 0};  // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
+  long long bridges = 0;
   double max_S = 0.0, min_S = 1.0;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
     sums[0] += Vloc_[i];
-    sums[1] += graph_.void_volume[i];
-    sums[2] += graph_.volume[i];
-    sums[4] += du_[i] * graph_.volume[i];
-    sums[5] += flux_[i];
+    sums[2] += du_[i] * graph_.volume[i];
+    sums[3] += flux_[i];
     const double Si = Vloc_[i] / graph_.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
     for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
       if (!bridges_.active(f)) continue;
-      sums[3] += bridges_.share(f) * be.F[f] * graph_.face_distance[f];
-      if (graph_.gid[i] < graph_.gid[graph_.face_cell[f]]) {
-        ++counts[0];
-        const double R2 = std::max(graph_.radius[i], graph_.radius[graph_.face_cell[f]]);
-        if (water::outside_calibration(be.V[f] / (R2 * R2 * R2), be.theta[f])) ++counts[1];
-        if (be.area_fallback[f]) ++counts[2];
-      }
+      sums[1] += bridges_.share(f) * be.F[f] * graph_.face_distance[f];
+      if (graph_.gid[i] < graph_.gid[graph_.face_cell[f]]) ++bridges;
     }
   }
-  MPI_Allreduce(MPI_IN_PLACE, sums, 6, MPI_DOUBLE, MPI_SUM, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_LONG_LONG, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &bridges, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &min_S, 1, MPI_DOUBLE, MPI_MIN, comm_);
   s.water = sums[0];
-  s.void_volume = sums[1];
-  s.cell_volume = sums[2];
-  s.sum_F_ell = sums[3];
-  s.sum_du_V = sums[4];
-  s.boundary_rate = sums[5];
+  s.void_volume = void_total_;
+  s.cell_volume = cell_total_;
+  s.sum_F_ell = sums[1];
+  s.sum_du_V = sums[2];
+  s.boundary_rate = sums[3];
   s.saturation = s.water / s.void_volume;
   s.psi = water::sample_suction(s.sum_F_ell, s.sum_du_V, s.cell_volume, s.saturation);
   s.max_S = max_S;
   s.min_S = min_S;
-  s.bridges = counts[0];
-  s.calibration_outside = counts[1];
-  s.area_fallbacks = counts[2];
+  s.bridges = bridges;
   return s;
 }
 

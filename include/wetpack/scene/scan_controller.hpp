@@ -85,6 +85,7 @@ class ScanController {
 
  private:
   void apply_loading();
+  /// Record of the committed state; its SampleState is kept for the next iteration.
   StepRecord record(const transport::TimeStepper::Trial* trial);
 
   transport::FlowProblem& flow_;      // not owned
@@ -94,6 +95,8 @@ class ScanController {
   ControllerState state_;
   std::vector<StepRecord> records_;
   std::string stop_reason_;
+  transport::SampleState state_now_;  ///< sample numbers of the committed state
+  bool state_now_valid_ = false;      ///< false after the loading changed
 };
 
 }  // namespace wetpack::scene

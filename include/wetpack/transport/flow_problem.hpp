@@ -26,6 +26,7 @@
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/transport/bridge_network.hpp"
 #include "wetpack/transport/transport_params.hpp"
+#include "wetpack/water/suction.hpp"
 
 namespace wetpack::transport {
 
@@ -48,8 +49,6 @@ struct SampleState {
   double boundary_rate = 0.0;  ///< Σ_i B_i at this state [volume/time]
   double max_S = 0.0, min_S = 1.0;
   std::int64_t bridges = 0;
-  std::int64_t calibration_outside = 0;  ///< bridges outside v ≤ 0.05 or θ ≤ 50°
-  std::int64_t area_fallbacks = 0;
 };
 
 class FlowProblem {
@@ -116,6 +115,7 @@ class FlowProblem {
 
   const geometry::CellGraph& graph() const { return graph_; }
   BridgeNetwork& bridges() { return bridges_; }
+  const BridgeNetwork& bridges() const { return bridges_; }
   SNES snes() const { return snes_; }
   Vec water() const { return V_; }
 
@@ -124,18 +124,16 @@ class FlowProblem {
   PetscErrorCode form_jacobian(Vec X, Mat Amat, Mat P);
 
  private:
-  struct Eval;  // per-cell workspace
   void ghost_update(Vec v);
   void local_values(Vec v, std::vector<double>& out);  // owned + ghost values
   bool in_domain(const std::vector<double>& V) const;
-  /// ψ_i, ∂ψ_i/∂V for owned cells at `Vloc` (bridge eval in `be`).
-  void compute_suction(const std::vector<double>& Vloc, BridgeEval& be, bool need_derivatives);
+  /// ψ_i, ∂ψ_i/∂V for owned cells at `Vloc` (bridge eval in `be`); ψ ghosts updated.
+  void compute_suction(const std::vector<double>& Vloc, BridgeEval& be);
   /// Fluxes Σ Q + B per owned cell at the current suction (needs ψ ghosts).
-  void compute_fluxes(const std::vector<double>& Vloc, const BridgeEval& be,
-                      std::vector<double>& flux);
-  void assemble_factors(const std::vector<double>& Vloc, const BridgeEval& be);
+  void compute_fluxes(const BridgeEval& be, std::vector<double>& flux);
+  /// G, D, H of the product-form Jacobian at the current suction and bridge evaluation.
+  void assemble_factors(const BridgeEval& be);
   void refresh_topology();
-  void update_bounds();
   static PetscErrorCode precheck(SNESLineSearch ls, Vec X, Vec Y, PetscBool* changed, void* ctx);
 
   MPI_Comm comm_;
@@ -161,9 +159,11 @@ class FlowProblem {
 
   std::vector<double> Vloc_, Vold_loc_, Wloc_, psi_loc_, dpsi_self_, dpsi_face_, du_, flux_;
   BridgeEval eval_, committed_eval_;
+  std::vector<water::BridgeTerm> terms_;  ///< per-cell workspace of compute_suction
+  std::vector<double> dpsi_other_;
   bool committed_eval_valid_ = false;
   double inflow_cumulative_ = 0.0, trial_inflow_ = 0.0;
-  double void_total_ = 0.0;
+  double void_total_ = 0.0, cell_total_ = 0.0;  ///< Σ V_void, Σ V_cell (fixed by the graph)
   BridgeStatistics stats_;
   PetscLogStage stage_bridges_ = 0, stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
 };
