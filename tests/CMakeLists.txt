@@ -41,3 +41,7 @@ endif()
 add_test(NAME plot_python
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_tmp)
 set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg")
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability/CMakeLists.txt)
+  add_subdirectory(reliability)
+endif()
