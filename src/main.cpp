@@ -4,8 +4,11 @@
 #include <petscsys.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/options_prescan.hpp"
 #include "wetpack/scene/application.hpp"
 
 static const char help[] =
@@ -21,12 +24,26 @@ bool is_input_error(PetscErrorCode code) {
          code == PETSC_ERR_ARG_WRONGSTATE;
 }
 
+/// Rank in the launcher's job before MPI is initialised (0 when not started by mpirun).
+bool launcher_rank_zero() {
+  for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
+    if (const char* v = std::getenv(var)) return std::string(v) == "0";
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Options files are read inside PetscInitialize, before any handler of ours exists: check
+  // them first so that a missing file, a garbage line or an include cycle ends in one line.
+  const std::string bad_options = wetpack::prescan_options(argc, argv, std::getenv("PETSC_OPTIONS"));
+  if (!bad_options.empty()) {
+    if (launcher_rank_zero()) std::fprintf(stderr, "wetpack: error: %s\n", bad_options.c_str());
+    return 2;
+  }
   PetscErrorCode ierr = PetscInitialize(&argc, &argv, nullptr, help);
   if (ierr) {
-    std::fprintf(stderr, "wetpack: error: PETSc could not start (bad -options_file?)\n");
+    if (launcher_rank_zero()) std::fprintf(stderr, "wetpack: error: PETSc could not start (error %d)\n", ierr);
     return 2;
   }
   wetpack::install_petsc_error_handler();
@@ -40,12 +57,21 @@ int main(int argc, char** argv) {
   try {
     status = wetpack::scene::run_application(PETSC_COMM_WORLD);
   } catch (const wetpack::InputError& e) {
+    // Input errors are agreed on every rank (require_collective or identical option values).
     say("error", e.what());
     status = 2;
+  } catch (const wetpack::RunError& e) {
+    // Run failures are decided collectively too (reduced convergence and domain checks).
+    say("error", e.what());
+    status = 1;
   } catch (const wetpack::PetscFailure& e) {
     // PETSc errors may be raised on some ranks only: report here and stop every rank.
     std::fprintf(stderr, "wetpack: PETSc error: %s\n", e.what());
     status = is_input_error(e.code) ? 2 : 1;
+    if (size > 1) MPI_Abort(PETSC_COMM_WORLD, status);
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "wetpack: error: out of memory on rank %d (a smaller sample or more ranks)\n", rank);
+    status = 1;
     if (size > 1) MPI_Abort(PETSC_COMM_WORLD, status);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wetpack: failure: %s\n", e.what());

@@ -23,26 +23,26 @@ std::uint64_t splitmix64(std::uint64_t x) {
 PackingParams read_packing_params(OptionReader& opts) {
   PackingParams p;
   opts.section("Packing");
-  p.n_grains = opts.integer("packing_n", 2500, "number of grains");
+  p.n_grains = opts.integer("packing_n", 2500, "number of grains", IntRange{1, 1000000000});
   p.distribution = opts.choice("packing_distribution", "uniform",
                                {"uniform", "lognormal", "sieve"}, "grain radius distribution");
-  p.radius_min = opts.real("packing_radius_min", 0.475, "length", "smallest grain radius");
-  p.radius_max = opts.real("packing_radius_max", 0.525, "length", "largest grain radius");
+  p.radius_min = opts.real("packing_radius_min", 0.475, "length", "smallest grain radius", Range::positive());
+  p.radius_max = opts.real("packing_radius_max", 0.525, "length", "largest grain radius", Range::positive());
   p.lognormal_median = opts.real("packing_lognormal_median", 0.5, "length",
-                                 "median radius of the lognormal distribution");
+                                 "median radius of the lognormal distribution", Range::positive());
   p.lognormal_sigma = opts.real("packing_lognormal_sigma", 0.2, "",
-                                "standard deviation of ln(radius), lognormal distribution");
+                                "standard deviation of ln(radius), lognormal distribution", Range::positive());
   p.sieve_file = opts.text("packing_sieve_file", "",
                            "sieve curve CSV 'diameter,passing' (cumulative mass fraction)");
-  p.porosity = opts.real("packing_porosity", 0.37, "", "target porosity 1 - V_grains/V_box");
+  p.porosity = opts.real("packing_porosity", 0.37, "", "target porosity 1 - V_grains/V_box", Range::open_unit());
   auto aspect = opts.reals("packing_aspect", {2.0, 1.0, 8.3333}, "",
-                           "box shape x:y:z (z vertical)");
-  p.seed = static_cast<std::uint64_t>(opts.integer("seed", 1, "random seed of the packing"));
+                           "box shape x:y:z (z vertical)", Range::positive());
+  p.seed = static_cast<std::uint64_t>(opts.integer("seed", 1, "random seed of the packing", IntRange{0, std::numeric_limits<std::int64_t>::max()}));
   p.import_file = opts.text("packing_file", "",
                             "import a packing (x,y,z,radius CSV with '# box LX LY LZ') "
                             "instead of generating one");
   p.insertion_solid_fraction = opts.real("packing_insertion_fraction", 0.24, "",
-                                         "solid fraction of the random insertion before compaction");
+                                         "solid fraction of the random insertion before compaction", Range{0.0, 0.35, true, true});
 
   if (p.n_grains <= 0) throw InputError("option -packing_n must be positive (got " + std::to_string(p.n_grains) + ")");
   if (!(p.radius_min > 0.0)) throw InputError("option -packing_radius_min must be positive");

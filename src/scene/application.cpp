@@ -12,12 +12,15 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/options.hpp"
+#include "wetpack/core/process.hpp"
+#include "wetpack/io/output_manifest.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/scene/material_output.hpp"
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/solver_probe.hpp"
 #include "wetpack/transport/time_stepper.hpp"
 #include "wetpack/water/water_options.hpp"
 
@@ -39,9 +42,9 @@ std::string fmt(double v) {
 /// pairs), or the single window / angle pair of the -scan_ and -water_ options.
 std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, const water::WaterParams& wp) {
   opts.section("Scene");
-  const auto windows = opts.reals("scene_windows", {}, "", "scanning windows as pairs Smin,Smax,... (one run each)");
-  const auto angles = opts.reals("scene_angles", {}, "deg", "contact-angle pairs thmin,thmax,... (one run each)");
-  const auto pick = opts.integer("scene_run", -1, "run only this one of the scene's runs (0-based; -1 all)");
+  const auto windows = opts.reals("scene_windows", {}, "", "scanning windows as pairs Smin,Smax,... (one run each)", Range::open_unit());
+  const auto angles = opts.reals("scene_angles", {}, "deg", "contact-angle pairs thmin,thmax,... (one run each)", Range{0.0, 180.0, false, true});
+  const auto pick = opts.integer("scene_run", -1, "run only this one of the scene's runs (0-based; -1 all)", IntRange{-1, 1000000});
   if (windows.size() % 2 || angles.size() % 2)
     throw InputError(std::string("option ") + (windows.size() % 2 ? "-scene_windows" : "-scene_angles") +
                      " needs pairs of values");
@@ -94,16 +97,48 @@ void show_solver_help(MPI_Comm comm) {
   WP_PETSC(SNESDestroy(&snes));
 }
 
+/// Writes what -run dry produces: the sample as HDF5 + XDMF and the resolved options.
+void write_dry_outputs(MPI_Comm comm, const OptionReader& opts, const Sample& sample, const std::string& dir) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0)
+    for (const char* f : {"sample.h5", "sample.xmf", "run.log"}) io::manifest_add(dir, f);
+  io::H5File f = io::H5File::create_atomic(comm, dir + "/sample.h5", true);
+  sample.write(f);
+  io::write_provenance(f, io::make_provenance(comm, {"wetpack-sample", 1}, opts.resolved()));
+  const auto snap = io::describe_snapshot(f, "sample.h5", "/grains/position",
+                                          {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume"});
+  f.commit();
+  io::write_xdmf_snapshot(comm, dir + "/sample.xmf", snap, true);
+  if (rank == 0) std::ofstream(dir + "/run.log") << opts.resolved();
+}
+
+/// The combined loops.png of a multi-run scene (rank 0; the script is started without a shell).
+void plot_scene(const std::string& dir, const std::vector<RunSpec>& runs) {
+  const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
+  if (!std::filesystem::exists(script)) return;
+  io::manifest_add(dir, "loops.png");
+  std::vector<std::string> argv = {"/usr/bin/python3", script, "retention", "--overwrite", "-o", dir + "/loops.png"};
+  for (const auto& r : runs) argv.insert(argv.end(), {"--label", r.label});
+  for (const auto& r : runs) argv.push_back(dir + "/" + r.label);
+  if (run_process(argv) != 0)
+    std::fprintf(stderr, "wetpack: warning: the scene plot failed (python3-matplotlib?)\n");
+}
+
 }  // namespace
 
 int run_application(MPI_Comm comm) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  // 1. Every option is read and validated; nothing is created before step 4.
   OptionReader opts(comm);
   opts.section("Scene");
   const std::string scene = opts.choice("scene", "custom",
                                         {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem"},
                                         "scene name (set by inputs/<scene>.opts; sets the default output directory)");
   const std::string mode = opts.choice("run", "scan", {"scan", "dry"},
-                                       "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only");
+                                       "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only "
+                                       "(-flow_* options are checked as for scan, then ignored)");
   const std::string initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
   SampleOptions sample_opts = read_sample_options(opts);
   const water::WaterParams water_params = water::read_water_params(opts);
@@ -116,10 +151,19 @@ int run_application(MPI_Comm comm) {
     show_solver_help(comm);
     return 0;
   }
+  // 2. The flow solver reads its PETSc options now, so that every option left unread is a
+  // mistake: refused here, before any file is created.
+  transport::probe_flow_solver_options(comm, transport_params);
   opts.check_unknown();
   if (water::should_warn_angles(water_params))
     PetscPrintf(comm, "wetpack: warning: theta_max above 90 deg: the Soulie force stays attractive there "
                       "although real bridges repel (MODEL.md §2)\n");
+  // 3. The output directories may be written (checked only: a refused run changes nothing).
+  const bool several = runs.size() > 1;
+  const std::vector<std::string> inputs = {initial_state, sample_opts.packing.import_file};
+  check_output_dir(comm, out.dir, out.overwrite, inputs);
+  if (several)
+    for (const auto& r : runs) check_output_dir(comm, out.dir + "/" + r.label, out.overwrite, inputs);
   if (!initial_state.empty() && !std::filesystem::exists(initial_state))
     throw InputError(initial_state + ": cannot open state file (option -initial_state)");
   if (!initial_state.empty()) {
@@ -127,29 +171,23 @@ int run_application(MPI_Comm comm) {
     io::require_schema(f, "wetpack-state", kStateSchemaVersion, initial_state);
   }
 
-  // Output directories are checked before any work, so a refused run changes nothing.
-  const bool several = runs.size() > 1;
-  prepare_output_dir(comm, out.dir, out.overwrite);
-  if (several) {
-    int rank = 0;
-    MPI_Comm_rank(comm, &rank);
-    if (rank == 0) std::ofstream(out.dir + "/scene.log") << opts.resolved();
-    for (const auto& r : runs) prepare_output_dir(comm, out.dir + "/" + r.label, out.overwrite);
-  }
-
+  // 4. The sample (its packing cache is written only once its inputs were read and valid),
+  // then the output directories.
   Sample sample(comm, sample_opts);
   print_summary(comm, sample.summary());
+  create_output_dir(comm, out.dir);
+  if (several) {
+    if (rank == 0) {
+      io::manifest_add(out.dir, "scene.log");
+      std::ofstream(out.dir + "/scene.log") << opts.resolved();
+    }
+    for (const auto& r : runs) {
+      if (rank == 0) io::manifest_add(out.dir, r.label + "/");
+      create_output_dir(comm, out.dir + "/" + r.label);
+    }
+  }
   if (mode == "dry") {
-    io::H5File f = io::H5File::create_atomic(comm, out.dir + "/sample.h5", true);
-    sample.write(f);
-    io::write_provenance(f, io::make_provenance(comm, {"wetpack-sample", 1}, opts.resolved()));
-    const auto snap = io::describe_snapshot(f, "sample.h5", "/grains/position",
-                                            {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume"});
-    f.commit();
-    io::write_xdmf_snapshot(comm, out.dir + "/sample.xmf", snap, true);
-    int rank = 0;
-    MPI_Comm_rank(comm, &rank);
-    if (rank == 0) std::ofstream(out.dir + "/run.log") << opts.resolved();
+    write_dry_outputs(comm, opts, sample, out.dir);
   } else {
     for (const auto& spec : runs) {
       water::WaterParams wp = water_params;
@@ -187,20 +225,9 @@ int run_application(MPI_Comm comm) {
                                                     sample.summary().porosity_cells))
         PetscPrintf(comm, "wetpack: %s\n", line.c_str() + 2);
     }
-    if (several) {
-      int rank = 0;
-      MPI_Comm_rank(comm, &rank);
-      const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
-      if (rank == 0 && out.plots && std::filesystem::exists(script)) {
-        std::string cmd = "/usr/bin/python3 '" + script + "' retention --overwrite -o '" + out.dir + "/loops.png'";
-        for (const auto& r : runs) cmd += " --label '" + r.label + "'";
-        for (const auto& r : runs) cmd += " '" + out.dir + "/" + r.label + "'";
-        if (std::system((cmd + " >/dev/null 2>&1").c_str()) != 0)
-          PetscPrintf(comm, "wetpack: warning: the scene plot failed (python3-matplotlib?)\n");
-      }
-    }
+    if (several && rank == 0 && out.plots) plot_scene(out.dir, runs);
   }
-  // Options that nothing used fail the run (a misspelt PETSc option does nothing otherwise).
+  // Options that nothing used fail the run (a safety net: check_unknown refused them earlier).
   return report_unused_options(comm) > 0 ? 2 : 0;
 }
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/io/output_manifest.hpp"
 
 namespace wetpack::scene {
 
@@ -17,7 +18,7 @@ MaterialOptions read_material_options(OptionReader& opts) {
                                      "Table 2 materials to convert the run to SI (comma-separated)");
   m.measured = opts.text("scene_measured", "", "measured retention data CSV to compare with (see README)");
   const auto range = opts.reals("scene_theta_range", {0.32, 0.75}, "",
-                                "Theta_min,Theta_max converting a measured water content to S_eff");
+                                "Theta_min,Theta_max converting a measured water content to S_eff", Range::closed(0.0, 1.0));
   std::stringstream ss(list);
   std::string name;
   while (std::getline(ss, name, ','))
@@ -33,6 +34,9 @@ MaterialOptions read_material_options(OptionReader& opts) {
     throw InputError("option -scene_measured needs -scene_materials (to normalise the data)");
   if (!m.measured.empty() && !std::filesystem::exists(m.measured))
     throw InputError(m.measured + ": cannot open measured data (option -scene_measured)");
+  // Parsed now, so a malformed file is refused before the run, not after it.
+  for (const auto& name : m.names)
+    if (!m.measured.empty()) read_measurements(m.measured, find_material(name), m.Theta_min, m.Theta_max);
   return m;
 }
 
@@ -48,10 +52,15 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
   Loop loop = extract_loop(records, last_cycle);
   for (const auto& name : options.names) {
     const Material& m = find_material(name);
+    std::FILE* f = nullptr;
     if (rank == 0) {
+      io::manifest_add(dir, "materials/");
+      io::manifest_add(dir, "materials/" + name + ".csv");
       std::filesystem::create_directories(dir + "/materials");
-      std::FILE* f = std::fopen((dir + "/materials/" + name + ".csv").c_str(), "w");
-      if (!f) throw RunError(dir + "/materials/" + name + ".csv: cannot write");
+      f = std::fopen((dir + "/materials/" + name + ".csv").c_str(), "w");
+    }
+    if (!all_ok(comm, rank != 0 || f)) throw RunError(dir + "/materials/" + name + ".csv: cannot write");
+    if (rank == 0) {
       std::fprintf(f, "# %s: rho %g kg/m3, gamma %g N/m, d_mean %g m\n", name.c_str(), m.rho, m.gamma, m.d_mean);
       std::fprintf(f, "time,phase,cycle,Sr,psi_bar,psi_Pa,head_m,Theta\n");
       for (const auto& r : records)

@@ -5,13 +5,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/process.hpp"
+#include "wetpack/io/output_manifest.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/water/stress.hpp"
 #include "wetpack/water/suction.hpp"
@@ -55,9 +57,9 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
   p.dir = opts.text("output_dir", default_dir, "directory of the run's files");
   p.overwrite = opts.flag("overwrite", false, "replace an existing wetpack output directory");
   p.snapshot_every = static_cast<int>(opts.integer("output_snapshot_every", 0,
-                                      "also write a state snapshot every N steps (0: turning points and end)"));
+                                      "also write a state snapshot every N steps (0: turning points and end)", IntRange{0, 2147483647}));
   p.stages = opts.reals("output_stages", {0.3, 0.5, 0.7}, "",
-                        "S_r at which per-cell and per-bridge stage files are written");
+                        "S_r at which per-cell and per-bridge stage files are written", Range::open_unit());
   p.plots = opts.flag("output_plots", true, "make PNG figures at the end (python3-matplotlib)");
   p.quiet = opts.flag("quiet", false, "no progress line");
   if (p.dir.empty()) throw InputError("option -output_dir must not be empty");
@@ -67,29 +69,32 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
   return p;
 }
 
-void prepare_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite) {
+void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite, const std::vector<std::string>& keep) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const std::string problem = rank == 0 ? io::output_dir_problem(dir, overwrite, keep) : "";
+  require_collective(comm, problem.empty(), problem);
+}
+
+void create_output_dir(MPI_Comm comm, const std::string& dir) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   std::string problem;
   if (rank == 0) {
     std::error_code ec;
-    if (fs::exists(dir)) {
-      const bool ours = fs::exists(fs::path(dir) / "run.log") || fs::exists(fs::path(dir) / "scene.log");
-      if (!overwrite)
-        problem = "output directory " + dir + " exists; pass -overwrite to replace it or choose -output_dir";
-      else if (!ours && !fs::is_empty(dir, ec))
-        problem = "output directory " + dir + " is not a wetpack output directory; refusing to empty it";
-      else
-        fs::remove_all(dir, ec);
-    }
+    if (io::has_manifest(dir)) problem = io::clear_output_dir(dir);
     if (problem.empty()) {
-      fs::create_directories(fs::path(dir) / "snapshots", ec);
-      fs::create_directories(fs::path(dir) / "stages", ec);
+      fs::create_directories(dir, ec);
+      if (!ec) {
+        io::manifest_add(dir, "snapshots/");
+        io::manifest_add(dir, "stages/");
+        fs::create_directories(fs::path(dir) / "snapshots", ec);
+        fs::create_directories(fs::path(dir) / "stages", ec);
+      }
       if (ec) problem = "cannot create output directory " + dir + ": " + ec.message();
-      else std::ofstream(fs::path(dir) / "run.log") << "# wetpack output directory (run starting)\n";
     }
   }
-  require_collective(comm, rank != 0 || problem.empty(), problem);
+  require_collective(comm, problem.empty(), problem);
 }
 
 RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::string& resolved,
@@ -99,6 +104,9 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
       stepper_(stepper), controller_(controller), gamma_(gamma) {
   MPI_Comm_rank(comm, &rank_);
   wall_start_ = wall_now();
+  if (rank_ == 0)
+    for (const char* f : {"retention.csv", "stages/index.csv", "snapshots/series.xmf", "run.log"})
+      io::manifest_add(params.dir, f);
   csv_ = io::CsvWriter::open_on_rank0(
       comm, params.dir + "/retention.csv",
       {"time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta", "water_volume",
@@ -184,6 +192,10 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   MPI_Comm_size(comm_, &size);
   const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
   const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
+  if (rank_ == 0) {
+    io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
+    io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
+  }
   for (int turn = 0; turn < size; ++turn) {
     if (turn == rank_) {
       std::FILE* fc = std::fopen(cells.c_str(), turn == 0 ? "w" : "a");
@@ -219,6 +231,10 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   char name[64];
   std::snprintf(name, sizeof name, "state_%04d.h5", n_snapshots_++);
   const std::string path = params_.dir + "/snapshots/" + name;
+  if (rank_ == 0) {
+    io::manifest_add(params_.dir, std::string("snapshots/") + name);
+    io::manifest_add(params_.dir, "snapshots/" + std::string(name).replace(std::strlen(name) - 3, 3, ".xmf"));
+  }
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   sample_.write(f);
   const auto& g = flow_.graph();
@@ -309,12 +325,13 @@ void RunRecorder::finish(const std::string& stop_reason) {
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
     if (fs::exists(script) && fs::exists("/usr/bin/python3")) {
-      const std::string quiet = " >/dev/null 2>&1";
-      const std::string d = "'" + params_.dir + "'";
-      int rc1 = std::system(("/usr/bin/python3 '" + script + "' retention --overwrite -o " + d +
-                             "/loop.png " + d + quiet).c_str());
-      int rc2 = std::system(("/usr/bin/python3 '" + script + "' stages --overwrite -o " + d +
-                             "/stages.png " + d + quiet).c_str());
+      io::manifest_add(params_.dir, "loop.png");
+      io::manifest_add(params_.dir, "stages.png");
+      // An argument vector, never a shell: the directory name is data, whatever it holds.
+      const int rc1 = run_process({"/usr/bin/python3", script, "retention", "--overwrite", "-o",
+                                   params_.dir + "/loop.png", params_.dir});
+      const int rc2 = run_process({"/usr/bin/python3", script, "stages", "--overwrite", "-o",
+                                   params_.dir + "/stages.png", params_.dir});
       if (rc1 != 0 || rc2 != 0) log_line("# warning: plotting failed (is python3-matplotlib installed?)");
     }
   }

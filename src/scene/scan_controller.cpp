@@ -13,20 +13,20 @@ namespace wetpack::scene {
 ScanParams read_scan_params(OptionReader& opts) {
   ScanParams p;
   opts.section("Scanning cycles and loading");
-  p.S_initial = opts.real("scan_s_initial", 0.5, "", "initial uniform saturation");
-  p.S_min = opts.real("scan_s_min", 0.1, "", "turning point of drainage (sample S_r)");
-  p.S_max = opts.real("scan_s_max", 0.9, "", "turning point of wetting (sample S_r)");
-  p.cycles = static_cast<int>(opts.integer("scan_cycles", 2, "loops (drainage + wetting) after the initial wetting"));
+  p.S_initial = opts.real("scan_s_initial", 0.5, "", "initial uniform saturation", Range::open_unit());
+  p.S_min = opts.real("scan_s_min", 0.1, "", "turning point of drainage (sample S_r)", Range::open_unit());
+  p.S_max = opts.real("scan_s_max", 0.9, "", "turning point of wetting (sample S_r)", Range::open_unit());
+  p.cycles = static_cast<int>(opts.integer("scan_cycles", 2, "loops (drainage + wetting) after the initial wetting", IntRange{0, 1000000}));
   p.loop_tolerance = opts.real("scan_loop_tol", 0.0, "",
-                               "stop once successive loops differ by less than this share of the psi_bar range (0: off)");
+                               "stop once successive loops differ by less than this share of the psi_bar range (0: off)", Range::closed(0.0, 1.0));
   p.loading = opts.choice("load_mode", "boundary", {"boundary", "reservoir", "homogeneous"},
                           "fixed boundary flux, boundary reservoir, or homogeneous source");
-  p.delta_p = opts.real("load_delta_p", 0.00125, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)");
-  p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting");
-  p.psi_dry = opts.real("load_psi_dry", 0.1, "pressure", "reservoir suction while draining");
-  p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt");
-  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time");
-  p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point");
+  p.delta_p = opts.real("load_delta_p", 0.00125, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)", Range::positive());
+  p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting", Range::any());
+  p.psi_dry = opts.real("load_psi_dry", 0.1, "pressure", "reservoir suction while draining", Range::any());
+  p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt", Range::positive());
+  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time", Range::positive());
+  p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point", Range::positive());
   if (!(p.dt_after_turn > 0.0)) throw InputError("option -scan_dt_after_turn must be positive");
   auto in01 = [](double x) { return x > 0.0 && x < 1.0; };
   if (!in01(p.S_min) || !in01(p.S_max))

@@ -1,33 +1,43 @@
 // Options of the water transport and their validation.
 #include "wetpack/transport/transport_params.hpp"
 
+#include <cstdio>
+
 #include <cmath>
 
 #include "wetpack/core/error.hpp"
 
 namespace wetpack::transport {
 
+namespace {
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+}  // namespace
+
 TransportParams read_transport_params(OptionReader& opts) {
   TransportParams p;
   opts.section("Water transport");
-  p.K0 = opts.real("transport_K0", 5.0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)");
-  p.rho_g = opts.real("transport_rho_g", 0.0, "pressure/length", "rho g of the water (0: no gravity)");
+  p.K0 = opts.real("transport_K0", 5.0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)", Range::positive());
+  p.rho_g = opts.real("transport_rho_g", 0.0, "pressure/length", "rho g of the water (0: no gravity)", Range::non_negative());
   p.scheme = opts.choice("transport_scheme", "implicit", {"implicit", "explicit"},
                          "backward Euler with SNES, or the forward-Euler baseline");
   const std::string bounds = opts.choice("transport_bounds", "precheck", {"precheck", "vi"},
                                          "how 0 < S < 1 is kept: truncated update or SNESVI bounds");
   p.bounds = bounds == "vi" ? BoundStrategy::VI : BoundStrategy::PreCheck;
-  p.bound_margin = opts.real("transport_bound_margin", 1e-6, "", "VI bounds: S within [margin, 1-margin]");
+  p.bound_margin = opts.real("transport_bound_margin", 1e-6, "", "VI bounds: S within [margin, 1-margin]", Range{0.0, 0.1, true, true});
   p.fraction_to_boundary = opts.real("transport_fraction_to_boundary", 0.9, "",
-                                     "pre-check: max share of the distance to S=0 or S=1 one update may cover");
-  p.dt_initial = opts.real("dt_initial", 0.1, "time", "first hydraulic time step");
-  p.dt_min = opts.real("dt_min", 1e-8, "time", "smallest time step");
-  p.dt_max = opts.real("dt_max", 50.0, "time", "largest time step");
-  p.target_dS = opts.real("dt_target_dS", 0.02, "", "target max |dS| of a cell per step");
+                                     "pre-check: max share of the distance to S=0 or S=1 one update may cover", Range::open_unit());
+  p.dt_initial = opts.real("dt_initial", 0.1, "time", "first hydraulic time step", Range::positive());
+  p.dt_min = opts.real("dt_min", 1e-8, "time", "smallest time step", Range::positive());
+  p.dt_max = opts.real("dt_max", 50.0, "time", "largest time step", Range::positive());
+  p.target_dS = opts.real("dt_target_dS", 0.02, "", "target max |dS| of a cell per step", Range::open_unit());
   p.hard_iterations = static_cast<int>(opts.integer("dt_hard_iterations", 8,
-                                       "Newton iterations above which the next step shrinks"));
+                                       "Newton iterations above which the next step shrinks", IntRange{1, 10000}));
   p.max_retries = static_cast<int>(opts.integer("dt_max_retries", 16,
-                                   "halvings of dt after a failed solve before the run stops"));
+                                   "halvings of dt after a failed solve before the run stops", IntRange{0, 60}));
 
   p.predictor = opts.flag("dt_predictor", true, "start Newton from the extrapolated last step");
   if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
@@ -35,8 +45,10 @@ TransportParams read_transport_params(OptionReader& opts) {
   if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");
   if (!(p.dt_min > 0.0)) throw InputError("option -dt_min must be positive");
   if (!(p.dt_max >= p.dt_min))
-    throw InputError("option -dt_max (" + std::to_string(p.dt_max) + ") is below -dt_min (" +
-                     std::to_string(p.dt_min) + ")");
+    throw InputError("option -dt_max " + fmt(p.dt_max) + ": is below -dt_min " + fmt(p.dt_min));
+  if (!(p.dt_initial <= p.dt_max && p.dt_initial >= p.dt_min))
+    throw InputError("option -dt_initial " + fmt(p.dt_initial) + ": must lie within [-dt_min, -dt_max] = [" +
+                     fmt(p.dt_min) + ", " + fmt(p.dt_max) + "]");
   if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
     throw InputError("option -dt_target_dS must lie in (0, 1)");
   if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))

@@ -60,49 +60,13 @@ foreach(np 2 3)
   set_tests_properties(ranks_compare_np${np} PROPERTIES FIXTURES_REQUIRED "ranks_np1;ranks_np${np}")
 endforeach()
 
-# Bad input: one clear line naming the option or file, exit status 2.
-function(bad_input name pattern)
-  add_test(NAME bad_${name} COMMAND ${EXPECT} 2 "${pattern}" ${WP} ${SMALL} -output_dir ${RD}/bad_${name} ${ARGN}
-           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
-  set_tests_properties(bad_${name} PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}")
-endfunction()
-bad_input(n_zero "-packing_n" -packing_n 0)
-bad_input(porosity "-packing_porosity" -packing_porosity 0.3)
-bad_input(radii "-packing_radius_max" -packing_radius_min 0.6)
-bad_input(box_small "under 4 mean diameters" -packing_n 50)
-bad_input(theta "-water_theta_min .* -water_theta_max" -water_theta_min 70 -water_theta_max 60)
-bad_input(gamma "-water_gamma" -water_gamma 0)
-bad_input(s_rc "-water_s_rc" -water_s_rc 1.2)
-bad_input(dt "-dt_initial" -dt_initial 0)
-bad_input(dt_range "-dt_max" -dt_min 1 -dt_max 0.1)
-bad_input(target_ds "-dt_target_dS" -dt_target_dS 1.5)
-bad_input(window "-scan_s_min" -scan_s_min 0.8 -scan_s_max 0.2)
-bad_input(window_outside "window must lie inside" -scan_s_max 1.2)
-bad_input(s_initial "-scan_s_initial" -scan_s_min 0.6 -scan_s_max 0.9)
-bad_input(misspelt "unknown option -packing_porosty .did you mean -packing_porosity" -packing_porosty 0.4)
-bad_input(choice "-bridge_rupture: unknown value" -bridge_rupture sometimes)
-bad_input(csv_missing "no_such.csv" -packing_file no_such.csv)
-bad_input(csv_malformed "bad_packing.csv:4:" -packing_file ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_packing.csv)
-bad_input(csv_outside "outside_packing.csv:3: grain outside the box" -packing_file ${CMAKE_CURRENT_SOURCE_DIR}/data/outside_packing.csv)
-bad_input(ranks "no_such_state.h5" -initial_state no_such_state.h5)
-bad_input(ksp_type "PETSc error.*foo" -flow_ksp_type foo)
-bad_input(material "unknown material.*heinse_profile" -scene_materials heinse_sand)
-bad_input(scene "-scene: unknown value 'fig9'" -scene fig9)
-bad_input(measured "measured_bad.csv:3:" -scene_materials dury_water -scene_measured ${CMAKE_CURRENT_SOURCE_DIR}/data/measured_bad.csv -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1)
-
+# Bad inputs live in tests/reliability (a table of cases run by bad_input_table.py).
 # An -initial_state of another schema (the packing cache file) is refused.
 string(REPLACE ";" " " SMALL_ARGS "${SMALL}")
 add_test(NAME bad_schema COMMAND sh -c "${EXPECT} 2 'schema wetpack-packing version 1, expected wetpack-state' ${WP} ${SMALL_ARGS} -output_dir ${RD}/bad_schema -initial_state $(ls ${RD}/packings/*.h5 | head -n 1)")
 set_tests_properties(bad_schema PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}")
 
-# An existing output directory is never touched without -overwrite.
-add_test(NAME existing_output_kept
-  COMMAND sh -c "sum_before=$(cat ${RD}/dry/run.log | cksum) && ${EXPECT} 2 'exists; pass -overwrite' ${WP} -run dry -packing_n 500 -packing_aspect 1,1,2.5 -packing_cache_dir ${RD}/packings -output_dir ${RD}/dry && test \"$sum_before\" = \"$(cat ${RD}/dry/run.log | cksum)\"")
-set_tests_properties(existing_output_kept PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}")
-
-# Options nothing used are named and fail the run; -help lists wetpack's options with units.
-add_test(NAME unused_option COMMAND ${EXPECT} 2 "-flow_snes_bogus" ${WP} -run dry ${SMALL} -output_dir ${RD}/unused -flow_snes_bogus 3)
-set_tests_properties(unused_option PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}")
+# -help lists wetpack's options with units.
 add_test(NAME help COMMAND ${WP} -help)
 set_tests_properties(help PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
   PASS_REGULAR_EXPRESSION "-packing_porosity <0.37>.*-water_theta_min <5>: receding contact angle.*deg")

@@ -8,7 +8,7 @@ set(PY /usr/bin/python3)
 set(REL_CACHE ${CMAKE_BINARY_DIR}/tests/regression/packings)
 
 add_test(NAME bad_input_table
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_table.py ${WP} ${REL_CACHE} ${MPIEXEC_EXECUTABLE} -j 2)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_table.py ${WP} ${REL_CACHE} ${MPIEXEC_EXECUTABLE} -j 4)
 set_tests_properties(bad_input_table PROPERTIES FIXTURES_REQUIRED packing
   ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 2 TIMEOUT 300)
 

@@ -32,9 +32,14 @@ struct OutputParams {
 /// Reads -output_* options, -overwrite and -quiet.
 OutputParams read_output_params(OptionReader& opts, const std::string& default_dir);
 
-/// Checks, before any work, that `dir` may be written: absent, or a wetpack output directory
-/// and `overwrite` given (then it is emptied). InputError otherwise. Collective.
-void prepare_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite);
+/// Checks, before any work, that `dir` may be written: absent or empty, or a wetpack output
+/// directory (it has a manifest) and `overwrite` given, and clearing it would not delete a
+/// file in `keep` (inputs of this run). InputError otherwise; changes nothing. Collective.
+void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite, const std::vector<std::string>& keep);
+
+/// Clears what dir's manifest lists (if it has one) and creates dir with snapshots/ and
+/// stages/, listed in a new manifest. Call once every input is validated. Collective.
+void create_output_dir(MPI_Comm comm, const std::string& dir);
 
 /// Schema of the state snapshots (bump on any layout change).
 inline constexpr int kStateSchemaVersion = 1;

@@ -1,0 +1,88 @@
+// Throw-away solve that reads the flow solver's options early (see the header).
+#include "wetpack/transport/solver_probe.hpp"
+
+#include <petscsnes.h>
+
+#include <cstdarg>
+
+#include "wetpack/core/error.hpp"
+
+namespace wetpack::transport {
+namespace {
+
+PetscErrorCode silent_vfprintf(FILE*, const char[], va_list) { return 0; }
+
+/// Silences PETSc's printing (monitors, viewers, -snes_test_jacobian) while alive.
+class SilencePetsc {
+ public:
+  SilencePetsc() : saved_(PetscVFPrintf) { PetscVFPrintf = silent_vfprintf; }
+  ~SilencePetsc() { PetscVFPrintf = saved_; }
+  SilencePetsc(const SilencePetsc&) = delete;
+  SilencePetsc& operator=(const SilencePetsc&) = delete;
+
+ private:
+  PetscErrorCode (*saved_)(FILE*, const char[], va_list);
+};
+
+/// F(x) = x − 1: linear, so every solver converges in one step.
+PetscErrorCode probe_function(SNES, Vec x, Vec f, void*) {
+  PetscCall(VecCopy(x, f));
+  PetscCall(VecShift(f, -1.0));
+  return 0;
+}
+
+PetscErrorCode probe_jacobian(SNES, Vec, Mat, Mat, void*) { return 0; }  // J = I, assembled once
+
+/// The objects of the probe, destroyed on every path.
+struct ProbeObjects {
+  Vec x = nullptr, f = nullptr;
+  Mat J = nullptr;
+  SNES snes = nullptr;
+  ~ProbeObjects() {
+    SNESDestroy(&snes);
+    MatDestroy(&J);
+    VecDestroy(&f);
+    VecDestroy(&x);
+  }
+};
+
+void run_probe(MPI_Comm comm, const TransportParams& params) {
+  ProbeObjects p;
+  const PetscInt n = 2;
+  WP_PETSC(VecCreateMPI(comm, n, PETSC_DETERMINE, &p.x));
+  WP_PETSC(VecDuplicate(p.x, &p.f));
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0, nullptr, &p.J));
+  PetscInt lo = 0, hi = 0;
+  WP_PETSC(MatGetOwnershipRange(p.J, &lo, &hi));
+  for (PetscInt r = lo; r < hi; ++r) WP_PETSC(MatSetValue(p.J, r, r, 1.0, INSERT_VALUES));
+  WP_PETSC(MatAssemblyBegin(p.J, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(MatAssemblyEnd(p.J, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(SNESCreate(comm, &p.snes));
+  WP_PETSC(SNESSetOptionsPrefix(p.snes, "flow_"));
+  WP_PETSC(SNESSetFunction(p.snes, p.f, probe_function, nullptr));
+  WP_PETSC(SNESSetJacobian(p.snes, p.J, p.J, probe_jacobian, nullptr));
+  if (params.bounds == BoundStrategy::VI) WP_PETSC(SNESSetType(p.snes, SNESVINEWTONRSLS));
+  SNESLineSearch ls = nullptr;
+  WP_PETSC(SNESGetLineSearch(p.snes, &ls));
+  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESSetFromOptions(p.snes));
+  WP_PETSC(VecSet(p.x, 0.5));
+  WP_PETSC(SNESSolve(p.snes, nullptr, p.x));
+}
+
+}  // namespace
+
+void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
+  std::string problem;
+  {
+    SilencePetsc quiet;
+    try {
+      run_probe(comm, params);
+    } catch (const PetscFailure& e) {
+      problem = std::string("the flow solver's PETSc options (-flow_...) are not accepted: ") + e.what();
+    }
+  }
+  require_collective(comm, problem.empty(), problem);
+}
+
+}  // namespace wetpack::transport
