@@ -45,3 +45,13 @@ set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability/CMakeLists.txt)
   add_subdirectory(reliability)
 endif()
+
+# The loop error, defined once in C++ (scene/loop_error.cpp) and in Python
+# (src/plot/loop_error.py): the two agree on synthetic loops and on real runs.
+add_executable(loop_error_cli tools/loop_error_cli.cpp)
+target_link_libraries(loop_error_cli PRIVATE wetpack_core)
+target_compile_options(loop_error_cli PRIVATE ${WETPACK_WARNINGS})
+add_test(NAME loop_error_twin
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/check_loop_error.py $<TARGET_FILE:loop_error_cli>
+          ${CMAKE_CURRENT_BINARY_DIR}/regression/ranks_np2 ${CMAKE_CURRENT_BINARY_DIR}/regression/ranks_np1 0.4 0.6)
+set_tests_properties(loop_error_twin PROPERTIES FIXTURES_REQUIRED "ranks_np1;ranks_np2")

@@ -96,7 +96,7 @@ double loop_area(const Loop& loop) {
   return area;
 }
 
-double loop_difference(const Loop& a, const Loop& b) {
+double loop_change(const Loop& a, const Loop& b) {
   auto [lo, hi] = common_range(a);
   auto [lo2, hi2] = common_range(b);
   lo = std::max(lo, lo2);
@@ -186,7 +186,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
           return;
         }
         if (params_.loop_tolerance > 0 && state_.cycle >= 2 &&
-            loop_difference(extract_loop(records_, state_.cycle), extract_loop(records_, state_.cycle - 1)) <
+            loop_change(extract_loop(records_, state_.cycle), extract_loop(records_, state_.cycle - 1)) <
                 params_.loop_tolerance) {
           stop_reason_ = "converged";
           return;

@@ -31,7 +31,14 @@ PetscErrorCode probe_function(SNES, Vec x, Vec f, void*) {
   return 0;
 }
 
-PetscErrorCode probe_jacobian(SNES, Vec, Mat, Mat, void*) { return 0; }  // J = I, assembled once
+/// J = I, assembled once; a matrix-free operator (-snes_mf_operator) is told its new base.
+PetscErrorCode probe_jacobian(SNES, Vec, Mat A, Mat P, void*) {
+  if (A != P) {
+    PetscCall(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+  }
+  return 0;
+}
 
 /// The objects of the probe, destroyed on every path.
 struct ProbeObjects {

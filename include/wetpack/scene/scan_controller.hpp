@@ -62,8 +62,9 @@ Loop extract_loop(const std::vector<StepRecord>& records, int cycle);
 double branch_value(const std::vector<double>& S, const std::vector<double>& psi, double s);
 /// ∮ ψ̄ dS_r: ∫ (ψ̄_drain − ψ̄_wet) dS over the S range both branches cover.
 double loop_area(const Loop& loop);
-/// max |ψ̄_a − ψ̄_b| over both branches at matched S_r, relative to loop a's ψ̄ range.
-double loop_difference(const Loop& a, const Loop& b);
+/// The loop change: max |ψ̄_a − ψ̄_b| over both branches at matched S_r, relative to loop a's ψ̄
+/// range (what -scan_loop_tol compares; the loop error of loop_error.hpp is the RMS measure).
+double loop_change(const Loop& a, const Loop& b);
 
 class ScanController {
  public:
