@@ -144,3 +144,29 @@ set_tests_properties(restart_first PROPERTIES FIXTURES_REQUIRED packing FIXTURES
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME restart_continue COMMAND sh -c "${WP} ${SMALL_ARGS} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 2 -output_plots 0 -output_dir ${RD}/restart_b -initial_state $(ls ${RD}/restart_a/snapshots/state_*.h5 | tail -n 1) && ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_restart.py ${RD}/restart_a ${RD}/restart_b")
 set_tests_properties(restart_continue PROPERTIES FIXTURES_REQUIRED restart_a ENVIRONMENT "${WETPACK_MPI_ENV}")
+
+# Results must not change: reduced runs against stored retention tables (tests/regression/golden).
+# The boundary (ranks_np1), homogeneous (physics_dyn_homog) and capdem (scene_capdem) runs are
+# adaptive; golden_fixed_dt runs homogeneous loading at a fixed step.
+set(GOLDEN ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+set(CHECK_GOLDEN ${CMAKE_CURRENT_SOURCE_DIR}/check_golden.py)
+add_test(NAME golden_fixed_dt COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45
+         -scan_s_max 0.55 -scan_cycles 1 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -output_dir ${RD}/golden_fixed_dt)
+set_tests_properties(golden_fixed_dt PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP golden_fixed_dt
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+foreach(g "fixed_dt;golden_fixed_dt;fixed;0.45;0.55" "boundary;ranks_np1;adaptive;0.4;0.6"
+          "homogeneous;physics_dyn_homog;adaptive;0.4;0.6" "capdem;capdem;adaptive;0.45;0.55")
+  list(GET g 0 name)
+  list(GET g 1 dir)
+  list(GET g 2 mode)
+  list(GET g 3 lo)
+  list(GET g 4 hi)
+  set(fixture ${dir})
+  if(dir STREQUAL "capdem")
+    set(fixture scene_capdem)
+  elseif(dir STREQUAL "physics_dyn_homog")
+    set(fixture physics_dyn_homog)
+  endif()
+  add_test(NAME golden_compare_${name} COMMAND ${PY} ${CHECK_GOLDEN} ${RD}/${dir} ${GOLDEN}/${name}.csv ${mode} ${lo} ${hi})
+  set_tests_properties(golden_compare_${name} PROPERTIES FIXTURES_REQUIRED ${fixture})
+endforeach()
