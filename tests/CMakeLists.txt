@@ -15,8 +15,10 @@ add_executable(wetpack_tests test_main.cpp ${SERIAL_TEST_SOURCES})
 target_link_libraries(wetpack_tests PRIVATE wetpack_core Catch2::Catch2)
 target_include_directories(wetpack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(wetpack_tests PRIVATE ${WETPACK_WARNINGS})
+# A case that needs ../shared prints "SKIPPED:" when it is absent; ctest reports it skipped.
 catch_discover_tests(wetpack_tests
-  PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV};WETPACK_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared")
+  PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV};WETPACK_SHARED_DIR=${CMAKE_SOURCE_DIR}/../shared"
+             SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 file(GLOB MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
 if(MPI_TEST_SOURCES)

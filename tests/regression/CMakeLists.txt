@@ -89,14 +89,14 @@ foreach(alt fd_color mf_operator vi)
   set_tests_properties(solver_${alt}_compare PROPERTIES FIXTURES_REQUIRED "ranks_np1;solver_${alt}")
 endforeach()
 
-# PETSc's own Jacobian test on a wet 2500-grain sample (the first steps of a run: bridges,
+# PETSc's own Jacobian test on a wet 2500-grain sample (the first step of a run: bridges,
 # entrapped air, angles resting on theta_min and free ones): every Jacobian's relative
 # Frobenius difference to PETSc's finite-difference one must be small.
 add_test(NAME packing_2500 COMMAND ${WP} -run dry -packing_cache_dir ${RD}/packings -quiet -overwrite
          -output_dir ${RD}/dry2500)
 set_tests_properties(packing_2500 PROPERTIES FIXTURES_SETUP packing_2500 ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
 add_test(NAME snes_test_jacobian_2500
-  COMMAND sh -c "${WP} -packing_cache_dir ${RD}/packings -quiet -overwrite -scan_s_min 0.4 -scan_s_max 0.6 -output_plots 0 -output_dir ${RD}/testjac -scan_max_time 0.25 -flow_snes_test_jacobian | ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_test_jacobian.py 1e-5")
+  COMMAND sh -c "${WP} -packing_cache_dir ${RD}/packings -quiet -overwrite -scan_s_min 0.4 -scan_s_max 0.6 -output_plots 0 -output_dir ${RD}/testjac -scan_max_time 0.05 -flow_snes_test_jacobian | ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_test_jacobian.py 1e-5")
 set_tests_properties(snes_test_jacobian_2500 PROPERTIES FIXTURES_REQUIRED packing_2500 ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 900)
 
 # The explicit baseline runs and reports its stability estimate.

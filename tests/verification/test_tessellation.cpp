@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <numbers>
 
@@ -122,7 +123,8 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   const char* dir = std::getenv("WETPACK_SHARED_DIR");
   const std::string path = std::string(dir ? dir : "../shared") + "/data/column2500.csv";
   if (!std::filesystem::exists(path)) {
-    WARN("skipped: " << path << " not found");
+    // ctest reports the case as skipped (SKIP_REGULAR_EXPRESSION "SKIPPED:" in tests/CMakeLists.txt).
+    std::cout << "SKIPPED: " << path << " not found" << std::endl;
     return;
   }
   geometry::Box box;
@@ -169,4 +171,29 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   CHECK(rep.ke_per_grain < 1e-9);
   CHECK(rep.coordination > 4.0);
   INFO("coordination " << rep.coordination);
+  // Porosities that can fail: the Voronoi porosity Σ V_void / Σ V_cell (cells clip the part of
+  // a grain outside its own cell) within ±0.003 of the target, and the porosity of every
+  // z-slab about 4 diameters thick within ±0.02 of the mean (no layering from insertion or
+  // growth along z).
+  p.n_owned = p.size();
+  const double halo = 4.5;
+  test::add_z_images(p, box, halo);
+  const auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
+  const int n_slabs = static_cast<int>(box.length.z / 4.0);
+  std::vector<double> slab_void(n_slabs, 0.0), slab_cell(n_slabs, 0.0);
+  double sum_void = 0.0, sum_cell = 0.0;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    sum_void += g.void_volume[i];
+    sum_cell += g.volume[i];
+    const int s = std::min(n_slabs - 1, static_cast<int>(g.centre[i].z / box.length.z * n_slabs));
+    slab_void[s] += g.void_volume[i];
+    slab_cell[s] += g.volume[i];
+  }
+  const double voronoi_porosity = sum_void / sum_cell;
+  INFO("Voronoi porosity " << voronoi_porosity);
+  CHECK(std::abs(voronoi_porosity - 0.37) <= 0.003);
+  for (int s = 0; s < n_slabs; ++s) {
+    INFO("slab " << s << " porosity " << slab_void[s] / slab_cell[s]);
+    CHECK(std::abs(slab_void[s] / slab_cell[s] - voronoi_porosity) <= 0.02);
+  }
 }
