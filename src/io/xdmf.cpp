@@ -1,8 +1,9 @@
-// XDMF 2 light-data files for grain snapshots: Polyvertex topology (NodesPerElement = 1, so
-// cell i is vertex i), XYZ geometry from the n x 3 position dataset, and one Node-centred
+// XDMF 2 light-data files for grain snapshots: Polyvertex topology (NodesPerElement = 1, with
+// explicit connectivity 0..n-1, so every reader makes cell i of vertex i), XYZ geometry from the n x 3 position dataset, and one Node-centred
 // attribute per per-grain dataset, all referencing HDF5 ("file.h5:/path").
 #include "wetpack/io/xdmf.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -80,7 +81,14 @@ void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& ind
   if (s.time)
     xml << indent << "  <Time Value=\"" << format_g17(*s.time) << "\"/>\n";
   xml << indent << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
-      << "\" NodesPerElement=\"1\"/>\n";
+      << "\" NodesPerElement=\"1\"";
+  if (s.connectivity_dataset.empty()) {
+    xml << "/>\n";
+  } else {
+    xml << ">\n";
+    data_item(xml, s, s.connectivity_dataset, n + " 1", true, s.connectivity_bytes, indent + "    ");
+    xml << indent << "  </Topology>\n";
+  }
   xml << indent << "  <Geometry GeometryType=\"XYZ\">\n";
   data_item(xml, s, s.position_dataset, n + " 3", false, 8, indent + "    ");
   xml << indent << "  </Geometry>\n";
@@ -116,7 +124,16 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
   if (pos.ndims != 2 || pos.cols != 3 || pos.is_integer)
     throw InputError(file.path() + ": " + position_dataset +
                      ": positions must be an n x 3 floating-point dataset");
-  XdmfSnapshot s{h5_ref, pos.rows, position_dataset, {}, time};
+  XdmfSnapshot s{h5_ref, pos.rows, position_dataset, {}, time, {}, 8};
+  const std::string conn = connectivity_dataset_for(position_dataset);
+  if (file.exists(conn)) {
+    const DatasetShape c = file.shape(conn);
+    if (c.rows != pos.rows || c.cols != 1 || !c.is_integer)
+      throw InputError(file.path() + ": " + conn + ": connectivity must be " + std::to_string(pos.rows) +
+                       " integers");
+    s.connectivity_dataset = conn;
+    s.connectivity_bytes = c.element_bytes;
+  }
   for (const std::string& d : attribute_datasets) {
     const DatasetShape a = file.shape(d);
     if (a.rows != pos.rows)
@@ -127,6 +144,22 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
                             a.ndims, a.is_integer, a.element_bytes});
   }
   return s;
+}
+
+std::string connectivity_dataset_for(const std::string& position_dataset) {
+  const std::size_t slash = position_dataset.find_last_of('/');
+  return (slash == std::string::npos ? std::string() : position_dataset.substr(0, slash + 1)) + "vertex";
+}
+
+std::vector<std::int64_t> vertex_connectivity_rows(MPI_Comm comm, std::int64_t n_local) {
+  long long mine = n_local, offset = 0;
+  MPI_Exscan(&mine, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) offset = 0; // MPI_Exscan leaves rank 0's result undefined
+  std::vector<std::int64_t> rows(static_cast<std::size_t>(n_local));
+  for (std::int64_t k = 0; k < n_local; ++k) rows[static_cast<std::size_t>(k)] = offset + k;
+  return rows;
 }
 
 std::string xdmf_snapshot_text(const XdmfSnapshot& snapshot) {
@@ -170,11 +203,20 @@ void write_xdmf_snapshot(MPI_Comm comm, const std::string& xmf_path, const XdmfS
 }
 
 void XdmfSeries::add(const XdmfSnapshot& snapshot) {
-  snapshots_.push_back(snapshot);
+  const std::vector<XdmfSnapshot> before = snapshots_;
+  // Time order with unique times: a frame of equal time is replaced, later ones stay after it.
+  auto at = snapshots_.end();
+  if (snapshot.time)
+    at = std::find_if(snapshots_.begin(), snapshots_.end(),
+                      [&](const XdmfSnapshot& s) { return s.time && *s.time >= *snapshot.time; });
+  if (at != snapshots_.end() && *at->time == *snapshot.time)
+    *at = snapshot;
+  else
+    snapshots_.insert(at, snapshot);
   try {
     write_text_file(comm_, path_, xdmf_series_text(snapshots_), overwrite_);
   } catch (...) {
-    snapshots_.pop_back();
+    snapshots_ = before;
     throw;
   }
   overwrite_ = true; // later rewrites replace our own file

@@ -7,11 +7,16 @@ Commands
       branches coloured by phase (wetting blue, drainage red), one line style per run, small
       arrows giving the direction. --measured overlays normalised measured points from a CSV
       with columns S_eff (or S), psi_bar, branch (wetting|drainage).
-  stages -o OUT.png RUN
-      One column per stage of RUN/stages/index.csv (label,phase,cycle,Sr[,psi_bar,time]):
-      S_i against z from cells_<label>.csv (z,S,psi,sigma_cap,sigma_air), histograms of
-      sigma_cap and sigma_air, histogram of bridge contact angles from bridges_<label>.csv
-      (theta_deg,V,F).
+  stages -o OUT.png [--angles-output A.png | --no-angles] RUN
+      Fig. 7: the stages of RUN/stages/index.csv (label,phase,cycle,Sr[,psi_bar,time]) of the
+      last cycle with both phases, drainage in the first row (S_r falling), wetting in the
+      second (S_r rising); per stage S_i against z from cells_<label>.csv
+      (z,S,psi,sigma_cap,sigma_air) with its mean in z bins, and histograms of sigma_cap and
+      of sigma_air (cells where the air acts). Also writes the angle figure (below) to
+      angles.png next to OUT (OUT_angles.png unless OUT is stages.png).
+  angles -o OUT.png RUN
+      Fig. 8: contact-angle distributions of the bridges (bridges_<label>.csv, theta_deg,V,F)
+      of the same stages, one panel per phase, one step histogram per stage.
   study -o OUT.png TABLE.csv
       Loop area against driving strength (log x), one line per (loading, angles), from a CSV
       with columns loading,angles,strength,loop_area.
@@ -276,8 +281,10 @@ def histogram(ax, values, bins, colour, label=None, alpha=0.6):
     return values.size
 
 
-def cmd_stages(args):
-    stages_dir = os.path.join(args.run, "stages")
+def read_stage_data(run):
+    """Stages of RUN/stages/index.csv with their cell and bridge tables: list of
+    (stage row, cells rows, bridges rows)."""
+    stages_dir = os.path.join(run, "stages")
     if not os.path.isdir(stages_dir):
         raise PlotError(f"{stages_dir}: no such directory")
     index = os.path.join(stages_dir, "index.csv")
@@ -291,54 +298,184 @@ def cmd_stages(args):
         _, cells = read_table(cells_path, required=("z", "S", "sigma_cap", "sigma_air"))
         _, bridges = read_table(bridges_path, required=("theta_deg",))
         data.append((st, cells, bridges))
+    return data
 
-    n = len(data)
-    fig, axes = plt.subplots(3, n, figsize=(2.8 * n + 1.2, 8.0), squeeze=False,
-                             layout="constrained")
-    sigma_all = np.concatenate([np.concatenate([numeric_column(c, "sigma_cap"),
-                                                numeric_column(c, "sigma_air")])
-                                for _, c, _ in data])
-    sigma_all = sigma_all[np.isfinite(sigma_all)]
-    sig_bins = (np.linspace(sigma_all.min(), sigma_all.max() + 1e-12, 31)
-                if sigma_all.size else 30)
-    theta_all = np.concatenate([numeric_column(b, "theta_deg") for _, _, b in data])
-    theta_all = theta_all[np.isfinite(theta_all)]
-    th_bins = (np.linspace(theta_all.min(), theta_all.max() + 1e-9, 25)
-               if theta_all.size else 25)
+
+def select_stages(data):
+    """The stages of Fig. 7: drainage (S_r falling) then wetting (S_r rising) of the last
+    cycle that has both, each phase's stages in the order the sample passed them. A phase
+    missing from that cycle comes from the last cycle that has it. Returns a list of
+    (phase, [stage tuples]) with empty phases left out."""
+    cycles = {}
+    for item in data:
+        cycles.setdefault(to_int(item[0]["cycle"]), set()).add(item[0]["phase"].lower())
+    both = [c for c, ph in cycles.items() if {"drainage", "wetting"} <= ph]
+    rows = []
+    for phase, sign in (("drainage", -1.0), ("wetting", 1.0)):
+        have = [c for c, ph in cycles.items() if phase in ph]
+        if not have:
+            continue
+        cycle = max(both) if both else max(have)
+        if phase not in cycles[cycle]:
+            cycle = max(have)
+        chosen = [d for d in data if d[0]["phase"].lower() == phase and to_int(d[0]["cycle"]) == cycle]
+        chosen.sort(key=lambda d: sign * to_float(d[0]["Sr"]))
+        rows.append((phase, chosen))
+    other = [d for d in data if d[0]["phase"].lower() not in ("drainage", "wetting")]
+    if other:
+        rows.append(("other", other))
+    return rows
+
+
+def magnitude_bins(values, n):
+    """n bins, equal in log |value|, from the 0.5 % quantile of the non-zero finite magnitudes
+    (very small outliers left out) to just above the largest."""
+    mags = np.abs(values[np.isfinite(values)])
+    mags = mags[mags > 0]
+    if not mags.size:
+        return np.logspace(-3, 0, n + 1)
+    lo, hi = np.percentile(mags, 0.5), 1.05 * mags.max()
+    if hi <= lo * 1.01:
+        lo, hi = lo / 2, hi * 2
+    return np.logspace(np.log10(lo), np.log10(hi), n + 1)
+
+
+def stage_title(letter, st):
+    sr = to_float(st["Sr"])
+    sr_text = f"{sr:.2f}" if math.isfinite(sr) else "?"
+    return f"({letter}) {st['phase']}, cycle {st['cycle']}, $S_r$ = {sr_text}"
+
+
+def profile_panel(ax, cells, z_range):
+    """S_i of every cell against its height z, coloured by S_i, with the mean in z bins."""
+    z, s = numeric_column(cells, "z"), numeric_column(cells, "S")
+    ok = np.isfinite(z) & np.isfinite(s)
+    sc = ax.scatter(s[ok], z[ok], c=s[ok], cmap="viridis_r", vmin=0.0, vmax=1.0, s=4,
+                    edgecolors="none")
+    if ok.sum() > 10:
+        edges = np.linspace(z_range[0], z_range[1], 21)
+        idx = np.clip(np.digitize(z[ok], edges) - 1, 0, 19)
+        mean = [s[ok][idx == k].mean() if (idx == k).any() else np.nan for k in range(20)]
+        ax.plot(mean, 0.5 * (edges[1:] + edges[:-1]), color="k", lw=1.2, label="mean")
+    else:
+        ax.text(0.5, 0.5, "no cells", transform=ax.transAxes, ha="center")
+    ax.set_xlim(-0.02, 1.02)
+    ax.set_ylim(*z_range)
+    ax.set_xlabel(r"$S_i$")
+    return sc
+
+
+def sigma_panel(ax, cells, bins):
+    """Histograms of the magnitudes of the per-cell mean capillary and air stresses (log
+    axis; the air stress only in the cells where it acts)."""
+    cap = np.abs(numeric_column(cells, "sigma_cap"))
+    air = np.abs(numeric_column(cells, "sigma_air"))
+    acting = air[np.isfinite(air) & (air > 0.0)]
+    n_cap = histogram(ax, cap[cap > 0], bins, "tab:blue", r"$|\sigma^{cap}|$")
+    n_air = histogram(ax, acting, bins, "tab:orange", rf"$|\sigma^{{air}}|$ ({acting.size} cells)")
+    ax.set_xscale("log")
+    ax.set_xlim(bins[0], bins[-1])
+    ax.set_xlabel(r"$|\sigma|$ ($-\mathrm{tr}/3$)")
+    ax.set_yticks([])
+    if n_cap or n_air:
+        ax.legend(fontsize=7, loc="upper left")
+    else:
+        ax.text(0.5, 0.5, "no cells", transform=ax.transAxes, ha="center")
+
+
+def cmd_stages(args):
+    data = read_stage_data(args.run)
+    rows = select_stages(data)
+    ncols = max(len(r[1]) for r in rows)
+    fig = plt.figure(figsize=(4.2 * ncols + 0.8, 4.2 * len(rows)), layout="constrained")
+    grid = fig.add_gridspec(len(rows), 2 * ncols, width_ratios=[1.0, 1.3] * ncols)
+    used = [d for _, r in rows for d in r]
+    all_z = np.concatenate([numeric_column(c, "z") for _, c, _ in used])
+    all_z = all_z[np.isfinite(all_z)]
+    z_range = (all_z.min(), all_z.max()) if all_z.size else (0.0, 1.0)
+    sigma = np.concatenate([np.concatenate([numeric_column(c, "sigma_cap"),
+                                            numeric_column(c, "sigma_air")]) for _, c, _ in used])
+    bins = magnitude_bins(sigma, 40)
+    letters = iter("abcdefghijklmnopqrstuvwxyz")
     scatter = None
-    for j, (st, cells, bridges) in enumerate(data):
-        z, s = numeric_column(cells, "z"), numeric_column(cells, "S")
-        ok = np.isfinite(z) & np.isfinite(s)
-        top, mid, bot = axes[0][j], axes[1][j], axes[2][j]
-        scatter = top.scatter(s[ok], z[ok], c=s[ok], cmap="viridis_r", vmin=0.0, vmax=1.0,
-                              s=6, edgecolors="none")
-        top.set_xlim(-0.02, 1.02)
-        top.set_xlabel(r"$S_i$")
-        sr = to_float(st["Sr"])
-        sr_text = f"{sr:.2f}" if math.isfinite(sr) else "?"
-        top.set_title(f"{st['phase']}, cycle {st['cycle']}\n$S_r$ = {sr_text}", fontsize=9)
-        if not ok.any():
-            top.text(0.5, 0.5, "no cells", transform=top.transAxes, ha="center")
-        n_cap = histogram(mid, numeric_column(cells, "sigma_cap"), sig_bins, "tab:blue",
-                          r"$\sigma^{cap}$")
-        n_air = histogram(mid, numeric_column(cells, "sigma_air"), sig_bins, "tab:orange",
-                          r"$\sigma^{air}$")
-        mid.set_xlabel(r"$\sigma$ ($-\mathrm{tr}/3$)")
-        if n_cap or n_air:
-            mid.legend(fontsize=7)
-        else:
-            mid.text(0.5, 0.5, "no cells", transform=mid.transAxes, ha="center")
-        if not histogram(bot, numeric_column(bridges, "theta_deg"), th_bins, "tab:green",
-                         alpha=0.8):
-            bot.text(0.5, 0.5, "no bridges", transform=bot.transAxes, ha="center")
-        bot.set_xlabel(r"contact angle $\theta$ [deg]")
-        if j == 0:
-            top.set_ylabel("z")
-            mid.set_ylabel("probability density")
-            bot.set_ylabel("probability density")
+    for i, (_, stages) in enumerate(rows):
+        for j, (st, cells, _) in enumerate(stages):
+            prof = fig.add_subplot(grid[i, 2 * j])
+            hist = fig.add_subplot(grid[i, 2 * j + 1])
+            scatter = profile_panel(prof, cells, z_range)
+            sigma_panel(hist, cells, bins)
+            prof.set_title(stage_title(next(letters), st), fontsize=9, loc="left")
+            if j == 0:
+                prof.set_ylabel("z")
     if scatter is not None:
-        fig.colorbar(scatter, ax=list(axes[0]), label=r"$S_i$", fraction=0.05, pad=0.02)
+        fig.colorbar(scatter, ax=fig.axes, label=r"$S_i$", shrink=0.6, pad=0.01)
+    fig.suptitle("Water distribution and per-cell stresses (Fig. 7)", fontsize=11)
     save(fig, args.output)
+    if not args.no_angles:
+        angles_figure(rows, angles_output(args))
+
+
+def angles_output(args):
+    """Where the contact-angle figure of `stages` goes: --angles-output, else angles.png next
+    to OUT when OUT is called stages.png, else OUT_angles.png."""
+    if args.angles_output:
+        path = args.angles_output
+    elif os.path.basename(args.output) == "stages.png":
+        path = os.path.join(os.path.dirname(args.output), "angles.png")
+    else:
+        path = os.path.splitext(args.output)[0] + "_angles.png"
+    check_output(path, args.overwrite)
+    return path
+
+
+def angles_figure(rows, out):
+    """Fig. 8: contact-angle distributions of the bridges, one panel per phase, the stages of
+    a phase stacked top to bottom in the order the sample passed them (fraction per bin)."""
+    theta = np.concatenate([numeric_column(b, "theta_deg") for _, r in rows for _, _, b in r])
+    theta = theta[np.isfinite(theta)]
+    lo, hi = (theta.min(), theta.max()) if theta.size else (0.0, 90.0)
+    bins = np.linspace(lo - 1e-9, hi + 1e-9, 34)
+    hists = {}
+    for _, stages in rows:
+        for st, _, bridges in stages:
+            v = numeric_column(bridges, "theta_deg")
+            v = v[np.isfinite(v)]
+            hists[st["label"]] = (np.histogram(v, bins=bins)[0] / v.size if v.size else None, v.size)
+    top = max([h.max() for h, _ in hists.values() if h is not None] or [1.0])
+    height = max(len(r[1]) for r in rows)
+    fig, axes = plt.subplots(1, len(rows), figsize=(5.0 * len(rows), 1.0 + 1.3 * height),
+                             squeeze=False, layout="constrained", sharey=True)
+    cmap = plt.get_cmap("viridis_r")
+    for k, (phase, stages) in enumerate(rows):
+        ax = axes[0][k]
+        for level, (st, _, _) in enumerate(reversed(stages)):
+            h, n = hists[st["label"]]
+            sr = to_float(st["Sr"])
+            colour = cmap(sr if math.isfinite(sr) else 0.5)
+            ax.axhline(level, color="0.7", lw=0.6)
+            text = f"$S_r$ = {sr:.2f}, cycle {st['cycle']}: {n} bridges"
+            if h is not None:
+                ax.stairs(level + 0.9 * h / top, bins, baseline=level, fill=True, color=colour,
+                          alpha=0.85)
+            else:
+                text += " (none)"
+            ax.text(0.98, level + 0.75, text, transform=ax.get_yaxis_transform(), ha="right",
+                    fontsize=8)
+        ax.set_yticks([])
+        ax.set_ylim(-0.1, height)
+        ax.set_xlim(bins[0], bins[-1])
+        order = "falling" if phase == "drainage" else "rising"
+        ax.set_title(f"({chr(ord('a') + k)}) {phase} (first stage on top, $S_r$ {order})",
+                     fontsize=9, loc="left")
+        ax.set_xlabel(r"contact angle $\theta$ [deg]")
+    axes[0][0].set_ylabel("fraction of bridges per bin")
+    fig.suptitle("Contact angles of the capillary bridges (Fig. 8)", fontsize=11)
+    save(fig, out)
+
+
+def cmd_angles(args):
+    rows = select_stages(read_stage_data(args.run))
+    angles_figure(rows, args.output)
 
 
 # ----------------------------------------------------------------------------- study
@@ -398,10 +535,19 @@ def parser():
     r.add_argument("runs", nargs="+", metavar="RUN")
     r.set_defaults(func=cmd_retention)
 
-    s = sub.add_parser("stages", help="per-stage profiles and histograms, Figs. 7-8 style")
+    s = sub.add_parser("stages", help="per-stage profiles and stress histograms (Fig. 7), "
+                       "and the contact-angle figure (Fig. 8)")
     common(s)
+    s.add_argument("--angles-output", default="",
+                   help="contact-angle figure (default: angles.png next to OUT)")
+    s.add_argument("--no-angles", action="store_true", help="do not write the angle figure")
     s.add_argument("run", metavar="RUN")
     s.set_defaults(func=cmd_stages)
+
+    a = sub.add_parser("angles", help="contact-angle histograms per stage, Fig. 8 style")
+    common(a)
+    a.add_argument("run", metavar="RUN")
+    a.set_defaults(func=cmd_angles)
 
     t = sub.add_parser("study", help="loop area against driving strength")
     common(t)

@@ -1,7 +1,10 @@
 // Per-material SI tables of a dimensionless run and the comparison with measured data.
 #include "wetpack/scene/material_output.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -11,26 +14,53 @@
 
 namespace wetpack::scene {
 
+namespace {
+
+/// The user's own material from -material_* (empty when -material_d_mean is not given).
+std::optional<Material> own_material(OptionReader& opts) {
+  const double d = opts.real("material_d_mean", 0.0, "m", "mean grain diameter of your own material (defines it)");
+  const double gamma = opts.real("material_gamma", 0.073, "N/m", "surface tension of your own material's liquid");
+  const double rho = opts.real("material_rho", 1000.0, "kg/m^3", "liquid density of your own material");
+  const std::string name = opts.text("material_name", "own", "name of your own material (materials/<name>.csv)");
+  if (!opts.was_set("material_d_mean")) {
+    for (const char* o : {"material_gamma", "material_rho", "material_name"})
+      if (opts.was_set(o)) throw InputError(std::string("option -") + o + " needs -material_d_mean (your material's mean diameter, m)");
+    return std::nullopt;
+  }
+  if (!(d > 0 && d < 1)) throw InputError("option -material_d_mean must be a diameter in metres, in (0, 1)");
+  if (!(gamma > 0 && gamma < 1)) throw InputError("option -material_gamma must be a surface tension in N/m, in (0, 1)");
+  if (!(rho > 0 && rho < 1e5)) throw InputError("option -material_rho must be a density in kg/m^3, in (0, 1e5)");
+  const bool word = !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '_' || c == '-';
+  });
+  if (!word) throw InputError("option -material_name: use letters, digits, '_' or '-' (it names materials/<name>.csv)");
+  for (const auto& m : table2_materials())
+    if (m.name == name) throw InputError("option -material_name " + name + " is a Table 2 material; choose another name");
+  // Contact angles are those of the run (-water_theta_min/max); they are not used here.
+  return Material{name, rho, gamma, d, 0.0, 0.0};
+}
+
+}  // namespace
+
 MaterialOptions read_material_options(OptionReader& opts) {
   MaterialOptions m;
   const std::string list = opts.text("scene_materials", "",
                                      "Table 2 materials to convert the run to SI (comma-separated)");
+  const auto own = own_material(opts);
   m.measured = opts.text("scene_measured", "", "measured retention data CSV to compare with (see README)");
   const auto range = opts.reals("scene_theta_range", {0.32, 0.75}, "",
                                 "Theta_min,Theta_max converting a measured water content to S_eff");
   std::stringstream ss(list);
   std::string name;
   while (std::getline(ss, name, ','))
-    if (!name.empty()) {
-      find_material(name);  // InputError listing the valid names
-      m.names.push_back(name);
-    }
+    if (!name.empty()) m.materials.push_back(find_material(name));  // InputError listing the valid names
+  if (own) m.materials.push_back(*own);
   if (range.size() != 2 || !(range[1] > range[0]))
     throw InputError("option -scene_theta_range needs Theta_min,Theta_max with Theta_max > Theta_min");
   m.Theta_min = range[0];
   m.Theta_max = range[1];
-  if (!m.measured.empty() && m.names.empty())
-    throw InputError("option -scene_measured needs -scene_materials (to normalise the data)");
+  if (!m.measured.empty() && m.materials.empty())
+    throw InputError("option -scene_measured needs -scene_materials or -material_d_mean (to normalise the data)");
   if (!m.measured.empty() && !std::filesystem::exists(m.measured))
     throw InputError(m.measured + ": cannot open measured data (option -scene_measured)");
   return m;
@@ -42,12 +72,12 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
   std::vector<std::string> lines;
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  if (options.names.empty()) return lines;
+  if (options.materials.empty()) return lines;
   int last_cycle = 0;
   for (const auto& r : records) last_cycle = std::max(last_cycle, r.cycle);
   Loop loop = extract_loop(records, last_cycle);
-  for (const auto& name : options.names) {
-    const Material& m = find_material(name);
+  for (const Material& m : options.materials) {
+    const std::string& name = m.name;
     if (rank == 0) {
       std::filesystem::create_directories(dir + "/materials");
       std::FILE* f = std::fopen((dir + "/materials/" + name + ".csv").c_str(), "w");

@@ -212,6 +212,7 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   if (stage_index_)
     stage_index_->write_row({std::string(label), std::string(phase_name(r.direction)),
                              std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});
+  snapshot(std::string("stage_") + label);  // the frame src/plot/wetpack_render.py draws
 }
 
 std::string RunRecorder::snapshot(const std::string& tag) {
@@ -306,6 +307,9 @@ void RunRecorder::finish(const std::string& stop_reason) {
                 static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
                 static_cast<long long>(st.area_fallbacks), wall_now() - wall_start_);
   log_line(line);
+  write_run_summary(comm_, params_.dir, controller_.records(),
+                    {stop_reason, resolved_options_, stepper_.state().failures, wall_now() - wall_start_,
+                     stage_clock_.elapsed(comm_), sample_.summary().n_grains, sample_.summary().porosity_cells, sample_.summary().mean_diameter});
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
     if (fs::exists(script) && fs::exists("/usr/bin/python3")) {

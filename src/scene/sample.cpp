@@ -15,6 +15,7 @@
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/io/provenance.hpp"
+#include "wetpack/io/xdmf.hpp"
 #include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::scene {
@@ -34,24 +35,6 @@ std::uint64_t hash_string(const std::string& s) {
   std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
   for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
   return h;
-}
-
-/// Box line of a packing CSV (first `# box` comment), InputError naming the file otherwise.
-geometry::Box csv_box(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open packing file (option -packing_file)");
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line) && ++lineno < 50) {
-    std::istringstream row(line);
-    std::string hash, word;
-    geometry::Box box;
-    if (row >> hash >> word && hash == "#" && word == "box" &&
-        row >> box.length.x >> box.length.y >> box.length.z && box.length.x > 0 &&
-        box.length.y > 0 && box.length.z > 0)
-      return box;
-  }
-  throw InputError(path + ":1: expected a first line '# box LX LY LZ'");
 }
 
 }  // namespace
@@ -78,7 +61,8 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.tess_halo = opts.real("tess_halo", 4.0, "diameters", "ghost halo of the tessellation, in largest diameters");
   o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
   o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
-  o.export_csv = opts.text("packing_export", "", "write the packing as x,y,z,radius CSV to this file");
+  o.export_csv = opts.text("packing_export", "", "write the packing to this file (CSV, LAMMPS dump or x y z r)");
+  o.formats = geometry::read_packing_format_options(opts, o.packing.import_file);
   if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
   if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
   if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
@@ -171,16 +155,19 @@ void Sample::generate(const SampleOptions& o) {
 }
 
 void Sample::import_csv(const std::string& path) {
-  box_ = csv_box(path);
   // Every rank parses the file and keeps the grains of its slab (the slabs of the
   // decomposition are the equal z layers used here); the largest radius then sets the halo.
+  // The format (CSV, LAMMPS dump, x y z r) is given or detected: geometry/packing_import.hpp.
   int size = 1, rank = 0;
   MPI_Comm_size(comm_, &size);
   MPI_Comm_rank(comm_, &rank);
-  const double lo = box_.length.z * rank / size, hi = box_.length.z * (rank + 1) / size;
-  std::int64_t n_total = 0;
-  const auto mine = geometry::read_packing_csv(path, box_, n_total,
-                                               [&](double z) { return z >= lo && z < hi; });
+  geometry::ParsedPacking parsed =
+      geometry::read_packing_file(path, options_.formats, [&](double z, const geometry::Box& box) {
+        return z >= box.length.z * rank / size && z < box.length.z * (rank + 1) / size;
+      });
+  box_ = parsed.box;
+  const std::int64_t n_total = parsed.n_total;
+  const auto& mine = parsed.grains;
   double r_max_guess = 0.0;
   double mean_d = 0.0;
   for (const auto& g : mine) {
@@ -281,6 +268,8 @@ void Sample::tessellate() {
 void Sample::write(io::H5File& f) const {
   const std::size_t n = graph_.n_owned;
   f.write_1d("/grains/id", std::span<const std::int64_t>(graph_.gid.data(), n));
+  // One Polyvertex cell per grain in the XDMF companions (ParaView's readers need it).
+  f.write_2d("/grains/vertex", io::vertex_connectivity_rows(comm_, static_cast<std::int64_t>(n)), 1);
   f.write_vec3("/grains/position", std::span<const Vec3>(graph_.centre.data(), n), "length");
   f.write_1d("/grains/radius", std::span<const double>(graph_.radius.data(), n), "length");
   std::vector<Vec3> vel(n);
@@ -308,7 +297,8 @@ void Sample::write(io::H5File& f) const {
 void Sample::export_csv(const std::string& path, bool overwrite) const {
   std::vector<geometry::ImportedGrain> owned;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) owned.push_back({graph_.gid[i], graph_.centre[i], graph_.radius[i]});
-  geometry::write_packing_csv(comm_, path, box_, owned, overwrite);
+  geometry::write_packing_file(comm_, path, geometry::export_format_for(path, options_.formats.export_format), box_,
+                               owned, overwrite);
 }
 
 }  // namespace wetpack::scene

@@ -1,5 +1,7 @@
 // XDMF (version 2) companions of HDF5 snapshots, so that ParaView/VisIt open the grains as a
-// Polyvertex point set (one vertex, and one cell, per grain) whose point attributes are the
+// Polyvertex point set (one vertex, and one cell, per grain: the connectivity is the dataset
+// next to the positions named "vertex", 0..n-1, written by vertex_connectivity_rows) whose
+// point attributes are the
 // per-grain datasets, referenced as "file.h5:/grains/radius" — the XML holds no heavy data.
 // Any dataset with one row per grain, in the same order as the positions, can be attached
 // (per-cell fields of the tessellation included). A temporal collection lists several
@@ -33,7 +35,19 @@ struct XdmfSnapshot {
   std::string position_dataset = "/grains/position"; ///< n x 3 doubles
   std::vector<XdmfAttribute> attributes;
   std::optional<double> time; ///< simulated time [s], written as <Time Value=...>
+  /// n x 1 integer dataset of vertex indices 0..n-1 (one Polyvertex cell per grain); empty:
+  /// no connectivity (some readers then make points without cells).
+  std::string connectivity_dataset;
+  int connectivity_bytes = 8; ///< Precision of the connectivity dataset
 };
+
+/// Name of the connectivity dataset that describe_snapshot looks for next to the positions
+/// ("/grains/position" -> "/grains/vertex").
+std::string connectivity_dataset_for(const std::string& position_dataset);
+
+/// This rank's rows of the connectivity dataset: the global row indices of its `n_local`
+/// rows when every rank writes its rows in rank order (exclusive prefix sum). Collective.
+std::vector<std::int64_t> vertex_connectivity_rows(MPI_Comm comm, std::int64_t n_local);
 
 /// Path of `h5_path` relative to the directory of `xmf_path` (both taken relative to the
 /// current directory if not absolute), the form XDMF readers resolve. Pure function.
@@ -41,7 +55,9 @@ std::string h5_reference(const std::string& xmf_path, const std::string& h5_path
 
 /// Describes a snapshot from the datasets of `file`: positions must be n x 3 floating point
 /// and each attribute dataset must have n rows (InputError naming the file otherwise). The
-/// attribute name is the last component of its path. Collective on the file's communicator.
+/// attribute name is the last component of its path. If the file holds
+/// connectivity_dataset_for(position_dataset) with n rows, it becomes the connectivity.
+/// Collective on the file's communicator.
 XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_reference,
                                const std::string& position_dataset,
                                const std::vector<std::string>& attribute_datasets,
@@ -64,15 +80,18 @@ void write_text_file(MPI_Comm comm, const std::string& xmf_path, const std::stri
 void write_xdmf_snapshot(MPI_Comm comm, const std::string& xmf_path, const XdmfSnapshot& snapshot,
                          bool overwrite = false);
 
-/// A run's time series: each add() appends a snapshot and rewrites the collection file
-/// atomically, so the file on disk always lists every completed snapshot.
+/// A run's time series: each add() puts a snapshot in time order and rewrites the collection
+/// file atomically, so the file on disk always lists every completed snapshot, with unique,
+/// increasing times (a snapshot at the time of an earlier one replaces it: the end state at
+/// the time of the last turning point is the same frame). Snapshots without a time are
+/// appended.
 class XdmfSeries {
 public:
   /// `comm` is not owned. InputError on the first add() if `xmf_path` exists and
   /// `overwrite` is false.
   XdmfSeries(MPI_Comm comm, std::string xmf_path, bool overwrite = false)
       : comm_(comm), path_(std::move(xmf_path)), overwrite_(overwrite) {}
-  /// Appends `snapshot` and rewrites the file. Collective.
+  /// Adds `snapshot` (replacing one of equal time) and rewrites the file. Collective.
   void add(const XdmfSnapshot& snapshot);
   const std::vector<XdmfSnapshot>& snapshots() const { return snapshots_; }
   const std::string& path() const { return path_; }

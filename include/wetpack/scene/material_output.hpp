@@ -14,15 +14,18 @@
 namespace wetpack::scene {
 
 struct MaterialOptions {
-  std::vector<std::string> names;  ///< Table 2 materials to convert the run to
+  std::vector<Material> materials;  ///< Table 2 materials and the user's own, in option order
   std::string measured;            ///< measured-data CSV (optional)
   double Theta_min = 0.32, Theta_max = 0.75;  ///< for a measured Θ column (Fig. 4d values)
 };
 
-/// Reads -scene_materials (comma-separated names), -scene_measured, -scene_theta_range.
+/// Reads -scene_materials (comma-separated Table 2 names), the user's own material
+/// (-material_d_mean [m], -material_gamma [N/m], -material_rho [kg/m³], -material_name; defined
+/// when -material_d_mean is given), -scene_measured and -scene_theta_range. InputError naming
+/// the option on a bad value.
 MaterialOptions read_material_options(OptionReader& opts);
 
-/// Writes DIR/materials/<name>.csv for every material and, with measured data, appends the
+/// Writes DIR/materials/<name>.csv for every material (Table 2 or own) and, with measured data, appends the
 /// per-branch r_c to DIR/run.log and returns them as text lines. Rank 0 writes.
 std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string& dir,
                                                const std::vector<StepRecord>& records,

@@ -12,6 +12,7 @@
 #include "wetpack/core/options.hpp"
 #include "wetpack/io/csv_writer.hpp"
 #include "wetpack/io/xdmf.hpp"
+#include "wetpack/scene/run_summary.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -48,7 +49,7 @@ class RunRecorder {
 
   void on_step(const StepRecord& r);
   void on_turn(const StepRecord& r);
-  /// Final snapshot, summary lines in run.log, figures.
+  /// Final snapshot, summary lines in run.log, summary.json, figures.
   void finish(const std::string& stop_reason);
 
   /// Total |ΔS_r| the scan will cover, for the remaining-time estimate of the progress line.
@@ -80,6 +81,7 @@ class RunRecorder {
   std::vector<std::pair<int, int>> stages_done_;  ///< (cycle·2 + phase, stage index)
   StepRecord last_;
   double total_path_ = 0.0, path_ = 0.0;
+  StageClock stage_clock_;  ///< PETSc stage times since this run started (summary.json)
 };
 
 /// Reads a state snapshot written by RunRecorder into `flow`, `stepper` and `controller`

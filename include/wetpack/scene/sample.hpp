@@ -14,6 +14,7 @@
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/geometry/packing.hpp"
+#include "wetpack/geometry/packing_import.hpp"
 #include "wetpack/io/hdf5_file.hpp"
 #include "wetpack/parallel/slab_decomposition.hpp"
 
@@ -26,7 +27,8 @@ struct SampleOptions {
   double tess_halo = 4.0;            ///< tessellation ghost halo, in largest diameters
   bool cache = true;                 ///< reuse a packing generated before with the same options
   std::string cache_dir = "out/packings";
-  std::string export_csv;            ///< write the packing as x,y,z,radius CSV
+  std::string export_csv;            ///< write the packing to this file (format: formats.export_format)
+  geometry::PackingFormatOptions formats;  ///< import/export formats and the box of an xyzr file
   std::string options_key;           ///< the options that define the packing (cache key)
 };
 
@@ -63,7 +65,8 @@ class Sample {
   /// Writes /grains, /cells and /faces of the dry sample into `file`. Collective.
   void write(io::H5File& file) const;
 
-  /// Writes the owned grains as packing CSV (the import format). Collective.
+  /// Writes the owned grains as a packing file in `options.formats.export_format` (by the
+  /// extension when "auto"): CSV, LAMMPS dump or x y z r, all importable. Collective.
   void export_csv(const std::string& path, bool overwrite) const;
 
  private:
