@@ -45,3 +45,5 @@ set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability/CMakeLists.txt)
   add_subdirectory(reliability)
 endif()
+
+add_subdirectory(outputs)

@@ -97,27 +97,34 @@ def build_pipeline(series, reader_name, size):
     bar.ComponentTitle = ""
     bar.TitleColor = bar.LabelColor = [0.1, 0.1, 0.1]
     bar.WindowLocation = "Any Location"
-    bar.Position = [0.82, 0.05]
-    bar.ScalarBarLength = 0.3
+    bar.Orientation = "Horizontal"
+    bar.Position = [0.12, 0.015]
+    bar.ScalarBarLength = 0.76
+    bar.RangeLabelFormat = "%.1f"
+    bar.LabelFormat = "%.1f"
+    bar.TitleFontSize = 14
+    bar.LabelFontSize = 12
     display.SetScalarBarVisibility(view, True)
+    pv.Render(view)  # the first render resets the camera; side_camera sets it afterwards
     return view, reader, times
 
 
 def side_camera(view, reader):
-    """Looks along +y at the column's centre: x across, z up, whole column in view."""
+    """Looks along +y at the column: x across, z up, the whole column in the upper 88 % of the
+    image (the colour bar sits below it)."""
     import paraview.simple as pv
 
     bounds = reader.GetDataInformation().GetBounds()
     cx, cy, cz = [(bounds[2 * k] + bounds[2 * k + 1]) / 2 for k in range(3)]
-    height = bounds[5] - bounds[4] + 1.0
+    height = bounds[5] - bounds[4] + 1.0  # grain centres, plus one diameter
     width = bounds[1] - bounds[0] + 1.0
-    cam = view.GetActiveCamera()
-    cam.SetFocalPoint(cx, cy, cz)
-    cam.SetPosition(cx, cy - 4.0 * height, cz)
-    cam.SetViewUp(0.0, 0.0, 1.0)
-    cam.SetParallelProjection(True)
     aspect = view.ViewSize[0] / view.ViewSize[1]
-    cam.SetParallelScale(0.53 * max(height, width / aspect))
+    scale = max(0.5 * height / 0.86, 0.5 * 1.08 * width / aspect)  # half the visible height
+    view.CameraParallelProjection = 1
+    view.CameraFocalPoint = [cx, cy, cz - 0.11 * scale]
+    view.CameraPosition = [cx, cy - 4.0 * height, cz - 0.11 * scale]
+    view.CameraViewUp = [0.0, 0.0, 1.0]
+    view.CameraParallelScale = scale
     pv.Render(view)
 
 
@@ -148,7 +155,7 @@ def main(argv=None):
     p.add_argument("run", metavar="RUN")
     p.add_argument("-o", "--outdir", default="")
     p.add_argument("--all", action="store_true", help="render every frame, not only the stages")
-    p.add_argument("--size", nargs=2, type=int, default=[360, 1200], metavar=("W", "H"))
+    p.add_argument("--size", nargs=2, type=int, default=[400, 1200], metavar=("W", "H"))
     p.add_argument("--reader", default="Xdmf3ReaderS",
                    choices=["Xdmf3ReaderS", "Xdmf3ReaderT", "XDMFReader"])
     args = p.parse_args(argv)
