@@ -3,15 +3,21 @@
 #   ./wetpack.sh run  [wetpack options]   install missing packages, build (Release), run the default scene
 #   ./wetpack.sh test [ctest options]     install missing packages, build, run the whole ctest suite
 #   ./wetpack.sh build                    install missing packages and build only
+#   ./wetpack.sh render [RUN_DIR] [args]  ParaView pictures of a run's stage snapshots (Fig. 7),
+#                                         default RUN_DIR out/fig3b; needs the optional packages
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(build-essential cmake pkg-config git petsc-dev libopenmpi-dev openmpi-bin
           libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-numpy)
 
+# Optional, only for `render` (never installed by run/test/build).
+OPTIONAL_PACKAGES=(paraview python3-paraview xvfb)
+
 install_missing() {
   local missing=()
-  for p in "${PACKAGES[@]}"; do
+  local wanted=("${@:-${PACKAGES[@]}}")
+  for p in "${wanted[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0
@@ -50,5 +56,13 @@ case "$cmd" in
     build
     ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900 "$@"
     ;;
-  *) echo "usage: $0 run|test|build [args]" >&2; exit 2 ;;
+  render)
+    # pvbatch renders off screen in a virtual X server; the run directory is not changed
+    # except for RUN_DIR/render/.
+    install_missing "${OPTIONAL_PACKAGES[@]}"
+    run_dir="${1:-out/fig3b}"
+    shift || true
+    xvfb-run -a -s "-screen 0 1600x1200x24" pvbatch src/plot/wetpack_render.py "$run_dir" "$@"
+    ;;
+  *) echo "usage: $0 run|test|build|render [args]" >&2; exit 2 ;;
 esac

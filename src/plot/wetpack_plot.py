@@ -367,17 +367,23 @@ def profile_panel(ax, cells, z_range):
 
 def sigma_panel(ax, cells, bins):
     """Histograms of the magnitudes of the per-cell mean capillary and air stresses (log
-    axis; the air stress only in the cells where it acts)."""
+    axis; the air stress only in the cells where it acts), as fractions of all cells, so a
+    few cells with air stay a few cells."""
     cap = np.abs(numeric_column(cells, "sigma_cap"))
     air = np.abs(numeric_column(cells, "sigma_air"))
-    acting = air[np.isfinite(air) & (air > 0.0)]
-    n_cap = histogram(ax, cap[cap > 0], bins, "tab:blue", r"$|\sigma^{cap}|$")
-    n_air = histogram(ax, acting, bins, "tab:orange", rf"$|\sigma^{{air}}|$ ({acting.size} cells)")
+    n_cells = max(len(cells), 1)
+    drawn = False
+    for values, colour, label in ((cap[np.isfinite(cap) & (cap > 0)], "tab:blue", r"$|\sigma^{cap}|$"),
+                                  (air[np.isfinite(air) & (air > 0)], "tab:orange", r"$|\sigma^{air}|$")):
+        if values.size:
+            ax.hist(values, bins=bins, weights=np.full(values.size, 1.0 / n_cells), color=colour,
+                    alpha=0.6, label=f"{label} ({values.size} cells)")
+            drawn = True
     ax.set_xscale("log")
     ax.set_xlim(bins[0], bins[-1])
     ax.set_xlabel(r"$|\sigma|$ ($-\mathrm{tr}/3$)")
-    ax.set_yticks([])
-    if n_cap or n_air:
+    ax.tick_params(axis="y", labelsize=7)
+    if drawn:
         ax.legend(fontsize=7, loc="upper left")
     else:
         ax.text(0.5, 0.5, "no cells", transform=ax.transAxes, ha="center")
@@ -407,6 +413,7 @@ def cmd_stages(args):
             prof.set_title(stage_title(next(letters), st), fontsize=9, loc="left")
             if j == 0:
                 prof.set_ylabel("z")
+                hist.set_ylabel("fraction of cells", fontsize=8)
     if scatter is not None:
         fig.colorbar(scatter, ax=fig.axes, label=r"$S_i$", shrink=0.6, pad=0.01)
     fig.suptitle("Water distribution and per-cell stresses (Fig. 7)", fontsize=11)
@@ -440,8 +447,9 @@ def angles_figure(rows, out):
         for st, _, bridges in stages:
             v = numeric_column(bridges, "theta_deg")
             v = v[np.isfinite(v)]
-            hists[st["label"]] = (np.histogram(v, bins=bins)[0] / v.size if v.size else None, v.size)
-    top = max([h.max() for h, _ in hists.values() if h is not None] or [1.0])
+            hists[st["label"]] = (np.histogram(v, bins=bins)[0] / v.size if v.size else None, v.size,
+                                  v.mean() if v.size else math.nan)
+    top = max([h.max() for h, _, _ in hists.values() if h is not None] or [1.0])
     height = max(len(r[1]) for r in rows)
     fig, axes = plt.subplots(1, len(rows), figsize=(5.0 * len(rows), 1.0 + 1.3 * height),
                              squeeze=False, layout="constrained", sharey=True)
@@ -449,17 +457,17 @@ def angles_figure(rows, out):
     for k, (phase, stages) in enumerate(rows):
         ax = axes[0][k]
         for level, (st, _, _) in enumerate(reversed(stages)):
-            h, n = hists[st["label"]]
+            h, n, mean = hists[st["label"]]
             sr = to_float(st["Sr"])
             colour = cmap(sr if math.isfinite(sr) else 0.5)
             ax.axhline(level, color="0.7", lw=0.6)
-            text = f"$S_r$ = {sr:.2f}, cycle {st['cycle']}: {n} bridges"
+            text = f"$S_r$ = {sr:.2f}, cycle {st['cycle']}: {n} bridges, mean {mean:.1f}°"
             if h is not None:
                 ax.stairs(level + 0.9 * h / top, bins, baseline=level, fill=True, color=colour,
                           alpha=0.85)
             else:
                 text += " (none)"
-            ax.text(0.98, level + 0.75, text, transform=ax.get_yaxis_transform(), ha="right",
+            ax.text(0.5, level + 0.75, text, transform=ax.get_yaxis_transform(), ha="center",
                     fontsize=8)
         ax.set_yticks([])
         ax.set_ylim(-0.1, height)

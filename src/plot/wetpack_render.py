@@ -145,7 +145,7 @@ def montage(pngs, out):
         ax.axis("off")
     fig.suptitle("Grains coloured by the saturation S of their cell (side view)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    fig.savefig(out, dpi=100)
     plt.close(fig)
     return True
 
@@ -192,4 +192,9 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # Leave without VTK's tear-down: under Xvfb it can end in a GLXBadContext X error (and
+    # exit status 1) after every image has been written.
+    os._exit(status)

@@ -248,7 +248,12 @@ def main():
         rc, _, err = t.run("stages", "-o", out, run_a)
         assert rc == 0, f"exit {rc}: {err}"
         w, h = check_png(out)
-        assert w > h, f"four stage columns should make a wide figure ({w}x{h})"
+        assert w > h, f"two rows of two stages should make a wide figure ({w}x{h})"
+        angles = os.path.join(os.path.dirname(out), "angles.png")
+        check_png(angles)  # Fig. 8 next to stages.png
+        rc, _, err = t.run("angles", "-o", t.out("angles_only.png"), run_a)
+        assert rc == 0, f"angles: exit {rc}: {err}"
+        check_png(t.out("angles_only.png"))
 
     def study_plot():
         out = t.out("study.png")
