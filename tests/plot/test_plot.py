@@ -251,9 +251,10 @@ def main():
         assert w > h, f"two rows of two stages should make a wide figure ({w}x{h})"
         angles = os.path.join(os.path.dirname(out), "angles.png")
         check_png(angles)  # Fig. 8 next to stages.png
-        rc, _, err = t.run("angles", "-o", t.out("angles_only.png"), run_a)
+        angles_only = t.out("angles_only.png")
+        rc, _, err = t.run("angles", "-o", angles_only, run_a)
         assert rc == 0, f"angles: exit {rc}: {err}"
-        check_png(t.out("angles_only.png"))
+        check_png(angles_only)
 
     def study_plot():
         out = t.out("study.png")
@@ -315,7 +316,7 @@ def main():
                        ("retention: overlay, labels, measured", retention_overlay),
                        ("retention: initial branch only and NaN rows", retention_initial_and_nan),
                        ("retention: a run without points", retention_empty_run),
-                       ("stages: four stages", stages),
+                       ("stages: four stages, and the angle figure", stages),
                        ("study: loop area against strength", study_plot),
                        ("error: missing retention.csv", missing_retention),
                        ("error: missing stages dir", missing_stages_dir),
