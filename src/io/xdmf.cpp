@@ -1,6 +1,7 @@
 // XDMF 2 light-data files for grain snapshots: Polyvertex topology (NodesPerElement = 1, with
-// explicit connectivity 0..n-1, so every reader makes cell i of vertex i), XYZ geometry from the n x 3 position dataset, and one Node-centred
-// attribute per per-grain dataset, all referencing HDF5 ("file.h5:/path").
+// explicit connectivity 0..n-1, so every reader makes cell i of vertex i), XYZ geometry from the n
+// x 3 position dataset, and one Node-centred attribute per per-grain dataset, all referencing HDF5
+// ("file.h5:/path").
 #include "wetpack/io/xdmf.hpp"
 
 #include <algorithm>
@@ -86,7 +87,8 @@ void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& ind
     xml << "/>\n";
   } else {
     xml << ">\n";
-    data_item(xml, s, s.connectivity_dataset, n + " 1", true, s.connectivity_bytes, indent + "    ");
+    data_item(xml, s, s.connectivity_dataset, n + " 1", true, s.connectivity_bytes,
+              indent + "    ");
     xml << indent << "  </Topology>\n";
   }
   xml << indent << "  <Geometry GeometryType=\"XYZ\">\n";
@@ -129,8 +131,8 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
   if (file.exists(conn)) {
     const DatasetShape c = file.shape(conn);
     if (c.rows != pos.rows || c.cols != 1 || !c.is_integer)
-      throw InputError(file.path() + ": " + conn + ": connectivity must be " + std::to_string(pos.rows) +
-                       " integers");
+      throw InputError(file.path() + ": " + conn + ": connectivity must be " +
+                       std::to_string(pos.rows) + " integers");
     s.connectivity_dataset = conn;
     s.connectivity_bytes = c.element_bytes;
   }
@@ -148,7 +150,8 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
 
 std::string connectivity_dataset_for(const std::string& position_dataset) {
   const std::size_t slash = position_dataset.find_last_of('/');
-  return (slash == std::string::npos ? std::string() : position_dataset.substr(0, slash + 1)) + "vertex";
+  return (slash == std::string::npos ? std::string() : position_dataset.substr(0, slash + 1)) +
+         "vertex";
 }
 
 std::vector<std::int64_t> vertex_connectivity_rows(MPI_Comm comm, std::int64_t n_local) {
@@ -156,9 +159,11 @@ std::vector<std::int64_t> vertex_connectivity_rows(MPI_Comm comm, std::int64_t n
   MPI_Exscan(&mine, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm);
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  if (rank == 0) offset = 0; // MPI_Exscan leaves rank 0's result undefined
+  if (rank == 0)
+    offset = 0; // MPI_Exscan leaves rank 0's result undefined
   std::vector<std::int64_t> rows(static_cast<std::size_t>(n_local));
-  for (std::int64_t k = 0; k < n_local; ++k) rows[static_cast<std::size_t>(k)] = offset + k;
+  for (std::int64_t k = 0; k < n_local; ++k)
+    rows[static_cast<std::size_t>(k)] = offset + k;
   return rows;
 }
 

@@ -17,15 +17,18 @@
 namespace wetpack::scene {
 namespace {
 
-const char* const kStages[] = {"DEM", "Tessellate", "Bridges", "Residual", "Jacobian", "Solve", "Output"};
+const char* const kStages[] = {"DEM",      "Tessellate", "Bridges", "Residual",
+                               "Jacobian", "Solve",      "Output"};
 constexpr double kStageSr[] = {0.3, 0.5, 0.7};
 
 /// Seconds PETSc has accumulated in the stage called `name` (0 if never registered).
 double stage_seconds(const char* name) {
   PetscLogStage id = -1;
-  if (PetscLogStageGetId(name, &id) != 0 || id < 0) return 0.0;
+  if (PetscLogStageGetId(name, &id) != 0 || id < 0)
+    return 0.0;
   PetscStageLog log = nullptr;
-  if (PetscLogGetStageLog(&log) != 0 || !log || id >= log->numStages) return 0.0;
+  if (PetscLogGetStageLog(&log) != 0 || !log || id >= log->numStages)
+    return 0.0;
   return log->stageInfo[id].perfInfo.time;
 }
 
@@ -47,7 +50,8 @@ std::string json_string(const std::string& s) {
 }
 
 std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
+  if (!std::isfinite(v))
+    return "null";
   char b[32];
   std::snprintf(b, sizeof b, "%.17g", v);
   return b;
@@ -59,11 +63,14 @@ std::string options_json(const std::string& resolved) {
   std::string line, out = "{";
   bool first = true;
   while (std::getline(in, line)) {
-    if (line.size() < 2 || line[0] != '-') continue;
+    if (line.size() < 2 || line[0] != '-')
+      continue;
     const std::size_t space = line.find(' ');
-    const std::string name = line.substr(1, space == std::string::npos ? std::string::npos : space - 1);
+    const std::string name =
+        line.substr(1, space == std::string::npos ? std::string::npos : space - 1);
     std::string value = space == std::string::npos ? "" : line.substr(space + 1);
-    if (value == "\"\"") value.clear();  // the resolved list writes an empty text as ""
+    if (value == "\"\"")
+      value.clear(); // the resolved list writes an empty text as ""
 
     out += (first ? "\n    " : ",\n    ") + json_string(name) + ": " + json_string(value);
     first = false;
@@ -73,13 +80,16 @@ std::string options_json(const std::string& resolved) {
 
 /// Integral of ψ̄ dS_r along a polyline clipped to [a, b], oriented so that a branch monotone
 /// in S_r gives the ordinary integral from a to b (loop_area.py's _integral).
-double polyline_integral(const std::vector<double>& S, const std::vector<double>& psi, double a, double b) {
+double polyline_integral(const std::vector<double>& S, const std::vector<double>& psi, double a,
+                         double b) {
   double total = 0.0;
   for (std::size_t k = 0; k + 1 < S.size(); ++k) {
     const double s0 = S[k], s1 = S[k + 1], p0 = psi[k], p1 = psi[k + 1];
-    if (s0 == s1) continue;
+    if (s0 == s1)
+      continue;
     const double lo = std::max(std::min(s0, s1), a), hi = std::min(std::max(s0, s1), b);
-    if (hi <= lo) continue;
+    if (hi <= lo)
+      continue;
     const double slope = (p1 - p0) / (s1 - s0);
     const double part = 0.5 * ((p0 + slope * (lo - s0)) + (p0 + slope * (hi - s0))) * (hi - lo);
     total += s1 > s0 ? part : -part;
@@ -89,12 +99,14 @@ double polyline_integral(const std::vector<double>& S, const std::vector<double>
 
 std::string loop_json(const std::vector<StepRecord>& records) {
   const auto loop = last_complete_loop(records);
-  if (!loop) return "null";
+  if (!loop)
+    return "null";
   const auto [dl, dh] = std::minmax_element(loop->S_drain.begin(), loop->S_drain.end());
   const auto [wl, wh] = std::minmax_element(loop->S_wet.begin(), loop->S_wet.end());
   std::ostringstream o;
-  o << "{\n    \"cycle\": " << loop->cycle << ",\n    \"area\": " << json_number(polyline_loop_area(*loop))
-    << ",\n    \"Sr_range\": [" << json_number(std::max(*dl, *wl)) << ", " << json_number(std::min(*dh, *wh))
+  o << "{\n    \"cycle\": " << loop->cycle
+    << ",\n    \"area\": " << json_number(polyline_loop_area(*loop)) << ",\n    \"Sr_range\": ["
+    << json_number(std::max(*dl, *wl)) << ", " << json_number(std::min(*dh, *wh))
     << "],\n    \"psi_bar\": [";
   for (std::size_t k = 0; k < std::size(kStageSr); ++k) {
     const double s = kStageSr[k];
@@ -106,40 +118,49 @@ std::string loop_json(const std::vector<StepRecord>& records) {
   return o.str();
 }
 
-}  // namespace
+} // namespace
 
 StageClock::StageClock() {
-  for (const char* s : kStages) start_[s] = stage_seconds(s);
+  for (const char* s : kStages)
+    start_[s] = stage_seconds(s);
 }
 
 std::map<std::string, double> StageClock::elapsed(MPI_Comm comm) const {
   std::vector<double> t;
-  for (const char* s : kStages) t.push_back(stage_seconds(s) - start_.at(s));
+  for (const char* s : kStages)
+    t.push_back(stage_seconds(s) - start_.at(s));
   MPI_Allreduce(MPI_IN_PLACE, t.data(), static_cast<int>(t.size()), MPI_DOUBLE, MPI_MAX, comm);
   std::map<std::string, double> out;
-  for (std::size_t k = 0; k < t.size(); ++k) out[kStages[k]] = t[k];
+  for (std::size_t k = 0; k < t.size(); ++k)
+    out[kStages[k]] = t[k];
   return out;
 }
 
 std::optional<Loop> last_complete_loop(const std::vector<StepRecord>& records) {
   int last_cycle = 0;
-  for (const auto& r : records) last_cycle = std::max(last_cycle, r.cycle);
+  for (const auto& r : records)
+    last_cycle = std::max(last_cycle, r.cycle);
   for (int k = last_cycle; k >= 1; --k) {
     Loop loop = extract_loop(records, k);
-    if (loop.S_drain.size() < 2 || loop.S_wet.size() < 2) continue;
+    if (loop.S_drain.size() < 2 || loop.S_wet.size() < 2)
+      continue;
     // The wetting branch is finished when a later cycle follows or it is back at the top.
-    if (k < last_cycle || std::abs(loop.S_wet.back() - loop.S_drain.front()) <= 1e-4) return loop;
+    if (k < last_cycle || std::abs(loop.S_wet.back() - loop.S_drain.front()) <= 1e-4)
+      return loop;
   }
   return std::nullopt;
 }
 
 double polyline_loop_area(const Loop& loop) {
-  if (loop.S_drain.size() < 2 || loop.S_wet.size() < 2) return 0.0;
+  if (loop.S_drain.size() < 2 || loop.S_wet.size() < 2)
+    return 0.0;
   const auto [dl, dh] = std::minmax_element(loop.S_drain.begin(), loop.S_drain.end());
   const auto [wl, wh] = std::minmax_element(loop.S_wet.begin(), loop.S_wet.end());
   const double a = std::max(*dl, *wl), b = std::min(*dh, *wh);
-  if (!(b > a)) return 0.0;
-  return polyline_integral(loop.S_drain, loop.psi_drain, a, b) - polyline_integral(loop.S_wet, loop.psi_wet, a, b);
+  if (!(b > a))
+    return 0.0;
+  return polyline_integral(loop.S_drain, loop.psi_drain, a, b) -
+         polyline_integral(loop.S_wet, loop.psi_wet, a, b);
 }
 
 double psi_on_branch(const std::vector<double>& S, const std::vector<double>& psi, double s) {
@@ -147,29 +168,36 @@ double psi_on_branch(const std::vector<double>& S, const std::vector<double>& ps
     if ((s - S[k]) * (s - S[k + 1]) <= 0.0 && S[k] != S[k + 1])
       return psi[k] + (psi[k + 1] - psi[k]) * (s - S[k]) / (S[k + 1] - S[k]);
   for (std::size_t k = 0; k < S.size(); ++k)
-    if (S[k] == s) return psi[k];
+    if (S[k] == s)
+      return psi[k];
   return std::numeric_limits<double>::quiet_NaN();
 }
 
 std::string run_summary_json(const std::vector<StepRecord>& records, const RunSummaryInfo& info) {
   long long newton = 0, krylov = 0;
-  for (const auto& r : records) newton += r.snes_its, krylov += r.ksp_its;
+  for (const auto& r : records)
+    newton += r.snes_its, krylov += r.ksp_its;
   std::ostringstream o;
   o << "{\n  \"schema\": \"wetpack-run-summary\",\n  \"version\": 1,\n  \"wetpack_version\": "
     << json_string(WETPACK_VERSION) << ",\n  \"git_commit\": " << json_string(WETPACK_GIT_COMMIT)
-    << ",\n  \"stop_reason\": " << json_string(info.stop_reason) << ",\n  \"sample\": {\"grains\": " << info.n_grains
-    << ", \"porosity\": " << json_number(info.porosity) << ", \"mean_diameter\": " << json_number(info.mean_diameter)
+    << ",\n  \"stop_reason\": " << json_string(info.stop_reason)
+    << ",\n  \"sample\": {\"grains\": " << info.n_grains
+    << ", \"porosity\": " << json_number(info.porosity)
+    << ", \"mean_diameter\": " << json_number(info.mean_diameter)
     << "},\n  \"loop\": " << loop_json(records) << ",\n  \"steps\": " << records.size()
     << ",\n  \"newton_iterations\": " << newton << ",\n  \"krylov_iterations\": " << krylov
     << ",\n  \"failed_solves\": " << info.failed_solves;
   if (!records.empty())
-    o << ",\n  \"final\": {\"time\": " << json_number(records.back().time) << ", \"Sr\": "
-      << json_number(records.back().Sr) << ", \"psi_bar\": " << json_number(records.back().psi_bar)
+    o << ",\n  \"final\": {\"time\": " << json_number(records.back().time)
+      << ", \"Sr\": " << json_number(records.back().Sr)
+      << ", \"psi_bar\": " << json_number(records.back().psi_bar)
       << ", \"cycle\": " << records.back().cycle << "}";
-  o << ",\n  \"wall_seconds\": " << json_number(info.wall_seconds) << ",\n  \"stage_wall_seconds\": {";
+  o << ",\n  \"wall_seconds\": " << json_number(info.wall_seconds)
+    << ",\n  \"stage_wall_seconds\": {";
   bool first = true;
   for (const auto& [name, t] : info.stage_seconds) {
-    if (t <= 0.0) continue;  // not entered during this run (the packing stages come before it)
+    if (t <= 0.0)
+      continue; // not entered during this run (the packing stages come before it)
     o << (first ? "" : ", ") << json_string(name) << ": " << json_number(t);
     first = false;
   }
@@ -177,9 +205,9 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
   return o.str();
 }
 
-void write_run_summary(MPI_Comm comm, const std::string& dir, const std::vector<StepRecord>& records,
-                       const RunSummaryInfo& info) {
+void write_run_summary(MPI_Comm comm, const std::string& dir,
+                       const std::vector<StepRecord>& records, const RunSummaryInfo& info) {
   io::write_text_file(comm, dir + "/summary.json", run_summary_json(records, info), true);
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

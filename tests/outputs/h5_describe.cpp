@@ -20,21 +20,24 @@ int main(int argc, char** argv) {
     std::unique_ptr<wetpack::io::H5File> file;
     while (std::getline(std::cin, line)) {
       const std::size_t tab = line.find('\t');
-      if (tab == std::string::npos) continue;
+      if (tab == std::string::npos)
+        continue;
       const std::string path = line.substr(0, tab), dataset = line.substr(tab + 1);
       std::string result = "unreadable";
       try {
         if (path != open_path) {
           file.reset();
           open_path = path;
-          file = std::make_unique<wetpack::io::H5File>(wetpack::io::H5File::open_read(MPI_COMM_SELF, path));
+          file = std::make_unique<wetpack::io::H5File>(
+              wetpack::io::H5File::open_read(MPI_COMM_SELF, path));
         }
         if (file && !file->exists(dataset)) {
           result = "missing";
         } else if (file) {
           const auto s = file->shape(dataset);
-          result = std::to_string(s.rows) + " " + std::to_string(s.cols) + " " + std::to_string(s.ndims) + " " +
-                   (s.is_integer ? "Int " : "Float ") + std::to_string(s.element_bytes);
+          result = std::to_string(s.rows) + " " + std::to_string(s.cols) + " " +
+                   std::to_string(s.ndims) + " " + (s.is_integer ? "Int " : "Float ") +
+                   std::to_string(s.element_bytes);
         }
       } catch (const std::exception&) {
         result = "unreadable";

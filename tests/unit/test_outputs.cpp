@@ -21,7 +21,9 @@ using namespace wetpack;
 namespace {
 
 std::string temp_path(const std::string& name) {
-  return (fs::temp_directory_path() / ("wetpack_test_outputs_" + std::to_string(getpid()) + "_" + name)).string();
+  return (fs::temp_directory_path() /
+          ("wetpack_test_outputs_" + std::to_string(getpid()) + "_" + name))
+      .string();
 }
 
 std::string write_temp(const std::string& name, const std::string& text) {
@@ -63,13 +65,16 @@ std::vector<scene::StepRecord> synthetic_scan() {
     x.ksp_its = 10;
     r.push_back(x);
   };
-  for (int k = 11; k <= 16; ++k) add(+1, 0, k / 20.0, 8 - 10 * (k / 20.0));
-  for (int k = 15; k >= 4; --k) add(-1, 1, k / 20.0, 10 - 10 * (k / 20.0));
-  for (int k = 5; k <= 16; ++k) add(+1, 1, k / 20.0, 8 - 10 * (k / 20.0));
+  for (int k = 11; k <= 16; ++k)
+    add(+1, 0, k / 20.0, 8 - 10 * (k / 20.0));
+  for (int k = 15; k >= 4; --k)
+    add(-1, 1, k / 20.0, 10 - 10 * (k / 20.0));
+  for (int k = 5; k <= 16; ++k)
+    add(+1, 1, k / 20.0, 8 - 10 * (k / 20.0));
   return r;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("outputs: XDMF Polyvertex topology carries its connectivity", "[outputs][xdmf]") {
   io::XdmfSnapshot s;
@@ -79,11 +84,11 @@ TEST_CASE("outputs: XDMF Polyvertex topology carries its connectivity", "[output
   CHECK(s.connectivity_dataset == "/grains/vertex");
   const std::string text = io::xdmf_snapshot_text(s);
   CHECK(text.find("NodesPerElement=\"1\">\n") != std::string::npos);
-  CHECK(text.find("Dimensions=\"12 1\" NumberType=\"Int\" Precision=\"8\">state_0001.h5:/grains/vertex</DataItem>") !=
-        std::string::npos);
+  CHECK(text.find("Dimensions=\"12 1\" NumberType=\"Int\" "
+                  "Precision=\"8\">state_0001.h5:/grains/vertex</DataItem>") != std::string::npos);
   CHECK(text.find("</Topology>") != std::string::npos);
   const auto rows = io::vertex_connectivity_rows(MPI_COMM_WORLD, 4);
-  CHECK(rows == std::vector<std::int64_t>{0, 1, 2, 3});  // one rank: the rows are 0..n-1
+  CHECK(rows == std::vector<std::int64_t>{0, 1, 2, 3}); // one rank: the rows are 0..n-1
 }
 
 TEST_CASE("outputs: an XDMF series keeps unique increasing times; equal time replaces the frame",
@@ -99,8 +104,8 @@ TEST_CASE("outputs: an XDMF series keeps unique increasing times; equal time rep
   };
   series.add(frame("a.h5", 0.0));
   series.add(frame("b.h5", 2.0));
-  series.add(frame("end.h5", 2.0));  // the end state at the time of the last turning point
-  series.add(frame("c.h5", 1.0));    // out of order: goes before t = 2
+  series.add(frame("end.h5", 2.0)); // the end state at the time of the last turning point
+  series.add(frame("c.h5", 1.0));   // out of order: goes before t = 2
   REQUIRE(series.snapshots().size() == 3);
   CHECK(series.snapshots()[0].h5_reference == "a.h5");
   CHECK(series.snapshots()[1].h5_reference == "c.h5");
@@ -123,7 +128,8 @@ TEST_CASE("outputs: summary loop numbers of a loop known in closed form", "[outp
   CHECK(std::isnan(scene::psi_on_branch(loop->S_wet, loop->psi_wet, 0.9)));
   // Unfinished wetting (stops at 0.5): no complete loop.
   auto partial = records;
-  while (partial.back().Sr > 0.5) partial.pop_back();
+  while (partial.back().Sr > 0.5)
+    partial.pop_back();
   CHECK_FALSE(scene::last_complete_loop(partial));
   scene::RunSummaryInfo info;
   info.stop_reason = "cycles";
@@ -131,25 +137,27 @@ TEST_CASE("outputs: summary loop numbers of a loop known in closed form", "[outp
   info.stage_seconds = {{"Solve", 1.5}, {"DEM", 0.0}};
   const std::string json = scene::run_summary_json(records, info);
   CHECK(json.find("\"steps\": " + std::to_string(records.size())) != std::string::npos);
-  CHECK(json.find("\"newton_iterations\": " + std::to_string(3 * records.size())) != std::string::npos);
+  CHECK(json.find("\"newton_iterations\": " + std::to_string(3 * records.size())) !=
+        std::string::npos);
   CHECK(json.find("\"scan_cycles\": \"1\"") != std::string::npos);
   CHECK(json.find("\"packing_file\": \"\"") != std::string::npos);
   CHECK(json.find("\"Solve\": 1.5") != std::string::npos);
-  CHECK(json.find("\"DEM\"") == std::string::npos);  // not entered during the run
+  CHECK(json.find("\"DEM\"") == std::string::npos); // not entered during the run
 }
 
 TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses what it cannot",
           "[outputs][import]") {
   const std::string head = "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n2\n";
   const std::string box = "ITEM: BOX BOUNDS pp pp pp\n-5 5\n0 6\n10 20\n";
-  const std::string atoms = "ITEM: ATOMS id type x y z radius\n2 1 4.5 1 19.5 0.5\n1 1 -4 2 10.25 0.4\n";
+  const std::string atoms =
+      "ITEM: ATOMS id type x y z radius\n2 1 4.5 1 19.5 0.5\n1 1 -4 2 10.25 0.4\n";
   const std::string good = write_temp("good.dump", head + box + atoms);
   const auto p = geometry::read_packing_lammps(good, keep_all);
   CHECK(geometry::detect_packing_format(good) == "lammps");
   CHECK(p.box.length.x == 10.0);
   CHECK(p.box.length.z == 10.0);
   REQUIRE(p.grains.size() == 2);
-  CHECK(p.grains[0].id == 1);  // LAMMPS id 2
+  CHECK(p.grains[0].id == 1); // LAMMPS id 2
   CHECK(p.grains[0].x.x == 9.5);
   CHECK(p.grains[0].x.z == 9.5);
   CHECK(p.grains[1].x.x == 1.0);
@@ -158,25 +166,35 @@ TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses
   const std::string nobox = write_temp("nobox.dump", head + atoms);
   CHECK_THAT(input_error([&] { geometry::read_packing_lammps(nobox, keep_all); }),
              Catch::Contains(nobox + ":5:") && Catch::Contains("BOX BOUNDS"));
-  const std::string walls = write_temp("walls.dump", head + "ITEM: BOX BOUNDS pp pp fm\n0 1\n0 1\n0 1\n" + atoms);
-  CHECK_THAT(input_error([&] { geometry::read_packing_lammps(walls, keep_all); }), Catch::Contains(walls + ":5:"));
-  const std::string dup = write_temp("dup.dump", head + box + "ITEM: ATOMS id x y z radius\n1 0 1 11 0.5\n1 0 2 12 0.5\n");
-  CHECK_THAT(input_error([&] { geometry::read_packing_lammps(dup, keep_all); }), Catch::Contains(dup + ":11:"));
-  for (const auto& f : {good, nobox, walls, dup}) fs::remove(f);
+  const std::string walls =
+      write_temp("walls.dump", head + "ITEM: BOX BOUNDS pp pp fm\n0 1\n0 1\n0 1\n" + atoms);
+  CHECK_THAT(input_error([&] { geometry::read_packing_lammps(walls, keep_all); }),
+             Catch::Contains(walls + ":5:"));
+  const std::string dup = write_temp(
+      "dup.dump", head + box + "ITEM: ATOMS id x y z radius\n1 0 1 11 0.5\n1 0 2 12 0.5\n");
+  CHECK_THAT(input_error([&] { geometry::read_packing_lammps(dup, keep_all); }),
+             Catch::Contains(dup + ":11:"));
+  for (const auto& f : {good, nobox, walls, dup})
+    fs::remove(f);
 }
 
 TEST_CASE("outputs: x y z r import uses the given box and names bad lines", "[outputs][import]") {
-  const std::string path = write_temp("yade.txt", "#format x_y_z_r\n1 2 3 0.5\n\n-1 0.5 2.5 0.25\n");
+  const std::string path =
+      write_temp("yade.txt", "#format x_y_z_r\n1 2 3 0.5\n\n-1 0.5 2.5 0.25\n");
   CHECK(geometry::detect_packing_format(path) == "xyzr");
   const auto p = geometry::read_packing_xyzr(path, {-2, 0, 0}, {2, 4, 4}, keep_all);
   REQUIRE(p.grains.size() == 2);
   CHECK(p.grains[0].x.x == 3.0);
   CHECK(p.grains[1].x.x == 1.0);
   CHECK(p.line == std::vector<int>{2, 4});
-  CHECK_THAT(input_error([&] { geometry::read_packing_xyzr(path, {0, 0, 0}, {2, 4, 4}, keep_all); }),
+  CHECK_THAT(input_error([&] {
+               geometry::read_packing_xyzr(path, {0, 0, 0}, {2, 4, 4}, keep_all);
+             }),
              Catch::Contains(path + ":4:") && Catch::Contains("outside the box"));
   const std::string bad = write_temp("bad.txt", "1 2 3\n");
-  CHECK_THAT(input_error([&] { geometry::read_packing_xyzr(bad, {0, 0, 0}, {4, 4, 4}, keep_all); }),
+  CHECK_THAT(input_error([&] {
+               geometry::read_packing_xyzr(bad, {0, 0, 0}, {4, 4, 4}, keep_all);
+             }),
              Catch::Contains(bad + ":1:"));
   CHECK(geometry::export_format_for("a/b.dump", "auto") == "lammps");
   CHECK(geometry::export_format_for("a/b.xyzr", "auto") == "xyzr");
@@ -188,8 +206,10 @@ TEST_CASE("outputs: x y z r import uses the given box and names bad lines", "[ou
 
 TEST_CASE("outputs: a user's own material joins the Table 2 ones", "[outputs][material]") {
   {
-    test::ScopedOptions o({{"-material_d_mean", "0.5e-3"}, {"-material_gamma", "0.072"},
-                           {"-material_rho", "998"}, {"-material_name", "my_sand"},
+    test::ScopedOptions o({{"-material_d_mean", "0.5e-3"},
+                           {"-material_gamma", "0.072"},
+                           {"-material_rho", "998"},
+                           {"-material_name", "my_sand"},
                            {"-scene_materials", "heinse_mix"}});
     OptionReader opts(MPI_COMM_WORLD);
     const auto m = scene::read_material_options(opts);
@@ -203,11 +223,13 @@ TEST_CASE("outputs: a user's own material joins the Table 2 ones", "[outputs][ma
   {
     test::ScopedOptions o({{"-material_gamma", "0.072"}});
     OptionReader opts(MPI_COMM_WORLD);
-    CHECK_THAT(input_error([&] { scene::read_material_options(opts); }), Catch::Contains("-material_d_mean"));
+    CHECK_THAT(input_error([&] { scene::read_material_options(opts); }),
+               Catch::Contains("-material_d_mean"));
   }
   {
     test::ScopedOptions o({{"-material_d_mean", "0.5"}, {"-material_name", "heinse_mix"}});
     OptionReader opts(MPI_COMM_WORLD);
-    CHECK_THAT(input_error([&] { scene::read_material_options(opts); }), Catch::Contains("-material_name"));
+    CHECK_THAT(input_error([&] { scene::read_material_options(opts); }),
+               Catch::Contains("-material_name"));
   }
 }

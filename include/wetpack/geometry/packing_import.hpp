@@ -32,15 +32,16 @@ struct PackingFormatOptions {
 
 /// Reads -packing_file_format, -packing_export_format and -packing_box (InputError naming the
 /// option on a bad value; -packing_box only with the xyzr format, which needs it).
-PackingFormatOptions read_packing_format_options(OptionReader& opts, const std::string& import_file);
+PackingFormatOptions read_packing_format_options(OptionReader& opts,
+                                                 const std::string& import_file);
 
 /// Grains of one packing file as this rank keeps them.
 struct ParsedPacking {
-  Box box;                          ///< lengths, lower corner at the origin
-  std::int64_t n_total = 0;         ///< grains in the file
+  Box box;                           ///< lengths, lower corner at the origin
+  std::int64_t n_total = 0;          ///< grains in the file
   std::vector<ImportedGrain> grains; ///< kept grains (positions shifted and wrapped into box)
-  std::vector<int> line;            ///< file line of each kept grain (for validation messages)
-  std::string format;               ///< csv | lammps | xyzr as read
+  std::vector<int> line;             ///< file line of each kept grain (for validation messages)
+  std::string format;                ///< csv | lammps | xyzr as read
 };
 
 /// Format of `path` from its content: "lammps" if it starts with "ITEM: TIMESTEP", "csv" if
@@ -71,4 +72,4 @@ ParsedPacking read_packing_xyzr(const std::string& path, const Vec3& lo, const V
 void write_packing_file(MPI_Comm comm, const std::string& path, const std::string& format,
                         const Box& box, const std::vector<ImportedGrain>& owned, bool overwrite);
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

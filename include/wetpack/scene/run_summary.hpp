@@ -20,19 +20,19 @@ namespace wetpack::scene {
 /// Residual, Jacobian, Solve, Output) since construction. PETSc times stages whether or not
 /// -log_view is given; times are exclusive (a nested stage's time counts only in it).
 class StageClock {
- public:
-  StageClock();  ///< takes the baseline now
+public:
+  StageClock(); ///< takes the baseline now
   /// Seconds per stage since construction, the largest over the ranks of `comm` (collective).
   std::map<std::string, double> elapsed(MPI_Comm comm) const;
 
- private:
+private:
   std::map<std::string, double> start_;
 };
 
 /// What the summary reports besides the step records.
 struct RunSummaryInfo {
   std::string stop_reason;
-  std::string resolved_options;  ///< "-name value" lines, as in run.log
+  std::string resolved_options; ///< "-name value" lines, as in run.log
   std::int64_t failed_solves = 0;
   double wall_seconds = 0.0;
   std::map<std::string, double> stage_seconds;
@@ -57,7 +57,7 @@ double psi_on_branch(const std::vector<double>& S, const std::vector<double>& ps
 std::string run_summary_json(const std::vector<StepRecord>& records, const RunSummaryInfo& info);
 
 /// Writes DIR/summary.json atomically (rank 0; collective). RunError if it cannot be written.
-void write_run_summary(MPI_Comm comm, const std::string& dir, const std::vector<StepRecord>& records,
-                       const RunSummaryInfo& info);
+void write_run_summary(MPI_Comm comm, const std::string& dir,
+                       const std::vector<StepRecord>& records, const RunSummaryInfo& info);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene
