@@ -149,6 +149,9 @@ struct DumpReader {
       start_snapshot();
       ++lineno;
       std::getline(in, next);
+    } else if (w.size() == 2 && (w[1] == "UNITS" || w[1] == "TIME")) {
+      ++lineno;  // dump_modify units/time yes: one value line, not needed here
+      std::getline(in, next);
     } else if (w.size() >= 4 && w[1] == "NUMBER" && w[3] == "ATOMS") {
       ++lineno;
       double n = 0;

@@ -147,7 +147,7 @@ TEST_CASE("outputs: summary loop numbers of a loop known in closed form", "[outp
 
 TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses what it cannot",
           "[outputs][import]") {
-  const std::string head = "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n2\n";
+  const std::string head = "ITEM: UNITS\nlj\nITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n2\n";
   const std::string box = "ITEM: BOX BOUNDS pp pp pp\n-5 5\n0 6\n10 20\n";
   const std::string atoms =
       "ITEM: ATOMS id type x y z radius\n2 1 4.5 1 19.5 0.5\n1 1 -4 2 10.25 0.4\n";
@@ -162,18 +162,18 @@ TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses
   CHECK(p.grains[0].x.z == 9.5);
   CHECK(p.grains[1].x.x == 1.0);
   CHECK(p.grains[1].x.z == 0.25);
-  CHECK(p.line == std::vector<int>{10, 11});
+  CHECK(p.line == std::vector<int>{12, 13});
   const std::string nobox = write_temp("nobox.dump", head + atoms);
   CHECK_THAT(input_error([&] { geometry::read_packing_lammps(nobox, keep_all); }),
-             Catch::Contains(nobox + ":5:") && Catch::Contains("BOX BOUNDS"));
+             Catch::Contains(nobox + ":7:") && Catch::Contains("BOX BOUNDS"));
   const std::string walls =
       write_temp("walls.dump", head + "ITEM: BOX BOUNDS pp pp fm\n0 1\n0 1\n0 1\n" + atoms);
   CHECK_THAT(input_error([&] { geometry::read_packing_lammps(walls, keep_all); }),
-             Catch::Contains(walls + ":5:"));
+             Catch::Contains(walls + ":7:"));
   const std::string dup = write_temp(
       "dup.dump", head + box + "ITEM: ATOMS id x y z radius\n1 0 1 11 0.5\n1 0 2 12 0.5\n");
   CHECK_THAT(input_error([&] { geometry::read_packing_lammps(dup, keep_all); }),
-             Catch::Contains(dup + ":11:"));
+             Catch::Contains(dup + ":13:"));
   for (const auto& f : {good, nobox, walls, dup})
     fs::remove(f);
 }
