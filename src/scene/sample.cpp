@@ -1,5 +1,6 @@
-// Dry-sample set-up: packing cache, CSV import or DEM generation (random insertion, growth,
-// frictional relaxation), then the radical Voronoi tessellation of the owned grains.
+// Dry-sample set-up: packing cache, file import (CSV, LAMMPS dump, x y z r) or DEM generation
+// (random insertion, growth, frictional relaxation), then the radical Voronoi tessellation of
+// the owned grains.
 #include "wetpack/scene/sample.hpp"
 
 #include <algorithm>
