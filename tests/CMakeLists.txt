@@ -57,3 +57,5 @@ add_test(NAME loop_error_twin
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/check_loop_error.py $<TARGET_FILE:loop_error_cli>
           ${CMAKE_CURRENT_BINARY_DIR}/regression/ranks_np2 ${CMAKE_CURRENT_BINARY_DIR}/regression/ranks_np1 0.4 0.6)
 set_tests_properties(loop_error_twin PROPERTIES FIXTURES_REQUIRED "ranks_np1;ranks_np2")
+
+add_subdirectory(outputs)
