@@ -12,11 +12,13 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/options.hpp"
+#include "wetpack/core/stop_signal.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/scene/material_output.hpp"
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/scene/state_check.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/time_stepper.hpp"
 #include "wetpack/water/water_options.hpp"
@@ -94,9 +96,21 @@ void show_solver_help(MPI_Comm comm) {
   WP_PETSC(SNESDestroy(&snes));
 }
 
+/// What an -initial_state file must match, from the options alone (before any packing work).
+StateExpectation state_expectation(const SampleOptions& o, const std::vector<RunSpec>& runs, const std::string& dir) {
+  const bool imported = !o.packing.import_file.empty();
+  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains, 1e300, -1e300, dir};
+  for (const auto& r : runs) {
+    e.theta_min = std::min(e.theta_min, water::deg_to_rad(r.theta_min_deg));
+    e.theta_max = std::max(e.theta_max, water::deg_to_rad(r.theta_max_deg));
+  }
+  return e;
+}
+
 }  // namespace
 
 int run_application(MPI_Comm comm) {
+  install_stop_handlers();  // after PetscInitialize: replaces PETSc's handlers for these signals
   OptionReader opts(comm);
   opts.section("Scene");
   const std::string scene = opts.choice("scene", "custom",
@@ -120,12 +134,7 @@ int run_application(MPI_Comm comm) {
   if (water::should_warn_angles(water_params))
     PetscPrintf(comm, "wetpack: warning: theta_max above 90 deg: the Soulie force stays attractive there "
                       "although real bridges repel (MODEL.md §2)\n");
-  if (!initial_state.empty() && !std::filesystem::exists(initial_state))
-    throw InputError(initial_state + ": cannot open state file (option -initial_state)");
-  if (!initial_state.empty()) {
-    io::H5File f = io::H5File::open_read(comm, initial_state);
-    io::require_schema(f, "wetpack-state", kStateSchemaVersion, initial_state);
-  }
+  if (!initial_state.empty()) check_state_file(comm, initial_state, state_expectation(sample_opts, runs, out.dir));
 
   // Output directories are checked before any work, so a refused run changes nothing.
   const bool several = runs.size() > 1;
@@ -139,6 +148,7 @@ int run_application(MPI_Comm comm) {
 
   Sample sample(comm, sample_opts);
   print_summary(comm, sample.summary());
+  if (!initial_state.empty()) check_state_sample(comm, initial_state, sample.graph());
   if (mode == "dry") {
     io::H5File f = io::H5File::create_atomic(comm, out.dir + "/sample.h5", true);
     sample.write(f);
@@ -164,10 +174,11 @@ int run_application(MPI_Comm comm) {
       transport::FlowProblem flow(comm, sample.graph(), wp, transport_params);
       transport::TimeStepper stepper(flow, transport_params);
       ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+      RecorderCounters resumed;
       if (initial_state.empty()) {
         flow.set_uniform_saturation(sp.S_initial);
       } else {
-        load_state(comm, initial_state, flow, stepper, controller);
+        resumed = load_state(comm, initial_state, flow, stepper, controller);
       }
       if (!stepper.implicit())
         PetscPrintf(comm, "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the start: dt < %g\n",
@@ -175,9 +186,16 @@ int run_application(MPI_Comm comm) {
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) + 2.0 * (sp.S_max - sp.S_min) * sp.cycles);
+      if (!controller.records().empty()) recorder.resume(resumed, controller.records().back());
       try {
         controller.run([&](const StepRecord& r) { recorder.on_step(r); },
                        [&](const StepRecord& r) { recorder.on_turn(r); });
+      } catch (const StopRequested& e) {
+        PetscPrintf(comm, "wetpack: %s at t = %.6g (step %lld); state saved in %s; continue with the same options%s and "
+                          "-initial_state %s -output_dir <new directory>\n",
+                    e.what(), stepper.state().time, static_cast<long long>(stepper.state().steps),
+                    e.snapshot.c_str(), several ? (" -scene_run " + std::to_string(&spec - runs.data())).c_str() : "", e.snapshot.c_str());
+        return kExitStopped;
       } catch (const RunError& e) {
         const std::string path = recorder.snapshot("failure");
         throw RunError(std::string(e.what()) + "; state written to " + path);

@@ -12,6 +12,7 @@
 #include <unordered_set>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/stop_signal.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/water/stress.hpp"
 #include "wetpack/water/suction.hpp"
@@ -56,12 +57,16 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
   p.overwrite = opts.flag("overwrite", false, "replace an existing wetpack output directory");
   p.snapshot_every = static_cast<int>(opts.integer("output_snapshot_every", 0,
                                       "also write a state snapshot every N steps (0: turning points and end)"));
+  p.snapshot_seconds = opts.real("output_snapshot_seconds", 0.0, "s",
+                                 "also write a state snapshot every this many wall-clock seconds (0: off)");
   p.stages = opts.reals("output_stages", {0.3, 0.5, 0.7}, "",
                         "S_r at which per-cell and per-bridge stage files are written");
   p.plots = opts.flag("output_plots", true, "make PNG figures at the end (python3-matplotlib)");
   p.quiet = opts.flag("quiet", false, "no progress line");
   if (p.dir.empty()) throw InputError("option -output_dir must not be empty");
   if (p.snapshot_every < 0) throw InputError("option -output_snapshot_every must be non-negative");
+  if (!(p.snapshot_seconds >= 0.0 && std::isfinite(p.snapshot_seconds)))
+    throw InputError("option -output_snapshot_seconds must be non-negative");
   for (double s : p.stages)
     if (!(s > 0 && s < 1)) throw InputError("option -output_stages: values must lie in (0, 1)");
   return p;
@@ -99,6 +104,7 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
       stepper_(stepper), controller_(controller), gamma_(gamma) {
   MPI_Comm_rank(comm, &rank_);
   wall_start_ = wall_now();
+  last_wall_snapshot_ = wall_start_;
   csv_ = io::CsvWriter::open_on_rank0(
       comm, params.dir + "/retention.csv",
       {"time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta", "water_volume",
@@ -164,6 +170,39 @@ void RunRecorder::on_step(const StepRecord& r) {
   }
   if (params_.snapshot_every > 0 && steps_ % params_.snapshot_every == 0) snapshot("step");
   progress(r, false);
+  step_boundary();
+}
+
+void RunRecorder::step_boundary() {
+  // One reduction per step: [stop signal (largest number on any rank), snapshot due (rank 0)].
+  int flags[2] = {pending_stop_signal(), 0};
+  if (rank_ == 0 && params_.snapshot_seconds > 0.0 && wall_now() - last_wall_snapshot_ >= params_.snapshot_seconds)
+    flags[1] = 1;
+  MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, comm_);
+  if (flags[0] != 0) {
+    const std::string path = snapshot("stop");
+    char line[160];
+    std::snprintf(line, sizeof line, "# stopped by %s at t = %.17g after %lld steps; state in ",
+                  signal_name(flags[0]).c_str(), stepper_.state().time,
+                  static_cast<long long>(stepper_.state().steps));
+    log_line(line + path);
+    throw StopRequested(flags[0], path);
+  }
+  if (flags[1] != 0) {
+    snapshot("wall");
+    last_wall_snapshot_ = wall_now();
+  }
+}
+
+void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
+  if (csv_)
+    csv_->write_row({r.time, std::string(phase_name(r.direction)), std::int64_t{r.cycle}, r.Sr, r.psi,
+                     r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
+                     std::int64_t{r.ksp_its}});
+  steps_ = c.steps;
+  n_snapshots_ = static_cast<int>(c.snapshots);
+  path_ = c.path;
+  last_ = r;
 }
 
 void RunRecorder::on_turn(const StepRecord& r) {
@@ -267,17 +306,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.write_1d("/bridges/F", bF, "force");
   f.write_1d("/bridges/A", bA, "length^2");
   const auto& st = stepper_.state();
-  const auto& cs = controller_.state();
   f.write_attribute("/", "tag", tag);
-  f.write_attribute("/", "time", st.time);
-  f.write_attribute("/", "dt", st.dt);
-  f.write_attribute("/", "steps", static_cast<std::int64_t>(st.steps));
-  f.write_attribute("/", "failures", static_cast<std::int64_t>(st.failures));
-  f.write_attribute("/", "direction", static_cast<std::int64_t>(cs.direction));
-  f.write_attribute("/", "cycle", static_cast<std::int64_t>(cs.cycle));
-  f.write_attribute("/", "water_initial", cs.water_initial);
-  f.write_attribute("/", "inflow_cumulative", flow_.inflow_cumulative());
-  f.write_attribute("/", "n_grains", static_cast<std::int64_t>(g.n_global));
+  write_restart_state(f, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
   io::write_provenance(f, io::make_provenance(comm_, {"wetpack-state", kStateSchemaVersion}, resolved_options_));
   const auto snap = io::describe_snapshot(
       f, name, "/grains/position",
@@ -318,54 +348,6 @@ void RunRecorder::finish(const std::string& stop_reason) {
       if (rc1 != 0 || rc2 != 0) log_line("# warning: plotting failed (is python3-matplotlib installed?)");
     }
   }
-}
-
-void load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
-                transport::TimeStepper& stepper, ScanController& controller) {
-  io::H5File f = io::H5File::open_read(comm, path);
-  io::require_schema(f, "wetpack-state", kStateSchemaVersion, path);
-  const auto& g = flow.graph();
-  if (f.read_int_attribute("/", "n_grains") != g.n_global)
-    throw InputError(path + ": holds " + std::to_string(f.read_int_attribute("/", "n_grains")) +
-                     " grains but the sample has " + std::to_string(g.n_global));
-  std::unordered_map<std::int64_t, std::size_t> owned;
-  for (std::size_t i = 0; i < g.n_owned; ++i) owned[g.gid[i]] = i;
-  std::vector<double> V(g.n_owned, -1.0);
-  const std::int64_t n = f.row_count("/grains/id"), block = 1 << 16;
-  for (std::int64_t b = 0; b < n; b += block) {
-    const std::int64_t e = std::min(n, b + block);
-    const auto id = f.read_rows<std::int64_t>("/grains/id", b, e);
-    const auto w = f.read_rows<double>("/water/V", b, e);
-    for (std::size_t k = 0; k < id.size(); ++k)
-      if (auto it = owned.find(id[k]); it != owned.end()) V[it->second] = w[k];
-  }
-  const bool complete = std::none_of(V.begin(), V.end(), [](double v) { return v < 0; });
-  require_collective(comm, complete, path + ": the state does not cover this sample's grains");
-  std::vector<transport::BridgeRecord> records;
-  const std::int64_t nb = f.row_count("/bridges/i");
-  for (std::int64_t b = 0; b < nb; b += block) {
-    const std::int64_t e = std::min(nb, b + block);
-    const auto bi = f.read_rows<std::int64_t>("/bridges/i", b, e);
-    const auto bj = f.read_rows<std::int64_t>("/bridges/j", b, e);
-    const auto th = f.read_rows<double>("/bridges/theta", b, e);
-    for (std::size_t k = 0; k < bi.size(); ++k)
-      if (owned.count(bi[k]) || owned.count(bj[k]))
-        records.push_back({std::min(bi[k], bj[k]), std::max(bi[k], bj[k]), th[k]});
-  }
-  flow.bridges().restore(records);
-  flow.set_water(V, false);
-  flow.set_inflow_cumulative(f.read_double_attribute("/", "inflow_cumulative"));
-  transport::StepperState st;
-  st.time = f.read_double_attribute("/", "time");
-  st.dt = f.read_double_attribute("/", "dt");
-  st.steps = f.read_int_attribute("/", "steps");
-  st.failures = f.read_int_attribute("/", "failures");
-  stepper.set_state(st);
-  ControllerState cs;
-  cs.direction = static_cast<int>(f.read_int_attribute("/", "direction"));
-  cs.cycle = static_cast<int>(f.read_int_attribute("/", "cycle"));
-  cs.water_initial = f.read_double_attribute("/", "water_initial");
-  controller.set_state(cs);
 }
 
 }  // namespace wetpack::scene

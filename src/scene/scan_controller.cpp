@@ -142,6 +142,11 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
   state_now_ = flow_.sample_state();
   state_now_valid_ = true;
   const auto& s = state_now_;
+  // Nothing non-finite reaches retention.csv or a snapshot.
+  for (double v : {s.water, s.saturation, s.psi, s.boundary_rate, flow_.inflow_cumulative(), stepper_.state().time})
+    if (!std::isfinite(v))
+      throw RunError("non-finite sample numbers at t = " + std::to_string(stepper_.state().time) +
+                     " (water, S_r, suction or inflow)");
   StepRecord r;
   r.time = stepper_.state().time;
   r.direction = state_.direction;
@@ -164,10 +169,10 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
     records_.push_back(record(nullptr));
+    state_.water_initial = records_.back().water;  // the water balance's reference
     on_step(records_.back());
   }
   const double tol = params_.land_tolerance;
-  int stalled = 0;
   for (;;) {
     if (!state_now_valid_) {
       state_now_ = flow_.sample_state();
@@ -225,9 +230,10 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     }
     stepper_.accept(trial);
     records_.push_back(record(&trial));
+    // Counted before on_step, which may stop the run and snapshot this state.
+    state_.stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? state_.stalled + 1 : 0;
     on_step(records_.back());
-    stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? stalled + 1 : 0;
-    if (stalled > 200)
+    if (state_.stalled > 200)
       throw RunError("the sample saturation does not change under " + params_.loading +
                      " loading (no bridges at the driven boundary?)");
   }

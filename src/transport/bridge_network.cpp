@@ -187,6 +187,33 @@ void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
   }
 }
 
+std::vector<DirectedBridge> BridgeNetwork::directed_state() const {
+  std::vector<DirectedBridge> out;
+  for (std::size_t f = 0; f < active_.size(); ++f)
+    if (active_[f])
+      out.push_back({graph_->gid[owner_cell_[f]], graph_->gid[graph_->face_cell[f]], theta_[f], V_ref_[f]});
+  return out;
+}
+
+void BridgeNetwork::restore_directed(std::span<const DirectedBridge> records, bool references) {
+  struct PairHash {
+    std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& k) const {
+      return std::hash<std::int64_t>()(k.first * 1000003 ^ k.second);
+    }
+  };
+  std::unordered_map<std::pair<std::int64_t, std::int64_t>, std::size_t, PairHash> by_face;
+  for (std::size_t k = 0; k < records.size(); ++k) by_face[{records[k].gid_i, records[k].gid_j}] = k;
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    auto it = by_face.find({graph_->gid[owner_cell_[f]], graph_->gid[graph_->face_cell[f]]});
+    if (references) {
+      if (it != by_face.end()) V_ref_[f] = records[it->second].V_ref;
+      continue;
+    }
+    active_[f] = it != by_face.end();
+    theta_[f] = active_[f] ? records[it->second].theta : params_.theta_min;
+  }
+}
+
 std::int64_t BridgeNetwork::local_bridge_count() const {
   std::int64_t n = 0;
   for (std::size_t f = 0; f < active_.size(); ++f)

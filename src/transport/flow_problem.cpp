@@ -105,6 +105,8 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
     WP_PETSC(SNESGetLineSearch(snes_, &ls));
     WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
   }
+  // A non-finite Jacobian ends the solve as DIVERGED_JACOBIAN_DOMAIN on every rank.
+  WP_PETSC(SNESSetCheckJacobianDomainError(snes_, PETSC_TRUE));
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool is_vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny((PetscObject)snes_, &is_vi, SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
@@ -195,6 +197,7 @@ void FlowProblem::refresh_topology() {
 void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be) {
   WP_PETSC(PetscLogStagePush(stage_bridges_));
   bridges_.evaluate(V, Wloc_, Vold_loc_, be);
+  if (fault_ == TestFault::Kind::Bridge && &be == &eval_) poison_bridges(be);
   WP_PETSC(PetscLogStagePop());
   auto& terms = terms_;
   auto& dother = dpsi_other_;
@@ -258,10 +261,19 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
     const PetscScalar* vo = nullptr;
     WP_PETSC(VecGetArray(F, &r));
     WP_PETSC(VecGetArrayRead(V_old_, &vo));
-    for (std::size_t i = 0; i < graph_.n_owned; ++i)
+    bool finite = true;
+    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
       r[i] = ok ? Vloc_[i] - vo[i] - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
+      if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0)
+        r[i] = std::numeric_limits<double>::quiet_NaN();
+      if (ok && !std::isfinite(r[i])) {
+        finite = false;
+        note_nonfinite("residual", i, eval_);
+      }
+    }
     WP_PETSC(VecRestoreArrayRead(V_old_, &vo));
     WP_PETSC(VecRestoreArray(F, &r));
+    if (!finite) WP_PETSC(SNESSetFunctionDomainError(snes_));
     WP_PETSC(PetscLogStagePop());
   } catch (const PetscFailure& e) {
     SETERRQ(comm_, e.code, "%s", e.what());
@@ -308,6 +320,10 @@ void FlowProblem::assemble_factors(const BridgeEval& be) {
         }
       }
     }
+    if (fault_ == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
+    bool finite = true;
+    for (int k = 0; k <= nf; ++k) finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
+    if (!finite) note_nonfinite("Jacobian", i, be);
     const PetscInt nc = static_cast<PetscInt>(cols.size());
     WP_PETSC(MatSetValues(G_, 1, &r, nc, cols.data(), g.data(), ADD_VALUES));
     WP_PETSC(MatSetValues(D_, 1, &r, nc, cols.data(), d.data(), ADD_VALUES));
@@ -328,7 +344,9 @@ PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
     local_values(X_, Vloc_);
     if (!in_domain(Vloc_)) WP_PETSC(SNESSetJacobianDomainError(snes_));
     compute_suction(Vloc_, eval_);
+    const std::size_t seen = nonfinite_cells_.size();
     assemble_factors(eval_);
+    if (nonfinite_cells_.size() > seen) WP_PETSC(SNESSetJacobianDomainError(snes_));
     if (P != J_) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
     WP_PETSC(MatMatMult(G_, D_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J_));
     WP_PETSC(MatScale(J_, -dt_));

@@ -49,11 +49,20 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   res.reason = SNESConvergedReasons[reason];
   res.converged = reason > 0;
   if (!res.converged) return res;
+  if (fault_ == TestFault::Kind::State) {
+    PetscScalar* x = nullptr;
+    WP_PETSC(VecGetArray(trial_, &x));
+    for (std::size_t i = 0; i < graph_.n_owned; ++i)
+      if (graph_.gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
+    WP_PETSC(VecRestoreArray(trial_, &x));
+  }
   // Final residual evaluation: the bridge state and the boundary inflow of the accepted state.
   WP_PETSC(form_function(trial_, F_));
   local_values(X_, Vloc_);
   const bool physical = all_ok(comm_, in_domain(Vloc_));
   if (!physical) {
+    for (std::size_t i = 0; i < graph_.n_owned; ++i)
+      if (!std::isfinite(Vloc_[i])) note_nonfinite("state", i, eval_);
     res.converged = false;
     res.reason = "STATE_OUTSIDE_(0,1)";
     return res;

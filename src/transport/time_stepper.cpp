@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/test_fault.hpp"
 
 namespace wetpack::transport {
 
@@ -28,16 +29,31 @@ TimeStepper::Trial TimeStepper::try_step(double dt_limit) {
     }
     return t;
   }
+  const TestFault& fault = test_fault();
+  std::string cut_report;  // what made the first failed trial of this step fail, if not finite
   for (;;) {
+    const bool poisoned = fault.kind != TestFault::Kind::None && state_.steps + 1 == fault.step &&
+                          (fault.count < 0 || t.retries < fault.count);
+    flow_.set_fault(poisoned ? fault.kind : TestFault::Kind::None);
     t.result = flow_.try_step(t.dt);
-    if (t.result.converged) return t;
+    flow_.set_fault(TestFault::Kind::None);
+    const std::string report = flow_.take_nonfinite_report();  // collective
+    if (t.result.converged) {
+      if (!cut_report.empty()) {
+        MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(flow_.snes()));
+        PetscPrintf(comm, "wetpack: warning: %s at t = %.6g; the step was cut to dt = %.3g and went through\n",
+                    cut_report.c_str(), state_.time, t.dt);
+      }
+      return t;
+    }
+    if (cut_report.empty()) cut_report = report;
     ++state_.failures;
     if (t.retries >= params_.max_retries || t.dt * 0.5 < params_.dt_min) {
       char msg[256];
       std::snprintf(msg, sizeof msg,
                     "the water solve failed %d times at t = %.6g (last dt = %.3g, reason %s)",
                     t.retries + 1, state_.time, t.dt, t.result.reason.c_str());
-      throw RunError(msg);
+      throw RunError(report.empty() ? std::string(msg) : std::string(msg) + "; " + report);
     }
     flow_.reject();
     t.dt *= 0.5;

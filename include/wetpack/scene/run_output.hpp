@@ -12,6 +12,7 @@
 #include "wetpack/core/options.hpp"
 #include "wetpack/io/csv_writer.hpp"
 #include "wetpack/io/xdmf.hpp"
+#include "wetpack/scene/restart_state.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -27,6 +28,7 @@ struct OutputParams {
   bool plots = true;                 ///< make PNG figures at the end
   bool quiet = false;
   double progress_seconds = 2.0;     ///< wall-clock interval of the progress line
+  double snapshot_seconds = 0.0;     ///< also snapshot every this many wall seconds (0: off)
 };
 
 /// Reads -output_* options, -overwrite and -quiet.
@@ -36,8 +38,6 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
 /// and `overwrite` given (then it is emptied). InputError otherwise. Collective.
 void prepare_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite);
 
-/// Schema of the state snapshots (bump on any layout change).
-inline constexpr int kStateSchemaVersion = 1;
 
 class RunRecorder {
  public:
@@ -56,6 +56,10 @@ class RunRecorder {
 
   /// Writes a state snapshot now; returns its path.
   std::string snapshot(const std::string& tag);
+
+  /// Continues a restarted run: the last restored record becomes the first row of
+  /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
+  void resume(const RecorderCounters& c, const StepRecord& last);
 
  private:
   void write_stage(const StepRecord& r, double S_stage);
@@ -80,12 +84,11 @@ class RunRecorder {
   std::vector<std::pair<int, int>> stages_done_;  ///< (cycle·2 + phase, stage index)
   StepRecord last_;
   double total_path_ = 0.0, path_ = 0.0;
+  double last_wall_snapshot_ = 0.0;  ///< wall time of the last periodic snapshot (rank 0)
+  /// At a step boundary: one reduction agrees on a stop signal (any rank) and on a periodic
+  /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
+  void step_boundary();
 };
 
-/// Reads a state snapshot written by RunRecorder into `flow`, `stepper` and `controller`
-/// (water by grain id, bridges with angles, Δt and stepping state, phase, cycle).
-/// InputError when the schema or the sample does not match. Collective.
-void load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
-                transport::TimeStepper& stepper, ScanController& controller);
 
 }  // namespace wetpack::scene

@@ -55,6 +55,8 @@ class Sample {
   const geometry::CellGraph& graph() const { return graph_; }
   const dem::Particles& grains() const { return grains_; }
   const SampleSummary& summary() const { return summary_; }
+  /// The options that define the packing (cache key; also stored in state snapshots).
+  const std::string& packing_key() const { return options_.options_key; }
   parallel::SlabDecomposition& decomposition() { return *decomp_; }
 
   /// Re-tessellates the owned grains (after grains moved). Collective.

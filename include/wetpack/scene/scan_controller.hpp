@@ -48,6 +48,7 @@ struct ControllerState {
   int cycle = 0;
   double water_initial = 0.0;
   std::vector<double> turning_times;
+  int stalled = 0;  ///< successive steps without a change of S_r (the run stops after 200)
 };
 
 /// A wetting and a drainage branch, each as (S_r, ψ̄) points in the order they were visited.
@@ -78,13 +79,18 @@ class ScanController {
   void run(const StepHook& on_step, const TurnHook& on_turn);
 
   const std::vector<StepRecord>& records() const { return records_; }
+  /// Restores the records of a restarted run (loop comparisons, material tables).
+  void set_records(std::vector<StepRecord> records) { records_ = std::move(records); }
   const ControllerState& state() const { return state_; }
   void set_state(const ControllerState& s) { state_ = s; }
   /// Why run() stopped: "cycles", "converged" or "time".
   const std::string& stop_reason() const { return stop_reason_; }
 
- private:
+  /// Sets the flow's loading for the current direction (run() does; a restart does it
+  /// before restoring the predictor, which a change of loading drops).
   void apply_loading();
+
+ private:
   /// Record of the committed state; its SampleState is kept for the next iteration.
   StepRecord record(const transport::TimeStepper::Trial* trial);
 

@@ -31,6 +31,13 @@ struct BridgeRecord {
   double theta = 0.0;
 };
 
+/// One directed face's committed bridge state (exact restarts): the face of grain `gid_i`'s
+/// cell towards grain `gid_j`, its committed angle θ^n and reference volume V_br^n.
+struct DirectedBridge {
+  std::int64_t gid_i = 0, gid_j = 0;
+  double theta = 0.0, V_ref = 0.0;
+};
+
 class BridgeNetwork {
  public:
   BridgeNetwork() = default;
@@ -65,6 +72,12 @@ class BridgeNetwork {
   /// of its cells on this rank appears twice with the same values.
   std::vector<BridgeRecord> history() const;
   void restore(std::span<const BridgeRecord> records);  ///< re-activates bridges by gid pair
+
+  /// Active bridges of every owned face with their committed θ and V_br^n, per direction.
+  std::vector<DirectedBridge> directed_state() const;
+  /// Activates exactly the faces named in `records` (others inactive) with their θ; with
+  /// `references` also sets V_br^n (call that after any rebase). Unknown pairs are ignored.
+  void restore_directed(std::span<const DirectedBridge> records, bool references);
 
   const geometry::CellGraph& graph() const { return *graph_; }
   const water::WaterParams& params() const { return params_; }

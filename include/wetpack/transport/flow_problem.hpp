@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "wetpack/core/test_fault.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/transport/bridge_network.hpp"
 #include "wetpack/transport/transport_params.hpp"
@@ -109,6 +110,24 @@ class FlowProblem {
   /// Totals over all ranks (collective).
   BridgeStatistics bridge_statistics() const;
 
+  /// This rank's share of the statistics (restart: the totals go to rank 0, zero elsewhere).
+  const BridgeStatistics& local_statistics() const { return stats_; }
+  void set_local_statistics(const BridgeStatistics& s) { stats_ = s; }
+
+  /// Predictor memory for exact restarts: V^n − V^{n−1} of the owned cells (grain order of
+  /// the graph) and its Δt (0: no predictor for the next step).
+  std::vector<double> predictor_change() const;
+  double predictor_dt() const { return last_dt_; }
+  /// Restores the predictor memory (after set_water and set_loading, which drop it).
+  void set_predictor(std::span<const double> change_owned, double last_dt);
+
+  /// Non-finite values (NaN, Inf) met in residuals, Jacobians or solved states since the last
+  /// call, as one line naming the place, the cells (grain ids) and the bridges (grain-id
+  /// pairs); empty when none. Collective (gathers the first few of every rank); clears them.
+  std::string take_nonfinite_report();
+  /// Test-only: poison the trial solves that follow (core/test_fault.hpp); None stops it.
+  void set_fault(TestFault::Kind kind) { fault_ = kind; }
+
   /// Total water added through boundaries and sources since the start.
   double inflow_cumulative() const { return inflow_cumulative_; }
   void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
@@ -134,6 +153,10 @@ class FlowProblem {
   /// G, D, H of the product-form Jacobian at the current suction and bridge evaluation.
   void assemble_factors(const BridgeEval& be);
   void refresh_topology();
+  /// Records the non-finite cells and bridges of owned cell i (eval `be`) under `where`.
+  void note_nonfinite(const char* where, std::size_t i, const BridgeEval& be);
+  /// Test-only: the poisoned values of `fault_` for the trial evaluation `be`.
+  void poison_bridges(BridgeEval& be) const;
   static PetscErrorCode precheck(SNESLineSearch ls, Vec X, Vec Y, PetscBool* changed, void* ctx);
 
   MPI_Comm comm_;
@@ -165,6 +188,10 @@ class FlowProblem {
   double inflow_cumulative_ = 0.0, trial_inflow_ = 0.0;
   double void_total_ = 0.0, cell_total_ = 0.0;  ///< Σ V_void, Σ V_cell (fixed by the graph)
   BridgeStatistics stats_;
+  std::string nonfinite_where_;  ///< first place a non-finite value was seen ("" none)
+  std::vector<std::int64_t> nonfinite_cells_;
+  std::vector<std::pair<std::int64_t, std::int64_t>> nonfinite_bridges_;
+  TestFault::Kind fault_ = TestFault::Kind::None;  ///< test-only injection
   PetscLogStage stage_bridges_ = 0, stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
 };
 

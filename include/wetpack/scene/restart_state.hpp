@@ -1,0 +1,49 @@
+// The restart part of a state snapshot (schema wetpack-state version 2): everything the
+// next step depends on, so that a run restarted from any snapshot at the same rank count
+// repeats the uninterrupted run bit for bit (and to solver tolerance at another rank count):
+// water and the predictor's last change by grain id, the committed angle θ^n and reference
+// volume V_br^n of every directed bridge face, Δt and the stepping counters, the controller
+// (phase, cycle, turning times, stall count, the step records the loop test and material
+// tables use), the bridge statistics, RunRecorder's counters, and the packing's identity
+// (options key, hashes of (id, radius) and of the initial positions).
+#pragma once
+#include <mpi.h>
+
+#include <cstdint>
+#include <string>
+
+#include "wetpack/io/hdf5_file.hpp"
+#include "wetpack/scene/sample.hpp"
+#include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/time_stepper.hpp"
+
+namespace wetpack::scene {
+
+/// Schema of the state snapshots (bump on any layout change; version 1 had no restart data).
+inline constexpr int kStateSchemaVersion = 2;
+
+/// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,
+/// inflow_cumulative, dt, snes_its, ksp_its (as in retention.csv; phase as ±1).
+inline constexpr std::size_t kRecordColumns = 12;
+
+/// What RunRecorder keeps between steps.
+struct RecorderCounters {
+  std::int64_t steps = 0;      ///< rows written (on_step calls)
+  std::int64_t snapshots = 0;  ///< number of the next snapshot file
+  double path = 0.0;           ///< Σ |ΔS_r| so far (progress estimate)
+};
+
+/// Writes the restart data and the stepping and controller attributes into snapshot `f`.
+/// Collective.
+void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
+                         const transport::TimeStepper& stepper, const ScanController& controller,
+                         const RecorderCounters& counters);
+
+/// Reads a state snapshot into `flow`, `stepper` and `controller` and returns the recorder's
+/// counters. The file must have passed check_state_file and check_state_sample; the water is
+/// checked against this sample's void volumes here. InputError. Collective.
+RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
+                            transport::TimeStepper& stepper, ScanController& controller);
+
+}  // namespace wetpack::scene
