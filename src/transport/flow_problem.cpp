@@ -105,8 +105,6 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
     WP_PETSC(SNESGetLineSearch(snes_, &ls));
     WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
   }
-  // A non-finite Jacobian ends the solve as DIVERGED_JACOBIAN_DOMAIN on every rank.
-  WP_PETSC(SNESSetCheckJacobianDomainError(snes_, PETSC_TRUE));
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool is_vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny((PetscObject)snes_, &is_vi, SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
@@ -344,9 +342,9 @@ PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
     local_values(X_, Vloc_);
     if (!in_domain(Vloc_)) WP_PETSC(SNESSetJacobianDomainError(snes_));
     compute_suction(Vloc_, eval_);
-    const std::size_t seen = nonfinite_cells_.size();
+    // A non-finite entry is noted (note_nonfinite) and left in: the linear solve then fails
+    // on every rank (DIVERGED_LINEAR_SOLVE) and the step is cut.
     assemble_factors(eval_);
-    if (nonfinite_cells_.size() > seen) WP_PETSC(SNESSetJacobianDomainError(snes_));
     if (P != J_) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
     WP_PETSC(MatMatMult(G_, D_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J_));
     WP_PETSC(MatScale(J_, -dt_));
