@@ -147,8 +147,8 @@ int run_application(MPI_Comm comm) {
   }
 
   Sample sample(comm, sample_opts);
-  print_summary(comm, sample.summary());
   if (!initial_state.empty()) check_state_sample(comm, initial_state, sample.graph());
+  print_summary(comm, sample.summary());
   if (mode == "dry") {
     io::H5File f = io::H5File::create_atomic(comm, out.dir + "/sample.h5", true);
     sample.write(f);

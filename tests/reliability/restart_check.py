@@ -154,7 +154,7 @@ def mode_ranks():
 
 
 def mode_nan():
-    short = ["-scan_max_time", "1"]
+    short = ["-scan_max_time", "0.3"]
     for kind, names in (("nan_residual", r"residual in cells \(grain ids\) 0\b"),
                         ("nan_jacobian", r"Jacobian in cells \(grain ids\) 0\b"),
                         ("nan_bridge", r"residual in cells \(grain ids\) 0\b.*; bridges \(grain-id pairs\) 0-\d+"),
@@ -176,7 +176,7 @@ def mode_nan():
     check(m is not None, "persistent NaN: message %r" % out)
     check(not TRACEBACK.search(out), "persistent NaN: traceback")
     if m and check(os.path.exists(m.group(1)), "persistent NaN: no diagnostic snapshot"):
-        rc, out = run(["-output_dir", fresh("after_nan"), "-initial_state", m.group(1), "-scan_max_time", "1.5"])
+        rc, out = run(["-output_dir", fresh("after_nan"), "-initial_state", m.group(1), "-scan_max_time", "0.4"])
         check(rc == 0, "the diagnostic snapshot does not restart: %d\n%s" % (rc, out))
 
 

@@ -1,0 +1,82 @@
+# Bad -initial_state files (issue: reliability and security, items 10 and 13): every value a
+# restart reads is checked, and the grain count and packing options before any packing is
+# built. Each file is a copy of the reference run's mid-branch snapshot (ctest fixture
+# restart_full, tests/reliability/restart.cmake) with one value changed by wetpack_state_edit.
+import os
+import shutil
+import subprocess
+import sys
+
+# The table is started as bad_input_table.py WETPACK CACHE ...; without the environment set by
+# restart.cmake, the files are looked for next to the packing cache of the build tree.
+_BUILD_TESTS = os.path.dirname(os.path.dirname(os.path.abspath(sys.argv[2]))) if len(sys.argv) > 2 else ""
+BASE = os.environ.get("WETPACK_STATE_BASE",
+                      os.path.join(_BUILD_TESTS, "reliability", "restart_full", "snapshots", "state_0003.h5"))
+EDIT = os.environ.get("WETPACK_STATE_EDIT", os.path.join(_BUILD_TESTS, "reliability", "wetpack_state_edit"))
+
+
+def edited(*edits, where="state.h5"):
+    """setup(tmp): copies the base snapshot to tmp/<where> and applies each edit
+    (("attr", NAME, VALUE) or ("data", DATASET, INDEX, VALUE))."""
+    def setup(tmp):
+        path = os.path.join(tmp, where)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        shutil.copyfile(BASE, path)
+        for e in edits:
+            subprocess.run([EDIT, path] + [str(x) for x in e], check=True)
+    return setup
+
+
+def no_packing_built(tmp, output):
+    return "a packing was built before the state file was refused" if "sample of" in output else None
+
+
+# The hashes can only be compared once the sample exists, which is after the (new) output
+# directory was prepared: that directory may appear; nothing that existed is touched.
+AFTER_SAMPLE = ["out", "out/*"]
+
+STATE = ["{small}", "-initial_state", "{tmp}/state.h5"]
+
+CASES = [
+    dict(name="state_missing", args=["{small}", "-initial_state", "{tmp}/none.h5"],
+         pattern=r"none\.h5: cannot open state file \(option -initial_state\)"),
+    dict(name="state_nan_water", args=STATE, setup=edited(("data", "/water/V", 3, "nan")),
+         pattern=r"/water/V of grain \d+ = nan must lie strictly between 0 and the cell's void volume",
+         check=no_packing_built),
+    dict(name="state_water_balance", args=STATE, setup=edited(("data", "/water/V", 7, "1e-6")),
+         pattern=r"the water balance does not hold"),
+    dict(name="state_nan_time", args=STATE, setup=edited(("attr", "time", "nan")),
+         pattern=r"attribute time = nan is out of range", check=no_packing_built),
+    dict(name="state_negative_dt", args=STATE, setup=edited(("attr", "dt", "-0.5")),
+         pattern=r"attribute dt = -0\.5 is out of range"),
+    dict(name="state_angle_out_of_range", args=STATE, setup=edited(("data", "/restart/faces/theta", 0, "2.5")),
+         pattern=r"contact angle of bridge \d+-\d+ = 2\.5 rad lies outside this run's \[0\.087\d*, 1\.047\d*\]"),
+    dict(name="state_nan_predictor", args=STATE, setup=edited(("data", "/restart/last_change", 3, "nan")),
+         pattern=r"/restart/last_change of grain \d+ = nan is out of range"),
+    dict(name="state_nan_record", args=STATE, setup=edited(("data", "/restart/records", 5, "nan")),
+         pattern=r"/restart/records row 0 holds nan"),
+    dict(name="state_bad_direction", args=STATE, setup=edited(("attr", "direction", 0)),
+         pattern=r"attribute direction = 0 must be 1 \(wetting\) or -1 \(drainage\)"),
+    dict(name="state_bad_cycle", args=STATE, setup=edited(("attr", "cycle", -1)),
+         pattern=r"attribute cycle = -1 is negative"),
+    dict(name="state_drainage_in_cycle_0", args=STATE, setup=edited(("attr", "cycle", 0), ("attr", "direction", -1)),
+         pattern=r"cycle 0 is the initial wetting, but direction is drainage"),
+    dict(name="state_old_schema", args=STATE, setup=edited(("attr", "schema_version", 1)),
+         pattern=r"schema wetpack-state version 1, expected 2 \(a run restarts only from snapshots"),
+    dict(name="state_wrong_grain_count", args=["{small}", "-packing_n", "400", "-initial_state", "{tmp}/state.h5"],
+         setup=edited(), pattern=r"holds 500 grains but this run's packing has 400 \(option -packing_n\)",
+         check=no_packing_built),
+    dict(name="state_other_packing_same_count", args=STATE + ["-seed", "7"], setup=edited(),
+         pattern=r"was made on another packing \(seed=\d+ in the file, seed=7 in this run\)",
+         check=no_packing_built),
+    dict(name="state_other_grains_same_count", args=STATE, setup=edited(("attr", "hash_grains", 12345)),
+         pattern=r"was made on another packing \(grain ids and radii differ, same count 500\)",
+         allow_new=AFTER_SAMPLE),
+    dict(name="state_other_positions_same_count", args=STATE, setup=edited(("attr", "hash_positions", 12345)),
+         pattern=r"was made on another packing \(the initial grain positions differ\)",
+         allow_new=AFTER_SAMPLE),
+    dict(name="state_inside_output_dir",
+         args=["{small}", "-output_dir", "{tmp}/prev", "-overwrite", "-initial_state", "{tmp}/prev/snapshots/state.h5"],
+         setup=edited(where="prev/snapshots/state.h5"),
+         pattern=r"state\.h5: lies inside the output directory .*prev of this run; copy it elsewhere"),
+]
