@@ -180,11 +180,12 @@ void RunRecorder::step_boundary() {
     flags[1] = 1;
   MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, comm_);
   if (flags[0] != 0) {
+    const double t0 = wall_now();
     const std::string path = snapshot("stop");
-    char line[160];
-    std::snprintf(line, sizeof line, "# stopped by %s at t = %.17g after %lld steps; state in ",
+    char line[200];
+    std::snprintf(line, sizeof line, "# stopped by %s at t = %.17g after %lld steps; final snapshot (%.3f s) ",
                   signal_name(flags[0]).c_str(), stepper_.state().time,
-                  static_cast<long long>(stepper_.state().steps));
+                  static_cast<long long>(stepper_.state().steps), wall_now() - t0);
     log_line(line + path);
     throw StopRequested(flags[0], path);
   }
