@@ -8,7 +8,8 @@ Usage: restart_check.py MODE WETPACK CACHE FULL_DIR [WORK_DIR MPIEXEC]
              retention.csv, bit for bit, and repeats every row from the snapshot on
   sigterm    SIGTERM stops a run: exit status 3, one "stopped by SIGTERM" line naming the
              final snapshot and how to continue, run.log says so; continuing from it ends
-             bit for bit where the uninterrupted run ends. SIGUSR1 to mpiexec stops a
+             bit for bit where the uninterrupted run ends (with wall-time snapshots every
+             0.05 s on the way, which change nothing). SIGUSR1 to mpiexec stops a
              2-rank run the same way (all ranks agree; status 3)
   ranks      the step-40 snapshot of the 1-rank run continued at 2 ranks ends within 1e-9
              (relative) of the uninterrupted run (solver tolerance; measured 1e-13)
@@ -131,11 +132,15 @@ def mode_sigterm():
     rc, out = start_and_signal(d, signal.SIGTERM, lambda o: n_rows(o) >= 15)
     snap = check_stop(rc, out, d, "SIGTERM")
     if snap:
+        # Continued with periodic wall-time snapshots too: they must not change the numbers.
         c = fresh("continued")
-        rc, out = run(["-output_dir", c, "-initial_state", snap])
+        rc, out = run(["-output_dir", c, "-initial_state", snap, "-output_snapshot_seconds", "0.05"])
         check(rc == 0, "continuing: exit status %d\n%s" % (rc, out))
         if rc == 0:
             same_tail(c, "SIGTERM restart")
+            n_snap = len([f for f in os.listdir(os.path.join(c, "snapshots")) if f.endswith(".h5")])
+            check(n_snap > len([f for f in os.listdir(os.path.join(FULL, "snapshots")) if f.endswith(".h5")]) // 2,
+                  "-output_snapshot_seconds wrote only %d snapshots" % n_snap)
     u = fresh("usr1")
     rc, out = start_and_signal(u, signal.SIGUSR1, lambda o: n_rows(o) >= 15, ranks=2)
     check_stop(rc, out, u, "SIGUSR1")
