@@ -10,7 +10,8 @@ TestFault parse_test_fault(const std::string& text) {
   TestFault f;
   std::istringstream in(text);
   std::string kind, step, count;
-  if (!std::getline(in, kind, ':') || !std::getline(in, step, ':')) return f;
+  if (!std::getline(in, kind, ':') || !std::getline(in, step, ':'))
+    return f;
   std::getline(in, count, ':');
   const TestFault::Kind k = kind == "nan_residual"   ? TestFault::Kind::Residual
                             : kind == "nan_jacobian" ? TestFault::Kind::Jacobian
@@ -19,13 +20,15 @@ TestFault parse_test_fault(const std::string& text) {
                                                      : TestFault::Kind::None;
   char* end = nullptr;
   const long long s = std::strtoll(step.c_str(), &end, 10);
-  if (k == TestFault::Kind::None || end == step.c_str() || *end != '\0' || s < 1) return f;
+  if (k == TestFault::Kind::None || end == step.c_str() || *end != '\0' || s < 1)
+    return f;
   f.step = s;
   if (count == "all") {
     f.count = -1;
   } else if (!count.empty()) {
     const long long c = std::strtoll(count.c_str(), &end, 10);
-    if (end == count.c_str() || *end != '\0' || c < 1) return f;
+    if (end == count.c_str() || *end != '\0' || c < 1)
+      return f;
     f.count = c;
   }
   f.kind = k;
@@ -40,4 +43,4 @@ const TestFault& test_fault() {
   return fault;
 }
 
-}  // namespace wetpack
+} // namespace wetpack

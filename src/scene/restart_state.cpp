@@ -16,8 +16,9 @@ std::vector<double> flatten(const std::vector<StepRecord>& records) {
   std::vector<double> out;
   out.reserve(records.size() * kRecordColumns);
   for (const auto& r : records)
-    out.insert(out.end(), {r.time, double(r.direction), double(r.cycle), r.Sr, r.psi, r.psi_bar, r.Theta,
-                           r.water, r.inflow_cumulative, r.dt, double(r.snes_its), double(r.ksp_its)});
+    out.insert(out.end(),
+               {r.time, double(r.direction), double(r.cycle), r.Sr, r.psi, r.psi_bar, r.Theta,
+                r.water, r.inflow_cumulative, r.dt, double(r.snes_its), double(r.ksp_its)});
   return out;
 }
 
@@ -63,14 +64,15 @@ void write_attributes(io::H5File& f, const Sample& sample, transport::FlowProble
   f.write_attribute("/", "box_y", sample.box().length.y);
   f.write_attribute("/", "box_z", sample.box().length.z);
   f.write_attribute("/", "stat_bridge_steps", static_cast<std::int64_t>(stats.bridge_steps));
-  f.write_attribute("/", "stat_outside_calibration", static_cast<std::int64_t>(stats.outside_calibration));
+  f.write_attribute("/", "stat_outside_calibration",
+                    static_cast<std::int64_t>(stats.outside_calibration));
   f.write_attribute("/", "stat_area_fallbacks", static_cast<std::int64_t>(stats.area_fallbacks));
   f.write_attribute("/", "recorder_steps", counters.steps);
   f.write_attribute("/", "recorder_snapshots", counters.snapshots);
   f.write_attribute("/", "recorder_path", counters.path);
 }
 
-}  // namespace
+} // namespace
 
 void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
                          const transport::TimeStepper& stepper, const ScanController& controller,
@@ -105,7 +107,8 @@ namespace {
 void read_water(MPI_Comm comm, io::H5File& f, const std::string& path, const geometry::CellGraph& g,
                 std::vector<double>& V, std::vector<double>& dV) {
   std::unordered_map<std::int64_t, std::size_t> owned;
-  for (std::size_t i = 0; i < g.n_owned; ++i) owned[g.gid[i]] = i;
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    owned[g.gid[i]] = i;
   V.assign(g.n_owned, -1.0);
   dV.assign(g.n_owned, 0.0);
   const std::int64_t n = f.row_count("/grains/id"), block = 1 << 16;
@@ -115,21 +118,25 @@ void read_water(MPI_Comm comm, io::H5File& f, const std::string& path, const geo
     const auto w = f.read_rows<double>("/water/V", b, e);
     const auto d = f.read_rows<double>("/restart/last_change", b, e);
     for (std::size_t k = 0; k < id.size(); ++k)
-      if (auto it = owned.find(id[k]); it != owned.end()) V[it->second] = w[k], dV[it->second] = d[k];
+      if (auto it = owned.find(id[k]); it != owned.end())
+        V[it->second] = w[k], dV[it->second] = d[k];
   }
   std::string problem;
   for (std::size_t i = 0; i < g.n_owned && problem.empty(); ++i)
     if (V[i] < 0.0)
-      problem = path + ": the state does not cover grain " + std::to_string(g.gid[i]) + " of this sample";
+      problem =
+          path + ": the state does not cover grain " + std::to_string(g.gid[i]) + " of this sample";
     else if (!(V[i] < g.void_volume[i]))
-      problem = path + ": the water of grain " + std::to_string(g.gid[i]) + " exceeds its cell's void volume";
+      problem = path + ": the water of grain " + std::to_string(g.gid[i]) +
+                " exceeds its cell's void volume";
   require_collective(comm, problem.empty(), problem);
 }
 
 /// The directed bridge faces whose own cell is owned here.
 std::vector<transport::DirectedBridge> read_faces(io::H5File& f, const geometry::CellGraph& g) {
   std::unordered_map<std::int64_t, std::size_t> owned;
-  for (std::size_t i = 0; i < g.n_owned; ++i) owned[g.gid[i]] = i;
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    owned[g.gid[i]] = i;
   std::vector<transport::DirectedBridge> out;
   const std::int64_t n = f.row_count("/restart/faces/i"), block = 1 << 16;
   for (std::int64_t b = 0; b < n; b += block) {
@@ -139,12 +146,13 @@ std::vector<transport::DirectedBridge> read_faces(io::H5File& f, const geometry:
     const auto th = f.read_rows<double>("/restart/faces/theta", b, e);
     const auto vr = f.read_rows<double>("/restart/faces/V_ref", b, e);
     for (std::size_t k = 0; k < i.size(); ++k)
-      if (owned.count(i[k])) out.push_back({i[k], j[k], th[k], vr[k]});
+      if (owned.count(i[k]))
+        out.push_back({i[k], j[k], th[k], vr[k]});
   }
   return out;
 }
 
-}  // namespace
+} // namespace
 
 RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
                             transport::TimeStepper& stepper, ScanController& controller) {
@@ -156,7 +164,7 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   const auto faces = read_faces(f, g);
   flow.bridges().restore_directed(faces, false);
   flow.set_water(V, false);                     // rebuilds W and V_br^n, drops the predictor
-  flow.bridges().restore_directed(faces, true);  // V_br^n exactly as committed
+  flow.bridges().restore_directed(faces, true); // V_br^n exactly as committed
   flow.set_inflow_cumulative(f.read_double_attribute("/", "inflow_cumulative"));
   transport::StepperState st;
   st.time = f.read_double_attribute("/", "time");
@@ -172,17 +180,19 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   cs.turning_times = f.read_all<double>("/restart/turning_times");
   controller.set_state(cs);
   controller.set_records(unflatten(f.read_all<double>("/restart/records")));
-  controller.apply_loading();  // before the predictor: a change of loading drops it
+  controller.apply_loading(); // before the predictor: a change of loading drops it
   flow.set_predictor(dV, f.read_double_attribute("/", "predictor_dt"));
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   // Totals on rank 0, so the sums over ranks go on from the stored totals.
-  transport::FlowProblem::BridgeStatistics stats{f.read_int_attribute("/", "stat_bridge_steps"),
-                                                 f.read_int_attribute("/", "stat_outside_calibration"),
-                                                 f.read_int_attribute("/", "stat_area_fallbacks")};
+  transport::FlowProblem::BridgeStatistics stats{
+      f.read_int_attribute("/", "stat_bridge_steps"),
+      f.read_int_attribute("/", "stat_outside_calibration"),
+      f.read_int_attribute("/", "stat_area_fallbacks")};
   flow.set_local_statistics(rank == 0 ? stats : transport::FlowProblem::BridgeStatistics{});
-  return {f.read_int_attribute("/", "recorder_steps"), f.read_int_attribute("/", "recorder_snapshots"),
+  return {f.read_int_attribute("/", "recorder_steps"),
+          f.read_int_attribute("/", "recorder_snapshots"),
           f.read_double_attribute("/", "recorder_path")};
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

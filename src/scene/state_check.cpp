@@ -2,6 +2,7 @@
 // checked before any packing work; the packing hashes once the sample exists.
 #include "wetpack/scene/state_check.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -22,19 +23,20 @@ std::string num(double v) {
   return b;
 }
 
-std::uint64_t mix(std::uint64_t z) {  // splitmix64 finaliser
+std::uint64_t mix(std::uint64_t z) { // splitmix64 finaliser
   z += 0x9e3779b97f4a7c15ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
 
-std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+std::uint64_t bits(double v) {
+  return std::bit_cast<std::uint64_t>(v);
+}
 
 /// Calls fn(begin, end) over this rank's share of `n` rows in chunks; every rank makes the
 /// same number of calls (empty ranges at the end), as the collective reads need.
-template <class Fn>
-void for_my_rows(MPI_Comm comm, std::int64_t n, Fn fn) {
+template <class Fn> void for_my_rows(MPI_Comm comm, std::int64_t n, Fn fn) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
@@ -52,8 +54,10 @@ std::string key_difference(const std::string& file_key, const std::string& run_k
   std::string ta, tb;
   while (true) {
     const bool ha = static_cast<bool>(a >> ta), hb = static_cast<bool>(b >> tb);
-    if (!ha || !hb) return "'" + file_key + "'";
-    if (ta != tb) return ta + " in the file, " + tb + " in this run";
+    if (!ha || !hb)
+      return "'" + file_key + "'";
+    if (ta != tb)
+      return ta + " in the file, " + tb + " in this run";
   }
 }
 
@@ -61,7 +65,8 @@ void check_identity(io::H5File& f, const std::string& path, const StateExpectati
   const std::int64_t n = f.read_int_attribute("/", "n_grains");
   if (n < 1 || n != f.row_count("/grains/id") || n != f.row_count("/water/V") ||
       n != f.row_count("/restart/last_change") || n != f.row_count("/cells/void_volume"))
-    throw InputError(path + ": the grain count " + std::to_string(n) + " does not match its datasets");
+    throw InputError(path + ": the grain count " + std::to_string(n) +
+                     " does not match its datasets");
   if (e.n_grains >= 0 && n != e.n_grains)
     throw InputError(path + ": holds " + std::to_string(n) + " grains but this run's packing has " +
                      std::to_string(e.n_grains) + " (option -packing_n)");
@@ -69,7 +74,8 @@ void check_identity(io::H5File& f, const std::string& path, const StateExpectati
   if (!e.packing_key.empty() && origin != "imported") {
     const std::string key = f.read_string_attribute("/", "packing_key");
     if (key != e.packing_key)
-      throw InputError(path + ": was made on another packing (" + key_difference(key, e.packing_key) +
+      throw InputError(path + ": was made on another packing (" +
+                       key_difference(key, e.packing_key) +
                        "); restart with the packing options it was made with");
   }
 }
@@ -77,12 +83,14 @@ void check_identity(io::H5File& f, const std::string& path, const StateExpectati
 void check_scalars(io::H5File& f, const std::string& path) {
   auto real = [&](const char* name, bool ok_if(double)) {
     const double v = f.read_double_attribute("/", name);
-    if (!ok_if(v)) throw InputError(path + ": attribute " + name + " = " + num(v) + " is out of range");
+    if (!ok_if(v))
+      throw InputError(path + ": attribute " + name + " = " + num(v) + " is out of range");
     return v;
   };
   auto count = [&](const char* name) {
     const std::int64_t v = f.read_int_attribute("/", name);
-    if (v < 0) throw InputError(path + ": attribute " + name + " = " + std::to_string(v) + " is negative");
+    if (v < 0)
+      throw InputError(path + ": attribute " + name + " = " + std::to_string(v) + " is negative");
     return v;
   };
   real("time", [](double v) { return std::isfinite(v) && v >= 0.0; });
@@ -91,8 +99,9 @@ void check_scalars(io::H5File& f, const std::string& path) {
   real("water_initial", [](double v) { return std::isfinite(v) && v > 0.0; });
   real("inflow_cumulative", [](double v) { return std::isfinite(v); });
   real("recorder_path", [](double v) { return std::isfinite(v) && v >= 0.0; });
-  for (const char* c : {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
-                        "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})
+  for (const char* c :
+       {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
+        "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})
     count(c);
   const std::int64_t direction = f.read_int_attribute("/", "direction");
   const std::int64_t cycle = count("cycle");
@@ -142,10 +151,12 @@ void check_faces(MPI_Comm comm, io::H5File& f, const std::string& path, const St
       if (i[k] == j[k])
         problem = path + ": /restart/faces" + bridge + " joins a grain to itself";
       else if (!(std::isfinite(th[k]) && th[k] >= e.theta_min - tol && th[k] <= e.theta_max + tol))
-        problem = path + ": contact angle" + bridge + " = " + num(th[k]) + " rad lies outside this run's [" +
-                  num(e.theta_min) + ", " + num(e.theta_max) + "] (options -water_theta_min/max)";
+        problem = path + ": contact angle" + bridge + " = " + num(th[k]) +
+                  " rad lies outside this run's [" + num(e.theta_min) + ", " + num(e.theta_max) +
+                  "] (options -water_theta_min/max)";
       else if (!(std::isfinite(Vr[k]) && Vr[k] >= 0.0))
-        problem = path + ": /restart/faces/V_ref" + bridge + " = " + num(Vr[k]) + " is out of range";
+        problem =
+            path + ": /restart/faces/V_ref" + bridge + " = " + num(Vr[k]) + " is out of range";
     }
   });
   require_collective(comm, problem.empty(), problem);
@@ -156,33 +167,39 @@ void check_history(io::H5File& f, const std::string& path) {
     if (!(std::isfinite(t) && t >= 0.0))
       throw InputError(path + ": /restart/turning_times holds " + num(t));
   const auto rec = f.read_all<double>("/restart/records");
-  if (rec.size() % kRecordColumns != 0) throw InputError(path + ": /restart/records has the wrong shape");
+  if (rec.size() % kRecordColumns != 0)
+    throw InputError(path + ": /restart/records has the wrong shape");
   for (std::size_t r = 0; r < rec.size(); r += kRecordColumns) {
     for (std::size_t c = 0; c < kRecordColumns; ++c)
       if (!std::isfinite(rec[r + c]))
-        throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) + " holds " +
-                         num(rec[r + c]));
+        throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
+                         " holds " + num(rec[r + c]));
     if (std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
       throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
                        " has a bad phase or cycle");
   }
 }
 
-}  // namespace
+} // namespace
 
 void check_state_file(MPI_Comm comm, const std::string& path, const StateExpectation& e) {
   namespace fs = std::filesystem;
-  if (!fs::exists(path)) throw InputError(path + ": cannot open state file (option -initial_state)");
+  if (!fs::exists(path))
+    throw InputError(path + ": cannot open state file (option -initial_state)");
   std::error_code ec;
-  const fs::path file = fs::weakly_canonical(path, ec), dir = fs::weakly_canonical(e.output_dir, ec);
-  if (!e.output_dir.empty() && std::mismatch(dir.begin(), dir.end(), file.begin(), file.end()).first == dir.end())
+  const fs::path file = fs::weakly_canonical(path, ec);
+  fs::path dir = fs::weakly_canonical(e.output_dir, ec).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();  // "out/" names the directory "out"
+  if (!e.output_dir.empty() &&
+      std::mismatch(dir.begin(), dir.end(), file.begin(), file.end()).first == dir.end())
     throw InputError(path + ": lies inside the output directory " + e.output_dir +
                      " of this run; copy it elsewhere or choose another -output_dir");
   io::H5File f = io::H5File::open_read(comm, path);
   try {
     io::require_schema(f, "wetpack-state", kStateSchemaVersion, path);
   } catch (const InputError& err) {
-    throw InputError(std::string(err.what()) + " (a run restarts only from snapshots of this wetpack's schema)");
+    throw InputError(std::string(err.what()) +
+                     " (a run restarts only from snapshots of this wetpack's schema)");
   }
   check_identity(f, path, e);
   check_scalars(f, path);
@@ -192,8 +209,8 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
   const double w0 = f.read_double_attribute("/", "water_initial");
   const double inflow = f.read_double_attribute("/", "inflow_cumulative");
   if (!(std::abs(water - w0 - inflow) <= 1e-6 * w0))
-    throw InputError(path + ": the water balance does not hold (water " + num(water) + ", initial " + num(w0) +
-                     ", cumulative inflow " + num(inflow) + ")");
+    throw InputError(path + ": the water balance does not hold (water " + num(water) +
+                     ", initial " + num(w0) + ", cumulative inflow " + num(inflow) + ")");
 }
 
 SampleHashes sample_hashes(MPI_Comm comm, const geometry::CellGraph& g) {
@@ -216,10 +233,11 @@ void check_state_sample(MPI_Comm comm, const std::string& path, const geometry::
     throw InputError(path + ": holds " + std::to_string(f.read_int_attribute("/", "n_grains")) +
                      " grains but this run's packing has " + std::to_string(g.n_global));
   if (grains != mine.grains)
-    throw InputError(path + ": was made on another packing (grain ids and radii differ, same count " +
+    throw InputError(path +
+                     ": was made on another packing (grain ids and radii differ, same count " +
                      std::to_string(g.n_global) + ")");
   if (positions != mine.positions)
     throw InputError(path + ": was made on another packing (the initial grain positions differ)");
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

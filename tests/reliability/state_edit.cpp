@@ -22,7 +22,8 @@ bool write_value(hid_t obj, hid_t type, const char* text, bool attribute, hid_t 
   const long long i = std::strtoll(text, nullptr, 10);
   const void* buf = integer ? static_cast<const void*>(&i) : static_cast<const void*>(&d);
   const hid_t mem = integer ? H5T_NATIVE_LLONG : H5T_NATIVE_DOUBLE;
-  if (attribute) return H5Awrite(obj, mem, buf) >= 0;
+  if (attribute)
+    return H5Awrite(obj, mem, buf) >= 0;
   const hsize_t one = 1;
   const hid_t mspace = H5Screate_simple(1, &one, nullptr);
   const bool ok = H5Dwrite(obj, mem, mspace, space, H5P_DEFAULT, buf) >= 0;
@@ -30,13 +31,15 @@ bool write_value(hid_t obj, hid_t type, const char* text, bool attribute, hid_t 
   return ok;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 5) return fail("usage: FILE attr NAME VALUE | FILE data DATASET INDEX VALUE");
+  if (argc < 5)
+    return fail("usage: FILE attr NAME VALUE | FILE data DATASET INDEX VALUE");
   const std::string kind = argv[2];
   const hid_t file = H5Fopen(argv[1], H5F_ACC_RDWR, H5P_DEFAULT);
-  if (file < 0) return fail(std::string("cannot open ") + argv[1]);
+  if (file < 0)
+    return fail(std::string("cannot open ") + argv[1]);
   bool ok = false;
   if (kind == "attr") {
     const hid_t a = H5Aopen(file, argv[3], H5P_DEFAULT);

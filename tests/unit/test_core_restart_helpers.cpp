@@ -10,8 +10,8 @@
 #include "wetpack/core/test_fault.hpp"
 #include "wetpack/scene/state_check.hpp"
 
-using wetpack::TestFault;
 using wetpack::parse_test_fault;
+using wetpack::TestFault;
 
 TEST_CASE("WETPACK_TEST_FAULT specifications parse or are ignored", "[unit][restart]") {
   const TestFault once = parse_test_fault("nan_residual:5");
@@ -23,8 +23,8 @@ TEST_CASE("WETPACK_TEST_FAULT specifications parse or are ignored", "[unit][rest
   CHECK(all.count < 0);
   CHECK(parse_test_fault("nan_bridge:3:2").count == 2);
   CHECK(parse_test_fault("nan_state:1").kind == TestFault::Kind::State);
-  for (const char* bad : {"", "nan_residual", "nan_residual:0", "nan_residual:x", "bogus:3", "nan_state:3:0",
-                          "nan_state:3:two"})
+  for (const char* bad : {"", "nan_residual", "nan_residual:0", "nan_residual:x", "bogus:3",
+                          "nan_state:3:0", "nan_state:3:two"})
     CHECK(parse_test_fault(bad).kind == TestFault::Kind::None);
 }
 
@@ -45,7 +45,7 @@ TEST_CASE("sample hashes do not depend on the order of the grains", "[unit][rest
   const auto hb = wetpack::scene::sample_hashes(MPI_COMM_SELF, b);
   CHECK(ha.grains == hb.grains);
   CHECK(ha.positions == hb.positions);
-  b.radius[0] = std::nextafter(b.radius[0], 1.0);  // one ulp in one radius
+  b.radius[0] = std::nextafter(b.radius[0], 1.0); // one ulp in one radius
   CHECK(wetpack::scene::sample_hashes(MPI_COMM_SELF, b).grains != ha.grains);
   b.centre[1].z += 1e-12;
   CHECK(wetpack::scene::sample_hashes(MPI_COMM_SELF, b).positions != ha.positions);
@@ -59,5 +59,6 @@ TEST_CASE("a stop signal is only recorded by the handler", "[unit][restart]") {
   CHECK(wetpack::signal_name(SIGUSR1) == "SIGUSR1");
   wetpack::clear_stop_signal();
   CHECK(wetpack::pending_stop_signal() == 0);
-  for (int sig : {SIGTERM, SIGINT, SIGUSR1}) std::signal(sig, SIG_DFL);  // leave the process as found
+  for (int sig : {SIGTERM, SIGINT, SIGUSR1})
+    std::signal(sig, SIG_DFL); // leave the process as found
 }

@@ -28,11 +28,11 @@ struct StopRequested : std::runtime_error {
   StopRequested(int signal, std::string snapshot)
       : std::runtime_error("stopped by " + signal_name(signal)), signal(signal),
         snapshot(std::move(snapshot)) {}
-  int signal;            ///< the signal agreed on (the largest number any rank received)
-  std::string snapshot;  ///< path of the final state snapshot
+  int signal;           ///< the signal agreed on (the largest number any rank received)
+  std::string snapshot; ///< path of the final state snapshot
 };
 
 /// Exit status of a run stopped by a signal with its state saved.
 inline constexpr int kExitStopped = 3;
 
-}  // namespace wetpack
+} // namespace wetpack

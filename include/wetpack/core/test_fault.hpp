@@ -15,8 +15,8 @@ namespace wetpack {
 struct TestFault {
   enum class Kind { None, Residual, Jacobian, Bridge, State };
   Kind kind = Kind::None;
-  std::int64_t step = 0;   ///< the step whose trials are poisoned (1-based)
-  std::int64_t count = 1;  ///< number of poisoned trials (< 0: all)
+  std::int64_t step = 0;  ///< the step whose trials are poisoned (1-based)
+  std::int64_t count = 1; ///< number of poisoned trials (< 0: all)
 };
 
 /// Parses "KIND:STEP[:COUNT]"; Kind::None for an empty or malformed text. Pure function.
@@ -25,4 +25,4 @@ TestFault parse_test_fault(const std::string& text);
 /// The fault of WETPACK_TEST_FAULT, parsed on the first call.
 const TestFault& test_fault();
 
-}  // namespace wetpack
+} // namespace wetpack

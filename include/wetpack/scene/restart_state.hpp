@@ -29,9 +29,9 @@ inline constexpr std::size_t kRecordColumns = 12;
 
 /// What RunRecorder keeps between steps.
 struct RecorderCounters {
-  std::int64_t steps = 0;      ///< rows written (on_step calls)
-  std::int64_t snapshots = 0;  ///< number of the next snapshot file
-  double path = 0.0;           ///< Σ |ΔS_r| so far (progress estimate)
+  std::int64_t steps = 0;     ///< rows written (on_step calls)
+  std::int64_t snapshots = 0; ///< number of the next snapshot file
+  double path = 0.0;          ///< Σ |ΔS_r| so far (progress estimate)
 };
 
 /// Writes the restart data and the stepping and controller attributes into snapshot `f`.
@@ -46,4 +46,4 @@ void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowPro
 RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
                             transport::TimeStepper& stepper, ScanController& controller);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -17,10 +17,10 @@ namespace wetpack::scene {
 
 /// What a state file must match, known from the options alone.
 struct StateExpectation {
-  std::string packing_key;     ///< this run's packing options ("" for an imported packing)
-  std::int64_t n_grains = -1;  ///< this run's grain count (-1: imported, known later)
-  double theta_min = 0.0, theta_max = 0.0;  ///< [rad] range over all runs of the scene
-  std::string output_dir;      ///< the run's output directory (the file must not lie in it)
+  std::string packing_key;    ///< this run's packing options ("" for an imported packing)
+  std::int64_t n_grains = -1; ///< this run's grain count (-1: imported, known later)
+  double theta_min = 0.0, theta_max = 0.0; ///< [rad] range over all runs of the scene
+  std::string output_dir; ///< the run's output directory (the file must not lie in it)
 };
 
 /// Checks state file `path` against `expect` and checks every value in it, reading it in
@@ -38,4 +38,4 @@ SampleHashes sample_hashes(MPI_Comm comm, const geometry::CellGraph& graph);
 /// Checks that state file `path` was made on this sample (hashes above). InputError. Collective.
 void check_state_sample(MPI_Comm comm, const std::string& path, const geometry::CellGraph& graph);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene
