@@ -174,10 +174,16 @@ void check_history(io::H5File& f, const std::string& path) {
       if (!std::isfinite(rec[r + c]))
         throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
                          " holds " + num(rec[r + c]));
-    if (std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
+    if (rec[r] < 0.0 || std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
       throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
-                       " has a bad phase or cycle");
+                       " has a bad time, phase or cycle");
   }
+  // The last record is the state itself (the restarted run's first row of retention.csv).
+  const std::size_t n = rec.size();
+  if (n == 0 || rec[n - kRecordColumns] != f.read_double_attribute("/", "time") ||
+      rec[n - kRecordColumns + 1] != static_cast<double>(f.read_int_attribute("/", "direction")) ||
+      rec[n - kRecordColumns + 2] != static_cast<double>(f.read_int_attribute("/", "cycle")))
+    throw InputError(path + ": /restart/records does not end at the state's time, phase and cycle");
 }
 
 } // namespace

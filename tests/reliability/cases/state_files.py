@@ -55,6 +55,8 @@ CASES = [
          pattern=r"/restart/last_change of grain \d+ = nan is out of range"),
     dict(name="state_nan_record", args=STATE, setup=edited(("data", "/restart/records", 5, "nan")),
          pattern=r"/restart/records row 0 holds nan"),
+    dict(name="state_records_disagree", args=STATE, setup=edited(("attr", "time", "1.5")),
+         pattern=r"/restart/records does not end at the state's time"),
     dict(name="state_bad_direction", args=STATE, setup=edited(("attr", "direction", 0)),
          pattern=r"attribute direction = 0 must be 1 \(wetting\) or -1 \(drainage\)"),
     dict(name="state_bad_cycle", args=STATE, setup=edited(("attr", "cycle", -1)),
