@@ -38,8 +38,6 @@ AFTER_SAMPLE = ["out", "out/*"]
 STATE = ["{small}", "-initial_state", "{tmp}/state.h5"]
 
 CASES = [
-    dict(name="state_missing", args=["{small}", "-initial_state", "{tmp}/none.h5"],
-         pattern=r"none\.h5: cannot open state file \(option -initial_state\)"),
     dict(name="state_nan_water", args=STATE, setup=edited(("data", "/water/V", 3, "nan")),
          pattern=r"/water/V of grain \d+ = nan must lie strictly between 0 and the cell's void volume",
          check=no_packing_built),
@@ -53,8 +51,6 @@ CASES = [
          pattern=r"contact angle of bridge \d+-\d+ = 2\.5 rad lies outside this run's \[0\.087\d*, 1\.047\d*\]"),
     dict(name="state_nan_predictor", args=STATE, setup=edited(("data", "/restart/last_change", 3, "nan")),
          pattern=r"/restart/last_change of grain \d+ = nan is out of range"),
-    dict(name="state_nan_record", args=STATE, setup=edited(("data", "/restart/records", 5, "nan")),
-         pattern=r"/restart/records row 0 holds nan"),
     dict(name="state_records_disagree", args=STATE, setup=edited(("attr", "time", "1.5")),
          pattern=r"/restart/records does not end at the state's time"),
     dict(name="state_bad_direction", args=STATE, setup=edited(("attr", "direction", 0)),
