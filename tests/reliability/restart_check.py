@@ -9,8 +9,8 @@ Usage: restart_check.py MODE WETPACK CACHE FULL_DIR [WORK_DIR MPIEXEC]
   sigterm    SIGTERM stops a run: exit status 3, one "stopped by SIGTERM" line naming the
              final snapshot and how to continue, run.log says so; continuing from it ends
              bit for bit where the uninterrupted run ends (with wall-time snapshots every
-             0.05 s on the way, which change nothing). SIGUSR1 to mpiexec stops a
-             2-rank run the same way (all ranks agree; status 3)
+             0.05 s on the way, which change nothing). SIGUSR1 sent to one rank of a
+             2-rank run stops both at the same step the same way (one reduction; status 3)
   ranks      the step-40 snapshot of the 1-rank run continued at 2 ranks ends within 1e-9
              (relative) of the uninterrupted run (solver tolerance; measured 1e-13)
   nan        WETPACK_TEST_FAULT (test-only) puts a NaN into the residual, Jacobian, bridge
@@ -65,8 +65,25 @@ def fresh(name):
     return d
 
 
+def last_rank_pid(parent):
+    """The wetpack process with the highest pid among the children of `parent` (an MPI rank)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        try:
+            with open("/proc/%s/stat" % d) as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            with open("/proc/%s/cmdline" % d, "rb") as f:
+                exe = f.read().split(b"\0")[0]
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == parent and os.path.basename(exe) == b"wetpack":
+            pids.append(int(d))
+    return max(pids) if pids else None
+
+
 def start_and_signal(out, sig, ready, ranks=0):
-    """Starts a run into `out`, sends `sig` once ready(out) holds, returns (rc, output)."""
+    """Starts a run into `out`, sends `sig` once ready(out) holds, returns (rc, output).
+    With ranks, the signal goes to one rank only (the others learn of it at the step boundary)."""
     cmd = ([MPIEXEC, "--oversubscribe", "-n", str(ranks)] if ranks else []) + [WP] + ARGS + ["-output_dir", out]
     p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     t0 = time.time()
@@ -74,7 +91,10 @@ def start_and_signal(out, sig, ready, ranks=0):
         time.sleep(0.005)
     check(p.poll() is None, "the run ended before it could be signalled")
     if p.poll() is None:
-        p.send_signal(sig)
+        target = last_rank_pid(p.pid) if ranks else p.pid
+        check(target is not None, "no rank process found under mpiexec")
+        if target:
+            os.kill(target, sig)
     output, _ = p.communicate(timeout=60)
     return p.returncode, output
 

@@ -38,6 +38,8 @@ AFTER_SAMPLE = ["out", "out/*"]
 STATE = ["{small}", "-initial_state", "{tmp}/state.h5"]
 
 CASES = [
+    dict(name="snapshot_seconds_negative", args=["{small}", "-output_snapshot_seconds", "-5"],
+         pattern=r"option -output_snapshot_seconds must be non-negative"),
     dict(name="state_nan_water", args=STATE, setup=edited(("data", "/water/V", 3, "nan")),
          pattern=r"/water/V of grain \d+ = nan must lie strictly between 0 and the cell's void volume",
          check=no_packing_built),
