@@ -97,9 +97,11 @@ void show_solver_help(MPI_Comm comm) {
 }
 
 /// What an -initial_state file must match, from the options alone (before any packing work).
-StateExpectation state_expectation(const SampleOptions& o, const std::vector<RunSpec>& runs, const std::string& dir) {
+StateExpectation state_expectation(const SampleOptions& o, const std::vector<RunSpec>& runs, const std::string& dir,
+                                   const std::string& resolved) {
   const bool imported = !o.packing.import_file.empty();
-  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains, 1e300, -1e300, dir};
+  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains, 1e300, -1e300, dir,
+                     resolved};
   for (const auto& r : runs) {
     e.theta_min = std::min(e.theta_min, water::deg_to_rad(r.theta_min_deg));
     e.theta_max = std::max(e.theta_max, water::deg_to_rad(r.theta_max_deg));
@@ -134,7 +136,8 @@ int run_application(MPI_Comm comm) {
   if (water::should_warn_angles(water_params))
     PetscPrintf(comm, "wetpack: warning: theta_max above 90 deg: the Soulie force stays attractive there "
                       "although real bridges repel (MODEL.md §2)\n");
-  if (!initial_state.empty()) check_state_file(comm, initial_state, state_expectation(sample_opts, runs, out.dir));
+  if (!initial_state.empty())
+    check_state_file(comm, initial_state, state_expectation(sample_opts, runs, out.dir, opts.resolved()));
 
   // Output directories are checked before any work, so a refused run changes nothing.
   const bool several = runs.size() > 1;

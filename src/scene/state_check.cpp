@@ -7,7 +7,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <sstream>
+
+#include <petscsys.h>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/io/hdf5_file.hpp"
@@ -186,7 +190,60 @@ void check_history(io::H5File& f, const std::string& path) {
     throw InputError(path + ": /restart/records does not end at the state's time, phase and cycle");
 }
 
+/// "-name value" lines as a map (values may contain spaces).
+std::map<std::string, std::string> option_map(const std::string& text) {
+  std::map<std::string, std::string> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.size() > 1 && line[0] == '-') {
+      const auto sp = line.find(' ');
+      out[line.substr(1, sp == std::string::npos ? std::string::npos : sp - 1)] =
+          sp == std::string::npos ? "" : line.substr(sp + 1);
+    }
+  return out;
+}
+
+bool changes_numbers(const std::string& name) {
+  static const std::set<std::string> ignored = {"scene",
+                                                "run",
+                                                "initial_state",
+                                                "overwrite",
+                                                "quiet",
+                                                "scene_run",
+                                                "scan_cycles",
+                                                "scan_max_time",
+                                                "scan_loop_tol",
+                                                "packing_cache",
+                                                "packing_cache_dir",
+                                                "packing_export",
+                                                "scene_materials",
+                                                "scene_measured",
+                                                "scene_theta_range"};
+  return name.rfind("output_", 0) != 0 && !ignored.count(name);
+}
+
 } // namespace
+
+std::string differing_options(const std::string& file_options, const std::string& run_options) {
+  const auto a = option_map(file_options), b = option_map(run_options);
+  std::string out;
+  int listed = 0;
+  for (const auto& [name, value] : b) {
+    const auto it = a.find(name);
+    if (!changes_numbers(name) || (it != a.end() && it->second == value))
+      continue;
+    if (++listed > 4) {
+      out.append("; ...");
+      break;
+    }
+    if (!out.empty())
+      out.append("; ");
+    out.append("-").append(name).append(" ").append(it == a.end() ? "(unset)" : it->second);
+    out.append(" there, ").append(value).append(" here");
+  }
+  return out;
+}
 
 void check_state_file(MPI_Comm comm, const std::string& path, const StateExpectation& e) {
   namespace fs = std::filesystem;
@@ -195,7 +252,8 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
   std::error_code ec;
   const fs::path file = fs::weakly_canonical(path, ec);
   fs::path dir = fs::weakly_canonical(e.output_dir, ec).lexically_normal();
-  if (dir.filename().empty()) dir = dir.parent_path();  // "out/" names the directory "out"
+  if (dir.filename().empty())
+    dir = dir.parent_path(); // "out/" names the directory "out"
   if (!e.output_dir.empty() &&
       std::mismatch(dir.begin(), dir.end(), file.begin(), file.end()).first == dir.end())
     throw InputError(path + ": lies inside the output directory " + e.output_dir +
@@ -217,6 +275,14 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
   if (!(std::abs(water - w0 - inflow) <= 1e-6 * w0))
     throw InputError(path + ": the water balance does not hold (water " + num(water) +
                      ", initial " + num(w0) + ", cumulative inflow " + num(inflow) + ")");
+  if (!e.options.empty()) {
+    const std::string diff = differing_options(f.read_string_attribute("/", "options"), e.options);
+    if (!diff.empty())
+      PetscPrintf(comm,
+                  "wetpack: warning: %s was made with other options (%s): the run goes on from it, "
+                  "but not as the original run would have\n",
+                  path.c_str(), diff.c_str());
+  }
 }
 
 SampleHashes sample_hashes(MPI_Comm comm, const geometry::CellGraph& g) {

@@ -62,3 +62,17 @@ TEST_CASE("a stop signal is only recorded by the handler", "[unit][restart]") {
   for (int sig : {SIGTERM, SIGINT, SIGUSR1})
     std::signal(sig, SIG_DFL); // leave the process as found
 }
+
+TEST_CASE("a restart names the options that change the numbers, not output or run length",
+          "[unit][restart]") {
+  using wetpack::scene::differing_options;
+  const std::string file =
+      "-seed 1\n-dt_max 50\n-output_dir out/a\n-scan_cycles 1\n-packing_sieve_file \"\"\n";
+  CHECK(differing_options(file, file).empty());
+  CHECK(differing_options(file, "-seed 1\n-dt_max 50\n-output_dir out/b\n-scan_cycles 3\n"
+                                "-packing_sieve_file \"\"\n-output_snapshot_seconds 60\n")
+            .empty());
+  CHECK(differing_options(file, "-seed 1\n-dt_max 5\n") == "-dt_max 50 there, 5 here");
+  CHECK(differing_options(file, "-seed 1\n-dt_max 50\n-water_alpha 12\n") ==
+        "-water_alpha (unset) there, 12 here");
+}

@@ -21,11 +21,19 @@ struct StateExpectation {
   std::int64_t n_grains = -1; ///< this run's grain count (-1: imported, known later)
   double theta_min = 0.0, theta_max = 0.0; ///< [rad] range over all runs of the scene
   std::string output_dir; ///< the run's output directory (the file must not lie in it)
+  std::string options;    ///< this run's resolved options ("-name value" lines), or ""
 };
+
+/// The options whose values differ between two resolved-option texts ("-name value" lines),
+/// as "-name A there, B here; ...", ignoring those that do not change the numbers of the
+/// steps (output, restart, run length and cache options). Pure function.
+std::string differing_options(const std::string& file_options, const std::string& run_options);
 
 /// Checks state file `path` against `expect` and checks every value in it, reading it in
 /// blocks spread over the ranks. InputError naming the file and the offending value (old
-/// schema versions included). Collective; needs no sample.
+/// schema versions included). Warns (one line) when the file was made with other options
+/// that change the numbers, so the continued run cannot repeat the original bit for bit.
+/// Collective; needs no sample.
 void check_state_file(MPI_Comm comm, const std::string& path, const StateExpectation& expect);
 
 /// Rank-independent hashes of a sample: order-free sums (mod 2^64) of a mixed 64-bit hash

@@ -35,7 +35,8 @@ def no_packing_built(tmp, output):
 # directory was prepared: that directory may appear; nothing that existed is touched.
 AFTER_SAMPLE = ["out", "out/*"]
 
-STATE = ["{small}", "-initial_state", "{tmp}/state.h5"]
+# The reference run's window, so only the damaged value differs from a faithful restart.
+STATE = ["{small}", "-scan_s_min", "0.45", "-scan_s_max", "0.55", "-initial_state", "{tmp}/state.h5"]
 
 CASES = [
     dict(name="snapshot_seconds_negative", args=["{small}", "-output_snapshot_seconds", "-5"],
