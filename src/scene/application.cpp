@@ -14,11 +14,13 @@
 #include "wetpack/core/options.hpp"
 #include "wetpack/core/process.hpp"
 #include "wetpack/io/output_manifest.hpp"
+#include "wetpack/core/stop_signal.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/scene/material_output.hpp"
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/scene/state_check.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/solver_probe.hpp"
 #include "wetpack/transport/time_stepper.hpp"
@@ -125,12 +127,26 @@ void plot_scene(const std::string& dir, const std::vector<RunSpec>& runs) {
     std::fprintf(stderr, "wetpack: warning: the scene plot failed (python3-matplotlib?)\n");
 }
 
+/// What an -initial_state file must match, from the options alone (before any packing work).
+StateExpectation state_expectation(const SampleOptions& o, const std::vector<RunSpec>& runs, const std::string& dir,
+                                   const std::string& resolved) {
+  const bool imported = !o.packing.import_file.empty();
+  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains, 1e300, -1e300, dir,
+                     resolved};
+  for (const auto& r : runs) {
+    e.theta_min = std::min(e.theta_min, water::deg_to_rad(r.theta_min_deg));
+    e.theta_max = std::max(e.theta_max, water::deg_to_rad(r.theta_max_deg));
+  }
+  return e;
+}
+
 }  // namespace
 
 int run_application(MPI_Comm comm) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   // 1. Every option is read and validated; nothing is created before step 4.
+  install_stop_handlers();  // after PetscInitialize: replaces PETSc's handlers for these signals
   OptionReader opts(comm);
   opts.section("Scene");
   const std::string scene = opts.choice("scene", "custom",
@@ -164,16 +180,13 @@ int run_application(MPI_Comm comm) {
   check_output_dir(comm, out.dir, out.overwrite, inputs);
   if (several)
     for (const auto& r : runs) check_output_dir(comm, out.dir + "/" + r.label, out.overwrite, inputs);
-  if (!initial_state.empty() && !std::filesystem::exists(initial_state))
-    throw InputError(initial_state + ": cannot open state file (option -initial_state)");
-  if (!initial_state.empty()) {
-    io::H5File f = io::H5File::open_read(comm, initial_state);
-    io::require_schema(f, "wetpack-state", kStateSchemaVersion, initial_state);
-  }
+  if (!initial_state.empty())
+    check_state_file(comm, initial_state, state_expectation(sample_opts, runs, out.dir, opts.resolved()));
 
   // 4. The sample (its packing cache is written only once its inputs were read and valid),
   // then the output directories.
   Sample sample(comm, sample_opts);
+  if (!initial_state.empty()) check_state_sample(comm, initial_state, sample.graph());
   print_summary(comm, sample.summary());
   create_output_dir(comm, out.dir);
   if (several) {
@@ -202,10 +215,11 @@ int run_application(MPI_Comm comm) {
       transport::FlowProblem flow(comm, sample.graph(), wp, transport_params);
       transport::TimeStepper stepper(flow, transport_params);
       ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+      RecorderCounters resumed;
       if (initial_state.empty()) {
         flow.set_uniform_saturation(sp.S_initial);
       } else {
-        load_state(comm, initial_state, flow, stepper, controller);
+        resumed = load_state(comm, initial_state, flow, stepper, controller);
       }
       if (!stepper.implicit())
         PetscPrintf(comm, "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the start: dt < %g\n",
@@ -213,9 +227,16 @@ int run_application(MPI_Comm comm) {
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) + 2.0 * (sp.S_max - sp.S_min) * sp.cycles);
+      if (!controller.records().empty()) recorder.resume(resumed, controller.records().back());
       try {
         controller.run([&](const StepRecord& r) { recorder.on_step(r); },
                        [&](const StepRecord& r) { recorder.on_turn(r); });
+      } catch (const StopRequested& e) {
+        PetscPrintf(comm, "wetpack: %s at t = %.6g (step %lld); state saved in %s; continue with the same options%s and "
+                          "-initial_state %s -output_dir <new directory>\n",
+                    e.what(), stepper.state().time, static_cast<long long>(stepper.state().steps),
+                    e.snapshot.c_str(), several ? (" -scene_run " + std::to_string(&spec - runs.data())).c_str() : "", e.snapshot.c_str());
+        return kExitStopped;
       } catch (const RunError& e) {
         const std::string path = recorder.snapshot("failure");
         throw RunError(std::string(e.what()) + "; state written to " + path);

@@ -13,6 +13,7 @@
 #include "wetpack/io/csv_writer.hpp"
 #include "wetpack/io/xdmf.hpp"
 #include "wetpack/scene/run_summary.hpp"
+#include "wetpack/scene/restart_state.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -28,6 +29,7 @@ struct OutputParams {
   bool plots = true;                 ///< make PNG figures at the end
   bool quiet = false;
   double progress_seconds = 2.0;     ///< wall-clock interval of the progress line
+  double snapshot_seconds = 0.0;     ///< also snapshot every this many wall seconds (0: off)
 };
 
 /// Reads -output_* options, -overwrite and -quiet.
@@ -42,8 +44,6 @@ void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite, con
 /// stages/, listed in a new manifest. Call once every input is validated. Collective.
 void create_output_dir(MPI_Comm comm, const std::string& dir);
 
-/// Schema of the state snapshots (bump on any layout change).
-inline constexpr int kStateSchemaVersion = 1;
 
 class RunRecorder {
  public:
@@ -62,6 +62,10 @@ class RunRecorder {
 
   /// Writes a state snapshot now; returns its path.
   std::string snapshot(const std::string& tag);
+
+  /// Continues a restarted run: the last restored record becomes the first row of
+  /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
+  void resume(const RecorderCounters& c, const StepRecord& last);
 
  private:
   void write_stage(const StepRecord& r, double S_stage);
@@ -87,12 +91,11 @@ class RunRecorder {
   StepRecord last_;
   double total_path_ = 0.0, path_ = 0.0;
   StageClock stage_clock_;  ///< PETSc stage times since this run started (summary.json)
+  double last_wall_snapshot_ = 0.0;  ///< wall time of the last periodic snapshot (rank 0)
+  /// At a step boundary: one reduction agrees on a stop signal (any rank) and on a periodic
+  /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
+  void step_boundary();
 };
 
-/// Reads a state snapshot written by RunRecorder into `flow`, `stepper` and `controller`
-/// (water by grain id, bridges with angles, Δt and stepping state, phase, cycle).
-/// InputError when the schema or the sample does not match. Collective.
-void load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
-                transport::TimeStepper& stepper, ScanController& controller);
 
 }  // namespace wetpack::scene
