@@ -2,6 +2,8 @@
 #include "wetpack/geometry/packing.hpp"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -187,57 +189,87 @@ std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
       have_header = true;
       continue;
     }
+    static const char* column[4] = {"x", "y", "z", "radius"};
     double v[4];
     const char* s = line.c_str();
     char* end = nullptr;
     for (int k = 0; k < 4; ++k) {
       v[k] = std::strtod(s, &end);
-      if (end == s || (k < 3 && *end != ',') || !std::isfinite(v[k]))
+      if (end == s || (k < 3 && *end != ','))
         throw InputError(where + "expected four numbers 'x,y,z,radius'");
+      if (!std::isfinite(v[k]))
+        throw InputError(where + column[k] + " is not a finite number (" + std::string(s, static_cast<const char*>(end)) + ")");
       s = end + (k < 3 ? 1 : 0);
     }
     while (*s == ' ' || *s == '\t') ++s;
     if (*s != '\0') throw InputError(where + "expected four numbers 'x,y,z,radius'");
-    if (v[3] <= 0) throw InputError(where + "radius must be positive");
+    if (v[3] <= 0) throw InputError(where + "radius " + std::string(line, line.rfind(',') + 1) + " is not positive");
     for (int k = 0; k < 3; ++k)
       if (v[k] < 0.0 || v[k] > box.length[k])
         throw InputError(where + "grain outside the box");
     const Vec3 x = box.wrap({v[0], v[1], v[2]});
-    if (keep(x.z)) grains.push_back({n_total, x, v[3]});
+    if (keep(x.z)) grains.push_back({n_total, x, v[3], lineno});
     ++n_total;
   }
   if (!have_header || n_total == 0) throw InputError(path + ": no grains found");
   return grains;
 }
 
+namespace {
+
+/// Appends this rank's rows (and, on rank 0, the header) to `target`; "" or errno's text.
+std::string append_rows(const std::string& target, bool first, const Box& box, long long total,
+                        const std::vector<ImportedGrain>& owned) {
+  errno = 0;
+  std::FILE* f = std::fopen(target.c_str(), first ? "w" : "a");
+  if (!f) return target + ": cannot write: " + std::strerror(errno);
+  bool ok = true;
+  if (first)
+    ok = std::fprintf(f, "# box %.17g %.17g %.17g periodic xyz; z vertical; %lld grains\nx,y,z,radius\n",
+                      box.length.x, box.length.y, box.length.z, total) > 0;
+  for (std::size_t k = 0; ok && k < owned.size(); ++k)
+    ok = std::fprintf(f, "%.17g,%.17g,%.17g,%.17g\n", owned[k].x.x, owned[k].x.y, owned[k].x.z,
+                      owned[k].radius) > 0;
+  ok = std::fflush(f) == 0 && ok;
+  const int saved = errno;
+  ok = std::fclose(f) == 0 && ok;
+  if (ok) return {};
+  return target + ": cannot write: " + std::strerror(saved ? saved : errno);
+}
+
+}  // namespace
+
 void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
                        const std::vector<ImportedGrain>& owned, bool overwrite) {
+  namespace fs = std::filesystem;
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
   long long n = static_cast<long long>(owned.size()), total = 0;
   MPI_Allreduce(&n, &total, 1, MPI_LONG_LONG, MPI_SUM, comm);
-  const bool exists = std::filesystem::exists(path);
-  require_collective(comm, overwrite || !exists, path + ": exists; refusing to overwrite it");
-  const std::string tmp = path + ".tmp";
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  // A device or FIFO (/dev/null, /dev/full, a pipe) is written in place: never renamed over.
+  const bool special = fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status);
+  require_collective(comm, overwrite || special || !fs::exists(status),
+                     path + ": exists; refusing to overwrite it");
+  const std::string target = special ? path : path + ".tmp";
+  // Every rank takes its turn and reaches every barrier even after a failure, so a rank that
+  // cannot write stops the others with its message instead of leaving them waiting.
+  std::string problem;
   for (int r = 0; r < size; ++r) {
-    if (r == rank) {
-      std::FILE* f = std::fopen(tmp.c_str(), r == 0 ? "w" : "a");
-      bool ok = f != nullptr;
-      if (f) {
-        if (r == 0)
-          std::fprintf(f, "# box %.17g %.17g %.17g periodic xyz; z vertical; %lld grains\nx,y,z,radius\n",
-                       box.length.x, box.length.y, box.length.z, total);
-        for (const auto& g : owned)
-          std::fprintf(f, "%.17g,%.17g,%.17g,%.17g\n", g.x.x, g.x.y, g.x.z, g.radius);
-        ok = std::fclose(f) == 0;
-      }
-      if (!ok) throw RunError(tmp + ": cannot write");
-    }
-    MPI_Barrier(comm);
+    if (r == rank && problem.empty()) problem = append_rows(target, r == 0, box, total, owned);
+    problem = collective_failure(comm, problem.empty(), problem);
   }
-  if (rank == 0) std::filesystem::rename(tmp, path);
-  MPI_Barrier(comm);
+  if (problem.empty() && rank == 0 && !special) {
+    fs::rename(target, path, ec);
+    if (ec) problem = path + ": cannot rename " + target + " onto it: " + ec.message();
+  }
+  problem = collective_failure(comm, problem.empty(), problem);
+  if (!problem.empty()) {
+    if (rank == 0 && !special) fs::remove(target, ec);
+    throw RunError(problem);
+  }
 }
 
 }  // namespace wetpack::geometry

@@ -26,13 +26,13 @@ std::int64_t H5File::open_object(const std::string& object) const {
   const std::string name = absolute(object);
   if (!exists(name))
     throw InputError(where(name) + ": no such group or dataset");
-  return check_id(H5Oopen(id_, name.c_str(), H5P_DEFAULT), path_, "H5Oopen");
+  return checked(H5Oopen(id_, name.c_str(), H5P_DEFAULT), "H5Oopen");
 }
 
 bool H5File::has_attribute(const std::string& object, const std::string& name) const {
   Handle obj(open_object(object), H5Oclose);
   const htri_t found = H5Aexists(obj.get(), name.c_str());
-  check_status(found < 0 ? -1 : 0, path_, "H5Aexists");
+  checked_status(found < 0 ? -1 : 0, "H5Aexists");
   return found > 0;
 }
 
@@ -55,26 +55,25 @@ void put_attribute(hid_t obj, const std::string& name, hid_t type, hid_t space, 
 void H5File::write_attribute(const std::string& object, const std::string& name,
                              const std::string& value) {
   Handle obj(open_object(object), H5Oclose);
-  Handle type(check_id(H5Tcopy(H5T_C_S1), path_, "H5Tcopy"), H5Tclose);
+  Handle type(checked(H5Tcopy(H5T_C_S1), "H5Tcopy"), H5Tclose);
   // Fixed length, null-padded; an empty string is stored as one NUL byte.
-  check_status(H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1)), path_,
-               "H5Tset_size");
-  check_status(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), path_, "H5Tset_strpad");
-  Handle space(check_id(H5Screate(H5S_SCALAR), path_, "H5Screate"), H5Sclose);
+  checked_status(H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1)), "H5Tset_size");
+  checked_status(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), "H5Tset_strpad");
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
   std::string buffer = value.empty() ? std::string(1, '\0') : value;
   put_attribute(obj.get(), name, type.get(), space.get(), type.get(), buffer.data(), path_);
 }
 
 void H5File::write_attribute(const std::string& object, const std::string& name, double value) {
   Handle obj(open_object(object), H5Oclose);
-  Handle space(check_id(H5Screate(H5S_SCALAR), path_, "H5Screate"), H5Sclose);
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
   put_attribute(obj.get(), name, H5T_IEEE_F64LE, space.get(), H5T_NATIVE_DOUBLE, &value, path_);
 }
 
 void H5File::write_attribute(const std::string& object, const std::string& name,
                              std::int64_t value) {
   Handle obj(open_object(object), H5Oclose);
-  Handle space(check_id(H5Screate(H5S_SCALAR), path_, "H5Screate"), H5Sclose);
+  Handle space(checked(H5Screate(H5S_SCALAR), "H5Screate"), H5Sclose);
   put_attribute(obj.get(), name, H5T_STD_I64LE, space.get(), H5T_NATIVE_INT64, &value, path_);
 }
 
@@ -82,11 +81,16 @@ namespace {
 
 /// Opens attribute `name` of `obj`; InputError naming file, object and attribute if absent.
 Handle open_attribute(hid_t obj, const std::string& name, const std::string& where) {
-  if (H5Aexists(obj, name.c_str()) <= 0)
+  const htri_t found = H5Aexists(obj, name.c_str());
+  if (found < 0)
+    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aexists of \"" + name +
+                     "\": " + detail::innermost_error() + ")");
+  if (found == 0)
     throw InputError(where + ": no attribute \"" + name + "\"");
   Handle attr(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!attr.valid())
-    throw RunError(where + ": HDF5 H5Aopen of \"" + name + "\" failed");
+    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aopen of \"" + name + "\": " +
+                     detail::innermost_error() + ")");
   return attr;
 }
 
@@ -110,7 +114,8 @@ T read_numeric(hid_t obj, const std::string& name, const std::string& where, hid
   require_scalar(attr.get(), where, name);
   T value{};
   if (H5Aread(attr.get(), mem_type, &value) < 0)
-    throw RunError(where + ": HDF5 H5Aread of \"" + name + "\" failed");
+    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aread of \"" + name + "\": " +
+                     detail::innermost_error() + ")");
   return value;
 }
 
@@ -121,22 +126,22 @@ std::string H5File::read_string_attribute(const std::string& object,
   Handle obj(open_object(object), H5Oclose);
   const std::string at = where(absolute(object));
   Handle attr = open_attribute(obj.get(), name, at);
-  Handle type(check_id(H5Aget_type(attr.get()), path_, "H5Aget_type"), H5Tclose);
+  Handle type(checked(H5Aget_type(attr.get()), "H5Aget_type"), H5Tclose);
   if (H5Tget_class(type.get()) != H5T_STRING)
     throw InputError(at + ": attribute \"" + name + "\" is not a string");
   require_scalar(attr.get(), at, name);
   if (H5Tis_variable_str(type.get()) > 0) {
-    Handle mem(check_id(H5Tcopy(H5T_C_S1), path_, "H5Tcopy"), H5Tclose);
-    check_status(H5Tset_size(mem.get(), H5T_VARIABLE), path_, "H5Tset_size");
+    Handle mem(checked(H5Tcopy(H5T_C_S1), "H5Tcopy"), H5Tclose);
+    checked_status(H5Tset_size(mem.get(), H5T_VARIABLE), "H5Tset_size");
     char* text = nullptr;
-    check_status(H5Aread(attr.get(), mem.get(), &text), path_, "H5Aread");
+    checked_status(H5Aread(attr.get(), mem.get(), &text), "H5Aread");
     std::string value = text ? text : "";
     H5free_memory(text);
     return value;
   }
   const std::size_t size = H5Tget_size(type.get());
   std::vector<char> buffer(size + 1, '\0');
-  check_status(H5Aread(attr.get(), type.get(), buffer.data()), path_, "H5Aread");
+  checked_status(H5Aread(attr.get(), type.get(), buffer.data()), "H5Aread");
   std::string value(buffer.data(), size);
   value.resize(value.find('\0') == std::string::npos ? size : value.find('\0'));
   return value;

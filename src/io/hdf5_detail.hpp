@@ -3,6 +3,7 @@
 #pragma once
 #include <hdf5.h>
 
+#include <cerrno>
 #include <cstdint>
 #include <string>
 #include <type_traits>
@@ -45,17 +46,51 @@ private:
   Closer closer_ = nullptr;
 };
 
-/// Throws RunError("FILE: HDF5 WHAT failed") if `id` is negative, else returns it.
+/// Turns HDF5's automatic error-stack printing off for good (idempotent): every failure is
+/// reported as one exception message instead (failure_message).
+inline void silence_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+/// The most specific description on HDF5's current error stack ("" when empty).
+inline std::string innermost_error() {
+  std::string text;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
+        if (n == 0 && e && e->desc) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &text);
+  return text;
+}
+
+/// Why a call on `file` failed, from errno (`saved_errno`, as the failing call left it) when it
+/// names a file-system condition, else from the free space of the file's directory (a full
+/// disk that the MPI-IO layer reported without errno), else from HDF5's innermost error.
+std::string failure_reason(const std::string& file, int saved_errno);
+
+/// One-line message "FILE: HDF5 WHAT failed: REASON".
+inline std::string failure_message(const std::string& file, const char* what, int saved_errno) {
+  return file + ": HDF5 " + what + " failed: " + failure_reason(file, saved_errno);
+}
+
+/// Test-only fault injection: true for every dataset write after the first N of this process
+/// when the environment sets WETPACK_TEST_ENOSPC_AFTER=N (read once); such a write fails as if
+/// the disk were full (ENOSPC). Every rank counts the same collective writes.
+bool test_enospc_due();
+
+/// Throws RunError(failure_message) if `id` is negative, else returns it.
 inline hid_t check_id(hid_t id, const std::string& file, const char* what) {
+  const int saved = errno;
   if (id < 0)
-    throw RunError(file + ": HDF5 " + what + " failed");
+    throw RunError(failure_message(file, what, saved));
   return id;
 }
 
-/// Throws RunError("FILE: HDF5 WHAT failed") if `status` is negative.
+/// Throws RunError(failure_message) if `status` is negative.
 inline void check_status(herr_t status, const std::string& file, const char* what) {
+  const int saved = errno;
   if (status < 0)
-    throw RunError(file + ": HDF5 " + what + " failed");
+    throw RunError(failure_message(file, what, saved));
 }
 
 /// Suppresses HDF5's automatic error-stack printing for the lifetime of the object (used

@@ -4,6 +4,7 @@
 #include "wetpack/io/hdf5_file.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <filesystem>
 
 #include "hdf5_detail.hpp"
@@ -84,6 +85,7 @@ std::pair<std::int64_t, std::int64_t> block_rows(std::int64_t total, int rank, i
 // ---- life cycle ---------------------------------------------------------------------------
 
 H5File H5File::create(MPI_Comm comm, const std::string& path, bool overwrite) {
+  detail::silence_errors();
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   int status = 0;
@@ -102,15 +104,18 @@ H5File H5File::create(MPI_Comm comm, const std::string& path, bool overwrite) {
   }
   detail::throw_if_root_failed<InputError>(comm, status, message);
   Handle fapl = mpio_fapl(comm, path);
-  hid_t id = -1;
-  {
-    detail::QuietErrors quiet;
-    id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
-  }
-  if (!detail::all_ranks_ok(comm, id >= 0)) {
+  errno = 0;
+  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
+  const int saved = errno;
+  const std::string failure = collective_failure(
+      comm, id >= 0, id >= 0 ? "" : path + ": cannot create HDF5 file: " + detail::failure_reason(path, saved));
+  if (!failure.empty()) {
     if (id >= 0)
       H5Fclose(id);
-    throw InputError(path + ": cannot create HDF5 file (permissions?)");
+    // A full disk is the machine's state; anything else (permissions, a directory) the user's.
+    if (saved == ENOSPC || saved == EDQUOT)
+      throw RunError(failure);
+    throw InputError(failure);
   }
   return H5File(comm, path, id);
 }
@@ -124,6 +129,7 @@ H5File H5File::create_atomic(MPI_Comm comm, const std::string& path, bool overwr
 }
 
 H5File H5File::open_read(MPI_Comm comm, const std::string& path) {
+  detail::silence_errors();
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   int status = 0;
@@ -153,11 +159,12 @@ H5File H5File::open_read(MPI_Comm comm, const std::string& path) {
       H5Fclose(id);
     throw InputError(path + ": cannot open HDF5 file for reading");
   }
-  return H5File(comm, path, id);
+  return H5File(comm, path, id, true);
 }
 
 H5File::H5File(H5File&& o) noexcept
-    : comm_(o.comm_), path_(std::move(o.path_)), id_(o.id_), atomic_(std::move(o.atomic_)) {
+    : comm_(o.comm_), path_(std::move(o.path_)), id_(o.id_), atomic_(std::move(o.atomic_)),
+      read_only_(o.read_only_) {
   o.id_ = -1;
 }
 
@@ -169,6 +176,7 @@ H5File& H5File::operator=(H5File&& o) noexcept {
     path_ = std::move(o.path_);
     id_ = o.id_;
     atomic_ = std::move(o.atomic_);
+    read_only_ = o.read_only_;
     o.id_ = -1;
   }
   return *this;
@@ -184,13 +192,27 @@ void H5File::close() {
     return;
   const herr_t status = H5Fclose(id_);
   id_ = -1;
-  check_status(status, path_, "H5Fclose");
+  checked_status(status, "H5Fclose");
 }
 
 void H5File::commit() {
   close();
   if (atomic_)
     atomic_->commit();
+}
+
+std::int64_t H5File::checked(std::int64_t id, const char* what) const {
+  const int saved = errno;
+  if (id >= 0)
+    return id;
+  if (read_only_)
+    throw InputError(path_ + ": corrupt or unreadable HDF5 file (" + what + ": " +
+                     detail::innermost_error() + ")");
+  throw RunError(detail::failure_message(path_, what, saved));
+}
+
+void H5File::checked_status(int status, const char* what) const {
+  checked(status < 0 ? -1 : 0, what);
 }
 
 std::string H5File::where(const std::string& object) const {
@@ -208,7 +230,9 @@ bool H5File::exists(const std::string& path) const {
   while (pos != std::string::npos) {
     pos = p.find('/', pos + 1);
     const std::string prefix = p.substr(0, pos);
-    if (H5Lexists(id_, prefix.c_str(), H5P_DEFAULT) <= 0)
+    const htri_t found = H5Lexists(id_, prefix.c_str(), H5P_DEFAULT);
+    checked_status(found < 0 ? -1 : 0, "H5Lexists");
+    if (found == 0)
       return false;
     if (pos != std::string::npos) {
       Handle obj(H5Oopen(id_, prefix.c_str(), H5P_DEFAULT), H5Oclose);
@@ -246,24 +270,34 @@ void H5File::write_rows(const std::string& dataset, const T* data, std::size_t c
   MPI_Allreduce(&rows, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
 
   hsize_t dims[2] = {static_cast<hsize_t>(total), static_cast<hsize_t>(cols)};
-  Handle fspace(check_id(H5Screate_simple(ndims, dims, nullptr), path_, "H5Screate_simple"),
+  Handle fspace(checked(H5Screate_simple(ndims, dims, nullptr), "H5Screate_simple"),
                 H5Sclose);
-  Handle lcpl(check_id(H5Pcreate(H5P_LINK_CREATE), path_, "H5Pcreate"), H5Pclose);
-  check_status(H5Pset_create_intermediate_group(lcpl.get(), 1), path_,
-               "H5Pset_create_intermediate_group");
-  Handle dset(check_id(H5Dcreate2(id_, name.c_str(), file_type<T>(), fspace.get(), lcpl.get(),
-                                  H5P_DEFAULT, H5P_DEFAULT),
-                       path_, "H5Dcreate2"),
+  Handle lcpl(checked(H5Pcreate(H5P_LINK_CREATE), "H5Pcreate"), H5Pclose);
+  checked_status(H5Pset_create_intermediate_group(lcpl.get(), 1), "H5Pset_create_intermediate_group");
+  Handle dset(checked(H5Dcreate2(id_, name.c_str(), file_type<T>(), fspace.get(), lcpl.get(),
+                                  H5P_DEFAULT, H5P_DEFAULT), "H5Dcreate2"),
               H5Dclose);
-  if (total > 0) {
+  // A failed write is agreed on by every rank (MPI-IO may fail on some ranks only), so all
+  // ranks throw the same RunError and none is left in a later collective call.
+  herr_t status = 0;
+  int saved = 0;
+  if (detail::test_enospc_due()) {
+    status = -1;
+    saved = ENOSPC;
+  } else if (total > 0) {
     select_rows(fspace.get(), offset, rows, static_cast<std::int64_t>(cols), path_);
     Handle mspace = memory_space(count, path_);
     Handle dxpl = collective_dxpl(path_);
     const T dummy{};
-    check_status(H5Dwrite(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(),
-                          dxpl.get(), count > 0 ? data : &dummy),
-                 path_, "H5Dwrite");
+    errno = 0;
+    status = H5Dwrite(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(), dxpl.get(),
+                      count > 0 ? data : &dummy);
+    saved = errno;
   }
+  const std::string failure =
+      collective_failure(comm_, status >= 0, status < 0 ? detail::failure_message(path_, "H5Dwrite", saved) : "");
+  if (!failure.empty())
+    throw RunError(failure);
   dset.reset();
   if (!unit.empty())
     write_attribute(name, "unit", unit);
@@ -308,14 +342,14 @@ DatasetShape H5File::shape(const std::string& dataset) const {
   Handle dset(H5Oopen(id_, name.c_str(), H5P_DEFAULT), H5Oclose);
   if (!dset.valid() || H5Iget_type(dset.get()) != H5I_DATASET)
     throw InputError(where(name) + ": not a dataset");
-  Handle space(check_id(H5Dget_space(dset.get()), path_, "H5Dget_space"), H5Sclose);
+  Handle space(checked(H5Dget_space(dset.get()), "H5Dget_space"), H5Sclose);
   const int ndims = H5Sget_simple_extent_ndims(space.get());
   if (ndims != 1 && ndims != 2)
     throw InputError(where(name) + ": dataset has " + std::to_string(ndims) +
                      " dimensions, expected 1 or 2");
   hsize_t dims[2] = {0, 1};
   H5Sget_simple_extent_dims(space.get(), dims, nullptr);
-  Handle type(check_id(H5Dget_type(dset.get()), path_, "H5Dget_type"), H5Tclose);
+  Handle type(checked(H5Dget_type(dset.get()), "H5Dget_type"), H5Tclose);
   const H5T_class_t cls = H5Tget_class(type.get());
   if (cls != H5T_INTEGER && cls != H5T_FLOAT)
     throw InputError(where(name) + ": dataset is not numeric");
@@ -330,7 +364,7 @@ std::vector<T> H5File::read_rows(const std::string& dataset, std::int64_t begin,
   const DatasetShape s = shape(name);
   if (std::is_integral_v<T> && !s.is_integer)
     throw InputError(where(name) + ": dataset holds floating-point values, expected integers");
-  Handle dset(check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), path_, "H5Dopen2"), H5Dclose);
+  Handle dset(checked(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "H5Dopen2"), H5Dclose);
   const bool bad_range = begin < 0 || end < begin || end > s.rows;
   if (!detail::all_ranks_ok(comm_, !bad_range))
     throw RunError(where(name) + ": row range outside the dataset of " + std::to_string(s.rows) +
@@ -342,14 +376,13 @@ std::vector<T> H5File::read_rows(const std::string& dataset, std::int64_t begin,
   MPI_Allreduce(&rows, &max_rows, 1, MPI_INT64_T, MPI_MAX, comm_);
   if (max_rows == 0)
     return out;
-  Handle fspace(check_id(H5Dget_space(dset.get()), path_, "H5Dget_space"), H5Sclose);
+  Handle fspace(checked(H5Dget_space(dset.get()), "H5Dget_space"), H5Sclose);
   select_rows(fspace.get(), begin, rows, s.cols, path_);
   Handle mspace = memory_space(out.size(), path_);
   Handle dxpl = collective_dxpl(path_);
   T dummy{};
-  check_status(H5Dread(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(), dxpl.get(),
-                       out.empty() ? &dummy : out.data()),
-               path_, "H5Dread");
+  checked_status(H5Dread(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(), dxpl.get(),
+                       out.empty() ? &dummy : out.data()), "H5Dread");
   return out;
 }
 

@@ -3,7 +3,9 @@
 // attribute per per-grain dataset, all referencing HDF5 ("file.h5:/path").
 #include "wetpack/io/xdmf.hpp"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -153,14 +155,20 @@ void write_text_file(MPI_Comm comm, const std::string& path, const std::string& 
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   int status = 0;
+  std::string message;
   if (rank == 0) {
-    std::ofstream out(atomic.tmp_path(), std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out)
+    errno = 0;
+    std::FILE* out = std::fopen(atomic.tmp_path().c_str(), "wb");
+    bool ok = out && std::fwrite(text.data(), 1, text.size(), out) == text.size();
+    ok = out && std::fflush(out) == 0 && ok;
+    const int saved = errno;
+    ok = out && std::fclose(out) == 0 && ok;
+    if (!ok) {
       status = 1;
+      message = path + ": cannot write file: " + std::strerror(saved ? saved : errno);
+    }
   }
-  detail::throw_if_root_failed<InputError>(comm, status, path + ": cannot write file");
+  detail::throw_if_root_failed<RunError>(comm, status, message);
   atomic.commit();
 }
 

@@ -62,10 +62,16 @@ SlabDecomposition::SlabDecomposition(MPI_Comm comm, const geometry::Box& box, do
   if (!(halo >= 0.0)) throw InputError("ghost halo width must be non-negative");
   if (thickness < halo) {
     std::ostringstream msg;
-    msg << "subdomain thickness " << thickness << " is thinner than the halo " << halo
-        << ": use fewer ranks than " << size_ << " (at most "
-        << std::max(1, static_cast<int>(std::floor(lz / halo))) << " for a box of height " << lz
-        << ")";
+    if (size_ == 1 || lz < halo)
+      // Not a matter of ranks: the box is lower than the ghost halo of its largest grain.
+      msg << "box height " << lz << " is below the ghost halo " << halo
+          << " (-tess_halo times the largest grain diameter): the largest grain is too large "
+             "for this box; use a taller box or smaller grains";
+    else
+      msg << "subdomain thickness " << thickness << " is thinner than the halo " << halo
+          << ": use fewer ranks than " << size_ << " (at most "
+          << std::max(1, static_cast<int>(std::floor(lz / halo))) << " for a box of height " << lz
+          << ")";
     throw InputError(msg.str());
   }
   z_lo_ = lz * rank_ / size_;

@@ -2,7 +2,11 @@
 // frictional relaxation), then the radical Voronoi tessellation of the owned grains.
 #include "wetpack/scene/sample.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -54,7 +58,84 @@ geometry::Box csv_box(const std::string& path) {
   throw InputError(path + ":1: expected a first line '# box LX LY LZ'");
 }
 
+/// Why the packing cannot be exported to `path` ("" if it can): its directory must exist and
+/// be writable; an existing regular file is not replaced; a device or FIFO is written in place.
+std::string export_path_problem(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return {};
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  const std::string what = path + ": cannot write the packing (option -packing_export): ";
+  if (fs::is_directory(status)) return what + "it is a directory";
+  if (fs::is_regular_file(status)) return path + ": exists; refusing to overwrite it (option -packing_export)";
+  if (fs::exists(status)) return {};
+  const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (!fs::is_directory(dir, ec)) return what + "directory " + dir.string() + " does not exist";
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    return what + "directory " + dir.string() + " is not writable (" + std::strerror(errno) + ")";
+  return {};
+}
+
+std::string gigabytes(double bytes) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f GB", bytes / 1e9);
+  return b;
+}
+
+/// Refuses a generated packing whose estimated memory exceeds what a node has available.
+/// Collective on `comm`.
+void check_memory(MPI_Comm comm, std::int64_t n_grains) {
+  int size = 1, here = 1;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  MPI_Comm_size(node, &here);
+  MPI_Comm_free(&node);
+  const double need = estimated_memory(n_grains, size, here);
+  const double have = available_memory();
+  std::string problem;
+  if (have > 0.0 && need > have) {
+    const double per_rank = kBytesPerGrain / size * here;
+    const double fit = std::max(0.0, (have - here * kBytesPerRank) / per_rank);
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "option -packing_n %lld: the run needs about %s on this node (%.0f bytes per grain, "
+                  "measured, on %d of %d ranks) but only %s is available; use at most about %.3g "
+                  "grains here, or more nodes",
+                  static_cast<long long>(n_grains), gigabytes(need).c_str(), kBytesPerGrain, here, size,
+                  gigabytes(have).c_str(), std::floor(fit));
+    problem = line;
+  }
+  require_collective(comm, problem.empty(), problem);
+}
+
 }  // namespace
+
+double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here) {
+  return kBytesPerGrain * static_cast<double>(n_grains) / ranks * ranks_here + kBytesPerRank * ranks_here;
+}
+
+double available_memory() {
+  double have = 0.0;
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  double kb = 0.0;
+  std::string unit;
+  while (meminfo >> key >> kb >> unit)
+    if (key == "MemAvailable:") have = kb * 1024.0;
+  // A container's limit (cgroup v2, then v1) may be far below the machine's memory.
+  for (const auto& [limit_file, usage_file] :
+       {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
+        std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+    std::ifstream lf(limit_file), uf(usage_file);
+    double limit = 0.0, usage = 0.0;
+    if (lf >> limit && uf >> usage && limit > 0.0 && limit < 1e18) {
+      have = have > 0.0 ? std::min(have, limit - usage) : limit - usage;
+      break;
+    }
+  }
+  return std::max(have, 0.0);
+}
 
 SampleOptions read_sample_options(OptionReader& opts) {
   SampleOptions o;
@@ -79,6 +160,15 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
   o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
   o.export_csv = opts.text("packing_export", "", "write the packing as x,y,z,radius CSV to this file");
+  o.overlap_tolerance = opts.real("packing_overlap_tol", geometry::kDefaultOverlapTolerance, "",
+                                  "largest overlap of two imported grains, as a fraction of the smaller radius");
+  if (!(o.overlap_tolerance >= 0.0 && o.overlap_tolerance <= 2.0))
+    throw InputError("option -packing_overlap_tol must lie in [0, 2]");
+  // Checked now, before any work: the packing and its export come much later. The options are
+  // read on every rank of PETSC_COMM_WORLD (the application's communicator).
+  const std::string export_problem = export_path_problem(o.export_csv);
+  require_collective(PETSC_COMM_WORLD, export_problem.empty(), export_problem);
+  if (o.packing.import_file.empty() && !opts.help_requested()) check_memory(PETSC_COMM_WORLD, o.packing.n_grains);
   if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
   if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
   if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
@@ -181,6 +271,7 @@ void Sample::import_csv(const std::string& path) {
   std::int64_t n_total = 0;
   const auto mine = geometry::read_packing_csv(path, box_, n_total,
                                                [&](double z) { return z >= lo && z < hi; });
+  geometry::validate_imported_packing(comm_, box_, mine, path, options_.overlap_tolerance);
   double r_max_guess = 0.0;
   double mean_d = 0.0;
   for (const auto& g : mine) {

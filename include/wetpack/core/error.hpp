@@ -40,6 +40,10 @@ bool all_ok(MPI_Comm comm, bool local_ok);
 /// The message of the lowest failing rank is used, so the line printed by rank 0 names it.
 void require_collective(MPI_Comm comm, bool local_ok, const std::string& message);
 
+/// The message of the lowest rank with `local_ok == false`, on every rank, or "" when every
+/// rank passes; collective on `comm`. For failures that are not input errors (RunError).
+std::string collective_failure(MPI_Comm comm, bool local_ok, const std::string& message);
+
 }  // namespace wetpack
 
 /// Call a PETSc function from C++ code; a non-zero code becomes a PetscFailure exception.

@@ -56,22 +56,48 @@ std::uint64_t splitmix64(std::uint64_t x);
 /// Uniform double in [0, 1) from a hash value.
 inline double unit_real(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
 
-/// A grain read from a file: id is its 0-based row in the file.
+/// A grain read from a file: id is its 0-based row in the file, line its 1-based line in the
+/// file (0 when unknown), used by error messages.
 struct ImportedGrain {
   std::int64_t id;
   Vec3 x;
   double radius;
+  std::int64_t line = 0;
 };
+
+/// Largest overlap R_i + R_j − |x_i − x_j| allowed between two imported grains, as a fraction of
+/// the smaller radius (default of -packing_overlap_tol). DEM packings overlap far less: 0.7 %
+/// in the authors' column2500.csv, at most 1.4 % in wetpack's own (README, packing-file checks).
+inline constexpr double kDefaultOverlapTolerance = 0.05;
+
+/// Checks a packing an importer has read (any format), so every importer refuses the same
+/// mistakes with one message naming `path` and the grain's line: a non-finite coordinate or
+/// radius, a radius that is not positive, a grain whose diameter exceeds half the smallest box
+/// side, and two grains overlapping by more than `overlap_tolerance` × the smaller radius (a
+/// duplicated row, a wrong unit or column). `grains` are the grains this rank read: those whose
+/// wrapped z lies in its slab [r Lz/P, (r+1) Lz/P) (the slabs of parallel::SlabDecomposition),
+/// positions wrapped into the box. Pairs across slab faces are found through a band of 2 R_max
+/// exchanged with the neighbouring ranks; the search is a cell list (O(N) time and memory).
+/// Collective on `comm`: every rank throws the same InputError or none does.
+void validate_imported_packing(MPI_Comm comm, const Box& box,
+                               const std::vector<ImportedGrain>& grains, const std::string& path,
+                               double overlap_tolerance = kDefaultOverlapTolerance);
 
 /// Reads an `x,y,z,radius` CSV whose first line is `# box LX LY LZ ...`. Every rank parses
 /// the file and keeps only the grains with `keep(z)` true (its slab), so no rank stores all
-/// grains. Errors name the file and line: missing file, malformed row, grain outside the box.
+/// grains. Errors name the file and line: missing file, malformed row, a value that is not a
+/// finite number, a radius that is not positive, grain outside the box. Each grain keeps its
+/// line number for validate_imported_packing.
 std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
                                             std::int64_t& n_total,
                                             const std::function<bool(double)>& keep);
 
 /// Writes owned grains as CSV in the same format, gathered in rank order through rank 0's
-/// file one rank at a time (collective). Refuses to overwrite unless `overwrite`.
+/// file one rank at a time, into "<path>.tmp" renamed onto `path` when complete (a device or
+/// FIFO such as /dev/null is written directly). Refuses to overwrite a regular file unless
+/// `overwrite` (InputError). A failed write on any rank (e.g. a full disk) ends in the same
+/// RunError on every rank naming the file and errno's text, and leaves no temporary file.
+/// Collective.
 void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
                        const std::vector<ImportedGrain>& owned, bool overwrite);
 

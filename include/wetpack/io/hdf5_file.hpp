@@ -44,8 +44,9 @@ std::pair<std::int64_t, std::int64_t> block_rows(std::int64_t total, int rank, i
 
 /// RAII handle of an open parallel HDF5 file; move-only. Closing (destructor or close()) is
 /// collective. Errors: InputError for the user's files (missing, not HDF5, missing dataset or
-/// attribute, wrong element class), RunError for failures of HDF5 itself; every message
-/// starts with the file's path.
+/// attribute, wrong element class, a corrupt or truncated file), RunError for failures while
+/// writing (a full disk: "No space left on device"); every message is one line starting with
+/// the file's path. HDF5's own error-stack printing is turned off by the first create/open.
 class H5File {
 public:
   /// Creates `path` for writing on all ranks of `comm` (not owned; must outlive the file).
@@ -147,8 +148,15 @@ public:
   std::int64_t read_int_attribute(const std::string& object, const std::string& name) const;
 
 private:
-  H5File(MPI_Comm comm, std::string path, std::int64_t id)
-      : comm_(comm), path_(std::move(path)), id_(id) {}
+  H5File(MPI_Comm comm, std::string path, std::int64_t id, bool read_only = false)
+      : comm_(comm), path_(std::move(path)), id_(id), read_only_(read_only) {}
+
+  /// Returns `id`, or throws when it is negative: InputError("corrupt or unreadable") on a
+  /// file opened for reading (the file is at fault), RunError on one being written; both name
+  /// the file, the HDF5 call and the reason (errno's text or HDF5's innermost message).
+  std::int64_t checked(std::int64_t id, const char* what) const;
+  /// checked() for an HDF5 status code (negative on failure).
+  void checked_status(int status, const char* what) const;
 
   template <H5Value T>
   void write_rows(const std::string& dataset, const T* data, std::size_t count, std::size_t cols,
@@ -160,6 +168,7 @@ private:
   std::string path_;
   std::int64_t id_ = -1;               // hid_t of the open file, -1 when closed
   std::unique_ptr<AtomicPath> atomic_; // set for create_atomic files
+  bool read_only_ = false;             // opened by open_read
 };
 
 } // namespace wetpack::io

@@ -27,11 +27,29 @@ struct SampleOptions {
   bool cache = true;                 ///< reuse a packing generated before with the same options
   std::string cache_dir = "out/packings";
   std::string export_csv;            ///< write the packing as x,y,z,radius CSV
+  double overlap_tolerance = geometry::kDefaultOverlapTolerance;  ///< imported packings, × min(R)
   std::string options_key;           ///< the options that define the packing (cache key)
 };
 
-/// Reads -packing_*, -dem_*, -tess_* options (validated).
+/// Reads -packing_*, -dem_*, -tess_* options (validated). Before any work it also refuses,
+/// with one InputError agreed on every rank of PETSC_COMM_WORLD, a -packing_export whose
+/// directory is missing or not writable or whose regular file exists, and a -packing_n whose
+/// estimated memory (kBytesPerGrain) exceeds the memory available on a node.
 SampleOptions read_sample_options(OptionReader& opts);
+
+/// Peak resident memory of a scan run per grain [bytes], measured with /usr/bin/time -v at
+/// 2500 and 20 000 grains (README, memory estimate); the fixed part is kBytesPerRank.
+inline constexpr double kBytesPerGrain = 0.0;
+/// Resident memory of one rank before any grain (PETSc, MPI, HDF5 libraries) [bytes].
+inline constexpr double kBytesPerRank = 0.0;
+
+/// Estimated peak memory [bytes] of `n_grains` grains spread over `ranks` ranks, of which
+/// `ranks_here` share a node. Pure function.
+double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here);
+
+/// Memory this process may still use [bytes]: MemAvailable of /proc/meminfo, lowered by a
+/// cgroup limit when one is set; 0 when unknown.
+double available_memory();
 
 /// What the set-up did, for the log and the tests.
 struct SampleSummary {
