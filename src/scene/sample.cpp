@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <chrono>
 #include <cmath>
@@ -118,11 +119,9 @@ double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here) {
 double available_memory() {
   double have = 0.0;
   std::ifstream meminfo("/proc/meminfo");
-  std::string key;
-  double kb = 0.0;
-  std::string unit;
-  while (meminfo >> key >> kb >> unit)
-    if (key == "MemAvailable:") have = kb * 1024.0;
+  std::string line;
+  while (std::getline(meminfo, line))
+    if (line.rfind("MemAvailable:", 0) == 0) have = std::atof(line.c_str() + 13) * 1024.0;  // kB
   // A container's limit (cgroup v2, then v1) may be far below the machine's memory.
   for (const auto& [limit_file, usage_file] :
        {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},

@@ -23,7 +23,10 @@ ScanParams read_scan_params(OptionReader& opts) {
                           "fixed boundary flux, boundary reservoir, or homogeneous source");
   p.delta_p = opts.real("load_delta_p", 0.00125, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)");
   p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting");
-  p.psi_dry = opts.real("load_psi_dry", 0.1, "pressure", "reservoir suction while draining");
+  // The reservoir suctions must lie beyond the window's: at 0.1 (the old default) the sample
+  // settles at S_r 0.44, so no window below it could be drained. ψ at S_r 0.1 is about 0.43
+  // on the default drainage branch (γ = 0.01, d = 1).
+  p.psi_dry = opts.real("load_psi_dry", 1.0, "pressure", "reservoir suction while draining (beyond the suction of -scan_s_min)");
   p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt");
   p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time");
   p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point");
@@ -160,6 +163,33 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
   return r;
 }
 
+namespace {
+
+/// Why the saturation stopped changing before the turning point `target`, and what to change.
+std::string stall_message(const ScanParams& params, int direction, const StepRecord& r, double target) {
+  char text[512];
+  if (params.loading == "reservoir") {
+    // The sample is in equilibrium with the reservoir: its suction is the reservoir's, and the
+    // saturation that goes with it lies inside the window.
+    const bool wetting = direction > 0;
+    const double psi_res = wetting ? params.psi_wet : params.psi_dry;
+    std::snprintf(text, sizeof text,
+                  "reservoir loading: the sample came to equilibrium with the reservoir at S_r = %.4f "
+                  "(psi = %.4g, the reservoir's -load_psi_%s %.4g) before the turning point S_r = %.4g; "
+                  "%s -load_psi_%s beyond the suction of S_r = %.4g",
+                  r.Sr, r.psi, wetting ? "wet" : "dry", psi_res, target, wetting ? "lower" : "raise",
+                  wetting ? "wet" : "dry", target);
+  } else {
+    std::snprintf(text, sizeof text,
+                  "the sample saturation stopped changing at S_r = %.4f under %s loading before the "
+                  "turning point S_r = %.4g (no bridges at the driven boundary?)",
+                  r.Sr, params.loading.c_str(), target);
+  }
+  return text;
+}
+
+}  // namespace
+
 void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
@@ -227,9 +257,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     records_.push_back(record(&trial));
     on_step(records_.back());
     stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? stalled + 1 : 0;
-    if (stalled > 200)
-      throw RunError("the sample saturation does not change under " + params_.loading +
-                     " loading (no bridges at the driven boundary?)");
+    if (stalled > 200) throw RunError(stall_message(params_, state_.direction, records_.back(), target));
   }
 }
 

@@ -37,11 +37,13 @@ struct SampleOptions {
 /// estimated memory (kBytesPerGrain) exceeds the memory available on a node.
 SampleOptions read_sample_options(OptionReader& opts);
 
-/// Peak resident memory of a scan run per grain [bytes], measured with /usr/bin/time -v at
-/// 2500 and 20 000 grains (README, memory estimate); the fixed part is kBytesPerRank.
-inline constexpr double kBytesPerGrain = 0.0;
-/// Resident memory of one rank before any grain (PETSc, MPI, HDF5 libraries) [bytes].
-inline constexpr double kBytesPerRank = 0.0;
+/// Peak resident memory of a scan run per grain [bytes]: the slope between 2500 grains
+/// (69 632 kB) and 20 000 grains (208 556 kB), one rank, measured with /usr/bin/time -v on
+/// `wetpack -packing_n N -scan_max_time 30` (README, memory estimate). Generating the packing
+/// alone (-run dry) needs about a third of it.
+inline constexpr double kBytesPerGrain = 8130.0;
+/// The fixed part of that fit: memory of one rank before its grains (PETSc, MPI, HDF5) [bytes].
+inline constexpr double kBytesPerRank = 51.0e6;
 
 /// Estimated peak memory [bytes] of `n_grains` grains spread over `ranks` ranks, of which
 /// `ranks_here` share a node. Pure function.
