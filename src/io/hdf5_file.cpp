@@ -149,15 +149,15 @@ H5File H5File::open_read(MPI_Comm comm, const std::string& path) {
   }
   detail::throw_if_root_failed<InputError>(comm, status, message);
   Handle fapl = mpio_fapl(comm, path);
-  hid_t id = -1;
-  {
-    detail::QuietErrors quiet;
-    id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-  }
-  if (!detail::all_ranks_ok(comm, id >= 0)) {
+  const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
+  // HDF5's innermost message says what is wrong ("truncated file: eof = ...").
+  const std::string failure = collective_failure(
+      comm, id >= 0,
+      id >= 0 ? "" : path + ": cannot open HDF5 file for reading (corrupt or truncated?): " + detail::innermost_error());
+  if (!failure.empty()) {
     if (id >= 0)
       H5Fclose(id);
-    throw InputError(path + ": cannot open HDF5 file for reading");
+    throw InputError(failure);
   }
   return H5File(comm, path, id, true);
 }

@@ -61,13 +61,12 @@ Provenance read_provenance(H5File& file) {
 }
 
 void require_schema(H5File& file, const std::string& name, int version, const std::string& path) {
-  SchemaId found;
-  try {
-    found = read_schema(file);
-  } catch (const InputError&) {
+  // has_attribute throws its own message when the file is corrupt; only a readable file
+  // without the attributes is "no schema".
+  if (!file.has_attribute("/", "schema_name") || !file.has_attribute("/", "schema_version"))
     throw InputError(path + ": no schema attributes, expected schema " + name + " version " +
                      std::to_string(version));
-  }
+  const SchemaId found = read_schema(file);
   if (found.name == name && found.version == version)
     return;
   std::string message =

@@ -174,6 +174,10 @@ SampleOptions read_sample_options(OptionReader& opts) {
   if (!(o.dem.dt_safety > 0 && o.dem.dt_safety <= 1)) throw InputError("option -dem_dt_safety must lie in (0, 1]");
   if (!(o.tess_halo >= 1.5)) throw InputError("option -tess_halo must be at least 1.5 diameters");
   if (!(o.compaction.growth_rate > 0)) throw InputError("option -dem_growth_rate must be positive");
+  // An imported packing is read and checked now, so a bad file is refused before any output.
+  if (!o.packing.import_file.empty() && !opts.help_requested())
+    o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
+        PETSC_COMM_WORLD, o.packing.import_file, o.overlap_tolerance, o.tess_halo));
   std::ostringstream key;
   const auto& p = o.packing;
   key << "v2 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
@@ -259,31 +263,40 @@ void Sample::generate(const SampleOptions& o) {
   for (auto& w : grains_.omega) w = {};
 }
 
-void Sample::import_csv(const std::string& path) {
-  box_ = csv_box(path);
+ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path, double overlap_tolerance,
+                                      double tess_halo) {
+  ImportedPacking in;
+  in.box = csv_box(path);
   // Every rank parses the file and keeps the grains of its slab (the slabs of the
   // decomposition are the equal z layers used here); the largest radius then sets the halo.
   int size = 1, rank = 0;
-  MPI_Comm_size(comm_, &size);
-  MPI_Comm_rank(comm_, &rank);
-  const double lo = box_.length.z * rank / size, hi = box_.length.z * (rank + 1) / size;
-  std::int64_t n_total = 0;
-  const auto mine = geometry::read_packing_csv(path, box_, n_total,
-                                               [&](double z) { return z >= lo && z < hi; });
-  geometry::validate_imported_packing(comm_, box_, mine, path, options_.overlap_tolerance);
-  double r_max_guess = 0.0;
-  double mean_d = 0.0;
-  for (const auto& g : mine) {
-    r_max_guess = std::max(r_max_guess, g.radius);
-    mean_d += 2.0 * g.radius;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
+  const double lo = in.box.length.z * rank / size, hi = in.box.length.z * (rank + 1) / size;
+  in.mine = geometry::read_packing_csv(path, in.box, in.n_total, [&](double z) { return z >= lo && z < hi; });
+  geometry::validate_imported_packing(comm, in.box, in.mine, path, overlap_tolerance);
+  for (const auto& g : in.mine) {
+    in.radius_max = std::max(in.radius_max, g.radius);
+    in.mean_diameter += 2.0 * g.radius;
   }
-  MPI_Allreduce(MPI_IN_PLACE, &r_max_guess, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, &mean_d, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  mean_d /= static_cast<double>(n_total);
-  geometry::check_box_size(box_, mean_d, path);
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max_guess);
+  MPI_Allreduce(MPI_IN_PLACE, &in.radius_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+  MPI_Allreduce(MPI_IN_PLACE, &in.mean_diameter, 1, MPI_DOUBLE, MPI_SUM, comm);
+  in.mean_diameter /= static_cast<double>(in.n_total);
+  geometry::check_box_size(in.box, in.mean_diameter, path);
+  // The decomposition's own check (box or slab thinner than the ghost halo), now.
+  parallel::SlabDecomposition probe(comm, in.box, tess_halo * 2.0 * in.radius_max);
+  return in;
+}
+
+void Sample::import_csv(const std::string& path) {
+  const auto in = options_.imported
+                      ? options_.imported
+                      : std::make_shared<const ImportedPacking>(
+                            read_imported_packing(comm_, path, options_.overlap_tolerance, options_.tess_halo));
+  box_ = in->box;
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * in->radius_max);
   grains_ = dem::Particles{};
-  for (const auto& g : mine)
+  for (const auto& g : in->mine)
     grains_.push_back(g.id, g.x, {}, {}, g.radius, 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
   grains_.n_owned = grains_.size();
   decomp_->migrate(grains_);

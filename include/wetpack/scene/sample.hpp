@@ -7,6 +7,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "wetpack/core/options.hpp"
 #include "wetpack/dem/compaction.hpp"
@@ -19,6 +20,21 @@
 
 namespace wetpack::scene {
 
+/// A packing file read and checked when the options are read: this rank's slab of it.
+struct ImportedPacking {
+  geometry::Box box;
+  std::int64_t n_total = 0;                     ///< grains in the file
+  std::vector<geometry::ImportedGrain> mine;    ///< grains of this rank's slab
+  double radius_max = 0.0, mean_diameter = 0.0; ///< over the whole file
+};
+
+/// Reads `path` (x,y,z,radius CSV) keeping this rank's slab, and refuses with one InputError,
+/// agreed on every rank, what the sample could not use: a malformed row, a bad grain or
+/// overlap (geometry::validate_imported_packing), a box under 4 mean diameters or lower than
+/// the tessellation halo (`tess_halo` largest diameters) of a slab. Collective.
+ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path, double overlap_tolerance,
+                                      double tess_halo);
+
 struct SampleOptions {
   geometry::PackingParams packing;
   dem::DemParams dem;
@@ -28,6 +44,7 @@ struct SampleOptions {
   std::string cache_dir = "out/packings";
   std::string export_csv;            ///< write the packing as x,y,z,radius CSV
   double overlap_tolerance = geometry::kDefaultOverlapTolerance;  ///< imported packings, × min(R)
+  std::shared_ptr<const ImportedPacking> imported;  ///< -packing_file, read by read_sample_options
   std::string options_key;           ///< the options that define the packing (cache key)
 };
 
