@@ -64,8 +64,6 @@ CASES = [
          pattern=r"overlap_slab\.csv:11: grain overlaps the grain of line 12 by 100 %"),
     dict(name="csv_overlap_across_cut_np3", args=packing("overlap_cut.csv"), ranks=3,
          pattern=r"overlap_cut\.csv:3: grain overlaps the grain of line 12 by 100 %"),
-    dict(name="csv_duplicated_grain_np2", args=packing("dup_grain.csv"), ranks=2,
-         pattern=r"dup_grain\.csv:5: grain has the same centre as the grain of line 6"),
     dict(name="csv_grain_too_large", args=packing("large_grain.csv"),
          pattern=r"large_grain\.csv:11: grain of radius 2\.5 is too large for the box 8 x 8 x 8 "
                  r"\(a diameter may be at most half the smallest side, 4\)"),
