@@ -268,7 +268,7 @@ void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
   problem = collective_failure(comm, problem.empty(), problem);
   if (!problem.empty()) {
     if (rank == 0 && !special) fs::remove(target, ec);
-    throw RunError(problem);
+    throw OutputError(problem);
   }
 }
 

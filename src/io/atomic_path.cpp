@@ -53,7 +53,7 @@ void AtomicPath::commit() {
     message = final_path_ + ": cannot rename " + tmp_path_ + " onto it: " + std::strerror(errno);
   }
   keep_tmp_ = true; // until the rename is known to have succeeded
-  throw_if_root_failed<RunError>(comm_, status, message);
+  throw_if_root_failed<OutputError>(comm_, status, message);
   committed_ = true;
 }
 

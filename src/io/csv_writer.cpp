@@ -111,7 +111,7 @@ void CsvWriter::write_row(const std::vector<CsvValue>& values) {
 void CsvWriter::write_line(const std::string& line) {
   if (std::fputs(line.c_str(), file_.get()) < 0 || std::fputc('\n', file_.get()) == EOF ||
       std::fflush(file_.get()) != 0)
-    throw RunError(path_ + ": write failed: " + std::strerror(errno));
+    throw OutputError(path_ + ": write failed: " + std::strerror(errno));
 }
 
 } // namespace wetpack::io

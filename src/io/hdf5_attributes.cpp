@@ -89,8 +89,8 @@ Handle open_attribute(hid_t obj, const std::string& name, const std::string& whe
     throw InputError(where + ": no attribute \"" + name + "\"");
   Handle attr(H5Aopen(obj, name.c_str(), H5P_DEFAULT), H5Aclose);
   if (!attr.valid())
-    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aopen of \"" + name + "\": " +
-                     detail::innermost_error() + ")");
+    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aopen of \"" + name +
+                     "\": " + detail::innermost_error() + ")");
   return attr;
 }
 
@@ -114,8 +114,8 @@ T read_numeric(hid_t obj, const std::string& name, const std::string& where, hid
   require_scalar(attr.get(), where, name);
   T value{};
   if (H5Aread(attr.get(), mem_type, &value) < 0)
-    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aread of \"" + name + "\": " +
-                     detail::innermost_error() + ")");
+    throw InputError(where + ": corrupt or unreadable HDF5 file (H5Aread of \"" + name +
+                     "\": " + detail::innermost_error() + ")");
   return value;
 }
 

@@ -48,7 +48,9 @@ private:
 
 /// Turns HDF5's automatic error-stack printing off for good (idempotent): every failure is
 /// reported as one exception message instead (failure_message).
-inline void silence_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+inline void silence_errors() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
 
 /// The most specific description on HDF5's current error stack ("" when empty).
 inline std::string innermost_error() {
@@ -56,7 +58,8 @@ inline std::string innermost_error() {
   H5Ewalk2(
       H5E_DEFAULT, H5E_WALK_UPWARD,
       [](unsigned n, const H5E_error2_t* e, void* out) -> herr_t {
-        if (n == 0 && e && e->desc) *static_cast<std::string*>(out) = e->desc;
+        if (n == 0 && e && e->desc)
+          *static_cast<std::string*>(out) = e->desc;
         return 0;
       },
       &text);
@@ -78,19 +81,19 @@ inline std::string failure_message(const std::string& file, const char* what, in
 /// the disk were full (ENOSPC). Every rank counts the same collective writes.
 bool test_enospc_due();
 
-/// Throws RunError(failure_message) if `id` is negative, else returns it.
+/// Throws OutputError(failure_message) if `id` is negative, else returns it.
 inline hid_t check_id(hid_t id, const std::string& file, const char* what) {
   const int saved = errno;
   if (id < 0)
-    throw RunError(failure_message(file, what, saved));
+    throw OutputError(failure_message(file, what, saved));
   return id;
 }
 
-/// Throws RunError(failure_message) if `status` is negative.
+/// Throws OutputError(failure_message) if `status` is negative.
 inline void check_status(herr_t status, const std::string& file, const char* what) {
   const int saved = errno;
   if (status < 0)
-    throw RunError(failure_message(file, what, saved));
+    throw OutputError(failure_message(file, what, saved));
 }
 
 /// Suppresses HDF5's automatic error-stack printing for the lifetime of the object (used

@@ -14,21 +14,22 @@ namespace wetpack::io::detail {
 
 std::string failure_reason(const std::string& file, int saved_errno) {
   switch (saved_errno) {
-    case ENOSPC:
-    case EDQUOT:
-    case EIO:
-    case EROFS:
-    case EFBIG:
-    case EACCES:
-    case EISDIR:
-      return std::strerror(saved_errno);
-    default:
-      break;
+  case ENOSPC:
+  case EDQUOT:
+  case EIO:
+  case EROFS:
+  case EFBIG:
+  case EACCES:
+  case EISDIR:
+    return std::strerror(saved_errno);
+  default:
+    break;
   }
   // The MPI-IO driver reports a short write without errno; a directory without free blocks
   // is a full disk.
   std::filesystem::path dir = std::filesystem::path(file).parent_path();
-  if (dir.empty()) dir = ".";
+  if (dir.empty())
+    dir = ".";
   struct statvfs fs {};
   if (::statvfs(dir.c_str(), &fs) == 0 &&
       static_cast<double>(fs.f_bavail) * static_cast<double>(fs.f_frsize) < 65536.0)
@@ -44,8 +45,9 @@ bool test_enospc_due() {
     return text && *text ? std::atoll(text) : -1LL;
   }();
   static long long writes = 0;
-  if (limit < 0) return false;
+  if (limit < 0)
+    return false;
   return ++writes > limit;
 }
 
-}  // namespace wetpack::io::detail
+} // namespace wetpack::io::detail

@@ -108,13 +108,14 @@ H5File H5File::create(MPI_Comm comm, const std::string& path, bool overwrite) {
   const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
   const int saved = errno;
   const std::string failure = collective_failure(
-      comm, id >= 0, id >= 0 ? "" : path + ": cannot create HDF5 file: " + detail::failure_reason(path, saved));
+      comm, id >= 0,
+      id >= 0 ? "" : path + ": cannot create HDF5 file: " + detail::failure_reason(path, saved));
   if (!failure.empty()) {
     if (id >= 0)
       H5Fclose(id);
     // A full disk is the machine's state; anything else (permissions, a directory) the user's.
     if (saved == ENOSPC || saved == EDQUOT)
-      throw RunError(failure);
+      throw OutputError(failure);
     throw InputError(failure);
   }
   return H5File(comm, path, id);
@@ -153,7 +154,9 @@ H5File H5File::open_read(MPI_Comm comm, const std::string& path) {
   // HDF5's innermost message says what is wrong ("truncated file: eof = ...").
   const std::string failure = collective_failure(
       comm, id >= 0,
-      id >= 0 ? "" : path + ": cannot open HDF5 file for reading (corrupt or truncated?): " + detail::innermost_error());
+      id >= 0 ? ""
+              : path + ": cannot open HDF5 file for reading (corrupt or truncated?): " +
+                    detail::innermost_error());
   if (!failure.empty()) {
     if (id >= 0)
       H5Fclose(id);
@@ -190,9 +193,22 @@ H5File::~H5File() {
 void H5File::close() {
   if (id_ < 0)
     return;
+  errno = 0;
   const herr_t status = H5Fclose(id_);
+  const int saved = errno;
   id_ = -1;
-  checked_status(status, "H5Fclose");
+  // Closing flushes the metadata: a full disk often shows here first, maybe on some ranks only.
+  std::string problem;
+  if (status < 0)
+    problem = read_only_ ? path_ + ": corrupt or unreadable HDF5 file (H5Fclose: " +
+                               detail::innermost_error() + ")"
+                         : detail::failure_message(path_, "H5Fclose", saved);
+  const std::string failure = collective_failure(comm_, status >= 0, problem);
+  if (!failure.empty()) {
+    if (read_only_)
+      throw InputError(failure);
+    throw OutputError(failure);
+  }
 }
 
 void H5File::commit() {
@@ -208,7 +224,7 @@ std::int64_t H5File::checked(std::int64_t id, const char* what) const {
   if (read_only_)
     throw InputError(path_ + ": corrupt or unreadable HDF5 file (" + what + ": " +
                      detail::innermost_error() + ")");
-  throw RunError(detail::failure_message(path_, what, saved));
+  throw OutputError(detail::failure_message(path_, what, saved));
 }
 
 void H5File::checked_status(int status, const char* what) const {
@@ -270,12 +286,13 @@ void H5File::write_rows(const std::string& dataset, const T* data, std::size_t c
   MPI_Allreduce(&rows, &total, 1, MPI_INT64_T, MPI_SUM, comm_);
 
   hsize_t dims[2] = {static_cast<hsize_t>(total), static_cast<hsize_t>(cols)};
-  Handle fspace(checked(H5Screate_simple(ndims, dims, nullptr), "H5Screate_simple"),
-                H5Sclose);
+  Handle fspace(checked(H5Screate_simple(ndims, dims, nullptr), "H5Screate_simple"), H5Sclose);
   Handle lcpl(checked(H5Pcreate(H5P_LINK_CREATE), "H5Pcreate"), H5Pclose);
-  checked_status(H5Pset_create_intermediate_group(lcpl.get(), 1), "H5Pset_create_intermediate_group");
+  checked_status(H5Pset_create_intermediate_group(lcpl.get(), 1),
+                 "H5Pset_create_intermediate_group");
   Handle dset(checked(H5Dcreate2(id_, name.c_str(), file_type<T>(), fspace.get(), lcpl.get(),
-                                  H5P_DEFAULT, H5P_DEFAULT), "H5Dcreate2"),
+                                 H5P_DEFAULT, H5P_DEFAULT),
+                      "H5Dcreate2"),
               H5Dclose);
   // A failed write is agreed on by every rank (MPI-IO may fail on some ranks only), so all
   // ranks throw the same RunError and none is left in a later collective call.
@@ -294,10 +311,10 @@ void H5File::write_rows(const std::string& dataset, const T* data, std::size_t c
                       count > 0 ? data : &dummy);
     saved = errno;
   }
-  const std::string failure =
-      collective_failure(comm_, status >= 0, status < 0 ? detail::failure_message(path_, "H5Dwrite", saved) : "");
+  const std::string failure = collective_failure(
+      comm_, status >= 0, status < 0 ? detail::failure_message(path_, "H5Dwrite", saved) : "");
   if (!failure.empty())
-    throw RunError(failure);
+    throw OutputError(failure);
   dset.reset();
   if (!unit.empty())
     write_attribute(name, "unit", unit);
@@ -381,8 +398,9 @@ std::vector<T> H5File::read_rows(const std::string& dataset, std::int64_t begin,
   Handle mspace = memory_space(out.size(), path_);
   Handle dxpl = collective_dxpl(path_);
   T dummy{};
-  checked_status(H5Dread(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(), dxpl.get(),
-                       out.empty() ? &dummy : out.data()), "H5Dread");
+  checked_status(H5Dread(dset.get(), detail::native_type<T>(), mspace.get(), fspace.get(),
+                         dxpl.get(), out.empty() ? &dummy : out.data()),
+                 "H5Dread");
   return out;
 }
 

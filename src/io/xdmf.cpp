@@ -168,7 +168,7 @@ void write_text_file(MPI_Comm comm, const std::string& path, const std::string& 
       message = path + ": cannot write file: " + std::strerror(saved ? saved : errno);
     }
   }
-  detail::throw_if_root_failed<RunError>(comm, status, message);
+  detail::throw_if_root_failed<OutputError>(comm, status, message);
   atomic.commit();
 }
 

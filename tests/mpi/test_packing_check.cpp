@@ -17,7 +17,7 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-constexpr int N = 8;           // lattice points per side
+constexpr int N = 8; // lattice points per side
 constexpr double SPACING = 1.25, RADIUS = 0.5, JITTER = 0.1;
 
 geometry::Box lattice_box() {
@@ -38,14 +38,18 @@ std::vector<geometry::ImportedGrain> lattice() {
         const double jx = JITTER * (2 * geometry::unit_real(h) - 1);
         const double jy = JITTER * (2 * geometry::unit_real(geometry::splitmix64(h)) - 1);
         const double jz = JITTER * (2 * geometry::unit_real(geometry::splitmix64(h + 1)) - 1);
-        all.push_back({id, {(i + 0.5) * SPACING + jx, (j + 0.5) * SPACING + jy, (k + 0.5) * SPACING + jz},
-                       RADIUS, id + 3});
+        all.push_back(
+            {id,
+             {(i + 0.5) * SPACING + jx, (j + 0.5) * SPACING + jy, (k + 0.5) * SPACING + jz},
+             RADIUS,
+             id + 3});
       }
   return all;
 }
 
 /// The grains of this rank's slab (what an importer keeps), positions wrapped.
-std::vector<geometry::ImportedGrain> my_slab(const geometry::Box& box, std::vector<geometry::ImportedGrain> all) {
+std::vector<geometry::ImportedGrain> my_slab(const geometry::Box& box,
+                                             std::vector<geometry::ImportedGrain> all) {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
@@ -53,13 +57,15 @@ std::vector<geometry::ImportedGrain> my_slab(const geometry::Box& box, std::vect
   std::vector<geometry::ImportedGrain> mine;
   for (auto g : all) {
     g.x = box.wrap(g.x);
-    if (g.x.z >= lo && g.x.z < hi) mine.push_back(g);
+    if (g.x.z >= lo && g.x.z < hi)
+      mine.push_back(g);
   }
   return mine;
 }
 
 /// The message validate_imported_packing throws ("" when it accepts the grains).
-std::string verdict(const geometry::Box& box, const std::vector<geometry::ImportedGrain>& all, double tol) {
+std::string verdict(const geometry::Box& box, const std::vector<geometry::ImportedGrain>& all,
+                    double tol) {
   try {
     geometry::validate_imported_packing(MPI_COMM_WORLD, box, my_slab(box, all), "p.csv", tol);
   } catch (const InputError& e) {
@@ -68,13 +74,14 @@ std::string verdict(const geometry::Box& box, const std::vector<geometry::Import
   return {};
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("packing check: a lattice without overlaps passes", "[geometry][mpi]") {
   CHECK(verdict(lattice_box(), lattice(), geometry::kDefaultOverlapTolerance).empty());
 }
 
-TEST_CASE("packing check: an overlapping grain is found wherever the pair sits", "[geometry][mpi]") {
+TEST_CASE("packing check: an overlapping grain is found wherever the pair sits",
+          "[geometry][mpi]") {
   const auto box = lattice_box();
   // Lattice grains g next to the middle of a slab, the slab faces at 2 and 3 ranks, and the
   // periodic cut in z and in x. The extra grain replaces g's lattice neighbour in the direction
@@ -84,19 +91,20 @@ TEST_CASE("packing check: an overlapping grain is found wherever the pair sits",
     Vec3 d;
   };
   const std::vector<Pair> pairs = {
-      {3, 3, 2, {0, 0, 0.75}},    // inside a slab (1 rank), across z = L/3 (3 ranks)
-      {2, 5, 4, {0, 0, -0.75}},   // across z = L/2 (2 ranks)
-      {4, 1, 5, {0, 0, -0.75}},   // across z = 2L/3 (3 ranks)
-      {6, 6, 0, {0, 0, -0.75}},   // across the periodic cut z = 0
-      {1, 2, N - 1, {0, 0, 0.75}},  // across the periodic cut z = L, from above
-      {0, 4, 3, {-0.75, 0, 0}},   // across the periodic cut x = 0
+      {3, 3, 2, {0, 0, 0.75}},     // inside a slab (1 rank), across z = L/3 (3 ranks)
+      {2, 5, 4, {0, 0, -0.75}},    // across z = L/2 (2 ranks)
+      {4, 1, 5, {0, 0, -0.75}},    // across z = 2L/3 (3 ranks)
+      {6, 6, 0, {0, 0, -0.75}},    // across the periodic cut z = 0
+      {1, 2, N - 1, {0, 0, 0.75}}, // across the periodic cut z = L, from above
+      {0, 4, 3, {-0.75, 0, 0}},    // across the periodic cut x = 0
   };
   for (const Pair& p : pairs) {
     auto all = lattice();
     const int row = (p.k * N + p.j) * N + p.i;
     const Vec3 g = all[static_cast<std::size_t>(row)].x;
     auto step = [](double v) { return v > 0 ? 1 : (v < 0 ? -1 : 0); };
-    const int ni = (p.i + step(p.d.x) + N) % N, nj = (p.j + step(p.d.y) + N) % N, nk = (p.k + step(p.d.z) + N) % N;
+    const int ni = (p.i + step(p.d.x) + N) % N, nj = (p.j + step(p.d.y) + N) % N,
+              nk = (p.k + step(p.d.z) + N) % N;
     const auto neighbour = static_cast<std::size_t>((nk * N + nj) * N + ni);
     const std::int64_t line = static_cast<std::int64_t>(all.size()) + 3;
     all.erase(all.begin() + static_cast<std::ptrdiff_t>(neighbour));
@@ -115,7 +123,8 @@ TEST_CASE("packing check: the cell list finds the pairs brute force finds", "[ge
   geometry::Box box = lattice_box();
   const double squeeze = 0.82;
   box.length = squeeze * box.length;
-  for (auto& g : all) g.x = box.wrap(squeeze * g.x);
+  for (auto& g : all)
+    g.x = box.wrap(squeeze * g.x);
   double worst = 0.0;
   for (std::size_t i = 0; i < all.size(); ++i)
     for (std::size_t j = i + 1; j < all.size(); ++j) {
@@ -127,11 +136,13 @@ TEST_CASE("packing check: the cell list finds the pairs brute force finds", "[ge
   CHECK_THAT(verdict(box, all, worst * (1 - 1e-6)), Contains("grain overlaps the grain of line"));
 }
 
-TEST_CASE("packing check: duplicated, non-finite, non-positive and too large grains", "[geometry][mpi]") {
+TEST_CASE("packing check: duplicated, non-finite, non-positive and too large grains",
+          "[geometry][mpi]") {
   const auto box = lattice_box();
   auto dup = lattice();
   dup.push_back({static_cast<std::int64_t>(dup.size()), dup[40].x, RADIUS, 999});
-  CHECK_THAT(verdict(box, dup, 0.05), Contains("p.csv:43: grain has the same centre as the grain of line 999"));
+  CHECK_THAT(verdict(box, dup, 0.05),
+             Contains("p.csv:43: grain has the same centre as the grain of line 999"));
   auto nan = lattice();
   nan[10].x.y = std::nan("");
   CHECK_THAT(verdict(box, nan, 0.05), Contains("p.csv:13: coordinate y is not a finite number"));
@@ -140,5 +151,6 @@ TEST_CASE("packing check: duplicated, non-finite, non-positive and too large gra
   CHECK_THAT(verdict(box, neg, 0.05), Contains("p.csv:14: radius -1 is not positive"));
   auto big = lattice();
   big[12].radius = 3.0;
-  CHECK_THAT(verdict(box, big, 0.05), Contains("p.csv:15: grain of radius 3 is too large for the box"));
+  CHECK_THAT(verdict(box, big, 0.05),
+             Contains("p.csv:15: grain of radius 3 is too large for the box"));
 }

@@ -19,6 +19,13 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Writing an output file failed (a full disk, an I/O error); the message names the file and
+/// errno's text. A RunError (exit status 1); a caller should not try to write more output
+/// after it (a "failure" snapshot would fail the same way and hide the first file's name).
+struct OutputError : RunError {
+  using RunError::RunError;
+};
+
 /// A PETSc call returned an error; `code` is PETSc's error code.
 struct PetscFailure : std::runtime_error {
   PetscFailure(PetscErrorCode code, const std::string& what)

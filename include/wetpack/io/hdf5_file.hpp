@@ -44,9 +44,10 @@ std::pair<std::int64_t, std::int64_t> block_rows(std::int64_t total, int rank, i
 
 /// RAII handle of an open parallel HDF5 file; move-only. Closing (destructor or close()) is
 /// collective. Errors: InputError for the user's files (missing, not HDF5, missing dataset or
-/// attribute, wrong element class, a corrupt or truncated file), RunError for failures while
-/// writing (a full disk: "No space left on device"); every message is one line starting with
-/// the file's path. HDF5's own error-stack printing is turned off by the first create/open.
+/// attribute, wrong element class, a corrupt or truncated file), OutputError (a RunError) for
+/// failures while writing (a full disk: "No space left on device"); every message is one line
+/// starting with the file's path. HDF5's own error-stack printing is turned off by the first
+/// create/open.
 class H5File {
 public:
   /// Creates `path` for writing on all ranks of `comm` (not owned; must outlive the file).
