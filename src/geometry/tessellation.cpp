@@ -103,12 +103,14 @@ CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box
   std::vector<double> areas;
   voro::voronoicell_neighbor cell;
   voro::c_loop_all loop(con);
-  std::string halo_problem;
+  std::string halo_problem, engulfed;
   if (loop.start()) do {
       const int k = loop.pid();
       if (k < 0 || static_cast<std::size_t>(k) >= n_owned) continue;
       if (!con.compute_cell(cell, loop)) {
-        halo_problem = "grain " + std::to_string(grains.id[k]) + " has an empty radical cell";
+        engulfed = "grain " + std::to_string(grains.id[k]) +
+                   " has an empty radical cell: another grain has the same centre or engulfs it "
+                   "(a duplicated grain?)";
         continue;
       }
       g.centre[k] = pos[k];
@@ -137,10 +139,11 @@ CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box
         faces[k].push_back({neighbours[f], areas[f]});
       }
     } while (loop.inc());
-  if (!all_ok(comm, halo_problem.empty()))
-    throw RunError("tessellation: " + (halo_problem.empty() ? std::string("halo too thin on another rank")
-                                                            : halo_problem) +
-                   " (raise -tess_halo)");
+  // A grain without a cell is the packing's fault; a cell beyond the halo the halo's.
+  if (const std::string e = collective_failure(comm, engulfed.empty(), engulfed); !e.empty())
+    throw RunError("tessellation: " + e);
+  if (const std::string h = collective_failure(comm, halo_problem.empty(), halo_problem); !h.empty())
+    throw RunError("tessellation: " + h + " (raise -tess_halo)");
 
   // Faces in CSR form, neighbours mapped to cells, sorted by neighbour grain id.
   g.face_begin.assign(1, 0);

@@ -161,8 +161,9 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.export_csv = opts.text("packing_export", "", "write the packing as x,y,z,radius CSV to this file");
   o.overlap_tolerance = opts.real("packing_overlap_tol", geometry::kDefaultOverlapTolerance, "",
                                   "largest overlap of two imported grains, as a fraction of the smaller radius");
-  if (!(o.overlap_tolerance >= 0.0 && o.overlap_tolerance <= 2.0))
-    throw InputError("option -packing_overlap_tol must lie in [0, 2]");
+  // Above 1 a grain could hold another's centre; duplicated grains (2) are always refused.
+  if (!(o.overlap_tolerance >= 0.0 && o.overlap_tolerance <= 1.0))
+    throw InputError("option -packing_overlap_tol must lie in [0, 1]");
   // Checked now, before any work: the packing and its export come much later. The options are
   // read on every rank of PETSC_COMM_WORLD (the application's communicator).
   const std::string export_problem = export_path_problem(o.export_csv);
