@@ -139,10 +139,16 @@ void RunRecorder::progress(const StepRecord& r, bool force) {
 }
 
 void RunRecorder::on_step(const StepRecord& r) {
-  if (csv_)
-    csv_->write_row({r.time, std::string(phase_name(r.direction)), std::int64_t{r.cycle}, r.Sr, r.psi,
-                     r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
-                     std::int64_t{r.ksp_its}});
+  // Only rank 0 writes the table: a failed write (full disk) is agreed on, so every rank stops.
+  std::string failure;
+  if (csv_) try {
+      csv_->write_row({r.time, std::string(phase_name(r.direction)), std::int64_t{r.cycle}, r.Sr, r.psi,
+                       r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
+                       std::int64_t{r.ksp_its}});
+    } catch (const OutputError& e) {
+      failure = e.what();
+    }
+  if (const std::string f = collective_failure(comm_, failure.empty(), failure); !f.empty()) throw OutputError(f);
   // Stage files when S_r crosses a requested value.
   if (steps_ > 0)
     for (std::size_t k = 0; k < params_.stages.size(); ++k) {
