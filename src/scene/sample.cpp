@@ -199,7 +199,7 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
   if (!options.packing.import_file.empty()) {
     import_csv(options.packing.import_file);
     summary_.origin = "imported";
-  } else if (options.cache && load_cache(cache_path)) {
+  } else if (options.cache && load_cache_or_warn(cache_path)) {
     summary_.origin = "cache";
   } else {
     WP_PETSC(PetscLogStagePush(log_stage("DEM")));
@@ -301,6 +301,17 @@ void Sample::import_csv(const std::string& path) {
     grains_.push_back(g.id, g.x, {}, {}, g.radius, 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
   grains_.n_owned = grains_.size();
   decomp_->migrate(grains_);
+}
+
+bool Sample::load_cache_or_warn(const std::string& path) {
+  try {
+    return load_cache(path);
+  } catch (const InputError& e) {
+    // A damaged cache file is only a cache: say so and make the packing again (the new one
+    // replaces it). Reads of the file fail alike on every rank, so all ranks get here.
+    PetscPrintf(comm_, "wetpack: warning: packing cache unusable, making the packing again: %s\n", e.what());
+    return false;
+  }
 }
 
 bool Sample::load_cache(const std::string& path) {

@@ -107,6 +107,7 @@ class Sample {
   void generate(const SampleOptions& o);
   void import_csv(const std::string& path);
   bool load_cache(const std::string& path);
+  bool load_cache_or_warn(const std::string& path);  ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
 
   MPI_Comm comm_;
