@@ -166,7 +166,7 @@ SampleOptions read_sample_options(OptionReader& opts) {
     throw InputError("option -packing_overlap_tol must lie in [0, 1]");
   // Checked now, before any work: the packing and its export come much later. The options are
   // read on every rank of PETSC_COMM_WORLD (the application's communicator).
-  const std::string export_problem = export_path_problem(o.export_csv);
+  const std::string export_problem = opts.help_requested() ? "" : export_path_problem(o.export_csv);
   require_collective(PETSC_COMM_WORLD, export_problem.empty(), export_problem);
   if (o.packing.import_file.empty() && !opts.help_requested()) check_memory(PETSC_COMM_WORLD, o.packing.n_grains);
   if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
