@@ -41,6 +41,9 @@ int main(int argc, char** argv) {
     if (launcher_rank_zero()) std::fprintf(stderr, "wetpack: error: %s\n", bad_options.c_str());
     return 2;
   }
+  // ROMIO reports a full disk through HDF5 (one line); Open MPI's default OMPIO also prints
+  // its own lines per rank. A user's explicit choice is kept.
+  setenv("OMPI_MCA_io", "romio321", 0);
   PetscErrorCode ierr = PetscInitialize(&argc, &argv, nullptr, help);
   if (ierr) {
     if (launcher_rank_zero()) std::fprintf(stderr, "wetpack: error: PETSc could not start (error %d)\n", ierr);

@@ -237,6 +237,8 @@ int run_application(MPI_Comm comm) {
                     e.what(), stepper.state().time, static_cast<long long>(stepper.state().steps),
                     e.snapshot.c_str(), several ? (" -scene_run " + std::to_string(&spec - runs.data())).c_str() : "", e.snapshot.c_str());
         return kExitStopped;
+      } catch (const OutputError&) {
+        throw;  // a failed write (disk full): another snapshot would fail too and hide which
       } catch (const RunError& e) {
         const std::string path = recorder.snapshot("failure");
         throw RunError(std::string(e.what()) + "; state written to " + path);

@@ -3,7 +3,12 @@
 // the owned grains.
 #include "wetpack/scene/sample.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -38,7 +43,82 @@ std::uint64_t hash_string(const std::string& s) {
   return h;
 }
 
+/// Why the packing cannot be exported to `path` ("" if it can): its directory must exist and
+/// be writable; an existing regular file is not replaced; a device or FIFO is written in place.
+std::string export_path_problem(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.empty()) return {};
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  const std::string what = path + ": cannot write the packing (option -packing_export): ";
+  if (fs::is_directory(status)) return what + "it is a directory";
+  if (fs::is_regular_file(status)) return path + ": exists; refusing to overwrite it (option -packing_export)";
+  if (fs::exists(status)) return {};
+  const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (!fs::is_directory(dir, ec)) return what + "directory " + dir.string() + " does not exist";
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    return what + "directory " + dir.string() + " is not writable (" + std::strerror(errno) + ")";
+  return {};
+}
+
+std::string gigabytes(double bytes) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f GB", bytes / 1e9);
+  return b;
+}
+
+/// Refuses a generated packing whose estimated memory exceeds what a node has available.
+/// Collective on `comm`.
+void check_memory(MPI_Comm comm, std::int64_t n_grains) {
+  int size = 1, here = 1;
+  MPI_Comm_size(comm, &size);
+  MPI_Comm node;
+  MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+  MPI_Comm_size(node, &here);
+  MPI_Comm_free(&node);
+  const double need = estimated_memory(n_grains, size, here);
+  const double have = available_memory();
+  std::string problem;
+  if (have > 0.0 && need > have) {
+    const double per_rank = kBytesPerGrain / size * here;
+    const double fit = std::max(0.0, (have - here * kBytesPerRank) / per_rank);
+    char line[400];
+    std::snprintf(line, sizeof line,
+                  "option -packing_n %lld: the run needs about %s on this node (%.0f bytes per grain, "
+                  "measured, on %d of %d ranks) but only %s is available; use at most about %.3g "
+                  "grains here, or more nodes",
+                  static_cast<long long>(n_grains), gigabytes(need).c_str(), kBytesPerGrain, here, size,
+                  gigabytes(have).c_str(), std::floor(fit));
+    problem = line;
+  }
+  require_collective(comm, problem.empty(), problem);
+}
+
 }  // namespace
+
+double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here) {
+  return kBytesPerGrain * static_cast<double>(n_grains) / ranks * ranks_here + kBytesPerRank * ranks_here;
+}
+
+double available_memory() {
+  double have = 0.0;
+  std::ifstream meminfo("/proc/meminfo");
+  std::string line;
+  while (std::getline(meminfo, line))
+    if (line.rfind("MemAvailable:", 0) == 0) have = std::atof(line.c_str() + 13) * 1024.0;  // kB
+  // A container's limit (cgroup v2, then v1) may be far below the machine's memory.
+  for (const auto& [limit_file, usage_file] :
+       {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
+        std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+    std::ifstream lf(limit_file), uf(usage_file);
+    double limit = 0.0, usage = 0.0;
+    if (lf >> limit && uf >> usage && limit > 0.0 && limit < 1e18) {
+      have = have > 0.0 ? std::min(have, limit - usage) : limit - usage;
+      break;
+    }
+  }
+  return std::max(have, 0.0);
+}
 
 SampleOptions read_sample_options(OptionReader& opts) {
   SampleOptions o;
@@ -64,12 +144,25 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
   o.export_csv = opts.text("packing_export", "", "write the packing to this file (CSV, LAMMPS dump or x y z r)");
   o.formats = geometry::read_packing_format_options(opts, o.packing.import_file);
+  o.overlap_tolerance = opts.real("packing_overlap_tol", geometry::kDefaultOverlapTolerance, "",
+                                  "largest overlap of two imported grains, as a fraction of the smaller radius "
+                                  "(above 1 a grain could hold another's centre; duplicates are always refused)",
+                                  Range::closed(0.0, 1.0));
+  // Checked now, before any work: the packing and its export come much later. The options are
+  // read on every rank of PETSC_COMM_WORLD (the application's communicator).
+  const std::string export_problem = opts.help_requested() ? "" : export_path_problem(o.export_csv);
+  require_collective(PETSC_COMM_WORLD, export_problem.empty(), export_problem);
+  if (o.packing.import_file.empty() && !opts.help_requested()) check_memory(PETSC_COMM_WORLD, o.packing.n_grains);
   if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
   if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
   if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
   if (!(o.dem.dt_safety > 0 && o.dem.dt_safety <= 1)) throw InputError("option -dem_dt_safety must lie in (0, 1]");
   if (!(o.tess_halo >= 1.5)) throw InputError("option -tess_halo must be at least 1.5 diameters");
   if (!(o.compaction.growth_rate > 0)) throw InputError("option -dem_growth_rate must be positive");
+  // An imported packing is read and checked now, so a bad file is refused before any output.
+  if (!o.packing.import_file.empty() && !opts.help_requested())
+    o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
+        PETSC_COMM_WORLD, o.packing.import_file, o.formats, o.overlap_tolerance, o.tess_halo));
   std::ostringstream key;
   const auto& p = o.packing;
   key << "v2 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
@@ -90,7 +183,7 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
   if (!options.packing.import_file.empty()) {
     import_csv(options.packing.import_file);
     summary_.origin = "imported";
-  } else if (options.cache && load_cache(cache_path)) {
+  } else if (options.cache && load_cache_or_warn(cache_path)) {
     summary_.origin = "cache";
   } else {
     WP_PETSC(PetscLogStagePush(log_stage("DEM")));
@@ -155,36 +248,61 @@ void Sample::generate(const SampleOptions& o) {
   for (auto& w : grains_.omega) w = {};
 }
 
-void Sample::import_csv(const std::string& path) {
+ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
+                                      const geometry::PackingFormatOptions& formats, double overlap_tolerance,
+                                      double tess_halo) {
+  ImportedPacking in;
   // Every rank parses the file and keeps the grains of its slab (the slabs of the
   // decomposition are the equal z layers used here); the largest radius then sets the halo.
   // The format (CSV, LAMMPS dump, x y z r) is given or detected: geometry/packing_import.hpp.
   int size = 1, rank = 0;
-  MPI_Comm_size(comm_, &size);
-  MPI_Comm_rank(comm_, &rank);
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
   geometry::ParsedPacking parsed =
-      geometry::read_packing_file(path, options_.formats, [&](double z, const geometry::Box& box) {
+      geometry::read_packing_file(path, formats, [&](double z, const geometry::Box& box) {
         return z >= box.length.z * rank / size && z < box.length.z * (rank + 1) / size;
       });
-  box_ = parsed.box;
-  const std::int64_t n_total = parsed.n_total;
-  const auto& mine = parsed.grains;
-  double r_max_guess = 0.0;
-  double mean_d = 0.0;
-  for (const auto& g : mine) {
-    r_max_guess = std::max(r_max_guess, g.radius);
-    mean_d += 2.0 * g.radius;
+  in.box = parsed.box;
+  in.n_total = parsed.n_total;
+  in.mine = std::move(parsed.grains);
+  for (std::size_t k = 0; k < in.mine.size() && k < parsed.line.size(); ++k) in.mine[k].line = parsed.line[k];
+  geometry::validate_imported_packing(comm, in.box, in.mine, path, overlap_tolerance);
+  for (const auto& g : in.mine) {
+    in.radius_max = std::max(in.radius_max, g.radius);
+    in.mean_diameter += 2.0 * g.radius;
   }
-  MPI_Allreduce(MPI_IN_PLACE, &r_max_guess, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, &mean_d, 1, MPI_DOUBLE, MPI_SUM, comm_);
-  mean_d /= static_cast<double>(n_total);
-  geometry::check_box_size(box_, mean_d, path);
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max_guess);
+  MPI_Allreduce(MPI_IN_PLACE, &in.radius_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+  MPI_Allreduce(MPI_IN_PLACE, &in.mean_diameter, 1, MPI_DOUBLE, MPI_SUM, comm);
+  in.mean_diameter /= static_cast<double>(in.n_total);
+  geometry::check_box_size(in.box, in.mean_diameter, path);
+  // The decomposition's own check (box or slab thinner than the ghost halo), now.
+  parallel::SlabDecomposition probe(comm, in.box, tess_halo * 2.0 * in.radius_max);
+  return in;
+}
+
+void Sample::import_csv(const std::string& path) {
+  const auto in = options_.imported
+                      ? options_.imported
+                      : std::make_shared<const ImportedPacking>(
+                            read_imported_packing(comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo));
+  box_ = in->box;
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * in->radius_max);
   grains_ = dem::Particles{};
-  for (const auto& g : mine)
+  for (const auto& g : in->mine)
     grains_.push_back(g.id, g.x, {}, {}, g.radius, 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
   grains_.n_owned = grains_.size();
   decomp_->migrate(grains_);
+}
+
+bool Sample::load_cache_or_warn(const std::string& path) {
+  try {
+    return load_cache(path);
+  } catch (const InputError& e) {
+    // A damaged cache file is only a cache: say so and make the packing again (the new one
+    // replaces it). Reads of the file fail alike on every rank, so all ranks get here.
+    PetscPrintf(comm_, "wetpack: warning: packing cache unusable, making the packing again: %s\n", e.what());
+    return false;
+  }
 }
 
 bool Sample::load_cache(const std::string& path) {

@@ -19,6 +19,13 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Writing an output file failed (a full disk, an I/O error); the message names the file and
+/// errno's text. A RunError (exit status 1); a caller should not try to write more output
+/// after it (a "failure" snapshot would fail the same way and hide the first file's name).
+struct OutputError : RunError {
+  using RunError::RunError;
+};
+
 /// A PETSc call returned an error; `code` is PETSc's error code.
 struct PetscFailure : std::runtime_error {
   PetscFailure(PetscErrorCode code, const std::string& what)
@@ -39,6 +46,10 @@ bool all_ok(MPI_Comm comm, bool local_ok);
 /// Throws InputError(message) on every rank when any rank has `local_ok == false`.
 /// The message of the lowest failing rank is used, so the line printed by rank 0 names it.
 void require_collective(MPI_Comm comm, bool local_ok, const std::string& message);
+
+/// The message of the lowest rank with `local_ok == false`, on every rank, or "" when every
+/// rank passes; collective on `comm`. For failures that are not input errors (RunError).
+std::string collective_failure(MPI_Comm comm, bool local_ok, const std::string& message);
 
 }  // namespace wetpack
 

@@ -7,6 +7,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "wetpack/core/options.hpp"
 #include "wetpack/dem/compaction.hpp"
@@ -20,6 +21,22 @@
 
 namespace wetpack::scene {
 
+/// A packing file read and checked when the options are read: this rank's slab of it.
+struct ImportedPacking {
+  geometry::Box box;
+  std::int64_t n_total = 0;                     ///< grains in the file
+  std::vector<geometry::ImportedGrain> mine;    ///< grains of this rank's slab
+  double radius_max = 0.0, mean_diameter = 0.0; ///< over the whole file
+};
+
+/// Reads `path` (CSV, LAMMPS dump or x y z r: geometry/packing_import.hpp) keeping this rank's slab, and refuses with one InputError,
+/// agreed on every rank, what the sample could not use: a malformed row, a bad grain or
+/// overlap (geometry::validate_imported_packing), a box under 4 mean diameters or lower than
+/// the tessellation halo (`tess_halo` largest diameters) of a slab. Collective.
+ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
+                                      const geometry::PackingFormatOptions& formats, double overlap_tolerance,
+                                      double tess_halo);
+
 struct SampleOptions {
   geometry::PackingParams packing;
   dem::DemParams dem;
@@ -29,11 +46,32 @@ struct SampleOptions {
   std::string cache_dir = "out/packings";
   std::string export_csv;            ///< write the packing to this file (format: formats.export_format)
   geometry::PackingFormatOptions formats;  ///< import/export formats and the box of an xyzr file
+  double overlap_tolerance = geometry::kDefaultOverlapTolerance;  ///< imported packings, × min(R)
+  std::shared_ptr<const ImportedPacking> imported;  ///< -packing_file, read by read_sample_options
   std::string options_key;           ///< the options that define the packing (cache key)
 };
 
-/// Reads -packing_*, -dem_*, -tess_* options (validated).
+/// Reads -packing_*, -dem_*, -tess_* options (validated). Before any work it also refuses,
+/// with one InputError agreed on every rank of PETSC_COMM_WORLD, a -packing_export whose
+/// directory is missing or not writable or whose regular file exists, and a -packing_n whose
+/// estimated memory (kBytesPerGrain) exceeds the memory available on a node.
 SampleOptions read_sample_options(OptionReader& opts);
+
+/// Peak resident memory of a scan run per grain [bytes]: the slope between 2500 grains
+/// (69 632 kB) and 20 000 grains (208 556 kB), one rank, measured with /usr/bin/time -v on
+/// `wetpack -packing_n N -scan_max_time 30` (README, memory estimate). Generating the packing
+/// alone (-run dry) needs about a third of it.
+inline constexpr double kBytesPerGrain = 8130.0;
+/// The fixed part of that fit: memory of one rank before its grains (PETSc, MPI, HDF5) [bytes].
+inline constexpr double kBytesPerRank = 51.0e6;
+
+/// Estimated peak memory [bytes] of `n_grains` grains spread over `ranks` ranks, of which
+/// `ranks_here` share a node. Pure function.
+double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here);
+
+/// Memory this process may still use [bytes]: MemAvailable of /proc/meminfo, lowered by a
+/// cgroup limit when one is set; 0 when unknown.
+double available_memory();
 
 /// What the set-up did, for the log and the tests.
 struct SampleSummary {
@@ -75,6 +113,7 @@ class Sample {
   void generate(const SampleOptions& o);
   void import_csv(const std::string& path);
   bool load_cache(const std::string& path);
+  bool load_cache_or_warn(const std::string& path);  ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
 
   MPI_Comm comm_;
