@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/geometry/packing.hpp"
 
 namespace wetpack::geometry {
@@ -29,12 +30,6 @@ std::string at_line(const std::string& path, std::int64_t line) {
   return line > 0 ? path + ":" + std::to_string(line) + ": " : path + ": ";
 }
 
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.4g", v);
-  return b;
-}
-
 /// The first problem of a single grain ("" when it is fine).
 std::string grain_problem(const Box& box, const ImportedGrain& g, const std::string& path) {
   static const char* names[3] = {"x", "y", "z"};
@@ -44,13 +39,13 @@ std::string grain_problem(const Box& box, const ImportedGrain& g, const std::str
   if (!std::isfinite(g.radius))
     return at_line(path, g.line) + "radius is not a finite number";
   if (!(g.radius > 0.0))
-    return at_line(path, g.line) + "radius " + fmt(g.radius) + " is not positive";
+    return at_line(path, g.line) + "radius " + format_g(g.radius, 4) + " is not positive";
   const double side = std::min({box.length.x, box.length.y, box.length.z});
   if (2.0 * g.radius > 0.5 * side)
-    return at_line(path, g.line) + "grain of radius " + fmt(g.radius) +
-           " is too large for the box " + fmt(box.length.x) + " x " + fmt(box.length.y) + " x " +
-           fmt(box.length.z) + " (a diameter may be at most half the smallest side, " +
-           fmt(0.5 * side) + ")";
+    return at_line(path, g.line) + "grain of radius " + format_g(g.radius, 4) +
+           " is too large for the box " + format_g(box.length.x, 4) + " x " + format_g(box.length.y, 4) + " x " +
+           format_g(box.length.z, 4) + " (a diameter may be at most half the smallest side, " +
+           format_g(0.5 * side, 4) + ")";
   return {};
 }
 
@@ -190,8 +185,8 @@ std::string overlap_problem(const Box& box, const std::vector<Probe>& probes, co
       b.line > 0 ? "the grain of line " + std::to_string(b.line) : "another grain";
   if (std::sqrt(dot(d, d)) < 1e-9 * std::min(a.r, b.r))
     return at_line(path, a.line) + "grain has the same centre as " + other + " (a duplicated row?)";
-  return at_line(path, a.line) + "grain overlaps " + other + " by " + fmt(100.0 * worst) +
-         " % of the smaller radius (at most " + fmt(100.0 * tol) +
+  return at_line(path, a.line) + "grain overlaps " + other + " by " + format_g(100.0 * worst, 4) +
+         " % of the smaller radius (at most " + format_g(100.0 * tol, 4) +
          " % allowed, -packing_overlap_tol)";
 }
 

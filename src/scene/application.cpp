@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/core/options.hpp"
 #include "wetpack/core/process.hpp"
 #include "wetpack/io/output_manifest.hpp"
@@ -34,12 +35,6 @@ struct RunSpec {
   double S_min, S_max, theta_min_deg, theta_max_deg;
 };
 
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-
 /// Runs of the scene: the product of the windows and angle pairs given (each a flat list of
 /// pairs), or the single window / angle pair of the -scan_ and -water_ options.
 std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, const water::WaterParams& wp) {
@@ -53,16 +48,16 @@ std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, cons
   std::vector<std::pair<double, double>> w, a;
   for (std::size_t k = 0; k < windows.size(); k += 2) {
     if (!(windows[k] > 0 && windows[k + 1] < 1 && windows[k] < windows[k + 1]))
-      throw InputError("option -scene_windows: window " + fmt(windows[k]) + "-" + fmt(windows[k + 1]) +
+      throw InputError("option -scene_windows: window " + format_g(windows[k]) + "-" + format_g(windows[k + 1]) +
                        " must satisfy 0 < Smin < Smax < 1");
     if (!(scan.S_initial >= windows[k] && scan.S_initial <= windows[k + 1]))
-      throw InputError("option -scene_windows: the initial saturation " + fmt(scan.S_initial) +
-                       " lies outside the window " + fmt(windows[k]) + "-" + fmt(windows[k + 1]));
+      throw InputError("option -scene_windows: the initial saturation " + format_g(scan.S_initial) +
+                       " lies outside the window " + format_g(windows[k]) + "-" + format_g(windows[k + 1]));
     w.emplace_back(windows[k], windows[k + 1]);
   }
   for (std::size_t k = 0; k < angles.size(); k += 2) {
     if (!(angles[k] >= 0 && angles[k + 1] < 180 && angles[k] <= angles[k + 1]))
-      throw InputError("option -scene_angles: pair " + fmt(angles[k]) + "-" + fmt(angles[k + 1]) +
+      throw InputError("option -scene_angles: pair " + format_g(angles[k]) + "-" + format_g(angles[k + 1]) +
                        " must satisfy 0 <= thmin <= thmax < 180 deg");
     a.emplace_back(angles[k], angles[k + 1]);
   }

@@ -28,7 +28,7 @@ ScanParams read_scan_params(OptionReader& opts) {
   // on the default drainage branch (γ = 0.01, d = 1).
   p.psi_dry = opts.real("load_psi_dry", 1.0, "pressure", "reservoir suction while draining (beyond the suction of -scan_s_min)", Range::any());
   p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt", Range::positive());
-  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time", Range::positive());
+  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time", Range::non_negative());
   p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point", Range::positive());
   if (!(p.dt_after_turn > 0.0)) throw InputError("option -scan_dt_after_turn must be positive");
   auto in01 = [](double x) { return x > 0.0 && x < 1.0; };

@@ -14,6 +14,8 @@
 #include <petscsys.h>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
+#include "wetpack/geometry/packing.hpp"
 #include "wetpack/io/hdf5_file.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/scene/run_output.hpp"
@@ -21,18 +23,8 @@
 namespace wetpack::scene {
 namespace {
 
-std::string num(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
+std::string format_17g(double v) { return format_g(v, 17); }
 
-std::uint64_t mix(std::uint64_t z) { // splitmix64 finaliser
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 
 std::uint64_t bits(double v) {
   return std::bit_cast<std::uint64_t>(v);
@@ -88,7 +80,7 @@ void check_scalars(io::H5File& f, const std::string& path) {
   auto real = [&](const char* name, bool ok_if(double)) {
     const double v = f.read_double_attribute("/", name);
     if (!ok_if(v))
-      throw InputError(path + ": attribute " + name + " = " + num(v) + " is out of range");
+      throw InputError(path + ": attribute " + name + " = " + format_17g(v) + " is out of range");
     return v;
   };
   auto count = [&](const char* name) {
@@ -128,12 +120,12 @@ double check_grains(MPI_Comm comm, io::H5File& f, const std::string& path) {
     for (std::size_t k = 0; k < id.size() && problem.empty(); ++k) {
       const std::string grain = " of grain " + std::to_string(id[k]);
       if (!(std::isfinite(Vv[k]) && Vv[k] > 0.0))
-        problem = path + ": /cells/void_volume" + grain + " = " + num(Vv[k]) + " must be positive";
+        problem = path + ": /cells/void_volume" + grain + " = " + format_17g(Vv[k]) + " must be positive";
       else if (!(std::isfinite(V[k]) && V[k] > 0.0 && V[k] < Vv[k]))
-        problem = path + ": /water/V" + grain + " = " + num(V[k]) +
-                  " must lie strictly between 0 and the cell's void volume " + num(Vv[k]);
+        problem = path + ": /water/V" + grain + " = " + format_17g(V[k]) +
+                  " must lie strictly between 0 and the cell's void volume " + format_17g(Vv[k]);
       else if (!(std::isfinite(dV[k]) && std::abs(dV[k]) < Vv[k]))
-        problem = path + ": /restart/last_change" + grain + " = " + num(dV[k]) + " is out of range";
+        problem = path + ": /restart/last_change" + grain + " = " + format_17g(dV[k]) + " is out of range";
       sum += V[k];
     }
   });
@@ -155,12 +147,12 @@ void check_faces(MPI_Comm comm, io::H5File& f, const std::string& path, const St
       if (i[k] == j[k])
         problem = path + ": /restart/faces" + bridge + " joins a grain to itself";
       else if (!(std::isfinite(th[k]) && th[k] >= e.theta_min - tol && th[k] <= e.theta_max + tol))
-        problem = path + ": contact angle" + bridge + " = " + num(th[k]) +
-                  " rad lies outside this run's [" + num(e.theta_min) + ", " + num(e.theta_max) +
+        problem = path + ": contact angle" + bridge + " = " + format_17g(th[k]) +
+                  " rad lies outside this run's [" + format_17g(e.theta_min) + ", " + format_17g(e.theta_max) +
                   "] (options -water_theta_min/max)";
       else if (!(std::isfinite(Vr[k]) && Vr[k] >= 0.0))
         problem =
-            path + ": /restart/faces/V_ref" + bridge + " = " + num(Vr[k]) + " is out of range";
+            path + ": /restart/faces/V_ref" + bridge + " = " + format_17g(Vr[k]) + " is out of range";
     }
   });
   require_collective(comm, problem.empty(), problem);
@@ -169,7 +161,7 @@ void check_faces(MPI_Comm comm, io::H5File& f, const std::string& path, const St
 void check_history(io::H5File& f, const std::string& path) {
   for (double t : f.read_all<double>("/restart/turning_times"))
     if (!(std::isfinite(t) && t >= 0.0))
-      throw InputError(path + ": /restart/turning_times holds " + num(t));
+      throw InputError(path + ": /restart/turning_times holds " + format_17g(t));
   const auto rec = f.read_all<double>("/restart/records");
   if (rec.size() % kRecordColumns != 0)
     throw InputError(path + ": /restart/records has the wrong shape");
@@ -177,7 +169,7 @@ void check_history(io::H5File& f, const std::string& path) {
     for (std::size_t c = 0; c < kRecordColumns; ++c)
       if (!std::isfinite(rec[r + c]))
         throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
-                         " holds " + num(rec[r + c]));
+                         " holds " + format_17g(rec[r + c]));
     if (rec[r] < 0.0 || std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
       throw InputError(path + ": /restart/records row " + std::to_string(r / kRecordColumns) +
                        " has a bad time, phase or cycle");
@@ -273,8 +265,8 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
   const double w0 = f.read_double_attribute("/", "water_initial");
   const double inflow = f.read_double_attribute("/", "inflow_cumulative");
   if (!(std::abs(water - w0 - inflow) <= 1e-6 * w0))
-    throw InputError(path + ": the water balance does not hold (water " + num(water) +
-                     ", initial " + num(w0) + ", cumulative inflow " + num(inflow) + ")");
+    throw InputError(path + ": the water balance does not hold (water " + format_17g(water) +
+                     ", initial " + format_17g(w0) + ", cumulative inflow " + format_17g(inflow) + ")");
   if (!e.options.empty()) {
     const std::string diff = differing_options(f.read_string_attribute("/", "options"), e.options);
     if (!diff.empty())
@@ -288,9 +280,9 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
 SampleHashes sample_hashes(MPI_Comm comm, const geometry::CellGraph& g) {
   std::uint64_t h[2] = {0, 0};
   for (std::size_t i = 0; i < g.n_owned; ++i) {
-    const std::uint64_t id = mix(static_cast<std::uint64_t>(g.gid[i]));
-    h[0] += mix(id ^ bits(g.radius[i]));
-    h[1] += mix(mix(mix(id ^ bits(g.centre[i].x)) ^ bits(g.centre[i].y)) ^ bits(g.centre[i].z));
+    const std::uint64_t id = geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]));
+    h[0] += geometry::splitmix64(id ^ bits(g.radius[i]));
+    h[1] += geometry::splitmix64(geometry::splitmix64(geometry::splitmix64(id ^ bits(g.centre[i].x)) ^ bits(g.centre[i].y)) ^ bits(g.centre[i].z));
   }
   MPI_Allreduce(MPI_IN_PLACE, h, 2, MPI_UINT64_T, MPI_SUM, comm);
   return {h[0], h[1]};

@@ -1,21 +1,12 @@
 // Options of the water transport and their validation.
 #include "wetpack/transport/transport_params.hpp"
 
-#include <cstdio>
-
 #include <cmath>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 
 namespace wetpack::transport {
-
-namespace {
-std::string fmt(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
-}  // namespace
 
 TransportParams read_transport_params(OptionReader& opts) {
   TransportParams p;
@@ -45,10 +36,10 @@ TransportParams read_transport_params(OptionReader& opts) {
   if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");
   if (!(p.dt_min > 0.0)) throw InputError("option -dt_min must be positive");
   if (!(p.dt_max >= p.dt_min))
-    throw InputError("option -dt_max " + fmt(p.dt_max) + ": is below -dt_min " + fmt(p.dt_min));
+    throw InputError("option -dt_max " + format_g(p.dt_max) + ": is below -dt_min " + format_g(p.dt_min));
   if (!(p.dt_initial <= p.dt_max && p.dt_initial >= p.dt_min))
-    throw InputError("option -dt_initial " + fmt(p.dt_initial) + ": must lie within [-dt_min, -dt_max] = [" +
-                     fmt(p.dt_min) + ", " + fmt(p.dt_max) + "]");
+    throw InputError("option -dt_initial " + format_g(p.dt_initial) + ": must lie within [-dt_min, -dt_max] = [" +
+                     format_g(p.dt_min) + ", " + format_g(p.dt_max) + "]");
   if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
     throw InputError("option -dt_target_dS must lie in (0, 1)");
   if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))

@@ -6,18 +6,13 @@
 #include <string>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 
 namespace wetpack::water {
 namespace {
 
-std::string fmt(double x) {
-  std::ostringstream os;
-  os << x;
-  return os.str();
-}
-
 std::string deg(double rad) {
-  return fmt(rad_to_deg(rad)) + " deg";
+  return format_g(rad_to_deg(rad)) + " deg";
 }
 
 void require(bool ok, const std::string& message) {
@@ -26,7 +21,7 @@ void require(bool ok, const std::string& message) {
 }
 
 void require_finite(double x, const char* option) {
-  require(std::isfinite(x), std::string(option) + " must be a finite number (got " + fmt(x) + ")");
+  require(std::isfinite(x), std::string(option) + " must be a finite number (got " + format_g(x) + ")");
 }
 
 void check_angle(double rad, const char* option) {
@@ -39,23 +34,23 @@ void check_angle(double rad, const char* option) {
 
 void validate(const WaterParams& p) {
   require_finite(p.gamma, "-water_gamma");
-  require(p.gamma > 0.0, "-water_gamma (" + fmt(p.gamma) + ") must be > 0");
+  require(p.gamma > 0.0, "-water_gamma (" + format_g(p.gamma) + ") must be > 0");
   require_finite(p.alpha, "-water_alpha");
-  require(p.alpha >= 0.0, "-water_alpha (" + fmt(p.alpha) + ") must be >= 0");
+  require(p.alpha >= 0.0, "-water_alpha (" + format_g(p.alpha) + ") must be >= 0");
   check_angle(p.theta_min, "-water_theta_min");
   check_angle(p.theta_max, "-water_theta_max");
   require(p.theta_min <= p.theta_max, "-water_theta_min (" + deg(p.theta_min) +
                                           ") > -water_theta_max (" + deg(p.theta_max) + ")");
   require_finite(p.u_a, "-water_air_pressure");
-  require(p.u_a >= 0.0, "-water_air_pressure (" + fmt(p.u_a) + ") must be >= 0");
+  require(p.u_a >= 0.0, "-water_air_pressure (" + format_g(p.u_a) + ") must be >= 0");
   require_finite(p.s_rc, "-water_s_rc");
-  require(p.s_rc > 0.0 && p.s_rc < 1.0, "-water_s_rc (" + fmt(p.s_rc) + ") must be in (0, 1)");
+  require(p.s_rc > 0.0 && p.s_rc < 1.0, "-water_s_rc (" + format_g(p.s_rc) + ") must be in (0, 1)");
   require_finite(p.formation_gap, "-bridge_formation_gap");
   require(p.formation_gap >= 0.0,
-          "-bridge_formation_gap (" + fmt(p.formation_gap) + ") must be >= 0");
+          "-bridge_formation_gap (" + format_g(p.formation_gap) + ") must be >= 0");
   require_finite(p.formation_water, "-bridge_formation_water");
   require(p.formation_water >= 0.0,
-          "-bridge_formation_water (" + fmt(p.formation_water) + ") must be >= 0");
+          "-bridge_formation_water (" + format_g(p.formation_water) + ") must be >= 0");
 }
 
 bool should_warn_angles(const WaterParams& p) {

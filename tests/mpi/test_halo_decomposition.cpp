@@ -152,8 +152,12 @@ TEST_CASE("A halo thicker than a slab is refused on every rank", "[mpi][halo]") 
   try {
     parallel::SlabDecomposition(MPI_COMM_WORLD, test_box, 1.01 * thickness);
   } catch (const InputError& e) {
-    CHECK(std::string(e.what()).find("is thinner than the halo") != std::string::npos);
-    CHECK(std::string(e.what()).find("use fewer ranks than") != std::string::npos);
+    if (size == 1) {  // not a matter of ranks: the box itself is lower than the halo
+      CHECK(std::string(e.what()).find("is below the ghost halo") != std::string::npos);
+    } else {
+      CHECK(std::string(e.what()).find("is thinner than the halo") != std::string::npos);
+      CHECK(std::string(e.what()).find("use fewer ranks than") != std::string::npos);
+    }
   }
   parallel::SlabDecomposition ok(MPI_COMM_WORLD, test_box, 0.5 * thickness);
   Particles p;

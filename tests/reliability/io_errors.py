@@ -54,8 +54,9 @@ def one_error(output, pattern):
 def check_enospc(wetpack, cache, tmp, _mpiexec):
     out = os.path.join(tmp, "out")
     args = small(cache, out) + ["-scan_s_min", "0.4", "-scan_s_max", "0.6", "-scan_cycles", "1"]
-    # The first snapshot (S_r reaches 0.6) takes 27 dataset writes; the 31st is in the second.
-    rc, output = run([wetpack] + args, env={"WETPACK_TEST_ENOSPC_AFTER": "30"})
+    # The first snapshot takes about 35 dataset writes (with /grains/vertex and /restart); the
+    # 41st is in the second (checked: 30 fails in the first, 40-60 in the second).
+    rc, output = run([wetpack] + args, env={"WETPACK_TEST_ENOSPC_AFTER": "40"})
     errors = []
     if rc != 1:
         errors.append("exit status %d, expected 1" % rc)

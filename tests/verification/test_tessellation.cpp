@@ -175,7 +175,7 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   // a grain outside its own cell) within ±0.003 of the target, and the porosity of every
   // z-slab about 4 diameters thick within ±0.02 of the mean (no layering from insertion or
   // growth along z).
-  p.n_owned = p.size();
+  p.clear_ghosts();  // the compaction's ghosts; the z images are added as the test does
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
   const auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});

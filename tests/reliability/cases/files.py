@@ -80,7 +80,9 @@ CASES = [
          pattern=r"truncated\.h5: cannot open HDF5 file for reading \(corrupt or truncated\?\): truncated file"),
     dict(name="state_corrupt", args=["{small}", "-initial_state", "{tmp}/corrupt.h5"], setup=corrupt_state,
          pattern=r"corrupt\.h5: corrupt or unreadable HDF5 file \(H5Aexists: "),
-    dict(name="state_garbage", args=["{small}", "-initial_state", "{data}/garbage_state.h5"],
+    dict(name="state_garbage", args=["{small}", "-initial_state", "{tmp}/garbage_state.h5"],
+         setup=lambda tmp: open(os.path.join(tmp, "garbage_state.h5"), "wb").write(
+             b"\x89HDF\r\n\x1a\n" + bytes((37 * k + 11) % 256 for k in range(1016))),
          pattern=r"garbage_state\.h5: cannot open HDF5 file for reading \(corrupt or truncated\?\)"),
     # -packing_export: checked when the options are read, before any work.
     dict(name="export_missing_directory", args=["{small}", "-run", "dry", "-packing_export", "{tmp}/no_dir/p.csv"],

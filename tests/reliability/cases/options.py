@@ -40,7 +40,7 @@ CASES = [
     dict(name="packing_n_wraps", args=["{small}", "-packing_n", "4294967796"], pattern=r"-packing_n 4294967796: must be an integer in \[1,"),
     dict(name="packing_n_zero", args=["{small}", "-packing_n", "0"], pattern=r"-packing_n 0"),
     dict(name="packing_n_text", args=["{small}", "-packing_n", "many"], pattern=r"-packing_n many: must be an integer"),
-    dict(name="max_time_negative", args=["{small}", "-scan_max_time", "-5"], pattern=r"-scan_max_time -5: must be > 0"),
+    dict(name="max_time_negative", args=["{small}", "-scan_max_time", "-5"], pattern=r"-scan_max_time -5: must be >= 0"),
     dict(name="dt_initial_above_max", args=["{small}", "-dt_initial", "100", "-dt_max", "1"],
          pattern=r"-dt_initial 100: must lie within \[-dt_min, -dt_max\]"),
     dict(name="dt_zero", args=["{small}", "-dt_initial", "0"], pattern=r"-dt_initial 0: must be > 0"),
