@@ -159,11 +159,14 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   dem::InsertionParams ins;
   ins.solid_fraction = 0.24;
   dem::Particles p;
-  dem::random_insertion(ins, decomp, p);
+  const dem::InsertionResult inserted = dem::random_insertion(ins, decomp, p);
   dem::DemParams dp;
   dp.global_damping = 0.1;
   dem::CompactionParams cp;
   cp.growth_rate = 2e-3;
+  // The radii grow from the scale the insertion placed them at, as Sample::generate does
+  // (without it the grains start at full size, overlapping by far more than a packing may).
+  cp.initial_radius_scale = inserted.radius_scale;
   const auto rep = dem::compact(p, decomp, dp, cp);
   double vs = 0.0;
   for (std::size_t k = 0; k < p.n_owned; ++k) vs += 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3);
