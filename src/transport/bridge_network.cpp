@@ -161,16 +161,6 @@ void BridgeNetwork::rebase(std::span<const double> V, std::span<const double> W)
   }
 }
 
-std::vector<BridgeRecord> BridgeNetwork::history() const {
-  std::vector<BridgeRecord> out;
-  for (std::size_t f = 0; f < active_.size(); ++f) {
-    if (!active_[f]) continue;
-    const std::int64_t a = graph_->gid[owner_cell_[f]], b = graph_->gid[graph_->face_cell[f]];
-    out.push_back({std::min(a, b), std::max(a, b), theta_[f]});
-  }
-  return out;
-}
-
 void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
   struct PairHash {
     std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& k) const {

@@ -44,7 +44,7 @@ CapillaryForce soulie_force(double R_i, double R_j, double gap, double V_br, dou
 }
 
 bool outside_calibration(double v, double theta) {
-  return v > 0.05 || theta > 50.0 * std::numbers::pi / 180.0;
+  return v > kSoulieMaxReducedVolume || theta > kSoulieMaxAngleDeg * std::numbers::pi / 180.0;
 }
 
 } // namespace wetpack::water

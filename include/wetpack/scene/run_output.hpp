@@ -87,7 +87,6 @@ class RunRecorder {
   std::int64_t steps_ = 0;
   double last_progress_ = -1e300;
   double wall_start_ = 0.0;
-  std::vector<std::pair<int, int>> stages_done_;  ///< (cycle·2 + phase, stage index)
   StepRecord last_;
   double total_path_ = 0.0, path_ = 0.0;
   StageClock stage_clock_;  ///< PETSc stage times since this run started (summary.json)

@@ -68,9 +68,6 @@ class BridgeNetwork {
   /// other bridges of i and j does not turn their angles).
   void rebase(std::span<const double> V_local, std::span<const double> W_local);
 
-  /// Active bridges of the owned faces as (lower id, higher id, θ); a pair seen from both
-  /// of its cells on this rank appears twice with the same values.
-  std::vector<BridgeRecord> history() const;
   void restore(std::span<const BridgeRecord> records);  ///< re-activates bridges by gid pair
 
   /// Active bridges of every owned face with their committed θ and V_br^n, per direction.

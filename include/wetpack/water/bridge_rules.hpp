@@ -24,6 +24,9 @@ enum class FormationRule {
   StrictContact ///< δ ≤ 0 only (same as AuthorsGap with f = 0)
 };
 
+/// The authors' rupture cap: their bridges break at gap ≥ min(V_br^(1/3), this) [length].
+inline constexpr double kAuthorsRuptureCap = 0.5;
+
 /// Which rupture distance ends a bridge.
 enum class RuptureRule {
   Paper,  ///< rupture when δ > (1 + θ/2) V_br^(1/3) (default)

@@ -17,6 +17,10 @@ namespace wetpack::water {
 /// Floor applied to the reduced volume v = V_br / R2³ (the authors' value): a nearly dry bridge
 /// keeps a finite force.
 inline constexpr double kMinReducedVolume = 1e-6;
+/// Soulié et al.'s calibration range: reduced volume V_br / R2³ up to this …
+inline constexpr double kSoulieMaxReducedVolume = 0.05;
+/// … and contact angles up to this [deg].
+inline constexpr double kSoulieMaxAngleDeg = 50.0;
 
 /// Capillary force and the partial derivatives a Newton Jacobian needs.
 struct CapillaryForce {
