@@ -66,6 +66,10 @@ void TimeStepper::accept(const Trial& t) {
   state_.time += t.dt;
   ++state_.steps;
   if (!implicit_) return;
+  if (!params_.adapt) {  // fixed step: a halved or landing step does not change the next one
+    state_.dt = params_.dt_initial;
+    return;
+  }
   // Aim at the target |ΔS|: grow at most 2×, shrink after hard or retried steps.
   double factor = t.result.max_dS > 0 ? params_.target_dS / t.result.max_dS : 2.0;
   factor = std::clamp(factor, 0.25, 2.0);

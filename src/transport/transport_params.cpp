@@ -31,6 +31,9 @@ TransportParams read_transport_params(OptionReader& opts) {
                                    "halvings of dt after a failed solve before the run stops", IntRange{0, 60}));
 
   p.predictor = opts.flag("dt_predictor", true, "start Newton from the extrapolated last step");
+  p.adapt = opts.flag("dt_adapt", true,
+                      "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
+                      "turning point; for convergence studies)");
   if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
   if (!(p.rho_g >= 0.0)) throw InputError("option -transport_rho_g must be non-negative");
   if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");

@@ -170,3 +170,11 @@ foreach(g "fixed_dt;golden_fixed_dt;fixed;0.45;0.55" "boundary;ranks_np1;adaptiv
   add_test(NAME golden_compare_${name} COMMAND ${PY} ${CHECK_GOLDEN} ${RD}/${dir} ${GOLDEN}/${name}.csv ${mode} ${lo} ${hi})
   set_tests_properties(golden_compare_${name} PROPERTIES FIXTURES_REQUIRED ${fixture})
 endforeach()
+
+# -dt_adapt 0: a fixed step, shortened only to land on the turning points.
+add_test(NAME dt_fixed_run COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45
+         -scan_s_max 0.55 -scan_cycles 1 -dt_adapt 0 -dt_initial 4 -scan_dt_after_turn 100 -output_plots 0
+         -output_dir ${RD}/dt_fixed)
+set_tests_properties(dt_fixed_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP dt_fixed ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME dt_fixed_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_fixed_dt.py ${RD}/dt_fixed 4 0.45 0.55)
+set_tests_properties(dt_fixed_check PROPERTIES FIXTURES_REQUIRED dt_fixed)

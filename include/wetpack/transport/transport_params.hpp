@@ -27,9 +27,10 @@ struct TransportParams {
   int hard_iterations = 8;  ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;     ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;    ///< initial Newton guess by extrapolating the last step
+  bool adapt = true;        ///< false: every step is dt_initial (shortened only to land on a turning point)
 };
 
-/// Reads the transport options (-flow_K0, -flow_rho_g, -dt_*, ...), validated.
+/// Reads the transport options (-transport_*, -dt_*), validated.
 TransportParams read_transport_params(OptionReader& opts);
 
 }  // namespace wetpack::transport
