@@ -34,25 +34,70 @@ endif()
 
 set(WETPACK_WARNINGS -Wall -Wextra)
 
-file(GLOB_RECURSE WETPACK_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM WETPACK_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp)
+# Layers: one static library per folder of src/, linked in one direction only (README
+# "Architecture"). The folder a file sits in is the layer it builds in; what a layer may
+# include is what it links, and tests/layers checks the include lines against it.
+#   core        errors, Vec3, option pre-scan, processes          (no PETSc, no MPI)
+#   core_petsc  WP_PETSC, log stages, OptionReader, collective checks, stop signals
+#   water       grain-scale water laws                            (core only)
+#   geometry    box, packing, tessellation, cell graph            (core_petsc, voro++)
+#   parallel    slab decomposition, reproducible sums             (geometry)
+#   dem         grains, contact laws, integrator                  (parallel)
+#   transport   residual, Jacobian, time stepping                 (geometry, water)
+#   io          HDF5/XDMF, CSV, provenance                        (core_petsc, HDF5)
+#   scene       protocols, controller, outputs                    (everything)
+# core_petsc's sources sit in src/core/ beside core's; they are the ones named here. Any
+# other file of src/core/ builds without PETSc or MPI include paths.
+set(WETPACK_CORE_PETSC_NAMES collective.cpp options.cpp petsc_error.cpp stop_signal.cpp)
 
-add_library(wetpack_core STATIC ${WETPACK_SOURCES})
-target_include_directories(wetpack_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_include_directories(wetpack_core SYSTEM PUBLIC ${VORO_INCLUDE_DIR} ${HDF5_INCLUDE_DIRS})
-target_compile_definitions(wetpack_core PUBLIC
+# wetpack_layer(<name> [LINK targets...]): the static library wetpack_<name> from
+# src/<name>/*.cpp (or SOURCES), with the project's include directory and warnings.
+function(wetpack_layer name)
+  cmake_parse_arguments(LAYER "" "" "SOURCES;LINK" ${ARGN})
+  if(NOT LAYER_SOURCES)
+    file(GLOB LAYER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.cpp)
+  endif()
+  add_library(wetpack_${name} STATIC ${LAYER_SOURCES})
+  target_include_directories(wetpack_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include)
+  target_compile_options(wetpack_${name} PRIVATE ${WETPACK_WARNINGS})
+  target_link_libraries(wetpack_${name} PUBLIC ${LAYER_LINK})
+  if(WETPACK_SANITIZE)
+    target_compile_options(wetpack_${name} PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer)
+    target_link_options(wetpack_${name} PUBLIC -fsanitize=address,undefined)
+  endif()
+endfunction()
+
+file(GLOB WETPACK_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/*.cpp)
+set(WETPACK_CORE_PETSC_SOURCES)
+foreach(name IN LISTS WETPACK_CORE_PETSC_NAMES)
+  list(REMOVE_ITEM WETPACK_CORE_SOURCES ${CMAKE_SOURCE_DIR}/src/core/${name})
+  list(APPEND WETPACK_CORE_PETSC_SOURCES ${CMAKE_SOURCE_DIR}/src/core/${name})
+endforeach()
+
+wetpack_layer(core SOURCES ${WETPACK_CORE_SOURCES})
+wetpack_layer(core_petsc SOURCES ${WETPACK_CORE_PETSC_SOURCES}
+  LINK wetpack_core PkgConfig::PETSC MPI::MPI_CXX)
+file(GLOB WETPACK_WATER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/water/*.cpp)
+wetpack_layer(water SOURCES ${WETPACK_WATER_SOURCES} LINK wetpack_core)
+wetpack_layer(geometry LINK wetpack_core_petsc ${VORO_LIBRARY})
+target_include_directories(wetpack_geometry SYSTEM PUBLIC ${VORO_INCLUDE_DIR})
+wetpack_layer(parallel LINK wetpack_core_petsc wetpack_geometry)
+wetpack_layer(dem LINK wetpack_core_petsc wetpack_geometry wetpack_parallel)
+wetpack_layer(transport LINK wetpack_core_petsc wetpack_geometry wetpack_water)
+wetpack_layer(io LINK wetpack_core_petsc ${HDF5_C_LIBRARIES})
+target_include_directories(wetpack_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(wetpack_io PUBLIC
   WETPACK_VERSION="${PROJECT_VERSION}" WETPACK_GIT_COMMIT="${WETPACK_GIT_COMMIT}"
   WETPACK_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_compile_options(wetpack_core PRIVATE ${WETPACK_WARNINGS})
-target_link_libraries(wetpack_core PUBLIC PkgConfig::PETSC MPI::MPI_CXX Eigen3::Eigen
-  ${HDF5_C_LIBRARIES} ${VORO_LIBRARY})
-if(WETPACK_SANITIZE)
-  target_compile_options(wetpack_core PUBLIC -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(wetpack_core PUBLIC -fsanitize=address,undefined)
-endif()
+wetpack_layer(scene LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpack_parallel
+  wetpack_dem wetpack_transport wetpack_io)
+
+# Everything, for the executable, the tests and the benchmarks.
+add_library(wetpack_all INTERFACE)
+target_link_libraries(wetpack_all INTERFACE wetpack_scene Eigen3::Eigen)
 
 add_executable(wetpack src/main.cpp)
-target_link_libraries(wetpack PRIVATE wetpack_core)
+target_link_libraries(wetpack PRIVATE wetpack_all)
 target_compile_options(wetpack PRIVATE ${WETPACK_WARNINGS})
 
 enable_testing()

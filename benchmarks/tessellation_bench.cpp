@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
     for (int r = 0; r < reps; ++r) {
       MPI_Barrier(comm);
       const double t0 = now();
-      const geometry::CellGraph g = geometry::tessellate(comm, p, box, extent);
+      const geometry::CellGraph g = geometry::tessellate(comm, p.view(), box, extent);
       const double t = now() - t0;
       double t_max = 0.0;
       MPI_Allreduce(&t, &t_max, 1, MPI_DOUBLE, MPI_MAX, comm);

@@ -7,7 +7,9 @@
 #include <cstdlib>
 #include <string>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/options_prescan.hpp"
 #include "wetpack/scene/application.hpp"
 

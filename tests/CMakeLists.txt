@@ -12,7 +12,7 @@ set(WETPACK_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;O
 file(GLOB SERIAL_TEST_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/verification/*.cpp)
 add_executable(wetpack_tests test_main.cpp ${SERIAL_TEST_SOURCES})
-target_link_libraries(wetpack_tests PRIVATE wetpack_core Catch2::Catch2)
+target_link_libraries(wetpack_tests PRIVATE wetpack_all Catch2::Catch2)
 target_include_directories(wetpack_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(wetpack_tests PRIVATE ${WETPACK_WARNINGS})
 # A case that needs ../shared prints "SKIPPED:" when it is absent; ctest reports it skipped.
@@ -23,7 +23,7 @@ catch_discover_tests(wetpack_tests
 file(GLOB MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
 if(MPI_TEST_SOURCES)
   add_executable(wetpack_mpi_tests test_main.cpp ${MPI_TEST_SOURCES})
-  target_link_libraries(wetpack_mpi_tests PRIVATE wetpack_core Catch2::Catch2)
+  target_link_libraries(wetpack_mpi_tests PRIVATE wetpack_all Catch2::Catch2)
   target_include_directories(wetpack_mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(wetpack_mpi_tests PRIVATE ${WETPACK_WARNINGS})
   foreach(np 1 2 3)
@@ -51,7 +51,7 @@ endif()
 # The loop error, defined once in C++ (scene/loop_error.cpp) and in Python
 # (src/plot/loop_error.py): the two agree on synthetic loops and on real runs.
 add_executable(loop_error_cli tools/loop_error_cli.cpp)
-target_link_libraries(loop_error_cli PRIVATE wetpack_core)
+target_link_libraries(loop_error_cli PRIVATE wetpack_all)
 target_compile_options(loop_error_cli PRIVATE ${WETPACK_WARNINGS})
 add_test(NAME loop_error_twin
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/check_loop_error.py $<TARGET_FILE:loop_error_cli>
@@ -59,3 +59,6 @@ add_test(NAME loop_error_twin
 set_tests_properties(loop_error_twin PROPERTIES FIXTURES_REQUIRED "ranks_np1;ranks_np2")
 
 add_subdirectory(outputs)
+
+# The layers: water and core build without PETSc, MPI or HDF5; include lines follow the links.
+add_subdirectory(layers)

@@ -6,6 +6,7 @@
 #include <petscsys.h>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 int main(int argc, char** argv) {
   // PETSc must not see Catch's arguments; pass none (options come from WETPACK_TEST_OPTIONS).

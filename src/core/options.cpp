@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack {
 namespace {

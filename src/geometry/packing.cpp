@@ -11,6 +11,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 
 namespace wetpack::geometry {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/format.hpp"
 #include "wetpack/geometry/packing.hpp"

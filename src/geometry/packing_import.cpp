@@ -11,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 
 namespace wetpack::geometry {

@@ -14,7 +14,9 @@
 #include <unordered_map>
 #include <voro++.hh>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::geometry {
 
@@ -58,7 +60,7 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
 
 }  // namespace
 
-CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box,
+CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
                      const SlabExtent& extent) {
   const std::size_t n_owned = grains.n_owned, n_all = grains.size();
   double r_max = 0.0;

@@ -9,6 +9,7 @@
 
 #include "hdf5_detail.hpp"
 #include "root_check.hpp"
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 
 namespace wetpack::io {

@@ -1,10 +1,10 @@
-// Slab decomposition: ownership, migration with spring history, ghost halos.
+// Slab decomposition: ownership, migration with spring history, ghost halos. The records
+// themselves are packed by the grain store (GrainRecords); this file only moves them.
 #include "wetpack/parallel/slab_decomposition.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numeric>
 #include <sstream>
 #include <tuple>
 
@@ -18,38 +18,6 @@ constexpr int tag_down = 7101;  // messages travelling to the rank below
 constexpr int tag_up = 7102;    // messages travelling to the rank above
 constexpr int tag_migrate_size = 7103;
 constexpr int tag_migrate = 7104;
-
-/// Byte buffer with typed append/read (trivially copyable values only).
-struct Buffer {
-  std::vector<char> bytes;
-  std::size_t pos = 0;
-  template <class T> void put(const T& v) {
-    const std::size_t n = bytes.size();
-    bytes.resize(n + sizeof(T));
-    std::memcpy(bytes.data() + n, &v, sizeof(T));
-  }
-  template <class T> T get() {
-    T v;
-    std::memcpy(&v, bytes.data() + pos, sizeof(T));
-    pos += sizeof(T);
-    return v;
-  }
-};
-
-/// Applies a permutation (new[k] = old[perm[k]]) to entries [first, first + perm.size()).
-template <class T>
-void permute(std::vector<T>& a, const std::vector<std::size_t>& perm, std::size_t first) {
-  std::vector<T> tmp(perm.size());
-  for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = std::move(a[first + perm[k]]);
-  for (std::size_t k = 0; k < perm.size(); ++k) a[first + k] = std::move(tmp[k]);
-}
-
-void permute_all(dem::Particles& p, const std::vector<std::size_t>& perm, std::size_t first) {
-  permute(p.id, perm, first); permute(p.x, perm, first); permute(p.v, perm, first);
-  permute(p.omega, perm, first); permute(p.force, perm, first); permute(p.torque, perm, first);
-  permute(p.radius, perm, first); permute(p.mass, perm, first);
-  permute(p.springs, perm, first);
-}
 
 }  // namespace
 
@@ -93,30 +61,25 @@ int SlabDecomposition::owner_of(double z) const {
   return std::clamp(k, 0, size_ - 1);
 }
 
-void SlabDecomposition::migrate(dem::Particles& p) const {
-  p.clear_ghosts();
-  for (std::size_t i = 0; i < p.n_owned; ++i) p.x[i] = box_.wrap(p.x[i]);
+void SlabDecomposition::migrate(GrainRecords& p) const {
+  p.drop_ghosts();
+  const std::size_t n_owned = p.owned_count();
+  for (std::size_t i = 0; i < n_owned; ++i) p.set_position(i, box_.wrap(p.position(i)));
 
   // Peers: distinct neighbours other than this rank (none at P = 1, one at P = 2).
   std::vector<int> peers;
   for (int q : {rank_below(), rank_above()})
     if (q != rank_ && std::find(peers.begin(), peers.end(), q) == peers.end()) peers.push_back(q);
 
-  std::vector<Buffer> out(peers.size());
-  std::vector<std::uint64_t> n_out(peers.size(), 0);
-  std::vector<char> leaving(p.n_owned, 0);
+  std::vector<std::vector<char>> out(peers.size());
+  std::vector<char> leaving(n_owned, 0);
   bool far = false;
-  for (std::size_t i = 0; i < p.n_owned; ++i) {
-    const int o = owner_of(p.x[i].z);
+  for (std::size_t i = 0; i < n_owned; ++i) {
+    const int o = owner_of(p.position(i).z);
     if (o == rank_) continue;
     const auto it = std::find(peers.begin(), peers.end(), o);
     if (it == peers.end()) { far = true; continue; }
-    Buffer& b = out[it - peers.begin()];
-    b.put(p.id[i]); b.put(p.x[i]); b.put(p.v[i]); b.put(p.omega[i]); b.put(p.force[i]);
-    b.put(p.torque[i]); b.put(p.radius[i]); b.put(p.mass[i]);
-    b.put(static_cast<std::uint64_t>(p.springs[i].size()));
-    for (const auto& s : p.springs[i]) b.put(s);
-    ++n_out[it - peers.begin()];
+    p.pack_owned(i, out[it - peers.begin()]);
     leaving[i] = 1;
   }
   int far_any = far ? 1 : 0, far_global = 0;
@@ -128,7 +91,7 @@ void SlabDecomposition::migrate(dem::Particles& p) const {
   std::vector<std::uint64_t> send_size(peers.size()), recv_size(peers.size(), 0);
   std::vector<MPI_Request> req;
   for (std::size_t k = 0; k < peers.size(); ++k) {
-    send_size[k] = out[k].bytes.size();
+    send_size[k] = out[k].size();
     req.emplace_back();
     MPI_Irecv(&recv_size[k], 1, MPI_UINT64_T, peers[k], tag_migrate_size, comm_, &req.back());
     req.emplace_back();
@@ -136,55 +99,25 @@ void SlabDecomposition::migrate(dem::Particles& p) const {
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
   req.clear();
-  std::vector<Buffer> in(peers.size());
+  std::vector<std::vector<char>> in(peers.size());
   for (std::size_t k = 0; k < peers.size(); ++k) {
-    in[k].bytes.resize(recv_size[k]);
+    in[k].resize(recv_size[k]);
     req.emplace_back();
-    MPI_Irecv(in[k].bytes.data(), static_cast<int>(recv_size[k]), MPI_BYTE, peers[k], tag_migrate,
+    MPI_Irecv(in[k].data(), static_cast<int>(recv_size[k]), MPI_BYTE, peers[k], tag_migrate,
               comm_, &req.back());
     req.emplace_back();
-    MPI_Isend(out[k].bytes.data(), static_cast<int>(send_size[k]), MPI_BYTE, peers[k],
+    MPI_Isend(out[k].data(), static_cast<int>(send_size[k]), MPI_BYTE, peers[k],
               tag_migrate, comm_, &req.back());
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
 
-  // Compact the staying grains, append the arrivals.
-  std::size_t kept = 0;
-  for (std::size_t i = 0; i < p.n_owned; ++i) {
-    if (leaving[i]) continue;
-    if (kept != i) {
-      p.id[kept] = p.id[i]; p.x[kept] = p.x[i]; p.v[kept] = p.v[i]; p.omega[kept] = p.omega[i];
-      p.force[kept] = p.force[i]; p.torque[kept] = p.torque[i]; p.radius[kept] = p.radius[i];
-      p.mass[kept] = p.mass[i]; p.springs[kept] = std::move(p.springs[i]);
-    }
-    ++kept;
-  }
-  p.resize(kept);
-  for (auto& b : in) {
-    while (b.pos < b.bytes.size()) {
-      const std::size_t i = p.size();
-      p.resize(i + 1);
-      p.id[i] = b.get<std::int64_t>(); p.x[i] = b.get<Vec3>(); p.v[i] = b.get<Vec3>();
-      p.omega[i] = b.get<Vec3>(); p.force[i] = b.get<Vec3>(); p.torque[i] = b.get<Vec3>();
-      p.radius[i] = b.get<double>(); p.mass[i] = b.get<double>();
-      p.springs[i].resize(b.get<std::uint64_t>());
-      for (auto& s : p.springs[i]) s = b.get<dem::ContactSpring>();
-    }
-  }
-  p.n_owned = p.size();
-
-  // Canonical order: owned grains sorted by id.
-  std::vector<std::size_t> perm(p.n_owned);
-  std::iota(perm.begin(), perm.end(), 0);
-  if (!std::is_sorted(perm.begin(), perm.end(),
-                      [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; })) {
-    std::sort(perm.begin(), perm.end(),
-              [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
-    permute_all(p, perm, 0);
-  }
+  // Compact the staying grains, append the arrivals, restore the canonical order (by id).
+  p.remove_owned(leaving);
+  for (const auto& b : in) p.unpack_owned(b);
+  p.sort_owned_by_id();
 }
 
-void SlabDecomposition::build_ghosts(dem::Particles& p, double halo) {
+void SlabDecomposition::build_ghosts(GrainRecords& p, double halo) {
   const double thickness = z_hi_ - z_lo_;
   if (!(halo >= 0.0) || halo > thickness) {
     std::ostringstream msg;
@@ -192,15 +125,16 @@ void SlabDecomposition::build_ghosts(dem::Particles& p, double halo) {
         << ": use fewer ranks than " << size_;
     throw InputError(msg.str());
   }
-  p.clear_ghosts();
+  p.drop_ghosts();
   down_.send.clear();
   up_.send.clear();
-  for (std::size_t i = 0; i < p.n_owned; ++i) {
-    if (p.x[i].z < z_lo_ + halo) down_.send.push_back(static_cast<std::uint32_t>(i));
-    if (p.x[i].z >= z_hi_ - halo) up_.send.push_back(static_cast<std::uint32_t>(i));
+  for (std::size_t i = 0; i < p.owned_count(); ++i) {
+    const double z = p.position(i).z;
+    if (z < z_lo_ + halo) down_.send.push_back(static_cast<std::uint32_t>(i));
+    if (z >= z_hi_ - halo) up_.send.push_back(static_cast<std::uint32_t>(i));
   }
-  // Record: id, x, v, omega, radius, mass.
-  constexpr int rec = 1 + 9 + 2;
+  // Record: the id's bits, then the store's ghost record.
+  const std::size_t rec = 1 + p.ghost_record_size();
   Channel* ch[2] = {&down_, &up_};
   std::vector<double> sendbuf[2], recvbuf[2];
   std::uint64_t n_send[2], n_recv[2] = {0, 0};
@@ -216,11 +150,13 @@ void SlabDecomposition::build_ghosts(dem::Particles& p, double halo) {
   req.clear();
   for (int c = 0; c < 2; ++c) {
     auto& sb = sendbuf[c];
+    sb.reserve(ch[c]->send.size() * rec);
     for (std::uint32_t i : ch[c]->send) {
+      const std::int64_t id = p.record_id(i);
       double id_bits;
-      std::memcpy(&id_bits, &p.id[i], sizeof id_bits);
-      sb.insert(sb.end(), {id_bits, p.x[i].x, p.x[i].y, p.x[i].z, p.v[i].x, p.v[i].y, p.v[i].z,
-                           p.omega[i].x, p.omega[i].y, p.omega[i].z, p.radius[i], p.mass[i]});
+      std::memcpy(&id_bits, &id, sizeof id_bits);
+      sb.push_back(id_bits);
+      p.pack_ghost(i, sb);
     }
     recvbuf[c].resize(n_recv[c] * rec);
     req.emplace_back();
@@ -254,25 +190,21 @@ void SlabDecomposition::build_ghosts(dem::Particles& p, double halo) {
   ghost_shift_.resize(arrivals.size());
   for (std::size_t g = 0; g < arrivals.size(); ++g) {
     const Arrival& a = arrivals[g];
-    const double* r = &recvbuf[a.channel][a.index * rec];
-    const Vec3 x{r[1], r[2], r[3] + a.shift};
-    p.push_back(a.id, x, {r[4], r[5], r[6]}, {r[7], r[8], r[9]}, r[10], r[11]);
+    p.append_ghost(a.id, &recvbuf[a.channel][a.index * rec + 1], a.shift);
     ch[a.channel]->recv_slot[a.index] = static_cast<std::uint32_t>(g);
     ghost_shift_[g] = a.shift;
   }
 }
 
-void SlabDecomposition::refresh_ghosts(dem::Particles& p) const {
-  constexpr int rec = 9;
+void SlabDecomposition::refresh_ghosts(GrainRecords& p) const {
+  const std::size_t rec = p.motion_record_size();
   const Channel* ch[2] = {&down_, &up_};
   std::vector<double> sendbuf[2], recvbuf[2];
   std::vector<MPI_Request> req;
   for (int c = 0; c < 2; ++c) {
     auto& sb = sendbuf[c];
     sb.reserve(ch[c]->send.size() * rec);
-    for (std::uint32_t i : ch[c]->send)
-      sb.insert(sb.end(), {p.x[i].x, p.x[i].y, p.x[i].z, p.v[i].x, p.v[i].y, p.v[i].z,
-                           p.omega[i].x, p.omega[i].y, p.omega[i].z});
+    for (std::uint32_t i : ch[c]->send) p.pack_motion(i, sb);
     recvbuf[c].resize(ch[c]->recv_slot.size() * rec);
     req.emplace_back();
     MPI_Irecv(recvbuf[c].data(), static_cast<int>(recvbuf[c].size()), MPI_DOUBLE,
@@ -283,13 +215,9 @@ void SlabDecomposition::refresh_ghosts(dem::Particles& p) const {
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
   for (int c = 0; c < 2; ++c)
-    for (std::size_t k = 0; k < ch[c]->recv_slot.size(); ++k) {
-      const std::size_t g = p.n_owned + ch[c]->recv_slot[k];
-      const double* r = &recvbuf[c][k * rec];
-      p.x[g] = {r[0], r[1], r[2] + ch[c]->recv_shift};
-      p.v[g] = {r[3], r[4], r[5]};
-      p.omega[g] = {r[6], r[7], r[8]};
-    }
+    for (std::size_t k = 0; k < ch[c]->recv_slot.size(); ++k)
+      p.unpack_motion(p.owned_count() + ch[c]->recv_slot[k], &recvbuf[c][k * rec],
+                      ch[c]->recv_shift);
 }
 
 }  // namespace wetpack::parallel

@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/format.hpp"
 #include "wetpack/core/options.hpp"
 #include "wetpack/core/process.hpp"
@@ -22,10 +23,10 @@
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/scene/state_check.hpp"
+#include "wetpack/scene/water_options.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/solver_probe.hpp"
 #include "wetpack/transport/time_stepper.hpp"
-#include "wetpack/water/water_options.hpp"
 
 namespace wetpack::scene {
 namespace {
@@ -152,7 +153,7 @@ int run_application(MPI_Comm comm) {
                                        "(-flow_* options are checked as for scan, then ignored)");
   const std::string initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
   SampleOptions sample_opts = read_sample_options(opts);
-  const water::WaterParams water_params = water::read_water_params(opts);
+  const water::WaterParams water_params = read_water_params(opts);
   const transport::TransportParams transport_params = transport::read_transport_params(opts);
   const ScanParams scan_params = read_scan_params(opts);
   const auto runs = scene_runs(opts, scan_params, water_params);

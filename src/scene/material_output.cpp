@@ -10,6 +10,7 @@
 #include <optional>
 #include <sstream>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/io/output_manifest.hpp"
 

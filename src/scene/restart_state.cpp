@@ -5,6 +5,7 @@
 #include <bit>
 #include <unordered_map>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/scene/state_check.hpp"

@@ -11,7 +11,9 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/process.hpp"
 #include "wetpack/io/output_manifest.hpp"
 #include "wetpack/core/stop_signal.hpp"

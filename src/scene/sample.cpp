@@ -17,7 +17,9 @@
 #include <numbers>
 #include <sstream>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/io/provenance.hpp"
@@ -357,7 +359,7 @@ void Sample::tessellate() {
   WP_PETSC(PetscLogStagePush(log_stage("Tessellate")));
   decomp_->migrate(grains_);
   decomp_->build_ghosts(grains_, decomp_->halo());
-  graph_ = geometry::tessellate(comm_, grains_, box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
+  graph_ = geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
   grains_.clear_ghosts();
   WP_PETSC(PetscLogStagePop());
   summary_.seconds_tessellation = seconds_since(t0);

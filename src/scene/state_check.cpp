@@ -13,6 +13,7 @@
 
 #include <petscsys.h>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/format.hpp"
 #include "wetpack/geometry/packing.hpp"

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 
 namespace wetpack::transport {

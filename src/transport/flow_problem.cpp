@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/entrapped_air.hpp"
 #include "wetpack/water/suction.hpp"

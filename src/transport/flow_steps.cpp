@@ -5,7 +5,9 @@
 #include <cmath>
 #include <limits>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/suction.hpp"

@@ -5,7 +5,9 @@
 
 #include <cstdarg>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
 namespace {

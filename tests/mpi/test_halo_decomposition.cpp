@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/dem/particles.hpp"
 #include "wetpack/parallel/reproducible_sum.hpp"
 #include "wetpack/parallel/slab_decomposition.hpp"
 

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "support/scoped_options.hpp"
+#include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/parallel/slab_decomposition.hpp"
@@ -48,7 +49,7 @@ geometry::CellGraph tessellate_on(MPI_Comm comm, const geometry::Box& box) {
   dem::Particles p = lattice_slab(decomp);
   decomp.migrate(p);
   decomp.build_ghosts(p, HALO);
-  return geometry::tessellate(comm, p, box, {decomp.z_lo(), decomp.z_hi(), HALO});
+  return geometry::tessellate(comm, p.view(), box, {decomp.z_lo(), decomp.z_hi(), HALO});
 }
 
 struct CellRecord {

@@ -9,7 +9,7 @@ set(PACKINGS ${CMAKE_BINARY_DIR}/tests/regression/packings)
 set(SMALL_PACKING -packing_n 500 -packing_aspect 1,1,2.5 -packing_cache_dir ${PACKINGS} -quiet)
 
 add_executable(wetpack_h5_describe h5_describe.cpp)
-target_link_libraries(wetpack_h5_describe PRIVATE wetpack_core)
+target_link_libraries(wetpack_h5_describe PRIVATE wetpack_all)
 target_compile_options(wetpack_h5_describe PRIVATE ${WETPACK_WARNINGS})
 
 # One loop of the 0.2-0.8 window (stages at S_r 0.3, 0.5, 0.7 on both branches), with a

@@ -114,7 +114,7 @@ TEST_CASE("size ratio 10: tessellation of a bidisperse random packing stays exac
   p.n_owned = p.size();
   const double halo = 8.0;
   test::add_z_images(p, box, halo);
-  auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
+  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
   check_graph(g, box);
 }
 
@@ -136,7 +136,7 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   p.n_owned = p.size();
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
-  auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
+  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
   check_graph(g, box);
   // MODEL.md §2: the 0.2 min(R) gap rule gives exactly 10 944 candidate bridges on this packing.
   int pairs = 0;
@@ -181,7 +181,7 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   p.clear_ghosts();  // the compaction's ghosts; the z images are added as the test does
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
-  const auto g = geometry::tessellate(MPI_COMM_SELF, p, box, {0.0, box.length.z, halo});
+  const auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
   const int n_slabs = static_cast<int>(box.length.z / 4.0);
   std::vector<double> slab_void(n_slabs, 0.0), slab_cell(n_slabs, 0.0);
   double sum_void = 0.0, sum_cell = 0.0;

@@ -1,11 +1,15 @@
 // Grain state owned by one rank: owned grains first, then ghost copies of grains owned by
 // neighbouring ranks (or periodic images). All per-grain history lives here so that it can be
-// migrated, checkpointed and restarted bit for bit.
+// migrated, checkpointed and restarted bit for bit. The store packs and unpacks its own
+// records for migration and ghosts (parallel::GrainRecords), so its field list is written
+// down here and in particles.cpp only.
 #pragma once
 #include <cstdint>
 #include <vector>
 
 #include "wetpack/core/vec3.hpp"
+#include "wetpack/geometry/grain_view.hpp"
+#include "wetpack/parallel/grain_records.hpp"
 
 namespace wetpack::dem {
 
@@ -19,7 +23,7 @@ struct ContactSpring {
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.
 /// Ghost positions may be shifted by ±Lz (periodic images across the z cut); x and y are
 /// handled by minimum image. Only owned entries carry meaningful force and spring history.
-struct Particles {
+struct Particles final : parallel::GrainRecords {
   std::vector<std::int64_t> id;       ///< global grain id, unique across ranks
   std::vector<Vec3> x;                ///< centre position [length]
   std::vector<Vec3> v;                ///< velocity [length/time]
@@ -50,6 +54,27 @@ struct Particles {
     force.push_back({}); torque.push_back({}); radius.push_back(r); mass.push_back(m);
     springs.emplace_back();
   }
+
+  /// Ids, centres and radii of every entry, for the tessellation. Valid until the next resize.
+  geometry::GrainView view() const { return {id, x, radius, n_owned}; }
+
+  // parallel::GrainRecords: migration record = every field and the spring history; ghost
+  // record = x, v, omega, radius, mass (id beside it); motion record = x, v, omega.
+  std::size_t owned_count() const override { return n_owned; }
+  std::int64_t record_id(std::size_t i) const override { return id[i]; }
+  Vec3 position(std::size_t i) const override { return x[i]; }
+  void set_position(std::size_t i, const Vec3& pos) override { x[i] = pos; }
+  void drop_ghosts() override { clear_ghosts(); }
+  void pack_owned(std::size_t i, std::vector<char>& out) const override;
+  void remove_owned(std::span<const char> leaving) override;
+  void unpack_owned(std::span<const char> bytes) override;
+  void sort_owned_by_id() override;
+  std::size_t ghost_record_size() const override { return 11; }
+  void pack_ghost(std::size_t i, std::vector<double>& out) const override;
+  void append_ghost(std::int64_t gid, const double* record, double z_shift) override;
+  std::size_t motion_record_size() const override { return 9; }
+  void pack_motion(std::size_t i, std::vector<double>& out) const override;
+  void unpack_motion(std::size_t i, const double* record, double z_shift) override;
 };
 
 }  // namespace wetpack::dem

@@ -5,9 +5,9 @@
 #pragma once
 #include <mpi.h>
 
-#include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/box.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/geometry/grain_view.hpp"
 
 namespace wetpack::geometry {
 
@@ -16,10 +16,11 @@ struct SlabExtent {
   double z_lo = 0.0, z_hi = 0.0, halo = 0.0;
 };
 
-/// Tessellates the owned grains of `grains` (ghosts must cover `extent.halo` above and below
-/// the slab, with z shifted across the periodic cut). Collective on `comm` (row numbering).
+/// Tessellates the owned grains of `grains` (e.g. dem::Particles::view(); ghosts must cover
+/// `extent.halo` above and below the slab, with z shifted across the periodic cut).
+/// Collective on `comm` (row numbering).
 /// Throws RunError when the halo is too thin to make every owned cell exact.
-CellGraph tessellate(MPI_Comm comm, const dem::Particles& grains, const Box& box,
+CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
                      const SlabExtent& extent);
 
 /// Volume of the part of sphere i beyond the radical plane shared with sphere j at centre

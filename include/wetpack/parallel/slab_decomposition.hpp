@@ -13,12 +13,13 @@
 #include <cstdint>
 #include <vector>
 
-#include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/box.hpp"
+#include "wetpack/parallel/grain_records.hpp"
 
 namespace wetpack::parallel {
 
 /// Slab partition of a periodic box over the ranks of `comm`. Not copyable (holds send lists).
+/// Moves grains of any store that implements GrainRecords (dem::Particles).
 class SlabDecomposition {
  public:
   /// `comm` is not duplicated and must outlive the object. Throws wetpack::InputError on every
@@ -45,18 +46,18 @@ class SlabDecomposition {
   /// whose z left the slab to its owner; drops ghosts first. Grains can only move to a
   /// neighbouring slab (throws wetpack::RunError otherwise). Owned grains come out sorted by
   /// id. Collective.
-  void migrate(dem::Particles& p) const;
+  void migrate(GrainRecords& p) const;
 
   /// Replaces the ghosts by copies of the grains within `halo` [length] of this rank's slab
   /// faces (halo ≤ slab thickness, else InputError) and records the send lists used by
   /// refresh_ghosts. Owned positions should be wrapped (call migrate first). Collective.
-  void build_ghosts(dem::Particles& p, double halo);
+  void build_ghosts(GrainRecords& p, double halo);
   /// build_ghosts with the halo given at construction.
-  void build_ghosts(dem::Particles& p) { build_ghosts(p, halo_); }
+  void build_ghosts(GrainRecords& p) { build_ghosts(p, halo_); }
 
   /// Re-sends x, v and omega of the grains recorded by the last build_ghosts (z shift
   /// re-applied). The owned set must not have changed since. Collective.
-  void refresh_ghosts(dem::Particles& p) const;
+  void refresh_ghosts(GrainRecords& p) const;
 
   /// z shift [length] applied to each ghost (0 or ±Lz), in ghost order (index − n_owned).
   const std::vector<double>& ghost_shift() const { return ghost_shift_; }

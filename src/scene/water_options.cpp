@@ -1,9 +1,16 @@
 // Options of the grain-scale water model; defaults from Table 1 and MODEL.md.
-#include "wetpack/water/water_options.hpp"
+#include "wetpack/scene/water_options.hpp"
 
 #include "wetpack/core/error.hpp"
 
-namespace wetpack::water {
+namespace wetpack::scene {
+
+using water::deg_to_rad;
+using water::FormationRule;
+using water::parse_angle_driver;
+using water::parse_area_rule;
+using water::parse_rupture_rule;
+using water::WaterParams;
 
 WaterParams read_water_params(OptionReader& opts) {
   WaterParams p;
@@ -29,4 +36,4 @@ WaterParams read_water_params(OptionReader& opts) {
   return p;
 }
 
-}  // namespace wetpack::water
+}  // namespace wetpack::scene

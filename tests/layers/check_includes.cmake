@@ -1,0 +1,32 @@
+# Include lines follow the layers: a file of src/<layer>/ or include/wetpack/<layer>/ may
+# include "wetpack/<other>/..." only when <other> is a layer it links (CMakeLists.txt).
+# Usage: cmake -DSOURCE_DIR=<repo> -P check_includes.cmake. Fails naming every offending line.
+cmake_minimum_required(VERSION 3.20)
+set(allowed_core core)
+set(allowed_water core water)
+set(allowed_geometry core geometry)
+set(allowed_parallel core geometry parallel)
+set(allowed_dem core geometry parallel dem)
+set(allowed_transport core geometry water transport)
+set(allowed_io core io)
+set(allowed_scene core water geometry parallel dem transport io scene)
+
+set(violations "")
+foreach(layer core water geometry parallel dem transport io scene)
+  file(GLOB files ${SOURCE_DIR}/src/${layer}/*.cpp ${SOURCE_DIR}/src/${layer}/*.hpp
+                  ${SOURCE_DIR}/include/wetpack/${layer}/*.hpp)
+  foreach(file IN LISTS files)
+    file(STRINGS ${file} lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"wetpack/")
+    foreach(line IN LISTS lines)
+      string(REGEX REPLACE ".*\"wetpack/([a-z_]+)/.*" "\\1" used "${line}")
+      if(NOT used IN_LIST allowed_${layer})
+        file(RELATIVE_PATH rel ${SOURCE_DIR} ${file})
+        string(APPEND violations "\n  ${rel}: ${line} (${layer} does not link ${used})")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+if(violations)
+  message(FATAL_ERROR "include lines that cross the layers:${violations}")
+endif()
+message(STATUS "every include line follows the layers")
