@@ -24,7 +24,7 @@ class GrainRecords {
   virtual std::int64_t record_id(std::size_t i) const = 0;
   /// Centre of entry i [length].
   virtual Vec3 position(std::size_t i) const = 0;
-  /// Moves the centre of owned entry i (wrapping into the box) [length].
+  /// Sets the centre of owned entry i [length] (the decomposition wraps centres into the box).
   virtual void set_position(std::size_t i, const Vec3& x) = 0;
   /// Drops every ghost entry.
   virtual void drop_ghosts() = 0;
