@@ -18,6 +18,7 @@
 #include <voro++.hh>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/parallel/slab_decomposition.hpp"
