@@ -2,23 +2,14 @@
 # Tessellation throughput (benchmarks/tessellation_bench.cpp): builds wetpack_bench_tess in
 # BUILD_DIR (default build/) and runs N = 2500, 20000, 160000 grains on 1 rank and N = 160000
 # on 2 ranks; prints a markdown table of radical Voronoi cells per second. Target ≥ 2e5 cells/s
-# per core. If the top-level CMakeLists.txt does not include benchmarks/ yet, the benchmark is
-# compiled directly against BUILD_DIR/libwetpack_core.a.
+# per core.
 #   benchmarks/tessellation_bench.sh [build-dir]
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 build=${1:-$root/build}
 exe=$build/benchmarks/wetpack_bench_tess
-if cmake --build "$build" --target wetpack_bench_tess >/dev/null 2>&1; then
-  :
-else
-  lib=$build/libwetpack_core.a
-  cmake --build "$build" --target wetpack_core >/dev/null
-  mkdir -p "$build/benchmarks"
-  mpicxx -std=c++20 -O3 -DNDEBUG -DOMPI_SKIP_MPICXX -I"$root/include" $(pkg-config --cflags PETSc) \
-    -I"$(sed -n 's/^VORO_INCLUDE_DIR:PATH=//p' "$build/CMakeCache.txt")" "$here/tessellation_bench.cpp" "$lib" $(pkg-config --libs PETSc) -lvoro++ -o "$exe"
-fi
+cmake --build "$build" --target wetpack_bench_tess >/dev/null
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 run() {  # ranks k reps
   mpiexec --oversubscribe -n "$1" "$exe" "$2" "$3" | sed -n 's/^RESULT //p'
