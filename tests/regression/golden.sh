@@ -23,12 +23,12 @@ cmake -S "$work/src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$work/build" -j "$(nproc)" --target wetpack >/dev/null
 cmake --build build -j "$(nproc)" --target wetpack >/dev/null
 if [ $quick -eq 1 ]; then
-  base=(-packing_n 500 -packing_aspect 1,1,2.5 -quiet -output_plots 0 -packing_cache_dir "$work/packings")
+  base=(-packing_n 500 -packing_aspect 1,1,2.5 -quiet -output_plots 0)
   cases=("boundary:${base[*]} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1"
          "homogeneous:${base[*]} -load_mode homogeneous -scan_s_min 0.3 -scan_s_max 0.7 -scan_cycles 1"
          "capdem:-options_file inputs/capdem.opts ${base[*]} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1")
 else
-  base=(-quiet -output_plots 0 -packing_cache_dir "$work/packings")
+  base=(-quiet -output_plots 0)
   cases=("default:-options_file inputs/fig3b.opts -scene_run 0 ${base[*]}"
          "homogeneous:${base[*]} -load_mode homogeneous -scan_s_min 0.1 -scan_s_max 0.9 -scan_cycles 1"
          "capdem:-options_file inputs/capdem.opts ${base[*]} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1")
@@ -38,7 +38,9 @@ for c in "${cases[@]}"; do
   name=${c%%:*}; read -r -a args <<<"${c#*:}"
   for side in ref new; do
     exe=build/wetpack; [ $side = ref ] && exe="$work/build/wetpack"
-    "$exe" "${args[@]}" -output_dir "$work/$side-$name" >/dev/null
+    # One packing cache per side: a run from a packing it just built and a run from the cached
+    # copy differ in the last bits, so both sides must take the same path.
+    "$exe" "${args[@]}" -packing_cache_dir "$work/packings-$side" -output_dir "$work/$side-$name" >/dev/null
   done
   if cmp -s "$work/ref-$name/retention.csv" "$work/new-$name/retention.csv"; then
     echo "identical  $name ($(grep -vc '^#' "$work/new-$name/retention.csv") rows)"
