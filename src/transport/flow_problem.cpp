@@ -57,7 +57,8 @@ Mat face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
 
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
                          const water::WaterParams& water, const TransportParams& params)
-    : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water) {
+    : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water), faces_(graph),
+      internal_(graph, faces_, params.K0, params.rho_g) {
   stage_bridges_ = log_stage("Bridges");
   stage_residual_ = log_stage("Residual");
   stage_jacobian_ = log_stage("Jacobian");
@@ -79,6 +80,7 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   MPI_Allreduce(MPI_IN_PLACE, totals, 2, MPI_DOUBLE, MPI_SUM, comm);
   void_total_ = totals[0];
   cell_total_ = totals[1];
+  configure_terms();
 
   // Bounds strictly inside (0, 1) for the VI strategy.
   {
@@ -222,25 +224,44 @@ void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be) 
   local_values(psi_, psi_loc_);
 }
 
-void FlowProblem::compute_fluxes(const BridgeEval& be, std::vector<double>& flux) {
-  const double K0 = params_.K0, rho_g = params_.rho_g;
+void FlowProblem::set_loading(const Loading& loading) {
+  if (loading.direction != loading_.direction || loading.mode != loading_.mode) last_dt_ = 0.0;
+  loading_ = loading;
+  configure_terms();
+}
+
+void FlowProblem::configure_terms() {
+  // Wetting: inflow through the top set; drainage: outflow through the bottom set (MODEL.md §5).
   const Loading& L = loading_;
+  const bool wetting = L.direction > 0;
+  const BoundaryFaceSet& side = faces_.set(wetting ? "top" : "bottom");
+  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? +1 : -1);
+  reservoir_ = ReservoirBoundary(side, params_.K0, L.psi_reservoir);
+  source_ = HomogeneousSource(L.direction * L.rate, void_total_);
+}
+
+void FlowProblem::evaluate_terms(const BridgeEval& be) {
+  face_fluxes_.reset(graph_.n_faces(), graph_.n_owned);
+  const TermState state{graph_, bridges_, be, psi_loc_};
+  internal_.add(state, face_fluxes_);
+  switch (loading_.mode) {
+    case Loading::Mode::FixedFlux: fixed_flux_.add(state, face_fluxes_); break;
+    case Loading::Mode::Reservoir: reservoir_.add(state, face_fluxes_); break;
+    case Loading::Mode::Homogeneous: source_.add(graph_, face_fluxes_); break;
+    case Loading::Mode::Closed: break;
+  }
+}
+
+void FlowProblem::compute_fluxes(const BridgeEval& be, std::vector<double>& flux) {
+  // Σ over the faces of each cell in face order, then the source (the order of the sums is
+  // the one of the former single loop, so results are bit for bit those of before).
+  evaluate_terms(be);
+  const std::vector<double>& Q = face_fluxes_.Q;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
     double q = 0.0;
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
-      if (!bridges_.active(f)) continue;
-      const int j = graph_.face_cell[f], cut = graph_.face_cut[f];
-      const double ell = graph_.face_distance[f];
-      if (cut == 0) {
-        q += K0 * be.A[f] / ell * (psi_loc_[i] - psi_loc_[j] + rho_g * ell * graph_.face_normal[f].z);
-      } else if (cut == L.direction) {
-        if (L.mode == Loading::Mode::FixedFlux) q += L.direction * K0 * be.A[f] * L.delta_p;
-        if (L.mode == Loading::Mode::Reservoir) q += K0 * be.A[f] / ell * (psi_loc_[i] - L.psi_reservoir);
-      }
-    }
-    if (L.mode == Loading::Mode::Homogeneous)
-      q += L.direction * L.rate * graph_.void_volume[i] / void_total_;
-    flux[i] = q;
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      if (face_fluxes_.used[f]) q += Q[f];
+    flux[i] = q + face_fluxes_.source[i];
   }
 }
 
@@ -260,8 +281,10 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
     WP_PETSC(VecGetArray(F, &r));
     WP_PETSC(VecGetArrayRead(V_old_, &vo));
     bool finite = true;
+    static const PetscLogEvent storage_event = term_event("WpStorage");
+    EventScope scope(storage_event);
     for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-      r[i] = ok ? Vloc_[i] - vo[i] - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
+      r[i] = ok ? StorageTerm::residual(Vloc_[i], vo[i]) - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
       if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0)
         r[i] = std::numeric_limits<double>::quiet_NaN();
       if (ok && !std::isfinite(r[i])) {
@@ -280,8 +303,7 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
 }
 
 void FlowProblem::assemble_factors(const BridgeEval& be) {
-  const double K0 = params_.K0, rho_g = params_.rho_g;
-  const Loading& L = loading_;
+  const FaceFluxes& ff = face_fluxes_;
   for (Mat M : {G_, D_, H_}) WP_PETSC(MatZeroEntries(M));
   std::vector<PetscInt> cols;
   std::vector<PetscScalar> g, d, h;
@@ -294,29 +316,16 @@ void FlowProblem::assemble_factors(const BridgeEval& be) {
     h.assign(1 + nf, 0.0);
     d[0] = dpsi_self_[i];
     for (int k = 0; k < nf; ++k) {
-      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f], cut = graph_.face_cut[f];
+      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
       cols[1 + k] = graph_.row[j];
       if (!bridges_.active(f)) continue;
       d[1 + k] = dpsi_face_[f];
-      const double ell = graph_.face_distance[f];
-      if (cut == 0) {
-        const double K = K0 * be.A[f] / ell;
-        const double drive = psi_loc_[i] - psi_loc_[j] + rho_g * ell * graph_.face_normal[f].z;
-        g[0] += K;
-        g[1 + k] -= K;
-        h[0] += K0 / ell * be.dA_i[f] * drive;
-        h[1 + k] += K0 / ell * be.dA_j[f] * drive;
-      } else if (cut == L.direction) {
-        if (L.mode == Loading::Mode::FixedFlux) {
-          h[0] += L.direction * K0 * L.delta_p * be.dA_i[f];
-          h[1 + k] += L.direction * K0 * L.delta_p * be.dA_j[f];
-        } else if (L.mode == Loading::Mode::Reservoir) {
-          const double drive = psi_loc_[i] - L.psi_reservoir;
-          g[0] += K0 * be.A[f] / ell;
-          h[0] += K0 / ell * be.dA_i[f] * drive;
-          h[1 + k] += K0 / ell * be.dA_j[f] * drive;
-        }
-      }
+      if (!ff.used[f]) continue;
+      // G = ∂Q/∂ψ, H = ∂Q/∂A · ∂A/∂V (the area of face f depends on the water of i and j).
+      g[0] += ff.dQ_dpsi_i[f];
+      g[1 + k] += ff.dQ_dpsi_j[f];
+      h[0] += ff.dQ_dA[f] * be.dA_i[f];
+      h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
     }
     if (fault_ == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
     bool finite = true;
@@ -342,6 +351,7 @@ PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
     local_values(X_, Vloc_);
     if (!in_domain(Vloc_)) WP_PETSC(SNESSetJacobianDomainError(snes_));
     compute_suction(Vloc_, eval_);
+    evaluate_terms(eval_);
     // A non-finite entry is noted (note_nonfinite) and left in: the linear solve then fails
     // on every rank (DIVERGED_LINEAR_SOLVE) and the step is cut.
     assemble_factors(eval_);
@@ -349,7 +359,7 @@ PetscErrorCode FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
     WP_PETSC(MatMatMult(G_, D_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J_));
     WP_PETSC(MatScale(J_, -dt_));
     WP_PETSC(MatAXPY(J_, -dt_, H_, SUBSET_NONZERO_PATTERN));
-    WP_PETSC(MatShift(J_, 1.0));
+    WP_PETSC(MatShift(J_, StorageTerm::diagonal));
     if (A != P) {
       WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
       WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));

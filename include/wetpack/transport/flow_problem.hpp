@@ -15,6 +15,9 @@
 // where G, D and H live on the Voronoi face graph (neighbours only, exact preallocation) and
 // the product reaches the neighbours of neighbours. Its structure is fixed by the
 // tessellation, so AMG set-ups and FD colourings are reused across steps and topology changes.
+// The terms themselves (storage, internal flux, fixed-flux and reservoir boundaries on named
+// boundary face sets, homogeneous source) are objects of residual_terms.hpp on one flux law
+// (water_flux.hpp); this class sums them and owns the PETSc side.
 #pragma once
 #include <petscsnes.h>
 
@@ -25,7 +28,9 @@
 
 #include "wetpack/core/test_fault.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/transport/boundary_faces.hpp"
 #include "wetpack/transport/bridge_network.hpp"
+#include "wetpack/transport/residual_terms.hpp"
 #include "wetpack/transport/transport_params.hpp"
 #include "wetpack/water/suction.hpp"
 
@@ -68,10 +73,7 @@ class FlowProblem {
 
   /// Sets the loading; a change of direction also drops the predictor (the last step's
   /// change points the wrong way after a turning point).
-  void set_loading(const Loading& loading) {
-    if (loading.direction != loading_.direction || loading.mode != loading_.mode) last_dt_ = 0.0;
-    loading_ = loading;
-  }
+  void set_loading(const Loading& loading);
   const Loading& loading() const { return loading_; }
 
   struct StepResult {
@@ -133,6 +135,8 @@ class FlowProblem {
   void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
 
   const geometry::CellGraph& graph() const { return graph_; }
+  /// The named boundary face sets (top, bottom) the boundary terms act on.
+  const BoundaryFaces& boundary_faces() const { return faces_; }
   BridgeNetwork& bridges() { return bridges_; }
   const BridgeNetwork& bridges() const { return bridges_; }
   SNES snes() const { return snes_; }
@@ -148,9 +152,15 @@ class FlowProblem {
   bool in_domain(const std::vector<double>& V) const;
   /// ψ_i, ∂ψ_i/∂V for owned cells at `Vloc` (bridge eval in `be`); ψ ghosts updated.
   void compute_suction(const std::vector<double>& Vloc, BridgeEval& be);
+  /// Runs the flux terms of the current loading at the current suction (needs ψ ghosts)
+  /// into face_fluxes_.
+  void evaluate_terms(const BridgeEval& be);
   /// Fluxes Σ Q + B per owned cell at the current suction (needs ψ ghosts).
   void compute_fluxes(const BridgeEval& be, std::vector<double>& flux);
-  /// G, D, H of the product-form Jacobian at the current suction and bridge evaluation.
+  /// Rebuilds the boundary and source terms for loading_.
+  void configure_terms();
+  /// G, D, H of the product-form Jacobian from the terms' per-face derivatives (call
+  /// evaluate_terms first) and the bridge evaluation.
   void assemble_factors(const BridgeEval& be);
   void refresh_topology();
   /// Records the non-finite cells and bridges of owned cell i (eval `be`) under `where`.
@@ -165,6 +175,12 @@ class FlowProblem {
   TransportParams params_;
   BridgeNetwork bridges_;
   Loading loading_;
+  BoundaryFaces faces_;  ///< named boundary face sets of graph_
+  InternalFluxTerm internal_;
+  FixedFluxBoundary fixed_flux_;
+  ReservoirBoundary reservoir_;
+  HomogeneousSource source_;
+  FaceFluxes face_fluxes_;  ///< per-face results of the last evaluate_terms
 
   Vec V_ = nullptr;      ///< committed water (ghosted)
   Vec V_old_ = nullptr;  ///< V^n of the step being solved (ghosted)

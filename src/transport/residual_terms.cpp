@@ -1,0 +1,90 @@
+// The residual terms of the water transport (MODEL.md §4–§5); see residual_terms.hpp for the
+// equations. Each term loops over its own faces, evaluates the flux law of water_flux.hpp and
+// records its per-face flux and derivatives; its time is a PetscLogEvent of its own.
+#include "wetpack/transport/residual_terms.hpp"
+
+#include <petscsys.h>
+
+#include <algorithm>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/transport/water_flux.hpp"
+
+namespace wetpack::transport {
+PetscLogEvent term_event(const char* name) {
+  static PetscClassId cid = [] {
+    PetscClassId id = 0;
+    WP_PETSC(PetscClassIdRegister("wetpack transport", &id));
+    return id;
+  }();
+  PetscLogEvent e = 0;
+  WP_PETSC(PetscLogEventRegister(name, cid, &e));
+  return e;
+}
+
+EventScope::EventScope(PetscLogEvent e) : e_(e) { WP_PETSC(PetscLogEventBegin(e_, 0, 0, 0, 0)); }
+EventScope::~EventScope() { PetscLogEventEnd(e_, 0, 0, 0, 0); }
+
+void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
+  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA}) v->assign(n_faces, 0.0);
+  used.assign(n_faces, 0);
+  source.assign(n_owned, 0.0);
+}
+
+InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
+                                   double rho_g)
+    : K0_(K0), rho_g_(rho_g), face_(faces.interior()) {
+  std::vector<int> owner(graph.n_faces(), 0);
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    std::fill(owner.begin() + graph.face_begin[i], owner.begin() + graph.face_begin[i + 1], static_cast<int>(i));
+  cell_.reserve(face_.size());
+  dz_.reserve(face_.size());
+  for (const int f : face_) {
+    cell_.push_back(owner[static_cast<std::size_t>(f)]);
+    dz_.push_back(-graph.face_distance[f] * graph.face_normal[f].z);
+  }
+}
+
+void InternalFluxTerm::add(const TermState& s, FaceFluxes& out) const {
+  static const PetscLogEvent event = term_event("WpInternalFlux");
+  EventScope scope(event);
+  const auto& g = s.graph;
+  for (std::size_t k = 0; k < face_.size(); ++k) {
+    const auto f = static_cast<std::size_t>(face_[k]);
+    if (!s.bridges.active(f)) continue;
+    const FaceFlux q = water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[cell_[k]],
+                                  s.psi[g.face_cell[f]], rho_g_, dz_[k]);
+    out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+  }
+}
+
+void FixedFluxBoundary::add(const TermState& s, FaceFluxes& out) const {
+  static const PetscLogEvent event = term_event("WpFixedFlux");
+  EventScope scope(event);
+  for (const BoundaryFace& b : set_->faces) {
+    const auto f = static_cast<std::size_t>(b.face);
+    if (!s.bridges.active(f)) continue;
+    const FaceFlux q = fixed_flux(K0_, s.eval.A[f], delta_p_, sign_);
+    out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+  }
+}
+
+void ReservoirBoundary::add(const TermState& s, FaceFluxes& out) const {
+  static const PetscLogEvent event = term_event("WpReservoir");
+  EventScope scope(event);
+  for (const BoundaryFace& b : set_->faces) {
+    const auto f = static_cast<std::size_t>(b.face);
+    if (!s.bridges.active(f)) continue;
+    // The reservoir sits at the cell's height: no gravity head, and ψ_res is held fixed.
+    const FaceFlux q = water_flux(K0_, s.eval.A[f], s.graph.face_distance[f], s.psi[b.cell], psi_res_, 0.0, 0.0);
+    out.add(f, q.Q, q.dQ_dpsi_i, 0.0, q.dQ_dA);
+  }
+}
+
+void HomogeneousSource::add(const geometry::CellGraph& graph, FaceFluxes& out) const {
+  static const PetscLogEvent event = term_event("WpHomogSource");
+  EventScope scope(event);
+  for (std::size_t i = 0; i < graph.n_owned; ++i) out.source[i] += rate_ * graph.void_volume[i] / void_total_;
+}
+
+}  // namespace wetpack::transport
