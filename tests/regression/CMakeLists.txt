@@ -170,3 +170,4 @@ foreach(g "fixed_dt;golden_fixed_dt;fixed;0.45;0.55" "boundary;ranks_np1;adaptiv
   add_test(NAME golden_compare_${name} COMMAND ${PY} ${CHECK_GOLDEN} ${RD}/${dir} ${GOLDEN}/${name}.csv ${mode} ${lo} ${hi})
   set_tests_properties(golden_compare_${name} PROPERTIES FIXTURES_REQUIRED ${fixture})
 endforeach()
+include(${CMAKE_CURRENT_SOURCE_DIR}/term_jacobians.cmake)
