@@ -281,15 +281,18 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
     WP_PETSC(VecGetArray(F, &r));
     WP_PETSC(VecGetArrayRead(V_old_, &vo));
     bool finite = true;
-    static const PetscLogEvent storage_event = term_event("WpStorage");
-    EventScope scope(storage_event);
-    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-      r[i] = ok ? StorageTerm::residual(Vloc_[i], vo[i]) - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
-      if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0)
-        r[i] = std::numeric_limits<double>::quiet_NaN();
-      if (ok && !std::isfinite(r[i])) {
-        finite = false;
-        note_nonfinite("residual", i, eval_);
+    {
+      // The storage term's entries, and the sum of the terms (the event ends inside the stage).
+      static const PetscLogEvent storage_event = term_event("WpStorage");
+      EventScope scope(storage_event);
+      for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+        r[i] = ok ? StorageTerm::residual(Vloc_[i], vo[i]) - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
+        if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0)
+          r[i] = std::numeric_limits<double>::quiet_NaN();
+        if (ok && !std::isfinite(r[i])) {
+          finite = false;
+          note_nonfinite("residual", i, eval_);
+        }
       }
     }
     WP_PETSC(VecRestoreArrayRead(V_old_, &vo));
