@@ -178,3 +178,4 @@ add_test(NAME dt_fixed_run COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_r
 set_tests_properties(dt_fixed_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP dt_fixed ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME dt_fixed_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_fixed_dt.py ${RD}/dt_fixed 4 0.45 0.55)
 set_tests_properties(dt_fixed_check PROPERTIES FIXTURES_REQUIRED dt_fixed)
+include(${CMAKE_CURRENT_SOURCE_DIR}/term_jacobians.cmake)
