@@ -24,7 +24,8 @@ A case is a dict:
   allow_new  optional list of glob patterns (relative to tmp) that may appear
   check    optional callable(tmp, output) -> error string or None, extra assertion
 
-Usage: bad_input_table.py WETPACK CACHE_DIR [MPIEXEC] [-k SUBSTRING] [-j N]
+Usage: bad_input_table.py WETPACK CACHE_DIR [MPIEXEC] [-g GROUP] [-k SUBSTRING] [-j N]
+(GROUP: one cases file, e.g. options; ctest runs one case per group.)
 Prints "N passed, M failed" and exits non-zero on any failure.
 """
 import concurrent.futures
@@ -157,7 +158,11 @@ def run_case(case, wetpack, cache, mpiexec):
 
 def main():
     argv = sys.argv[1:]
-    sub, jobs = None, 2
+    sub, jobs, group = None, 2, None
+    if "-g" in argv:
+        i = argv.index("-g")
+        group = argv[i + 1]
+        del argv[i:i + 2]
     if "-k" in argv:
         i = argv.index("-k")
         sub = argv[i + 1]
@@ -168,7 +173,9 @@ def main():
         del argv[i:i + 2]
     wetpack, cache = os.path.abspath(argv[0]), os.path.abspath(argv[1])
     mpiexec = argv[2] if len(argv) > 2 else "mpiexec"
-    cases = [c for c in load_cases() if sub is None or sub in c["name"]]
+    cases = [c for c in load_cases() if (sub is None or sub in c["name"]) and (group is None or c["group"] == group)]
+    if not cases:
+        raise SystemExit("no case matches")
     passed = failed = 0
     with concurrent.futures.ThreadPoolExecutor(max_workers=jobs) as pool:
         futures = {pool.submit(run_case, c, wetpack, cache, mpiexec): c for c in cases}

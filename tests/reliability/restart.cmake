@@ -28,7 +28,7 @@ endforeach()
 set_tests_properties(restart_ranks PROPERTIES PROCESSORS 2)
 
 # The bad state files of the bad-input table are edited copies of the reference snapshot.
-set_property(TEST bad_input_table APPEND PROPERTY FIXTURES_REQUIRED restart_full)
-set_property(TEST bad_input_table APPEND PROPERTY ENVIRONMENT
+set_property(TEST ${BAD_INPUT_TESTS} APPEND PROPERTY FIXTURES_REQUIRED restart_full)
+set_property(TEST ${BAD_INPUT_TESTS} APPEND PROPERTY ENVIRONMENT
   "WETPACK_STATE_BASE=${RESTART_FULL}/snapshots/state_0003.h5"
   "WETPACK_STATE_EDIT=$<TARGET_FILE:wetpack_state_edit>")
