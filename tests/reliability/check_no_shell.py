@@ -46,12 +46,14 @@ with tempfile.TemporaryDirectory(prefix="wp_shell_") as tmp:
     with open(user, "w") as f:
         f.write("mine\n")
     stale = os.path.join(out, "w0.48-0.52_t5-60", "snapshots", "state_0001.h5")
-    before = os.path.getmtime(stale)
+    with open(stale, "wb") as f:  # a stand-in that only a rewrite replaces by HDF5 again
+        f.write(b"stale")
     p = subprocess.run(cmd + ["-overwrite", "-output_plots", "0"], cwd=tmp, capture_output=True, text=True, timeout=120)
     check(p.returncode == 0, "rerun with -overwrite exits 0 (rc %d: %s)" % (p.returncode, p.stderr.strip()[-300:]))
     check(os.path.isfile(user), "a user's file in a wetpack run directory survives -overwrite")
     check(not os.path.exists(os.path.join(out, "loops.png")), "wetpack's old scene plot was removed (not written with -output_plots 0)")
-    check(os.path.isfile(stale) and os.path.getmtime(stale) >= before, "wetpack's snapshots were written anew")
+    with open(stale, "rb") as f:
+        check(f.read(8) == b"\x89HDF\r\n\x1a\n", "wetpack's snapshots were written anew")
 
 print("%d passed, %d failed" % (0 if failures else 1, 1 if failures else 0))
 sys.exit(1 if failures else 0)
