@@ -12,6 +12,7 @@
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/options_prescan.hpp"
 #include "wetpack/scene/application.hpp"
+#include "wetpack/transport/nonlinear_solver.hpp"
 
 static const char help[] =
     "wetpack: particle-water DEM of water retention hysteresis (Gan et al.).\n"
@@ -69,6 +70,12 @@ int main(int argc, char** argv) {
     // Run failures are decided collectively too (reduced convergence and domain checks).
     say("error", e.what());
     status = 1;
+  } catch (const wetpack::transport::SolverCallbackError& e) {
+    // An exception inside a solver callback, rethrown after SNESSolve on the rank(s) where it
+    // happened; the other ranks may still wait inside the solve, so more than one rank aborts.
+    std::fprintf(stderr, "wetpack: error: %s\n", e.what());
+    status = 1;
+    if (size > 1) MPI_Abort(PETSC_COMM_WORLD, status);
   } catch (const wetpack::PetscFailure& e) {
     // PETSc errors may be raised on some ranks only: report here and stop every rank.
     std::fprintf(stderr, "wetpack: PETSc error: %s\n", e.what());
@@ -83,6 +90,9 @@ int main(int argc, char** argv) {
     status = 1;
     if (size > 1) MPI_Abort(PETSC_COMM_WORLD, status);
   }
+  // Every log stage pushed is popped on every path (StageGuard); say so if one was not.
+  if (const int stage = wetpack::current_log_stage(); stage > 0 && rank == 0)
+    std::fprintf(stderr, "wetpack: internal error: PETSc log stage %d left open\n", stage);
   PetscPopErrorHandler();
   PetscFinalize();
   return status;

@@ -44,4 +44,14 @@ PetscLogStage log_stage(const char* name) {
   return stage;
 }
 
+int current_log_stage() {
+  PetscStageLog log = nullptr;
+  int stage = -1;
+  if (PetscLogGetStageLog(&log) != 0 || !log) return -1;
+  if (PetscStageLogGetCurrent(log, &stage) != 0) return -1;
+  return stage;
+}
+
+void clear_petsc_message() { first_petsc_message().clear(); }
+
 }  // namespace wetpack

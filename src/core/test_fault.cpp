@@ -17,6 +17,7 @@ TestFault parse_test_fault(const std::string& text) {
                             : kind == "nan_jacobian" ? TestFault::Kind::Jacobian
                             : kind == "nan_bridge"   ? TestFault::Kind::Bridge
                             : kind == "nan_state"    ? TestFault::Kind::State
+                            : kind == "throw_residual" ? TestFault::Kind::Throw
                                                      : TestFault::Kind::None;
   char* end = nullptr;
   const long long s = std::strtoll(step.c_str(), &end, 10);

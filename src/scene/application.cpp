@@ -12,6 +12,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/format.hpp"
 #include "wetpack/core/options.hpp"
 #include "wetpack/core/process.hpp"
@@ -88,11 +89,10 @@ void print_summary(MPI_Comm comm, const SampleSummary& s) {
 
 /// With -help, lets PETSc list the options of the flow solver (prefix flow_) too.
 void show_solver_help(MPI_Comm comm) {
-  SNES snes = nullptr;
-  WP_PETSC(SNESCreate(comm, &snes));
+  SnesHandle snes;
+  WP_PETSC(SNESCreate(comm, snes.out()));
   WP_PETSC(SNESSetOptionsPrefix(snes, "flow_"));
   WP_PETSC(SNESSetFromOptions(snes));
-  WP_PETSC(SNESDestroy(&snes));
 }
 
 /// Writes what -run dry produces: the sample as HDF5 + XDMF and the resolved options.

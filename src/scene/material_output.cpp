@@ -99,7 +99,7 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
       std::fprintf(f, "time,phase,cycle,Sr,psi_bar,psi_Pa,head_m,Theta\n");
       for (const auto& r : records)
         std::fprintf(f, "%.17g,%s,%d,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.time,
-                     r.direction > 0 ? "wetting" : "drainage", r.cycle, r.Sr, r.psi_bar,
+                     transport::phase_name(r.phase), r.cycle, r.Sr, r.psi_bar,
                      psi_si(r.psi_bar, m), head_m(r.psi_bar, m), porosity * r.Sr);
       std::fclose(f);
     }

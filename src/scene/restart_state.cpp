@@ -18,7 +18,7 @@ std::vector<double> flatten(const std::vector<StepRecord>& records) {
   out.reserve(records.size() * kRecordColumns);
   for (const auto& r : records)
     out.insert(out.end(),
-               {r.time, double(r.direction), double(r.cycle), r.Sr, r.psi, r.psi_bar, r.Theta,
+               {r.time, double(transport::sign(r.phase)), double(r.cycle), r.Sr, r.psi, r.psi_bar, r.Theta,
                 r.water, r.inflow_cumulative, r.dt, double(r.snes_its), double(r.ksp_its)});
   return out;
 }
@@ -28,7 +28,7 @@ std::vector<StepRecord> unflatten(const std::vector<double>& v) {
   for (std::size_t k = 0; k + kRecordColumns <= v.size(); k += kRecordColumns) {
     StepRecord r;
     r.time = v[k];
-    r.direction = static_cast<int>(v[k + 1]);
+    r.phase = transport::phase_of_sign(static_cast<long long>(v[k + 1]));
     r.cycle = static_cast<int>(v[k + 2]);
     r.Sr = v[k + 3], r.psi = v[k + 4], r.psi_bar = v[k + 5], r.Theta = v[k + 6];
     r.water = v[k + 7], r.inflow_cumulative = v[k + 8], r.dt = v[k + 9];
@@ -50,7 +50,7 @@ void write_attributes(io::H5File& f, const Sample& sample, transport::FlowProble
   f.write_attribute("/", "dt", st.dt);
   f.write_attribute("/", "steps", static_cast<std::int64_t>(st.steps));
   f.write_attribute("/", "failures", static_cast<std::int64_t>(st.failures));
-  f.write_attribute("/", "direction", static_cast<std::int64_t>(cs.direction));
+  f.write_attribute("/", "direction", static_cast<std::int64_t>(transport::sign(cs.phase)));
   f.write_attribute("/", "cycle", static_cast<std::int64_t>(cs.cycle));
   f.write_attribute("/", "water_initial", cs.water_initial);
   f.write_attribute("/", "stalled_steps", static_cast<std::int64_t>(cs.stalled));
@@ -163,9 +163,9 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   std::vector<double> V, dV;
   read_water(comm, f, path, g, V, dV);
   const auto faces = read_faces(f, g);
-  flow.bridges().restore_directed(faces, false);
+  flow.bridges_for_restore().restore_directed(faces, false);
   flow.set_water(V, false);                     // rebuilds W and V_br^n, drops the predictor
-  flow.bridges().restore_directed(faces, true); // V_br^n exactly as committed
+  flow.bridges_for_restore().restore_directed(faces, true); // V_br^n exactly as committed
   flow.set_inflow_cumulative(f.read_double_attribute("/", "inflow_cumulative"));
   transport::StepperState st;
   st.time = f.read_double_attribute("/", "time");
@@ -174,7 +174,7 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   st.failures = f.read_int_attribute("/", "failures");
   stepper.set_state(st);
   ControllerState cs;
-  cs.direction = static_cast<int>(f.read_int_attribute("/", "direction"));
+  cs.phase = transport::phase_of_sign(f.read_int_attribute("/", "direction"));
   cs.cycle = static_cast<int>(f.read_int_attribute("/", "cycle"));
   cs.water_initial = f.read_double_attribute("/", "water_initial");
   cs.stalled = static_cast<int>(f.read_int_attribute("/", "stalled_steps"));

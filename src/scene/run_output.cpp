@@ -14,6 +14,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/process.hpp"
 #include "wetpack/io/output_manifest.hpp"
 #include "wetpack/core/stop_signal.hpp"
@@ -30,7 +31,7 @@ double wall_now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-const char* phase_name(int direction) { return direction > 0 ? "wetting" : "drainage"; }
+using transport::phase_name;
 
 std::vector<double> owned_water(transport::FlowProblem& flow) {
   const PetscScalar* a = nullptr;
@@ -150,7 +151,7 @@ void RunRecorder::progress(const StepRecord& r, bool force) {
   if (total_path_ > 0.0 && path_ > 1e-3 * total_path_)
     std::snprintf(eta, sizeof eta, "  ~%.0fs left", elapsed * std::max(total_path_ / path_ - 1.0, 0.0));
   std::printf("[%s c%d] t %-9.4g Sr %.4f psi_bar %-8.4g step %-6lld dt %-8.3g newton %d  %.0fs%s\n",
-              phase_name(r.direction), r.cycle, r.time, r.Sr, r.psi_bar,
+              phase_name(r.phase), r.cycle, r.time, r.Sr, r.psi_bar,
               static_cast<long long>(stepper_.state().steps), r.dt, r.snes_its, elapsed, eta);
   std::fflush(stdout);
 }
@@ -159,7 +160,7 @@ void RunRecorder::on_step(const StepRecord& r) {
   // Only rank 0 writes the table: a failed write (full disk) is agreed on, so every rank stops.
   std::string failure;
   if (csv_) try {
-      csv_->write_row({r.time, std::string(phase_name(r.direction)), std::int64_t{r.cycle}, r.Sr, r.psi,
+      csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
                        r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
                        std::int64_t{r.ksp_its}});
     } catch (const OutputError& e) {
@@ -171,7 +172,7 @@ void RunRecorder::on_step(const StepRecord& r) {
     for (std::size_t k = 0; k < params_.stages.size(); ++k) {
       const double s = params_.stages[k];
       if ((last_.Sr - s) * (r.Sr - s) <= 0.0 && last_.Sr != r.Sr && last_.cycle == r.cycle &&
-          last_.direction == r.direction)
+          last_.phase == r.phase)
         write_stage(r, s);
     }
   if (steps_ > 0) path_ += std::abs(r.Sr - last_.Sr);
@@ -214,7 +215,7 @@ void RunRecorder::step_boundary() {
 
 void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
   if (csv_)
-    csv_->write_row({r.time, std::string(phase_name(r.direction)), std::int64_t{r.cycle}, r.Sr, r.psi,
+    csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
                      r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
                      std::int64_t{r.ksp_its}});
   steps_ = c.steps;
@@ -224,13 +225,13 @@ void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
 }
 
 void RunRecorder::on_turn(const StepRecord& r) {
-  snapshot(std::string("turn_") + phase_name(r.direction));
+  snapshot(std::string("turn_") + phase_name(r.phase));
   progress(r, true);
 }
 
 void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   char label[96];
-  std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.direction), r.cycle, S_stage);
+  std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.phase), r.cycle, S_stage);
   std::vector<double> S, psi, du;
   flow_.cell_fields(S, psi, du);
   const auto& g = flow_.graph();
@@ -271,13 +272,13 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
     MPI_Barrier(comm_);
   }
   if (stage_index_)
-    stage_index_->write_row({std::string(label), std::string(phase_name(r.direction)),
+    stage_index_->write_row({std::string(label), std::string(phase_name(r.phase)),
                              std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});
   snapshot(std::string("stage_") + label);  // the frame src/plot/wetpack_render.py draws
 }
 
 std::string RunRecorder::snapshot(const std::string& tag) {
-  WP_PETSC(PetscLogStagePush(log_stage("Output")));
+  StageGuard stage(log_stage("Output"));
   char name[64];
   std::snprintf(name, sizeof name, "state_%04d.h5", n_snapshots_++);
   const std::string path = params_.dir + "/snapshots/" + name;
@@ -344,7 +345,6 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.commit();
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
-  WP_PETSC(PetscLogStagePop());
   return path;
 }
 

@@ -20,6 +20,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/io/provenance.hpp"
@@ -188,9 +189,10 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
   } else if (options.cache && load_cache_or_warn(cache_path)) {
     summary_.origin = "cache";
   } else {
-    WP_PETSC(PetscLogStagePush(log_stage("DEM")));
-    generate(options);
-    WP_PETSC(PetscLogStagePop());
+    {
+      StageGuard stage(log_stage("DEM"));
+      generate(options);
+    }
     summary_.origin = "generated";
     if (options.cache) save_cache(cache_path);
   }
@@ -356,12 +358,13 @@ void Sample::save_cache(const std::string& path) const {
 
 void Sample::tessellate() {
   const auto t0 = std::chrono::steady_clock::now();
-  WP_PETSC(PetscLogStagePush(log_stage("Tessellate")));
-  decomp_->migrate(grains_);
-  decomp_->build_ghosts(grains_, decomp_->halo());
-  graph_ = geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
-  grains_.clear_ghosts();
-  WP_PETSC(PetscLogStagePop());
+  {
+    StageGuard stage(log_stage("Tessellate"));
+    decomp_->migrate(grains_);
+    decomp_->build_ghosts(grains_, decomp_->halo());
+    graph_ = geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
+    grains_.clear_ghosts();
+  }
   summary_.seconds_tessellation = seconds_since(t0);
 
   double sums[5] = {0, 0, 0, 0, 0};  // V_cell, V_void, 4/3πR³, contacts, diameters

@@ -56,9 +56,10 @@ Loop extract_loop(const std::vector<StepRecord>& records, int cycle) {
   for (std::size_t k = 0; k < records.size(); ++k) {
     const auto& r = records[k];
     if (r.cycle != cycle) continue;
-    auto& S = r.direction < 0 ? loop.S_drain : loop.S_wet;
-    auto& psi = r.direction < 0 ? loop.psi_drain : loop.psi_wet;
-    if (S.empty() && k > 0 && records[k - 1].direction != r.direction) {
+    const bool drain = r.phase == transport::Phase::Drainage;
+    auto& S = drain ? loop.S_drain : loop.S_wet;
+    auto& psi = drain ? loop.psi_drain : loop.psi_wet;
+    if (S.empty() && k > 0 && records[k - 1].phase != r.phase) {
       S.push_back(records[k - 1].Sr);
       psi.push_back(records[k - 1].psi_bar);
     }
@@ -125,13 +126,13 @@ ScanController::ScanController(transport::FlowProblem& flow, transport::TimeStep
 
 void ScanController::apply_loading() {
   transport::Loading L;
-  L.direction = state_.direction;
+  L.phase = state_.phase;
   if (params_.loading == "boundary") {
     L.mode = transport::Loading::Mode::FixedFlux;
     L.delta_p = params_.delta_p;
   } else if (params_.loading == "reservoir") {
     L.mode = transport::Loading::Mode::Reservoir;
-    L.psi_reservoir = state_.direction > 0 ? params_.psi_wet : params_.psi_dry;
+    L.psi_reservoir = state_.phase == transport::Phase::Wetting ? params_.psi_wet : params_.psi_dry;
   } else {
     L.mode = transport::Loading::Mode::Homogeneous;
     const auto s = flow_.sample_state();
@@ -152,7 +153,7 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
                      " (water, S_r, suction or inflow)");
   StepRecord r;
   r.time = stepper_.state().time;
-  r.direction = state_.direction;
+  r.phase = state_.phase;
   r.cycle = state_.cycle;
   r.Sr = s.saturation;
   r.psi = s.psi;
@@ -171,12 +172,12 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
 namespace {
 
 /// Why the saturation stopped changing before the turning point `target`, and what to change.
-std::string stall_message(const ScanParams& params, int direction, const StepRecord& r, double target) {
+std::string stall_message(const ScanParams& params, transport::Phase phase, const StepRecord& r, double target) {
   char text[512];
   if (params.loading == "reservoir") {
     // The sample is in equilibrium with the reservoir: its suction is the reservoir's, and the
     // saturation that goes with it lies inside the window.
-    const bool wetting = direction > 0;
+    const bool wetting = phase == transport::Phase::Wetting;
     const double psi_res = wetting ? params.psi_wet : params.psi_dry;
     std::snprintf(text, sizeof text,
                   "reservoir loading: the sample came to equilibrium with the reservoir at S_r = %.4f "
@@ -209,12 +210,14 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
       state_now_valid_ = true;
     }
     const transport::SampleState s = state_now_;
-    const double target = state_.direction > 0 ? params_.S_max : params_.S_min;
-    if (state_.direction * (s.saturation - target) >= -tol) {
+    const bool wetting = state_.phase == transport::Phase::Wetting;
+    const double sense = transport::sign(state_.phase);  // +1 S_r rises to S_max, −1 falls to S_min
+    const double target = wetting ? params_.S_max : params_.S_min;
+    if (sense * (s.saturation - target) >= -tol) {
       // Turning point reached.
       on_turn(records_.back());
       state_.turning_times.push_back(stepper_.state().time);
-      if (state_.direction > 0 && state_.cycle >= 1) {
+      if (wetting && state_.cycle >= 1) {
         // Loop `cycle` (its drainage then this wetting) is complete.
         if (state_.cycle >= params_.cycles) {
           stop_reason_ = "cycles";
@@ -227,13 +230,13 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
           return;
         }
       }
-      if (state_.direction > 0 && params_.cycles == 0) {
+      if (wetting && params_.cycles == 0) {
         stop_reason_ = "cycles";
         return;
       }
-      if (state_.direction > 0) ++state_.cycle;  // a drainage starts the next loop
-      state_.direction = -state_.direction;
-      // The reversal changes every angle's direction at once: restart the step control.
+      if (wetting) ++state_.cycle;  // a drainage starts the next loop
+      state_.phase = transport::opposite(state_.phase);
+      // The reversal changes every angle's sense at once: restart the step control.
       auto st = stepper_.state();
       st.dt = std::min(st.dt, params_.dt_after_turn);
       stepper_.set_state(st);
@@ -247,12 +250,12 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     // Time to the turning point at the present rate; land on it (secant) without overshoot.
     const double rate = s.boundary_rate / s.void_volume;
     double dt_limit = std::numeric_limits<double>::infinity();
-    if (rate * state_.direction > 0) dt_limit = (target - s.saturation) / rate;
+    if (rate * sense > 0) dt_limit = (target - s.saturation) / rate;
     transport::TimeStepper::Trial trial;
     for (int attempt = 0;; ++attempt) {
       trial = stepper_.try_step(dt_limit);
       const double S_trial = (s.water + trial.result.boundary_in) / s.void_volume;
-      const double over = state_.direction * (S_trial - target);
+      const double over = sense * (S_trial - target);
       if (over <= tol || attempt >= 30) break;
       stepper_.reject();
       const double dS = S_trial - s.saturation;
@@ -263,7 +266,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     // Counted before on_step, which may stop the run and snapshot this state.
     state_.stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? state_.stalled + 1 : 0;
     on_step(records_.back());
-    if (state_.stalled > 200) throw RunError(stall_message(params_, state_.direction, records_.back(), target));
+    if (state_.stalled > 200) throw RunError(stall_message(params_, state_.phase, records_.back(), target));
   }
 }
 

@@ -7,14 +7,20 @@
 namespace wetpack::transport {
 
 BoundaryFaces::BoundaryFaces(const geometry::CellGraph& graph) : graph_(&graph) {
-  for (const auto& [name, side] : {std::pair<std::string, int>{"top", +1}, {"bottom", -1}}) {
-    BoundaryFaceSet s{name, {}};
-    const auto it = graph.boundary.find(name);
+  // graph.face_cut: +1 the face crosses the cut upwards (leaves through the top), −1 downwards.
+  struct Named {
+    const char* name;
+    Side side;
+    int cut;
+  };
+  for (const Named& n : {Named{"top", Side::Top, +1}, Named{"bottom", Side::Bottom, -1}}) {
+    BoundaryFaceSet s{n.name, {}};
+    const auto it = graph.boundary.find(n.name);
     if (it != graph.boundary.end())
       for (const int i : it->second)
         for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
-          if (graph.face_cut[f] == side) s.faces.push_back({i, f, side});
-    sets_[name] = std::move(s);
+          if (graph.face_cut[f] == n.cut) s.faces.push_back({i, f, n.side});
+    sets_[n.name] = std::move(s);
   }
   find_interior();
 }

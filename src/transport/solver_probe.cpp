@@ -8,6 +8,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -42,31 +43,25 @@ PetscErrorCode probe_jacobian(SNES, Vec, Mat A, Mat P, void*) {
   return 0;
 }
 
-/// The objects of the probe, destroyed on every path.
+/// The objects of the probe, destroyed on every path (the SNES first: it refers to the rest).
 struct ProbeObjects {
-  Vec x = nullptr, f = nullptr;
-  Mat J = nullptr;
-  SNES snes = nullptr;
-  ~ProbeObjects() {
-    SNESDestroy(&snes);
-    MatDestroy(&J);
-    VecDestroy(&f);
-    VecDestroy(&x);
-  }
+  VecHandle x, f;
+  MatHandle J;
+  SnesHandle snes;
 };
 
 void run_probe(MPI_Comm comm, const TransportParams& params) {
   ProbeObjects p;
   const PetscInt n = 2;
-  WP_PETSC(VecCreateMPI(comm, n, PETSC_DETERMINE, &p.x));
-  WP_PETSC(VecDuplicate(p.x, &p.f));
-  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0, nullptr, &p.J));
+  WP_PETSC(VecCreateMPI(comm, n, PETSC_DETERMINE, p.x.out()));
+  WP_PETSC(VecDuplicate(p.x, p.f.out()));
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0, nullptr, p.J.out()));
   PetscInt lo = 0, hi = 0;
   WP_PETSC(MatGetOwnershipRange(p.J, &lo, &hi));
   for (PetscInt r = lo; r < hi; ++r) WP_PETSC(MatSetValue(p.J, r, r, 1.0, INSERT_VALUES));
   WP_PETSC(MatAssemblyBegin(p.J, MAT_FINAL_ASSEMBLY));
   WP_PETSC(MatAssemblyEnd(p.J, MAT_FINAL_ASSEMBLY));
-  WP_PETSC(SNESCreate(comm, &p.snes));
+  WP_PETSC(SNESCreate(comm, p.snes.out()));
   WP_PETSC(SNESSetOptionsPrefix(p.snes, "flow_"));
   WP_PETSC(SNESSetFunction(p.snes, p.f, probe_function, nullptr));
   WP_PETSC(SNESSetJacobian(p.snes, p.J, p.J, probe_jacobian, nullptr));

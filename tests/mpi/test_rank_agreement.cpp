@@ -128,7 +128,7 @@ std::map<std::int64_t, double> run_transport(MPI_Comm comm, const geometry::Cell
   flow.set_loading(L);
   for (int step = 0; step < 12; ++step) {
     if (step == 6) {
-      L.direction = -1;  // drainage half-way: both boundary sets and angle directions
+      L.phase = transport::Phase::Drainage;  // half-way: both boundary sets and angle senses
       flow.set_loading(L);
     }
     auto r = flow.try_step(2.0);

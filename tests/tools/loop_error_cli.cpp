@@ -29,7 +29,7 @@ std::vector<wetpack::scene::StepRecord> read_retention(const std::string& path) 
     for (std::size_t k = 0; k < header.size() && k < cells.size(); ++k) row[header[k]] = cells[k];
     wetpack::scene::StepRecord r;
     r.cycle = std::stoi(row.at("cycle"));
-    r.direction = row.at("phase") == "wetting" ? +1 : -1;
+    r.phase = row.at("phase") == "wetting" ? wetpack::transport::Phase::Wetting : wetpack::transport::Phase::Drainage;
     r.Sr = std::stod(row.at("Sr"));
     r.psi_bar = std::stod(row.at("psi_bar"));
     records.push_back(r);

@@ -56,7 +56,7 @@ std::vector<scene::StepRecord> synthetic_scan() {
   std::vector<scene::StepRecord> r;
   auto add = [&](int dir, int cycle, double S, double psi) {
     scene::StepRecord x;
-    x.direction = dir;
+    x.phase = dir > 0 ? transport::Phase::Wetting : transport::Phase::Drainage;
     x.cycle = cycle;
     x.Sr = S;
     x.psi_bar = psi;

@@ -27,7 +27,7 @@ TEST_CASE("boundary face sets: top and bottom are the faces across the z cut, th
   CHECK(bottom.size() == cut_down);
   CHECK(!top.empty());
   for (const auto& b : top) {
-    CHECK(b.outer_side == +1);
+    CHECK(b.side == transport::Side::Top);
     CHECK(g.face_cut[b.face] == +1);
     CHECK(b.face >= g.face_begin[b.cell]);
     CHECK(b.face < g.face_begin[b.cell + 1]);
@@ -47,7 +47,7 @@ TEST_CASE("boundary face sets: an added set (porous plate) leaves the interior")
   const int f = faces.interior().front();  // the first interior face, and its owned cell
   int cell = 0;
   while (f >= g.face_begin[cell + 1]) ++cell;
-  plate.faces.push_back({cell, f, -1});
+  plate.faces.push_back({cell, f, transport::Side::Bottom});
   faces.add(plate);
   REQUIRE(faces.has("plate"));
   CHECK(faces.interior().size() == before - 1);

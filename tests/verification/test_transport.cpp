@@ -184,7 +184,7 @@ TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]"
       flow.set_water(V, true);
       transport::Loading L;
       L.mode = transport::Loading::Mode::FixedFlux;
-      L.direction = +1;
+      L.phase = transport::Phase::Wetting;
       L.delta_p = 0.5;
       flow.set_loading(L);
       transport::TimeStepper stepper(flow, tp);
@@ -238,7 +238,7 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   set(V);
   Mat J;
   SNESGetJacobian(flow.snes(), &J, nullptr, nullptr, nullptr);
-  REQUIRE(flow.form_jacobian(X, J, J) == 0);
+  REQUIRE_NOTHROW(flow.form_jacobian(X, J, J));
   int free_angles = 0, clamped = 0;
   double diff2 = 0.0, norm2 = 0.0;
   const double h = 1e-7;

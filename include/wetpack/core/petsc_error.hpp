@@ -28,6 +28,14 @@ void install_petsc_error_handler();
 /// so objects built several times share one stage).
 PetscLogStage log_stage(const char* name);
 
+/// The log stage now on top of PETSc's stage stack (0: the main stage, nothing pushed; −1:
+/// logging is off). Every push has its pop when this is 0 again (checked before PetscFinalize).
+int current_log_stage();
+
+/// Forgets the PETSc message captured for a failure that was handled otherwise (a callback's
+/// error code after its exception was stored), so it is not reported with a later failure.
+void clear_petsc_message();
+
 }  // namespace wetpack
 
 /// Call a PETSc function from C++ code; a non-zero code becomes a PetscFailure exception.

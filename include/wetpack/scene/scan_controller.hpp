@@ -34,7 +34,7 @@ ScanParams read_scan_params(OptionReader& opts);
 /// One accepted step as written to retention.csv.
 struct StepRecord {
   double time = 0.0;
-  int direction = +1;  ///< +1 wetting, −1 drainage
+  transport::Phase phase = transport::Phase::Wetting;
   int cycle = 0;
   double Sr = 0.0, psi = 0.0, psi_bar = 0.0, Theta = 0.0;
   double water = 0.0, inflow_cumulative = 0.0;
@@ -44,7 +44,7 @@ struct StepRecord {
 
 /// Controller state that a restart needs.
 struct ControllerState {
-  int direction = +1;
+  transport::Phase phase = transport::Phase::Wetting;
   int cycle = 0;
   double water_initial = 0.0;
   std::vector<double> turning_times;
@@ -87,7 +87,7 @@ class ScanController {
   /// Why run() stopped: "cycles", "converged" or "time".
   const std::string& stop_reason() const { return stop_reason_; }
 
-  /// Sets the flow's loading for the current direction (run() does; a restart does it
+  /// Sets the flow's loading for the current phase (run() does; a restart does it
   /// before restoring the predictor, which a change of loading drops).
   void apply_loading();
 

@@ -12,12 +12,15 @@
 
 namespace wetpack::transport {
 
+/// The side of the column a boundary face leaves it through (along z).
+enum class Side { Top, Bottom };
+
 /// One boundary face: face `face` (graph CSR index) of owned cell `cell`, leaving the sample
-/// through the side `outer_side` (+1: the top, −1: the bottom, along z).
+/// through `side`.
 struct BoundaryFace {
   int cell = 0;
   int face = 0;
-  int outer_side = 0;
+  Side side = Side::Top;
 };
 
 /// The boundary faces of a named set, in the order of the owned cells and their faces.

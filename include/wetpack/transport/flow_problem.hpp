@@ -4,77 +4,56 @@
 //   R_i(V) = V_w,i − V_w,i^n − Δt [ Σ_j Q_ij(V) + B_i(V) ],
 //   Q_ij  = (K0 A_ij / ℓ_ij) [ (ψ_i − ψ_j) − ρg (z_i − z_j) ]   (Q_ij = −Q_ji),
 //
-// with the water volume V_w of every cell as the primary unknown: it is the conserved
-// quantity, so internal transfer cancels exactly in Σ_i R_i, and ψ_i depends on the water of
-// i's neighbours (bridge volumes) and on the angles, so suction could not be inverted cell by
-// cell anyway. The residual is the sum of three terms (storage, internal flux, boundary
-// flux). The Jacobian is the exact product form
+// with the water volume V_w of every cell as the primary unknown (the conserved quantity).
+// FlowProblem puts together the objects that do the work, each visible on its own:
 //
-//   J = I − Δt [ G · D + H ],  G = ∂(Q+B)/∂ψ, D = ∂ψ/∂V, H = ∂(Q+B)/∂V at fixed ψ (via A_ij),
+//   FlowOperator     state in → residual and the factors G, D, H of J = I − Δt (G·D + H) out
+//   WaterState       the committed water and bridge state; TrialState a solved step
+//   NonlinearSolver  the SNES (prefix "flow_") with exception-safe callbacks
+//   FlowDiagnostics  read-only sample numbers and fields of the committed state
 //
-// where G, D and H live on the Voronoi face graph (neighbours only, exact preallocation) and
-// the product reaches the neighbours of neighbours. Its structure is fixed by the
-// tessellation, so AMG set-ups and FD colourings are reused across steps and topology changes.
-// The terms themselves (storage, internal flux, fixed-flux and reservoir boundaries on named
-// boundary face sets, homogeneous source) are objects of residual_terms.hpp on one flux law
-// (water_flux.hpp); this class sums them and owns the PETSc side.
+// and the time stepper (time_stepper.hpp) drives it. try_step() solves into the trial and then
+// evaluates the trial's own water into the trial; accept() commits that trial and nothing
+// else, so whatever evaluated the residual last never decides what is committed.
 #pragma once
 #include <petscsnes.h>
 
-#include <functional>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/test_fault.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
-#include "wetpack/transport/boundary_faces.hpp"
-#include "wetpack/transport/bridge_network.hpp"
-#include "wetpack/transport/residual_terms.hpp"
+#include "wetpack/transport/flow_diagnostics.hpp"
+#include "wetpack/transport/flow_operator.hpp"
+#include "wetpack/transport/loading.hpp"
+#include "wetpack/transport/nonfinite_record.hpp"
+#include "wetpack/transport/nonlinear_solver.hpp"
 #include "wetpack/transport/transport_params.hpp"
-#include "wetpack/water/suction.hpp"
+#include "wetpack/transport/water_state.hpp"
 
 namespace wetpack::transport {
 
-/// How water enters or leaves the sample (MODEL.md §5). Chosen by the scene controller.
-struct Loading {
-  enum class Mode { Closed, FixedFlux, Reservoir, Homogeneous };
-  Mode mode = Mode::Closed;
-  int direction = +1;     ///< +1 wetting (top inflow), −1 drainage (bottom outflow)
-  double delta_p = 0.01;  ///< fixed-flux driving: K0 A Δp per boundary bridge
-  double psi_reservoir = 0.0;  ///< reservoir suction (wetting: top, drainage: bottom)
-  double rate = 0.0;      ///< homogeneous: total water rate, split by void volume [volume/time]
-};
-
-/// Sample-level numbers of a state (reductions over all ranks).
-struct SampleState {
-  double water = 0.0, void_volume = 0.0, cell_volume = 0.0;
-  double saturation = 0.0;     ///< S_r
-  double psi = 0.0;            ///< eq. (7)
-  double sum_F_ell = 0.0, sum_du_V = 0.0;
-  double boundary_rate = 0.0;  ///< Σ_i B_i at this state [volume/time]
-  double max_S = 0.0, min_S = 1.0;
-  std::int64_t bridges = 0;
-};
-
 class FlowProblem {
  public:
-  /// Builds vectors, matrices and the SNES (prefix "flow_") for `graph`. Not owned: graph.
+  using BridgeStatistics = transport::BridgeStatistics;
+
+  /// Builds the operator, the state, the matrices and the SNES for `graph`. Not owned: graph.
   FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
               const TransportParams& params);
-  ~FlowProblem();
   FlowProblem(const FlowProblem&) = delete;
   FlowProblem& operator=(const FlowProblem&) = delete;
 
   /// Sets every cell to saturation S (owned cells) and forms the initial bridges.
   void set_uniform_saturation(double S);
   /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
-  void set_water(std::span<const double> V_owned, bool form);
+  void set_water(std::span<const double> V_owned, bool form) { state_.set_water(V_owned, form); }
 
-  /// Sets the loading; a change of direction also drops the predictor (the last step's
+  /// Sets the loading; a change of phase or mode also drops the predictor (the last step's
   /// change points the wrong way after a turning point).
   void set_loading(const Loading& loading);
-  const Loading& loading() const { return loading_; }
+  const Loading& loading() const { return op_.loading(); }
 
   struct StepResult {
     bool converged = false;
@@ -83,132 +62,102 @@ class FlowProblem {
     double max_dS = 0.0;       ///< max |ΔS_i| of the step
     double boundary_in = 0.0;  ///< water that entered through boundaries/sources in the step
   };
-  /// Tries one step of length dt from the committed state; on success the new water is held
-  /// as the trial state until accept() or reject().
+  /// Tries one step of length dt from the committed state; on success the new water and its
+  /// own evaluation are held as the trial state until accept() or reject().
   StepResult try_step(double dt);
-  /// Commits the trial state: angles, V_br^n, topology (rupture/formation), W, mass balance.
-  void accept();
-  /// Drops the trial state.
-  void reject();
-
   /// Forward-Euler trial step (baseline): V^{n+1} = V^n + dt (ΣQ + B)(V^n).
   StepResult try_explicit_step(double dt);
-  /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state.
+  /// Commits the trial state (WaterState::commit). Throws RunError without one.
+  void accept();
+  /// Drops the trial state.
+  void reject() { trial_.ready = false; }
+
+  /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
+  /// (changes no state: its Jacobian goes to a matrix of its own).
   double explicit_stability_limit();
 
-  /// Sample numbers at the committed state.
-  SampleState sample_state();
-  /// Per-owned-cell suction ψ_i and saturation at the committed state.
-  void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du);
-  /// Bridge evaluation at the committed state (per face of owned cells).
-  const BridgeEval& committed_bridges();
-
-  /// Bridge-steps accumulated over accepted steps (each bridge counted once per step).
-  struct BridgeStatistics {
-    std::int64_t bridge_steps = 0;
-    std::int64_t outside_calibration = 0;  ///< v > 0.05 or θ > 50° (Soulié's fit extrapolated)
-    std::int64_t area_fallbacks = 0;       ///< toroidal area rule fell back to the authors'
-  };
-  /// Totals over all ranks (collective).
-  BridgeStatistics bridge_statistics() const;
+  /// Read-only views of the committed state.
+  FlowDiagnostics& diagnostics() { return diagnostics_; }
+  SampleState sample_state() { return diagnostics_.sample_state(); }
+  void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
+    diagnostics_.cell_fields(S, psi, du);
+  }
+  const BridgeEval& committed_bridges() { return diagnostics_.committed_bridges(); }
+  BridgeStatistics bridge_statistics() const { return diagnostics_.bridge_statistics(); }
 
   /// This rank's share of the statistics (restart: the totals go to rank 0, zero elsewhere).
-  const BridgeStatistics& local_statistics() const { return stats_; }
-  void set_local_statistics(const BridgeStatistics& s) { stats_ = s; }
+  const BridgeStatistics& local_statistics() const { return state_.statistics(); }
+  void set_local_statistics(const BridgeStatistics& s) { state_.set_statistics(s); }
 
   /// Predictor memory for exact restarts: V^n − V^{n−1} of the owned cells (grain order of
   /// the graph) and its Δt (0: no predictor for the next step).
   std::vector<double> predictor_change() const;
-  double predictor_dt() const { return last_dt_; }
+  double predictor_dt() const { return state_.predictor_dt(); }
   /// Restores the predictor memory (after set_water and set_loading, which drop it).
-  void set_predictor(std::span<const double> change_owned, double last_dt);
+  void set_predictor(std::span<const double> change_owned, double last_dt) {
+    state_.set_predictor(change_owned, last_dt);
+  }
 
   /// Non-finite values (NaN, Inf) met in residuals, Jacobians or solved states since the last
   /// call, as one line naming the place, the cells (grain ids) and the bridges (grain-id
-  /// pairs); empty when none. Collective (gathers the first few of every rank); clears them.
-  std::string take_nonfinite_report();
+  /// pairs); empty when none. Collective; clears them.
+  std::string take_nonfinite_report() { return nonfinite_.take_report(comm_); }
   /// Test-only: poison the trial solves that follow (core/test_fault.hpp); None stops it.
   void set_fault(TestFault::Kind kind) { fault_ = kind; }
 
   /// Total water added through boundaries and sources since the start.
-  double inflow_cumulative() const { return inflow_cumulative_; }
-  void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
+  double inflow_cumulative() const { return state_.inflow_cumulative(); }
+  void set_inflow_cumulative(double v) { state_.set_inflow_cumulative(v); }
 
   const geometry::CellGraph& graph() const { return graph_; }
   /// The named boundary face sets (top, bottom) the boundary terms act on.
-  const BoundaryFaces& boundary_faces() const { return faces_; }
-  BridgeNetwork& bridges() { return bridges_; }
-  const BridgeNetwork& bridges() const { return bridges_; }
-  SNES snes() const { return snes_; }
-  Vec water() const { return V_; }
+  const BoundaryFaces& boundary_faces() const { return op_.boundary_faces(); }
+  /// The committed bridges.
+  const BridgeNetwork& bridges() const { return state_.bridges(); }
+  /// The committed bridges, for restoring a checkpoint (the diagnostics re-evaluate after it).
+  BridgeNetwork& bridges_for_restore() { return state_.bridges_for_restore(); }
+  const WaterState& state() const { return state_; }
+  const FlowOperator& op() const { return op_; }
+  SNES snes() const { return solver_.snes(); }
+  /// The committed water (ghosted).
+  Vec water() const { return state_.water(); }
 
-  /// Residual and Jacobian at `X` for the current dt (tests: -snes_test_jacobian etc.).
-  PetscErrorCode form_function(Vec X, Vec F);
-  PetscErrorCode form_jacobian(Vec X, Mat Amat, Mat P);
+  /// Residual and Jacobian at `X` for the Δt of the last try_step, into the solver's scratch
+  /// (tests: finite differences, -snes_test_jacobian). Exceptions propagate.
+  void form_function(Vec X, Vec F) { residual(X, F, scratch_, true); }
+  void form_jacobian(Vec X, Mat A, Mat P);
 
  private:
-  void ghost_update(Vec v);
-  void local_values(Vec v, std::vector<double>& out);  // owned + ghost values
-  bool in_domain(const std::vector<double>& V) const;
-  /// ψ_i, ∂ψ_i/∂V for owned cells at `Vloc` (bridge eval in `be`); ψ ghosts updated.
-  void compute_suction(const std::vector<double>& Vloc, BridgeEval& be);
-  /// Runs the flux terms of the current loading at the current suction (needs ψ ghosts)
-  /// into face_fluxes_.
-  void evaluate_terms(const BridgeEval& be);
-  /// Fluxes Σ Q + B per owned cell at the current suction (needs ψ ghosts).
-  void compute_fluxes(const BridgeEval& be, std::vector<double>& flux);
-  /// Rebuilds the boundary and source terms for loading_.
-  void configure_terms();
-  /// G, D, H of the product-form Jacobian from the terms' per-face derivatives (call
-  /// evaluate_terms first) and the bridge evaluation.
-  void assemble_factors(const BridgeEval& be);
-  void refresh_topology();
-  /// Records the non-finite cells and bridges of owned cell i (eval `be`) under `where`.
-  void note_nonfinite(const char* where, std::size_t i, const BridgeEval& be);
-  /// Test-only: the poisoned values of `fault_` for the trial evaluation `be`.
-  void poison_bridges(BridgeEval& be) const;
-  static PetscErrorCode precheck(SNESLineSearch ls, Vec X, Vec Y, PetscBool* changed, void* ctx);
+  /// R(X) into F with the evaluation of X into `out`; `in_solve` flags domain errors to the SNES.
+  void residual(Vec X, Vec F, FlowEval& out, bool in_solve);
+  /// Linear extrapolation of the last step into trial_.water (the Newton start).
+  void predict(double dt);
+  /// The trial's own evaluation of its water; false when it left (0, 1) on some rank.
+  bool evaluate_trial();
+  /// Σ_i flux_i and max |ΔS_i| of the trial (reductions), into res and trial_.inflow.
+  void trial_balance(StepResult& res, bool explicit_step);
+  bool in_domain(std::span<const double> V) const;
+  /// The line-search pre-check: truncate Y to the fraction-to-boundary (PFLOTRAN style).
+  bool precheck(Vec X, Vec Y) const;
+  NonlinearSolver::Setup solver_setup();
 
   MPI_Comm comm_;
   const geometry::CellGraph& graph_;  // not owned
-  water::WaterParams water_;
   TransportParams params_;
-  BridgeNetwork bridges_;
-  Loading loading_;
-  BoundaryFaces faces_;  ///< named boundary face sets of graph_
-  InternalFluxTerm internal_;
-  FixedFluxBoundary fixed_flux_;
-  ReservoirBoundary reservoir_;
-  HomogeneousSource source_;
-  FaceFluxes face_fluxes_;  ///< per-face results of the last evaluate_terms
-
-  Vec V_ = nullptr;      ///< committed water (ghosted)
-  Vec V_old_ = nullptr;  ///< V^n of the step being solved (ghosted)
-  Vec X_ = nullptr;      ///< trial water (ghosted work copy)
-  Vec psi_ = nullptr;    ///< suction (ghosted)
-  Vec W_ = nullptr;      ///< bridge weight sums (ghosted)
-  Vec trial_ = nullptr;  ///< solution of the last try_step
-  Vec F_ = nullptr, lower_ = nullptr, upper_ = nullptr;
-  Vec last_change_ = nullptr;  ///< V^n − V^{n−1} of the last accepted step (predictor)
-  double last_dt_ = 0.0;       ///< its Δt (0: no predictor yet)
-  bool is_vi_ = false;         ///< the SNES is a variational-inequality solver
-  Mat G_ = nullptr, D_ = nullptr, H_ = nullptr, J_ = nullptr;
-  SNES snes_ = nullptr;
-  double dt_ = 0.0;
-
-  std::vector<double> Vloc_, Vold_loc_, Wloc_, psi_loc_, dpsi_self_, dpsi_face_, du_, flux_;
-  BridgeEval eval_, committed_eval_;
-  std::vector<water::BridgeTerm> terms_;  ///< per-cell workspace of compute_suction
-  std::vector<double> dpsi_other_;
-  bool committed_eval_valid_ = false;
-  double inflow_cumulative_ = 0.0, trial_inflow_ = 0.0;
-  double void_total_ = 0.0, cell_total_ = 0.0;  ///< Σ V_void, Σ V_cell (fixed by the graph)
-  BridgeStatistics stats_;
-  std::string nonfinite_where_;  ///< first place a non-finite value was seen ("" none)
-  std::vector<std::int64_t> nonfinite_cells_;
-  std::vector<std::pair<std::int64_t, std::int64_t>> nonfinite_bridges_;
+  FlowOperator op_;
+  WaterState state_;
+  FlowDiagnostics diagnostics_;
+  JacobianFactors factors_;
+  MatHandle J_;                      ///< the product-form Jacobian (solver's matrix)
+  VecHandle X_, F_, lower_, upper_;  ///< ghosted work copy of the solver's x; residual; VI bounds
+  std::vector<double> Xloc_;         ///< owned + ghost values of X_
+  FlowEval scratch_;                 ///< evaluations of the solver callbacks (never committed)
+  TrialState trial_;
+  double dt_ = 0.0;                  ///< Δt of the step being solved (set by try_step only)
+  NonfiniteRecord nonfinite_;
   TestFault::Kind fault_ = TestFault::Kind::None;  ///< test-only injection
-  PetscLogStage stage_bridges_ = 0, stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
+  PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
+  NonlinearSolver solver_;  ///< last: built on the matrices and vectors above
 };
 
 }  // namespace wetpack::transport

@@ -80,20 +80,23 @@ class InternalFluxTerm {
   std::vector<double> dz_;        ///< z_i − z_j = −ℓ n_z per interior face
 };
 
+/// Whether a boundary term feeds its cells or empties them.
+enum class Sense { Inflow, Outflow };
+
 /// The authors' fixed flux s K0 A Δp on each bridged face of a boundary set (s = +1 inflow,
 /// −1 outflow).
 class FixedFluxBoundary {
  public:
   FixedFluxBoundary() = default;
   /// Not owned: set (lives in the BoundaryFaces of the problem).
-  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, int inflow)
-      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(inflow) {}
+  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, Sense sense)
+      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(sense == Sense::Inflow ? +1 : -1) {}
   void add(const TermState& s, FaceFluxes& out) const;
 
  private:
   const BoundaryFaceSet* set_ = nullptr;  // not owned
   double K0_ = 0.0, delta_p_ = 0.0;
-  int sign_ = +1;
+  int sign_ = +1;  ///< the flux law's sign of `sense`
 };
 
 /// Reservoir boundary Q_b = (K0 A_b/ℓ_b)(ψ_i − ψ_res) on each bridged face of a set: the

@@ -1,6 +1,5 @@
-// FlowProblem: the record of non-finite values (NaN, Inf) met in residuals, Jacobians and
-// solved states, gathered into one diagnostic line naming cells (grain ids) and bridges
-// (grain-id pairs); the test-only fault injection; and the predictor memory of restarts.
+// The record of non-finite values (NaN, Inf) met in residuals, Jacobians and solved states,
+// gathered into one diagnostic line naming cells (grain ids) and bridges (grain-id pairs).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -8,7 +7,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
-#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/nonfinite_record.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -41,52 +40,45 @@ std::vector<std::int64_t> gather_all(MPI_Comm comm, const std::vector<std::int64
 
 } // namespace
 
-void FlowProblem::note_nonfinite(const char* where, std::size_t i, const BridgeEval& be) {
-  if (nonfinite_where_.find(where) == std::string::npos) {
-    nonfinite_where_.append(" ");
-    nonfinite_where_.append(where);
+void NonfiniteRecord::note(const char* where, std::size_t i, const geometry::CellGraph& graph,
+                           const BridgeNetwork& network, const BridgeEval& be) {
+  if (where_.find(where) == std::string::npos) {
+    where_.append(" ");
+    where_.append(where);
   }
-  const std::int64_t gi = graph_.gid[i];
-  if (nonfinite_cells_.size() < kListed &&
-      std::find(nonfinite_cells_.begin(), nonfinite_cells_.end(), gi) == nonfinite_cells_.end())
-    nonfinite_cells_.push_back(gi);
-  for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
-    if (!bridges_.active(f) || finite_bridge(be, static_cast<std::size_t>(f)))
+  const std::int64_t gi = graph.gid[i];
+  if (cells_.size() < kListed &&
+      std::find(cells_.begin(), cells_.end(), gi) == cells_.end())
+    cells_.push_back(gi);
+  for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
+    if (!network.active(f) || finite_bridge(be, static_cast<std::size_t>(f)))
       continue;
-    const std::int64_t gj = graph_.gid[graph_.face_cell[f]];
+    const std::int64_t gj = graph.gid[graph.face_cell[f]];
     const std::pair<std::int64_t, std::int64_t> p{std::min(gi, gj), std::max(gi, gj)};
-    if (nonfinite_bridges_.size() < kListed &&
-        std::find(nonfinite_bridges_.begin(), nonfinite_bridges_.end(), p) ==
-            nonfinite_bridges_.end())
-      nonfinite_bridges_.push_back(p);
+    if (bridges_.size() < kListed &&
+        std::find(bridges_.begin(), bridges_.end(), p) ==
+            bridges_.end())
+      bridges_.push_back(p);
   }
 }
 
-void FlowProblem::poison_bridges(BridgeEval& be) const {
-  for (std::size_t i = 0; i < graph_.n_owned; ++i)
-    if (graph_.gid[i] == 0)
-      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-        if (bridges_.active(f))
-          be.F[f] = std::numeric_limits<double>::quiet_NaN();
-}
-
-std::string FlowProblem::take_nonfinite_report() {
+std::string NonfiniteRecord::take_report(MPI_Comm comm) {
   int flags = 0; // bit 0 residual, 1 Jacobian, 2 state
   const char* names[3] = {"residual", "Jacobian", "state"};
   for (int b = 0; b < 3; ++b)
-    if (nonfinite_where_.find(names[b]) != std::string::npos)
+    if (where_.find(names[b]) != std::string::npos)
       flags |= 1 << b;
-  MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm);
   if (flags == 0)
     return "";
   std::vector<std::int64_t> pairs;
-  for (const auto& [a, b] : nonfinite_bridges_)
+  for (const auto& [a, b] : bridges_)
     pairs.insert(pairs.end(), {a, b});
-  auto cells = gather_all(comm_, nonfinite_cells_);
-  const auto pair_list = gather_all(comm_, pairs);
-  nonfinite_where_.clear();
-  nonfinite_cells_.clear();
-  nonfinite_bridges_.clear();
+  auto cells = gather_all(comm, cells_);
+  const auto pair_list = gather_all(comm, pairs);
+  where_.clear();
+  cells_.clear();
+  bridges_.clear();
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
   std::vector<std::pair<std::int64_t, std::int64_t>> bridges;
@@ -121,22 +113,6 @@ std::string FlowProblem::take_nonfinite_report() {
     more(bridges.size());
   }
   return line;
-}
-
-std::vector<double> FlowProblem::predictor_change() const {
-  const PetscScalar* d = nullptr;
-  WP_PETSC(VecGetArrayRead(last_change_, &d));
-  std::vector<double> out(d, d + graph_.n_owned);
-  WP_PETSC(VecRestoreArrayRead(last_change_, &d));
-  return out;
-}
-
-void FlowProblem::set_predictor(std::span<const double> change_owned, double last_dt) {
-  PetscScalar* d = nullptr;
-  WP_PETSC(VecGetArray(last_change_, &d));
-  std::copy(change_owned.begin(), change_owned.begin() + static_cast<long>(graph_.n_owned), d);
-  WP_PETSC(VecRestoreArray(last_change_, &d));
-  last_dt_ = last_dt;
 }
 
 } // namespace wetpack::transport

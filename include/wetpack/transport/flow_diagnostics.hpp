@@ -1,0 +1,53 @@
+// Read-only diagnostics of the committed transport state: sample numbers (S_r, ψ of eq. 7,
+// boundary rate), per-cell fields, the bridge evaluation of the committed state and the bridge
+// statistics. It evaluates the committed state into its own cache (kept until the committed
+// state changes, WaterState::revision) and never touches a trial or the solver.
+#pragma once
+#include <mpi.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "wetpack/transport/flow_operator.hpp"
+#include "wetpack/transport/water_state.hpp"
+
+namespace wetpack::transport {
+
+/// Sample-level numbers of a state (reductions over all ranks).
+struct SampleState {
+  double water = 0.0, void_volume = 0.0, cell_volume = 0.0;
+  double saturation = 0.0;     ///< S_r
+  double psi = 0.0;            ///< eq. (7)
+  double sum_F_ell = 0.0, sum_du_V = 0.0;
+  double boundary_rate = 0.0;  ///< Σ_i B_i at this state under the current loading [volume/time]
+  double max_S = 0.0, min_S = 1.0;
+  std::int64_t bridges = 0;
+};
+
+class FlowDiagnostics {
+ public:
+  /// Not owned: op (its ψ exchange is used), state.
+  FlowDiagnostics(MPI_Comm comm, FlowOperator& op, const WaterState& state);
+
+  /// Sample numbers at the committed state (collective).
+  SampleState sample_state();
+  /// Per-owned-cell saturation, suction ψ_i and air pressure Δu_i at the committed state.
+  void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du);
+  /// Bridge evaluation at the committed state (per face of owned cells; collective on first use).
+  const BridgeEval& committed_bridges() { return committed().bridges; }
+  /// Totals of the state's bridge statistics over all ranks (collective).
+  BridgeStatistics bridge_statistics() const;
+
+ private:
+  /// The evaluation of the committed state (suction and bridges), recomputed after a change.
+  FlowEval& committed();
+
+  MPI_Comm comm_;
+  FlowOperator* op_;         // not owned
+  const WaterState* state_;  // not owned
+  FlowEval cache_;
+  std::uint64_t cache_revision_ = 0;
+  bool cache_valid_ = false;
+};
+
+}  // namespace wetpack::transport

@@ -1,0 +1,84 @@
+// Read-only diagnostics of the committed transport state (see flow_diagnostics.hpp).
+#include "wetpack/transport/flow_diagnostics.hpp"
+
+#include <algorithm>
+
+#include "wetpack/water/suction.hpp"
+
+namespace wetpack::transport {
+
+FlowDiagnostics::FlowDiagnostics(MPI_Comm comm, FlowOperator& op, const WaterState& state)
+    : comm_(comm), op_(&op), state_(&state) {}
+
+FlowEval& FlowDiagnostics::committed() {
+  if (!cache_valid_ || cache_revision_ != state_->revision()) {
+    op_->evaluate_suction(state_->base(), state_->water_local(), cache_);
+    cache_revision_ = state_->revision();
+    cache_valid_ = true;
+  }
+  return cache_;
+}
+
+void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
+  const FlowEval& e = committed();
+  const geometry::CellGraph& g = state_->graph();
+  const auto V = state_->water_local();
+  S.resize(g.n_owned);
+  psi.resize(g.n_owned);
+  du.resize(g.n_owned);
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    S[i] = V[i] / g.void_volume[i];
+    psi[i] = e.psi[i];
+    du[i] = e.du[i];
+  }
+}
+
+SampleState FlowDiagnostics::sample_state() {
+  FlowEval& e = committed();
+  op_->evaluate_fluxes(state_->bridges(), e);  // under the current loading
+  const geometry::CellGraph& g = state_->graph();
+  const BridgeNetwork& net = state_->bridges();
+  const auto V = state_->water_local();
+  SampleState s;
+  double sums[4] = {0, 0, 0, 0};  // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
+  long long bridges = 0;
+  double max_S = 0.0, min_S = 1.0;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    sums[0] += V[i];
+    sums[2] += e.du[i] * g.volume[i];
+    sums[3] += e.flux[i];
+    const double Si = V[i] / g.void_volume[i];
+    max_S = std::max(max_S, Si);
+    min_S = std::min(min_S, Si);
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      if (!net.active(f)) continue;
+      sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
+      if (g.gid[i] < g.gid[g.face_cell[f]]) ++bridges;
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &bridges, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &min_S, 1, MPI_DOUBLE, MPI_MIN, comm_);
+  s.water = sums[0];
+  s.void_volume = op_->void_total();
+  s.cell_volume = op_->cell_total();
+  s.sum_F_ell = sums[1];
+  s.sum_du_V = sums[2];
+  s.boundary_rate = sums[3];
+  s.saturation = s.water / s.void_volume;
+  s.psi = water::sample_suction(s.sum_F_ell, s.sum_du_V, s.cell_volume, s.saturation);
+  s.max_S = max_S;
+  s.min_S = min_S;
+  s.bridges = bridges;
+  return s;
+}
+
+BridgeStatistics FlowDiagnostics::bridge_statistics() const {
+  const BridgeStatistics& st = state_->statistics();
+  long long v[3] = {st.bridge_steps, st.outside_calibration, st.area_fallbacks};
+  MPI_Allreduce(MPI_IN_PLACE, v, 3, MPI_LONG_LONG, MPI_SUM, comm_);
+  return {v[0], v[1], v[2]};
+}
+
+}  // namespace wetpack::transport

@@ -1,0 +1,212 @@
+// The transport operator: bridges, suction, flux terms, residual entries and the factors of the
+// product-form Jacobian (see flow_operator.hpp; MODEL.md §4–§5).
+#include "wetpack/transport/flow_operator.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
+#include "wetpack/water/entrapped_air.hpp"
+
+namespace wetpack::transport {
+namespace {
+
+/// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and
+/// filled with structural zeros so products and colourings see the whole pattern.
+MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
+  const PetscInt n = static_cast<PetscInt>(g.n_owned);
+  const PetscInt lo = g.row_begin, hi = g.row_begin + n;
+  std::vector<PetscInt> d_nnz(g.n_owned, 1), o_nnz(g.n_owned, 0);
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      const PetscInt c = g.row[g.face_cell[f]];
+      (c >= lo && c < hi ? d_nnz[i] : o_nnz[i]) += 1;
+    }
+  MatHandle A;
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 0, d_nnz.data(), 0, o_nnz.data(), A.out()));
+  WP_PETSC(MatSetOption(A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> zeros;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    const PetscInt r = g.row[i];
+    cols.assign(1, r);
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) cols.push_back(g.row[g.face_cell[f]]);
+    zeros.assign(cols.size(), 0.0);
+    WP_PETSC(MatSetValues(A, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(), INSERT_VALUES));
+  }
+  WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
+  return A;
+}
+
+}  // namespace
+
+void ghost_update(Vec v) {
+  WP_PETSC(VecGhostUpdateBegin(v, INSERT_VALUES, SCATTER_FORWARD));
+  WP_PETSC(VecGhostUpdateEnd(v, INSERT_VALUES, SCATTER_FORWARD));
+}
+
+void local_values(Vec v, std::size_t n_local, std::vector<double>& out) {
+  Vec local = nullptr;
+  WP_PETSC(VecGhostGetLocalForm(v, &local));
+  const PetscScalar* a = nullptr;
+  WP_PETSC(VecGetArrayRead(local, &a));
+  out.assign(a, a + n_local);
+  WP_PETSC(VecRestoreArrayRead(local, &a));
+  WP_PETSC(VecGhostRestoreLocalForm(v, &local));
+}
+
+void FlowEval::resize(const geometry::CellGraph& g) {
+  bridges.resize(g.n_faces());
+  psi.assign(g.n_local(), 0.0);
+  dpsi_self.assign(g.n_owned, 0.0);
+  dpsi_face.assign(g.n_faces(), 0.0);
+  du.assign(g.n_owned, 0.0);
+  flux.assign(g.n_owned, 0.0);
+}
+
+JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph)
+    : G(face_graph_matrix(comm, graph)), D(face_graph_matrix(comm, graph)), H(face_graph_matrix(comm, graph)) {}
+
+FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
+                           const TransportParams& params)
+    : comm_(comm), graph_(graph), water_(water), params_(params), faces_(graph),
+      internal_(graph, faces_, params.K0, params.rho_g) {
+  stage_bridges_ = log_stage("Bridges");
+  double totals[2] = {0.0, 0.0};
+  for (std::size_t i = 0; i < graph.n_owned; ++i) {
+    totals[0] += graph.void_volume[i];
+    totals[1] += graph.volume[i];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, totals, 2, MPI_DOUBLE, MPI_SUM, comm);
+  void_total_ = totals[0];
+  cell_total_ = totals[1];
+  const PetscInt n = static_cast<PetscInt>(graph.n_owned);
+  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
+  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), psi_.out()));
+  configure_terms();
+}
+
+void FlowOperator::set_loading(const Loading& loading) {
+  loading_ = loading;
+  configure_terms();
+}
+
+void FlowOperator::configure_terms() {
+  // Wetting: inflow through the top set; drainage: outflow through the bottom set (MODEL.md §5).
+  const Loading& L = loading_;
+  const bool wetting = L.phase == Phase::Wetting;
+  const BoundaryFaceSet& side = faces_.set(wetting ? "top" : "bottom");
+  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? Sense::Inflow : Sense::Outflow);
+  reservoir_ = ReservoirBoundary(side, params_.K0, L.psi_reservoir);
+  source_ = HomogeneousSource(sign(L.phase) * L.rate, void_total_);
+}
+
+void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double> V, FlowEval& out,
+                                    TestFault::Kind fault) {
+  if (out.psi.size() != graph_.n_local()) out.resize(graph_);
+  {
+    StageGuard stage(stage_bridges_);
+    base.bridges.evaluate(V, base.W, base.V_old, out.bridges);
+    if (fault == TestFault::Kind::Bridge)
+      for (std::size_t i = 0; i < graph_.n_owned; ++i)
+        if (graph_.gid[i] == 0)
+          for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+            if (base.bridges.active(f)) out.bridges.F[f] = std::numeric_limits<double>::quiet_NaN();
+  }
+  const BridgeEval& be = out.bridges;
+  PetscScalar* psi = nullptr;
+  WP_PETSC(VecGetArray(psi_, &psi));
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    terms_.clear();
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      if (base.bridges.active(f))
+        terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f], be.dF_j[f],
+                          static_cast<std::size_t>(f)});
+    dpsi_other_.assign(terms_.size(), 0.0);
+    const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
+    const water::AirPressure air = water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
+    const water::CellSuction cs = water::cell_suction(cw, air, terms_, dpsi_other_);
+    psi[i] = cs.psi;
+    out.dpsi_self[i] = cs.dpsi_dVw_self;
+    out.du[i] = air.du;
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) out.dpsi_face[f] = 0.0;
+    for (std::size_t b = 0; b < terms_.size(); ++b) out.dpsi_face[terms_[b].other] = dpsi_other_[b];
+  }
+  WP_PETSC(VecRestoreArray(psi_, &psi));
+  ghost_update(psi_);
+  local_values(psi_, graph_.n_local(), out.psi);
+}
+
+void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) const {
+  FaceFluxes& ff = out.faces;
+  ff.reset(graph_.n_faces(), graph_.n_owned);
+  const TermState state{graph_, bridges, out.bridges, out.psi};
+  internal_.add(state, ff);
+  switch (loading_.mode) {
+    case Loading::Mode::FixedFlux: fixed_flux_.add(state, ff); break;
+    case Loading::Mode::Reservoir: reservoir_.add(state, ff); break;
+    case Loading::Mode::Homogeneous: source_.add(graph_, ff); break;
+    case Loading::Mode::Closed: break;
+  }
+  // Σ over the faces of each cell in face order, then the source (the order of the sums is
+  // the one of the former single loop, so results are bit for bit those of before).
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    double q = 0.0;
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      if (ff.used[f]) q += ff.Q[f];
+    out.flux[i] = q + ff.source[i];
+  }
+}
+
+void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval& e, JacobianFactors& out,
+                                    NonfiniteRecord& record, TestFault::Kind fault) const {
+  const FaceFluxes& ff = e.faces;
+  const BridgeEval& be = e.bridges;
+  for (Mat M : {out.G.get(), out.D.get(), out.H.get()}) WP_PETSC(MatZeroEntries(M));
+  std::vector<PetscInt> cols;
+  std::vector<PetscScalar> g, d, h;
+  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    const PetscInt r = graph_.row[i];
+    const int nf = graph_.degree(i);
+    cols.assign(1 + nf, r);
+    g.assign(1 + nf, 0.0);
+    d.assign(1 + nf, 0.0);
+    h.assign(1 + nf, 0.0);
+    d[0] = e.dpsi_self[i];
+    for (int k = 0; k < nf; ++k) {
+      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
+      cols[1 + k] = graph_.row[j];
+      if (!bridges.active(f)) continue;
+      d[1 + k] = e.dpsi_face[f];
+      if (!ff.used[f]) continue;
+      // G = ∂Q/∂ψ, H = ∂Q/∂A · ∂A/∂V (the area of face f depends on the water of i and j).
+      g[0] += ff.dQ_dpsi_i[f];
+      g[1 + k] += ff.dQ_dpsi_j[f];
+      h[0] += ff.dQ_dA[f] * be.dA_i[f];
+      h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
+    }
+    if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
+    bool finite = true;
+    for (int k = 0; k <= nf; ++k) finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
+    if (!finite) record.note("Jacobian", i, graph_, bridges, be);
+    const PetscInt nc = static_cast<PetscInt>(cols.size());
+    WP_PETSC(MatSetValues(out.G, 1, &r, nc, cols.data(), g.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(out.D, 1, &r, nc, cols.data(), d.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(out.H, 1, &r, nc, cols.data(), h.data(), ADD_VALUES));
+  }
+  for (Mat M : {out.G.get(), out.D.get(), out.H.get()}) {
+    WP_PETSC(MatAssemblyBegin(M, MAT_FINAL_ASSEMBLY));
+    WP_PETSC(MatAssemblyEnd(M, MAT_FINAL_ASSEMBLY));
+  }
+}
+
+void FlowOperator::form_jacobian(const JacobianFactors& f, double dt, Mat J) {
+  WP_PETSC(MatMatMult(f.G, f.D, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J));
+  WP_PETSC(MatScale(J, -dt));
+  WP_PETSC(MatAXPY(J, -dt, f.H, SUBSET_NONZERO_PATTERN));
+  WP_PETSC(MatShift(J, StorageTerm::diagonal));
+}
+
+}  // namespace wetpack::transport

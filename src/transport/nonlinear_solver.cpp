@@ -1,0 +1,102 @@
+// The flow solver's SNES with exception-safe callbacks (see nonlinear_solver.hpp).
+#include "wetpack/transport/nonlinear_solver.hpp"
+
+#include <utility>
+
+#include "wetpack/core/petsc_error.hpp"
+
+namespace wetpack::transport {
+
+NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian, Setup setup)
+    : residual_(std::move(residual)), jacobian_(std::move(jacobian)), precheck_(std::move(setup.precheck)) {
+  WP_PETSC(SNESCreate(comm, snes_.out()));
+  WP_PETSC(SNESSetOptionsPrefix(snes_, setup.prefix.c_str()));
+  WP_PETSC(SNESSetFunction(snes_, f, function_cb, this));
+  WP_PETSC(SNESSetJacobian(snes_, J, J, jacobian_cb, this));
+  if (setup.vi) WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
+  SNESLineSearch ls = nullptr;
+  // The critical-point line search needs about half the Newton iterations of backtracking on
+  // this residual (angle clamps and the air barrier make it stiff); options override it.
+  WP_PETSC(SNESGetLineSearch(snes_, &ls));
+  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESSetFromOptions(snes_));
+  PetscBool vi = PETSC_FALSE;
+  WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi, SNESVINEWTONRSLS,
+                                     SNESVINEWTONSSLS, ""));
+  is_vi_ = vi == PETSC_TRUE;
+  if (is_vi_) {
+    WP_PETSC(SNESVISetVariableBounds(snes_, setup.lower, setup.upper));
+  } else if (precheck_) {
+    WP_PETSC(SNESGetLineSearch(snes_, &ls));
+    WP_PETSC(SNESLineSearchSetPreCheck(ls, precheck_cb, this));
+  }
+}
+
+template <class Body>
+PetscErrorCode NonlinearSolver::guarded(const char* callback, Body&& body) noexcept {
+  try {
+    body();
+    return 0;
+  } catch (...) {
+    // The first exception wins; PETSc unwinds with the error code (its own trace lines are
+    // of type PETSC_ERROR_REPEAT, which the capture handler ignores).
+    if (!pending_) {
+      pending_ = std::current_exception();
+      pending_callback_ = callback;
+    }
+    return PETSC_ERR_USER;
+  }
+}
+
+PetscErrorCode NonlinearSolver::function_cb(SNES, Vec x, Vec f, void* ctx) {
+  auto* self = static_cast<NonlinearSolver*>(ctx);
+  return self->guarded("residual", [&] { self->residual_(x, f); });
+}
+
+PetscErrorCode NonlinearSolver::jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx) {
+  auto* self = static_cast<NonlinearSolver*>(ctx);
+  return self->guarded("Jacobian", [&] { self->jacobian_(x, A, P); });
+}
+
+PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed, void* ctx) {
+  auto* self = static_cast<NonlinearSolver*>(ctx);
+  return self->guarded("line-search pre-check", [&] { *changed = self->precheck_(x, y) ? PETSC_TRUE : PETSC_FALSE; });
+}
+
+void NonlinearSolver::rethrow_pending() {
+  if (!pending_) return;
+  const std::exception_ptr e = std::exchange(pending_, nullptr);
+  const std::string callback = std::exchange(pending_callback_, "");
+  clear_petsc_message();
+  std::string what = "unknown exception";
+  try {
+    std::rethrow_exception(e);
+  } catch (const std::exception& x) {
+    what = x.what();
+  } catch (...) {
+  }
+  throw SolverCallbackError(callback + " callback of the flow solver: " + what);
+}
+
+NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
+  pending_ = nullptr;
+  const PetscErrorCode ierr = SNESSolve(snes_, nullptr, x);
+  rethrow_pending();
+  if (ierr) throw_petsc_failure(ierr, "SNESSolve", __FILE__, __LINE__);
+  Outcome out;
+  SNESConvergedReason reason;
+  WP_PETSC(SNESGetConvergedReason(snes_, &reason));
+  PetscInt its = 0, lits = 0;
+  WP_PETSC(SNESGetIterationNumber(snes_, &its));
+  WP_PETSC(SNESGetLinearSolveIterations(snes_, &lits));
+  out.iterations = static_cast<int>(its);
+  out.linear_iterations = static_cast<int>(lits);
+  out.reason = SNESConvergedReasons[reason];
+  out.converged = reason > 0;
+  return out;
+}
+
+void NonlinearSolver::flag_function_domain_error() const { WP_PETSC(SNESSetFunctionDomainError(snes_)); }
+void NonlinearSolver::flag_jacobian_domain_error() const { WP_PETSC(SNESSetJacobianDomainError(snes_)); }
+
+}  // namespace wetpack::transport
