@@ -59,6 +59,7 @@ TEST_CASE("NonlinearSolver: an exception in a callback comes out of solve() once
       },
       setup);
   const int stage_before = current_log_stage();
+  REQUIRE(stage_before >= 0);  // logging is on: the balance checks below mean something
   auto solve_from_zero = [&] {
     WP_PETSC(VecSet(p.x, 0.0));
     return solver.solve(p.x);
