@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   wetpack::install_petsc_error_handler();
+  wetpack::set_mpi_errors_fatal();  // README "Architecture", error policy: MPI failures abort
   int status = 0;
   int rank = 0, size = 1;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   char** petsc_argv = argv;
   if (PetscInitialize(&petsc_argc, &petsc_argv, nullptr, nullptr) != 0) return 1;
   wetpack::install_petsc_error_handler();
+  wetpack::set_mpi_errors_fatal();
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   Catch::Session session;

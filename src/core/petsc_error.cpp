@@ -44,6 +44,11 @@ PetscLogStage log_stage(const char* name) {
   return stage;
 }
 
+void set_mpi_errors_fatal() {
+  MPI_Comm_set_errhandler(PETSC_COMM_WORLD, MPI_ERRORS_ARE_FATAL);
+  MPI_Comm_set_errhandler(PETSC_COMM_SELF, MPI_ERRORS_ARE_FATAL);
+}
+
 int current_log_stage() {
   PetscStageLog log = nullptr;
   int stage = -1;

@@ -28,6 +28,12 @@ void install_petsc_error_handler();
 /// so objects built several times share one stage).
 PetscLogStage log_stage(const char* name);
 
+/// The MPI error policy: MPI failures abort. PETSc 3.18 leaves MPI_ERRORS_RETURN on
+/// PETSC_COMM_WORLD, so an unchecked failed MPI call would go unnoticed; this sets
+/// MPI_ERRORS_ARE_FATAL on PETSC_COMM_WORLD and PETSC_COMM_SELF (communicators PETSc duplicates
+/// from them later inherit it). Call right after PetscInitialize.
+void set_mpi_errors_fatal();
+
 /// The log stage now on top of PETSc's stage stack (0: the main stage, nothing pushed; −1:
 /// logging is off). Every push has its pop when this is 0 again (checked before PetscFinalize).
 int current_log_stage();
