@@ -83,6 +83,8 @@ wetpack_layer(geometry LINK wetpack_core_petsc ${VORO_LIBRARY})
 target_include_directories(wetpack_geometry SYSTEM PUBLIC ${VORO_INCLUDE_DIR})
 wetpack_layer(parallel LINK wetpack_core_petsc wetpack_geometry)
 wetpack_layer(dem LINK wetpack_core_petsc wetpack_geometry wetpack_parallel)
+# The DEM force loop: sqrt of a non-negative number needs no errno check (results unchanged).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/dem/dem_solver.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 wetpack_layer(transport LINK wetpack_core_petsc wetpack_geometry wetpack_water)
 wetpack_layer(io LINK wetpack_core_petsc ${HDF5_C_LIBRARIES})
 target_include_directories(wetpack_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

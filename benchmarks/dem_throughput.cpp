@@ -1,15 +1,22 @@
 // DEM throughput benchmark: random insertion + compaction (growth to porosity 0.37, then
 // frictional relaxation) of N dense Hertz spheres on one rank or more; prints particle-steps
-// per second per rank for the whole protocol and for the dense relaxation phase alone.
-// Usage: dem_throughput [N=2500] [seed=1]. Box 10 x 5 x Lz with Lz from N (MODEL.md §1 shape,
+// per second per rank for the whole protocol, then for the dense frictional phase alone: the
+// compacted packing run for a fixed number of steps with friction, tangential springs and
+// global damping (the relaxation's settings; its cost per step does not depend on the small
+// residual velocities). Also prints a checksum of the compacted state (bits of x, v, ω, r
+// in id order) so that two builds can be compared for bit-identical packings.
+// Usage: dem_throughput [N=2500] [seed=1] [dense_steps=4000]. Box 10 x 5 x Lz with Lz from N (MODEL.md §1 shape,
 // widened in y for large N).
 #include <mpi.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <vector>
 #include <numbers>
 
 #include "wetpack/dem/compaction.hpp"
@@ -18,6 +25,38 @@
 using namespace wetpack;
 using namespace wetpack::dem;
 
+namespace {
+/// FNV-1a over the bits of every owned grain's state, in id order, gathered to rank 0.
+unsigned long long state_checksum(MPI_Comm comm, const Particles& p) {
+  std::vector<double> mine;
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    mine.push_back(static_cast<double>(p.id[i]));
+    for (const Vec3* a : {&p.x[i], &p.v[i], &p.omega[i]})
+      for (int c = 0; c < 3; ++c) mine.push_back((*a)[c]);
+    mine.push_back(p.radius[i]);
+  }
+  int size = 1, rank = 0, n = static_cast<int>(mine.size());
+  MPI_Comm_size(comm, &size);
+  MPI_Comm_rank(comm, &rank);
+  std::vector<int> counts(size), displs(size, 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  for (int k = 1; k < size; ++k) displs[k] = displs[k - 1] + counts[k - 1];
+  std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  std::vector<std::size_t> order(all.size() / 11);
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[11 * a] < all[11 * b]; });
+  unsigned long long h = 0xcbf29ce484222325ULL;
+  for (std::size_t k : order)
+    for (int c = 0; c < 11; ++c) {
+      unsigned long long bits;
+      std::memcpy(&bits, &all[11 * k + c], sizeof bits);
+      for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xff)) * 0x100000001b3ULL;
+    }
+  return h;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   int rank = 0, size = 1;
@@ -25,6 +64,7 @@ int main(int argc, char** argv) {
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   const long n = argc > 1 ? std::atol(argv[1]) : 2500;
   const unsigned long seed = argc > 2 ? std::strtoul(argv[2], nullptr, 10) : 1;
+  const long dense_steps = argc > 3 ? std::atol(argv[3]) : 4000;
   InsertionParams ip;
   ip.n_grains = n;
   ip.seed = seed;
@@ -51,6 +91,21 @@ int main(int argc, char** argv) {
     const double t_ins = std::chrono::duration<double>(t1 - t0).count();
     const double t_dem = std::chrono::duration<double>(t2 - t1).count();
     const double steps = static_cast<double>(r.steps_growth + r.steps_relax);
+    const unsigned long long checksum = state_checksum(MPI_COMM_WORLD, p);
+    // Dense frictional phase alone: the compacted packing with the relaxation's settings.
+    DemParams dense = dp;
+    dense.dt = r.dt;
+    DemSolver solver(box, decomp, dense);
+    solver.set_friction(cp.friction);
+    solver.setup(p);
+    MPI_Barrier(MPI_COMM_WORLD);
+    const auto t3 = std::chrono::steady_clock::now();
+    const std::clock_t c3 = std::clock();
+    solver.run(p, dense_steps);
+    MPI_Barrier(MPI_COMM_WORLD);
+    const double t_dense = std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
+    const double cpu_dense = static_cast<double>(std::clock() - c3) / CLOCKS_PER_SEC;
+    const DemStats ds = solver.stats(p);
     if (rank == 0) {
       std::printf("grains %ld ranks %d box %.3f x %.3f x %.3f seed %lu\n", n, size, box.length.x,
                   box.length.y, box.length.z, seed);
@@ -63,6 +118,11 @@ int main(int argc, char** argv) {
                   r.time, t_dem, cpu);
       std::printf("throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * steps / t_dem / size, n * steps / cpu / size);
+      std::printf("checksum %016llx\n", checksum);
+      std::printf("dense frictional phase: %ld steps, contacts/grain %.3f, %.2f s wall, %.2f s cpu\n",
+                  dense_steps, ds.coordination, t_dense, cpu_dense);
+      std::printf("dense throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
+                  n * dense_steps / t_dense / size, n * dense_steps / cpu_dense / size);
     }
   } catch (const std::exception& e) {
     if (rank == 0) std::fprintf(stderr, "error: %s\n", e.what());

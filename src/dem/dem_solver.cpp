@@ -31,15 +31,60 @@ void DemSolver::setup(Particles& p) {
   MPI_Allreduce(&local[1], &global[1], 1, MPI_DOUBLE, MPI_MIN, decomp_.comm());
   r_max_ = global[0];
   if (params_.dt == 0.0 && dt_ == 0.0) dt_ = global[1];
+  springs_in_list_ = false;  // p comes from outside: its springs are the history
   rebuild(p);
   compute_forces(p);
 }
 
 void DemSolver::rebuild(Particles& p) {
+  if (springs_in_list_) store_springs(p);  // migration carries p.springs
   decomp_.migrate(p);
   decomp_.build_ghosts(p, 2.0 * r_max_ * radius_scale_ + params_.skin);
   list_.build(p, box_, params_.skin, radius_scale_);
+  load_springs(p);
   ++n_rebuilds_;
+}
+
+void DemSolver::load_springs(const Particles& p) {
+  const std::size_t n = p.n_owned, n_pairs = list_.n_pairs();
+  spring_.assign(n_pairs, Vec3{});
+  has_spring_.assign(n_pairs, 0);
+  m_star_.resize(n_pairs);
+  r_star_.resize(n_pairs);
+  const double s = radius_scale_;
+  const std::size_t* off = list_.offsets();
+  const std::uint32_t* nb = list_.neighbors();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::vector<ContactSpring>& old = p.springs[i];
+    std::size_t k_old = 0;
+    const double ri = p.radius[i] * s, mi = p.mass[i];
+    for (std::size_t k = off[i]; k < off[i + 1]; ++k) {
+      const std::uint32_t j = nb[k];
+      m_star_[k] = reduced_mass(mi, p.mass[j]);
+      r_star_[k] = reduced_radius(ri, p.radius[j] * s);
+      const std::int64_t jid = p.id[j];
+      while (k_old < old.size() && old[k_old].other_id < jid) ++k_old;
+      if (k_old < old.size() && old[k_old].other_id == jid) {
+        spring_[k] = old[k_old].spring;
+        has_spring_[k] = 1;
+      }
+    }
+  }
+  r_star_scale_ = s;
+  springs_in_list_ = true;
+}
+
+void DemSolver::store_springs(Particles& p) const {
+  if (!springs_in_list_) return;
+  const std::size_t* off = list_.offsets();
+  const std::uint32_t* nb = list_.neighbors();
+  const std::size_t n = std::min(p.n_owned, list_.n_owned());
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<ContactSpring>& out = p.springs[i];
+    out.clear();
+    for (std::size_t k = off[i]; k < off[i + 1]; ++k)
+      if (has_spring_[k]) out.push_back({p.id[nb[k]], spring_[k]});
+  }
 }
 
 void DemSolver::kick(Particles& p) const {
@@ -70,8 +115,14 @@ void DemSolver::step(Particles& p) {
 
 void DemSolver::run(Particles& p, std::int64_t n) {
   for (std::int64_t k = 0; k < n; ++k) step(p);
+  store_springs(p);
 }
 
+// The force loop. Per owned grain i, its list entries in list (neighbour-id) order; the
+// expressions are those of contact_law.hpp, evaluated in the same order as ever, so the sums
+// are bit-identical to the plain loop. What makes it fast: no per-step allocation or merge
+// (springs per list entry), reduced masses and radii computed once per build, and the
+// diagnostics (energies, overlaps, contact counts) left to stats().
 void DemSolver::compute_forces(Particles& p) {
   const std::size_t n = p.n_owned;
   const double s = radius_scale_, dt = dt_;
@@ -79,59 +130,89 @@ void DemSolver::compute_forces(Particles& p) {
   const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
   const bool damp = model_.params.damping == DampingModel::viscous && alpha > 0.0;
   const bool spring = model_.params.tangential == TangentialModel::spring;
-  elastic_.assign(n, 0.0);
-  contacts_.assign(n, 0);
-  max_overlap_ = 0.0;
+  const bool cached_r_star = r_star_scale_ == s;
+  const Vec3 gravity = params_.gravity;
+  const Vec3* __restrict X = p.x.data();
+  const Vec3* __restrict V = p.v.data();
+  const Vec3* __restrict W = p.omega.data();
+  const double* __restrict R = p.radius.data();
+  const double* __restrict M = p.mass.data();
+  const std::size_t* __restrict off = list_.offsets();
+  const std::uint32_t* __restrict nb = list_.neighbors();
+  const Vec3* __restrict img = list_.images();
+  const double* __restrict m_star = m_star_.data();
+  const double* __restrict r_star_k = r_star_.data();
+  Vec3* __restrict hist = spring_.data();
+  std::uint8_t* __restrict has = has_spring_.data();
+  if (!spring) std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
 
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 xi = p.x[i], vi = p.v[i], wi = p.omega[i];
-    const double ri = p.radius[i] * s, mi = p.mass[i];
-    Vec3 f{}, t{};
-    double energy = 0.0;
-    int count = 0;
-    const std::vector<ContactSpring>& old = p.springs[i];
-    std::size_t k_old = 0;
-    if (spring) spring_scratch_.clear();
-    for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
-      const std::uint32_t j = list_.neighbor(k);
-      const Vec3 d = (p.x[j] + list_.image(k)) - xi;
-      const double rj = p.radius[j] * s, sum_r = ri + rj;
+    const Vec3 xi = X[i], vi = V[i], wi = W[i];
+    const double ri = R[i] * s, mi = M[i];
+    // Pass 1 (branch-free): which entries touch. An entry out of contact loses its spring.
+    const std::size_t k_begin = off[i], k_end = off[i + 1];
+    if (touching_.size() < k_end - k_begin) touching_.resize(2 * (k_end - k_begin));
+    std::uint32_t* __restrict touch = touching_.data();
+    std::size_t n_touch = 0;
+    for (std::size_t k = k_begin; k < k_end; ++k) {
+      const std::uint32_t j = nb[k];
+      const Vec3 d = (X[j] + img[k]) - xi;
+      const double sum_r = ri + R[j] * s;
+      const bool inside = dot(d, d) < sum_r * sum_r;
+      touch[n_touch] = static_cast<std::uint32_t>(k - k_begin);
+      n_touch += inside;
+      has[k] &= static_cast<std::uint8_t>(inside);
+    }
+    // Pass 2: the contacts, two at a time so that their independent sqrt/div chains overlap;
+    // each contact's force and torque are summed in list order as ever.
+    auto contact = [&](std::size_t k, Vec3& fc, Vec3& tc) __attribute__((always_inline)) {
+      const std::uint32_t j = nb[k];
+      const Vec3 d = (X[j] + img[k]) - xi;
+      const double rj = R[j] * s, sum_r = ri + rj;
       const double r2 = dot(d, d);
-      if (r2 >= sum_r * sum_r) continue;
       const double dist = std::sqrt(r2);
       const double delta = sum_r - dist;
       const Vec3 nrm = (1.0 / dist) * d;  // from i to j
-      const double r_star = reduced_radius(ri, rj);
+      const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
       const HertzForce hz = hertz_normal(e_star, r_star, delta);
-      const Vec3 v_rel = (vi - p.v[j]) + cross(ri * wi + rj * p.omega[j], nrm);
+      const Vec3 v_rel = (vi - V[j]) + cross(ri * wi + rj * W[j], nrm);
       const double v_n = dot(v_rel, nrm);  // dδ/dt
       double f_n = hz.force;
-      if (damp) f_n += tsuji_damping(alpha, reduced_mass(mi, p.mass[j]), hz.force, delta, v_n);
-      f -= f_n * nrm;
+      if (damp) f_n += tsuji_damping(alpha, m_star[k], hz.force, delta, v_n);
+      fc = f_n * nrm;  // subtracted
       if (spring) {
-        const std::int64_t jid = p.id[j];
-        while (k_old < old.size() && old[k_old].other_id < jid) ++k_old;
         Vec3 xi_t{};
-        if (k_old < old.size() && old[k_old].other_id == jid) xi_t = rotate_spring(old[k_old].spring, nrm);
+        if (has[k]) xi_t = rotate_spring(hist[k], nrm);
         xi_t += dt * (v_rel - v_n * nrm);
         const Vec3 ft = tangential_spring(kappa * hz.stiffness, mu, hz.force, xi_t);
-        f += ft;
-        t += cross(ri * nrm, ft);
-        spring_scratch_.push_back({jid, xi_t});
+        tc = ft;
+        hist[k] = xi_t;
+        has[k] = 1;
+        return cross(ri * nrm, ft);
       }
-      energy += 0.5 * hertz_energy(e_star, r_star, delta);
-      max_overlap_ = std::max(max_overlap_, delta);
-      ++count;
+      return Vec3{};
+    };
+    Vec3 f{}, t{};
+    std::size_t c = 0;
+    for (; c + 1 < n_touch; c += 2) {
+      Vec3 fa, ta, fb, tb;
+      const Vec3 qa = contact(k_begin + touch[c], fa, ta);
+      const Vec3 qb = contact(k_begin + touch[c + 1], fb, tb);
+      f -= fa;
+      if (spring) { f += ta; t += qa; }
+      f -= fb;
+      if (spring) { f += tb; t += qb; }
     }
-    if (spring)
-      p.springs[i].assign(spring_scratch_.begin(), spring_scratch_.end());
-    else if (!p.springs[i].empty())
-      p.springs[i].clear();
-    p.force[i] = f + mi * params_.gravity;
+    if (c < n_touch) {
+      Vec3 fa, ta;
+      const Vec3 qa = contact(k_begin + touch[c], fa, ta);
+      f -= fa;
+      if (spring) { f += ta; t += qa; }
+    }
+    p.force[i] = f + mi * gravity;
     p.torque[i] = t;
-    elastic_[i] = energy;
-    contacts_[i] = static_cast<std::uint16_t>(count);
   }
+  springs_in_list_ = true;
 
   for (const ForceContribution& c : extra_forces) {
     force_add_.assign(n, Vec3{});
@@ -156,19 +237,39 @@ DemStats DemSolver::stats(const Particles& p) const {
   const std::size_t n = p.n_owned;
   std::vector<double> terms(2 * n);
   std::int64_t local_int[4] = {static_cast<std::int64_t>(n), 0, 0, 0}, global_int[4];
+  const double s = radius_scale_, e_star = model_.pair_modulus;
+  const bool listed = list_.n_owned() == n;
+  double max_overlap = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double r = p.radius[i] * radius_scale_;
     terms[2 * i] = 0.5 * p.mass[i] * dot(p.v[i], p.v[i]) +
                    0.2 * p.mass[i] * r * r * dot(p.omega[i], p.omega[i]);
-    terms[2 * i + 1] = i < elastic_.size() ? elastic_[i] : 0.0;
-    const std::int64_t c = i < contacts_.size() ? contacts_[i] : 0;
+    // Contacts at the positions of the last force evaluation, as in the force loop.
+    double energy = 0.0;
+    std::int64_t c = 0;
+    if (listed) {
+      const Vec3 xi = p.x[i];
+      const double ri = p.radius[i] * s;
+      for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
+        const std::uint32_t j = list_.neighbor(k);
+        const Vec3 d = (p.x[j] + list_.image(k)) - xi;
+        const double rj = p.radius[j] * s, sum_r = ri + rj;
+        const double r2 = dot(d, d);
+        if (r2 >= sum_r * sum_r) continue;
+        const double delta = sum_r - std::sqrt(r2);
+        energy += 0.5 * hertz_energy(e_star, reduced_radius(ri, rj), delta);
+        max_overlap = std::max(max_overlap, delta);
+        ++c;
+      }
+    }
+    terms[2 * i + 1] = energy;
     local_int[1] += c;
     if (c >= 4) { local_int[2] += c; local_int[3] += 1; }
   }
   MPI_Allreduce(local_int, global_int, 4, MPI_INT64_T, MPI_SUM, decomp_.comm());
   const std::vector<double> sums = parallel::reproducible_sums(decomp_.comm(), terms, 2);
   double ov = 0.0;
-  MPI_Allreduce(&max_overlap_, &ov, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  MPI_Allreduce(&max_overlap, &ov, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
   DemStats st;
   st.n_grains = global_int[0];
   st.n_contacts = global_int[1] / 2;

@@ -61,6 +61,13 @@ struct DemStats {
 
 /// Integrates one rank's grains. Holds the neighbour list of the Particles passed to setup();
 /// call setup() again whenever grains are added, removed or moved from outside.
+///
+/// Between list rebuilds the tangential-spring history lives in per-list-entry arrays of the
+/// solver (no per-step merge by id, no per-step allocation); Particles::springs is written
+/// back before every rebuild (so migration carries it), at the end of run(), and by
+/// store_springs(). The force loop evaluates exactly the same floating-point expressions in
+/// the same order as a per-grain merge would, so results are bit for bit those of the
+/// straightforward loop (and stay independent of the rank count).
 class DemSolver {
  public:
   /// `decomp` is not owned and must outlive the solver; its box must equal `box`.
@@ -76,7 +83,13 @@ class DemSolver {
   /// n steps. Collective.
   void run(Particles& p, std::int64_t n);
   /// Global diagnostics of the last force evaluation and current velocities. Collective.
+  /// The contact part (energies, overlaps, counts) is evaluated here from the current
+  /// positions and list, which are those of the last force evaluation as long as `p` was not
+  /// changed from outside since the last step.
   DemStats stats(const Particles& p) const;
+  /// Writes the per-entry spring history back into p.springs (sorted by other id). step()
+  /// alone leaves p.springs stale; run(), setup() and every rebuild keep it current.
+  void store_springs(Particles& p) const;
 
   double dt() const { return dt_; }
   void set_dt(double dt) { dt_ = dt; }
@@ -102,6 +115,7 @@ class DemSolver {
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
   void kick(Particles& p) const;  // half-step velocity update from F, T
+  void load_springs(const Particles& p);  // p.springs → per-entry arrays after a build
 
   geometry::Box box_;
   parallel::SlabDecomposition& decomp_;  // not owned
@@ -113,11 +127,14 @@ class DemSolver {
   double r_max_ = 0.0;  ///< global largest stored radius [length]
   bool frozen_ = false;
   std::int64_t n_rebuilds_ = 0, n_steps_ = 0;
-  // Per-owned-grain results of the last force evaluation.
-  std::vector<double> elastic_;          ///< half of the pair energies of grain i
-  std::vector<std::uint16_t> contacts_;  ///< contacts of grain i
-  double max_overlap_ = 0.0;
-  std::vector<ContactSpring> spring_scratch_;
+  // Per list entry, valid from one rebuild to the next.
+  std::vector<Vec3> spring_;              ///< tangential spring of entry k [length]
+  std::vector<std::uint8_t> has_spring_;  ///< entry k was in contact at the last evaluation
+  std::vector<double> m_star_;            ///< reduced mass of entry k [mass]
+  std::vector<double> r_star_;            ///< reduced radius of entry k at r_star_scale_ [length]
+  double r_star_scale_ = -1.0;            ///< radius scale r_star_ was computed at
+  bool springs_in_list_ = false;          ///< per-entry springs are newer than p.springs
+  std::vector<std::uint32_t> touching_;   ///< scratch: entries of one grain in contact
   std::vector<Vec3> force_add_;
 };
 

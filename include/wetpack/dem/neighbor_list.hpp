@@ -33,6 +33,10 @@ class NeighborList {
   /// x/y image offset of entry k: displacement = x_j + image(k) − x_i [length].
   const Vec3& image(std::size_t k) const { return image_[k]; }
   std::size_t n_pairs() const { return neighbor_.size(); }
+  /// Raw CSR arrays for the force loop: offsets (n_owned + 1), neighbour indices, images.
+  const std::size_t* offsets() const { return offset_.data(); }
+  const std::uint32_t* neighbors() const { return neighbor_.data(); }
+  const Vec3* images() const { return image_.data(); }
   std::size_t n_owned() const { return offset_.empty() ? 0 : offset_.size() - 1; }
 
   /// Largest displacement of an owned grain since the last build [length] (local, no MPI).
