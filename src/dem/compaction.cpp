@@ -11,6 +11,13 @@
 
 namespace wetpack::dem {
 
+std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams& c,
+                                                          std::int64_t n_grains) {
+  const double scale = std::max(1.0, std::cbrt(static_cast<double>(n_grains) / 2500.0));
+  return {c.max_steps > 0 ? c.max_steps : static_cast<std::int64_t>(std::ceil(400000 * scale)),
+          c.stall_steps > 0 ? c.stall_steps : static_cast<std::int64_t>(std::ceil(50000 * scale))};
+}
+
 CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
                          const DemParams& dem, const CompactionParams& c) {
   if (!(c.target_porosity > 0.2 && c.target_porosity < 1.0))
@@ -32,6 +39,7 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
   solver.setup(p);
   CompactionReport rep;
   rep.dt = solver.dt();
+  const auto [max_steps, stall_steps] = compaction_budgets(c, solver.stats(p).n_grains);
 
   // 1. Growth, frictionless.
   double s = s0;
@@ -45,7 +53,7 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
       ++steps;
     }
     paused = solver.stats(p).max_overlap > c.overlap_limit;
-    if (steps > c.max_steps) throw RunError("compaction growth did not finish in max_steps");
+    if (steps > max_steps) throw RunError("compaction growth did not finish in max_steps");
   }
   rep.steps_growth = steps;
 
@@ -54,15 +62,23 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
                                                                         : TangentialModel::spring);
   solver.set_friction(c.friction);
   DemStats st = solver.stats(p);
+  std::int64_t next_quench = stall_steps;
   while (st.kinetic_energy_per_grain() >= c.ke_threshold) {
+    if (rep.steps_relax >= next_quench) {
+      // Not settled: stop every grain (local and exact, so rank-independent) and go on.
+      for (std::size_t i = 0; i < p.n_owned; ++i) p.v[i] = p.omega[i] = Vec3{};
+      ++rep.quenches;
+      next_quench += std::max<std::int64_t>(c.check_interval, stall_steps / 5);
+    }
     solver.run(p, c.check_interval);
     steps += c.check_interval;
     rep.steps_relax += c.check_interval;
     st = solver.stats(p);
-    if (steps > c.max_steps) {
+    if (steps > max_steps) {
       std::ostringstream msg;
       msg << "compaction relaxation did not reach kinetic energy per grain " << c.ke_threshold
-          << " in " << c.max_steps << " steps (now " << st.kinetic_energy_per_grain() << ")";
+          << " in " << max_steps << " steps (now " << st.kinetic_energy_per_grain() << ", after "
+          << rep.quenches << " quenches)";
       throw RunError(msg.str());
     }
   }

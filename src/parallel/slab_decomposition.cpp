@@ -117,6 +117,37 @@ void SlabDecomposition::migrate(GrainRecords& p) const {
   p.sort_owned_by_id();
 }
 
+void SlabDecomposition::redistribute(GrainRecords& p) const {
+  p.drop_ghosts();
+  const std::size_t n_owned = p.owned_count();
+  for (std::size_t i = 0; i < n_owned; ++i) p.set_position(i, box_.wrap(p.position(i)));
+  std::vector<std::vector<char>> out(static_cast<std::size_t>(size_));
+  std::vector<char> leaving(n_owned, 0);
+  for (std::size_t i = 0; i < n_owned; ++i) {
+    const int o = owner_of(p.position(i).z);
+    if (o == rank_) continue;
+    p.pack_owned(i, out[static_cast<std::size_t>(o)]);
+    leaving[i] = 1;
+  }
+  std::vector<int> send_count(size_), recv_count(size_), send_displ(size_, 0), recv_displ(size_, 0);
+  for (int q = 0; q < size_; ++q) send_count[q] = static_cast<int>(out[q].size());
+  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm_);
+  std::vector<char> send, recv;
+  for (int q = 0; q < size_; ++q) {
+    send_displ[q] = static_cast<int>(send.size());
+    send.insert(send.end(), out[q].begin(), out[q].end());
+  }
+  int total = 0;
+  for (int q = 0; q < size_; ++q) { recv_displ[q] = total; total += recv_count[q]; }
+  recv.resize(static_cast<std::size_t>(total));
+  MPI_Alltoallv(send.data(), send_count.data(), send_displ.data(), MPI_BYTE, recv.data(),
+                recv_count.data(), recv_displ.data(), MPI_BYTE, comm_);
+  p.remove_owned(leaving);
+  for (int q = 0; q < size_; ++q)
+    p.unpack_owned(std::span<const char>(recv.data() + recv_displ[q], static_cast<std::size_t>(recv_count[q])));
+  p.sort_owned_by_id();
+}
+
 void SlabDecomposition::build_ghosts(GrainRecords& p, double halo) {
   const double thickness = z_hi_ - z_lo_;
   if (!(halo >= 0.0) || halo > thickness) {

@@ -79,11 +79,16 @@ std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, cons
 }
 
 void print_summary(MPI_Comm comm, const SampleSummary& s) {
+  const std::string origin =
+      s.tiles > 1 ? s.origin + ", " + std::to_string(s.tiles) + " tiled copies" : s.origin;
   PetscPrintf(comm,
               "wetpack: sample of %lld grains (%s): porosity %.4f (cells %.4f), coordination %.2f, "
               "%lld faces; packing %.1f s, tessellation %.2f s\n",
-              static_cast<long long>(s.n_grains), s.origin.c_str(), s.porosity_nominal, s.porosity_cells,
+              static_cast<long long>(s.n_grains), origin.c_str(), s.porosity_nominal, s.porosity_cells,
               s.coordination, static_cast<long long>(s.n_faces), s.seconds_packing, s.seconds_tessellation);
+  if (s.dem_steps > 0)
+    PetscPrintf(comm, "wetpack: packing protocol: %lld DEM steps, %d quenches\n",
+                static_cast<long long>(s.dem_steps), s.quenches);
 }
 
 /// With -help, lets PETSc list the options of the flow solver (prefix flow_) too.
@@ -127,7 +132,7 @@ void plot_scene(const std::string& dir, const std::vector<RunSpec>& runs) {
 StateExpectation state_expectation(const SampleOptions& o, const std::vector<RunSpec>& runs, const std::string& dir,
                                    const std::string& resolved) {
   const bool imported = !o.packing.import_file.empty();
-  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains, 1e300, -1e300, dir,
+  StateExpectation e{imported ? "" : o.options_key, imported ? -1 : o.packing.n_grains * o.tiles.count(), 1e300, -1e300, dir,
                      resolved};
   for (const auto& r : runs) {
     e.theta_min = std::min(e.theta_min, water::deg_to_rad(r.theta_min_deg));

@@ -139,7 +139,28 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.compaction.growth_rate = opts.real("dem_growth_rate", 2e-3, "1/time", "radius growth rate of the compaction", Range::positive());
   o.compaction.ke_threshold = opts.real("dem_ke_threshold", 1e-9, "energy",
                                         "kinetic energy per grain that ends the relaxation", Range::positive());
-  o.compaction.max_steps = opts.integer("dem_max_steps", 400000, "DEM step budget of the packing", IntRange{1, 1000000000000});
+  o.compaction.max_steps = opts.integer("dem_max_steps", 0, "DEM step budget of the packing (0: 400000 (N/2500)^(1/3), at least 400000)",
+                                        IntRange{0, 1000000000000});
+  o.compaction.stall_steps = opts.integer("dem_stall_steps", 0,
+                                          "relaxation steps before an unsettled packing is quenched (all velocities set to 0; "
+                                          "0: 50000 (N/2500)^(1/3), at least 50000)",
+                                          IntRange{0, 1000000000000});
+  opts.section("Tiling");
+  const auto tiles = opts.reals("packing_tile", {1.0, 1.0, 1.0}, "",
+                                "copies nx,ny,nz of the periodic packing (generated, cached or imported) along x,y,z",
+                                Range::closed(1.0, 1000.0));
+  if (tiles.size() != 3 || std::any_of(tiles.begin(), tiles.end(), [](double t) { return t != std::floor(t); }))
+    throw InputError("option -packing_tile needs three whole numbers nx,ny,nz (each 1 to 1000)");
+  o.tiles = {static_cast<int>(tiles[0]), static_cast<int>(tiles[1]), static_cast<int>(tiles[2])};
+  o.tile_relax_scale = opts.real("packing_tile_relax", 0.0, "",
+                                 "break the tile periodicity: shrink the tiled grains to this radius scale, shake, "
+                                 "regrow and relax as the packing protocol does (0: exact copies; else 0.5 to 0.99)",
+                                 Range::closed(0.0, 0.99));
+  if (o.tile_relax_scale != 0.0 && o.tile_relax_scale < 0.5)
+    throw InputError("option -packing_tile_relax must be 0 (no relaxation) or between 0.5 and 0.99");
+  o.tile_speed = opts.real("packing_tile_speed", 0.1, "length/time",
+                           "speed of the random velocities given to the shrunk tiled grains (-packing_tile_relax)",
+                           Range{0.0, 10.0, true, false});
   opts.section("Tessellation");
   o.tess_halo = opts.real("tess_halo", 4.0, "diameters", "ghost halo of the tessellation, in largest diameters", Range::closed(1.0, 100.0));
   o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
@@ -154,7 +175,8 @@ SampleOptions read_sample_options(OptionReader& opts) {
   // read on every rank of PETSC_COMM_WORLD (the application's communicator).
   const std::string export_problem = opts.help_requested() ? "" : export_path_problem(o.export_csv);
   require_collective(PETSC_COMM_WORLD, export_problem.empty(), export_problem);
-  if (o.packing.import_file.empty() && !opts.help_requested()) check_memory(PETSC_COMM_WORLD, o.packing.n_grains);
+  if (o.packing.import_file.empty() && !opts.help_requested())
+    check_memory(PETSC_COMM_WORLD, o.packing.n_grains * o.tiles.count());
   if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
   if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
   if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
@@ -174,6 +196,14 @@ SampleOptions read_sample_options(OptionReader& opts) {
       << " E=" << c.grain_modulus << " nu=" << c.poisson << " mu=" << c.friction
       << " e=" << c.restitution << " dts=" << o.dem.dt_safety << " gd=" << o.dem.global_damping
       << " gr=" << o.compaction.growth_rate << " ke=" << o.compaction.ke_threshold;
+  // Named only when set, so that the keys (and cached packings) of earlier runs stay valid.
+  if (o.compaction.stall_steps > 0) key << " stall=" << o.compaction.stall_steps;
+  o.cache_key = key.str();
+  // The untiled packing is cached; the tiling is part of the packing's identity (snapshots).
+  if (!o.tiles.identity()) {
+    key << " tile=" << o.tiles.nx << "," << o.tiles.ny << "," << o.tiles.nz;
+    if (o.tile_relax_scale > 0.0) key << " relax=" << o.tile_relax_scale << " speed=" << o.tile_speed;
+  }
   o.options_key = key.str();
   return o;
 }
@@ -181,7 +211,7 @@ SampleOptions read_sample_options(OptionReader& opts) {
 Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), options_(options) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string cache_path =
-      options.cache_dir + "/packing-" + hex16(hash_string(options.options_key)) + ".h5";
+      options.cache_dir + "/packing-" + hex16(hash_string(options.cache_key)) + ".h5";
   if (!options.packing.import_file.empty()) {
     import_csv(options.packing.import_file);
     summary_.origin = "imported";
@@ -193,6 +223,11 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
     WP_PETSC(PetscLogStagePop());
     summary_.origin = "generated";
     if (options.cache) save_cache(cache_path);
+  }
+  if (!options.tiles.identity()) {
+    WP_PETSC(PetscLogStagePush(log_stage("DEM")));
+    tile(options);
+    WP_PETSC(PetscLogStagePop());
   }
   summary_.seconds_packing = seconds_since(t0);
   tessellate();
@@ -246,6 +281,32 @@ void Sample::generate(const SampleOptions& o) {
   compaction.initial_radius_scale = inserted.radius_scale * std::min(1.0, lambda);
   const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, compaction);
   summary_.dem_steps = rep.steps_growth + rep.steps_relax;
+  summary_.quenches = rep.quenches;
+  for (auto& v : grains_.v) v = {};
+  for (auto& w : grains_.omega) w = {};
+}
+
+void Sample::tile(const SampleOptions& o) {
+  const double halo = decomp_->halo();
+  const geometry::Box tile_box = box_;
+  dem::tile_packing(grains_, tile_box, o.tiles, comm_);
+  box_ = dem::tiled_box(tile_box, o.tiles);
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, halo);
+  decomp_->redistribute(grains_);
+  summary_.tiles = o.tiles.count();
+  if (o.tile_relax_scale > 0.0) {
+    // The packing protocol from radius scale s0 back to the packing's own nominal porosity.
+    std::vector<double> volume(grains_.n_owned);
+    for (std::size_t i = 0; i < grains_.n_owned; ++i)
+      volume[i] = 4.0 / 3.0 * std::numbers::pi * std::pow(grains_.radius[i], 3);
+    dem::CompactionParams c = o.compaction;
+    c.target_porosity = 1.0 - parallel::reproducible_sum(comm_, volume) / box_.volume();
+    c.initial_radius_scale = o.tile_relax_scale;
+    dem::random_velocities(grains_, o.tile_speed, o.packing.seed ^ 0x74696c6552656c78ULL);
+    const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, c);
+    summary_.dem_steps += rep.steps_growth + rep.steps_relax;
+    summary_.quenches += rep.quenches;
+  }
   for (auto& v : grains_.v) v = {};
   for (auto& w : grains_.omega) w = {};
 }
@@ -311,7 +372,7 @@ bool Sample::load_cache(const std::string& path) {
   const bool exists = std::filesystem::exists(path);
   if (!all_ok(comm_, exists)) return false;
   io::H5File f = io::H5File::open_read(comm_, path);
-  if (f.read_string_attribute("/", "packing_key") != options_.options_key) return false;
+  if (f.read_string_attribute("/", "packing_key") != options_.cache_key) return false;
   box_.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
                  f.read_double_attribute("/", "box_z")};
   const std::int64_t n = f.row_count("/grains/id");
@@ -345,12 +406,12 @@ void Sample::save_cache(const std::string& path) const {
   double r_max = 0.0;
   for (std::size_t k = 0; k < n; ++k) r_max = std::max(r_max, grains_.radius[k]);
   MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  f.write_attribute("/", "packing_key", options_.options_key);
+  f.write_attribute("/", "packing_key", options_.cache_key);
   f.write_attribute("/", "box_x", box_.length.x);
   f.write_attribute("/", "box_y", box_.length.y);
   f.write_attribute("/", "box_z", box_.length.z);
   f.write_attribute("/", "radius_max", r_max);
-  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-packing", 1}, options_.options_key));
+  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-packing", 1}, options_.cache_key));
   f.commit();
 }
 

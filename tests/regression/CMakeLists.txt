@@ -179,3 +179,15 @@ set_tests_properties(dt_fixed_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_
 add_test(NAME dt_fixed_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_fixed_dt.py ${RD}/dt_fixed 4 0.45 0.55)
 set_tests_properties(dt_fixed_check PROPERTIES FIXTURES_REQUIRED dt_fixed)
 include(${CMAKE_CURRENT_SOURCE_DIR}/term_jacobians.cmake)
+
+# Tiled packings (-packing_tile): grain count, porosity, overlaps and the structure factor at
+# the tile wavevectors, exact copies at 1 and 2 ranks, and the relaxation that breaks the
+# tile periodicity (check_tiling.py).
+add_test(NAME tiling_exact
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_tiling.py exact ${WP} ${RD}/packings ${RD}/tiling
+          ${WETPACK_MPIEXEC})
+add_test(NAME tiling_relaxed
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_tiling.py relaxed ${WP} ${RD}/packings ${RD}/tiling_relaxed)
+set_tests_properties(tiling_exact tiling_relaxed PROPERTIES FIXTURES_REQUIRED packing
+                     ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
+set_tests_properties(tiling_exact PROPERTIES PROCESSORS 2)

@@ -48,6 +48,11 @@ class SlabDecomposition {
   /// id. Collective.
   void migrate(GrainRecords& p) const;
 
+  /// migrate() without the neighbour limit: every owned grain goes to the owner of its z,
+  /// however far (one all-to-all; for set-up steps such as tiling, not for every step).
+  /// Owned grains come out sorted by id. Collective.
+  void redistribute(GrainRecords& p) const;
+
   /// Replaces the ghosts by copies of the grains within `halo` [length] of this rank's slab
   /// faces (halo ≤ slab thickness, else InputError) and records the send lists used by
   /// refresh_ghosts. Owned positions should be wrapped (call migrate first). Collective.

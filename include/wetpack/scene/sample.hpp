@@ -11,6 +11,7 @@
 
 #include "wetpack/core/options.hpp"
 #include "wetpack/dem/compaction.hpp"
+#include "wetpack/dem/tiling.hpp"
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
@@ -48,7 +49,11 @@ struct SampleOptions {
   geometry::PackingFormatOptions formats;  ///< import/export formats and the box of an xyzr file
   double overlap_tolerance = geometry::kDefaultOverlapTolerance;  ///< imported packings, × min(R)
   std::shared_ptr<const ImportedPacking> imported;  ///< -packing_file, read by read_sample_options
-  std::string options_key;           ///< the options that define the packing (cache key)
+  dem::TileCounts tiles;             ///< -packing_tile: copies along x, y, z
+  double tile_relax_scale = 0.0;     ///< -packing_tile_relax: regrow from this radius scale (0: exact copies)
+  double tile_speed = 0.1;           ///< -packing_tile_speed: random speed before regrowing [length/time]
+  std::string cache_key;             ///< the options that define the untiled packing (cache key)
+  std::string options_key;           ///< the options that define the packing: cache_key + tiling
 };
 
 /// Reads -packing_*, -dem_*, -tess_* options (validated). Before any work it also refuses,
@@ -82,6 +87,8 @@ struct SampleSummary {
   double mean_diameter = 0.0;
   double box_volume = 0.0, cell_volume_sum = 0.0;
   std::string origin;              ///< generated | cache | imported
+  std::int64_t tiles = 1;          ///< copies of that packing (-packing_tile)
+  int quenches = 0;                ///< kinetic quenches of the relaxations (compaction.hpp)
   std::int64_t dem_steps = 0;
   double seconds_packing = 0.0, seconds_tessellation = 0.0;
 };
@@ -115,6 +122,7 @@ class Sample {
   bool load_cache(const std::string& path);
   bool load_cache_or_warn(const std::string& path);  ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
+  void tile(const SampleOptions& o);  ///< -packing_tile (and -packing_tile_relax)
 
   MPI_Comm comm_;
   SampleOptions options_;
