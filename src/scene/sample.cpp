@@ -379,18 +379,23 @@ bool Sample::load_cache(const std::string& path) {
   double r_max = f.read_double_attribute("/", "radius_max");
   decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max);
   grains_ = dem::Particles{};
-  // Stream the file in blocks; keep the grains of this rank's slab (no rank holds them all).
+  // Each rank reads its own contiguous block of rows (N/P, in chunks), then the grains go to
+  // the owners of their slabs in one all-to-all: no rank reads or holds all N rows. The owned
+  // set and its order (by id) are those of reading every row and keeping one's own.
+  const int rank = decomp_->rank(), size = decomp_->size();
+  const std::int64_t lo = n * rank / size, hi = n * (rank + 1) / size;
   const std::int64_t block = 1 << 16;
-  for (std::int64_t b = 0; b < n; b += block) {
-    const std::int64_t e = std::min(n, b + block);
-    auto id = f.read_rows<std::int64_t>("/grains/id", b, e);
-    auto x = f.read_vec3_rows("/grains/position", b, e);
-    auto r = f.read_rows<double>("/grains/radius", b, e);
+  const std::int64_t longest = (n + size - 1) / size;  // the same on every rank: same number of reads
+  for (std::int64_t b = 0; b * block < longest || b == 0; ++b) {
+    const std::int64_t first = std::min(hi, lo + b * block), last = std::min(hi, lo + (b + 1) * block);
+    auto id = f.read_rows<std::int64_t>("/grains/id", first, last);
+    auto x = f.read_vec3_rows("/grains/position", first, last);
+    auto r = f.read_rows<double>("/grains/radius", first, last);
     for (std::size_t k = 0; k < id.size(); ++k)
-      if (decomp_->owner_of(x[k].z) == decomp_->rank())
-        grains_.push_back(id[k], x[k], {}, {}, r[k], 4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
+      grains_.push_back(id[k], x[k], {}, {}, r[k], 4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
   }
   grains_.n_owned = grains_.size();
+  decomp_->redistribute(grains_);
   decomp_->migrate(grains_);
   return true;
 }
