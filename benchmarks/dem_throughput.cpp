@@ -119,7 +119,6 @@ int main(int argc, char** argv) {
       std::printf("throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * steps / t_dem / size, n * steps / cpu / size);
       std::printf("checksum %016llx\n", checksum);
-      std::printf("quenches %d\n", r.quenches);
       std::printf("dense frictional phase: %ld steps, contacts/grain %.3f, %.2f s wall, %.2f s cpu\n",
                   dense_steps, ds.coordination, t_dense, cpu_dense);
       std::printf("dense throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",

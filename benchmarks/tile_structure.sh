@@ -44,7 +44,7 @@ for s in ${RELAX_LIST:-0.95 0.9 0.8}; do
 done
 # An independent packing as large as the tiled one, same shape, seed 2.
 secs=$(timed independent -packing_n $((n * tx * ty * tz)) -packing_aspect "$tx,$ty,$(echo "2.5 * $tz" | bc)" -seed 2)
-row "independent, tiled size" "$work/independent.csv" "$secs"
+row "independent at tiled size" "$work/independent.csv" "$secs"
 /usr/bin/python3 - "$csv" "$out/tile_structure.png" "$tiles" <<'PY'
 import csv, sys
 import matplotlib
