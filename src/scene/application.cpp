@@ -43,9 +43,15 @@ std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, cons
   const auto windows = opts.reals("scene_windows", {}, "", "scanning windows as pairs Smin,Smax,... (one run each)", Range::open_unit());
   const auto angles = opts.reals("scene_angles", {}, "deg", "contact-angle pairs thmin,thmax,... (one run each)", Range{0.0, 180.0, false, true});
   const auto pick = opts.integer("scene_run", -1, "run only this one of the scene's runs (0-based; -1 all)", IntRange{-1, 1000000});
+  const bool zip = opts.flag("scene_zip", false,
+                             "pair the k-th window with the k-th angle pair (one run each) instead of running every "
+                             "combination");
   if (windows.size() % 2 || angles.size() % 2)
     throw InputError(std::string("option ") + (windows.size() % 2 ? "-scene_windows" : "-scene_angles") +
                      " needs pairs of values");
+  if (zip && windows.size() != angles.size())
+    throw InputError("option -scene_zip: -scene_windows has " + std::to_string(windows.size() / 2) +
+                     " windows but -scene_angles has " + std::to_string(angles.size() / 2) + " angle pairs");
   std::vector<std::pair<double, double>> w, a;
   for (std::size_t k = 0; k < windows.size(); k += 2) {
     if (!(windows[k] > 0 && windows[k + 1] < 1 && windows[k] < windows[k + 1]))
@@ -65,12 +71,16 @@ std::vector<RunSpec> scene_runs(OptionReader& opts, const ScanParams& scan, cons
   if (w.empty()) w.emplace_back(scan.S_min, scan.S_max);
   if (a.empty()) a.emplace_back(water::rad_to_deg(wp.theta_min), water::rad_to_deg(wp.theta_max));
   std::vector<RunSpec> runs;
-  for (const auto& [lo, hi] : w)
-    for (const auto& [tl, th] : a) {
-      char label[96];
-      std::snprintf(label, sizeof label, "w%g-%g_t%g-%g", lo, hi, tl, th);
-      runs.push_back({label, lo, hi, tl, th});
-    }
+  auto add_run = [&runs](std::pair<double, double> win, std::pair<double, double> ang) {
+    char label[96];
+    std::snprintf(label, sizeof label, "w%g-%g_t%g-%g", win.first, win.second, ang.first, ang.second);
+    runs.push_back({label, win.first, win.second, ang.first, ang.second});
+  };
+  if (zip)
+    for (std::size_t k = 0; k < w.size(); ++k) add_run(w[k], a[k]);
+  else
+    for (const auto& win : w)
+      for (const auto& ang : a) add_run(win, ang);
   if (pick >= static_cast<PetscInt>(runs.size()))
     throw InputError("option -scene_run " + std::to_string(pick) + ": the scene has only " +
                      std::to_string(runs.size()) + " runs");

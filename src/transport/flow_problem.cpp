@@ -59,7 +59,7 @@ Mat face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
                          const water::WaterParams& water, const TransportParams& params)
     : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water), faces_(graph),
-      internal_(graph, faces_, params.K0, params.rho_g) {
+      internal_(graph, faces_, params.K0, params.rho_g, params.limits) {
   stage_bridges_ = log_stage("Bridges");
   stage_residual_ = log_stage("Residual");
   stage_jacobian_ = log_stage("Jacobian");
@@ -236,14 +236,14 @@ void FlowProblem::configure_terms() {
   const Loading& L = loading_;
   const bool wetting = L.direction > 0;
   const BoundaryFaceSet& side = faces_.set(wetting ? "top" : "bottom");
-  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? +1 : -1);
+  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? +1 : -1, params_.limits);
   reservoir_ = ReservoirBoundary(side, params_.K0, L.psi_reservoir);
   source_ = HomogeneousSource(L.direction * L.rate, void_total_);
 }
 
 void FlowProblem::evaluate_terms(const BridgeEval& be) {
   face_fluxes_.reset(graph_.n_faces(), graph_.n_owned);
-  const TermState state{graph_, bridges_, be, psi_loc_};
+  const TermState state{graph_, bridges_, be, psi_loc_, Vloc_};
   internal_.add(state, face_fluxes_);
   switch (loading_.mode) {
     case Loading::Mode::FixedFlux: fixed_flux_.add(state, face_fluxes_); break;
@@ -330,6 +330,10 @@ void FlowProblem::assemble_factors(const BridgeEval& be) {
       g[1 + k] += ff.dQ_dpsi_j[f];
       h[0] += ff.dQ_dA[f] * be.dA_i[f];
       h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
+      if (params_.limits.on) {  // the limiters' direct dependence on the cell waters
+        h[0] += ff.dQ_dV_i[f];
+        h[1 + k] += ff.dQ_dV_j[f];
+      }
     }
     if (fault_ == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
     bool finite = true;

@@ -27,14 +27,14 @@ EventScope::EventScope(PetscLogEvent e) : e_(e) { WP_PETSC(PetscLogEventBegin(e_
 EventScope::~EventScope() { PetscLogEventEnd(e_, 0, 0, 0, 0); }
 
 void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
-  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA}) v->assign(n_faces, 0.0);
+  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j}) v->assign(n_faces, 0.0);
   used.assign(n_faces, 0);
   source.assign(n_owned, 0.0);
 }
 
 InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
-                                   double rho_g)
-    : K0_(K0), rho_g_(rho_g), face_(faces.interior()) {
+                                   double rho_g, const FluxLimits& limits)
+    : K0_(K0), rho_g_(rho_g), limits_(limits), face_(faces.interior()) {
   std::vector<int> owner(graph.n_faces(), 0);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
     std::fill(owner.begin() + graph.face_begin[i], owner.begin() + graph.face_begin[i + 1], static_cast<int>(i));
@@ -53,9 +53,14 @@ void InternalFluxTerm::add(const TermState& s, FaceFluxes& out) const {
   for (std::size_t k = 0; k < face_.size(); ++k) {
     const auto f = static_cast<std::size_t>(face_[k]);
     if (!s.bridges.active(f)) continue;
-    const FaceFlux q = water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[cell_[k]],
-                                  s.psi[g.face_cell[f]], rho_g_, dz_[k]);
-    out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    const int i = cell_[k], j = g.face_cell[f];
+    const FaceFlux q = water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[i], s.psi[j], rho_g_, dz_[k]);
+    if (!limits_.on) {
+      out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      continue;
+    }
+    const LimitedFlux l = limit_interior(limits_, q.Q, s.V[i], g.void_volume[i], s.V[j], g.void_volume[j]);
+    out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
   }
 }
 
@@ -66,7 +71,12 @@ void FixedFluxBoundary::add(const TermState& s, FaceFluxes& out) const {
     const auto f = static_cast<std::size_t>(b.face);
     if (!s.bridges.active(f)) continue;
     const FaceFlux q = fixed_flux(K0_, s.eval.A[f], delta_p_, sign_);
-    out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    if (!limits_.on) {
+      out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      continue;
+    }
+    const LimitedFlux l = limit_boundary(limits_, q.Q, sign_ > 0, s.V[b.cell], s.graph.void_volume[b.cell]);
+    out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
   }
 }
 

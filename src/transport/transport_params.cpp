@@ -8,6 +8,32 @@
 
 namespace wetpack::transport {
 
+namespace {
+
+/// The capdem limiters (flux_limits.hpp): -transport_limit and its settings.
+void read_flux_limits(OptionReader& opts, FluxLimits& L) {
+  L.on = opts.flag("transport_limit", false,
+                   "the authors' explicit-code limiters as smooth flux limiters (capdem scene; not conservative "
+                   "of the unlimited model's fluxes, but water is conserved exactly)");
+  L.link_cap = opts.real("transport_limit_link", L.link_cap, "volume/time", "limiter: |Q| of one face saturates here",
+                         Range::positive());
+  const auto fill = opts.reals("transport_limit_fill", {L.fill_begin, L.fill_end}, "",
+                               "limiter: inflow into a cell is switched off between these saturations S0,S1",
+                               Range::open_unit());
+  if (fill.size() != 2 || !(fill[0] < fill[1]))
+    throw InputError("option -transport_limit_fill needs two saturations S0,S1 with 0 < S0 < S1 < 1");
+  L.fill_begin = fill[0];
+  L.fill_end = fill[1];
+  L.floor = opts.real("transport_limit_floor", L.floor, "volume", "limiter: boundary outflow stops at this cell water",
+                      Range::non_negative());
+  L.floor_band = opts.real("transport_limit_floor_band", L.floor_band, "volume",
+                           "limiter: the outflow switch opens over this much water above the floor", Range::positive());
+  L.blend = opts.real("transport_limit_blend", L.blend, "volume/time",
+                      "limiter: flux scale over which the receiving cell's switch takes over", Range::positive());
+}
+
+}  // namespace
+
 TransportParams read_transport_params(OptionReader& opts) {
   TransportParams p;
   opts.section("Water transport");
@@ -34,6 +60,7 @@ TransportParams read_transport_params(OptionReader& opts) {
   p.adapt = opts.flag("dt_adapt", true,
                       "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
                       "turning point; for convergence studies)");
+  read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
   if (!(p.rho_g >= 0.0)) throw InputError("option -transport_rho_g must be non-negative");
   if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");

@@ -37,7 +37,7 @@ wetpack_scene(fig5 0.45 0.55 -scan_s_min 0.45 -scan_s_max 0.55)
 set_tests_properties(scene_fig4 PROPERTIES PASS_REGULAR_EXPRESSION "r_c heinse_mix .loop 1.: wetting -?[01][.][0-9]+, drainage -?[01][.][0-9]+")
 add_test(NAME check_fig5_si COMMAND ${PY} -c "import csv,sys; r=list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith('#'))); x=r[-1]; g=0.03075; d=0.27e-3; ok=abs(float(x['psi_Pa'])-float(x['psi_bar'])*g/d)<1e-9*abs(float(x['psi_Pa'])) and abs(float(x['head_m'])-float(x['psi_Pa'])/(989*9.81))<1e-12; print('1 passed, 0 failed' if ok else '0 passed, 1 failed'); sys.exit(0 if ok else 1)" ${RD}/fig5/materials/dury_butanol6.csv)
 set_tests_properties(check_fig5_si PROPERTIES FIXTURES_REQUIRED scene_fig5)
-wetpack_scene(capdem 0.45 0.55 -packing_file ${RD}/dry_packing.csv -scan_s_min 0.45 -scan_s_max 0.55)
+wetpack_scene(capdem 0.45 0.55 -packing_file ${RD}/dry_packing.csv -scene_windows 0.45,0.55 -scene_angles 5,60)
 
 add_test(NAME check_fig3b COMMAND ${PY} ${CHECK} ${RD}/fig3b/w0.4-0.6_t5-60 0.4 0.6)
 set_tests_properties(check_fig3b PROPERTIES FIXTURES_REQUIRED scene_fig3b)

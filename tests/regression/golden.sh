@@ -26,12 +26,12 @@ if [ $quick -eq 1 ]; then
   base=(-packing_n 500 -packing_aspect 1,1,2.5 -quiet -output_plots 0)
   cases=("boundary:${base[*]} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1"
          "homogeneous:${base[*]} -load_mode homogeneous -scan_s_min 0.3 -scan_s_max 0.7 -scan_cycles 1"
-         "capdem:-options_file inputs/capdem.opts ${base[*]} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1")
+         "capdem:-options_file inputs/capdem.opts ${base[*]} -scene_windows 0.45,0.55 -scene_angles 5,60 -scan_cycles 1")
 else
   base=(-quiet -output_plots 0)
   cases=("default:-options_file inputs/fig3b.opts -scene_run 0 ${base[*]}"
          "homogeneous:${base[*]} -load_mode homogeneous -scan_s_min 0.1 -scan_s_max 0.9 -scan_cycles 1"
-         "capdem:-options_file inputs/capdem.opts ${base[*]} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1")
+         "capdem:-options_file inputs/capdem.opts ${base[*]} -scene_run 1 -scan_cycles 1")
 fi
 status=0
 for c in "${cases[@]}"; do

@@ -32,3 +32,9 @@ term_jacobian(pair_driver -water_angle_driver pair -load_delta_p 0.01 -water_s_r
 # only, since the neck area makes each finite-difference Jacobian cost about 1 s here.
 term_jacobian(toroidal_area -water_area toroidal -scan_s_initial 0.2 -scan_s_min 0.1 -scan_s_max 0.3
               -load_delta_p 0.01 -scan_max_time 0.5)
+# The capdem flux limiters (flux_limits.hpp), with a fill band 0.45-0.65 around the initial
+# S = 0.5 and a link cap of 0.002, so that every limiter and its direct dependence on the
+# cell water enter the Jacobian (the receiver blend widened to 1e-3 so that the finite
+# differences resolve it: 9e-6 at the default 1e-5, 0.12 with dQ/dV_i dropped).
+term_jacobian(limiters -transport_limit 1 -transport_limit_link 0.002 -transport_limit_fill 0.45,0.65 -transport_limit_blend 1e-3
+              -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3)

@@ -19,6 +19,7 @@
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/transport/boundary_faces.hpp"
 #include "wetpack/transport/bridge_network.hpp"
+#include "wetpack/transport/flux_limits.hpp"
 
 namespace wetpack::transport {
 
@@ -41,11 +42,14 @@ struct TermState {
   const BridgeNetwork& bridges;  ///< which faces carry a bridge
   const BridgeEval& eval;        ///< A, dA/dV_i, dA/dV_j per face
   std::span<const double> psi;   ///< suction of owned and ghost cells
+  std::span<const double> V;     ///< water of owned and ghost cells (read by the limiters)
 };
 
 /// Per-face contributions of all flux terms at one state, and the per-cell sources.
 struct FaceFluxes {
   std::vector<double> Q, dQ_dpsi_i, dQ_dpsi_j, dQ_dA;  ///< per face of an owned cell
+  /// Direct dependence on the cell waters (flux limiters only; zero otherwise).
+  std::vector<double> dQ_dV_i, dQ_dV_j;
   std::vector<std::uint8_t> used;                      ///< a term acted on the face
   std::vector<double> source;                          ///< B_i of sources, per owned cell
   /// Zeroes everything for `n_faces` faces and `n_owned` cells.
@@ -57,6 +61,13 @@ struct FaceFluxes {
     dQ_dpsi_j[f] += dpsi_j;
     dQ_dA[f] += dA;
     used[f] = 1;
+  }
+  /// Adds a limited face flux: the unlimited law's derivatives scaled by ∂Q/∂q, plus the
+  /// limiter's own dependence on the cell waters.
+  void add_limited(std::size_t f, const LimitedFlux& l, double dpsi_i, double dpsi_j, double dA) {
+    add(f, l.Q, l.dQ_dq * dpsi_i, l.dQ_dq * dpsi_j, l.dQ_dq * dA);
+    dQ_dV_i[f] += l.dQ_dV_i;
+    dQ_dV_j[f] += l.dQ_dV_j;
   }
 };
 
@@ -71,11 +82,14 @@ class InternalFluxTerm {
  public:
   InternalFluxTerm() = default;
   /// K0 [1/(pressure time)], ρg [pressure/length]; faces: the interior ones of `faces`.
-  InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0, double rho_g);
+  /// With limits.on, the capdem limiters (flux_limits.hpp) act on every face.
+  InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0, double rho_g,
+                   const FluxLimits& limits = {});
   void add(const TermState& s, FaceFluxes& out) const;
 
  private:
   double K0_ = 0.0, rho_g_ = 0.0;
+  FluxLimits limits_;
   std::vector<int> face_, cell_;  ///< interior faces and their owned cells
   std::vector<double> dz_;        ///< z_i − z_j = −ℓ n_z per interior face
 };
@@ -85,15 +99,17 @@ class InternalFluxTerm {
 class FixedFluxBoundary {
  public:
   FixedFluxBoundary() = default;
-  /// Not owned: set (lives in the BoundaryFaces of the problem).
-  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, int inflow)
-      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(inflow) {}
+  /// Not owned: set (lives in the BoundaryFaces of the problem). With limits.on, the capdem
+  /// limiters (flux_limits.hpp: link cap, fill switch on inflow, floor switch on outflow).
+  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, int inflow, const FluxLimits& limits = {})
+      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(inflow), limits_(limits) {}
   void add(const TermState& s, FaceFluxes& out) const;
 
  private:
   const BoundaryFaceSet* set_ = nullptr;  // not owned
   double K0_ = 0.0, delta_p_ = 0.0;
   int sign_ = +1;
+  FluxLimits limits_;
 };
 
 /// Reservoir boundary Q_b = (K0 A_b/ℓ_b)(ψ_i − ψ_res) on each bridged face of a set: the

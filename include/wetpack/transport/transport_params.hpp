@@ -3,6 +3,7 @@
 #include <string>
 
 #include "wetpack/core/options.hpp"
+#include "wetpack/transport/flux_limits.hpp"
 
 namespace wetpack::transport {
 
@@ -28,6 +29,7 @@ struct TransportParams {
   int max_retries = 16;     ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;    ///< initial Newton guess by extrapolating the last step
   bool adapt = true;        ///< false: every step is dt_initial (shortened only to land on a turning point)
+  FluxLimits limits;        ///< the authors' limiters as smooth flux limiters (capdem scene)
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
