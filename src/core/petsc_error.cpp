@@ -44,4 +44,19 @@ PetscLogStage log_stage(const char* name) {
   return stage;
 }
 
+void set_mpi_errors_fatal() {
+  MPI_Comm_set_errhandler(PETSC_COMM_WORLD, MPI_ERRORS_ARE_FATAL);
+  MPI_Comm_set_errhandler(PETSC_COMM_SELF, MPI_ERRORS_ARE_FATAL);
+}
+
+int current_log_stage() {
+  PetscStageLog log = nullptr;
+  int stage = -1;
+  if (PetscLogGetStageLog(&log) != 0 || !log) return -1;
+  if (PetscStageLogGetCurrent(log, &stage) != 0) return -1;
+  return stage;
+}
+
+void clear_petsc_message() { first_petsc_message().clear(); }
+
 }  // namespace wetpack

@@ -56,7 +56,7 @@ Driven drive(bool wetting, double S_lo, double S_hi, const transport::FluxLimits
   flow.set_water(V0, true);
   transport::Loading L;
   L.mode = transport::Loading::Mode::FixedFlux;
-  L.direction = wetting ? +1 : -1;
+  L.phase = wetting ? transport::Phase::Wetting : transport::Phase::Drainage;
   L.delta_p = delta_p;
   flow.set_loading(L);
   const auto& side = flow.boundary_faces().set(wetting ? "top" : "bottom");
@@ -139,13 +139,13 @@ TEST_CASE("capdem limiters: the fixed-flux term stops at the fill switch and at 
   be.resize(g.n_faces());
   be.A.assign(g.n_faces(), 0.02);
   const std::vector<double> psi{1.0, 1.0};
-  transport::BoundaryFaceSet set{"side", {{0, 0, +1}}};
+  transport::BoundaryFaceSet set{"side", {{0, 0, transport::Side::Top}}};
   transport::FluxLimits lim;
   lim.on = true;
   const double K0 = 5.0, dp = 0.01, open = K0 * 0.02 * dp;
   auto flux = [&](bool inflow, double V0) {
     V[0] = V0;
-    transport::FixedFluxBoundary term(set, K0, dp, inflow ? +1 : -1, lim);
+    transport::FixedFluxBoundary term(set, K0, dp, inflow ? transport::Sense::Inflow : transport::Sense::Outflow, lim);
     transport::FaceFluxes out;
     out.reset(g.n_faces(), g.n_owned);
     term.add({g, bridges, be, psi, V}, out);

@@ -42,7 +42,7 @@ struct TermState {
   const BridgeNetwork& bridges;  ///< which faces carry a bridge
   const BridgeEval& eval;        ///< A, dA/dV_i, dA/dV_j per face
   std::span<const double> psi;   ///< suction of owned and ghost cells
-  std::span<const double> V;     ///< water of owned and ghost cells (read by the limiters)
+  std::span<const double> V = {};  ///< water of owned and ghost cells (read by the limiters only)
 };
 
 /// Per-face contributions of all flux terms at one state, and the per-cell sources.
@@ -94,6 +94,9 @@ class InternalFluxTerm {
   std::vector<double> dz_;        ///< z_i − z_j = −ℓ n_z per interior face
 };
 
+/// Whether a boundary term feeds its cells or empties them.
+enum class Sense { Inflow, Outflow };
+
 /// The authors' fixed flux s K0 A Δp on each bridged face of a boundary set (s = +1 inflow,
 /// −1 outflow).
 class FixedFluxBoundary {
@@ -101,14 +104,14 @@ class FixedFluxBoundary {
   FixedFluxBoundary() = default;
   /// Not owned: set (lives in the BoundaryFaces of the problem). With limits.on, the capdem
   /// limiters (flux_limits.hpp: link cap, fill switch on inflow, floor switch on outflow).
-  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, int inflow, const FluxLimits& limits = {})
-      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(inflow), limits_(limits) {}
+  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, Sense sense, const FluxLimits& limits = {})
+      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(sense == Sense::Inflow ? +1 : -1), limits_(limits) {}
   void add(const TermState& s, FaceFluxes& out) const;
 
  private:
   const BoundaryFaceSet* set_ = nullptr;  // not owned
   double K0_ = 0.0, delta_p_ = 0.0;
-  int sign_ = +1;
+  int sign_ = +1;  ///< the flux law's sign of `sense`
   FluxLimits limits_;
 };
 
