@@ -72,7 +72,7 @@ JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph
 FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
                            const TransportParams& params)
     : comm_(comm), graph_(graph), water_(water), params_(params), faces_(graph),
-      internal_(graph, faces_, params.K0, params.rho_g) {
+      internal_(graph, faces_, params.K0, params.rho_g, params.limits) {
   stage_bridges_ = log_stage("Bridges");
   double totals[2] = {0.0, 0.0};
   for (std::size_t i = 0; i < graph.n_owned; ++i) {
@@ -98,7 +98,7 @@ void FlowOperator::configure_terms() {
   const Loading& L = loading_;
   const bool wetting = L.phase == Phase::Wetting;
   const BoundaryFaceSet& side = faces_.set(wetting ? "top" : "bottom");
-  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? Sense::Inflow : Sense::Outflow);
+  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? Sense::Inflow : Sense::Outflow, params_.limits);
   reservoir_ = ReservoirBoundary(side, params_.K0, L.psi_reservoir);
   source_ = HomogeneousSource(sign(L.phase) * L.rate, void_total_);
 }
@@ -137,12 +137,13 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
   WP_PETSC(VecRestoreArray(psi_, &psi));
   ghost_update(psi_);
   local_values(psi_, graph_.n_local(), out.psi);
+  if (params_.limits.on) out.water.assign(V.begin(), V.end());  // the limiters read the cell water
 }
 
 void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) const {
   FaceFluxes& ff = out.faces;
   ff.reset(graph_.n_faces(), graph_.n_owned);
-  const TermState state{graph_, bridges, out.bridges, out.psi};
+  const TermState state{graph_, bridges, out.bridges, out.psi, out.water};
   internal_.add(state, ff);
   switch (loading_.mode) {
     case Loading::Mode::FixedFlux: fixed_flux_.add(state, ff); break;
@@ -186,6 +187,10 @@ void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval
       g[1 + k] += ff.dQ_dpsi_j[f];
       h[0] += ff.dQ_dA[f] * be.dA_i[f];
       h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
+      if (params_.limits.on) {  // the limiters' direct dependence on the cell waters
+        h[0] += ff.dQ_dV_i[f];
+        h[1 + k] += ff.dQ_dV_j[f];
+      }
     }
     if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
     bool finite = true;

@@ -44,6 +44,7 @@ struct FlowEval {
   std::vector<double> du;          ///< entrapped-air pressure Δu_i per owned cell
   FaceFluxes faces;                ///< the flux terms' per-face results
   std::vector<double> flux;        ///< Σ Q + B per owned cell
+  std::vector<double> water;       ///< V_w of owned and ghost cells (kept only with the limiters on)
   void resize(const geometry::CellGraph& graph);
 };
 
