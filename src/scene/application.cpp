@@ -22,6 +22,7 @@
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/scene/sign_change_diagnostic.hpp"
 #include "wetpack/scene/state_check.hpp"
 #include "wetpack/scene/water_options.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -152,6 +153,7 @@ int run_application(MPI_Comm comm) {
                                        "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only "
                                        "(-flow_* options are checked as for scan, then ignored)");
   const std::string initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
+  const bool diag_sign_changes = SignChangeDiagnostic::read_option(opts);
   SampleOptions sample_opts = read_sample_options(opts);
   const water::WaterParams water_params = read_water_params(opts);
   const transport::TransportParams transport_params = transport::read_transport_params(opts);
@@ -224,8 +226,9 @@ int run_application(MPI_Comm comm) {
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) + 2.0 * (sp.S_max - sp.S_min) * sp.cycles);
       if (!controller.records().empty()) recorder.resume(resumed, controller.records().back());
+      SignChangeDiagnostic diag(comm, diag_sign_changes, op.dir);
       try {
-        controller.run([&](const StepRecord& r) { recorder.on_step(r); },
+        controller.run([&](const StepRecord& r) { diag.on_step(flow, r.time, r.dt); recorder.on_step(r); },
                        [&](const StepRecord& r) { recorder.on_turn(r); });
       } catch (const StopRequested& e) {
         PetscPrintf(comm, "wetpack: %s at t = %.6g (step %lld); state saved in %s; continue with the same options%s and "
