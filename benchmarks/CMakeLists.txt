@@ -3,3 +3,24 @@
 add_executable(wetpack_bench_tess EXCLUDE_FROM_ALL tessellation_bench.cpp)
 target_link_libraries(wetpack_bench_tess PRIVATE wetpack_all)
 target_compile_options(wetpack_bench_tess PRIVATE ${WETPACK_WARNINGS})
+
+# Tiny modes of the speed-against-accuracy benchmarks (benchmarks/speed/*.py --tiny): 300 grains,
+# window 0.45-0.55, each checks its CSV's columns and that a run's loop error against itself is 0.
+# ctest -L bench (or -R bench_). The full studies: see README "Speed against accuracy".
+set(BENCH_TINY ${CMAKE_CURRENT_BINARY_DIR}/tiny)
+add_test(NAME bench_packing COMMAND $<TARGET_FILE:wetpack> -run dry -packing_n 300 -packing_aspect 1,1,2.5
+         -packing_cache_dir ${BENCH_TINY}/packings -quiet -overwrite -output_dir ${BENCH_TINY}/dry)
+set_tests_properties(bench_packing PROPERTIES FIXTURES_SETUP bench_packing LABELS bench
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+foreach(script references work_precision stability_map solver_study dt_convergence)
+  set(extra)
+  if(script STREQUAL "work_precision")
+    set(extra --case hom)
+  endif()
+  add_test(NAME bench_${script}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/speed/${script}.py --tiny ${extra}
+                   --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY} --cache ${BENCH_TINY}/packings
+                   --repeats 1 --force)
+  set_tests_properties(bench_${script} PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 120
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endforeach()

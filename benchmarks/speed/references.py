@@ -17,20 +17,20 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wpbench as wb  # noqa: E402
 
 LADDER = [(0.004, 20.0), (0.002, 10.0), (0.001, 5.0), (0.0005, 2.5)]
-TINY_LADDER = [(0.01, 20.0), (0.005, 10.0)]
+TINY_LADDER = [(0.02, 50.0), (0.01, 25.0)]
 COLUMNS = ["case", "level", "dt_target_dS", "dt_max", "status", "steps", "newton", "failed_solves",
            "cpu_s", "wall_s", "transport_s", "load_avg", "change_vs_previous", "error_vs_finest"]
 
 
 def main():
     ap = wb.common_argparser(__doc__)
-    ap.add_argument("--cases", default="a,hom,bnd")
+    ap.add_argument("--cases", default=None, help="comma list (default a,hom,bnd; tiny: hom)")
     ap.add_argument("--levels", type=int, default=3, help="levels of the ladder (default 3)")
     args = ap.parse_args()
     ladder = TINY_LADDER if args.tiny else LADDER[:args.levels]
     cache = wb.cache_dir(args)
     rows = []
-    for case in args.cases.split(","):
+    for case in (args.cases or ("hom" if args.tiny else "a,hom,bnd")).split(","):
         opts, window = wb.case_options(case, args.tiny)
         base = os.path.join(args.work, "tiny" if args.tiny else "full", case)
         dirs = []
