@@ -7,8 +7,11 @@ Each run starts at S = 0.5, wets to 0.55, drains to 0.45 and wets again (one loo
 a simulated-time cap. Outcomes, from the run's own outputs (exit status and run log,
 retention.csv, and sign_changes.csv of the opt-in -diag_sign_changes):
   stable      none of the below
-  oscillating a cell's dS changed sign in >= 3 successive steps, or psi_bar along a branch
-              went the wrong way by more than 1e-3 of the branch's range
+  oscillating a cell's dS changed sign in >= 3 successive steps (in >= 3 cells, or in >= 3
+              steps of the run), or psi_bar along a branch went the wrong way by more than 1e-3
+              of the branch's range
+  isolated flips  the same criterion met by 1-2 cells in 1-2 steps only (a bridge forming or
+              breaking next to them reverses their flow; not a numerical instability)
   left (0,1)  the explicit step left 0 < S < 1 (the run stops: "explicit scheme left")
   diverged    the implicit solve failed after all its step halvings
 Implicit runs are at a fixed step (-dt_adapt 0) and, for comparison, adaptive. Per implicit
@@ -26,7 +29,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wpbench as wb  # noqa: E402
 
 COLUMNS = ["sample", "method", "dt", "driving", "strength", "outcome", "status", "steps", "t_end",
-           "t_cap", "gershgorin_dt", "oscillating_cells_max", "max_flip_run", "psi_backtrack_rel",
+           "t_cap", "gershgorin_dt", "oscillating_cells_max", "oscillating_steps", "max_flip_run", "psi_backtrack_rel",
            "S_min", "S_max", "failed_solves", "newton_per_step", "newton_max", "ls_damped_steps",
            "cpu_s", "wall_s", "load_avg"]
 
@@ -86,6 +89,7 @@ def classify(r, run_dir, method):
         rows = wb.read_csv(sc)
         if rows:
             out["oscillating_cells_max"] = max(int(x["oscillating_cells"]) for x in rows)
+            out["oscillating_steps"] = sum(1 for x in rows if int(x["oscillating_cells"]) > 0)
             out["max_flip_run"] = max(int(x["max_flip_run"]) for x in rows)
             out["S_min"] = min(float(x["S_min"]) for x in rows)
             out["S_max"] = max(float(x["S_max"]) for x in rows)
@@ -99,16 +103,47 @@ def classify(r, run_dir, method):
     lams = [float(x) for x in re.findall(r"(?:lambda|step)\s*=\s*([0-9.eE+-]+)", log)]
     out["ls_damped_steps"] = sum(1 for x in lams if x < 0.9) if lams else ""
     if "explicit scheme left" in log:
-        out["outcome"] = "left (0,1)"
+        out["outcome"] = "left 0<S<1"
     elif "the water solve failed" in log or (r["status"] != 0 and method != "explicit"):
         out["outcome"] = "diverged"
     elif r["status"] != 0:
         out["outcome"] = "failed (status %d)" % r["status"]
-    elif (out.get("oscillating_cells_max") or 0) > 0 or (out.get("psi_backtrack_rel") or 0) > 1e-3:
+    elif (out.get("psi_backtrack_rel") or 0) > 1e-3 or (out.get("oscillating_cells_max") or 0) >= 3 or \
+            (out.get("oscillating_steps") or 0) >= 3:
         out["outcome"] = "oscillating"
+    elif (out.get("oscillating_cells_max") or 0) > 0:
+        out["outcome"] = "isolated flips"  # 1-2 cells once (a bridge event next to them), not an instability
     else:
         out["outcome"] = "stable"
     return out
+
+
+def collect(args):
+    """Rows of the runs found on disk (a sweep that was stopped before it wrote its CSV): the
+    status is read from the log (a finished run has summary.json), times from summary.json."""
+    base = os.path.join(args.work, "full", "stability")
+    rows = []
+    samples = ["gen%d" % args.n] + (["column2500"] if args.authors else [])
+    for sname in samples:
+        plan = ([("explicit", dt, "boundary", 0.01) for dt in AUTHORS_EXPLICIT_DT] if sname == "column2500" else
+                [(m, dt, drv, st) for drv, st in DRIVINGS for m, dt in
+                 [("explicit", x) for x in EXPLICIT_DT] + [("implicit", x) for x in IMPLICIT_DT] +
+                 [("implicit-adaptive", 0.1)]])
+        for method, dt, drv, st in plan:
+            d = os.path.join(base, "%s_%s_dt%g_%s%g" % (sname, method, dt, drv, st))
+            if not os.path.isfile(d + ".log"):
+                continue
+            log = open(d + ".log").read()
+            done = os.path.isfile(os.path.join(d, "summary.json"))
+            if not done and "wetpack: error" not in log:
+                continue  # still running
+            s = wb.json.load(open(os.path.join(d, "summary.json"))) if done else {}
+            t_cap = (args.t_explicit * (2 if sname == "column2500" else 1) if method == "explicit" else
+                     args.implicit_steps * (dt if method == "implicit" else 50.0))
+            rows.append({"sample": sname, "method": method, "dt": "adaptive" if method == "implicit-adaptive" else "%g" % dt,
+                         "driving": drv, "strength": "%g" % st, "status": 0 if done else 1, "t_cap": t_cap,
+                         "cpu_s": "nan", "wall_s": s.get("wall_seconds", "nan"), "load_avg": "nan"})
+    return rows
 
 
 def main():
@@ -118,7 +153,26 @@ def main():
                     help="also explicit at the authors' driving on ../shared/data/column2500.csv")
     ap.add_argument("--t_explicit", type=float, default=30.0, help="simulated-time cap of explicit runs")
     ap.add_argument("--implicit_steps", type=int, default=400, help="step cap of fixed-step implicit runs")
+    ap.add_argument("--reclassify", action="store_true", help="classify the runs of the existing CSV again, and plot")
     args = ap.parse_args()
+    if args.reclassify:
+        out = os.path.join(args.results, "stability_map.csv")
+        rows = []
+        for row in (wb.read_csv(out) if os.path.isfile(out) else collect(args)):
+            d = os.path.join(args.work, "full", "stability", "%s_%s_dt%s_%s%s" % (
+                row["sample"], row["method"], "0.1" if row["dt"] == "adaptive" else row["dt"], row["driving"], row["strength"]))
+            sp = os.path.join(d, "summary.json")
+            if not os.path.isfile(d + ".log"):
+                continue
+            r = {"log": open(d + ".log").read(), "status": int(row["status"]),
+                 "summary": wb.json.load(open(sp)) if os.path.isfile(sp) else None}
+            for k in ("cpu_s", "wall_s", "load_avg", "t_cap", "strength"):
+                row[k] = float(row[k])
+            row.update(classify(r, d, row["method"]))
+            rows.append(row)
+        wb.write_csv(out, rows, COLUMNS)
+        plot(rows, os.path.join(args.results, "stability_map.png"))
+        return
     cache = wb.cache_dir(args)
     if args.tiny:
         samples = [("gen300", wb.TINY_SAMPLE)]
@@ -174,7 +228,7 @@ def main():
     got = wb.check_csv(out, COLUMNS, len(rows))
     if args.tiny:
         outcomes = {(r["method"], r["dt"]): r["outcome"] for r in got}
-        if outcomes.get(("explicit", "3")) not in ("left (0,1)", "oscillating"):
+        if outcomes.get(("explicit", "3")) not in ("left 0<S<1", "oscillating"):
             raise SystemExit("check failed: explicit dt = 3 should fail, got %r" % outcomes.get(("explicit", "3")))
         if outcomes.get(("explicit", "0.01")) != "stable":
             raise SystemExit("check failed: explicit dt = 0.01 should be stable, got %r" % outcomes.get(("explicit", "0.01")))
@@ -183,7 +237,7 @@ def main():
         plot(rows, os.path.join(args.results, name + ".png"))
 
 
-COLOURS = {"stable": "tab:green", "oscillating": "tab:orange", "left (0,1)": "tab:red", "diverged": "black"}
+COLOURS = {"stable": "tab:green", "isolated flips": "yellowgreen", "oscillating": "tab:orange", "left 0<S<1": "tab:red", "diverged": "black"}
 
 
 def plot(rows, path):
@@ -207,7 +261,7 @@ def plot(rows, path):
         g = [r.get("gershgorin_dt") for r in rows if r["sample"] == sname and isinstance(r.get("gershgorin_dt"), float)]
         if g:
             ax.axvline(min(g), color="tab:red", ls=":", lw=1)
-            ax.text(min(g), len(drivings) - 0.5, " Gershgorin\n estimate", color="tab:red", fontsize=7, va="top")
+            ax.text(min(g), -0.45, " Gershgorin estimate (smallest)", color="tab:red", fontsize=7, va="bottom")
         ax.set_xscale("log")
         ax.set_yticks(range(len(drivings)))
         ax.set_yticklabels(ylab, fontsize=7)

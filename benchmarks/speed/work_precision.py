@@ -84,7 +84,7 @@ def row_of(case, method, r, ref, window, **kw):
            "steps": s.get("steps"), "newton": s.get("newton_iterations"), "krylov": s.get("krylov_iterations"),
            "failed_solves": s.get("failed_solves"), "t_end": (s.get("final") or {}).get("time"),
            "extrapolated": 0, "run_dir": r["dir"]}
-    row["loop_error"] = wb.loop_error(r["dir"], ref, window) if r["status"] == 0 else math.nan
+    row["loop_error"] = wb.loop_error(r["dir"], ref, window) if r["status"] == 0 and wb.finished(ref) else math.nan
     if r["status"] != 0:
         last = [l for l in r["log"].splitlines() if l.startswith("wetpack: error")]
         row["note"] = (last[-1][:160] if last else "status %d" % r["status"]).replace(",", ";")
@@ -123,8 +123,11 @@ def main():
     ap.add_argument("--settings", default=None, help="step controls dS/dt_max,... (e.g. 0.02/50,0.05/200)")
     ap.add_argument("--explicit_dt", default=None, help="case a: explicit steps; hom/bnd: the stable step")
     ap.add_argument("--explicit_time", type=float, default=20.0, help="hom/bnd: simulated time of the explicit cost run")
+    ap.add_argument("--explicit_total", default=None, help="simulated time to scale explicit to (default: the reference's)")
     ap.add_argument("--time", default="cpu", choices=["cpu", "wall"], help="y axis of the chart")
     ap.add_argument("--reference", default=None, help="reference run directory (default WORK/full/CASE/reference)")
+    ap.add_argument("--defer_errors", action="store_true",
+                    help="run while the reference is still running; --rescore later fills the loop errors")
     ap.add_argument("--fresh", action="store_true", help="do not merge with the rows of an existing CSV")
     ap.add_argument("--rescore", action="store_true",
                     help="only recompute the loop errors of the existing CSV against the reference, and plot")
@@ -144,7 +147,7 @@ def main():
         args.explicit_time = 2.0
     else:
         ref = args.reference or wb.reference_dir(args.work, case)
-        if not wb.finished(ref):
+        if not wb.finished(ref) and not args.defer_errors:
             raise SystemExit("no reference run in %s: run benchmarks/speed/references.py --cases %s first" % (ref, case))
         variants = args.variants.split(",") if args.variants else ([DEFAULT] if case == "a" else list(VARIANTS))
         settings = parse_settings(args.settings) if args.settings else (SETTINGS_A if case == "a" else SETTINGS_B)
@@ -174,6 +177,8 @@ def main():
                   % (case, v, tds, dtm, 100 * row["loop_error"], row["cpu_s"], row["wall_s"], row["repeats"],
                      row["load_avg"]), flush=True)
             rows.append(row)
+            if not args.tiny:
+                wb.write_csv(out + ".partial", rows, COLUMNS)
     if case == "a":
         for dt in explicit_dt:
             d = os.path.join(base, "explicit_dt%g" % dt)
@@ -191,7 +196,8 @@ def main():
                                  repr(max(dt, 50.0)), "-scan_max_time", repr(args.explicit_time)], d, args.repeats)
         s = r["summary"] or {}
         t_run = (s.get("final") or {}).get("time") or math.nan
-        t_ref = wb.json.load(open(os.path.join(ref, "summary.json")))["final"]["time"]
+        t_ref = (wb.json.load(open(os.path.join(ref, "summary.json")))["final"]["time"] if wb.finished(ref)
+                 else float(args.explicit_total or "nan"))
         per = {"cpu_s": r["cpu"] / t_run, "wall_s": r["wall"] / t_run, "transport_s": r["transport"] / t_run}
         row = {"case": case, "method": "explicit (extrapolated)", "dt_explicit": dt, "status": r["status"],
                "loop_error": math.nan, "repeats": r["repeats"], "load_avg": r["load"], "extrapolated": 1,

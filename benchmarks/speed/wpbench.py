@@ -197,7 +197,8 @@ def case_options(case, tiny=False):
         if case == "hom":
             opts += ["-load_mode", "homogeneous"]
         if tiny:
-            opts += TINY_SAMPLE + ["-scan_s_min", "0.45", "-scan_s_max", "0.55", "-scan_cycles", "1"]
+            # fig3b.opts sets -scene_windows, which decides the window of a scene run
+            opts += TINY_SAMPLE + ["-scene_windows", "0.45,0.55", "-scan_cycles", "1"]
         return opts, ((0.45, 0.55) if tiny else (0.1, 0.9))
     raise ValueError("unknown case %r" % case)
 
