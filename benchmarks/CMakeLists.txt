@@ -21,6 +21,6 @@ foreach(script references work_precision stability_map solver_study dt_convergen
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/speed/${script}.py --tiny ${extra}
                    --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY} --cache ${BENCH_TINY}/packings
                    --repeats 1 --force)
-  set_tests_properties(bench_${script} PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 120
+  set_tests_properties(bench_${script} PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endforeach()

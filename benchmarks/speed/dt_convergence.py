@@ -9,7 +9,9 @@ Homogeneous loading (dS_r/dt = 0.001), window 0.45-0.55, one loop, -dt_adapt 0 a
 suspect at a time:
   dynamic   theta 5-60 (the default model): angles move and are clamped at 5 and 60 deg;
   free      theta 0-170: angles move but (almost) never reach a clamp in this window;
-  fixed45   theta 45-45: no angle dynamics, no clamp.
+  fixed45   theta 45-45: no angle dynamics, no clamp;
+  free-from-0.45  theta 0-170 starting at S = 0.45: the angles start at 0 and grow in the
+            first wetting, so the lower clamp is reached only near the end of the drainage.
 Per run the number of bridges whose angle sits on a clamp cannot be read from the outputs;
 the variants separate the causes instead. Bridge counts at the end are in run.log.
 Loop error (src/plot/loop_error.py) of DT against DT/2 and against the finest DT.
@@ -25,7 +27,8 @@ import wpbench as wb  # noqa: E402
 
 VARIANTS = {"dynamic 5-60": ["-water_theta_min", "5", "-water_theta_max", "60"],
             "free 0-170": ["-water_theta_min", "0", "-water_theta_max", "170"],
-            "fixed 45": ["-water_theta_min", "45", "-water_theta_max", "45"]}
+            "fixed 45": ["-water_theta_min", "45", "-water_theta_max", "45"],
+            "free-from-0.45 0-170": ["-water_theta_min", "0", "-water_theta_max", "170", "-scan_s_initial", "0.45"]}
 COLUMNS = ["variant", "dt", "status", "steps", "bridges_end", "error_vs_half", "error_vs_finest",
            "ratio_vs_previous", "cpu_s", "load_avg"]
 
@@ -45,7 +48,7 @@ def main():
     for name in names:
         dirs = {}
         for dt in dts:
-            d = os.path.join(base, "%s_dt%g" % (name.split(" ")[0], dt))
+            d = os.path.join(base, "%s_dt%g" % (name.split(" ")[0], dt))  # dirs of earlier runs are reused
             opts = sample + ["-packing_cache_dir", cache, "-load_mode", "homogeneous", "-load_rate", "0.001",
                              "-scan_s_min", "0.45", "-scan_s_max", "0.55", "-scan_cycles", "1", "-dt_adapt", "0",
                              "-dt_initial", repr(dt), "-dt_max", repr(max(dt, 50.0)), "-scan_dt_after_turn", "100"]

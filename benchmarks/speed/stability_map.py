@@ -153,6 +153,8 @@ def main():
                     help="also explicit at the authors' driving on ../shared/data/column2500.csv")
     ap.add_argument("--t_explicit", type=float, default=30.0, help="simulated-time cap of explicit runs")
     ap.add_argument("--implicit_steps", type=int, default=400, help="step cap of fixed-step implicit runs")
+    ap.add_argument("--only_authors", action="store_true", help="only the runs on the authors' packing")
+    ap.add_argument("--authors_dt", default=None, help="explicit steps on the authors' packing (default 0.002,0.005,0.01,0.02)")
     ap.add_argument("--reclassify", action="store_true", help="classify the runs of the existing CSV again, and plot")
     args = ap.parse_args()
     if args.reclassify:
@@ -189,14 +191,15 @@ def main():
         t_explicit, implicit_steps = args.t_explicit, args.implicit_steps
     if args.authors and wb.authors_packing() and not args.tiny:
         samples.append(("column2500", ["-packing_file", wb.authors_packing()]))
-    if len(samples) > 1:  # the authors' packing: explicit at the authors' driving only, longer
-        plan_authors = [("explicit", dt, "boundary", 0.01) for dt in AUTHORS_EXPLICIT_DT]
+        if args.only_authors:
+            samples = samples[-1:]
+    authors_dt = [float(x) for x in args.authors_dt.split(",")] if args.authors_dt else AUTHORS_EXPLICIT_DT
+    if any(sn == "column2500" for sn, _ in samples):  # the authors' packing: explicit at the authors' driving only, longer
+        plan_authors = [("explicit", dt, "boundary", 0.01) for dt in authors_dt]
     rows = []
     base = os.path.join(args.work, "tiny" if args.tiny else "full", "stability")
     for sname, sopts in samples:
         for method, dt, drv, st in (plan_authors if sname == "column2500" else plan):
-            if sname == "column2500":
-                continue
             opts = sopts + ["-packing_cache_dir", cache, "-scan_s_min", "0.45", "-scan_s_max", "0.55",
                             "-scan_cycles", "1", "-diag_sign_changes", "-load_mode", drv] + wb.QUIET
             opts += ["-load_delta_p", repr(st)] if drv == "boundary" else ["-load_rate", repr(st)]
