@@ -50,6 +50,8 @@ COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", 
 
 def parse_settings(text):
     out = []
+    if text == "none":  # explicit points only
+        return out
     for item in text.split(","):
         a, b = item.split("/")
         out.append((float(a), float(b)))
@@ -254,7 +256,9 @@ def plot(rows, path, case, which):
     ax.set_xlabel("loop error against the reference (%)")
     ax.set_ylabel("%s time of the run (s, min of repeats)" % ("CPU" if which == "cpu" else "wall"))
     loads = [r["load_avg"] for r in rows if isinstance(r.get("load_avg"), float)]
-    ax.set_title("%s\nload average %.1f-%.1f on 2 cores" % (wb.CASE_TITLES[case], min(loads), max(loads)), fontsize=9)
+    reps = sorted({int(r["repeats"]) for r in rows if r.get("repeats") not in (None, "")})
+    ax.set_title("%s\nload average %.1f-%.1f on 2 cores; repeats per point: %s" % (
+        wb.CASE_TITLES[case], min(loads), max(loads), ",".join(map(str, reps))), fontsize=9)
     ax.legend(fontsize=6.5, loc="upper right")
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
