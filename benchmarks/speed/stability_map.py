@@ -271,7 +271,7 @@ def plot(rows, path):
         ax.set_xlabel("time step (circles: explicit, triangles: implicit fixed; squares at right: adaptive)")
         ax.set_title("stability map, sample %s" % sname, fontsize=9)
     handles = [plt.Line2D([], [], marker="o", ls="", color=c, markeredgecolor="k", label=k) for k, c in COLOURS.items()]
-    axes[0][0].legend(handles=handles, fontsize=7, loc="lower left")
+    axes[0][-1].legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     print("wrote %s" % path)
