@@ -9,6 +9,10 @@
 
 namespace wetpack::scene {
 
+namespace {
+constexpr double kNoise = 1e-9;  // |ΔS| below this is not a change of sign
+}  // namespace
+
 bool SignChangeDiagnostic::read_option(OptionReader& opts) {
   return opts.flag("diag_sign_changes", false,
                    "write sign_changes.csv: per step the cells whose dS flipped sign in >= 3 successive "
@@ -40,12 +44,13 @@ void SignChangeDiagnostic::on_step(transport::FlowProblem& flow, double time, do
   } else {
     for (std::size_t i = 0; i < n; ++i) {
       const double dS = S_[i] - S_prev_[i];
+      S_prev_[i] = S_[i];
+      if (std::abs(dS) < kNoise) continue;  // no change at solver-tolerance level: the run goes on
       const bool flip = (dS > 0 && dS_prev_[i] < 0) || (dS < 0 && dS_prev_[i] > 0);
       run_[i] = flip ? run_[i] + 1 : 0;
       if (run_[i] >= 3) counts[0] += 1;
       counts[1] = std::max(counts[1], static_cast<double>(run_[i]));
-      if (dS != 0.0) dS_prev_[i] = dS;
-      S_prev_[i] = S_[i];
+      dS_prev_[i] = dS;
     }
   }
   for (double s : S_) lo = std::min(lo, s), hi = std::max(hi, s);
