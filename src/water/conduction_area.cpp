@@ -115,29 +115,110 @@ double toroidal_filling_angle(double R, double D, double theta, double V_br) {
   return beta;
 }
 
+namespace {
+
+/// C¹ smoothstep S(t) = 3t² − 2t³ on [0, 1] (0 below, 1 above) and its derivative.
+struct Step {
+  double w = 0.0, dw = 0.0;
+};
+Step smoothstep(double t) {
+  if (t <= 0.0) return {0.0, 0.0};
+  if (t >= 1.0) return {1.0, 0.0};
+  return {t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t)};
+}
+
+/// Filling angle where the neck closes (ρ2 = 0) on [0, β_max]; requires ρ2(β_max) > 0.
+double neck_closing_angle(double R, double D, double theta, double beta_max) {
+  double a = 0.0, b = beta_max;
+  for (int it = 0; it < 200 && b - a > 1e-15; ++it) {
+    const double m = 0.5 * (a + b);
+    (toroidal_geometry(R, D, theta, m).rho2 > 0.0 ? b : a) = m;
+  }
+  return b;
+}
+
+} // namespace
+
 ConductionArea toroidal_conduction_area(double R_i, double R_j, double gap, double theta,
                                         double V_br, double A_face) {
   const double R = effective_radius(R_i, R_j);
   const double D = std::max(gap, 0.0);
   if (!(V_br > 0.0))
     return {};
-  const double beta = toroidal_filling_angle(R, D, theta, V_br);
-  if (beta < 0.0) {
-    ConductionArea out = authors_conduction_area(V_br, A_face);
+  const ConductionArea authors = authors_conduction_area(V_br, A_face);
+  // Ends of the concave branch: V_hi at β + θ = π/2 − margin, V_lo where the neck closes.
+  const double beta_max = 0.5 * kPi - kToroidAngleMargin - theta;
+  if (beta_max <= 0.0) {
+    ConductionArea out = authors;
     out.fallback = true;
+    out.authors_weight = 1.0;
+    return out;
+  }
+  const ToroidalGeometry ghi = toroidal_geometry(R, D, theta, beta_max);
+  if (ghi.rho2 <= 0.0) {
+    ConductionArea out = authors;
+    out.fallback = true;
+    out.authors_weight = 1.0;
+    return out;
+  }
+  const double V_hi = ghi.V;
+  const double dVhi_dtheta = ghi.dV_dtheta - ghi.dV_dbeta; // dβ_max/dθ = −1
+  double V_lo = 0.0, dVlo_dtheta = 0.0;
+  if (D > 0.0) {
+    const double b_lo = neck_closing_angle(R, D, theta, beta_max);
+    const ToroidalGeometry glo = toroidal_geometry(R, D, theta, b_lo);
+    V_lo = glo.V;
+    dVlo_dtheta = glo.dV_dtheta - glo.dV_dbeta * glo.drho2_dtheta / glo.drho2_dbeta;
+  }
+  // Authors' share w = 1 − (1 − w_hi)(1 − w_lo), each a smoothstep over kToroidBlendBand in
+  // ln V inside the concave range: C¹ in V and θ, pure toroid away from both ends.
+  const double x_hi = std::log(V_br / V_hi), b = kToroidBlendBand;
+  const Step s_hi = smoothstep(1.0 + x_hi / b);
+  Step s_lo;
+  double x_lo = 0.0;
+  if (V_lo > 0.0) {
+    x_lo = std::log(V_br / V_lo);
+    s_lo = smoothstep(1.0 - x_lo / b);
+  }
+  const double w = 1.0 - (1.0 - s_hi.w) * (1.0 - s_lo.w);
+  if (w >= 1.0) {
+    ConductionArea out = authors;
+    out.fallback = true;
+    out.authors_weight = 1.0;
+    return out;
+  }
+  // ∂w/∂V and ∂w/∂θ (through ln V_hi(θ), ln V_lo(θ)).
+  const double dwhi_dV = s_hi.dw / (b * V_br), dwhi_dt = -s_hi.dw / b * dVhi_dtheta / V_hi;
+  const double dwlo_dV = V_lo > 0.0 ? -s_lo.dw / (b * V_br) : 0.0;
+  const double dwlo_dt = V_lo > 0.0 ? s_lo.dw / b * dVlo_dtheta / V_lo : 0.0;
+  const double dw_dV = dwhi_dV * (1.0 - s_lo.w) + dwlo_dV * (1.0 - s_hi.w);
+  const double dw_dt = dwhi_dt * (1.0 - s_lo.w) + dwlo_dt * (1.0 - s_hi.w);
+
+  const double beta = toroidal_filling_angle(R, D, theta, V_br);
+  if (beta < 0.0) { // cannot happen inside (V_lo, V_hi); keep the authors' rule if it does
+    ConductionArea out = authors;
+    out.fallback = true;
+    out.authors_weight = 1.0;
     return out;
   }
   const ToroidalGeometry g = toroidal_geometry(R, D, theta, beta);
+  const double At = kPi * g.rho2 * g.rho2;
+  // Implicit function theorem on V(β, θ) = V_br: dβ/dV = 1/V_β, dβ/dθ = −V_θ/V_β.
+  const double dA_drho2 = 2.0 * kPi * g.rho2;
+  const double dAt_dV = dA_drho2 * g.drho2_dbeta / g.dV_dbeta;
+  const double dAt_dt = dA_drho2 * (g.drho2_dtheta - g.drho2_dbeta * g.dV_dtheta / g.dV_dbeta);
+  // The authors' rule without its face cap inside the blend; the cap applies to the result.
+  const double Aa = std::cbrt(V_br * V_br), dAa_dV = (2.0 / 3.0) * Aa / V_br;
   ConductionArea out;
-  out.A = kPi * g.rho2 * g.rho2;
+  out.authors_weight = w;
+  out.fallback = w > 0.0;
+  out.A = (1.0 - w) * At + w * Aa;
   if (out.A >= A_face) {
     out.A = A_face;
     return out;
   }
-  // Implicit function theorem on V(β, θ) = V_br: dβ/dV = 1/V_β, dβ/dθ = −V_θ/V_β.
-  const double dA_drho2 = 2.0 * kPi * g.rho2;
-  out.dA_dV = dA_drho2 * g.drho2_dbeta / g.dV_dbeta;
-  out.dA_dtheta = dA_drho2 * (g.drho2_dtheta - g.drho2_dbeta * g.dV_dtheta / g.dV_dbeta);
+  out.dA_dV = (1.0 - w) * dAt_dV + w * dAa_dV + dw_dV * (Aa - At);
+  out.dA_dtheta = (1.0 - w) * dAt_dt + dw_dt * (Aa - At);
   return out;
 }
 

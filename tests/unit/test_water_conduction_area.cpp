@@ -3,6 +3,7 @@
 // through the 1-D solve, derivatives, fallback).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -129,7 +130,8 @@ TEST_CASE("water: Toroidal neck area: round trip through the filling-angle solve
         INFO("D=" << D << " theta=" << theta_deg << " beta=" << beta_deg);
         CHECK(toroidal_filling_angle(0.5, D, theta, g.V) == Approx(beta).epsilon(1e-10));
         const ConductionArea a = toroidal_conduction_area(0.5, 0.5, D, theta, g.V, 10.0);
-        CHECK_FALSE(a.fallback);
+        if (a.authors_weight > 0.0) // inside the C¹ blend band: tested below
+          continue;
         CHECK(a.A == Approx(kPi * g.rho2 * g.rho2).epsilon(1e-10));
       }
     }
@@ -143,8 +145,7 @@ TEST_CASE("water: Toroidal neck area: derivatives match finite differences", "[w
       for (double theta_deg : {5.0, 30.0, 50.0}) {
         const double theta = theta_deg * kDeg;
         const ConductionArea a = toroidal_conduction_area(Ri, Rj, gap, theta, V, 10.0);
-        INFO("gap=" << gap << " V=" << V << " theta=" << theta_deg);
-        REQUIRE_FALSE(a.fallback);
+        INFO("gap=" << gap << " V=" << V << " theta=" << theta_deg << " w=" << a.authors_weight);
         const double hV = 1e-6 * V, ht = 1e-6;
         const double fdV = (toroidal_conduction_area(Ri, Rj, gap, theta, V + hV, 10.0).A -
                             toroidal_conduction_area(Ri, Rj, gap, theta, V - hV, 10.0).A) /
@@ -192,5 +193,78 @@ TEST_CASE("water: Toroidal neck area: unequal radii use the harmonic radius", "[
     const double V = toroidal_geometry(0.48, 0.0, 0.3, beta).V;
     CHECK(V > previous);
     previous = V;
+  }
+}
+
+// Issue 13 part 3: the toroidal area blends into the authors' rule with a C¹ weight. Scans
+// through both switches (β + θ → 90° by volume or angle, the neck closing by the gap) check
+// that A and its derivatives have no jump, and that the derivatives inside the band match
+// finite differences.
+TEST_CASE("water: Toroidal neck area: C1 across the switch to the authors' rule", "[water][unit]") {
+  const double R = 0.5;
+  // Gap scan at fixed volume and angle: the neck closes (V_lo rises through V) at some gap.
+  // Continuity by refinement: halving the scan step must shrink the largest change between
+  // neighbouring points of A, ∂A/∂V and ∂A/∂θ (a jump would stay).
+  struct Jumps {
+    double A = 0, dV = 0, dt = 0, sA = 0, sdV = 0, sdt = 0;
+    bool through = false;
+  };
+  auto scan = [&](double theta, double V, int n) {
+    const double gmax = 0.6;
+    Jumps j;
+    ConductionArea prev = toroidal_conduction_area(R, R, 0.0, theta, V, 10.0);
+    for (int k = 1; k <= n; ++k) {
+      const ConductionArea a = toroidal_conduction_area(R, R, gmax * k / n, theta, V, 10.0);
+      if (a.authors_weight > 0.0 && a.authors_weight < 1.0) j.through = true;
+      j.A = std::max(j.A, std::abs(a.A - prev.A));
+      j.dV = std::max(j.dV, std::abs(a.dA_dV - prev.dA_dV));
+      j.dt = std::max(j.dt, std::abs(a.dA_dtheta - prev.dA_dtheta));
+      j.sA = std::max(j.sA, a.A);
+      j.sdV = std::max(j.sdV, std::abs(a.dA_dV));
+      j.sdt = std::max(j.sdt, std::abs(a.dA_dtheta));
+      prev = a;
+    }
+    return j;
+  };
+  int through = 0;
+  for (double theta_deg : {5.0, 30.0, 60.0}) {
+    for (double V : {1e-4, 1e-3, 3e-3}) {
+      const Jumps c = scan(theta_deg * kDeg, V, 3000), f = scan(theta_deg * kDeg, V, 6000);
+      INFO("theta=" << theta_deg << " V=" << V);
+      through += c.through;
+      CHECK((f.A < 0.7 * c.A || f.A < 1e-3 * f.sA));
+      CHECK((f.dV < 0.7 * c.dV || f.dV < 1e-3 * f.sdV));
+      CHECK((f.dt < 0.7 * c.dt || f.dt < 1e-3 * f.sdt));
+    }
+  }
+  CHECK(through >= 7); // (at 60° and V = 3e-3 no concave toroid exists at any gap)
+  // Volume and angle scans through β + θ → 90°, derivatives against central differences.
+  for (double gap : {0.0, 0.02}) {
+    for (double theta_deg : {30.0, 60.0}) {
+      const double theta = theta_deg * kDeg;
+      int in_band = 0;
+      double prevA = -1.0, prev_slope = 0.0;
+      for (double lnV = std::log(1e-4); lnV < std::log(0.3); lnV += 0.01) {
+        const double V = std::exp(lnV);
+        const ConductionArea a = toroidal_conduction_area(R, R, gap, theta, V, 10.0);
+        // No jump: the change over a step of 0.01 in ln V stays within the mean-value bound
+        // set by the analytic slopes V ∂A/∂V at both ends (a jump would exceed it).
+        const double slope = std::abs(V * a.dA_dV);
+        if (prevA >= 0.0) CHECK(std::abs(a.A - prevA) <= 0.01 * 1.2 * std::max(slope, prev_slope) + 1e-12);
+        prevA = a.A;
+        prev_slope = slope;
+        if (!(a.authors_weight > 0.0 && a.authors_weight < 1.0)) continue;
+        ++in_band;
+        const double hV = 1e-6 * V, ht = 1e-6;
+        const double fdV = (toroidal_conduction_area(R, R, gap, theta, V + hV, 10.0).A -
+                            toroidal_conduction_area(R, R, gap, theta, V - hV, 10.0).A) / (2 * hV);
+        const double fdt = (toroidal_conduction_area(R, R, gap, theta + ht, V, 10.0).A -
+                            toroidal_conduction_area(R, R, gap, theta - ht, V, 10.0).A) / (2 * ht);
+        INFO("gap=" << gap << " theta=" << theta_deg << " V=" << V << " w=" << a.authors_weight);
+        CHECK(a.dA_dV == Approx(fdV).epsilon(1e-4).margin(1e-9));
+        CHECK(a.dA_dtheta == Approx(fdt).epsilon(1e-4).margin(1e-8)); // FD near β+θ = 90°: 2e-5
+      }
+      CHECK(in_band > 5);
+    }
   }
 }

@@ -15,8 +15,11 @@
 //    (the radius that gives the same Derjaguin contact force 2πγR_eff); this is an
 //    approximation of ours, not from the paper. The toroid is concave only while
 //    β + θ < π/2; outside (or when the volume is too small for the gap, so the neck would
-//    close, ρ2 ≤ 0) the authors' rule is used and `fallback` is set for the caller to count.
-//    The neck area is also capped by A_face (the cross-section cannot exceed the face).
+//    close, ρ2 ≤ 0) the authors' rule is used. The switch is C¹: inside the concave range,
+//    within kToroidBlendBand (in ln V) of either end, A = (1 − w) π ρ2² + w V^(2/3) with a
+//    smoothstep weight w(ln V, θ); `fallback` is set whenever w > 0, for the caller to count.
+//    The result is capped by A_face (the cross-section cannot exceed the face; that cap is a
+//    kink, as in the authors' rule).
 //
 // Grain positions are frozen during a hydraulic step, so no derivative in the gap is given.
 #pragma once
@@ -34,7 +37,8 @@ struct ConductionArea {
   double A = 0.0;         ///< conduction area [length²]
   double dA_dV = 0.0;     ///< ∂A/∂V_br at fixed θ
   double dA_dtheta = 0.0; ///< ∂A/∂θ at fixed V_br (toroidal only) [per rad]
-  bool fallback = false;  ///< toroidal rule requested but the authors' rule was used
+  bool fallback = false;  ///< toroidal rule requested and the authors' rule has a share > 0
+  double authors_weight = 0.0; ///< share w of the authors' rule in the toroidal blend [0, 1]
 };
 
 /// Authors' rule A = min(V_br^(2/3), A_face); V_br ≤ 0 gives A = 0 with zero derivative.
@@ -54,6 +58,11 @@ struct ToroidalGeometry {
 /// Margin kept from the limit β + θ = π/2 [rad]: near it r1 → ∞ and the closed form loses
 /// precision by cancellation, so the toroid counts as valid only for β + θ ≤ π/2 − margin.
 inline constexpr double kToroidAngleMargin = 1e-3;
+
+/// Width of the C¹ blend from the toroid to the authors' rule, in ln V_br: the authors' share
+/// rises by a smoothstep from 0 at V_hi e^(−band) to 1 at V_hi (V_hi: the volume where
+/// β + θ = π/2 − margin), and from 0 at V_lo e^(band) to 1 at V_lo (V_lo: the neck closes).
+inline constexpr double kToroidBlendBand = 0.3;
 
 /// Closed-form toroidal geometry for sphere radius R, surface gap D ≥ 0, contact angle θ and
 /// filling angle β [rad]. Precondition: β + θ < π/2 (otherwise cos(β+θ) ≤ 0, not checked).
