@@ -3,13 +3,15 @@
 #   ./wetpack.sh run  [wetpack options]   install missing packages, build (Release), run the default scene
 #   ./wetpack.sh test [ctest options]     install missing packages, build, run the whole ctest suite
 #   ./wetpack.sh build                    install missing packages and build only
+#   ./wetpack.sh fit RUN_DIR [args]       van Genuchten hysteresis parameters of a run (MOOSE,
+#                                         PFLOTRAN, HYDRUS names; src/plot/fit_hysteresis.py)
 #   ./wetpack.sh render [RUN_DIR] [args]  ParaView pictures of a run's stage snapshots (Fig. 7),
 #                                         default RUN_DIR out/fig3b; needs the optional packages
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(build-essential cmake pkg-config git petsc-dev libopenmpi-dev openmpi-bin
-          libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-numpy)
+          libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-scipy python3-numpy)
 
 # Optional, only for `render` (never installed by run/test/build).
 OPTIONAL_PACKAGES=(paraview python3-paraview xvfb)
@@ -56,6 +58,10 @@ case "$cmd" in
     build
     ctest --test-dir build --output-on-failure -j "$(nproc)" --timeout 900 "$@"
     ;;
+  fit)
+    install_missing
+    /usr/bin/python3 src/plot/fit_hysteresis.py "$@"
+    ;;
   render)
     # pvbatch renders off screen in a virtual X server; the run directory is not changed
     # except for RUN_DIR/render/.
@@ -64,5 +70,5 @@ case "$cmd" in
     shift || true
     xvfb-run -a -s "-screen 0 1600x1200x24" pvbatch src/plot/wetpack_render.py "$run_dir" "$@"
     ;;
-  *) echo "usage: $0 run|test|build|render [args]" >&2; exit 2 ;;
+  *) echo "usage: $0 run|test|build|fit|render [args]" >&2; exit 2 ;;
 esac

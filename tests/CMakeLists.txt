@@ -43,6 +43,11 @@ endif()
 add_test(NAME plot_python
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_tmp)
 set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg")
+# Continuum hysteresis fit (src/plot/fit_hysteresis.py, SciPy): known van Genuchten
+# parameters recovered from a synthetic loop to 1 %.
+add_test(NAME fit_hysteresis
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/check_fit_hysteresis.py ${CMAKE_CURRENT_BINARY_DIR}/fit_tmp)
+set_tests_properties(fit_hysteresis PROPERTIES TIMEOUT 120 ENVIRONMENT "MPLBACKEND=Agg")
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/reliability/CMakeLists.txt)
   add_subdirectory(reliability)
