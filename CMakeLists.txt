@@ -97,6 +97,11 @@ add_library(wetpack_all INTERFACE)
 target_link_libraries(wetpack_all INTERFACE wetpack_scene Eigen3::Eigen)
 
 add_executable(wetpack src/main.cpp)
+# Generator of the committed exact-bridge table (src/water/exact_bridge_table.inc); not built
+# by default: `cmake --build build --target wetpack_make_bridge_table`, then
+# `build/wetpack_make_bridge_table > src/water/exact_bridge_table.inc` (about 25 min, one core).
+add_executable(wetpack_make_bridge_table EXCLUDE_FROM_ALL tools/make_bridge_table.cpp)
+target_link_libraries(wetpack_make_bridge_table PRIVATE wetpack_water)
 target_link_libraries(wetpack PRIVATE wetpack_all)
 target_compile_options(wetpack PRIVATE ${WETPACK_WARNINGS})
 

@@ -26,10 +26,19 @@ WaterParams read_water_params(OptionReader& opts) {
   p.formation_water = opts.real("bridge_formation_water", 0.1, "volume",
                                 "bridges form when V_w,i + V_w,j reaches this", Range::non_negative());
   p.formation = p.formation_gap == 0.0 ? FormationRule::StrictContact : FormationRule::AuthorsGap;
-  p.rupture = parse_rupture_rule(opts.choice("bridge_rupture", "paper", {"paper", "authors"},
-                                             "rupture: (1+theta/2) V^(1/3), or authors' min(V^(1/3),0.5)"));
+  p.law = water::parse_bridge_law(opts.choice("bridge_law", "soulie", {"soulie", "exact"},
+                                              "capillary force: Soulie's fit (paper) or the tabulated exact Young-Laplace bridge"));
+  const bool exact = p.law == water::BridgeLaw::Exact;
+  p.rupture = parse_rupture_rule(opts.choice("bridge_rupture", exact ? "exact" : "paper", {"paper", "authors", "exact"},
+                                             "rupture: (1+theta/2) V^(1/3), authors' min(V^(1/3),0.5), or the exact table's gap "
+                                             "(default exact with -bridge_law exact)"));
   p.area = parse_area_rule(opts.choice("water_area", "authors", {"authors", "toroidal"},
                                        "conduction area: min(V^(2/3),A_face) or toroidal neck"));
+  if (p.area == water::AreaRule::Toroidal &&
+      opts.choice("water_area_neck", exact ? "exact" : "closed_form", {"exact", "closed_form"},
+                  "neck of -water_area toroidal: the exact table's neck or the closed-form toroid "
+                  "(default exact with -bridge_law exact)") == "exact")
+    p.area = water::AreaRule::ExactNeck;
   p.angle_driver = parse_angle_driver(opts.choice("water_angle_driver", "bridge", {"bridge", "pair"},
                                                   "eq. 3 driven by the bridge volume or the pair's cell water"));
   validate(p);

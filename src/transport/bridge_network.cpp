@@ -65,7 +65,7 @@ int BridgeNetwork::update_topology(std::span<const double> V, const BridgeEval& 
   for (std::size_t f = 0; f < active_.size(); ++f) {
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     if (active_[f]) {
-      if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f])) {
+      if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f], R_i_[f], R_j_[f])) {
         active_[f] = 0;
         ++changed;
       }
@@ -125,7 +125,7 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
         V_prev[i] + V_prev[j]);
     const water::AngleUpdate au = water::update_contact_angle(theta_[f], dx.dX, R_i_[f], R_j_[f],
                                                               p.alpha, p.theta_min, p.theta_max);
-    const water::CapillaryForce cf = water::soulie_force(R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
+    const water::CapillaryForce cf = water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
     const water::ForceWaterGradient fg = water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
     const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f], au.theta,
                                                             bv.V, graph_->face_area[f]);

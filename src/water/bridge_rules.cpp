@@ -5,6 +5,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "wetpack/water/exact_bridge.hpp"
+
 namespace wetpack::water {
 
 bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double V_w_i,
@@ -21,6 +23,11 @@ double rupture_distance(RuptureRule rule, double V_br, double theta) {
   if (rule == RuptureRule::Authors)
     return std::min(cube_root, kAuthorsRuptureCap);
   return (1.0 + 0.5 * theta) * cube_root;
+}
+
+bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_i, double R_j) {
+  if (rule == RuptureRule::Exact) return gap > exact_rupture_gap(R_i, R_j, V_br, theta);
+  return ruptures(rule, gap, V_br, theta);
 }
 
 bool ruptures(RuptureRule rule, double gap, double V_br, double theta) {

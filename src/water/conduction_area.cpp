@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "wetpack/water/contact_angle.hpp"
+#include "wetpack/water/exact_bridge.hpp"
 
 namespace wetpack::water {
 namespace {
@@ -226,6 +227,19 @@ ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap
                                double V_br, double A_face) {
   if (rule == AreaRule::Toroidal)
     return toroidal_conduction_area(R_i, R_j, gap, theta, V_br, A_face);
+  if (rule == AreaRule::ExactNeck) {
+    ConductionArea out;
+    if (!(V_br > 0.0)) return out;
+    const ExactBridge b = exact_bridge(R_i, R_j, gap, V_br, 1.0, theta);
+    out.A = kPi * b.neck * b.neck;
+    if (out.A >= A_face) {
+      out.A = A_face;
+      return out;
+    }
+    out.dA_dV = 2.0 * kPi * b.neck * b.dneck_dV;
+    out.dA_dtheta = 2.0 * kPi * b.neck * b.dneck_dtheta;
+    return out;
+  }
   return authors_conduction_area(V_br, A_face);
 }
 

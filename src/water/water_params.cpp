@@ -62,8 +62,19 @@ RuptureRule parse_rupture_rule(std::string_view value) {
     return RuptureRule::Paper;
   if (value == "authors")
     return RuptureRule::Authors;
+  if (value == "exact")
+    return RuptureRule::Exact;
   throw InputError("-bridge_rupture: unknown value '" + std::string(value) +
-                   "' (expected paper or authors)");
+                   "' (expected paper, authors or exact)");
+}
+
+BridgeLaw parse_bridge_law(std::string_view value) {
+  if (value == "soulie")
+    return BridgeLaw::Soulie;
+  if (value == "exact")
+    return BridgeLaw::Exact;
+  throw InputError("-bridge_law: unknown value '" + std::string(value) +
+                   "' (expected soulie or exact)");
 }
 
 AreaRule parse_area_rule(std::string_view value) {
@@ -85,10 +96,13 @@ AngleDriver parse_angle_driver(std::string_view value) {
 }
 
 std::string_view to_string(RuptureRule r) {
-  return r == RuptureRule::Paper ? "paper" : "authors";
+  return r == RuptureRule::Paper ? "paper" : r == RuptureRule::Authors ? "authors" : "exact";
 }
 std::string_view to_string(AreaRule r) {
-  return r == AreaRule::Authors ? "authors" : "toroidal";
+  return r == AreaRule::Authors ? "authors" : r == AreaRule::Toroidal ? "toroidal" : "exact_neck";
+}
+std::string_view to_string(BridgeLaw l) {
+  return l == BridgeLaw::Soulie ? "soulie" : "exact";
 }
 std::string_view to_string(AngleDriver d) {
   return d == AngleDriver::Bridge ? "bridge" : "pair";

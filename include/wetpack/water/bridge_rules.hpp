@@ -30,7 +30,8 @@ inline constexpr double kAuthorsRuptureCap = 0.5;
 /// Which rupture distance ends a bridge.
 enum class RuptureRule {
   Paper,  ///< rupture when δ > (1 + θ/2) V_br^(1/3) (default)
-  Authors ///< rupture when δ ≥ min(V_br^(1/3), 0.5)
+  Authors, ///< rupture when δ ≥ min(V_br^(1/3), 0.5)
+  Exact     ///< rupture when δ exceeds the exact (Young–Laplace) rupture gap (exact_bridge.hpp)
 };
 
 /// True when a bridge forms between neighbours i and j.
@@ -44,8 +45,12 @@ bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double
 /// Rupture distance of a bridge of volume V_br (≥ 0) and contact angle θ [rad].
 double rupture_distance(RuptureRule rule, double V_br, double theta);
 
-/// True when the bridge breaks: δ > D_rupt (paper) or δ ≥ D_rupt (authors).
+/// True when the bridge breaks: δ > D_rupt (paper, exact) or δ ≥ D_rupt (authors).
+/// Precondition for RuptureRule::Exact: use the overload with the radii.
 bool ruptures(RuptureRule rule, double gap, double V_br, double theta);
+
+/// As above; the exact rule needs the grain radii (Derjaguin radius of the table).
+bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_i, double R_j);
 
 /// Bridge weight w_ij = R_i R_j (R_i + R_j) [length³].
 double bridge_weight(double R_i, double R_j);

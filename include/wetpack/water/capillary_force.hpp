@@ -43,6 +43,16 @@ double reduced_volume(double V_br, double R_i, double R_j);
 CapillaryForce soulie_force(double R_i, double R_j, double gap, double V_br, double gamma,
                             double theta);
 
+/// Which capillary force law the bridges use.
+enum class BridgeLaw {
+  Soulie, ///< Soulié et al. (2006) closed-form fit (default, as in the paper)
+  Exact   ///< tabulated Young–Laplace solution (exact_bridge.hpp)
+};
+
+/// Force of the chosen law (one interface for every caller; defined in exact_bridge.cpp).
+CapillaryForce bridge_force(BridgeLaw law, double R_i, double R_j, double gap, double V_br,
+                            double gamma, double theta);
+
 /// True when (v, θ) is outside the range the Soulié fit was calibrated on:
 /// v > 0.05 or θ > 50° (θ in radians). Used only for run statistics and a warning.
 bool outside_calibration(double v, double theta);

@@ -29,7 +29,8 @@ namespace wetpack::water {
 /// Which conduction-area rule the transport uses.
 enum class AreaRule {
   Authors, ///< min(V_br^(2/3), A_face) (default)
-  Toroidal ///< π ρ2² of the toroidal bridge, authors' rule as fallback
+  Toroidal, ///< π ρ2² of the toroidal bridge, authors' rule as fallback
+  ExactNeck ///< π ρ² of the tabulated exact neck (exact_bridge.hpp), capped by A_face
 };
 
 /// Area and derivatives. dA_dV is 0 where A is capped by A_face or V_br ≤ 0.

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "wetpack/water/bridge_rules.hpp"
+#include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/conduction_area.hpp"
 #include "wetpack/water/contact_angle.hpp"
 
@@ -34,6 +35,7 @@ struct WaterParams {
   RuptureRule rupture = RuptureRule::Paper;            ///< [-bridge_rupture paper|authors]
   AreaRule area = AreaRule::Authors;                   ///< [-water_area authors|toroidal]
   AngleDriver angle_driver = AngleDriver::Bridge;      ///< [-water_angle_driver bridge|pair]
+  BridgeLaw law = BridgeLaw::Soulie;                   ///< [-bridge_law soulie|exact]
 };
 
 /// Throws wetpack::InputError with a one-line message naming the option when a value is
@@ -46,7 +48,8 @@ void validate(const WaterParams& p);
 bool should_warn_angles(const WaterParams& p);
 
 /// Option-value parsers; throw InputError naming the option on an unknown value.
-RuptureRule parse_rupture_rule(std::string_view value); ///< "paper" | "authors"
+RuptureRule parse_rupture_rule(std::string_view value); ///< "paper" | "authors" | "exact"
+BridgeLaw parse_bridge_law(std::string_view value);     ///< "soulie" | "exact"
 AreaRule parse_area_rule(std::string_view value);       ///< "authors" | "toroidal"
 AngleDriver parse_angle_driver(std::string_view value); ///< "bridge" | "pair"
 
@@ -54,5 +57,6 @@ AngleDriver parse_angle_driver(std::string_view value); ///< "bridge" | "pair"
 std::string_view to_string(RuptureRule r);
 std::string_view to_string(AreaRule r);
 std::string_view to_string(AngleDriver d);
+std::string_view to_string(BridgeLaw l);
 
 } // namespace wetpack::water

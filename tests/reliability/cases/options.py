@@ -28,6 +28,8 @@ CASES = [
     dict(name="misspelt_wetpack", args=["{small}", "-packing_porosty", "0.4"],
          pattern=r"unknown option -packing_porosty .did you mean -packing_porosity"),
     dict(name="choice", args=["{small}", "-bridge_rupture", "sometimes"], pattern=r"-bridge_rupture: unknown value"),
+    dict(name="bridge_law", args=["{small}", "-bridge_law", "garbage"], pattern=r"-bridge_law: unknown value"),
+    dict(name="area_neck_unused", args=["{small}", "-water_area_neck", "exact"], pattern=r"-water_area_neck"),
     dict(name="scene_unknown", args=["{small}", "-scene", "fig9"], pattern=r"-scene: unknown value 'fig9'"),
     dict(name="no_such_option", args=["{small}", "-no_such_option", "3"], pattern=r"unknown option -no_such_option"),
     dict(name="quite", args=["{small}", "-quite"], pattern=r"unknown option -quite .did you mean -quiet"),
