@@ -208,7 +208,7 @@ int run_application(MPI_Comm comm) {
       OutputParams op = out;
       if (several) op.dir = out.dir + "/" + spec.label;
       PetscPrintf(comm, "wetpack: run %s -> %s\n", spec.label.c_str(), op.dir.c_str());
-      transport::FlowProblem flow(comm, sample.graph(), wp, transport_params);
+      transport::FlowProblem flow(comm, sample.graph_ptr(), wp, transport_params);
       transport::TimeStepper stepper(flow, transport_params);
       ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
       RecorderCounters resumed;

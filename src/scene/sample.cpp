@@ -359,65 +359,70 @@ void Sample::tessellate() {
   WP_PETSC(PetscLogStagePush(log_stage("Tessellate")));
   decomp_->migrate(grains_);
   decomp_->build_ghosts(grains_, decomp_->halo());
-  graph_ = geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()});
+  auto graph = std::make_shared<geometry::CellGraph>(
+      geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()}));
   grains_.clear_ghosts();
   WP_PETSC(PetscLogStagePop());
   summary_.seconds_tessellation = seconds_since(t0);
+  graph_ = std::move(graph);
+  const geometry::CellGraph& g = *graph_;
 
   double sums[5] = {0, 0, 0, 0, 0};  // V_cell, V_void, 4/3πR³, contacts, diameters
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    sums[0] += graph_.volume[i];
-    sums[1] += graph_.void_volume[i];
-    sums[2] += 4.0 / 3.0 * std::numbers::pi * std::pow(graph_.radius[i], 3);
-    sums[4] += 2.0 * graph_.radius[i];
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-      if (graph_.face_distance[f] < graph_.radius[i] + graph_.radius[graph_.face_cell[f]]) sums[3] += 1;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    sums[0] += g.volume[i];
+    sums[1] += g.void_volume[i];
+    sums[2] += 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius[i], 3);
+    sums[4] += 2.0 * g.radius[i];
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+      if (g.face_distance[f] < g.radius[i] + g.radius[g.face_cell[f]]) sums[3] += 1;
   }
-  long long faces = static_cast<long long>(graph_.n_faces());
+  long long faces = static_cast<long long>(g.n_faces());
   MPI_Allreduce(MPI_IN_PLACE, sums, 5, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &faces, 1, MPI_LONG_LONG, MPI_SUM, comm_);
-  summary_.n_grains = graph_.n_global;
+  summary_.n_grains = g.n_global;
   summary_.n_faces = faces / 2;
   summary_.box_volume = box_.volume();
   summary_.cell_volume_sum = sums[0];
   summary_.porosity_cells = sums[1] / sums[0];
   summary_.porosity_nominal = 1.0 - sums[2] / box_.volume();
-  summary_.coordination = sums[3] / static_cast<double>(graph_.n_global);
-  summary_.mean_diameter = sums[4] / static_cast<double>(graph_.n_global);
+  summary_.coordination = sums[3] / static_cast<double>(g.n_global);
+  summary_.mean_diameter = sums[4] / static_cast<double>(g.n_global);
 }
 
 void Sample::write(io::H5File& f) const {
-  const std::size_t n = graph_.n_owned;
-  f.write_1d("/grains/id", std::span<const std::int64_t>(graph_.gid.data(), n));
+  const geometry::CellGraph& g = *graph_;
+  const std::size_t n = g.n_owned;
+  f.write_1d("/grains/id", std::span<const std::int64_t>(g.gid.data(), n));
   // One Polyvertex cell per grain in the XDMF companions (ParaView's readers need it).
   f.write_2d("/grains/vertex", io::vertex_connectivity_rows(comm_, static_cast<std::int64_t>(n)), 1);
-  f.write_vec3("/grains/position", std::span<const Vec3>(graph_.centre.data(), n), "length");
-  f.write_1d("/grains/radius", std::span<const double>(graph_.radius.data(), n), "length");
+  f.write_vec3("/grains/position", std::span<const Vec3>(g.centre.data(), n), "length");
+  f.write_1d("/grains/radius", std::span<const double>(g.radius.data(), n), "length");
   std::vector<Vec3> vel(n);
   for (std::size_t k = 0; k < n && k < grains_.n_owned; ++k) vel[k] = grains_.v[k];
   f.write_vec3("/grains/velocity", vel, "length/time");
-  f.write_1d("/cells/volume", std::span<const double>(graph_.volume.data(), n), "length^3");
-  f.write_1d("/cells/void_volume", std::span<const double>(graph_.void_volume.data(), n), "length^3");
-  f.write_1d("/cells/grain_volume", std::span<const double>(graph_.grain_volume.data(), n), "length^3");
+  f.write_1d("/cells/volume", std::span<const double>(g.volume.data(), n), "length^3");
+  f.write_1d("/cells/void_volume", std::span<const double>(g.void_volume.data(), n), "length^3");
+  f.write_1d("/cells/grain_volume", std::span<const double>(g.grain_volume.data(), n), "length^3");
   std::vector<std::int64_t> fi, fj;
   std::vector<std::int32_t> cut;
-  fi.reserve(graph_.n_faces());
+  fi.reserve(g.n_faces());
   for (std::size_t i = 0; i < n; ++i)
-    for (int k = graph_.face_begin[i]; k < graph_.face_begin[i + 1]; ++k) {
-      fi.push_back(graph_.gid[i]);
-      fj.push_back(graph_.gid[graph_.face_cell[k]]);
-      cut.push_back(graph_.face_cut[k]);
+    for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k) {
+      fi.push_back(g.gid[i]);
+      fj.push_back(g.gid[g.face_cell[k]]);
+      cut.push_back(g.face_cut[k]);
     }
   f.write_1d("/faces/i", fi);
   f.write_1d("/faces/j", fj);
-  f.write_1d("/faces/area", graph_.face_area, "length^2");
-  f.write_1d("/faces/distance", graph_.face_distance, "length");
+  f.write_1d("/faces/area", g.face_area, "length^2");
+  f.write_1d("/faces/distance", g.face_distance, "length");
   f.write_1d("/faces/cut", cut);
 }
 
 void Sample::export_csv(const std::string& path, bool overwrite) const {
+  const geometry::CellGraph& g = *graph_;
   std::vector<geometry::ImportedGrain> owned;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) owned.push_back({graph_.gid[i], graph_.centre[i], graph_.radius[i]});
+  for (std::size_t i = 0; i < g.n_owned; ++i) owned.push_back({g.gid[i], g.centre[i], g.radius[i]});
   geometry::write_packing_file(comm_, path, geometry::export_format_for(path, options_.formats.export_format), box_,
                                owned, overwrite);
 }

@@ -46,14 +46,14 @@ void FlowProblem::note_nonfinite(const char* where, std::size_t i, const BridgeE
     nonfinite_where_.append(" ");
     nonfinite_where_.append(where);
   }
-  const std::int64_t gi = graph_.gid[i];
+  const std::int64_t gi = graph_->gid[i];
   if (nonfinite_cells_.size() < kListed &&
       std::find(nonfinite_cells_.begin(), nonfinite_cells_.end(), gi) == nonfinite_cells_.end())
     nonfinite_cells_.push_back(gi);
-  for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
+  for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f) {
     if (!bridges_.active(f) || finite_bridge(be, static_cast<std::size_t>(f)))
       continue;
-    const std::int64_t gj = graph_.gid[graph_.face_cell[f]];
+    const std::int64_t gj = graph_->gid[graph_->face_cell[f]];
     const std::pair<std::int64_t, std::int64_t> p{std::min(gi, gj), std::max(gi, gj)};
     if (nonfinite_bridges_.size() < kListed &&
         std::find(nonfinite_bridges_.begin(), nonfinite_bridges_.end(), p) ==
@@ -63,9 +63,9 @@ void FlowProblem::note_nonfinite(const char* where, std::size_t i, const BridgeE
 }
 
 void FlowProblem::poison_bridges(BridgeEval& be) const {
-  for (std::size_t i = 0; i < graph_.n_owned; ++i)
-    if (graph_.gid[i] == 0)
-      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+  for (std::size_t i = 0; i < graph_->n_owned; ++i)
+    if (graph_->gid[i] == 0)
+      for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
         if (bridges_.active(f))
           be.F[f] = std::numeric_limits<double>::quiet_NaN();
 }
@@ -126,7 +126,7 @@ std::string FlowProblem::take_nonfinite_report() {
 std::vector<double> FlowProblem::predictor_change() const {
   const PetscScalar* d = nullptr;
   WP_PETSC(VecGetArrayRead(last_change_, &d));
-  std::vector<double> out(d, d + graph_.n_owned);
+  std::vector<double> out(d, d + graph_->n_owned);
   WP_PETSC(VecRestoreArrayRead(last_change_, &d));
   return out;
 }
@@ -134,7 +134,7 @@ std::vector<double> FlowProblem::predictor_change() const {
 void FlowProblem::set_predictor(std::span<const double> change_owned, double last_dt) {
   PetscScalar* d = nullptr;
   WP_PETSC(VecGetArray(last_change_, &d));
-  std::copy(change_owned.begin(), change_owned.begin() + static_cast<long>(graph_.n_owned), d);
+  std::copy(change_owned.begin(), change_owned.begin() + static_cast<long>(graph_->n_owned), d);
   WP_PETSC(VecRestoreArray(last_change_, &d));
   last_dt_ = last_dt;
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
@@ -58,12 +59,29 @@ Mat face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
 
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
                          const water::WaterParams& water, const TransportParams& params)
-    : comm_(comm), graph_(graph), water_(water), params_(params), bridges_(graph, water), faces_(graph),
-      internal_(graph, faces_, params.K0, params.rho_g) {
+    : comm_(comm), water_(water), params_(params) {
   stage_bridges_ = log_stage("Bridges");
   stage_residual_ = log_stage("Residual");
   stage_jacobian_ = log_stage("Jacobian");
   stage_solve_ = log_stage("Solve");
+  bind(graph);
+}
+
+FlowProblem::FlowProblem(MPI_Comm comm, std::shared_ptr<const geometry::CellGraph> graph,
+                         const water::WaterParams& water, const TransportParams& params)
+    : FlowProblem(comm, *graph, water, params) {
+  graph_owner_ = std::move(graph);
+}
+
+void FlowProblem::bind(const geometry::CellGraph& graph) {
+  // Everything that depends on the graph; the state and the loading are the caller's.
+  const MPI_Comm comm = comm_;
+  const TransportParams& params = params_;
+  graph_ = &graph;
+  bridges_ = BridgeNetwork(graph, water_);
+  faces_ = BoundaryFaces(graph);
+  internal_ = InternalFluxTerm(graph, faces_, params.K0, params.rho_g);
+  committed_eval_valid_ = false;
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);
   std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), &V_));
@@ -131,7 +149,9 @@ FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
   dpsi_face_.resize(graph.n_faces());
 }
 
-FlowProblem::~FlowProblem() {
+FlowProblem::~FlowProblem() { release(); }
+
+void FlowProblem::release() {
   SNESDestroy(&snes_);
   for (Mat* m : {&G_, &D_, &H_, &J_}) MatDestroy(m);
   for (Vec* v : {&V_, &V_old_, &X_, &psi_, &W_, &trial_, &F_, &lower_, &upper_, &last_change_}) VecDestroy(v);
@@ -147,22 +167,22 @@ void FlowProblem::local_values(Vec v, std::vector<double>& out) {
   WP_PETSC(VecGhostGetLocalForm(v, &local));
   const PetscScalar* a = nullptr;
   WP_PETSC(VecGetArrayRead(local, &a));
-  out.assign(a, a + graph_.n_local());
+  out.assign(a, a + graph_->n_local());
   WP_PETSC(VecRestoreArrayRead(local, &a));
   WP_PETSC(VecGhostRestoreLocalForm(v, &local));
 }
 
 bool FlowProblem::in_domain(const std::vector<double>& V) const {
   bool ok = true;
-  for (std::size_t i = 0; i < graph_.n_owned && ok; ++i)
-    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_.void_volume[i];
+  for (std::size_t i = 0; i < graph_->n_owned && ok; ++i)
+    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_->void_volume[i];
   return ok;
 }
 
 void FlowProblem::set_water(std::span<const double> V_owned, bool form) {
   PetscScalar* a = nullptr;
   WP_PETSC(VecGetArray(V_, &a));
-  std::copy(V_owned.begin(), V_owned.begin() + static_cast<long>(graph_.n_owned), a);
+  std::copy(V_owned.begin(), V_owned.begin() + static_cast<long>(graph_->n_owned), a);
   WP_PETSC(VecRestoreArray(V_, &a));
   ghost_update(V_);
   local_values(V_, Vloc_);
@@ -172,8 +192,8 @@ void FlowProblem::set_water(std::span<const double> V_owned, bool form) {
 }
 
 void FlowProblem::set_uniform_saturation(double S) {
-  std::vector<double> V(graph_.n_owned);
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) V[i] = S * graph_.void_volume[i];
+  std::vector<double> V(graph_->n_owned);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) V[i] = S * graph_->void_volume[i];
   set_water(V, true);
 }
 
@@ -183,7 +203,7 @@ void FlowProblem::refresh_topology() {
   {
     PetscScalar* w = nullptr;
     WP_PETSC(VecGetArray(W_, &w));
-    bridges_.weight_sums(std::span<double>(w, graph_.n_owned));
+    bridges_.weight_sums(std::span<double>(w, graph_->n_owned));
     WP_PETSC(VecRestoreArray(W_, &w));
   }
   ghost_update(W_);
@@ -204,20 +224,20 @@ void FlowProblem::compute_suction(const std::vector<double>& V, BridgeEval& be) 
   auto& dother = dpsi_other_;
   PetscScalar* psi = nullptr;
   WP_PETSC(VecGetArray(psi_, &psi));
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     terms.clear();
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
       if (bridges_.active(f))
-        terms.push_back({be.F[f], graph_.face_distance[f], bridges_.share(f), be.dF_i[f],
+        terms.push_back({be.F[f], graph_->face_distance[f], bridges_.share(f), be.dF_i[f],
                          be.dF_j[f], static_cast<std::size_t>(f)});
     dother.assign(terms.size(), 0.0);
-    const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
+    const water::CellWater cw{graph_->volume[i], graph_->void_volume[i], V[i]};
     const water::AirPressure air = water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
     const water::CellSuction cs = water::cell_suction(cw, air, terms, dother);
     psi[i] = cs.psi;
     dpsi_self_[i] = cs.dpsi_dVw_self;
     du_[i] = air.du;
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) dpsi_face_[f] = 0.0;
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f) dpsi_face_[f] = 0.0;
     for (std::size_t b = 0; b < terms.size(); ++b) dpsi_face_[terms[b].other] = dother[b];
   }
   WP_PETSC(VecRestoreArray(psi_, &psi));
@@ -242,13 +262,13 @@ void FlowProblem::configure_terms() {
 }
 
 void FlowProblem::evaluate_terms(const BridgeEval& be) {
-  face_fluxes_.reset(graph_.n_faces(), graph_.n_owned);
-  const TermState state{graph_, bridges_, be, psi_loc_};
+  face_fluxes_.reset(graph_->n_faces(), graph_->n_owned);
+  const TermState state{*graph_, bridges_, be, psi_loc_};
   internal_.add(state, face_fluxes_);
   switch (loading_.mode) {
     case Loading::Mode::FixedFlux: fixed_flux_.add(state, face_fluxes_); break;
     case Loading::Mode::Reservoir: reservoir_.add(state, face_fluxes_); break;
-    case Loading::Mode::Homogeneous: source_.add(graph_, face_fluxes_); break;
+    case Loading::Mode::Homogeneous: source_.add(*graph_, face_fluxes_); break;
     case Loading::Mode::Closed: break;
   }
 }
@@ -258,9 +278,9 @@ void FlowProblem::compute_fluxes(const BridgeEval& be, std::vector<double>& flux
   // the one of the former single loop, so results are bit for bit those of before).
   evaluate_terms(be);
   const std::vector<double>& Q = face_fluxes_.Q;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     double q = 0.0;
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
       if (face_fluxes_.used[f]) q += Q[f];
     flux[i] = q + face_fluxes_.source[i];
   }
@@ -286,9 +306,9 @@ PetscErrorCode FlowProblem::form_function(Vec X, Vec F) {
       // The storage term's entries, and the sum of the terms (the event ends inside the stage).
       static const PetscLogEvent storage_event = term_event("WpStorage");
       EventScope scope(storage_event);
-      for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+      for (std::size_t i = 0; i < graph_->n_owned; ++i) {
         r[i] = ok ? StorageTerm::residual(Vloc_[i], vo[i]) - dt_ * flux_[i] : std::numeric_limits<double>::quiet_NaN();
-        if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0)
+        if (ok && fault_ == TestFault::Kind::Residual && graph_->gid[i] == 0)
           r[i] = std::numeric_limits<double>::quiet_NaN();
         if (ok && !std::isfinite(r[i])) {
           finite = false;
@@ -311,17 +331,17 @@ void FlowProblem::assemble_factors(const BridgeEval& be) {
   for (Mat M : {G_, D_, H_}) WP_PETSC(MatZeroEntries(M));
   std::vector<PetscInt> cols;
   std::vector<PetscScalar> g, d, h;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    const PetscInt r = graph_.row[i];
-    const int nf = graph_.degree(i);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    const PetscInt r = graph_->row[i];
+    const int nf = graph_->degree(i);
     cols.assign(1 + nf, r);
     g.assign(1 + nf, 0.0);
     d.assign(1 + nf, 0.0);
     h.assign(1 + nf, 0.0);
     d[0] = dpsi_self_[i];
     for (int k = 0; k < nf; ++k) {
-      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
-      cols[1 + k] = graph_.row[j];
+      const int f = graph_->face_begin[i] + k, j = graph_->face_cell[f];
+      cols[1 + k] = graph_->row[j];
       if (!bridges_.active(f)) continue;
       d[1 + k] = dpsi_face_[f];
       if (!ff.used[f]) continue;
@@ -331,7 +351,7 @@ void FlowProblem::assemble_factors(const BridgeEval& be) {
       h[0] += ff.dQ_dA[f] * be.dA_i[f];
       h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
     }
-    if (fault_ == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
+    if (fault_ == TestFault::Kind::Jacobian && graph_->gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
     bool finite = true;
     for (int k = 0; k <= nf; ++k) finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
     if (!finite) note_nonfinite("Jacobian", i, be);
@@ -386,8 +406,8 @@ PetscErrorCode FlowProblem::precheck(SNESLineSearch, Vec X, Vec Y, PetscBool* ch
   PetscCall(VecGetArrayRead(Y, &y));
   double scale = 1.0;
   const double tau = self->params_.fraction_to_boundary;
-  for (std::size_t i = 0; i < self->graph_.n_owned; ++i) {
-    const double step = -y[i], room = step < 0 ? x[i] : self->graph_.void_volume[i] - x[i];
+  for (std::size_t i = 0; i < self->graph_->n_owned; ++i) {
+    const double step = -y[i], room = step < 0 ? x[i] : self->graph_->void_volume[i] - x[i];
     if (step != 0.0 && std::abs(step) > tau * room) scale = std::min(scale, tau * room / std::abs(step));
   }
   PetscCall(VecRestoreArrayRead(X, &x));

@@ -31,8 +31,8 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
     WP_PETSC(VecGetArray(trial_, &x));
     WP_PETSC(VecGetArrayRead(last_change_, &d));
     const double ratio = dt / last_dt_;
-    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-      const double v = x[i], room = graph_.void_volume[i] - v;
+    for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+      const double v = x[i], room = graph_->void_volume[i] - v;
       x[i] = std::clamp(v + ratio * d[i], 0.5 * v, v + 0.5 * room);
     }
     WP_PETSC(VecRestoreArrayRead(last_change_, &d));
@@ -54,8 +54,8 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   if (fault_ == TestFault::Kind::State) {
     PetscScalar* x = nullptr;
     WP_PETSC(VecGetArray(trial_, &x));
-    for (std::size_t i = 0; i < graph_.n_owned; ++i)
-      if (graph_.gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t i = 0; i < graph_->n_owned; ++i)
+      if (graph_->gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
     WP_PETSC(VecRestoreArray(trial_, &x));
   }
   // Final residual evaluation: the bridge state and the boundary inflow of the accepted state.
@@ -63,16 +63,16 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   local_values(X_, Vloc_);
   const bool physical = all_ok(comm_, in_domain(Vloc_));
   if (!physical) {
-    for (std::size_t i = 0; i < graph_.n_owned; ++i)
+    for (std::size_t i = 0; i < graph_->n_owned; ++i)
       if (!std::isfinite(Vloc_[i])) note_nonfinite("state", i, eval_);
     res.converged = false;
     res.reason = "STATE_OUTSIDE_(0,1)";
     return res;
   }
   double inflow = 0.0, max_dS = 0.0;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     inflow += flux_[i];
-    max_dS = std::max(max_dS, std::abs(Vloc_[i] - Vold_loc_[i]) / graph_.void_volume[i]);
+    max_dS = std::max(max_dS, std::abs(Vloc_[i] - Vold_loc_[i]) / graph_->void_volume[i]);
   }
   MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
@@ -91,9 +91,9 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   WP_PETSC(form_function(V_, F_));  // F = −dt f(V^n)
   WP_PETSC(VecWAXPY(trial_, -1.0, F_, V_));
   double inflow = 0.0, max_dS = 0.0;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     inflow += flux_[i];
-    max_dS = std::max(max_dS, dt * std::abs(flux_[i]) / graph_.void_volume[i]);
+    max_dS = std::max(max_dS, dt * std::abs(flux_[i]) / graph_->void_volume[i]);
   }
   MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
@@ -124,11 +124,11 @@ void FlowProblem::accept() {
   WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial_));
   last_dt_ = dt_;
   // Statistics of the accepted state's bridges, each counted once (lower grain id side).
-  for (std::size_t i = 0; i < graph_.n_owned; ++i)
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
-      const int j = graph_.face_cell[f];
-      if (!bridges_.active(f) || graph_.gid[i] > graph_.gid[j]) continue;
-      const double R2 = std::max(graph_.radius[i], graph_.radius[j]);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i)
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f) {
+      const int j = graph_->face_cell[f];
+      if (!bridges_.active(f) || graph_->gid[i] > graph_->gid[j]) continue;
+      const double R2 = std::max(graph_->radius[i], graph_->radius[j]);
       ++stats_.bridge_steps;
       if (water::outside_calibration(eval_.V[f] / (R2 * R2 * R2), eval_.theta[f])) ++stats_.outside_calibration;
       if (eval_.area_fallback[f]) ++stats_.area_fallbacks;
@@ -167,11 +167,11 @@ double FlowProblem::explicit_stability_limit() {
 
 void FlowProblem::cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
   committed_bridges();
-  S.resize(graph_.n_owned);
-  psi.resize(graph_.n_owned);
-  du.resize(graph_.n_owned);
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    S[i] = Vloc_[i] / graph_.void_volume[i];
+  S.resize(graph_->n_owned);
+  psi.resize(graph_->n_owned);
+  du.resize(graph_->n_owned);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    S[i] = Vloc_[i] / graph_->void_volume[i];
     psi[i] = psi_loc_[i];
     du[i] = du_[i];
   }
@@ -184,17 +184,17 @@ SampleState FlowProblem::sample_state() {
   double sums[4] = {0, 0, 0, 0};  // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
   long long bridges = 0;
   double max_S = 0.0, min_S = 1.0;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     sums[0] += Vloc_[i];
-    sums[2] += du_[i] * graph_.volume[i];
+    sums[2] += du_[i] * graph_->volume[i];
     sums[3] += flux_[i];
-    const double Si = Vloc_[i] / graph_.void_volume[i];
+    const double Si = Vloc_[i] / graph_->void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) {
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f) {
       if (!bridges_.active(f)) continue;
-      sums[1] += bridges_.share(f) * be.F[f] * graph_.face_distance[f];
-      if (graph_.gid[i] < graph_.gid[graph_.face_cell[f]]) ++bridges;
+      sums[1] += bridges_.share(f) * be.F[f] * graph_->face_distance[f];
+      if (graph_->gid[i] < graph_->gid[graph_->face_cell[f]]) ++bridges;
     }
   }
   MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);

@@ -92,14 +92,18 @@ class Sample {
   Sample(MPI_Comm comm, const SampleOptions& options);
 
   const geometry::Box& box() const { return box_; }
-  const geometry::CellGraph& graph() const { return graph_; }
+  /// The current cell graph. tessellate() makes a new one and never changes this one, so a
+  /// holder of graph_ptr() (FlowProblem) keeps a valid graph until it is rebound.
+  const geometry::CellGraph& graph() const { return *graph_; }
+  std::shared_ptr<const geometry::CellGraph> graph_ptr() const { return graph_; }
   const dem::Particles& grains() const { return grains_; }
   const SampleSummary& summary() const { return summary_; }
   /// The options that define the packing (cache key; also stored in state snapshots).
   const std::string& packing_key() const { return options_.options_key; }
   parallel::SlabDecomposition& decomposition() { return *decomp_; }
 
-  /// Re-tessellates the owned grains (after grains moved). Collective.
+  /// Re-tessellates the owned grains (after grains moved) into a new graph; rebind the
+  /// transport to graph_ptr() afterwards (FlowProblem::rebind). Collective.
   void tessellate();
 
   /// Writes /grains, /cells and /faces of the dry sample into `file`. Collective.
@@ -121,7 +125,7 @@ class Sample {
   geometry::Box box_;
   std::unique_ptr<parallel::SlabDecomposition> decomp_;
   dem::Particles grains_;   ///< owned grains (+ ghosts while tessellating)
-  geometry::CellGraph graph_;
+  std::shared_ptr<const geometry::CellGraph> graph_;
   SampleSummary summary_;
 };
 

@@ -22,6 +22,7 @@
 #include <petscsnes.h>
 
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -31,6 +32,7 @@
 #include "wetpack/transport/boundary_faces.hpp"
 #include "wetpack/transport/bridge_network.hpp"
 #include "wetpack/transport/residual_terms.hpp"
+#include "wetpack/transport/state_remap.hpp"
 #include "wetpack/transport/transport_params.hpp"
 #include "wetpack/water/suction.hpp"
 
@@ -59,9 +61,13 @@ struct SampleState {
 
 class FlowProblem {
  public:
-  /// Builds vectors, matrices and the SNES (prefix "flow_") for `graph`. Not owned: graph.
+  /// Builds vectors, matrices and the SNES (prefix "flow_") for `graph`. Not owned: graph
+  /// (the caller keeps it alive and unchanged until rebind() or the end).
   FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
               const TransportParams& params);
+  /// The same, sharing the ownership of `graph` (what a Sample that re-tessellates hands out).
+  FlowProblem(MPI_Comm comm, std::shared_ptr<const geometry::CellGraph> graph,
+              const water::WaterParams& water, const TransportParams& params);
   ~FlowProblem();
   FlowProblem(const FlowProblem&) = delete;
   FlowProblem& operator=(const FlowProblem&) = delete;
@@ -70,6 +76,24 @@ class FlowProblem {
   void set_uniform_saturation(double S);
   /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
   void set_water(std::span<const double> V_owned, bool form);
+
+  /// The committed state by grain id (water, predictor, committed bridges): what a new
+  /// tessellation or a checkpoint must carry over (transport/state_remap.hpp).
+  TransportState state() const;
+  /// Sets the committed state from `s` by grain id on the current graph: water and predictor
+  /// of every owned cell (a missing grain is a RunError), the bridges of the pairs that are
+  /// still faces with their θ^n, and V_br^n rebuilt with this topology (MODEL.md §2). With
+  /// `keep_references` the stored V_br^n of the surviving faces replace the rebuilt ones
+  /// (exact restarts at another rank count). Loading, inflow and statistics are untouched.
+  /// Collective.
+  void restore_state(const TransportState& s, bool keep_references = false);
+  /// Moves onto a new cell graph of the same grains (after Sample::tessellate): rebuilds the
+  /// vectors, matrices, terms and the SNES for `graph` and remaps the committed state by grain
+  /// id (restore_state). The loading, inflow, statistics and fault stay. On an unchanged
+  /// tessellation the next step is bit for bit the one without rebind. Collective.
+  void rebind(std::shared_ptr<const geometry::CellGraph> graph);
+  /// The same for a graph the caller keeps alive (not owned).
+  void rebind(const geometry::CellGraph& graph);
 
   /// Sets the loading; a change of direction also drops the predictor (the last step's
   /// change points the wrong way after a turning point).
@@ -134,7 +158,7 @@ class FlowProblem {
   double inflow_cumulative() const { return inflow_cumulative_; }
   void set_inflow_cumulative(double v) { inflow_cumulative_ = v; }
 
-  const geometry::CellGraph& graph() const { return graph_; }
+  const geometry::CellGraph& graph() const { return *graph_; }
   /// The named boundary face sets (top, bottom) the boundary terms act on.
   const BoundaryFaces& boundary_faces() const { return faces_; }
   BridgeNetwork& bridges() { return bridges_; }
@@ -147,6 +171,9 @@ class FlowProblem {
   PetscErrorCode form_jacobian(Vec X, Mat Amat, Mat P);
 
  private:
+  /// Creates everything that depends on `graph` (constructor, rebind); release() frees it.
+  void bind(const geometry::CellGraph& graph);
+  void release();
   void ghost_update(Vec v);
   void local_values(Vec v, std::vector<double>& out);  // owned + ghost values
   bool in_domain(const std::vector<double>& V) const;
@@ -170,7 +197,8 @@ class FlowProblem {
   static PetscErrorCode precheck(SNESLineSearch ls, Vec X, Vec Y, PetscBool* changed, void* ctx);
 
   MPI_Comm comm_;
-  const geometry::CellGraph& graph_;  // not owned
+  const geometry::CellGraph* graph_ = nullptr;  // not owned (or held by graph_owner_)
+  std::shared_ptr<const geometry::CellGraph> graph_owner_;  ///< set when shared, else empty
   water::WaterParams water_;
   TransportParams params_;
   BridgeNetwork bridges_;
