@@ -78,7 +78,7 @@ wetpack_layer(core SOURCES ${WETPACK_CORE_SOURCES})
 wetpack_layer(core_petsc SOURCES ${WETPACK_CORE_PETSC_SOURCES}
   LINK wetpack_core PkgConfig::PETSC MPI::MPI_CXX)
 file(GLOB WETPACK_WATER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/water/*.cpp)
-wetpack_layer(water SOURCES ${WETPACK_WATER_SOURCES} LINK wetpack_core)
+wetpack_layer(water SOURCES ${WETPACK_WATER_SOURCES} LINK wetpack_core Eigen3::Eigen)
 wetpack_layer(geometry LINK wetpack_core_petsc ${VORO_LIBRARY})
 target_include_directories(wetpack_geometry SYSTEM PUBLIC ${VORO_INCLUDE_DIR})
 wetpack_layer(parallel LINK wetpack_core_petsc wetpack_geometry)

@@ -3,28 +3,17 @@
 
 namespace wetpack::water {
 
-Tensor3 capillary_stress(double V, std::span<const StressBridge> bridges) {
-  Tensor3 s{};
+StressTensor capillary_stress(double V, std::span<const StressBridge> bridges) {
+  StressTensor s = StressTensor::Zero();
   for (const StressBridge& b : bridges) {
-    const double f = -b.share * b.F * b.ell / V;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c)
-        s[3 * r + c] += f * b.n[r] * b.n[c];
+    const Eigen::Vector3d n(b.n.x, b.n.y, b.n.z);
+    s.noalias() += (-b.share * b.F * b.ell / V * n) * n.transpose();
   }
   return s;
 }
 
-Tensor3 air_stress(double sum_du_V_cell, double V) {
-  const double p = sum_du_V_cell / V;
-  return {p, 0.0, 0.0, 0.0, p, 0.0, 0.0, 0.0, p};
-}
-
-double trace(const Tensor3& s) {
-  return s[0] + s[4] + s[8];
-}
-
-double mean_stress(const Tensor3& s) {
-  return -trace(s) / 3.0;
+StressTensor air_stress(double sum_du_V_cell, double V) {
+  return StressTensor::Identity() * (sum_du_V_cell / V);
 }
 
 } // namespace wetpack::water

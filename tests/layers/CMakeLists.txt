@@ -1,13 +1,14 @@
 # The layers the build enforces (README "Architecture").
 #
 # layers_water_core_build: src/water/ and core's PETSc-free files of src/core/, compiled and
-# linked by the plain system compiler with no include path but include/ (no PETSc, MPI or
-# HDF5) into a tiny program; layers_water_core_run runs it (one Soulié force).
+# linked by the plain system compiler with no include path but include/ and Eigen's headers
+# (no PETSc, MPI or HDF5) into a tiny program; layers_water_core_run runs it (one Soulié force).
 # layers_includes: every #include "wetpack/<layer>/..." in src/ and include/ names a layer
 # the including folder links (check_includes.cmake).
 set(WETPACK_STANDALONE ${CMAKE_CURRENT_BINARY_DIR}/water_without_petsc)
 add_test(NAME layers_water_core_build
   COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -O0 -Wall -Wextra -I${CMAKE_SOURCE_DIR}/include
+          -isystem ${EIGEN3_INCLUDE_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/water_without_petsc.cpp ${WETPACK_CORE_SOURCES}
           ${WETPACK_WATER_SOURCES} -o ${WETPACK_STANDALONE})
 set_tests_properties(layers_water_core_build PROPERTIES TIMEOUT 120

@@ -16,19 +16,14 @@
 #include "wetpack/water/suction.hpp"
 
 using namespace wetpack::water;
-using wetpack::Tensor3;
+using Tensor3 = wetpack::water::StressTensor;
 using wetpack::Vec3;
 
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-Tensor3 add(const Tensor3& a, const Tensor3& b) {
-  Tensor3 s{};
-  for (int k = 0; k < 9; ++k)
-    s[k] = a[k] + b[k];
-  return s;
-}
+Tensor3 add(const Tensor3& a, const Tensor3& b) { return a + b; }
 
 /// Bridge term with a given force and no derivatives.
 BridgeTerm term(double F, double ell, double share, std::size_t other) {
@@ -57,9 +52,9 @@ TEST_CASE("water: Suction and stress: two grains by hand", "[water][unit]") {
   // σ_cap = −(1/3.2) 0.0204 e_x⊗e_x; σ_air = 0.
   const StressBridge sb[] = {{0.02, 1.02, Vec3{1, 0, 0}, 1.0}};
   const Tensor3 cap = capillary_stress(3.2, sb);
-  CHECK(cap[0] == Approx(-0.006375).epsilon(1e-13));
+  CHECK(cap.data()[0] == Approx(-0.006375).epsilon(1e-13));
   for (int k = 1; k < 9; ++k)
-    CHECK(cap[k] == 0.0);
+    CHECK(cap.data()[k] == 0.0);
   CHECK(mean_stress(cap) == Approx(0.002125).epsilon(1e-13));
   CHECK(trace(add(cap, air_stress(0.0, 3.2))) == Approx(-3.0 * 0.25 * psi).epsilon(1e-13));
 }
@@ -100,20 +95,20 @@ TEST_CASE("water: Suction and stress: three grains with entrapped air, by hand",
   const StressBridge sample[] = {{0.03, 0.92, ex, 1.0}, {0.01, 1.0, n12, 1.0}};
   const Tensor3 cap = capillary_stress(V_box, sample);
   const Tensor3 air = air_stress(sum_du_V, V_box);
-  CHECK(cap[0] == Approx(-0.0276 / 4.5).epsilon(1e-12));
-  CHECK(cap[4] == Approx(-0.01 * 0.36 / 4.5).epsilon(1e-12));
-  CHECK(cap[5] == Approx(-0.01 * 0.48 / 4.5).epsilon(1e-12));
-  CHECK(cap[7] == cap[5]);
-  CHECK(cap[8] == Approx(-0.01 * 0.64 / 4.5).epsilon(1e-12));
-  CHECK(air[0] == Approx(0.01 / 4.5).epsilon(1e-10));
-  CHECK(air[1] == 0.0);
+  CHECK(cap.data()[0] == Approx(-0.0276 / 4.5).epsilon(1e-12));
+  CHECK(cap.data()[4] == Approx(-0.01 * 0.36 / 4.5).epsilon(1e-12));
+  CHECK(cap.data()[5] == Approx(-0.01 * 0.48 / 4.5).epsilon(1e-12));
+  CHECK(cap.data()[7] == cap.data()[5]);
+  CHECK(cap.data()[8] == Approx(-0.01 * 0.64 / 4.5).epsilon(1e-12));
+  CHECK(air.data()[0] == Approx(0.01 / 4.5).epsilon(1e-10));
+  CHECK(air.data()[1] == 0.0);
   CHECK(trace(add(cap, air)) == Approx(-3.0 * S_r * psi).epsilon(1e-10));
   // Per-cell stresses of cell 1: V_cell,1 = 1, shares, σ_air,1 = Δu_1 I.
   const StressBridge cell1[] = {{0.03, 0.92, ex, s1_01}, {0.01, 1.0, n12, s1_12}};
   const Tensor3 cap1 = capillary_stress(1.0, cell1);
   const Tensor3 air1 = air_stress(du1 * 1.0, 1.0);
-  CHECK(cap1[0] == Approx(-s1_01 * 0.0276).epsilon(1e-12));
-  CHECK(air1[8] == Approx(du1).epsilon(1e-12));
+  CHECK(cap1.data()[0] == Approx(-s1_01 * 0.0276).epsilon(1e-12));
+  CHECK(air1.data()[8] == Approx(du1).epsilon(1e-12));
   CHECK(trace(add(cap1, air1)) == Approx(-3.0 * 0.99 * psi1).epsilon(1e-10));
   CHECK(mean_stress(air1) == Approx(-du1).epsilon(1e-12));
 }

@@ -306,8 +306,8 @@ TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree", "[
       if (flow.bridges().active(f)) sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
   }
   REQUIRE(above > 0);
-  const Tensor3 cap = water::capillary_stress(box.volume(), sb);
-  const Tensor3 air = water::air_stress(s.sum_du_V, box.volume());
+  const water::StressTensor cap = water::capillary_stress(box.volume(), sb);
+  const water::StressTensor air = water::air_stress(s.sum_du_V, box.volume());
   trace = water::trace(cap) + water::trace(air);
   CHECK(lhs == Approx(box.volume() * s.saturation * s.psi).epsilon(1e-12));
   CHECK(trace == Approx(-3.0 * s.saturation * s.psi).epsilon(1e-12));

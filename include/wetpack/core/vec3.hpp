@@ -27,7 +27,4 @@ constexpr Vec3 cross(const Vec3& a, const Vec3& b) {
 }
 inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 
-/// Symmetric 3x3 tensor stored as a full row-major matrix (stresses, fabric).
-using Tensor3 = std::array<double, 9>;
-
 }  // namespace wetpack
