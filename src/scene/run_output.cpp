@@ -18,7 +18,7 @@
 #include "wetpack/io/output_manifest.hpp"
 #include "wetpack/core/stop_signal.hpp"
 #include "wetpack/io/provenance.hpp"
-#include "wetpack/water/stress.hpp"
+#include "wetpack/transport/bridge_report.hpp"
 #include "wetpack/water/suction.hpp"
 
 namespace fs = std::filesystem;
@@ -31,26 +31,6 @@ double wall_now() {
 }
 
 const char* phase_name(int direction) { return direction > 0 ? "wetting" : "drainage"; }
-
-std::vector<double> owned_water(transport::FlowProblem& flow) {
-  const PetscScalar* a = nullptr;
-  PetscInt n = 0;
-  WP_PETSC(VecGetLocalSize(flow.water(), &n));
-  WP_PETSC(VecGetArrayRead(flow.water(), &a));
-  std::vector<double> v(a, a + n);
-  WP_PETSC(VecRestoreArrayRead(flow.water(), &a));
-  return v;
-}
-
-/// The active bridges of owned cell i as stress contributions (with i's shares).
-void cell_stress_bridges(const transport::FlowProblem& flow, const transport::BridgeEval& be,
-                         std::size_t i, std::vector<water::StressBridge>& out) {
-  const auto& g = flow.graph();
-  out.clear();
-  for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-    if (flow.bridges().active(f))
-      out.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
-}
 
 }  // namespace
 
@@ -231,12 +211,9 @@ void RunRecorder::on_turn(const StepRecord& r) {
 void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   char label[96];
   std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.direction), r.cycle, S_stage);
-  std::vector<double> S, psi, du;
-  flow_.cell_fields(S, psi, du);
+  const transport::BridgeReport rep = transport::bridge_report(flow_);
   const auto& g = flow_.graph();
-  const auto& be = flow_.committed_bridges();
-  const auto& net = flow_.bridges();
-  // Gathered to rank 0 one rank at a time through the file (small per-rank pieces).
+  // Written by the ranks in turn through the file (small per-rank pieces, nothing gathered).
   int size = 1;
   MPI_Comm_size(comm_, &size);
   const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
@@ -254,16 +231,11 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
           std::fprintf(fc, "z,S,psi,sigma_cap,sigma_air\n");
           std::fprintf(fb, "theta_deg,V,F\n");
         }
-        std::vector<water::StressBridge> sb;
-        for (std::size_t i = 0; i < g.n_owned; ++i) {
-          cell_stress_bridges(flow_, be, i, sb);
-          for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-            if (net.active(f) && g.gid[i] < g.gid[g.face_cell[f]])
-              std::fprintf(fb, "%.6g,%.6g,%.6g\n", water::rad_to_deg(be.theta[f]), be.V[f], be.F[f]);
-          const double cap = water::mean_stress(water::capillary_stress(g.volume[i], sb));
-          const double air = water::mean_stress(water::air_stress(du[i] * g.volume[i], g.volume[i]));
-          std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, S[i], psi[i], cap, air);
-        }
+        for (std::size_t b = 0; b < rep.i.size(); ++b)
+          std::fprintf(fb, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b], rep.F[b]);
+        for (std::size_t i = 0; i < g.n_owned; ++i)
+          std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i], rep.psi[i], rep.sigma_cap_mean[i],
+                       rep.sigma_air_mean[i]);
       }
       if (fc) std::fclose(fc);
       if (fb) std::fclose(fb);
@@ -287,55 +259,25 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   }
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   sample_.write(f);
-  const auto& g = flow_.graph();
-  const std::size_t n = g.n_owned;
-  std::vector<double> S, psi, du;
-  flow_.cell_fields(S, psi, du);
-  const auto& be = flow_.committed_bridges();
-  const auto& net = flow_.bridges();
-  f.write_1d("/water/V", owned_water(flow_), "length^3");
-  f.write_1d("/cells/S", S);
-  f.write_1d("/cells/psi", psi, "pressure");
-  f.write_1d("/cells/du_air", du, "pressure");
-  std::vector<double> cap9(9 * n), air9(9 * n), cap_mean(n), air_mean(n);
-  std::vector<std::int64_t> bi, bj;
-  std::vector<double> bgap, bV, bth, bF, bA;
-  std::vector<water::StressBridge> sb;
-  for (std::size_t i = 0; i < n; ++i) {
-    cell_stress_bridges(flow_, be, i, sb);
-    for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k) {
-      if (net.active(k) && g.gid[i] < g.gid[g.face_cell[k]]) {
-        bi.push_back(g.gid[i]);
-        bj.push_back(g.gid[g.face_cell[k]]);
-        bgap.push_back(net.gap(k));
-        bV.push_back(be.V[k]);
-        bth.push_back(be.theta[k]);
-        bF.push_back(be.F[k]);
-        bA.push_back(be.A[k]);
-      }
-    }
-    const Tensor3 c = water::capillary_stress(g.volume[i], sb);
-    const Tensor3 a = water::air_stress(du[i] * g.volume[i], g.volume[i]);
-    std::copy(c.begin(), c.end(), cap9.begin() + 9 * i);
-    std::copy(a.begin(), a.end(), air9.begin() + 9 * i);
-    cap_mean[i] = water::mean_stress(c);
-    air_mean[i] = water::mean_stress(a);
-  }
-  f.write_2d("/cells/sigma_cap", cap9, 9, "pressure");
-  f.write_2d("/cells/sigma_air", air9, 9, "pressure");
-  f.write_1d("/cells/sigma_cap_mean", cap_mean, "pressure");
-  f.write_1d("/cells/sigma_air_mean", air_mean, "pressure");
-  f.write_1d("/bridges/i", bi);
-  f.write_1d("/bridges/j", bj);
-  f.write_1d("/bridges/gap", bgap, "length");
-  f.write_1d("/bridges/V", bV, "length^3");
-  f.write_1d("/bridges/theta", bth, "rad");
-  f.write_1d("/bridges/F", bF, "force");
-  f.write_1d("/bridges/A", bA, "length^2");
+  const transport::BridgeReport rep = transport::bridge_report(flow_);
+  f.write_1d("/cells/S", rep.S);
+  f.write_1d("/cells/psi", rep.psi, "pressure");
+  f.write_1d("/cells/du_air", rep.du, "pressure");
+  f.write_2d("/cells/sigma_cap", rep.sigma_cap, 9, "pressure");
+  f.write_2d("/cells/sigma_air", rep.sigma_air, 9, "pressure");
+  f.write_1d("/cells/sigma_cap_mean", rep.sigma_cap_mean, "pressure");
+  f.write_1d("/cells/sigma_air_mean", rep.sigma_air_mean, "pressure");
+  f.write_1d("/bridges/i", rep.i);
+  f.write_1d("/bridges/j", rep.j);
+  f.write_1d("/bridges/gap", rep.gap, "length");
+  f.write_1d("/bridges/V", rep.V, "length^3");
+  f.write_1d("/bridges/theta", rep.theta, "rad");
+  f.write_1d("/bridges/F", rep.F, "force");
+  f.write_1d("/bridges/A", rep.A, "length^2");
   const auto& st = stepper_.state();
   f.write_attribute("/", "tag", tag);
   write_restart_state(f, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
-  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-state", kStateSchemaVersion}, resolved_options_));
+  io::write_provenance(f, io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_));
   const auto snap = io::describe_snapshot(
       f, name, "/grains/position",
       {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume", "/cells/S", "/cells/psi",

@@ -1,8 +1,8 @@
-// The restart part of a state snapshot (schema wetpack-state version 2): everything the
+// The restart part of a state snapshot (schema and names: io/checkpoint.hpp): everything the
 // next step depends on, so that a run restarted from any snapshot at the same rank count
-// repeats the uninterrupted run bit for bit (and to solver tolerance at another rank count):
-// water and the predictor's last change by grain id, the committed angle θ^n and reference
-// volume V_br^n of every directed bridge face, Δt and the stepping counters, the controller
+// repeats the uninterrupted run bit for bit (and to solver tolerance at another rank count).
+// This file only maps the run's objects to and from io::Checkpoint: the transport's state by
+// grain id (FlowProblem::state / restore_state), Δt and the stepping counters, the controller
 // (phase, cycle, turning times, stall count, the step records the loop test and material
 // tables use), the bridge statistics, RunRecorder's counters, and the packing's identity
 // (options key, hashes of (id, radius) and of the initial positions).
@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <string>
 
+#include "wetpack/io/checkpoint.hpp"
 #include "wetpack/io/hdf5_file.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
@@ -19,13 +20,6 @@
 #include "wetpack/transport/time_stepper.hpp"
 
 namespace wetpack::scene {
-
-/// Schema of the state snapshots (bump on any layout change; version 1 had no restart data).
-inline constexpr int kStateSchemaVersion = 2;
-
-/// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,
-/// inflow_cumulative, dt, snes_its, ksp_its (as in retention.csv; phase as ±1).
-inline constexpr std::size_t kRecordColumns = 12;
 
 /// What RunRecorder keeps between steps.
 struct RecorderCounters {

@@ -65,7 +65,12 @@ CASES = [
     dict(name="state_drainage_in_cycle_0", args=STATE, setup=edited(("attr", "cycle", 0), ("attr", "direction", -1)),
          pattern=r"cycle 0 is the initial wetting, but direction is drainage"),
     dict(name="state_old_schema", args=STATE, setup=edited(("attr", "schema_version", 1)),
-         pattern=r"schema wetpack-state version 1, expected 2 \(a run restarts only from snapshots"),
+         pattern=r"schema wetpack-state version 1, expected 3 \(a run restarts only from snapshots"),
+    # Version 2 (before the checkpoint module: it still had water_initial) is refused alike.
+    dict(name="state_schema_2", args=STATE, setup=edited(("attr", "schema_version", 2)),
+         pattern=r"state\.h5: schema wetpack-state version 2, expected 3 \(a run restarts only from snapshots of "
+                 r"this wetpack's schema; continue an older one with the wetpack that wrote it\)",
+         check=no_packing_built),
     dict(name="state_wrong_grain_count", args=["{small}", "-packing_n", "400", "-initial_state", "{tmp}/state.h5"],
          setup=edited(), pattern=r"holds 500 grains but this run's packing has 400 \(option -packing_n\)",
          check=no_packing_built),

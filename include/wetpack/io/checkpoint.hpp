@@ -1,0 +1,116 @@
+// State snapshots (checkpoints), schema wetpack-state version 3: the names of every dataset and
+// attribute the restart reads, written and read here and nowhere else. A snapshot is the dry
+// sample's /grains, /cells and /faces (written by the sample), the outputs (/cells/S, ...,
+// /bridges/...) and the restart part written here:
+//
+//   /water/V, /restart/last_change         per grain, in the order of /grains/id
+//   /restart/faces/{i,j,theta,V_ref}       committed θ^n and V_br^n of every directed bridge face
+//   /restart/records                       step records (kRecordColumns per row), rank 0
+//   /restart/turning_times                 rank 0
+//   root attributes                        stepping, controller, statistics, recorder and the
+//                                          packing's identity (CheckpointHeader)
+//
+// Version 3 dropped the unused root attribute water_initial (the water balance is checked
+// against the first step record); older snapshots are refused in one line naming the file.
+#pragma once
+#include <mpi.h>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "wetpack/core/vec3.hpp"
+#include "wetpack/io/hdf5_file.hpp"
+
+namespace wetpack::io {
+
+/// Schema of the state snapshots (bump on any change of the names or layout below).
+inline constexpr const char* kStateSchemaName = "wetpack-state";
+inline constexpr int kStateSchemaVersion = 3;
+
+/// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,
+/// inflow_cumulative, dt, snes_its, ksp_its (as in retention.csv; phase as ±1).
+inline constexpr std::size_t kRecordColumns = 12;
+
+/// Dataset names of the restart part (and the sample datasets it reads).
+namespace state_dataset {
+inline constexpr const char* kGrainId = "/grains/id";
+inline constexpr const char* kVoidVolume = "/cells/void_volume";
+inline constexpr const char* kWater = "/water/V";
+inline constexpr const char* kLastChange = "/restart/last_change";
+inline constexpr const char* kFaceI = "/restart/faces/i";
+inline constexpr const char* kFaceJ = "/restart/faces/j";
+inline constexpr const char* kFaceTheta = "/restart/faces/theta";
+inline constexpr const char* kFaceVref = "/restart/faces/V_ref";
+inline constexpr const char* kRecords = "/restart/records";
+inline constexpr const char* kTurningTimes = "/restart/turning_times";
+}  // namespace state_dataset
+
+/// The root attributes of a snapshot's restart part (equal on every rank).
+struct CheckpointHeader {
+  double time = 0.0, dt = 0.0;
+  std::int64_t steps = 0, failures = 0;
+  int direction = +1, cycle = 0, stalled_steps = 0;
+  double inflow_cumulative = 0.0, predictor_dt = 0.0;
+  std::int64_t n_grains = 0;
+  std::string packing_key, packing_origin;
+  std::uint64_t hash_grains = 0, hash_positions = 0;
+  Vec3 box{};
+  std::int64_t stat_bridge_steps = 0, stat_outside_calibration = 0, stat_area_fallbacks = 0;
+  std::int64_t recorder_steps = 0, recorder_snapshots = 0;
+  double recorder_path = 0.0;
+};
+
+/// Per-grain restart values of this rank (owned grains, in the order of /grains/id).
+struct CheckpointGrains {
+  std::vector<std::int64_t> gid;
+  std::vector<double> water, last_change;
+};
+
+/// Directed bridge faces of this rank's owned cells: face of grain i's cell towards grain j.
+struct CheckpointFaces {
+  std::vector<std::int64_t> i, j;
+  std::vector<double> theta, V_ref;
+};
+
+struct Checkpoint {
+  CheckpointHeader header;
+  CheckpointGrains grains;
+  CheckpointFaces faces;
+  std::vector<double> records;        ///< rows of kRecordColumns (the same on every rank)
+  std::vector<double> turning_times;  ///< the same on every rank
+};
+
+/// Writes the restart part of `c` into `file` (grains in the order the sample wrote
+/// /grains/id; records and turning times from rank 0). Collective.
+void write_checkpoint(H5File& file, const Checkpoint& c);
+
+/// InputError "PATH: schema wetpack-state version V, expected 3 (...)" unless `file` is a state
+/// snapshot of this schema version.
+void require_state_schema(H5File& file, const std::string& path);
+
+/// The root attributes. Collective.
+CheckpointHeader read_checkpoint_header(H5File& file);
+
+/// The header, the grains `owned` (in that order; a grain the file lacks is an InputError
+/// naming it and the file, agreed on every rank), their directed faces, the records and the
+/// turning times. Collective.
+Checkpoint read_checkpoint(MPI_Comm comm, H5File& file, const std::string& path, std::span<const std::int64_t> owned);
+
+/// What a state file must match, known from the options alone.
+struct CheckpointExpectation {
+  std::string packing_key;     ///< this run's packing options ("" for an imported packing)
+  std::int64_t n_grains = -1;  ///< this run's grain count (-1: imported, known later)
+  double theta_min = 0.0, theta_max = 0.0;  ///< [rad] range over all runs of the scene
+};
+
+/// Checks every value of the restart part, reading the per-grain and per-face datasets in
+/// blocks spread over the ranks: grain count and packing key against `expect`, the scalars
+/// (finite, in range), water 0 < V < V_void, the predictor, the angles within [θ_min, θ_max],
+/// the records (ending at the state's time, phase and cycle) and the water balance
+/// V − V(first record) = inflow − inflow(first record). InputError naming the file and the
+/// value, agreed on every rank. Collective.
+void validate_checkpoint(MPI_Comm comm, H5File& file, const std::string& path, const CheckpointExpectation& expect);
+
+}  // namespace wetpack::io

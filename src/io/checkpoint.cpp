@@ -1,0 +1,162 @@
+// Writing and reading the restart part of state snapshots (see checkpoint.hpp): the one place
+// that knows the names of its datasets and attributes.
+#include "wetpack/io/checkpoint.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <unordered_map>
+
+#include "wetpack/core/collective.hpp"
+#include "wetpack/core/error.hpp"
+#include "wetpack/io/provenance.hpp"
+
+namespace wetpack::io {
+namespace {
+
+namespace ds = state_dataset;
+
+void write_header(H5File& f, const CheckpointHeader& h) {
+  f.write_attribute("/", "time", h.time);
+  f.write_attribute("/", "dt", h.dt);
+  f.write_attribute("/", "steps", h.steps);
+  f.write_attribute("/", "failures", h.failures);
+  f.write_attribute("/", "direction", h.direction);
+  f.write_attribute("/", "cycle", h.cycle);
+  f.write_attribute("/", "stalled_steps", h.stalled_steps);
+  f.write_attribute("/", "inflow_cumulative", h.inflow_cumulative);
+  f.write_attribute("/", "predictor_dt", h.predictor_dt);
+  f.write_attribute("/", "n_grains", h.n_grains);
+  f.write_attribute("/", "packing_key", h.packing_key);
+  f.write_attribute("/", "packing_origin", h.packing_origin);
+  f.write_attribute("/", "hash_grains", std::bit_cast<std::int64_t>(h.hash_grains));
+  f.write_attribute("/", "hash_positions", std::bit_cast<std::int64_t>(h.hash_positions));
+  f.write_attribute("/", "box_x", h.box.x);
+  f.write_attribute("/", "box_y", h.box.y);
+  f.write_attribute("/", "box_z", h.box.z);
+  f.write_attribute("/", "stat_bridge_steps", h.stat_bridge_steps);
+  f.write_attribute("/", "stat_outside_calibration", h.stat_outside_calibration);
+  f.write_attribute("/", "stat_area_fallbacks", h.stat_area_fallbacks);
+  f.write_attribute("/", "recorder_steps", h.recorder_steps);
+  f.write_attribute("/", "recorder_snapshots", h.recorder_snapshots);
+  f.write_attribute("/", "recorder_path", h.recorder_path);
+}
+
+/// Reads the per-grain datasets in blocks on every rank and keeps the grains of `owned`.
+CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path, std::span<const std::int64_t> owned) {
+  std::unordered_map<std::int64_t, std::size_t> index;
+  for (std::size_t k = 0; k < owned.size(); ++k) index[owned[k]] = k;
+  CheckpointGrains g;
+  g.gid.assign(owned.begin(), owned.end());
+  g.water.assign(owned.size(), -1.0);
+  g.last_change.assign(owned.size(), 0.0);
+  std::vector<std::uint8_t> found(owned.size(), 0);
+  const std::int64_t n = f.row_count(ds::kGrainId), block = 1 << 16;
+  for (std::int64_t b = 0; b < n; b += block) {
+    const std::int64_t e = std::min(n, b + block);
+    const auto id = f.read_rows<std::int64_t>(ds::kGrainId, b, e);
+    const auto w = f.read_rows<double>(ds::kWater, b, e);
+    const auto d = f.read_rows<double>(ds::kLastChange, b, e);
+    for (std::size_t k = 0; k < id.size(); ++k)
+      if (auto it = index.find(id[k]); it != index.end()) {
+        g.water[it->second] = w[k];
+        g.last_change[it->second] = d[k];
+        found[it->second] = 1;
+      }
+  }
+  std::string problem;
+  for (std::size_t k = 0; k < owned.size() && problem.empty(); ++k)
+    if (!found[k]) problem = path + ": the state does not cover grain " + std::to_string(owned[k]) + " of this sample";
+  require_collective(comm, problem.empty(), problem);
+  return g;
+}
+
+/// The directed faces whose own grain is in `owned`.
+CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
+  std::unordered_map<std::int64_t, std::size_t> index;
+  for (std::size_t k = 0; k < owned.size(); ++k) index[owned[k]] = k;
+  CheckpointFaces out;
+  const std::int64_t n = f.row_count(ds::kFaceI), block = 1 << 16;
+  for (std::int64_t b = 0; b < n; b += block) {
+    const std::int64_t e = std::min(n, b + block);
+    const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, e);
+    const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, e);
+    const auto th = f.read_rows<double>(ds::kFaceTheta, b, e);
+    const auto vr = f.read_rows<double>(ds::kFaceVref, b, e);
+    for (std::size_t k = 0; k < i.size(); ++k)
+      if (index.count(i[k])) {
+        out.i.push_back(i[k]);
+        out.j.push_back(j[k]);
+        out.theta.push_back(th[k]);
+        out.V_ref.push_back(vr[k]);
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+void write_checkpoint(H5File& f, const Checkpoint& c) {
+  write_header(f, c.header);
+  f.write_1d(ds::kWater, c.grains.water, "length^3");
+  f.write_1d(ds::kLastChange, c.grains.last_change, "length^3");
+  f.write_1d(ds::kFaceI, c.faces.i);
+  f.write_1d(ds::kFaceJ, c.faces.j);
+  f.write_1d(ds::kFaceTheta, c.faces.theta, "rad");
+  f.write_1d(ds::kFaceVref, c.faces.V_ref, "length^3");
+  int rank = 0;
+  MPI_Comm_rank(f.comm(), &rank);
+  const std::vector<double> none;
+  f.write_2d(ds::kRecords, rank == 0 ? c.records : none, kRecordColumns);
+  f.write_1d(ds::kTurningTimes, rank == 0 ? c.turning_times : none, "time");
+}
+
+void require_state_schema(H5File& f, const std::string& path) {
+  try {
+    require_schema(f, kStateSchemaName, kStateSchemaVersion, path);
+  } catch (const InputError& err) {
+    throw InputError(std::string(err.what()) +
+                     " (a run restarts only from snapshots of this wetpack's schema; continue an older one "
+                     "with the wetpack that wrote it)");
+  }
+}
+
+CheckpointHeader read_checkpoint_header(H5File& f) {
+  CheckpointHeader h;
+  auto real = [&](const char* name) { return f.read_double_attribute("/", name); };
+  auto integer = [&](const char* name) { return f.read_int_attribute("/", name); };
+  h.time = real("time");
+  h.dt = real("dt");
+  h.steps = integer("steps");
+  h.failures = integer("failures");
+  h.direction = static_cast<int>(integer("direction"));
+  h.cycle = static_cast<int>(integer("cycle"));
+  h.stalled_steps = static_cast<int>(integer("stalled_steps"));
+  h.inflow_cumulative = real("inflow_cumulative");
+  h.predictor_dt = real("predictor_dt");
+  h.n_grains = integer("n_grains");
+  h.packing_key = f.read_string_attribute("/", "packing_key");
+  h.packing_origin = f.read_string_attribute("/", "packing_origin");
+  h.hash_grains = static_cast<std::uint64_t>(integer("hash_grains"));
+  h.hash_positions = static_cast<std::uint64_t>(integer("hash_positions"));
+  h.box = {real("box_x"), real("box_y"), real("box_z")};
+  h.stat_bridge_steps = integer("stat_bridge_steps");
+  h.stat_outside_calibration = integer("stat_outside_calibration");
+  h.stat_area_fallbacks = integer("stat_area_fallbacks");
+  h.recorder_steps = integer("recorder_steps");
+  h.recorder_snapshots = integer("recorder_snapshots");
+  h.recorder_path = real("recorder_path");
+  return h;
+}
+
+Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, std::span<const std::int64_t> owned) {
+  require_state_schema(f, path);
+  Checkpoint c;
+  c.header = read_checkpoint_header(f);
+  c.grains = read_grains(comm, f, path, owned);
+  c.faces = read_faces(f, owned);
+  c.records = f.read_all<double>(ds::kRecords);
+  c.turning_times = f.read_all<double>(ds::kTurningTimes);
+  return c;
+}
+
+}  // namespace wetpack::io

@@ -1,0 +1,180 @@
+// Validation of a state snapshot's restart part before any packing work (see checkpoint.hpp):
+// every value the restart reads is checked, per-grain and per-face datasets in blocks spread
+// over the ranks.
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "wetpack/core/collective.hpp"
+#include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
+#include "wetpack/io/checkpoint.hpp"
+
+namespace wetpack::io {
+namespace {
+
+namespace ds = state_dataset;
+
+std::string format_17g(double v) { return format_g(v, 17); }
+
+/// Calls fn(begin, end) over this rank's share of `n` rows in chunks; every rank makes the
+/// same number of calls (empty ranges at the end), as the collective reads need.
+template <class Fn> void for_my_rows(MPI_Comm comm, std::int64_t n, Fn fn) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const auto [lo, hi] = block_rows(n, rank, size);
+  const std::int64_t chunk = 1 << 16, longest = n / size + 1;
+  for (std::int64_t c = 0; c * chunk < longest; ++c) {
+    const std::int64_t b = std::min(hi, lo + c * chunk), e = std::min(hi, b + chunk);
+    fn(b, e);
+  }
+}
+
+/// The first differing "name=value" token of two packing keys, as "name: a (file) vs b".
+std::string key_difference(const std::string& file_key, const std::string& run_key) {
+  std::istringstream a(file_key), b(run_key);
+  std::string ta, tb;
+  while (true) {
+    const bool ha = static_cast<bool>(a >> ta), hb = static_cast<bool>(b >> tb);
+    if (!ha || !hb) return "'" + file_key + "'";
+    if (ta != tb) return ta + " in the file, " + tb + " in this run";
+  }
+}
+
+void check_identity(H5File& f, const std::string& path, const CheckpointExpectation& e) {
+  const std::int64_t n = f.read_int_attribute("/", "n_grains");
+  if (n < 1 || n != f.row_count(ds::kGrainId) || n != f.row_count(ds::kWater) || n != f.row_count(ds::kLastChange) ||
+      n != f.row_count(ds::kVoidVolume))
+    throw InputError(path + ": the grain count " + std::to_string(n) + " does not match its datasets");
+  if (e.n_grains >= 0 && n != e.n_grains)
+    throw InputError(path + ": holds " + std::to_string(n) + " grains but this run's packing has " +
+                     std::to_string(e.n_grains) + " (option -packing_n)");
+  const std::string origin = f.read_string_attribute("/", "packing_origin");
+  if (!e.packing_key.empty() && origin != "imported") {
+    const std::string key = f.read_string_attribute("/", "packing_key");
+    if (key != e.packing_key)
+      throw InputError(path + ": was made on another packing (" + key_difference(key, e.packing_key) +
+                       "); restart with the packing options it was made with");
+  }
+}
+
+void check_scalars(H5File& f, const std::string& path) {
+  auto real = [&](const char* name, bool ok_if(double)) {
+    const double v = f.read_double_attribute("/", name);
+    if (!ok_if(v)) throw InputError(path + ": attribute " + name + " = " + format_17g(v) + " is out of range");
+    return v;
+  };
+  auto count = [&](const char* name) {
+    const std::int64_t v = f.read_int_attribute("/", name);
+    if (v < 0) throw InputError(path + ": attribute " + name + " = " + std::to_string(v) + " is negative");
+    return v;
+  };
+  real("time", [](double v) { return std::isfinite(v) && v >= 0.0; });
+  real("dt", [](double v) { return std::isfinite(v) && v > 0.0; });
+  real("predictor_dt", [](double v) { return std::isfinite(v) && v >= 0.0; });
+  real("inflow_cumulative", [](double v) { return std::isfinite(v); });
+  real("recorder_path", [](double v) { return std::isfinite(v) && v >= 0.0; });
+  for (const char* c : {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
+                        "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})
+    count(c);
+  const std::int64_t direction = f.read_int_attribute("/", "direction");
+  const std::int64_t cycle = count("cycle");
+  if (direction != 1 && direction != -1)
+    throw InputError(path + ": attribute direction = " + std::to_string(direction) +
+                     " must be 1 (wetting) or -1 (drainage)");
+  if (cycle == 0 && direction != 1)
+    throw InputError(path + ": cycle 0 is the initial wetting, but direction is drainage");
+}
+
+/// Water, void volumes and predictor per grain; returns Σ V over all grains.
+double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
+  std::string problem;
+  double sum = 0.0;
+  for_my_rows(comm, f.row_count(ds::kGrainId), [&](std::int64_t b, std::int64_t e) {
+    const auto id = f.read_rows<std::int64_t>(ds::kGrainId, b, e);
+    const auto V = f.read_rows<double>(ds::kWater, b, e);
+    const auto Vv = f.read_rows<double>(ds::kVoidVolume, b, e);
+    const auto dV = f.read_rows<double>(ds::kLastChange, b, e);
+    for (std::size_t k = 0; k < id.size() && problem.empty(); ++k) {
+      const std::string grain = " of grain " + std::to_string(id[k]);
+      if (!(std::isfinite(Vv[k]) && Vv[k] > 0.0))
+        problem = path + ": " + ds::kVoidVolume + grain + " = " + format_17g(Vv[k]) + " must be positive";
+      else if (!(std::isfinite(V[k]) && V[k] > 0.0 && V[k] < Vv[k]))
+        problem = path + ": " + ds::kWater + grain + " = " + format_17g(V[k]) +
+                  " must lie strictly between 0 and the cell's void volume " + format_17g(Vv[k]);
+      else if (!(std::isfinite(dV[k]) && std::abs(dV[k]) < Vv[k]))
+        problem = path + ": " + ds::kLastChange + grain + " = " + format_17g(dV[k]) + " is out of range";
+      sum += V[k];
+    }
+  });
+  require_collective(comm, problem.empty(), problem);
+  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, comm);
+  return sum;
+}
+
+void check_faces(MPI_Comm comm, H5File& f, const std::string& path, const CheckpointExpectation& e) {
+  std::string problem;
+  const double tol = 1e-12;
+  for_my_rows(comm, f.row_count(ds::kFaceI), [&](std::int64_t b, std::int64_t end) {
+    const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, end);
+    const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, end);
+    const auto th = f.read_rows<double>(ds::kFaceTheta, b, end);
+    const auto Vr = f.read_rows<double>(ds::kFaceVref, b, end);
+    for (std::size_t k = 0; k < i.size() && problem.empty(); ++k) {
+      const std::string bridge = " of bridge " + std::to_string(i[k]) + "-" + std::to_string(j[k]);
+      if (i[k] == j[k])
+        problem = path + ": /restart/faces" + bridge + " joins a grain to itself";
+      else if (!(std::isfinite(th[k]) && th[k] >= e.theta_min - tol && th[k] <= e.theta_max + tol))
+        problem = path + ": contact angle" + bridge + " = " + format_17g(th[k]) + " rad lies outside this run's [" +
+                  format_17g(e.theta_min) + ", " + format_17g(e.theta_max) + "] (options -water_theta_min/max)";
+      else if (!(std::isfinite(Vr[k]) && Vr[k] >= 0.0))
+        problem = path + ": " + ds::kFaceVref + bridge + " = " + format_17g(Vr[k]) + " is out of range";
+    }
+  });
+  require_collective(comm, problem.empty(), problem);
+}
+
+/// The records and turning times; returns the records (checked).
+std::vector<double> check_history(H5File& f, const std::string& path) {
+  for (double t : f.read_all<double>(ds::kTurningTimes))
+    if (!(std::isfinite(t) && t >= 0.0)) throw InputError(path + ": " + ds::kTurningTimes + " holds " + format_17g(t));
+  const auto rec = f.read_all<double>(ds::kRecords);
+  const std::string name = ds::kRecords;
+  if (rec.size() % kRecordColumns != 0) throw InputError(path + ": " + name + " has the wrong shape");
+  for (std::size_t r = 0; r < rec.size(); r += kRecordColumns) {
+    for (std::size_t c = 0; c < kRecordColumns; ++c)
+      if (!std::isfinite(rec[r + c]))
+        throw InputError(path + ": " + name + " row " + std::to_string(r / kRecordColumns) + " holds " +
+                         format_17g(rec[r + c]));
+    if (rec[r] < 0.0 || std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
+      throw InputError(path + ": " + name + " row " + std::to_string(r / kRecordColumns) +
+                       " has a bad time, phase or cycle");
+  }
+  // The last record is the state itself (the restarted run's first row of retention.csv).
+  const std::size_t n = rec.size();
+  if (n == 0 || rec[n - kRecordColumns] != f.read_double_attribute("/", "time") ||
+      rec[n - kRecordColumns + 1] != static_cast<double>(f.read_int_attribute("/", "direction")) ||
+      rec[n - kRecordColumns + 2] != static_cast<double>(f.read_int_attribute("/", "cycle")))
+    throw InputError(path + ": " + name + " does not end at the state's time, phase and cycle");
+  return rec;
+}
+
+}  // namespace
+
+void validate_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, const CheckpointExpectation& e) {
+  require_state_schema(f, path);
+  check_identity(f, path, e);
+  check_scalars(f, path);
+  const double water = check_grains(comm, f, path);
+  check_faces(comm, f, path, e);
+  const std::vector<double> rec = check_history(f, path);
+  // Water balance against the first record (the start of the run): columns water, inflow.
+  const double w0 = rec[7], inflow0 = rec[8];
+  const double inflow = f.read_double_attribute("/", "inflow_cumulative");
+  if (!(w0 > 0.0 && std::abs(water - w0 - (inflow - inflow0)) <= 1e-6 * w0))
+    throw InputError(path + ": the water balance does not hold (water " + format_17g(water) + ", initial " +
+                     format_17g(w0) + ", cumulative inflow " + format_17g(inflow - inflow0) + ")");
+}
+
+}  // namespace wetpack::io

@@ -1,0 +1,44 @@
+// The read-only output report of the committed state (see bridge_report.hpp).
+#include "wetpack/transport/bridge_report.hpp"
+
+#include "wetpack/water/stress.hpp"
+
+namespace wetpack::transport {
+
+BridgeReport bridge_report(FlowProblem& flow) {
+  BridgeReport r;
+  flow.cell_fields(r.S, r.psi, r.du);
+  const BridgeEval& be = flow.committed_bridges();
+  const geometry::CellGraph& g = flow.graph();
+  const BridgeNetwork& net = flow.bridges();
+  const std::size_t n = g.n_owned;
+  r.sigma_cap.resize(9 * n);
+  r.sigma_air.resize(9 * n);
+  r.sigma_cap_mean.resize(n);
+  r.sigma_air_mean.resize(n);
+  std::vector<water::StressBridge> sb;
+  for (std::size_t c = 0; c < n; ++c) {
+    sb.clear();
+    for (int f = g.face_begin[c]; f < g.face_begin[c + 1]; ++f) {
+      if (!net.active(f)) continue;
+      sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], net.share(f)});
+      if (g.gid[c] >= g.gid[g.face_cell[f]]) continue;
+      r.i.push_back(g.gid[c]);
+      r.j.push_back(g.gid[g.face_cell[f]]);
+      r.gap.push_back(net.gap(f));
+      r.V.push_back(be.V[f]);
+      r.theta.push_back(be.theta[f]);
+      r.F.push_back(be.F[f]);
+      r.A.push_back(be.A[f]);
+    }
+    const water::StressTensor cap = water::capillary_stress(g.volume[c], sb);
+    const water::StressTensor air = water::air_stress(r.du[c] * g.volume[c], g.volume[c]);
+    water::copy_row_major(cap, &r.sigma_cap[9 * c]);
+    water::copy_row_major(air, &r.sigma_air[9 * c]);
+    r.sigma_cap_mean[c] = water::mean_stress(cap);
+    r.sigma_air_mean[c] = water::mean_stress(air);
+  }
+  return r;
+}
+
+}  // namespace wetpack::transport
