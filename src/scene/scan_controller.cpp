@@ -12,24 +12,25 @@ namespace wetpack::scene {
 
 ScanParams read_scan_params(OptionReader& opts) {
   ScanParams p;
+  const ScanParams d;  // the defaults, defined once (scan_controller.hpp)
   opts.section("Scanning cycles and loading");
-  p.S_initial = opts.real("scan_s_initial", 0.5, "", "initial uniform saturation", Range::open_unit());
-  p.S_min = opts.real("scan_s_min", 0.1, "", "turning point of drainage (sample S_r)", Range::open_unit());
-  p.S_max = opts.real("scan_s_max", 0.9, "", "turning point of wetting (sample S_r)", Range::open_unit());
-  p.cycles = static_cast<int>(opts.integer("scan_cycles", 2, "loops (drainage + wetting) after the initial wetting", IntRange{0, 1000000}));
-  p.loop_tolerance = opts.real("scan_loop_tol", 0.0, "",
+  p.S_initial = opts.real("scan_s_initial", d.S_initial, "", "initial uniform saturation", Range::open_unit());
+  p.S_min = opts.real("scan_s_min", d.S_min, "", "turning point of drainage (sample S_r)", Range::open_unit());
+  p.S_max = opts.real("scan_s_max", d.S_max, "", "turning point of wetting (sample S_r)", Range::open_unit());
+  p.cycles = static_cast<int>(opts.integer("scan_cycles", d.cycles, "loops (drainage + wetting) after the initial wetting", IntRange{0, 1000000}));
+  p.loop_tolerance = opts.real("scan_loop_tol", d.loop_tolerance, "",
                                "stop once successive loops differ by less than this share of the psi_bar range (0: off)", Range::closed(0.0, 1.0));
-  p.loading = opts.choice("load_mode", "boundary", {"boundary", "reservoir", "homogeneous"},
+  p.loading = opts.choice("load_mode", d.loading, {"boundary", "reservoir", "homogeneous"},
                           "fixed boundary flux, boundary reservoir, or homogeneous source");
-  p.delta_p = opts.real("load_delta_p", 0.00125, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)", Range::positive());
-  p.psi_wet = opts.real("load_psi_wet", 0.0, "pressure", "reservoir suction while wetting", Range::any());
+  p.delta_p = opts.real("load_delta_p", d.delta_p, "pressure", "boundary driving: flux K0 A dp per boundary bridge (authors: 0.01)", Range::positive());
+  p.psi_wet = opts.real("load_psi_wet", d.psi_wet, "pressure", "reservoir suction while wetting", Range::any());
   // The reservoir suctions must lie beyond the window's: at 0.1 (the old default) the sample
   // settles at S_r 0.44, so no window below it could be drained. ψ at S_r 0.1 is about 0.43
   // on the default drainage branch (γ = 0.01, d = 1).
-  p.psi_dry = opts.real("load_psi_dry", 1.0, "pressure", "reservoir suction while draining (beyond the suction of -scan_s_min)", Range::any());
-  p.rate = opts.real("load_rate", 2.5e-4, "1/time", "homogeneous loading: dS_r/dt", Range::positive());
-  p.max_time = opts.real("scan_max_time", 1e9, "time", "stop the cycles after this simulated time", Range::non_negative());
-  p.dt_after_turn = opts.real("scan_dt_after_turn", 0.1, "time", "time step cap of the first step after a turning point", Range::positive());
+  p.psi_dry = opts.real("load_psi_dry", d.psi_dry, "pressure", "reservoir suction while draining (beyond the suction of -scan_s_min)", Range::any());
+  p.rate = opts.real("load_rate", d.rate, "1/time", "homogeneous loading: dS_r/dt", Range::positive());
+  p.max_time = opts.real("scan_max_time", d.max_time, "time", "stop the cycles after this simulated time", Range::non_negative());
+  p.dt_after_turn = opts.real("scan_dt_after_turn", d.dt_after_turn, "time", "time step cap of the first step after a turning point", Range::positive());
   if (!(p.dt_after_turn > 0.0)) throw InputError("option -scan_dt_after_turn must be positive");
   auto in01 = [](double x) { return x > 0.0 && x < 1.0; };
   if (!in01(p.S_min) || !in01(p.S_max))
@@ -199,7 +200,6 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
     records_.push_back(record(nullptr));
-    state_.water_initial = records_.back().water;  // the water balance's reference
     on_step(records_.back());
   }
   const double tol = params_.land_tolerance;

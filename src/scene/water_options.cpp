@@ -14,16 +14,17 @@ using water::WaterParams;
 
 WaterParams read_water_params(OptionReader& opts) {
   WaterParams p;
+  const WaterParams d;  // the defaults, defined once (water_params.hpp)
   opts.section("Water model");
-  p.gamma = opts.real("water_gamma", 0.01, "force/length", "surface tension gamma (Table 1)", Range::positive());
-  p.alpha = opts.real("water_alpha", 10.0, "", "contact-angle coefficient alpha of eq. 3 (theta in rad)", Range::non_negative());
-  p.theta_min = deg_to_rad(opts.real("water_theta_min", 5.0, "deg", "receding contact angle theta_min", Range{0.0, 180.0, false, true}));
-  p.theta_max = deg_to_rad(opts.real("water_theta_max", 60.0, "deg", "advancing contact angle theta_max", Range{0.0, 180.0, false, true}));
-  p.u_a = opts.real("water_air_pressure", 0.01, "pressure", "air pressure u_a of eq. 4", Range::non_negative());
-  p.s_rc = opts.real("water_s_rc", 0.98, "", "saturation of air entrapment S_rc (authors' code: 0.95)", Range::open_unit());
-  p.formation_gap = opts.real("bridge_formation_gap", 0.2, "",
+  p.gamma = opts.real("water_gamma", d.gamma, "force/length", "surface tension gamma (Table 1)", Range::positive());
+  p.alpha = opts.real("water_alpha", d.alpha, "", "contact-angle coefficient alpha of eq. 3 (theta in rad)", Range::non_negative());
+  p.theta_min = deg_to_rad(opts.real("water_theta_min", water::kDefaultThetaMinDeg, "deg", "receding contact angle theta_min", Range{0.0, 180.0, false, true}));
+  p.theta_max = deg_to_rad(opts.real("water_theta_max", water::kDefaultThetaMaxDeg, "deg", "advancing contact angle theta_max", Range{0.0, 180.0, false, true}));
+  p.u_a = opts.real("water_air_pressure", d.u_a, "pressure", "air pressure u_a of eq. 4", Range::non_negative());
+  p.s_rc = opts.real("water_s_rc", d.s_rc, "", "saturation of air entrapment S_rc (authors' code: 0.95)", Range::open_unit());
+  p.formation_gap = opts.real("bridge_formation_gap", d.formation_gap, "",
                               "bridges form at gap <= this * min(R_i,R_j) (0: strict contact)", Range::non_negative());
-  p.formation_water = opts.real("bridge_formation_water", 0.1, "volume",
+  p.formation_water = opts.real("bridge_formation_water", d.formation_water, "volume",
                                 "bridges form when V_w,i + V_w,j reaches this", Range::non_negative());
   p.formation = p.formation_gap == 0.0 ? FormationRule::StrictContact : FormationRule::AuthorsGap;
   p.rupture = parse_rupture_rule(opts.choice("bridge_rupture", "paper", {"paper", "authors"},

@@ -10,28 +10,29 @@ namespace wetpack::transport {
 
 TransportParams read_transport_params(OptionReader& opts) {
   TransportParams p;
+  const TransportParams d;  // the defaults, defined once (transport_params.hpp)
   opts.section("Water transport");
-  p.K0 = opts.real("transport_K0", 5.0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)", Range::positive());
-  p.rho_g = opts.real("transport_rho_g", 0.0, "pressure/length", "rho g of the water (0: no gravity)", Range::non_negative());
-  p.scheme = opts.choice("transport_scheme", "implicit", {"implicit", "explicit"},
+  p.K0 = opts.real("transport_K0", d.K0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)", Range::positive());
+  p.rho_g = opts.real("transport_rho_g", d.rho_g, "pressure/length", "rho g of the water (0: no gravity)", Range::non_negative());
+  p.scheme = opts.choice("transport_scheme", d.scheme, {"implicit", "explicit"},
                          "backward Euler with SNES, or the forward-Euler baseline");
   const std::string bounds = opts.choice("transport_bounds", "precheck", {"precheck", "vi"},
                                          "how 0 < S < 1 is kept: truncated update or SNESVI bounds");
   p.bounds = bounds == "vi" ? BoundStrategy::VI : BoundStrategy::PreCheck;
-  p.bound_margin = opts.real("transport_bound_margin", 1e-6, "", "VI bounds: S within [margin, 1-margin]", Range{0.0, 0.1, true, true});
-  p.fraction_to_boundary = opts.real("transport_fraction_to_boundary", 0.9, "",
+  p.bound_margin = opts.real("transport_bound_margin", d.bound_margin, "", "VI bounds: S within [margin, 1-margin]", Range{0.0, 0.1, true, true});
+  p.fraction_to_boundary = opts.real("transport_fraction_to_boundary", d.fraction_to_boundary, "",
                                      "pre-check: max share of the distance to S=0 or S=1 one update may cover", Range::open_unit());
-  p.dt_initial = opts.real("dt_initial", 0.1, "time", "first hydraulic time step", Range::positive());
-  p.dt_min = opts.real("dt_min", 1e-8, "time", "smallest time step", Range::positive());
-  p.dt_max = opts.real("dt_max", 50.0, "time", "largest time step", Range::positive());
-  p.target_dS = opts.real("dt_target_dS", 0.02, "", "target max |dS| of a cell per step", Range::open_unit());
-  p.hard_iterations = static_cast<int>(opts.integer("dt_hard_iterations", 8,
+  p.dt_initial = opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
+  p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());
+  p.dt_max = opts.real("dt_max", d.dt_max, "time", "largest time step", Range::positive());
+  p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step", Range::open_unit());
+  p.hard_iterations = static_cast<int>(opts.integer("dt_hard_iterations", d.hard_iterations,
                                        "Newton iterations above which the next step shrinks", IntRange{1, 10000}));
-  p.max_retries = static_cast<int>(opts.integer("dt_max_retries", 16,
+  p.max_retries = static_cast<int>(opts.integer("dt_max_retries", d.max_retries,
                                    "halvings of dt after a failed solve before the run stops", IntRange{0, 60}));
 
-  p.predictor = opts.flag("dt_predictor", true, "start Newton from the extrapolated last step");
-  p.adapt = opts.flag("dt_adapt", true,
+  p.predictor = opts.flag("dt_predictor", d.predictor, "start Newton from the extrapolated last step");
+  p.adapt = opts.flag("dt_adapt", d.adapt,
                       "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
                       "turning point; for convergence studies)");
   if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");

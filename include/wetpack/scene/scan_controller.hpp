@@ -21,7 +21,7 @@ struct ScanParams {
   std::string loading = "boundary";  ///< boundary (fixed flux) | reservoir | homogeneous
   double delta_p = 0.00125;      ///< boundary fixed-flux driving Δp (authors: 0.01)
   double psi_wet = 0.0;         ///< reservoir suction while wetting (top)
-  double psi_dry = 0.1;         ///< reservoir suction while draining (bottom)
+  double psi_dry = 1.0;         ///< reservoir suction while draining (bottom)
   double rate = 2.5e-4;         ///< homogeneous loading: dS_r/dt
   double land_tolerance = 1e-6; ///< |S_r − S_turn| accepted as landing
   double max_time = 1e9;        ///< stop (with a message) beyond this simulated time
@@ -46,7 +46,6 @@ struct StepRecord {
 struct ControllerState {
   int direction = +1;
   int cycle = 0;
-  double water_initial = 0.0;
   std::vector<double> turning_times;
   int stalled = 0;  ///< successive steps without a change of S_r (the run stops after 200)
 };

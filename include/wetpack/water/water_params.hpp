@@ -20,16 +20,20 @@ constexpr double rad_to_deg(double rad) {
   return rad * 180.0 / std::numbers::pi;
 }
 
+/// Default contact-angle range (paper Fig. 3b) in degrees, as the options take it.
+inline constexpr double kDefaultThetaMinDeg = 5.0;
+inline constexpr double kDefaultThetaMaxDeg = 60.0;
+
 /// Water-model parameters, dimensionless (Table 1 units). Option names in brackets.
 struct WaterParams {
   double gamma = 0.01;                 ///< surface tension γ [-water_gamma]
   double alpha = 10.0;                 ///< contact-angle coefficient α, θ in rad [-water_alpha]
-  double theta_min = deg_to_rad(5.0);  ///< θ_min [rad] [-water_theta_min, deg]
-  double theta_max = deg_to_rad(60.0); ///< θ_max [rad] [-water_theta_max, deg]
+  double theta_min = deg_to_rad(kDefaultThetaMinDeg);  ///< θ_min [rad] [-water_theta_min, deg]
+  double theta_max = deg_to_rad(kDefaultThetaMaxDeg); ///< θ_max [rad] [-water_theta_max, deg]
   double u_a = 0.01;                   ///< atmospheric air pressure u_a [-water_air_pressure]
   double s_rc = 0.98;                  ///< air-entrapment saturation S_rc [-water_s_rc]
-  double formation_gap = 0.2;          ///< f in δ ≤ f min(R) [-bridge_formation_gap]
-  double formation_water = 0.1;        ///< V_w,i + V_w,j threshold [-bridge_formation_water]
+  double formation_gap = kDefaultFormationGap;          ///< f in δ ≤ f min(R) [-bridge_formation_gap]
+  double formation_water = kDefaultFormationWater;        ///< V_w,i + V_w,j threshold [-bridge_formation_water]
   FormationRule formation = FormationRule::AuthorsGap; ///< (f = 0 is strict contact)
   RuptureRule rupture = RuptureRule::Paper;            ///< [-bridge_rupture paper|authors]
   AreaRule area = AreaRule::Authors;                   ///< [-water_area authors|toroidal]
