@@ -9,18 +9,14 @@
 #include <vector>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/hash.hpp"
 
 namespace wetpack::dem {
 
 namespace {
 
-inline std::uint64_t splitmix64(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-inline double unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+using wetpack::splitmix64;  // core/hash.hpp
+constexpr double unit(std::uint64_t h) { return unit_real(h); }
 
 struct Grain {
   std::int64_t cell;  // global cell index (layer-major)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "wetpack/core/hash.hpp"
 #include "wetpack/core/options.hpp"
 #include "wetpack/geometry/box.hpp"
 
@@ -51,10 +52,9 @@ Box box_for_porosity(double solid_volume, double porosity, const Vec3& aspect);
 /// Checks that every box side is at least 4 mean diameters (InputError otherwise).
 void check_box_size(const Box& box, double mean_diameter, const std::string& what);
 
-/// Splitmix64 hash: the counter-based random source used for deterministic set-up.
-std::uint64_t splitmix64(std::uint64_t x);
-/// Uniform double in [0, 1) from a hash value.
-inline double unit_real(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+/// The counter-based random source of the set-up (core/hash.hpp).
+using wetpack::splitmix64;
+using wetpack::unit_real;
 
 /// A grain read from a file: id is its 0-based row in the file, line its 1-based line in the
 /// file (0 when unknown), used by error messages.
