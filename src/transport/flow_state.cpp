@@ -34,13 +34,17 @@ void FlowProblem::rebind(const geometry::CellGraph& graph) {
   const TransportState s = state();
   release();
   bind(graph);
+  graph_owner_.reset();  // the old graph, if shared, is no longer needed
   restore_state(s);
 }
 
 void FlowProblem::rebind(std::shared_ptr<const geometry::CellGraph> graph) {
   // The old graph stays alive (graph_owner_) until the state has left it.
-  rebind(*graph);
+  const TransportState s = state();
+  release();
+  bind(*graph);
   graph_owner_ = std::move(graph);
+  restore_state(s);
 }
 
 }  // namespace wetpack::transport
