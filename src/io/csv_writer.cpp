@@ -33,7 +33,7 @@ std::string format_double(double v) {
 }
 
 CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& columns,
-                     bool overwrite)
+                     bool overwrite, const std::string& preamble)
     : path_(path), columns_(columns.size()) {
   if (columns.empty())
     throw RunError(path + ": a CSV table needs at least one column");
@@ -45,6 +45,8 @@ CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& co
     throw InputError(path + ": cannot create file: " + std::strerror(errno));
   }
   file_.reset(f);
+  if (!preamble.empty() && std::fputs(preamble.c_str(), f) < 0)
+    throw OutputError(path + ": cannot write: " + std::strerror(errno));
   std::string header;
   for (std::size_t i = 0; i < columns.size(); ++i) {
     if (i)
@@ -56,7 +58,7 @@ CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& co
 
 std::optional<CsvWriter> CsvWriter::open_on_rank0(MPI_Comm comm, const std::string& path,
                                                   const std::vector<std::string>& columns,
-                                                  bool overwrite) {
+                                                  bool overwrite, const std::string& preamble) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   std::optional<CsvWriter> writer;
@@ -64,7 +66,7 @@ std::optional<CsvWriter> CsvWriter::open_on_rank0(MPI_Comm comm, const std::stri
   std::string message;
   if (rank == 0) {
     try {
-      writer.emplace(path, columns, overwrite);
+      writer.emplace(path, columns, overwrite, preamble);
     } catch (const std::exception& e) {
       status = 1;
       message = e.what();

@@ -12,6 +12,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/io/csv_writer.hpp"
 #include "wetpack/io/output_manifest.hpp"
 
 namespace wetpack::scene {
@@ -86,23 +87,21 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
   Loop loop = extract_loop(records, last_cycle);
   for (const Material& m : options.materials) {
     const std::string& name = m.name;
-    std::FILE* f = nullptr;
     if (rank == 0) {
       io::manifest_add(dir, "materials/");
       io::manifest_add(dir, "materials/" + name + ".csv");
       std::filesystem::create_directories(dir + "/materials");
-      f = std::fopen((dir + "/materials/" + name + ".csv").c_str(), "w");
     }
-    if (!all_ok(comm, rank != 0 || f)) throw RunError(dir + "/materials/" + name + ".csv: cannot write");
-    if (rank == 0) {
-      std::fprintf(f, "# %s: rho %g kg/m3, gamma %g N/m, d_mean %g m\n", name.c_str(), m.rho, m.gamma, m.d_mean);
-      std::fprintf(f, "time,phase,cycle,Sr,psi_bar,psi_Pa,head_m,Theta\n");
+    char preamble[256];
+    std::snprintf(preamble, sizeof preamble, "# %s: rho %g kg/m3, gamma %g N/m, d_mean %g m\n", name.c_str(), m.rho,
+                  m.gamma, m.d_mean);
+    auto table = io::CsvWriter::open_on_rank0(comm, dir + "/materials/" + name + ".csv",
+                                              {"time", "phase", "cycle", "Sr", "psi_bar", "psi_Pa", "head_m", "Theta"},
+                                              true, preamble);
+    if (table)
       for (const auto& r : records)
-        std::fprintf(f, "%.17g,%s,%d,%.17g,%.17g,%.17g,%.17g,%.17g\n", r.time,
-                     r.direction > 0 ? "wetting" : "drainage", r.cycle, r.Sr, r.psi_bar,
-                     psi_si(r.psi_bar, m), head_m(r.psi_bar, m), porosity * r.Sr);
-      std::fclose(f);
-    }
+        table->write_row({r.time, std::string(r.direction > 0 ? "wetting" : "drainage"), std::int64_t{r.cycle}, r.Sr,
+                          r.psi_bar, psi_si(r.psi_bar, m), head_m(r.psi_bar, m), porosity * r.Sr});
     if (!options.measured.empty()) {
       const auto points = read_measurements(options.measured, m, options.Theta_min, options.Theta_max);
       const double r_wet = branch_correlation({loop.S_wet, loop.psi_wet}, points, kWetting);

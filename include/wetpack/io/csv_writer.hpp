@@ -26,16 +26,17 @@ std::string format_double(double v);
 /// that hold a comma, a quote or a line break. Not thread-safe; owns its FILE.
 class CsvWriter {
 public:
-  /// Creates `path` and writes the header `columns` (at least one). InputError naming the
+  /// Creates `path` and writes the header `columns` (at least one), after the comment lines
+  /// of `preamble` ("# ..." lines, each ending in a newline) if any. InputError naming the
   /// file if it exists and `overwrite` is false, or it cannot be created.
   CsvWriter(const std::string& path, const std::vector<std::string>& columns,
-            bool overwrite = false);
+            bool overwrite = false, const std::string& preamble = {});
 
   /// Collective on `comm`: rank 0 creates the writer, the others get std::nullopt; if rank 0
   /// fails, every rank throws the same InputError.
   static std::optional<CsvWriter> open_on_rank0(MPI_Comm comm, const std::string& path,
                                                 const std::vector<std::string>& columns,
-                                                bool overwrite = false);
+                                                bool overwrite = false, const std::string& preamble = {});
 
   /// Writes one row of doubles and flushes; RunError (naming the file) if the number of
   /// values differs from the number of columns or the write fails.
