@@ -22,7 +22,7 @@ using namespace wetpack;
 
 namespace {
 
-constexpr int NX = 5, NY = 5, NZ = 12;
+constexpr int NX = 5, NY = 5, NZ = 14;  // tall enough for 3 ranks (slab > halo)
 constexpr double A = 1.06, HALO = 4.4;
 
 /// Jittered lattice grains of this rank's slab; `sideways` moves every grain in x and y only
