@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <utility>
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
@@ -23,16 +25,58 @@ MatHandle product_matrix(const JacobianFactors& f) {
 
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
                          const TransportParams& params)
-    : comm_(comm), graph_(graph), params_(params), op_(comm, graph, water, params), state_(comm, graph, water),
-      diagnostics_(comm, op_, state_), factors_(comm, graph), J_(product_matrix(factors_)),
-      X_(duplicate(state_.water())), F_(duplicate(state_.water())), lower_(duplicate(state_.water())),
-      upper_(duplicate(state_.water())), stage_residual_(log_stage("Residual")),
-      stage_jacobian_(log_stage("Jacobian")), stage_solve_(log_stage("Solve")),
-      solver_(comm, F_, J_, [this](Vec X, Vec F) { residual(X, F, scratch_, true); },
-              [this](Vec X, Mat A, Mat P) { form_jacobian(X, A, P); }, solver_setup()) {
-  trial_.water = duplicate(state_.water());
+    : comm_(comm), water_(water), params_(params), stage_residual_(log_stage("Residual")),
+      stage_jacobian_(log_stage("Jacobian")), stage_solve_(log_stage("Solve")) {
+  bind(graph);
+}
+
+FlowProblem::FlowProblem(MPI_Comm comm, std::shared_ptr<const geometry::CellGraph> graph,
+                         const water::WaterParams& water, const TransportParams& params)
+    : FlowProblem(comm, *graph, water, params) {
+  graph_owner_ = std::move(graph);
+}
+
+FlowProblem::~FlowProblem() { release(); }
+
+void FlowProblem::bind(const geometry::CellGraph& graph) {
+  // Everything that depends on the graph, in the order of the former member initialisers
+  // (operator, state, diagnostics, factors, matrices, vectors, solver last); the committed
+  // state, the loading, inflow and statistics are the caller's (rebind restores them).
+  graph_ = &graph;
+  op_ = std::make_unique<FlowOperator>(comm_, graph, water_, params_);
+  state_ = std::make_unique<WaterState>(comm_, graph, water_);
+  diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
+  factors_ = std::make_unique<JacobianFactors>(comm_, graph);
+  J_ = product_matrix(*factors_);
+  X_ = duplicate(state_->water());
+  F_ = duplicate(state_->water());
+  lower_ = duplicate(state_->water());
+  upper_ = duplicate(state_->water());
+  solver_ = std::make_unique<NonlinearSolver>(
+      comm_, F_, J_, [this](Vec X, Vec F) { residual(X, F, scratch_, true); },
+      [this](Vec X, Mat A, Mat P) { form_jacobian(X, A, P); }, solver_setup());
+  trial_ = TrialState{};
+  trial_.water = duplicate(state_->water());
+  scratch_ = FlowEval{};
   scratch_.resize(graph);
   trial_.eval.resize(graph);
+  Xloc_.clear();
+}
+
+void FlowProblem::release() {
+  // The reverse order of bind(): the solver before the matrices and vectors it was built on,
+  // the diagnostics before the operator and state they refer to.
+  solver_.reset();
+  trial_ = TrialState{};
+  upper_ = VecHandle{};
+  lower_ = VecHandle{};
+  F_ = VecHandle{};
+  X_ = VecHandle{};
+  J_ = MatHandle{};
+  factors_.reset();
+  diagnostics_.reset();
+  state_.reset();
+  op_.reset();
 }
 
 NonlinearSolver::Setup FlowProblem::solver_setup() {
@@ -40,9 +84,9 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
   PetscScalar *lo = nullptr, *up = nullptr;
   WP_PETSC(VecGetArray(lower_, &lo));
   WP_PETSC(VecGetArray(upper_, &up));
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    lo[i] = params_.bound_margin * graph_.void_volume[i];
-    up[i] = (1.0 - params_.bound_margin) * graph_.void_volume[i];
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    lo[i] = params_.bound_margin * graph_->void_volume[i];
+    up[i] = (1.0 - params_.bound_margin) * graph_->void_volume[i];
   }
   WP_PETSC(VecRestoreArray(lower_, &lo));
   WP_PETSC(VecRestoreArray(upper_, &up));
@@ -55,21 +99,21 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
 }
 
 void FlowProblem::set_uniform_saturation(double S) {
-  std::vector<double> V(graph_.n_owned);
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) V[i] = S * graph_.void_volume[i];
+  std::vector<double> V(graph_->n_owned);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) V[i] = S * graph_->void_volume[i];
   set_water(V, true);
 }
 
 void FlowProblem::set_loading(const Loading& loading) {
-  const Loading& now = op_.loading();
-  if (loading.phase != now.phase || loading.mode != now.mode) state_.drop_predictor();
-  op_.set_loading(loading);
+  const Loading& now = op_->loading();
+  if (loading.phase != now.phase || loading.mode != now.mode) state_->drop_predictor();
+  op_->set_loading(loading);
 }
 
 bool FlowProblem::in_domain(std::span<const double> V) const {
   bool ok = true;
-  for (std::size_t i = 0; i < graph_.n_owned && ok; ++i)
-    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_.void_volume[i];
+  for (std::size_t i = 0; i < graph_->n_owned && ok; ++i)
+    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_->void_volume[i];
   return ok;
 }
 
@@ -77,13 +121,13 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
   StageGuard stage(stage_residual_);
   WP_PETSC(VecCopy(X, X_));
   ghost_update(X_);
-  local_values(X_, graph_.n_local(), Xloc_);
+  local_values(X_, graph_->n_local(), Xloc_);
   const bool ok = in_domain(Xloc_);
-  if (!ok && in_solve) solver_.flag_function_domain_error();
+  if (!ok && in_solve) solver_->flag_function_domain_error();
   if (fault_ == TestFault::Kind::Throw && in_solve)
     throw RunError("test fault: an exception thrown inside the residual evaluation (WETPACK_TEST_FAULT=throw_residual)");
-  op_.evaluate(state_.base(), Xloc_, out, fault_);
-  const auto V_old = state_.water_local();
+  op_->evaluate(state_->base(), Xloc_, out, fault_);
+  const auto V_old = state_->water_local();
   PetscScalar* r = nullptr;
   WP_PETSC(VecGetArray(F, &r));
   bool finite = true;
@@ -91,31 +135,31 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
     // The storage term's entries, and the sum of the terms (the event ends inside the stage).
     static const PetscLogEvent storage_event = term_event("WpStorage");
     EventScope scope(storage_event);
-    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    for (std::size_t i = 0; i < graph_->n_owned; ++i) {
       r[i] = ok ? FlowOperator::residual(out, i, Xloc_[i], V_old[i], dt_) : std::numeric_limits<double>::quiet_NaN();
-      if (ok && fault_ == TestFault::Kind::Residual && graph_.gid[i] == 0) r[i] = std::numeric_limits<double>::quiet_NaN();
+      if (ok && fault_ == TestFault::Kind::Residual && graph_->gid[i] == 0) r[i] = std::numeric_limits<double>::quiet_NaN();
       if (ok && !std::isfinite(r[i])) {
         finite = false;
-        nonfinite_.note("residual", i, graph_, state_.bridges(), out.bridges);
+        nonfinite_.note("residual", i, *graph_, state_->bridges(), out.bridges);
       }
     }
   }
   WP_PETSC(VecRestoreArray(F, &r));
-  if (!finite && in_solve) solver_.flag_function_domain_error();
+  if (!finite && in_solve) solver_->flag_function_domain_error();
 }
 
 void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
   StageGuard stage(stage_jacobian_);
   WP_PETSC(VecCopy(X, X_));
   ghost_update(X_);
-  local_values(X_, graph_.n_local(), Xloc_);
-  if (!in_domain(Xloc_)) solver_.flag_jacobian_domain_error();
-  op_.evaluate(state_.base(), Xloc_, scratch_, fault_);
+  local_values(X_, graph_->n_local(), Xloc_);
+  if (!in_domain(Xloc_)) solver_->flag_jacobian_domain_error();
+  op_->evaluate(state_->base(), Xloc_, scratch_, fault_);
   // A non-finite entry is noted and left in: the linear solve then fails on every rank
   // (DIVERGED_LINEAR_SOLVE) and the step is cut.
-  op_.assemble_factors(state_.bridges(), scratch_, factors_, nonfinite_, fault_);
+  op_->assemble_factors(state_->bridges(), scratch_, *factors_, nonfinite_, fault_);
   if (P != J_.get()) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
-  FlowOperator::form_jacobian(factors_, dt_, J_);
+  FlowOperator::form_jacobian(*factors_, dt_, J_);
   if (A != P) {
     WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -131,8 +175,8 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   WP_PETSC(VecGetArrayRead(Y, &y));
   double scale = 1.0;
   const double tau = params_.fraction_to_boundary;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    const double step = -y[i], room = step < 0 ? x[i] : graph_.void_volume[i] - x[i];
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    const double step = -y[i], room = step < 0 ? x[i] : graph_->void_volume[i] - x[i];
     if (step != 0.0 && std::abs(step) > tau * room) scale = std::min(scale, tau * room / std::abs(step));
   }
   WP_PETSC(VecRestoreArrayRead(X, &x));
@@ -144,22 +188,22 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
 }
 
 void FlowProblem::predict(double dt) {
-  WP_PETSC(VecCopy(state_.water(), trial_.water));
+  WP_PETSC(VecCopy(state_->water(), trial_.water));
   // (Not with SNESVI: from an extrapolated start its active-set iteration was seen to stall,
   // so the VI solve starts from V^n.)
-  if (!params_.predictor || solver_.is_vi() || !(state_.predictor_dt() > 0.0)) return;
+  if (!params_.predictor || solver_->is_vi() || !(state_->predictor_dt() > 0.0)) return;
   // Initial guess by linear extrapolation of the last step, kept well inside (0, V_void):
   // the first Newton update restores the exact water balance whatever the guess.
   PetscScalar* x = nullptr;
   const PetscScalar* d = nullptr;
   WP_PETSC(VecGetArray(trial_.water, &x));
-  WP_PETSC(VecGetArrayRead(state_.predictor_change(), &d));
-  const double ratio = dt / state_.predictor_dt();
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    const double v = x[i], room = graph_.void_volume[i] - v;
+  WP_PETSC(VecGetArrayRead(state_->predictor_change(), &d));
+  const double ratio = dt / state_->predictor_dt();
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    const double v = x[i], room = graph_->void_volume[i] - v;
     x[i] = std::clamp(v + ratio * d[i], 0.5 * v, v + 0.5 * room);
   }
-  WP_PETSC(VecRestoreArrayRead(state_.predictor_change(), &d));
+  WP_PETSC(VecRestoreArrayRead(state_->predictor_change(), &d));
   WP_PETSC(VecRestoreArray(trial_.water, &x));
 }
 
@@ -170,19 +214,19 @@ bool FlowProblem::evaluate_trial() {
   trial_.water_local = Xloc_;
   const bool physical = all_ok(comm_, in_domain(trial_.water_local));
   if (!physical)
-    for (std::size_t i = 0; i < graph_.n_owned; ++i)
-      if (!std::isfinite(trial_.water_local[i])) nonfinite_.note("state", i, graph_, state_.bridges(), trial_.eval.bridges);
+    for (std::size_t i = 0; i < graph_->n_owned; ++i)
+      if (!std::isfinite(trial_.water_local[i])) nonfinite_.note("state", i, *graph_, state_->bridges(), trial_.eval.bridges);
   return physical;
 }
 
 void FlowProblem::trial_balance(StepResult& res, bool explicit_step) {
   const FlowEval& e = trial_.eval;
-  const auto V_old = state_.water_local();
+  const auto V_old = state_->water_local();
   double inflow = 0.0, max_dS = 0.0;
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     inflow += e.flux[i];
     const double dV = explicit_step ? dt_ * std::abs(e.flux[i]) : std::abs(trial_.water_local[i] - V_old[i]);
-    max_dS = std::max(max_dS, dV / graph_.void_volume[i]);
+    max_dS = std::max(max_dS, dV / graph_->void_volume[i]);
   }
   MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
@@ -199,7 +243,7 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   NonlinearSolver::Outcome out;
   {
     StageGuard stage(stage_solve_);
-    out = solver_.solve(trial_.water);
+    out = solver_->solve(trial_.water);
   }
   res.snes_iterations = out.iterations;
   res.ksp_iterations = out.linear_iterations;
@@ -209,8 +253,8 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   if (fault_ == TestFault::Kind::State) {
     PetscScalar* x = nullptr;
     WP_PETSC(VecGetArray(trial_.water, &x));
-    for (std::size_t i = 0; i < graph_.n_owned; ++i)
-      if (graph_.gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t i = 0; i < graph_->n_owned; ++i)
+      if (graph_->gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
     WP_PETSC(VecRestoreArray(trial_.water, &x));
   }
   if (!evaluate_trial()) {
@@ -228,14 +272,14 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
-  residual(state_.water(), F_, trial_.eval, false);  // F = −dt f(V^n), the evaluation of V^n
-  WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_.water()));
+  residual(state_->water(), F_, trial_.eval, false);  // F = −dt f(V^n), the evaluation of V^n
+  WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
   trial_.water_local = Xloc_;  // V^n: trial_balance reads only the fluxes here
   trial_balance(res, true);
   WP_PETSC(VecCopy(trial_.water, X_));
   ghost_update(X_);
   std::vector<double> trial;
-  local_values(X_, graph_.n_local(), trial);
+  local_values(X_, graph_->n_local(), trial);
   res.converged = all_ok(comm_, in_domain(trial));
   res.reason = res.converged ? "EXPLICIT" : "STATE_OUTSIDE_(0,1)";
   if (!res.converged) return res;
@@ -248,7 +292,7 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
 }
 
 void FlowProblem::accept() {
-  state_.commit(trial_);
+  state_->commit(trial_);
   trial_.ready = false;
 }
 
@@ -256,9 +300,9 @@ double FlowProblem::explicit_stability_limit() {
   // J = I − (G D + H) at the committed state (Δt = 1), in matrices of its own: no step state.
   FlowEval e;
   NonfiniteRecord unused;
-  op_.evaluate(state_.base(), state_.water_local(), e);
-  JacobianFactors f(comm_, graph_);
-  op_.assemble_factors(state_.bridges(), e, f, unused);
+  op_->evaluate(state_->base(), state_->water_local(), e);
+  JacobianFactors f(comm_, *graph_);
+  op_->assemble_factors(state_->bridges(), e, f, unused);
   MatHandle M = product_matrix(f);
   FlowOperator::form_jacobian(f, 1.0, M);
   WP_PETSC(MatShift(M, -1.0));
@@ -269,9 +313,9 @@ double FlowProblem::explicit_stability_limit() {
 
 std::vector<double> FlowProblem::predictor_change() const {
   const PetscScalar* d = nullptr;
-  WP_PETSC(VecGetArrayRead(state_.predictor_change(), &d));
-  std::vector<double> out(d, d + graph_.n_owned);
-  WP_PETSC(VecRestoreArrayRead(state_.predictor_change(), &d));
+  WP_PETSC(VecGetArrayRead(state_->predictor_change(), &d));
+  std::vector<double> out(d, d + graph_->n_owned);
+  WP_PETSC(VecRestoreArrayRead(state_->predictor_change(), &d));
   return out;
 }
 
