@@ -18,6 +18,7 @@
 #pragma once
 #include <petscsnes.h>
 
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -30,6 +31,7 @@
 #include "wetpack/transport/loading.hpp"
 #include "wetpack/transport/nonfinite_record.hpp"
 #include "wetpack/transport/nonlinear_solver.hpp"
+#include "wetpack/transport/state_remap.hpp"
 #include "wetpack/transport/transport_params.hpp"
 #include "wetpack/transport/water_state.hpp"
 
@@ -39,21 +41,45 @@ class FlowProblem {
  public:
   using BridgeStatistics = transport::BridgeStatistics;
 
-  /// Builds the operator, the state, the matrices and the SNES for `graph`. Not owned: graph.
+  /// Builds the operator, the state, the matrices and the SNES for `graph`. Not owned: graph
+  /// (the caller keeps it alive and unchanged until rebind() or the end).
   FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
               const TransportParams& params);
+  /// The same, sharing the ownership of `graph` (what a Sample that re-tessellates hands out).
+  FlowProblem(MPI_Comm comm, std::shared_ptr<const geometry::CellGraph> graph,
+              const water::WaterParams& water, const TransportParams& params);
+  ~FlowProblem();
   FlowProblem(const FlowProblem&) = delete;
   FlowProblem& operator=(const FlowProblem&) = delete;
 
   /// Sets every cell to saturation S (owned cells) and forms the initial bridges.
   void set_uniform_saturation(double S);
   /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
-  void set_water(std::span<const double> V_owned, bool form) { state_.set_water(V_owned, form); }
+  void set_water(std::span<const double> V_owned, bool form) { state_->set_water(V_owned, form); }
+
+  /// The committed state by grain id (water, predictor, committed bridges): what a new
+  /// tessellation or a checkpoint must carry over (transport/state_remap.hpp).
+  TransportState state() const;
+  /// Sets the committed state from `s` by grain id on the current graph: water and predictor
+  /// of every owned cell (a missing grain is a RunError), the bridges of the pairs that are
+  /// still faces with their θ^n, and V_br^n rebuilt with this topology (MODEL.md §2). With
+  /// `keep_references` the stored V_br^n of the surviving faces replace the rebuilt ones
+  /// (exact restarts at another rank count). Loading, inflow and statistics are untouched.
+  /// Drops a trial state. Collective.
+  void restore_state(const TransportState& s, bool keep_references = false);
+  /// Moves onto a new cell graph of the same grains (after Sample::tessellate): builds a new
+  /// FlowOperator, WaterState, FlowDiagnostics, Jacobian factors and NonlinearSolver for
+  /// `graph` (bind) and remaps the committed state by grain id into the new WaterState
+  /// (restore_state). The loading, inflow, statistics and fault stay; a trial is dropped. On
+  /// an unchanged tessellation the next step is bit for bit the one without rebind. Collective.
+  void rebind(std::shared_ptr<const geometry::CellGraph> graph);
+  /// The same for a graph the caller keeps alive (not owned).
+  void rebind(const geometry::CellGraph& graph);
 
   /// Sets the loading; a change of phase or mode also drops the predictor (the last step's
   /// change points the wrong way after a turning point).
   void set_loading(const Loading& loading);
-  const Loading& loading() const { return op_.loading(); }
+  const Loading& loading() const { return op_->loading(); }
 
   struct StepResult {
     bool converged = false;
@@ -77,25 +103,25 @@ class FlowProblem {
   double explicit_stability_limit();
 
   /// Read-only views of the committed state.
-  FlowDiagnostics& diagnostics() { return diagnostics_; }
-  SampleState sample_state() { return diagnostics_.sample_state(); }
+  FlowDiagnostics& diagnostics() { return *diagnostics_; }
+  SampleState sample_state() { return diagnostics_->sample_state(); }
   void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
-    diagnostics_.cell_fields(S, psi, du);
+    diagnostics_->cell_fields(S, psi, du);
   }
-  const BridgeEval& committed_bridges() { return diagnostics_.committed_bridges(); }
-  BridgeStatistics bridge_statistics() const { return diagnostics_.bridge_statistics(); }
+  const BridgeEval& committed_bridges() { return diagnostics_->committed_bridges(); }
+  BridgeStatistics bridge_statistics() const { return diagnostics_->bridge_statistics(); }
 
   /// This rank's share of the statistics (restart: the totals go to rank 0, zero elsewhere).
-  const BridgeStatistics& local_statistics() const { return state_.statistics(); }
-  void set_local_statistics(const BridgeStatistics& s) { state_.set_statistics(s); }
+  const BridgeStatistics& local_statistics() const { return state_->statistics(); }
+  void set_local_statistics(const BridgeStatistics& s) { state_->set_statistics(s); }
 
   /// Predictor memory for exact restarts: V^n − V^{n−1} of the owned cells (grain order of
   /// the graph) and its Δt (0: no predictor for the next step).
   std::vector<double> predictor_change() const;
-  double predictor_dt() const { return state_.predictor_dt(); }
+  double predictor_dt() const { return state_->predictor_dt(); }
   /// Restores the predictor memory (after set_water and set_loading, which drop it).
   void set_predictor(std::span<const double> change_owned, double last_dt) {
-    state_.set_predictor(change_owned, last_dt);
+    state_->set_predictor(change_owned, last_dt);
   }
 
   /// Non-finite values (NaN, Inf) met in residuals, Jacobians or solved states since the last
@@ -106,21 +132,22 @@ class FlowProblem {
   void set_fault(TestFault::Kind kind) { fault_ = kind; }
 
   /// Total water added through boundaries and sources since the start.
-  double inflow_cumulative() const { return state_.inflow_cumulative(); }
-  void set_inflow_cumulative(double v) { state_.set_inflow_cumulative(v); }
+  double inflow_cumulative() const { return state_->inflow_cumulative(); }
+  void set_inflow_cumulative(double v) { state_->set_inflow_cumulative(v); }
 
-  const geometry::CellGraph& graph() const { return graph_; }
+  const geometry::CellGraph& graph() const { return *graph_; }
   /// The named boundary face sets (top, bottom) the boundary terms act on.
-  const BoundaryFaces& boundary_faces() const { return op_.boundary_faces(); }
+  const BoundaryFaces& boundary_faces() const { return op_->boundary_faces(); }
   /// The committed bridges.
-  const BridgeNetwork& bridges() const { return state_.bridges(); }
+  const BridgeNetwork& bridges() const { return state_->bridges(); }
   /// The committed bridges, for restoring a checkpoint (the diagnostics re-evaluate after it).
-  BridgeNetwork& bridges_for_restore() { return state_.bridges_for_restore(); }
-  const WaterState& state() const { return state_; }
-  const FlowOperator& op() const { return op_; }
-  SNES snes() const { return solver_.snes(); }
+  BridgeNetwork& bridges_for_restore() { return state_->bridges_for_restore(); }
+  /// The committed water and bridge state (WaterState; state() is the portable TransportState).
+  const WaterState& water_state() const { return *state_; }
+  const FlowOperator& op() const { return *op_; }
+  SNES snes() const { return solver_->snes(); }
   /// The committed water (ghosted).
-  Vec water() const { return state_.water(); }
+  Vec water() const { return state_->water(); }
 
   /// Residual and Jacobian at `X` for the Δt of the last try_step, into the solver's scratch
   /// (tests: finite differences, -snes_test_jacobian). Exceptions propagate.
@@ -128,6 +155,10 @@ class FlowProblem {
   void form_jacobian(Vec X, Mat A, Mat P);
 
  private:
+  /// Creates everything that depends on `graph` (constructors, rebind); release() frees it
+  /// (the solver first, the operator last).
+  void bind(const geometry::CellGraph& graph);
+  void release();
   /// R(X) into F with the evaluation of X into `out`; `in_solve` flags domain errors to the SNES.
   void residual(Vec X, Vec F, FlowEval& out, bool in_solve);
   /// Linear extrapolation of the last step into trial_.water (the Newton start).
@@ -142,12 +173,15 @@ class FlowProblem {
   NonlinearSolver::Setup solver_setup();
 
   MPI_Comm comm_;
-  const geometry::CellGraph& graph_;  // not owned
+  const geometry::CellGraph* graph_ = nullptr;  // not owned (or held by graph_owner_)
+  std::shared_ptr<const geometry::CellGraph> graph_owner_;  ///< set when shared, else empty
+  water::WaterParams water_;  ///< kept for the operator and state of a rebind
   TransportParams params_;
-  FlowOperator op_;
-  WaterState state_;
-  FlowDiagnostics diagnostics_;
-  JacobianFactors factors_;
+  // The objects bound to graph_ (bind() builds them, release() frees them, rebind() both).
+  std::unique_ptr<FlowOperator> op_;
+  std::unique_ptr<WaterState> state_;
+  std::unique_ptr<FlowDiagnostics> diagnostics_;
+  std::unique_ptr<JacobianFactors> factors_;
   MatHandle J_;                      ///< the product-form Jacobian (solver's matrix)
   VecHandle X_, F_, lower_, upper_;  ///< ghosted work copy of the solver's x; residual; VI bounds
   std::vector<double> Xloc_;         ///< owned + ghost values of X_
@@ -157,7 +191,7 @@ class FlowProblem {
   NonfiniteRecord nonfinite_;
   TestFault::Kind fault_ = TestFault::Kind::None;  ///< test-only injection
   PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
-  NonlinearSolver solver_;  ///< last: built on the matrices and vectors above
+  std::unique_ptr<NonlinearSolver> solver_;  ///< built last on the matrices and vectors above
 };
 
 }  // namespace wetpack::transport
