@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "support/flow_helpers.hpp"
 #include "support/scoped_options.hpp"
 #include "support/test_graphs.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -22,17 +23,8 @@ using transport::FlowProblem;
 
 namespace {
 
-std::vector<double> owned_water(const FlowProblem& flow) {
-  const PetscScalar* a = nullptr;
-  PetscInt n = 0;
-  VecGetLocalSize(flow.water(), &n);
-  VecGetArrayRead(flow.water(), &a);
-  std::vector<double> v(a, a + n);
-  VecRestoreArrayRead(flow.water(), &a);
-  return v;
-}
-
-double total(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+using test::owned_water;
+using test::total;
 
 struct Driven {
   double max_S = 0.0, min_boundary_V = 1e300, max_rate_ratio = 0.0, balance = 0.0, moved = 0.0;

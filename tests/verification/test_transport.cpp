@@ -8,6 +8,7 @@
 #include <numeric>
 #include <random>
 
+#include "support/flow_helpers.hpp"
 #include "support/scoped_options.hpp"
 #include "support/test_graphs.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -19,17 +20,8 @@ using transport::FlowProblem;
 
 namespace {
 
-std::vector<double> owned_water(const FlowProblem& flow) {
-  const PetscScalar* a = nullptr;
-  PetscInt n = 0;
-  VecGetLocalSize(flow.water(), &n);
-  VecGetArrayRead(flow.water(), &a);
-  std::vector<double> v(a, a + n);
-  VecRestoreArrayRead(flow.water(), &a);
-  return v;
-}
-
-double total(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+using test::owned_water;
+using test::total;
 
 /// Fixed-Δt backward Euler (no controller): the convergence-order tests need exact steps.
 void run_fixed(FlowProblem& flow, double dt, int steps) {
