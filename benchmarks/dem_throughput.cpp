@@ -5,19 +5,19 @@
 // global damping (the relaxation's settings; its cost per step does not depend on the small
 // residual velocities). Also prints a checksum of the compacted state (bits of x, v, ω, r
 // in id order) so that two builds can be compared for bit-identical packings.
-// Usage: dem_throughput [N=2500] [seed=1] [dense_steps=4000]. Box 10 x 5 x Lz with Lz from N (MODEL.md §1 shape,
-// widened in y for large N).
+// Usage: dem_throughput [N=2500] [seed=1] [dense_steps=4000]. Box 10 x 5 x Lz with Lz from N
+// (MODEL.md §1 shape, widened in y for large N).
 #include <mpi.h>
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <vector>
+#include <ctime>
 #include <numbers>
+#include <vector>
 
 #include "wetpack/dem/compaction.hpp"
 #include "wetpack/dem/insertion.hpp"
@@ -32,7 +32,8 @@ unsigned long long state_checksum(MPI_Comm comm, const Particles& p) {
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     mine.push_back(static_cast<double>(p.id[i]));
     for (const Vec3* a : {&p.x[i], &p.v[i], &p.omega[i]})
-      for (int c = 0; c < 3; ++c) mine.push_back((*a)[c]);
+      for (int c = 0; c < 3; ++c)
+        mine.push_back((*a)[c]);
     mine.push_back(p.radius[i]);
   }
   int size = 1, rank = 0, n = static_cast<int>(mine.size());
@@ -40,22 +41,27 @@ unsigned long long state_checksum(MPI_Comm comm, const Particles& p) {
   MPI_Comm_rank(comm, &rank);
   std::vector<int> counts(size), displs(size, 0);
   MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (int k = 1; k < size; ++k) displs[k] = displs[k - 1] + counts[k - 1];
+  for (int k = 1; k < size; ++k)
+    displs[k] = displs[k - 1] + counts[k - 1];
   std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
-  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0,
+              comm);
   std::vector<std::size_t> order(all.size() / 11);
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[11 * a] < all[11 * b]; });
+  for (std::size_t k = 0; k < order.size(); ++k)
+    order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return all[11 * a] < all[11 * b]; });
   unsigned long long h = 0xcbf29ce484222325ULL;
   for (std::size_t k : order)
     for (int c = 0; c < 11; ++c) {
       unsigned long long bits;
       std::memcpy(&bits, &all[11 * k + c], sizeof bits);
-      for (int b = 0; b < 8; ++b) h = (h ^ ((bits >> (8 * b)) & 0xff)) * 0x100000001b3ULL;
+      for (int b = 0; b < 8; ++b)
+        h = (h ^ ((bits >> (8 * b)) & 0xff)) * 0x100000001b3ULL;
     }
   return h;
 }
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
@@ -70,7 +76,8 @@ int main(int argc, char** argv) {
   ip.seed = seed;
   ip.solid_fraction = 0.25;
   const double a = ip.radius_min, b = ip.radius_max;
-  const double v_grain = 4.0 / 3.0 * std::numbers::pi * (b * b * b * b - a * a * a * a) / (4 * (b - a));
+  const double v_grain =
+      4.0 / 3.0 * std::numbers::pi * (b * b * b * b - a * a * a * a) / (4 * (b - a));
   const double v_box = n * v_grain / (1.0 - 0.37);
   const double ly = n <= 2500 ? 5.0 : 5.0 * std::sqrt(n / 2500.0);
   const geometry::Box box{{10.0, ly, v_box / (10.0 * ly)}};
@@ -103,7 +110,8 @@ int main(int argc, char** argv) {
     const std::clock_t c3 = std::clock();
     solver.run(p, dense_steps);
     MPI_Barrier(MPI_COMM_WORLD);
-    const double t_dense = std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
+    const double t_dense =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
     const double cpu_dense = static_cast<double>(std::clock() - c3) / CLOCKS_PER_SEC;
     const DemStats ds = solver.stats(p);
     if (rank == 0) {
@@ -111,21 +119,24 @@ int main(int argc, char** argv) {
                   box.length.y, box.length.z, seed);
       std::printf("insertion: s0 %.4f rounds %d, %.3f s\n", ins.radius_scale, ins.rounds, t_ins);
       std::printf("compaction: porosity %.5f Z %.3f Z(no rattlers) %.3f max overlap %.3e "
-                  "KE/grain %.2e\n", r.porosity, r.coordination, r.coordination_no_rattlers,
-                  r.max_overlap, r.ke_per_grain);
+                  "KE/grain %.2e\n",
+                  r.porosity, r.coordination, r.coordination_no_rattlers, r.max_overlap,
+                  r.ke_per_grain);
       std::printf("steps growth %ld relax %ld dt %.4g time %.1f wall %.2f s cpu(rank 0) %.2f s\n",
-                  static_cast<long>(r.steps_growth), static_cast<long>(r.steps_relax), r.dt,
-                  r.time, t_dem, cpu);
+                  static_cast<long>(r.steps_growth), static_cast<long>(r.steps_relax), r.dt, r.time,
+                  t_dem, cpu);
       std::printf("throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * steps / t_dem / size, n * steps / cpu / size);
       std::printf("checksum %016llx\n", checksum);
-      std::printf("dense frictional phase: %ld steps, contacts/grain %.3f, %.2f s wall, %.2f s cpu\n",
-                  dense_steps, ds.coordination, t_dense, cpu_dense);
+      std::printf(
+          "dense frictional phase: %ld steps, contacts/grain %.3f, %.2f s wall, %.2f s cpu\n",
+          dense_steps, ds.coordination, t_dense, cpu_dense);
       std::printf("dense throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * dense_steps / t_dense / size, n * dense_steps / cpu_dense / size);
     }
   } catch (const std::exception& e) {
-    if (rank == 0) std::fprintf(stderr, "error: %s\n", e.what());
+    if (rank == 0)
+      std::fprintf(stderr, "error: %s\n", e.what());
     MPI_Abort(MPI_COMM_WORLD, 2);
   }
   MPI_Finalize();

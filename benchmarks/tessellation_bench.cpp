@@ -35,7 +35,8 @@ double now() {
 double bare_voro(const dem::Particles& p, const geometry::Box& box, double z0, double z1,
                  double r_max) {
   const double t0 = now();
-  const char* env = std::getenv("WETPACK_BENCH_VORO_BLOCK");  // block side in 2 r_max (1 = as tessellate)
+  const char* env =
+      std::getenv("WETPACK_BENCH_VORO_BLOCK"); // block side in 2 r_max (1 = as tessellate)
   const double block = 2.0 * r_max * (env ? std::atof(env) : 1.0);
   auto blocks = [&](double len) { return std::max(1, static_cast<int>(len / block)); };
   voro::container_poly con(0.0, box.length.x, 0.0, box.length.y, z0, z1, blocks(box.length.x),
@@ -51,8 +52,10 @@ double bare_voro(const dem::Particles& p, const geometry::Box& box, double z0, d
   std::vector<int> nb;
   std::vector<double> area;
   double sink = 0.0;
-  if (loop.start()) do {
-      if (static_cast<std::size_t>(loop.pid()) >= p.n_owned) continue;
+  if (loop.start())
+    do {
+      if (static_cast<std::size_t>(loop.pid()) >= p.n_owned)
+        continue;
       if (con.compute_cell(cell, loop)) {
         cell.neighbors(nb);
         cell.face_areas(area);
@@ -63,7 +66,7 @@ double bare_voro(const dem::Particles& p, const geometry::Box& box, double z0, d
   return sink > 0.0 ? t : -t;
 }
 
-}  // namespace
+} // namespace
 
 int main(int argc, char** argv) {
   PetscCall(PetscInitialize(&argc, &argv, nullptr, nullptr));
@@ -82,12 +85,14 @@ int main(int argc, char** argv) {
     // Radii uniform in [0.475, 0.525] scaled so that 1 − N E[V] / V_box = porosity.
     const double r_lo = 0.475, r_hi = 0.525;
     const double mean_r3 = (std::pow(r_hi, 4) - std::pow(r_lo, 4)) / (4.0 * (r_hi - r_lo));
-    const double scale = std::cbrt((1.0 - porosity) * a * a * a / (4.0 / 3.0 * std::numbers::pi * mean_r3));
+    const double scale =
+        std::cbrt((1.0 - porosity) * a * a * a / (4.0 / 3.0 * std::numbers::pi * mean_r3));
     const double r_max = scale * r_hi, halo = 4.0 * 2.0 * r_max;
     parallel::SlabDecomposition decomp(comm, box, halo);
     dem::Particles p;
     for (int iz = 0; iz < nz; ++iz) {
-      if (decomp.owner_of((iz + 0.5) * a) != rank) continue;
+      if (decomp.owner_of((iz + 0.5) * a) != rank)
+        continue;
       for (int iy = 0; iy < ny; ++iy)
         for (int ix = 0; ix < nx; ++ix) {
           const std::int64_t id = (static_cast<std::int64_t>(iz) * ny + iy) * nx + ix;
@@ -118,7 +123,8 @@ int main(int argc, char** argv) {
       best = std::min(best, t_max);
       faces = static_cast<long long>(g.n_faces());
       vol = 0.0;
-      for (std::size_t i = 0; i < g.n_owned; ++i) vol += g.volume[i];
+      for (std::size_t i = 0; i < g.n_owned; ++i)
+        vol += g.volume[i];
       MPI_Barrier(comm);
       const double tv = std::abs(bare_voro(p, box, extent.z_lo - halo - 1e-9 * box.length.z,
                                            extent.z_hi + halo + 1e-9 * box.length.z, r_max));
@@ -126,7 +132,8 @@ int main(int argc, char** argv) {
       MPI_Allreduce(&tv, &tv_max, 1, MPI_DOUBLE, MPI_MAX, comm);
       best_voro = std::min(best_voro, tv_max);
     }
-    long long n_owned = static_cast<long long>(p.n_owned), n_total = 0, faces_total = 0, ghosts = 0, ghosts_max = 0;
+    long long n_owned = static_cast<long long>(p.n_owned), n_total = 0, faces_total = 0, ghosts = 0,
+              ghosts_max = 0;
     long long n_ghost = static_cast<long long>(p.size() - p.n_owned);
     MPI_Allreduce(&n_owned, &n_total, 1, MPI_LONG_LONG, MPI_SUM, comm);
     MPI_Allreduce(&faces, &faces_total, 1, MPI_LONG_LONG, MPI_SUM, comm);
@@ -140,12 +147,13 @@ int main(int argc, char** argv) {
                   n_total, size, box.length.x, box.length.y, box.length.z, porosity, halo, ghosts,
                   static_cast<double>(faces_total) / static_cast<double>(n_total),
                   std::abs(vol - box.volume()) / box.volume());
-      std::printf("tessellate %.4f s (best of %d), voro++ loop alone %.4f s (%.0f %%)\n", best, reps,
-                  best_voro, 100.0 * best_voro / best);
-      std::printf("RESULT N=%lld ranks=%d seconds=%.4f cells_per_s_per_rank=%.3e cells_per_s_total=%.3e "
-                  "voro_share=%.2f ghosts_per_rank=%lld\n",
-                  n_total, size, best, per_rank, static_cast<double>(n_total) / best,
-                  best_voro / best, ghosts_max);
+      std::printf("tessellate %.4f s (best of %d), voro++ loop alone %.4f s (%.0f %%)\n", best,
+                  reps, best_voro, 100.0 * best_voro / best);
+      std::printf(
+          "RESULT N=%lld ranks=%d seconds=%.4f cells_per_s_per_rank=%.3e cells_per_s_total=%.3e "
+          "voro_share=%.2f ghosts_per_rank=%lld\n",
+          n_total, size, best, per_rank, static_cast<double>(n_total) / best, best_voro / best,
+          ghosts_max);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "wetpack_bench_tess: %s\n", e.what());

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 constexpr int kMaxIncludeDepth = 32;
 
 struct Scanner {
-  std::vector<std::string> stack;  ///< canonical paths of the files being read (include chain)
+  std::vector<std::string> stack; ///< canonical paths of the files being read (include chain)
   std::string error;
 
   bool scan_file(const std::string& name, const std::string& site, bool required);
@@ -32,7 +32,8 @@ std::string canonical_or_plain(const std::string& name) {
 bool Scanner::scan_file(const std::string& name, const std::string& site, bool required) {
   std::error_code ec;
   if (!fs::exists(name, ec)) {
-    if (!required) return true;
+    if (!required)
+      return true;
     error = site + ": cannot open options file " + name + " (no such file)";
     return false;
   }
@@ -68,9 +69,11 @@ bool Scanner::scan_file(const std::string& name, const std::string& site, bool r
 }
 
 bool Scanner::scan_line(const std::vector<std::string>& t, const std::string& where) {
-  if (t.empty()) return true;
+  if (t.empty())
+    return true;
   std::string first = t[0];
-  for (auto& c : first) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (auto& c : first)
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (first == "alias") {
     if (t.size() != 3 || !is_option_key(t[1]) || !is_option_key(t[2])) {
       error = where + ": an alias line reads 'alias -newname -oldname'";
@@ -79,12 +82,14 @@ bool Scanner::scan_line(const std::vector<std::string>& t, const std::string& wh
     return true;
   }
   if (!is_option_key(t[0])) {
-    error = t[0][0] == '-' ? where + ": '" + t[0] + "' is not an option name (-name starts with a letter)"
-                           : where + ": unexpected '" + t[0] + "' (a line holds one option: -name [value])";
+    error = t[0][0] == '-'
+                ? where + ": '" + t[0] + "' is not an option name (-name starts with a letter)"
+                : where + ": unexpected '" + t[0] + "' (a line holds one option: -name [value])";
     return false;
   }
   if (t.size() >= 2 && is_option_key(t[1])) {
-    error = where + ": two options on one line (" + t[0] + " " + t[1] + "); put each on its own line";
+    error =
+        where + ": two options on one line (" + t[0] + " " + t[1] + "); put each on its own line";
     return false;
   }
   if (t.size() > 2) {
@@ -104,20 +109,23 @@ bool Scanner::scan_line(const std::vector<std::string>& t, const std::string& wh
 
 bool Scanner::scan_arguments(const std::vector<std::string>& args, const std::string& where) {
   for (std::size_t k = 0; k < args.size(); ++k) {
-    if (args[k] != "-options_file") continue;
+    if (args[k] != "-options_file")
+      continue;
     if (k + 1 >= args.size() || is_option_key(args[k + 1])) {
       error = "option -options_file needs a file name (" + where + ")";
       return false;
     }
-    if (!scan_file(args[k + 1], "option -options_file", true)) return false;
+    if (!scan_file(args[k + 1], "option -options_file", true))
+      return false;
   }
   return true;
 }
 
-}  // namespace
+} // namespace
 
 bool is_option_key(const std::string& token) {
-  if (token.size() < 2 || token[0] != '-') return false;
+  if (token.size() < 2 || token[0] != '-')
+    return false;
   std::size_t k = token[1] == '-' ? 2 : 1;
   return k < token.size() && std::isalpha(static_cast<unsigned char>(token[k]));
 }
@@ -132,7 +140,8 @@ std::vector<std::string> split_options_line(const std::string& line) {
       quoted = !quoted;
       have = true;
     } else if (!quoted && (c == ' ' || c == '\t' || c == '\r' || c == '\n')) {
-      if (have) tokens.push_back(current);
+      if (have)
+        tokens.push_back(current);
       current.clear();
       have = false;
     } else {
@@ -140,7 +149,8 @@ std::vector<std::string> split_options_line(const std::string& line) {
       have = true;
     }
   }
-  if (have) tokens.push_back(current);
+  if (have)
+    tokens.push_back(current);
   return tokens;
 }
 
@@ -150,20 +160,26 @@ std::string prescan_options(int argc, const char* const* argv, const char* env_o
   std::vector<std::string> env;
   if (env_options) {
     std::istringstream in(env_options);
-    for (std::string w; in >> w;) env.push_back(w);
+    for (std::string w; in >> w;)
+      env.push_back(w);
   }
   bool skip_rc = false;
   for (const auto* list : {&args, &env})
-    for (const auto& a : *list) skip_rc = skip_rc || a == "-skip_petscrc";
+    for (const auto& a : *list)
+      skip_rc = skip_rc || a == "-skip_petscrc";
   if (!skip_rc) {
     std::vector<std::string> rc = {".petscrc", "petscrc"};
-    if (const char* home = std::getenv("HOME")) rc.insert(rc.begin(), std::string(home) + "/.petscrc");
+    if (const char* home = std::getenv("HOME"))
+      rc.insert(rc.begin(), std::string(home) + "/.petscrc");
     for (const auto& f : rc)
-      if (!s.scan_file(f, f, false)) return s.error;
+      if (!s.scan_file(f, f, false))
+        return s.error;
   }
-  if (!s.scan_arguments(env, "in PETSC_OPTIONS")) return s.error;
-  if (!s.scan_arguments(args, "on the command line")) return s.error;
+  if (!s.scan_arguments(env, "in PETSC_OPTIONS"))
+    return s.error;
+  if (!s.scan_arguments(args, "on the command line"))
+    return s.error;
   return "";
 }
 
-}  // namespace wetpack
+} // namespace wetpack

@@ -8,7 +8,7 @@ namespace wetpack {
 namespace {
 
 std::string& first_petsc_message() {
-  static std::string message;  // one per process; PETSc errors are process-local events
+  static std::string message; // one per process; PETSc errors are process-local events
   return message;
 }
 
@@ -26,13 +26,16 @@ PetscErrorCode capture_handler(MPI_Comm, int, const char* func, const char*, Pet
   return n;
 }
 
-}  // namespace
+} // namespace
 
-void install_petsc_error_handler() { PetscPushErrorHandler(capture_handler, nullptr); }
+void install_petsc_error_handler() {
+  PetscPushErrorHandler(capture_handler, nullptr);
+}
 
 void throw_petsc_failure(PetscErrorCode code, const char* call, const char*, int) {
   std::string message = first_petsc_message();
-  if (message.empty()) message = std::string("PETSc call failed: ") + call;
+  if (message.empty())
+    message = std::string("PETSc call failed: ") + call;
   first_petsc_message().clear();
   throw PetscFailure(code, message);
 }
@@ -40,7 +43,8 @@ void throw_petsc_failure(PetscErrorCode code, const char* call, const char*, int
 PetscLogStage log_stage(const char* name) {
   PetscLogStage stage = -1;
   WP_PETSC(PetscLogStageGetId(name, &stage));
-  if (stage < 0) WP_PETSC(PetscLogStageRegister(name, &stage));
+  if (stage < 0)
+    WP_PETSC(PetscLogStageRegister(name, &stage));
   return stage;
 }
 
@@ -52,11 +56,15 @@ void set_mpi_errors_fatal() {
 int current_log_stage() {
   PetscStageLog log = nullptr;
   int stage = -1;
-  if (PetscLogGetStageLog(&log) != 0 || !log) return -1;
-  if (PetscStageLogGetCurrent(log, &stage) != 0) return -1;
+  if (PetscLogGetStageLog(&log) != 0 || !log)
+    return -1;
+  if (PetscStageLogGetCurrent(log, &stage) != 0)
+    return -1;
   return stage;
 }
 
-void clear_petsc_message() { first_petsc_message().clear(); }
+void clear_petsc_message() {
+  first_petsc_message().clear();
+}
 
-}  // namespace wetpack
+} // namespace wetpack

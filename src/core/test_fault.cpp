@@ -13,12 +13,12 @@ TestFault parse_test_fault(const std::string& text) {
   if (!std::getline(in, kind, ':') || !std::getline(in, step, ':'))
     return f;
   std::getline(in, count, ':');
-  const TestFault::Kind k = kind == "nan_residual"   ? TestFault::Kind::Residual
-                            : kind == "nan_jacobian" ? TestFault::Kind::Jacobian
-                            : kind == "nan_bridge"   ? TestFault::Kind::Bridge
-                            : kind == "nan_state"    ? TestFault::Kind::State
+  const TestFault::Kind k = kind == "nan_residual"     ? TestFault::Kind::Residual
+                            : kind == "nan_jacobian"   ? TestFault::Kind::Jacobian
+                            : kind == "nan_bridge"     ? TestFault::Kind::Bridge
+                            : kind == "nan_state"      ? TestFault::Kind::State
                             : kind == "throw_residual" ? TestFault::Kind::Throw
-                                                     : TestFault::Kind::None;
+                                                       : TestFault::Kind::None;
   char* end = nullptr;
   const long long s = std::strtoll(step.c_str(), &end, 10);
   if (k == TestFault::Kind::None || end == step.c_str() || *end != '\0' || s < 1)

@@ -12,14 +12,14 @@
 namespace wetpack::dem {
 
 std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams& c,
-                                                          std::int64_t n_grains) {
+                                                         std::int64_t n_grains) {
   const double scale = std::max(1.0, std::cbrt(static_cast<double>(n_grains) / 2500.0));
   return {c.max_steps > 0 ? c.max_steps : static_cast<std::int64_t>(std::ceil(400000 * scale)),
           c.stall_steps > 0 ? c.stall_steps : static_cast<std::int64_t>(std::ceil(50000 * scale))};
 }
 
-CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
-                         const DemParams& dem, const CompactionParams& c) {
+CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
+                         const CompactionParams& c) {
   if (!(c.target_porosity > 0.2 && c.target_porosity < 1.0))
     throw InputError("target porosity must be in (0.2, 1)");
   if (!(c.initial_radius_scale > 0.0) || !(c.growth_rate > 0.0) || c.check_interval < 1)
@@ -47,13 +47,15 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
   bool paused = false;
   while (s < s_final) {
     for (int k = 0; k < c.check_interval && s < s_final; ++k) {
-      if (!paused) s = std::min(s_final, s + c.growth_rate * solver.dt());
+      if (!paused)
+        s = std::min(s_final, s + c.growth_rate * solver.dt());
       solver.set_radius_scale(s);
       solver.step(p);
       ++steps;
     }
     paused = solver.stats(p).max_overlap > c.overlap_limit;
-    if (steps > max_steps) throw RunError("compaction growth did not finish in max_steps");
+    if (steps > max_steps)
+      throw RunError("compaction growth did not finish in max_steps");
   }
   rep.steps_growth = steps;
 
@@ -66,7 +68,8 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
   while (st.kinetic_energy_per_grain() >= c.ke_threshold) {
     if (rep.steps_relax >= next_quench) {
       // Not settled: stop every grain (local and exact, so rank-independent) and go on.
-      for (std::size_t i = 0; i < p.n_owned; ++i) p.v[i] = p.omega[i] = Vec3{};
+      for (std::size_t i = 0; i < p.n_owned; ++i)
+        p.v[i] = p.omega[i] = Vec3{};
       ++rep.quenches;
       next_quench += std::max<std::int64_t>(c.check_interval, stall_steps / 5);
     }
@@ -83,7 +86,8 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
     }
   }
   // Bake the final scale into the radii.
-  for (std::size_t i = 0; i < p.size(); ++i) p.radius[i] *= s_final;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.radius[i] *= s_final;
   rep.porosity = 1.0 - s_final * s_final * s_final * v_solid / box.volume();
   rep.radius_scale = s_final;
   rep.coordination = st.coordination;
@@ -94,4 +98,4 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
   return rep;
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

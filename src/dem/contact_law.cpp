@@ -10,27 +10,38 @@
 namespace wetpack::dem {
 
 NormalModel normal_model_from_name(std::string_view name) {
-  if (name == "hertz") return NormalModel::hertz;
+  if (name == "hertz")
+    return NormalModel::hertz;
   throw InputError("unknown normal contact model '" + std::string(name) + "' (valid: hertz)");
 }
 
 TangentialModel tangential_model_from_name(std::string_view name) {
-  if (name == "none") return TangentialModel::none;
-  if (name == "spring") return TangentialModel::spring;
+  if (name == "none")
+    return TangentialModel::none;
+  if (name == "spring")
+    return TangentialModel::spring;
   throw InputError("unknown tangential contact model '" + std::string(name) +
                    "' (valid: none, spring)");
 }
 
 DampingModel damping_model_from_name(std::string_view name) {
-  if (name == "none") return DampingModel::none;
-  if (name == "viscous") return DampingModel::viscous;
+  if (name == "none")
+    return DampingModel::none;
+  if (name == "viscous")
+    return DampingModel::viscous;
   throw InputError("unknown contact damping model '" + std::string(name) +
                    "' (valid: none, viscous)");
 }
 
-std::string to_string(NormalModel) { return "hertz"; }
-std::string to_string(TangentialModel m) { return m == TangentialModel::none ? "none" : "spring"; }
-std::string to_string(DampingModel m) { return m == DampingModel::none ? "none" : "viscous"; }
+std::string to_string(NormalModel) {
+  return "hertz";
+}
+std::string to_string(TangentialModel m) {
+  return m == TangentialModel::none ? "none" : "spring";
+}
+std::string to_string(DampingModel m) {
+  return m == DampingModel::none ? "none" : "viscous";
+}
 
 ContactModel make_contact_model(const ContactParams& params) {
   if (!(params.grain_modulus > 0.0))
@@ -57,13 +68,14 @@ namespace {
 // Right-hand side of u'' = −u^{3/2} − α u^{1/4} u' (u clamped at 0 inside the powers).
 inline double tsuji_rhs(double alpha, double u, double w) {
   const double up = std::max(u, 0.0);
-  const double q = std::sqrt(std::sqrt(up));  // u^{1/4}
+  const double q = std::sqrt(std::sqrt(up)); // u^{1/4}
   return -up * q * q - alpha * q * w;
 }
-}  // namespace
+} // namespace
 
 double tsuji_restitution(double alpha) {
-  if (alpha <= 0.0) return 1.0;
+  if (alpha <= 0.0)
+    return 1.0;
   // The undamped dimensionless collision lasts ≈ 3.2; steps are refined near u = 0 where
   // u^{1/4} is not smooth. The crossing u = 0 is located by linear interpolation.
   double u = 0.0, w = 1.0, t = 0.0;
@@ -77,25 +89,27 @@ double tsuji_restitution(double alpha) {
     const double un = u + h / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
     const double wn = w + h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
     if (un <= 0.0 && t > 0.0) {
-      const double s = u / (u - un);  // fraction of the step to the crossing
+      const double s = u / (u - un); // fraction of the step to the crossing
       return -(w + s * (wn - w));
     }
     u = un;
     w = wn;
     t += h;
   }
-  return std::max(-w, 0.0);  // heavily over-damped: the grains barely separate
+  return std::max(-w, 0.0); // heavily over-damped: the grains barely separate
 }
 
 double tsuji_alpha(double restitution) {
   if (!(restitution > 0.0 && restitution <= 1.0))
     throw InputError("restitution coefficient must be in (0, 1], got " +
                      std::to_string(restitution));
-  if (restitution == 1.0) return 0.0;
+  if (restitution == 1.0)
+    return 0.0;
   double lo = 0.0, hi = 1.0;
   while (tsuji_restitution(hi) > restitution) {
     hi *= 2.0;
-    if (hi > 1e3) throw InputError("restitution coefficient too small for Tsuji damping");
+    if (hi > 1e3)
+      throw InputError("restitution coefficient too small for Tsuji damping");
   }
   for (int it = 0; it < 40 && hi - lo > 1e-9 * hi; ++it) {
     const double mid = 0.5 * (lo + hi);
@@ -106,8 +120,9 @@ double tsuji_alpha(double restitution) {
 
 double tsuji_alpha_fit(double e) {
   // Tsuji's α multiplies √(m k) with m the mass of one of two equal spheres, m = 2 m*.
-  return std::numbers::sqrt2 * (1.2728 - 4.2783 * e + 11.087 * e * e - 22.348 * std::pow(e, 3) +
-         27.467 * std::pow(e, 4) - 18.022 * std::pow(e, 5) + 4.8218 * std::pow(e, 6));
+  return std::numbers::sqrt2 *
+         (1.2728 - 4.2783 * e + 11.087 * e * e - 22.348 * std::pow(e, 3) + 27.467 * std::pow(e, 4) -
+          18.022 * std::pow(e, 5) + 4.8218 * std::pow(e, 6));
 }
 
 double hertz_collision_time(double e_star, double r_star, double m_star, double v) {
@@ -123,11 +138,11 @@ double rayleigh_time(double radius, double density, double grain_modulus, double
   return std::numbers::pi * radius * std::sqrt(density / shear) / (0.1631 * poisson + 0.8766);
 }
 
-double critical_time_step(const ContactParams& params, double radius, double mass,
-                          double safety) {
-  if (!(safety > 0.0)) throw InputError("DEM time-step safety factor must be positive");
+double critical_time_step(const ContactParams& params, double radius, double mass, double safety) {
+  if (!(safety > 0.0))
+    throw InputError("DEM time-step safety factor must be positive");
   const double density = mass / (4.0 / 3.0 * std::numbers::pi * radius * radius * radius);
   return safety * rayleigh_time(radius, density, params.grain_modulus, params.poisson);
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -14,8 +14,10 @@ DemSolver::DemSolver(const geometry::Box& box, parallel::SlabDecomposition& deco
                      const DemParams& params)
     : box_(box), decomp_(decomp), params_(params), model_(make_contact_model(params.contact)),
       dt_(params.dt) {
-  if (!(params.skin > 0.0)) throw InputError("DEM skin must be positive");
-  if (!(params.dt >= 0.0)) throw InputError("DEM time step must be >= 0 (0 = automatic)");
+  if (!(params.skin > 0.0))
+    throw InputError("DEM skin must be positive");
+  if (!(params.dt >= 0.0))
+    throw InputError("DEM time step must be >= 0 (0 = automatic)");
   if (!(params.global_damping >= 0.0 && params.global_damping < 1.0))
     throw InputError("global damping must be in [0, 1)");
 }
@@ -24,20 +26,22 @@ void DemSolver::setup(Particles& p) {
   double local[2] = {0.0, std::numeric_limits<double>::infinity()}, global[2];
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     local[0] = std::max(local[0], p.radius[i]);
-    local[1] = std::min(local[1], critical_time_step(params_.contact, p.radius[i], p.mass[i],
-                                                     params_.dt_safety));
+    local[1] = std::min(
+        local[1], critical_time_step(params_.contact, p.radius[i], p.mass[i], params_.dt_safety));
   }
   MPI_Allreduce(&local[0], &global[0], 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
   MPI_Allreduce(&local[1], &global[1], 1, MPI_DOUBLE, MPI_MIN, decomp_.comm());
   r_max_ = global[0];
-  if (params_.dt == 0.0 && dt_ == 0.0) dt_ = global[1];
-  springs_in_list_ = false;  // p comes from outside: its springs are the history
+  if (params_.dt == 0.0 && dt_ == 0.0)
+    dt_ = global[1];
+  springs_in_list_ = false; // p comes from outside: its springs are the history
   rebuild(p);
   compute_forces(p);
 }
 
 void DemSolver::rebuild(Particles& p) {
-  if (springs_in_list_) store_springs(p);  // migration carries p.springs
+  if (springs_in_list_)
+    store_springs(p); // migration carries p.springs
   decomp_.migrate(p);
   decomp_.build_ghosts(p, 2.0 * r_max_ * radius_scale_ + params_.skin);
   list_.build(p, box_, params_.skin, radius_scale_);
@@ -63,7 +67,8 @@ void DemSolver::load_springs(const Particles& p) {
       m_star_[k] = reduced_mass(mi, p.mass[j]);
       r_star_[k] = reduced_radius(ri, p.radius[j] * s);
       const std::int64_t jid = p.id[j];
-      while (k_old < old.size() && old[k_old].other_id < jid) ++k_old;
+      while (k_old < old.size() && old[k_old].other_id < jid)
+        ++k_old;
       if (k_old < old.size() && old[k_old].other_id == jid) {
         spring_[k] = old[k_old].spring;
         has_spring_[k] = 1;
@@ -75,7 +80,8 @@ void DemSolver::load_springs(const Particles& p) {
 }
 
 void DemSolver::store_springs(Particles& p) const {
-  if (!springs_in_list_) return;
+  if (!springs_in_list_)
+    return;
   const std::size_t* off = list_.offsets();
   const std::uint32_t* nb = list_.neighbors();
   const std::size_t n = std::min(p.n_owned, list_.n_owned());
@@ -83,7 +89,8 @@ void DemSolver::store_springs(Particles& p) const {
     std::vector<ContactSpring>& out = p.springs[i];
     out.clear();
     for (std::size_t k = off[i]; k < off[i + 1]; ++k)
-      if (has_spring_[k]) out.push_back({p.id[nb[k]], spring_[k]});
+      if (has_spring_[k])
+        out.push_back({p.id[nb[k]], spring_[k]});
   }
 }
 
@@ -97,9 +104,11 @@ void DemSolver::kick(Particles& p) const {
 }
 
 void DemSolver::step(Particles& p) {
-  if (frozen_) return;
+  if (frozen_)
+    return;
   kick(p);
-  for (std::size_t i = 0; i < p.n_owned; ++i) p.x[i] += dt_ * p.v[i];
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    p.x[i] += dt_ * p.v[i];
   // Exact reduction (max): the rebuild decision is the same on any number of ranks.
   double local = list_.max_displacement(p), global = 0.0;
   MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
@@ -114,7 +123,8 @@ void DemSolver::step(Particles& p) {
 }
 
 void DemSolver::run(Particles& p, std::int64_t n) {
-  for (std::int64_t k = 0; k < n; ++k) step(p);
+  for (std::int64_t k = 0; k < n; ++k)
+    step(p);
   store_springs(p);
 }
 
@@ -144,14 +154,16 @@ void DemSolver::compute_forces(Particles& p) {
   const double* __restrict r_star_k = r_star_.data();
   Vec3* __restrict hist = spring_.data();
   std::uint8_t* __restrict has = has_spring_.data();
-  if (!spring) std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
+  if (!spring)
+    std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
 
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 xi = X[i], vi = V[i], wi = W[i];
     const double ri = R[i] * s, mi = M[i];
     // Pass 1 (branch-free): which entries touch. An entry out of contact loses its spring.
     const std::size_t k_begin = off[i], k_end = off[i + 1];
-    if (touching_.size() < k_end - k_begin) touching_.resize(2 * (k_end - k_begin));
+    if (touching_.size() < k_end - k_begin)
+      touching_.resize(2 * (k_end - k_begin));
     std::uint32_t* __restrict touch = touching_.data();
     std::size_t n_touch = 0;
     for (std::size_t k = k_begin; k < k_end; ++k) {
@@ -165,24 +177,26 @@ void DemSolver::compute_forces(Particles& p) {
     }
     // Pass 2: the contacts, two at a time so that their independent sqrt/div chains overlap;
     // each contact's force and torque are summed in list order as ever.
-    auto contact = [&](std::size_t k, Vec3& fc, Vec3& tc) __attribute__((always_inline)) {
+    auto contact = [&](std::size_t k, Vec3 & fc, Vec3 & tc) __attribute__((always_inline)) {
       const std::uint32_t j = nb[k];
       const Vec3 d = (X[j] + img[k]) - xi;
       const double rj = R[j] * s, sum_r = ri + rj;
       const double r2 = dot(d, d);
       const double dist = std::sqrt(r2);
       const double delta = sum_r - dist;
-      const Vec3 nrm = (1.0 / dist) * d;  // from i to j
+      const Vec3 nrm = (1.0 / dist) * d; // from i to j
       const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
       const HertzForce hz = hertz_normal(e_star, r_star, delta);
       const Vec3 v_rel = (vi - V[j]) + cross(ri * wi + rj * W[j], nrm);
-      const double v_n = dot(v_rel, nrm);  // dδ/dt
+      const double v_n = dot(v_rel, nrm); // dδ/dt
       double f_n = hz.force;
-      if (damp) f_n += tsuji_damping(alpha, m_star[k], hz.force, delta, v_n);
-      fc = f_n * nrm;  // subtracted
+      if (damp)
+        f_n += tsuji_damping(alpha, m_star[k], hz.force, delta, v_n);
+      fc = f_n * nrm; // subtracted
       if (spring) {
         Vec3 xi_t{};
-        if (has[k]) xi_t = rotate_spring(hist[k], nrm);
+        if (has[k])
+          xi_t = rotate_spring(hist[k], nrm);
         xi_t += dt * (v_rel - v_n * nrm);
         const Vec3 ft = tangential_spring(kappa * hz.stiffness, mu, hz.force, xi_t);
         tc = ft;
@@ -199,15 +213,24 @@ void DemSolver::compute_forces(Particles& p) {
       const Vec3 qa = contact(k_begin + touch[c], fa, ta);
       const Vec3 qb = contact(k_begin + touch[c + 1], fb, tb);
       f -= fa;
-      if (spring) { f += ta; t += qa; }
+      if (spring) {
+        f += ta;
+        t += qa;
+      }
       f -= fb;
-      if (spring) { f += tb; t += qb; }
+      if (spring) {
+        f += tb;
+        t += qb;
+      }
     }
     if (c < n_touch) {
       Vec3 fa, ta;
       const Vec3 qa = contact(k_begin + touch[c], fa, ta);
       f -= fa;
-      if (spring) { f += ta; t += qa; }
+      if (spring) {
+        f += ta;
+        t += qa;
+      }
     }
     p.force[i] = f + mi * gravity;
     p.torque[i] = t;
@@ -217,14 +240,16 @@ void DemSolver::compute_forces(Particles& p) {
   for (const ForceContribution& c : extra_forces) {
     force_add_.assign(n, Vec3{});
     c.add(p, force_add_);
-    for (std::size_t i = 0; i < n; ++i) p.force[i] += force_add_[i];
+    for (std::size_t i = 0; i < n; ++i)
+      p.force[i] += force_add_[i];
   }
 
   if (params_.global_damping > 0.0) {
     const double g = params_.global_damping;
     auto damp_vec = [g](Vec3& f, const Vec3& v) {
       for (int c = 0; c < 3; ++c)
-        if (v[c] != 0.0) f[c] -= g * std::abs(f[c]) * (v[c] > 0.0 ? 1.0 : -1.0);
+        if (v[c] != 0.0)
+          f[c] -= g * std::abs(f[c]) * (v[c] > 0.0 ? 1.0 : -1.0);
     };
     for (std::size_t i = 0; i < n; ++i) {
       damp_vec(p.force[i], p.v[i]);
@@ -255,7 +280,8 @@ DemStats DemSolver::stats(const Particles& p) const {
         const Vec3 d = (p.x[j] + list_.image(k)) - xi;
         const double rj = p.radius[j] * s, sum_r = ri + rj;
         const double r2 = dot(d, d);
-        if (r2 >= sum_r * sum_r) continue;
+        if (r2 >= sum_r * sum_r)
+          continue;
         const double delta = sum_r - std::sqrt(r2);
         energy += 0.5 * hertz_energy(e_star, reduced_radius(ri, rj), delta);
         max_overlap = std::max(max_overlap, delta);
@@ -264,7 +290,10 @@ DemStats DemSolver::stats(const Particles& p) const {
     }
     terms[2 * i + 1] = energy;
     local_int[1] += c;
-    if (c >= 4) { local_int[2] += c; local_int[3] += 1; }
+    if (c >= 4) {
+      local_int[2] += c;
+      local_int[3] += 1;
+    }
   }
   MPI_Allreduce(local_int, global_int, 4, MPI_INT64_T, MPI_SUM, decomp_.comm());
   const std::vector<double> sums = parallel::reproducible_sums(decomp_.comm(), terms, 2);
@@ -282,4 +311,4 @@ DemStats DemSolver::stats(const Particles& p) const {
   return st;
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

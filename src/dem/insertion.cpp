@@ -3,8 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <numbers>
+#include <numeric>
 #include <sstream>
 #include <vector>
 
@@ -15,20 +15,31 @@ namespace wetpack::dem {
 
 namespace {
 
-using wetpack::splitmix64;  // core/hash.hpp
-constexpr double unit(std::uint64_t h) { return unit_real(h); }
+using wetpack::splitmix64; // core/hash.hpp
+constexpr double unit(std::uint64_t h) {
+  return unit_real(h);
+}
 
 struct Grain {
-  std::int64_t cell;  // global cell index (layer-major)
+  std::int64_t cell; // global cell index (layer-major)
   int round;
   Vec3 x;
-  double radius;  // unscaled
+  double radius; // unscaled
 };
 
 int distinct_neighbors(int c, int n, int out[3]) {
-  if (n == 1) { out[0] = 0; return 1; }
-  if (n == 2) { out[0] = 0; out[1] = 1; return 2; }
-  out[0] = (c + n - 1) % n; out[1] = c; out[2] = (c + 1) % n;
+  if (n == 1) {
+    out[0] = 0;
+    return 1;
+  }
+  if (n == 2) {
+    out[0] = 0;
+    out[1] = 1;
+    return 2;
+  }
+  out[0] = (c + n - 1) % n;
+  out[1] = c;
+  out[2] = (c + 1) % n;
   return 3;
 }
 
@@ -38,21 +49,25 @@ inline std::uint64_t radius_hash(std::uint64_t seed, std::int64_t j) {
                     splitmix64(static_cast<std::uint64_t>(j)));
 }
 
-}  // namespace
+} // namespace
 
 double mean_radius_power(const InsertionParams& prm, int power) {
   const double a = prm.radius_min, b = prm.radius_max;
   if (!prm.radius_sampler) {
-    if (!(b > a)) return std::pow(a, power);
+    if (!(b > a))
+      return std::pow(a, power);
     return (std::pow(b, power + 1) - std::pow(a, power + 1)) / ((power + 1) * (b - a));
   }
   constexpr int n = 1 << 16;
   std::vector<double> terms(n);
   for (int k = 0; k < n; ++k)
-    terms[k] = std::pow(prm.radius_sampler(splitmix64(0x243f6a8885a308d3ULL + static_cast<std::uint64_t>(k))), power);
+    terms[k] = std::pow(
+        prm.radius_sampler(splitmix64(0x243f6a8885a308d3ULL + static_cast<std::uint64_t>(k))),
+        power);
   // Pairwise sum: the estimate does not depend on anything but the sampler.
   for (int w = 1; w < n; w *= 2)
-    for (int k = 0; k + w < n; k += 2 * w) terms[k] += terms[k + w];
+    for (int k = 0; k + w < n; k += 2 * w)
+      terms[k] += terms[k + w];
   return terms[0] / n;
 }
 
@@ -68,12 +83,13 @@ InsertionResult random_insertion(const InsertionParams& prm,
   const double mean_r3 =
       prm.mean_radius_cubed > 0.0 ? prm.mean_radius_cubed : mean_radius_power(prm, 3);
   auto draw_radius = [&](std::uint64_t h) {
-    if (!prm.radius_sampler) return a + (b - a) * unit(h);
+    if (!prm.radius_sampler)
+      return a + (b - a) * unit(h);
     const double r = prm.radius_sampler(h);
     if (!(r >= a && r <= b)) {
       std::ostringstream msg;
-      msg << "random insertion: the radius sampler returned " << r << " outside [" << a << ", "
-          << b << "]";
+      msg << "random insertion: the radius sampler returned " << r << " outside [" << a << ", " << b
+          << "]";
       throw RunError(msg.str());
     }
     return r;
@@ -93,21 +109,27 @@ InsertionResult random_insertion(const InsertionParams& prm,
   const int nx = n[0], ny = n[1], nz = n[2];
   if (nz < P) {
     std::ostringstream msg;
-    msg << "random insertion needs at least one cell layer per rank: " << nz
-        << " layers for " << P << " ranks";
+    msg << "random insertion needs at least one cell layer per rank: " << nz << " layers for " << P
+        << " ranks";
     throw InputError(msg.str());
   }
   const Vec3 w{box.length.x / nx, box.length.y / ny, box.length.z / nz};
-  auto layer_owner = [&](int l) { return static_cast<int>((static_cast<std::int64_t>(l) * P) / nz); };
+  auto layer_owner = [&](int l) {
+    return static_cast<int>((static_cast<std::int64_t>(l) * P) / nz);
+  };
   int l_lo = nz, l_hi = -1;
   for (int l = 0; l < nz; ++l)
-    if (layer_owner(l) == rank) { l_lo = std::min(l_lo, l); l_hi = std::max(l_hi, l); }
+    if (layer_owner(l) == rank) {
+      l_lo = std::min(l_lo, l);
+      l_hi = std::max(l_hi, l);
+    }
   // Local storage: owned layers plus one halo layer each side (periodic, deduplicated).
   std::vector<int> slot(nz, -1);
   int n_slots = 0;
   for (int l = l_lo - 1; l <= l_hi + 1; ++l) {
     const int g = (l % nz + nz) % nz;
-    if (slot[g] < 0) slot[g] = n_slots++;
+    if (slot[g] < 0)
+      slot[g] = n_slots++;
   }
   const std::size_t cells_per_layer = static_cast<std::size_t>(nx) * ny;
   std::vector<std::vector<Grain>> cells(static_cast<std::size_t>(n_slots) * cells_per_layer);
@@ -118,12 +140,16 @@ InsertionResult random_insertion(const InsertionParams& prm,
   // Peers and the layers of mine each peer needs as its halo.
   std::vector<int> peers;
   for (int q : {decomp.rank_below(), decomp.rank_above()})
-    if (q != rank && std::find(peers.begin(), peers.end(), q) == peers.end()) peers.push_back(q);
+    if (q != rank && std::find(peers.begin(), peers.end(), q) == peers.end())
+      peers.push_back(q);
   std::vector<std::vector<int>> peer_layers(peers.size());
   for (std::size_t k = 0; k < peers.size(); ++k) {
     int q_lo = nz, q_hi = -1;
     for (int l = 0; l < nz; ++l)
-      if (layer_owner(l) == peers[k]) { q_lo = std::min(q_lo, l); q_hi = std::max(q_hi, l); }
+      if (layer_owner(l) == peers[k]) {
+        q_lo = std::min(q_lo, l);
+        q_hi = std::max(q_hi, l);
+      }
     for (int l : {(q_lo - 1 + nz) % nz, (q_hi + 1) % nz})
       if (layer_owner(l) == rank &&
           std::find(peer_layers[k].begin(), peer_layers[k].end(), l) == peer_layers[k].end())
@@ -144,22 +170,24 @@ InsertionResult random_insertion(const InsertionParams& prm,
     std::sort(drawn.begin(), drawn.end(), [](const auto& x, const auto& y) {
       return x.first > y.first || (x.first == y.first && x.second < y.second);
     });
-    for (std::size_t j = 0; j < queue.size(); ++j) queue[j] = drawn[j].first;
+    for (std::size_t j = 0; j < queue.size(); ++j)
+      queue[j] = drawn[j].first;
   }
-  std::int64_t head = 0;  // next queue item
-  constexpr int positions_per_phase = 16;  // positions a pending grain tries per phase
-  constexpr int max_tries = 4;  // phases a grain fails in one cell before it goes back to the queue
+  std::int64_t head = 0;                  // next queue item
+  constexpr int positions_per_phase = 16; // positions a pending grain tries per phase
+  constexpr int max_tries = 4; // phases a grain fails in one cell before it goes back to the queue
   const std::size_t n_own_cells = static_cast<std::size_t>(l_hi - l_lo + 1) * cells_per_layer;
   std::vector<double> pending(n_own_cells, 0.0);
   std::vector<int> tries(n_own_cells, 0);
   auto own_cell = [&](int l, int iy, int ix) {
-    return static_cast<std::size_t>(l - l_lo) * cells_per_layer + static_cast<std::size_t>(iy) * nx + ix;
+    return static_cast<std::size_t>(l - l_lo) * cells_per_layer +
+           static_cast<std::size_t>(iy) * nx + ix;
   };
   auto pending_at = [&](int l, int iy, int ix) -> double& { return pending[own_cell(l, iy, ix)]; };
   std::vector<double> released;
   std::vector<int> n_released_by_rank(P), displ(P);
 
-  std::vector<Grain> fresh;  // accepted in the current phase (owned layers)
+  std::vector<Grain> fresh; // accepted in the current phase (owned layers)
   std::int64_t total = 0;
   int rounds = 0;
   bool done = false;
@@ -175,36 +203,44 @@ InsertionResult random_insertion(const InsertionParams& prm,
       std::int64_t n_take = 0;
       if (head < prm.n_grains)
         for (int l = l_lo; l <= l_hi; ++l) {
-          if (l % 2 != cz) continue;
+          if (l % 2 != cz)
+            continue;
           for (int iy = cy; iy < ny; iy += 2)
-            for (int ix = cx; ix < nx; ix += 2) n_take += pending_at(l, iy, ix) == 0.0;
+            for (int ix = cx; ix < nx; ix += 2)
+              n_take += pending_at(l, iy, ix) == 0.0;
         }
       std::int64_t slot = 0, m = 0;
       MPI_Exscan(&n_take, &slot, 1, MPI_INT64_T, MPI_SUM, comm);
-      if (rank == 0) slot = 0;
+      if (rank == 0)
+        slot = 0;
       MPI_Allreduce(&n_take, &m, 1, MPI_INT64_T, MPI_SUM, comm);
       const std::int64_t n_new = std::min<std::int64_t>(m, prm.n_grains - head);
       std::int64_t m_a = 1, m_b = 0;
       if (m > 1) {
         m_a = static_cast<std::int64_t>(0.6180339887498949 * static_cast<double>(m)) | 1;
-        while (std::gcd(m_a, m) != 1) ++m_a;
+        while (std::gcd(m_a, m) != 1)
+          ++m_a;
         m_b = static_cast<std::int64_t>(
             splitmix64(prm.seed ^ splitmix64(static_cast<std::uint64_t>(round * 8 + colour))) %
             static_cast<std::uint64_t>(m));
       }
       for (int l = l_lo; l <= l_hi; ++l) {
-        if (l % 2 != cz) continue;
+        if (l % 2 != cz)
+          continue;
         for (int iy = cy; iy < ny; iy += 2)
           for (int ix = cx; ix < nx; ix += 2) {
             double& r_pending = pending_at(l, iy, ix);
             if (r_pending == 0.0 && head < prm.n_grains) {
               const std::int64_t k = static_cast<std::int64_t>(
                   (static_cast<unsigned __int128>(m_a) * static_cast<std::uint64_t>(slot) +
-                   static_cast<std::uint64_t>(m_b)) % static_cast<std::uint64_t>(m));
+                   static_cast<std::uint64_t>(m_b)) %
+                  static_cast<std::uint64_t>(m));
               ++slot;
-              if (k < n_new) r_pending = queue[static_cast<std::size_t>(head + k)];
+              if (k < n_new)
+                r_pending = queue[static_cast<std::size_t>(head + k)];
             }
-            if (r_pending == 0.0) continue;
+            if (r_pending == 0.0)
+              continue;
             const std::int64_t cell = (static_cast<std::int64_t>(l) * ny + iy) * nx + ix;
             const double r = r_pending;
             int dz[3], dy[3], dx[3];
@@ -226,7 +262,10 @@ InsertionResult random_insertion(const InsertionParams& prm,
                     for (const Grain& g : cell_at(dz[p], dy[q], dx[t2])) {
                       const Vec3 d = box.minimum_image(g.x - x);
                       const double c = s0 * (r + g.radius);
-                      if (dot(d, d) < c * c) { free = false; break; }
+                      if (dot(d, d) < c * c) {
+                        free = false;
+                        break;
+                      }
                     }
             }
             if (!free) {
@@ -268,11 +307,11 @@ InsertionResult random_insertion(const InsertionParams& prm,
       for (std::size_t k = 0; k < peers.size(); ++k) {
         recv[k].resize(n_recv[k]);
         req.emplace_back();
-        MPI_Irecv(recv[k].data(), static_cast<int>(n_recv[k] * sizeof(Grain)), MPI_BYTE,
-                  peers[k], 7202, comm, &req.back());
+        MPI_Irecv(recv[k].data(), static_cast<int>(n_recv[k] * sizeof(Grain)), MPI_BYTE, peers[k],
+                  7202, comm, &req.back());
         req.emplace_back();
-        MPI_Isend(send[k].data(), static_cast<int>(n_send[k] * sizeof(Grain)), MPI_BYTE,
-                  peers[k], 7202, comm, &req.back());
+        MPI_Isend(send[k].data(), static_cast<int>(n_send[k] * sizeof(Grain)), MPI_BYTE, peers[k],
+                  7202, comm, &req.back());
       }
       MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
       for (const auto& list : recv)
@@ -291,8 +330,9 @@ InsertionResult random_insertion(const InsertionParams& prm,
       if (sums[1] > 0) {
         const int n_rel = static_cast<int>(released.size());
         MPI_Allgather(&n_rel, 1, MPI_INT, n_released_by_rank.data(), 1, MPI_INT, comm);
-        for (int q = 0; q < P; ++q) displ[q] = q == 0 ? 0 : displ[q - 1] + n_released_by_rank[q - 1];
-        head -= sums[1];  // those grains were taken from the queue before: room at its front
+        for (int q = 0; q < P; ++q)
+          displ[q] = q == 0 ? 0 : displ[q - 1] + n_released_by_rank[q - 1];
+        head -= sums[1]; // those grains were taken from the queue before: room at its front
         MPI_Allgatherv(released.data(), n_rel, MPI_DOUBLE, queue.data() + head,
                        n_released_by_rank.data(), displ.data(), MPI_DOUBLE, comm);
       }
@@ -312,10 +352,12 @@ InsertionResult random_insertion(const InsertionParams& prm,
   for (int l = l_lo; l <= l_hi; ++l)
     for (int iy = 0; iy < ny; ++iy)
       for (int ix = 0; ix < nx; ++ix)
-        for (const Grain& g : cell_at(l, iy, ix)) mine.push_back(g);
+        for (const Grain& g : cell_at(l, iy, ix))
+          mine.push_back(g);
   std::int64_t n_mine = static_cast<std::int64_t>(mine.size()), first_id = 0;
   MPI_Exscan(&n_mine, &first_id, 1, MPI_INT64_T, MPI_SUM, comm);
-  if (rank == 0) first_id = 0;
+  if (rank == 0)
+    first_id = 0;
   out = Particles{};
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const double r = mine[k].radius;
@@ -327,4 +369,4 @@ InsertionResult random_insertion(const InsertionParams& prm,
   return {s0, rounds};
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

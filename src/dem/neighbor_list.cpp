@@ -12,12 +12,21 @@ namespace wetpack::dem {
 namespace {
 /// Distinct neighbour-cell indices of cell c along a periodic axis with n cells.
 int periodic_neighbors(int c, int n, int out[3]) {
-  if (n == 1) { out[0] = 0; return 1; }
-  if (n == 2) { out[0] = 0; out[1] = 1; return 2; }
-  out[0] = (c + n - 1) % n; out[1] = c; out[2] = (c + 1) % n;
+  if (n == 1) {
+    out[0] = 0;
+    return 1;
+  }
+  if (n == 2) {
+    out[0] = 0;
+    out[1] = 1;
+    return 2;
+  }
+  out[0] = (c + n - 1) % n;
+  out[1] = c;
+  out[2] = (c + 1) % n;
   return 3;
 }
-}  // namespace
+} // namespace
 
 void NeighborList::build(const Particles& p, const geometry::Box& box, double skin,
                          double radius_scale) {
@@ -28,7 +37,8 @@ void NeighborList::build(const Particles& p, const geometry::Box& box, double sk
   neighbor_.clear();
   image_.clear();
   x_at_build_.assign(p.x.begin(), p.x.begin() + static_cast<std::ptrdiff_t>(n_own));
-  if (n_all == 0) return;
+  if (n_all == 0)
+    return;
 
   double r_max = 0.0, z_min = p.x[0].z, z_max = p.x[0].z;
   for (std::size_t i = 0; i < n_all; ++i) {
@@ -36,7 +46,7 @@ void NeighborList::build(const Particles& p, const geometry::Box& box, double sk
     z_min = std::min(z_min, p.x[i].z);
     z_max = std::max(z_max, p.x[i].z);
   }
-  const double range = 2.0 * r_max * radius_scale + skin;  // largest pair cut-off
+  const double range = 2.0 * r_max * radius_scale + skin; // largest pair cut-off
   const Vec3 L = box.length;
   if (L.x < 2.0 * range || L.y < 2.0 * range) {
     std::ostringstream msg;
@@ -80,12 +90,14 @@ void NeighborList::build(const Particles& p, const geometry::Box& box, double sk
         for (int b = 0; b < mx; ++b) {
           const std::size_t c = (static_cast<std::size_t>(kz) * ny + cy[a]) * nx + cx[b];
           for (std::int32_t j = cell_head_[c]; j >= 0; j = cell_next_[j]) {
-            if (p.id[j] == p.id[i]) continue;  // itself, or its own periodic image
+            if (p.id[j] == p.id[i])
+              continue; // itself, or its own periodic image
             Vec3 d = p.x[j] - xi;
             const Vec3 img{-L.x * std::nearbyint(d.x / L.x), -L.y * std::nearbyint(d.y / L.y), 0.0};
             d += img;
             const double cut = ri + p.radius[j] * radius_scale + skin;
-            if (dot(d, d) < cut * cut) scratch_.push_back({p.id[j], static_cast<std::uint32_t>(j), img});
+            if (dot(d, d) < cut * cut)
+              scratch_.push_back({p.id[j], static_cast<std::uint32_t>(j), img});
           }
         }
     std::sort(scratch_.begin(), scratch_.end(), [&](const Candidate& a, const Candidate& b) {
@@ -109,4 +121,4 @@ double NeighborList::max_displacement(const Particles& p) const {
   return std::sqrt(m2);
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -16,18 +16,23 @@ inline std::uint64_t splitmix64(std::uint64_t z) {
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
-inline double unit(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
-}  // namespace
+inline double unit(std::uint64_t h) {
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
+} // namespace
 
 geometry::Box tiled_box(const geometry::Box& box, const TileCounts& t) {
   return {{box.length.x * t.nx, box.length.y * t.ny, box.length.z * t.nz}};
 }
 
-std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCounts& t, MPI_Comm comm) {
-  if (t.nx < 1 || t.ny < 1 || t.nz < 1) throw InputError("tile counts must be at least 1");
+std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCounts& t,
+                          MPI_Comm comm) {
+  if (t.nx < 1 || t.ny < 1 || t.nz < 1)
+    throw InputError("tile counts must be at least 1");
   p.clear_ghosts();
   std::int64_t max_id = -1;
-  for (std::size_t i = 0; i < p.n_owned; ++i) max_id = std::max(max_id, p.id[i]);
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    max_id = std::max(max_id, p.id[i]);
   MPI_Allreduce(MPI_IN_PLACE, &max_id, 1, MPI_INT64_T, MPI_MAX, comm);
   const std::int64_t stride = max_id + 1;
   const std::size_t n0 = p.n_owned;
@@ -40,7 +45,8 @@ std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCoun
         const Vec3 shift{ix * L.x, iy * L.y, iz * L.z};
         for (std::size_t i = 0; i < n0; ++i) {
           const Vec3 x0 = box.wrap(p.x[i]);
-          out.push_back(p.id[i] + tile * stride, x0 + shift, p.v[i], p.omega[i], p.radius[i], p.mass[i]);
+          out.push_back(p.id[i] + tile * stride, x0 + shift, p.v[i], p.omega[i], p.radius[i],
+                        p.mass[i]);
         }
       }
   out.n_owned = out.size();
@@ -50,7 +56,8 @@ std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCoun
 
 void random_velocities(Particles& p, double speed, std::uint64_t seed) {
   for (std::size_t i = 0; i < p.n_owned; ++i) {
-    const std::uint64_t h = splitmix64(seed ^ splitmix64(0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(p.id[i])));
+    const std::uint64_t h =
+        splitmix64(seed ^ splitmix64(0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(p.id[i])));
     const double cz = 2.0 * unit(h) - 1.0, phi = 2.0 * std::numbers::pi * unit(splitmix64(h));
     const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
     p.v[i] = {speed * sz * std::cos(phi), speed * sz * std::sin(phi), speed * cz};
@@ -58,4 +65,4 @@ void random_velocities(Particles& p, double speed, std::uint64_t seed) {
   }
 }
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -3,9 +3,9 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -21,28 +21,37 @@ PackingParams read_packing_params(OptionReader& opts) {
   PackingParams p;
   opts.section("Packing");
   p.n_grains = opts.integer("packing_n", 2500, "number of grains", IntRange{1, 1000000000});
-  p.distribution = opts.choice("packing_distribution", "uniform",
-                               {"uniform", "lognormal", "sieve"}, "grain radius distribution");
-  p.radius_min = opts.real("packing_radius_min", 0.475, "length", "smallest grain radius", Range::positive());
-  p.radius_max = opts.real("packing_radius_max", 0.525, "length", "largest grain radius", Range::positive());
+  p.distribution = opts.choice("packing_distribution", "uniform", {"uniform", "lognormal", "sieve"},
+                               "grain radius distribution");
+  p.radius_min =
+      opts.real("packing_radius_min", 0.475, "length", "smallest grain radius", Range::positive());
+  p.radius_max =
+      opts.real("packing_radius_max", 0.525, "length", "largest grain radius", Range::positive());
   p.lognormal_median = opts.real("packing_lognormal_median", 0.5, "length",
                                  "median radius of the lognormal distribution", Range::positive());
-  p.lognormal_sigma = opts.real("packing_lognormal_sigma", 0.2, "",
-                                "standard deviation of ln(radius), lognormal distribution", Range::positive());
+  p.lognormal_sigma =
+      opts.real("packing_lognormal_sigma", 0.2, "",
+                "standard deviation of ln(radius), lognormal distribution", Range::positive());
   p.sieve_file = opts.text("packing_sieve_file", "",
                            "sieve curve CSV 'diameter,passing' (cumulative mass fraction)");
-  p.porosity = opts.real("packing_porosity", 0.37, "", "target porosity 1 - V_grains/V_box", Range::open_unit());
-  auto aspect = opts.reals("packing_aspect", {2.0, 1.0, 8.3333}, "",
-                           "box shape x:y:z (z vertical)", Range::positive());
-  p.seed = static_cast<std::uint64_t>(opts.integer("seed", 1, "random seed of the packing", IntRange{0, std::numeric_limits<std::int64_t>::max()}));
+  p.porosity = opts.real("packing_porosity", 0.37, "", "target porosity 1 - V_grains/V_box",
+                         Range::open_unit());
+  auto aspect = opts.reals("packing_aspect", {2.0, 1.0, 8.3333}, "", "box shape x:y:z (z vertical)",
+                           Range::positive());
+  p.seed = static_cast<std::uint64_t>(
+      opts.integer("seed", 1, "random seed of the packing",
+                   IntRange{0, std::numeric_limits<std::int64_t>::max()}));
   p.import_file = opts.text("packing_file", "",
                             "import a packing (x,y,z,radius CSV with '# box LX LY LZ') "
                             "instead of generating one");
   p.insertion_solid_fraction = opts.real("packing_insertion_fraction", 0.24, "",
-                                         "solid fraction of the random insertion before compaction", Range{0.0, 0.35, true, true});
+                                         "solid fraction of the random insertion before compaction",
+                                         Range{0.0, 0.35, true, true});
 
-  if (p.n_grains <= 0) throw InputError("option -packing_n must be positive (got " + std::to_string(p.n_grains) + ")");
-  if (!(p.radius_min > 0.0)) throw InputError("option -packing_radius_min must be positive");
+  if (p.n_grains <= 0)
+    throw InputError("option -packing_n must be positive (got " + std::to_string(p.n_grains) + ")");
+  if (!(p.radius_min > 0.0))
+    throw InputError("option -packing_radius_min must be positive");
   if (!(p.radius_max >= p.radius_min))
     throw InputError("option -packing_radius_max (" + std::to_string(p.radius_max) +
                      ") is below -packing_radius_min (" + std::to_string(p.radius_min) + ")");
@@ -54,12 +63,14 @@ PackingParams read_packing_params(OptionReader& opts) {
     p.radius_max = 0.5 * curve.back().first;
   }
   if (p.radius_max > 10.0 * p.radius_min * (1 + 1e-12))
-    throw InputError("options -packing_radius_min/-packing_radius_max: size ratio above 10 is not supported");
+    throw InputError(
+        "options -packing_radius_min/-packing_radius_max: size ratio above 10 is not supported");
   if (aspect.size() != 3 || *std::min_element(aspect.begin(), aspect.end()) <= 0.0)
     throw InputError("option -packing_aspect needs three positive numbers x,y,z");
   p.aspect = {aspect[0], aspect[1], aspect[2]};
   if (p.distribution == "lognormal" && !(p.lognormal_sigma > 0.0 && p.lognormal_median > 0.0))
-    throw InputError("options -packing_lognormal_median and -packing_lognormal_sigma must be positive");
+    throw InputError(
+        "options -packing_lognormal_median and -packing_lognormal_sigma must be positive");
   if (p.distribution == "sieve" && p.sieve_file.empty())
     throw InputError("option -packing_distribution sieve needs -packing_sieve_file");
   // Nearly equal spheres cannot pack denser than random close packing, nor stay stable much
@@ -77,13 +88,15 @@ PackingParams read_packing_params(OptionReader& opts) {
 
 std::vector<std::pair<double, double>> read_sieve_curve(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open sieve curve (option -packing_sieve_file)");
+  if (!in)
+    throw InputError(path + ": cannot open sieve curve (option -packing_sieve_file)");
   std::vector<std::pair<double, double>> table;
   std::string line;
   int lineno = 0;
   while (std::getline(in, line)) {
     ++lineno;
-    if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0]))) continue;
+    if (line.empty() || line[0] == '#' || std::isalpha(static_cast<unsigned char>(line[0])))
+      continue;
     double d = 0, f = 0;
     char comma = 0;
     std::istringstream row(line);
@@ -107,7 +120,8 @@ double grain_radius(const PackingParams& p, std::int64_t id,
 double radius_from_hash(const PackingParams& p, std::uint64_t h1,
                         const std::vector<std::pair<double, double>>& sieve) {
   const double u = unit_real(h1);
-  if (p.distribution == "uniform") return p.radius_min + u * (p.radius_max - p.radius_min);
+  if (p.distribution == "uniform")
+    return p.radius_min + u * (p.radius_max - p.radius_min);
   if (p.distribution == "lognormal") {
     // Box–Muller with a second independent draw; clipped to [radius_min, radius_max].
     const double u2 = unit_real(splitmix64(h1));
@@ -124,7 +138,8 @@ double radius_from_hash(const PackingParams& p, std::uint64_t h1,
     const double f = unit_real(h);
     h = splitmix64(h);
     std::size_t k = 1;
-    while (k + 1 < sieve.size() && sieve[k].second < f) ++k;
+    while (k + 1 < sieve.size() && sieve[k].second < f)
+      ++k;
     const auto [d0, f0] = sieve[k - 1];
     const auto [d1, f1] = sieve[k];
     const double d = f1 > f0 ? d0 + (f - f0) / (f1 - f0) * (d1 - d0) : d1;
@@ -147,15 +162,17 @@ Box box_for_porosity(double solid_volume, double porosity, const Vec3& aspect) {
 void check_box_size(const Box& box, double mean_diameter, const std::string& what) {
   const double smallest = std::min({box.length.x, box.length.y, box.length.z});
   if (smallest < 4.0 * mean_diameter)
-    throw InputError(what + ": box side " + std::to_string(smallest) + " is under 4 mean diameters (" +
-                     std::to_string(4.0 * mean_diameter) + "); a cell would meet its own periodic image");
+    throw InputError(what + ": box side " + std::to_string(smallest) +
+                     " is under 4 mean diameters (" + std::to_string(4.0 * mean_diameter) +
+                     "); a cell would meet its own periodic image");
 }
 
 std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
                                             std::int64_t& n_total,
                                             const std::function<bool(double)>& keep) {
   std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open packing file (option -packing_file)");
+  if (!in)
+    throw InputError(path + ": cannot open packing file (option -packing_file)");
   std::string line;
   int lineno = 0;
   bool have_box = false, have_header = false;
@@ -163,8 +180,10 @@ std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
   n_total = 0;
   while (std::getline(in, line)) {
     ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty()) continue;
+    if (!line.empty() && line.back() == '\r')
+      line.pop_back();
+    if (line.empty())
+      continue;
     const std::string where = path + ":" + std::to_string(lineno) + ": ";
     if (line[0] == '#') {
       std::istringstream row(line.substr(1));
@@ -180,7 +199,8 @@ std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
     if (!have_header) {
       if (line.rfind("x,y,z,radius", 0) != 0)
         throw InputError(where + "expected the header 'x,y,z,radius'");
-      if (!have_box) throw InputError(where + "the box line '# box LX LY LZ' must come first");
+      if (!have_box)
+        throw InputError(where + "the box line '# box LX LY LZ' must come first");
       have_header = true;
       continue;
     }
@@ -193,20 +213,27 @@ std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
       if (end == s || (k < 3 && *end != ','))
         throw InputError(where + "expected four numbers 'x,y,z,radius'");
       if (!std::isfinite(v[k]))
-        throw InputError(where + column[k] + " is not a finite number (" + std::string(s, static_cast<const char*>(end)) + ")");
+        throw InputError(where + column[k] + " is not a finite number (" +
+                         std::string(s, static_cast<const char*>(end)) + ")");
       s = end + (k < 3 ? 1 : 0);
     }
-    while (*s == ' ' || *s == '\t') ++s;
-    if (*s != '\0') throw InputError(where + "expected four numbers 'x,y,z,radius'");
-    if (v[3] <= 0) throw InputError(where + "radius " + std::string(line, line.rfind(',') + 1) + " is not positive");
+    while (*s == ' ' || *s == '\t')
+      ++s;
+    if (*s != '\0')
+      throw InputError(where + "expected four numbers 'x,y,z,radius'");
+    if (v[3] <= 0)
+      throw InputError(where + "radius " + std::string(line, line.rfind(',') + 1) +
+                       " is not positive");
     for (int k = 0; k < 3; ++k)
       if (v[k] < 0.0 || v[k] > box.length[k])
         throw InputError(where + "grain outside the box");
     const Vec3 x = box.wrap({v[0], v[1], v[2]});
-    if (keep(x.z)) grains.push_back({n_total, x, v[3], lineno});
+    if (keep(x.z))
+      grains.push_back({n_total, x, v[3], lineno});
     ++n_total;
   }
-  if (!have_header || n_total == 0) throw InputError(path + ": no grains found");
+  if (!have_header || n_total == 0)
+    throw InputError(path + ": no grains found");
   return grains;
 }
 
@@ -217,22 +244,25 @@ std::string append_rows(const std::string& target, bool first, const Box& box, l
                         const std::vector<ImportedGrain>& owned) {
   errno = 0;
   std::FILE* f = std::fopen(target.c_str(), first ? "w" : "a");
-  if (!f) return target + ": cannot write: " + std::strerror(errno);
+  if (!f)
+    return target + ": cannot write: " + std::strerror(errno);
   bool ok = true;
   if (first)
-    ok = std::fprintf(f, "# box %.17g %.17g %.17g periodic xyz; z vertical; %lld grains\nx,y,z,radius\n",
-                      box.length.x, box.length.y, box.length.z, total) > 0;
+    ok = std::fprintf(
+             f, "# box %.17g %.17g %.17g periodic xyz; z vertical; %lld grains\nx,y,z,radius\n",
+             box.length.x, box.length.y, box.length.z, total) > 0;
   for (std::size_t k = 0; ok && k < owned.size(); ++k)
     ok = std::fprintf(f, "%.17g,%.17g,%.17g,%.17g\n", owned[k].x.x, owned[k].x.y, owned[k].x.z,
                       owned[k].radius) > 0;
   ok = std::fflush(f) == 0 && ok;
   const int saved = errno;
   ok = std::fclose(f) == 0 && ok;
-  if (ok) return {};
+  if (ok)
+    return {};
   return target + ": cannot write: " + std::strerror(saved ? saved : errno);
 }
 
-}  // namespace
+} // namespace
 
 void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
                        const std::vector<ImportedGrain>& owned, bool overwrite) {
@@ -245,7 +275,8 @@ void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
   std::error_code ec;
   const auto status = fs::status(path, ec);
   // A device or FIFO (/dev/null, /dev/full, a pipe) is written in place: never renamed over.
-  const bool special = fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status);
+  const bool special =
+      fs::exists(status) && !fs::is_regular_file(status) && !fs::is_directory(status);
   require_collective(comm, overwrite || special || !fs::exists(status),
                      path + ": exists; refusing to overwrite it");
   const std::string target = special ? path : path + ".tmp";
@@ -253,18 +284,21 @@ void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
   // cannot write stops the others with its message instead of leaving them waiting.
   std::string problem;
   for (int r = 0; r < size; ++r) {
-    if (r == rank && problem.empty()) problem = append_rows(target, r == 0, box, total, owned);
+    if (r == rank && problem.empty())
+      problem = append_rows(target, r == 0, box, total, owned);
     problem = collective_failure(comm, problem.empty(), problem);
   }
   if (problem.empty() && rank == 0 && !special) {
     fs::rename(target, path, ec);
-    if (ec) problem = path + ": cannot rename " + target + " onto it: " + ec.message();
+    if (ec)
+      problem = path + ": cannot rename " + target + " onto it: " + ec.message();
   }
   problem = collective_failure(comm, problem.empty(), problem);
   if (!problem.empty()) {
-    if (rank == 0 && !special) fs::remove(target, ec);
+    if (rank == 0 && !special)
+      fs::remove(target, ec);
     throw OutputError(problem);
   }
 }
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

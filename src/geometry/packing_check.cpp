@@ -13,8 +13,8 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
-#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/format.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/geometry/packing.hpp"
 
 namespace wetpack::geometry {
@@ -45,9 +45,9 @@ std::string grain_problem(const Box& box, const ImportedGrain& g, const std::str
   const double side = std::min({box.length.x, box.length.y, box.length.z});
   if (2.0 * g.radius > 0.5 * side)
     return at_line(path, g.line) + "grain of radius " + format_g(g.radius, 4) +
-           " is too large for the box " + format_g(box.length.x, 4) + " x " + format_g(box.length.y, 4) + " x " +
-           format_g(box.length.z, 4) + " (a diameter may be at most half the smallest side, " +
-           format_g(0.5 * side, 4) + ")";
+           " is too large for the box " + format_g(box.length.x, 4) + " x " +
+           format_g(box.length.y, 4) + " x " + format_g(box.length.z, 4) +
+           " (a diameter may be at most half the smallest side, " + format_g(0.5 * side, 4) + ")";
   return {};
 }
 

@@ -152,7 +152,7 @@ struct DumpReader {
       ++lineno;
       std::getline(in, next);
     } else if (w.size() == 2 && (w[1] == "UNITS" || w[1] == "TIME")) {
-      ++lineno;  // dump_modify units/time yes: one value line, not needed here
+      ++lineno; // dump_modify units/time yes: one value line, not needed here
       std::getline(in, next);
     } else if (w.size() >= 4 && w[1] == "NUMBER" && w[3] == "ATOMS") {
       ++lineno;
@@ -233,9 +233,10 @@ PackingFormatOptions read_packing_format_options(OptionReader& opts,
   o.export_format = opts.choice(
       "packing_export_format", "auto", {"auto", "csv", "lammps", "xyzr"},
       "format of -packing_export (auto: .dump/.lammpstrj LAMMPS, .xyzr/.txt x y z r, else CSV)");
-  const auto b = opts.reals(
-      "packing_box", {}, "length",
-      "box of an x y z r packing: LX,LY,LZ (from the origin) or xlo,ylo,zlo,xhi,yhi,zhi", Range::any());
+  const auto b =
+      opts.reals("packing_box", {}, "length",
+                 "box of an x y z r packing: LX,LY,LZ (from the origin) or xlo,ylo,zlo,xhi,yhi,zhi",
+                 Range::any());
   if (!b.empty()) {
     if (b.size() != 3 && b.size() != 6)
       throw InputError("option -packing_box needs LX,LY,LZ or xlo,ylo,zlo,xhi,yhi,zhi");

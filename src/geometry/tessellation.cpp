@@ -21,10 +21,12 @@
 namespace wetpack::geometry {
 
 double radical_cap_volume(double r_i, double r_j, double ell) {
-  if (ell >= r_i + r_j) return 0.0;
+  if (ell >= r_i + r_j)
+    return 0.0;
   // Distance from centre i to the radical plane.
   const double d_i = (ell * ell + r_i * r_i - r_j * r_j) / (2.0 * ell);
-  if (d_i >= r_i) return 0.0;
+  if (d_i >= r_i)
+    return 0.0;
   const double h = r_i - std::max(d_i, -r_i);
   return std::numbers::pi * h * h * (3.0 * r_i - h) / 3.0;
 }
@@ -38,7 +40,8 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
   MPI_Allreduce(&n_owned, &total, 1, MPIU_INT, MPI_SUM, comm);
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  if (rank == 0) begin = 0;
+  if (rank == 0)
+    begin = 0;
   g.row_begin = begin;
   g.n_global = total;
   g.row.assign(g.n_local(), -1);
@@ -55,16 +58,18 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
     ghost_rows.push_back(static_cast<PetscInt>(g.gid[k]));
   WP_PETSC(AOApplicationToPetsc(ao, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data()));
   WP_PETSC(AODestroy(&ao));
-  for (std::size_t k = g.n_owned; k < g.n_local(); ++k) g.row[k] = ghost_rows[k - g.n_owned];
+  for (std::size_t k = g.n_owned; k < g.n_local(); ++k)
+    g.row[k] = ghost_rows[k - g.n_owned];
 }
 
-}  // namespace
+} // namespace
 
 CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
                      const SlabExtent& extent) {
   const std::size_t n_owned = grains.n_owned, n_all = grains.size();
   double r_max = 0.0;
-  for (std::size_t k = 0; k < n_all; ++k) r_max = std::max(r_max, grains.radius[k]);
+  for (std::size_t k = 0; k < n_all; ++k)
+    r_max = std::max(r_max, grains.radius[k]);
   MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm);
 
   // Container: periodic in x and y, bounded in z by the halo around the slab.
@@ -79,7 +84,8 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
     Vec3 p = grains.x[k];
     p.x -= box.length.x * std::floor(p.x / box.length.x);
     p.y -= box.length.y * std::floor(p.y / box.length.y);
-    if (k < n_owned) p.z -= box.length.z * std::floor(p.z / box.length.z);
+    if (k < n_owned)
+      p.z -= box.length.z * std::floor(p.z / box.length.z);
     pos[k] = p;
     con.put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
   }
@@ -93,8 +99,9 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   g.grain_volume.resize(n_owned);
   g.void_volume.resize(n_owned);
 
-  std::unordered_map<std::int64_t, int> cell_of_gid;  // owned and ghost cells by grain id
-  for (std::size_t i = 0; i < n_owned; ++i) cell_of_gid[grains.id[i]] = static_cast<int>(i);
+  std::unordered_map<std::int64_t, int> cell_of_gid; // owned and ghost cells by grain id
+  for (std::size_t i = 0; i < n_owned; ++i)
+    cell_of_gid[grains.id[i]] = static_cast<int>(i);
 
   struct Face {
     int particle;
@@ -106,9 +113,11 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   voro::voronoicell_neighbor cell;
   voro::c_loop_all loop(con);
   std::string halo_problem, engulfed;
-  if (loop.start()) do {
+  if (loop.start())
+    do {
       const int k = loop.pid();
-      if (k < 0 || static_cast<std::size_t>(k) >= n_owned) continue;
+      if (k < 0 || static_cast<std::size_t>(k) >= n_owned)
+        continue;
       if (!con.compute_cell(cell, loop)) {
         engulfed = "grain " + std::to_string(grains.id[k]) +
                    " has an empty radical cell: another grain has the same centre or engulfs it "
@@ -125,8 +134,8 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       const double rho = std::sqrt(cell.max_radius_squared());
       const double r_k = grains.radius[k];
       const double reach = rho + std::sqrt(rho * rho - r_k * r_k + r_max * r_max);
-      const double room = std::min(pos[k].z - (extent.z_lo - extent.halo),
-                                   (extent.z_hi + extent.halo) - pos[k].z);
+      const double room =
+          std::min(pos[k].z - (extent.z_lo - extent.halo), (extent.z_hi + extent.halo) - pos[k].z);
       if (reach > room && halo_problem.empty())
         halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
                        std::to_string(reach) + " but the ghost halo covers only " +
@@ -144,7 +153,8 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   // A grain without a cell is the packing's fault; a cell beyond the halo the halo's.
   if (const std::string e = collective_failure(comm, engulfed.empty(), engulfed); !e.empty())
     throw RunError("tessellation: " + e);
-  if (const std::string h = collective_failure(comm, halo_problem.empty(), halo_problem); !h.empty())
+  if (const std::string h = collective_failure(comm, halo_problem.empty(), halo_problem);
+      !h.empty())
     throw RunError("tessellation: " + h + " (raise -tess_halo)");
 
   // Faces in CSR form, neighbours mapped to cells, sorted by neighbour grain id.
@@ -159,8 +169,8 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       const int p = faces[i][f].particle;
       const std::int64_t jg = grains.id[p];
       if (f > 0 && grains.id[faces[i][f - 1].particle] == jg)
-        duplicate = "grain " + std::to_string(grains.id[i]) + " meets grain " +
-                    std::to_string(jg) + " through two faces (box side under 4 diameters?)";
+        duplicate = "grain " + std::to_string(grains.id[i]) + " meets grain " + std::to_string(jg) +
+                    " through two faces (box side under 4 diameters?)";
       auto it = cell_of_gid.find(jg);
       int c = 0;
       if (it == cell_of_gid.end()) {
@@ -186,7 +196,8 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
     g.void_volume[i] = g.volume[i] - g.grain_volume[i];
   }
   if (!all_ok(comm, duplicate.empty()))
-    throw RunError("tessellation: " + (duplicate.empty() ? std::string("duplicate face on another rank") : duplicate));
+    throw RunError("tessellation: " +
+                   (duplicate.empty() ? std::string("duplicate face on another rank") : duplicate));
 
   for (std::size_t i = 0; i < n_owned; ++i) {
     bool top = false, bottom = false;
@@ -194,8 +205,10 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       top = top || g.face_cut[f] > 0;
       bottom = bottom || g.face_cut[f] < 0;
     }
-    if (top) g.boundary["top"].push_back(static_cast<int>(i));
-    if (bottom) g.boundary["bottom"].push_back(static_cast<int>(i));
+    if (top)
+      g.boundary["top"].push_back(static_cast<int>(i));
+    if (bottom)
+      g.boundary["bottom"].push_back(static_cast<int>(i));
   }
   g.boundary["top"];
   g.boundary["bottom"];
@@ -203,4 +216,4 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   return g;
 }
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

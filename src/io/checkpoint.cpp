@@ -42,9 +42,11 @@ void write_header(H5File& f, const CheckpointHeader& h) {
 }
 
 /// Reads the per-grain datasets in blocks on every rank and keeps the grains of `owned`.
-CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path, std::span<const std::int64_t> owned) {
+CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path,
+                             std::span<const std::int64_t> owned) {
   std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t k = 0; k < owned.size(); ++k) index[owned[k]] = k;
+  for (std::size_t k = 0; k < owned.size(); ++k)
+    index[owned[k]] = k;
   CheckpointGrains g;
   g.gid.assign(owned.begin(), owned.end());
   g.water.assign(owned.size(), -1.0);
@@ -65,7 +67,9 @@ CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path, 
   }
   std::string problem;
   for (std::size_t k = 0; k < owned.size() && problem.empty(); ++k)
-    if (!found[k]) problem = path + ": the state does not cover grain " + std::to_string(owned[k]) + " of this sample";
+    if (!found[k])
+      problem =
+          path + ": the state does not cover grain " + std::to_string(owned[k]) + " of this sample";
   require_collective(comm, problem.empty(), problem);
   return g;
 }
@@ -73,7 +77,8 @@ CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path, 
 /// The directed faces whose own grain is in `owned`.
 CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
   std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t k = 0; k < owned.size(); ++k) index[owned[k]] = k;
+  for (std::size_t k = 0; k < owned.size(); ++k)
+    index[owned[k]] = k;
   CheckpointFaces out;
   const std::int64_t n = f.row_count(ds::kFaceI), block = 1 << 16;
   for (std::int64_t b = 0; b < n; b += block) {
@@ -93,7 +98,7 @@ CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
   return out;
 }
 
-}  // namespace
+} // namespace
 
 void write_checkpoint(H5File& f, const Checkpoint& c) {
   write_header(f, c.header);
@@ -114,9 +119,10 @@ void require_state_schema(H5File& f, const std::string& path) {
   try {
     require_schema(f, kStateSchemaName, kStateSchemaVersion, path);
   } catch (const InputError& err) {
-    throw InputError(std::string(err.what()) +
-                     " (a run restarts only from snapshots of this wetpack's schema; continue an older one "
-                     "with the wetpack that wrote it)");
+    throw InputError(
+        std::string(err.what()) +
+        " (a run restarts only from snapshots of this wetpack's schema; continue an older one "
+        "with the wetpack that wrote it)");
   }
 }
 
@@ -148,7 +154,8 @@ CheckpointHeader read_checkpoint_header(H5File& f) {
   return h;
 }
 
-Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, std::span<const std::int64_t> owned) {
+Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path,
+                           std::span<const std::int64_t> owned) {
   require_state_schema(f, path);
   Checkpoint c;
   c.header = read_checkpoint_header(f);
@@ -159,4 +166,4 @@ Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, st
   return c;
 }
 
-}  // namespace wetpack::io
+} // namespace wetpack::io

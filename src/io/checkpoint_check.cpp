@@ -15,7 +15,9 @@ namespace {
 
 namespace ds = state_dataset;
 
-std::string format_17g(double v) { return format_g(v, 17); }
+std::string format_17g(double v) {
+  return format_g(v, 17);
+}
 
 /// Calls fn(begin, end) over this rank's share of `n` rows in chunks; every rank makes the
 /// same number of calls (empty ranges at the end), as the collective reads need.
@@ -37,16 +39,19 @@ std::string key_difference(const std::string& file_key, const std::string& run_k
   std::string ta, tb;
   while (true) {
     const bool ha = static_cast<bool>(a >> ta), hb = static_cast<bool>(b >> tb);
-    if (!ha || !hb) return "'" + file_key + "'";
-    if (ta != tb) return ta + " in the file, " + tb + " in this run";
+    if (!ha || !hb)
+      return "'" + file_key + "'";
+    if (ta != tb)
+      return ta + " in the file, " + tb + " in this run";
   }
 }
 
 void check_identity(H5File& f, const std::string& path, const CheckpointExpectation& e) {
   const std::int64_t n = f.read_int_attribute("/", "n_grains");
-  if (n < 1 || n != f.row_count(ds::kGrainId) || n != f.row_count(ds::kWater) || n != f.row_count(ds::kLastChange) ||
-      n != f.row_count(ds::kVoidVolume))
-    throw InputError(path + ": the grain count " + std::to_string(n) + " does not match its datasets");
+  if (n < 1 || n != f.row_count(ds::kGrainId) || n != f.row_count(ds::kWater) ||
+      n != f.row_count(ds::kLastChange) || n != f.row_count(ds::kVoidVolume))
+    throw InputError(path + ": the grain count " + std::to_string(n) +
+                     " does not match its datasets");
   if (e.n_grains >= 0 && n != e.n_grains)
     throw InputError(path + ": holds " + std::to_string(n) + " grains but this run's packing has " +
                      std::to_string(e.n_grains) + " (option -packing_n)");
@@ -54,7 +59,8 @@ void check_identity(H5File& f, const std::string& path, const CheckpointExpectat
   if (!e.packing_key.empty() && origin != "imported") {
     const std::string key = f.read_string_attribute("/", "packing_key");
     if (key != e.packing_key)
-      throw InputError(path + ": was made on another packing (" + key_difference(key, e.packing_key) +
+      throw InputError(path + ": was made on another packing (" +
+                       key_difference(key, e.packing_key) +
                        "); restart with the packing options it was made with");
   }
 }
@@ -62,12 +68,14 @@ void check_identity(H5File& f, const std::string& path, const CheckpointExpectat
 void check_scalars(H5File& f, const std::string& path) {
   auto real = [&](const char* name, bool ok_if(double)) {
     const double v = f.read_double_attribute("/", name);
-    if (!ok_if(v)) throw InputError(path + ": attribute " + name + " = " + format_17g(v) + " is out of range");
+    if (!ok_if(v))
+      throw InputError(path + ": attribute " + name + " = " + format_17g(v) + " is out of range");
     return v;
   };
   auto count = [&](const char* name) {
     const std::int64_t v = f.read_int_attribute("/", name);
-    if (v < 0) throw InputError(path + ": attribute " + name + " = " + std::to_string(v) + " is negative");
+    if (v < 0)
+      throw InputError(path + ": attribute " + name + " = " + std::to_string(v) + " is negative");
     return v;
   };
   real("time", [](double v) { return std::isfinite(v) && v >= 0.0; });
@@ -75,8 +83,9 @@ void check_scalars(H5File& f, const std::string& path) {
   real("predictor_dt", [](double v) { return std::isfinite(v) && v >= 0.0; });
   real("inflow_cumulative", [](double v) { return std::isfinite(v); });
   real("recorder_path", [](double v) { return std::isfinite(v) && v >= 0.0; });
-  for (const char* c : {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
-                        "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})
+  for (const char* c :
+       {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
+        "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})
     count(c);
   const std::int64_t direction = f.read_int_attribute("/", "direction");
   const std::int64_t cycle = count("cycle");
@@ -99,12 +108,14 @@ double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
     for (std::size_t k = 0; k < id.size() && problem.empty(); ++k) {
       const std::string grain = " of grain " + std::to_string(id[k]);
       if (!(std::isfinite(Vv[k]) && Vv[k] > 0.0))
-        problem = path + ": " + ds::kVoidVolume + grain + " = " + format_17g(Vv[k]) + " must be positive";
+        problem =
+            path + ": " + ds::kVoidVolume + grain + " = " + format_17g(Vv[k]) + " must be positive";
       else if (!(std::isfinite(V[k]) && V[k] > 0.0 && V[k] < Vv[k]))
         problem = path + ": " + ds::kWater + grain + " = " + format_17g(V[k]) +
                   " must lie strictly between 0 and the cell's void volume " + format_17g(Vv[k]);
       else if (!(std::isfinite(dV[k]) && std::abs(dV[k]) < Vv[k]))
-        problem = path + ": " + ds::kLastChange + grain + " = " + format_17g(dV[k]) + " is out of range";
+        problem =
+            path + ": " + ds::kLastChange + grain + " = " + format_17g(dV[k]) + " is out of range";
       sum += V[k];
     }
   });
@@ -113,7 +124,8 @@ double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
   return sum;
 }
 
-void check_faces(MPI_Comm comm, H5File& f, const std::string& path, const CheckpointExpectation& e) {
+void check_faces(MPI_Comm comm, H5File& f, const std::string& path,
+                 const CheckpointExpectation& e) {
   std::string problem;
   const double tol = 1e-12;
   for_my_rows(comm, f.row_count(ds::kFaceI), [&](std::int64_t b, std::int64_t end) {
@@ -126,10 +138,12 @@ void check_faces(MPI_Comm comm, H5File& f, const std::string& path, const Checkp
       if (i[k] == j[k])
         problem = path + ": /restart/faces" + bridge + " joins a grain to itself";
       else if (!(std::isfinite(th[k]) && th[k] >= e.theta_min - tol && th[k] <= e.theta_max + tol))
-        problem = path + ": contact angle" + bridge + " = " + format_17g(th[k]) + " rad lies outside this run's [" +
-                  format_17g(e.theta_min) + ", " + format_17g(e.theta_max) + "] (options -water_theta_min/max)";
+        problem = path + ": contact angle" + bridge + " = " + format_17g(th[k]) +
+                  " rad lies outside this run's [" + format_17g(e.theta_min) + ", " +
+                  format_17g(e.theta_max) + "] (options -water_theta_min/max)";
       else if (!(std::isfinite(Vr[k]) && Vr[k] >= 0.0))
-        problem = path + ": " + ds::kFaceVref + bridge + " = " + format_17g(Vr[k]) + " is out of range";
+        problem =
+            path + ": " + ds::kFaceVref + bridge + " = " + format_17g(Vr[k]) + " is out of range";
     }
   });
   require_collective(comm, problem.empty(), problem);
@@ -138,15 +152,17 @@ void check_faces(MPI_Comm comm, H5File& f, const std::string& path, const Checkp
 /// The records and turning times; returns the records (checked).
 std::vector<double> check_history(H5File& f, const std::string& path) {
   for (double t : f.read_all<double>(ds::kTurningTimes))
-    if (!(std::isfinite(t) && t >= 0.0)) throw InputError(path + ": " + ds::kTurningTimes + " holds " + format_17g(t));
+    if (!(std::isfinite(t) && t >= 0.0))
+      throw InputError(path + ": " + ds::kTurningTimes + " holds " + format_17g(t));
   const auto rec = f.read_all<double>(ds::kRecords);
   const std::string name = ds::kRecords;
-  if (rec.size() % kRecordColumns != 0) throw InputError(path + ": " + name + " has the wrong shape");
+  if (rec.size() % kRecordColumns != 0)
+    throw InputError(path + ": " + name + " has the wrong shape");
   for (std::size_t r = 0; r < rec.size(); r += kRecordColumns) {
     for (std::size_t c = 0; c < kRecordColumns; ++c)
       if (!std::isfinite(rec[r + c]))
-        throw InputError(path + ": " + name + " row " + std::to_string(r / kRecordColumns) + " holds " +
-                         format_17g(rec[r + c]));
+        throw InputError(path + ": " + name + " row " + std::to_string(r / kRecordColumns) +
+                         " holds " + format_17g(rec[r + c]));
     if (rec[r] < 0.0 || std::abs(rec[r + 1]) != 1.0 || rec[r + 2] < 0.0)
       throw InputError(path + ": " + name + " row " + std::to_string(r / kRecordColumns) +
                        " has a bad time, phase or cycle");
@@ -160,9 +176,10 @@ std::vector<double> check_history(H5File& f, const std::string& path) {
   return rec;
 }
 
-}  // namespace
+} // namespace
 
-void validate_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, const CheckpointExpectation& e) {
+void validate_checkpoint(MPI_Comm comm, H5File& f, const std::string& path,
+                         const CheckpointExpectation& e) {
   require_state_schema(f, path);
   check_identity(f, path, e);
   check_scalars(f, path);
@@ -173,8 +190,9 @@ void validate_checkpoint(MPI_Comm comm, H5File& f, const std::string& path, cons
   const double w0 = rec[7], inflow0 = rec[8];
   const double inflow = f.read_double_attribute("/", "inflow_cumulative");
   if (!(w0 > 0.0 && std::abs(water - w0 - (inflow - inflow0)) <= 1e-6 * w0))
-    throw InputError(path + ": the water balance does not hold (water " + format_17g(water) + ", initial " +
-                     format_17g(w0) + ", cumulative inflow " + format_17g(inflow - inflow0) + ")");
+    throw InputError(path + ": the water balance does not hold (water " + format_17g(water) +
+                     ", initial " + format_17g(w0) + ", cumulative inflow " +
+                     format_17g(inflow - inflow0) + ")");
 }
 
-}  // namespace wetpack::io
+} // namespace wetpack::io

@@ -12,7 +12,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path manifest_path(const std::string& dir) { return fs::path(dir) / kManifestName; }
+fs::path manifest_path(const std::string& dir) {
+  return fs::path(dir) / kManifestName;
+}
 
 /// Canonical form of an existing path, or the lexically normal absolute form.
 std::string normal(const std::string& p) {
@@ -26,21 +28,23 @@ void listed_files(const std::string& dir, std::vector<std::string>& out) {
   for (const auto& e : manifest_entries(dir)) {
     const fs::path p = fs::path(dir) / e;
     if (!e.empty() && e.back() == '/') {
-      if (has_manifest(p.string())) listed_files(p.string(), out);
+      if (has_manifest(p.string()))
+        listed_files(p.string(), out);
     } else {
       out.push_back(normal(p.string()));
     }
   }
 }
 
-}  // namespace
+} // namespace
 
 void manifest_add(const std::string& dir, const std::string& relative) {
   const fs::path m = manifest_path(dir);
   std::error_code ec;
   const bool fresh = !fs::exists(m, ec);
   std::ofstream out(m, std::ios::app);
-  if (fresh) out << kManifestHeader << '\n';
+  if (fresh)
+    out << kManifestHeader << '\n';
   out << relative << '\n';
 }
 
@@ -48,9 +52,11 @@ std::vector<std::string> manifest_entries(const std::string& dir) {
   std::ifstream in(manifest_path(dir));
   std::string line;
   std::vector<std::string> entries;
-  if (!std::getline(in, line) || line != kManifestHeader) return entries;
+  if (!std::getline(in, line) || line != kManifestHeader)
+    return entries;
   while (std::getline(in, line))
-    if (!line.empty() && line.find("..") == std::string::npos && line[0] != '/') entries.push_back(line);
+    if (!line.empty() && line.find("..") == std::string::npos && line[0] != '/')
+      entries.push_back(line);
   return entries;
 }
 
@@ -60,23 +66,31 @@ bool has_manifest(const std::string& dir) {
   return std::getline(in, line) && line == kManifestHeader;
 }
 
-std::string output_dir_problem(const std::string& dir, bool overwrite, const std::vector<std::string>& keep) {
+std::string output_dir_problem(const std::string& dir, bool overwrite,
+                               const std::vector<std::string>& keep) {
   std::error_code ec;
   const fs::path p(dir);
-  if (fs::is_symlink(p, ec)) return "output directory " + dir + " is a symbolic link; refusing to write through it";
-  if (!fs::exists(p, ec)) return "";
-  if (!fs::is_directory(p, ec)) return "output directory " + dir + " exists and is not a directory";
+  if (fs::is_symlink(p, ec))
+    return "output directory " + dir + " is a symbolic link; refusing to write through it";
+  if (!fs::exists(p, ec))
+    return "";
+  if (!fs::is_directory(p, ec))
+    return "output directory " + dir + " exists and is not a directory";
   if (!has_manifest(dir)) {
-    if (fs::is_empty(p, ec)) return "";
-    return "output directory " + dir + " exists and was not written by this wetpack (no " + kManifestName +
-           "); choose another -output_dir";
+    if (fs::is_empty(p, ec))
+      return "";
+    return "output directory " + dir + " exists and was not written by this wetpack (no " +
+           kManifestName + "); choose another -output_dir";
   }
-  if (!overwrite) return "output directory " + dir + " exists; pass -overwrite to replace it or choose -output_dir";
+  if (!overwrite)
+    return "output directory " + dir +
+           " exists; pass -overwrite to replace it or choose -output_dir";
   std::vector<std::string> doomed;
   listed_files(dir, doomed);
   for (const auto& k : keep)
     if (!k.empty() && std::find(doomed.begin(), doomed.end(), normal(k)) != doomed.end())
-      return "-overwrite would delete " + k + ", which this run reads; copy it elsewhere or choose another -output_dir";
+      return "-overwrite would delete " + k +
+             ", which this run reads; copy it elsewhere or choose another -output_dir";
   return "";
 }
 
@@ -87,20 +101,25 @@ std::string clear_output_dir(const std::string& dir) {
     const bool is_dir = !e.empty() && e.back() == '/';
     const fs::path p = fs::path(dir) / (is_dir ? e.substr(0, e.size() - 1) : e);
     if (is_dir) {
-      if (fs::is_symlink(p, ec)) continue;  // a listed directory replaced by a link: leave it
+      if (fs::is_symlink(p, ec))
+        continue; // a listed directory replaced by a link: leave it
       if (has_manifest(p.string())) {
         const std::string problem = clear_output_dir(p.string());
-        if (!problem.empty()) return problem;
+        if (!problem.empty())
+          return problem;
       }
       dirs.push_back(p.string());
       continue;
     }
-    if (fs::is_symlink(p, ec) || fs::is_regular_file(p, ec)) fs::remove(p, ec);  // a link itself, never its target
-    if (ec) return "cannot remove " + p.string() + ": " + ec.message();
-    fs::remove(p.string() + kTmpSuffix, ec);  // temporary of an interrupted write
+    if (fs::is_symlink(p, ec) || fs::is_regular_file(p, ec))
+      fs::remove(p, ec); // a link itself, never its target
+    if (ec)
+      return "cannot remove " + p.string() + ": " + ec.message();
+    fs::remove(p.string() + kTmpSuffix, ec); // temporary of an interrupted write
   }
   // Deepest directories first; a directory that still holds a user's file stays.
-  std::sort(dirs.begin(), dirs.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  std::sort(dirs.begin(), dirs.end(),
+            [](const auto& a, const auto& b) { return a.size() > b.size(); });
   for (const auto& d : dirs)
     if (fs::is_directory(d, ec) && fs::is_empty(d, ec))
       fs::remove(d, ec);
@@ -108,4 +127,4 @@ std::string clear_output_dir(const std::string& dir) {
   return "";
 }
 
-}  // namespace wetpack::io
+} // namespace wetpack::io

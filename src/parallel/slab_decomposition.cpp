@@ -14,12 +14,12 @@ namespace wetpack::parallel {
 
 namespace {
 
-constexpr int tag_down = 7101;  // messages travelling to the rank below
-constexpr int tag_up = 7102;    // messages travelling to the rank above
+constexpr int tag_down = 7101; // messages travelling to the rank below
+constexpr int tag_up = 7102;   // messages travelling to the rank above
 constexpr int tag_migrate_size = 7103;
 constexpr int tag_migrate = 7104;
 
-}  // namespace
+} // namespace
 
 SlabDecomposition::SlabDecomposition(MPI_Comm comm, const geometry::Box& box, double halo)
     : comm_(comm), box_(box), halo_(halo) {
@@ -27,7 +27,8 @@ SlabDecomposition::SlabDecomposition(MPI_Comm comm, const geometry::Box& box, do
   MPI_Comm_size(comm_, &size_);
   const double lz = box_.length.z;
   const double thickness = lz / size_;
-  if (!(halo >= 0.0)) throw InputError("ghost halo width must be non-negative");
+  if (!(halo >= 0.0))
+    throw InputError("ghost halo width must be non-negative");
   if (thickness < halo) {
     std::ostringstream msg;
     if (size_ == 1 || lz < halo)
@@ -47,7 +48,7 @@ SlabDecomposition::SlabDecomposition(MPI_Comm comm, const geometry::Box& box, do
   down_.send_to = rank_below();
   down_.recv_from = rank_above();
   down_.tag = tag_down;
-  down_.recv_shift = rank_ == size_ - 1 ? lz : 0.0;  // bottom grains of rank 0 appear on top
+  down_.recv_shift = rank_ == size_ - 1 ? lz : 0.0; // bottom grains of rank 0 appear on top
   up_.send_to = rank_above();
   up_.recv_from = rank_below();
   up_.tag = tag_up;
@@ -64,21 +65,27 @@ int SlabDecomposition::owner_of(double z) const {
 void SlabDecomposition::migrate(GrainRecords& p) const {
   p.drop_ghosts();
   const std::size_t n_owned = p.owned_count();
-  for (std::size_t i = 0; i < n_owned; ++i) p.set_position(i, box_.wrap(p.position(i)));
+  for (std::size_t i = 0; i < n_owned; ++i)
+    p.set_position(i, box_.wrap(p.position(i)));
 
   // Peers: distinct neighbours other than this rank (none at P = 1, one at P = 2).
   std::vector<int> peers;
   for (int q : {rank_below(), rank_above()})
-    if (q != rank_ && std::find(peers.begin(), peers.end(), q) == peers.end()) peers.push_back(q);
+    if (q != rank_ && std::find(peers.begin(), peers.end(), q) == peers.end())
+      peers.push_back(q);
 
   std::vector<std::vector<char>> out(peers.size());
   std::vector<char> leaving(n_owned, 0);
   bool far = false;
   for (std::size_t i = 0; i < n_owned; ++i) {
     const int o = owner_of(p.position(i).z);
-    if (o == rank_) continue;
+    if (o == rank_)
+      continue;
     const auto it = std::find(peers.begin(), peers.end(), o);
-    if (it == peers.end()) { far = true; continue; }
+    if (it == peers.end()) {
+      far = true;
+      continue;
+    }
     p.pack_owned(i, out[it - peers.begin()]);
     leaving[i] = 1;
   }
@@ -103,34 +110,38 @@ void SlabDecomposition::migrate(GrainRecords& p) const {
   for (std::size_t k = 0; k < peers.size(); ++k) {
     in[k].resize(recv_size[k]);
     req.emplace_back();
-    MPI_Irecv(in[k].data(), static_cast<int>(recv_size[k]), MPI_BYTE, peers[k], tag_migrate,
-              comm_, &req.back());
+    MPI_Irecv(in[k].data(), static_cast<int>(recv_size[k]), MPI_BYTE, peers[k], tag_migrate, comm_,
+              &req.back());
     req.emplace_back();
-    MPI_Isend(out[k].data(), static_cast<int>(send_size[k]), MPI_BYTE, peers[k],
-              tag_migrate, comm_, &req.back());
+    MPI_Isend(out[k].data(), static_cast<int>(send_size[k]), MPI_BYTE, peers[k], tag_migrate, comm_,
+              &req.back());
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
 
   // Compact the staying grains, append the arrivals, restore the canonical order (by id).
   p.remove_owned(leaving);
-  for (const auto& b : in) p.unpack_owned(b);
+  for (const auto& b : in)
+    p.unpack_owned(b);
   p.sort_owned_by_id();
 }
 
 void SlabDecomposition::redistribute(GrainRecords& p) const {
   p.drop_ghosts();
   const std::size_t n_owned = p.owned_count();
-  for (std::size_t i = 0; i < n_owned; ++i) p.set_position(i, box_.wrap(p.position(i)));
+  for (std::size_t i = 0; i < n_owned; ++i)
+    p.set_position(i, box_.wrap(p.position(i)));
   std::vector<std::vector<char>> out(static_cast<std::size_t>(size_));
   std::vector<char> leaving(n_owned, 0);
   for (std::size_t i = 0; i < n_owned; ++i) {
     const int o = owner_of(p.position(i).z);
-    if (o == rank_) continue;
+    if (o == rank_)
+      continue;
     p.pack_owned(i, out[static_cast<std::size_t>(o)]);
     leaving[i] = 1;
   }
   std::vector<int> send_count(size_), recv_count(size_), send_displ(size_, 0), recv_displ(size_, 0);
-  for (int q = 0; q < size_; ++q) send_count[q] = static_cast<int>(out[q].size());
+  for (int q = 0; q < size_; ++q)
+    send_count[q] = static_cast<int>(out[q].size());
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm_);
   std::vector<char> send, recv;
   for (int q = 0; q < size_; ++q) {
@@ -138,13 +149,17 @@ void SlabDecomposition::redistribute(GrainRecords& p) const {
     send.insert(send.end(), out[q].begin(), out[q].end());
   }
   int total = 0;
-  for (int q = 0; q < size_; ++q) { recv_displ[q] = total; total += recv_count[q]; }
+  for (int q = 0; q < size_; ++q) {
+    recv_displ[q] = total;
+    total += recv_count[q];
+  }
   recv.resize(static_cast<std::size_t>(total));
   MPI_Alltoallv(send.data(), send_count.data(), send_displ.data(), MPI_BYTE, recv.data(),
                 recv_count.data(), recv_displ.data(), MPI_BYTE, comm_);
   p.remove_owned(leaving);
   for (int q = 0; q < size_; ++q)
-    p.unpack_owned(std::span<const char>(recv.data() + recv_displ[q], static_cast<std::size_t>(recv_count[q])));
+    p.unpack_owned(std::span<const char>(recv.data() + recv_displ[q],
+                                         static_cast<std::size_t>(recv_count[q])));
   p.sort_owned_by_id();
 }
 
@@ -161,8 +176,10 @@ void SlabDecomposition::build_ghosts(GrainRecords& p, double halo) {
   up_.send.clear();
   for (std::size_t i = 0; i < p.owned_count(); ++i) {
     const double z = p.position(i).z;
-    if (z < z_lo_ + halo) down_.send.push_back(static_cast<std::uint32_t>(i));
-    if (z >= z_hi_ - halo) up_.send.push_back(static_cast<std::uint32_t>(i));
+    if (z < z_lo_ + halo)
+      down_.send.push_back(static_cast<std::uint32_t>(i));
+    if (z >= z_hi_ - halo)
+      up_.send.push_back(static_cast<std::uint32_t>(i));
   }
   // Record: the id's bits, then the store's ghost record.
   const std::size_t rec = 1 + p.ghost_record_size();
@@ -191,11 +208,11 @@ void SlabDecomposition::build_ghosts(GrainRecords& p, double halo) {
     }
     recvbuf[c].resize(n_recv[c] * rec);
     req.emplace_back();
-    MPI_Irecv(recvbuf[c].data(), static_cast<int>(recvbuf[c].size()), MPI_DOUBLE,
-              ch[c]->recv_from, ch[c]->tag, comm_, &req.back());
+    MPI_Irecv(recvbuf[c].data(), static_cast<int>(recvbuf[c].size()), MPI_DOUBLE, ch[c]->recv_from,
+              ch[c]->tag, comm_, &req.back());
     req.emplace_back();
-    MPI_Isend(sb.data(), static_cast<int>(sb.size()), MPI_DOUBLE, ch[c]->send_to, ch[c]->tag,
-              comm_, &req.back());
+    MPI_Isend(sb.data(), static_cast<int>(sb.size()), MPI_DOUBLE, ch[c]->send_to, ch[c]->tag, comm_,
+              &req.back());
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
 
@@ -217,7 +234,8 @@ void SlabDecomposition::build_ghosts(GrainRecords& p, double halo) {
   std::sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) {
     return std::tie(a.id, a.shift) < std::tie(b.id, b.shift);
   });
-  for (int c = 0; c < 2; ++c) ch[c]->recv_slot.assign(n_recv[c], 0);
+  for (int c = 0; c < 2; ++c)
+    ch[c]->recv_slot.assign(n_recv[c], 0);
   ghost_shift_.resize(arrivals.size());
   for (std::size_t g = 0; g < arrivals.size(); ++g) {
     const Arrival& a = arrivals[g];
@@ -235,14 +253,15 @@ void SlabDecomposition::refresh_ghosts(GrainRecords& p) const {
   for (int c = 0; c < 2; ++c) {
     auto& sb = sendbuf[c];
     sb.reserve(ch[c]->send.size() * rec);
-    for (std::uint32_t i : ch[c]->send) p.pack_motion(i, sb);
+    for (std::uint32_t i : ch[c]->send)
+      p.pack_motion(i, sb);
     recvbuf[c].resize(ch[c]->recv_slot.size() * rec);
     req.emplace_back();
-    MPI_Irecv(recvbuf[c].data(), static_cast<int>(recvbuf[c].size()), MPI_DOUBLE,
-              ch[c]->recv_from, ch[c]->tag, comm_, &req.back());
+    MPI_Irecv(recvbuf[c].data(), static_cast<int>(recvbuf[c].size()), MPI_DOUBLE, ch[c]->recv_from,
+              ch[c]->tag, comm_, &req.back());
     req.emplace_back();
-    MPI_Isend(sb.data(), static_cast<int>(sb.size()), MPI_DOUBLE, ch[c]->send_to, ch[c]->tag,
-              comm_, &req.back());
+    MPI_Isend(sb.data(), static_cast<int>(sb.size()), MPI_DOUBLE, ch[c]->send_to, ch[c]->tag, comm_,
+              &req.back());
   }
   MPI_Waitall(static_cast<int>(req.size()), req.data(), MPI_STATUSES_IGNORE);
   for (int c = 0; c < 2; ++c)
@@ -251,4 +270,4 @@ void SlabDecomposition::refresh_ghosts(GrainRecords& p) const {
                       ch[c]->recv_shift);
 }
 
-}  // namespace wetpack::parallel
+} // namespace wetpack::parallel

@@ -187,8 +187,8 @@ double branch_correlation(const Branch& simulated, std::span<const MeasuredPoint
       continue;
     if (p.S_eff < xs.front() || p.S_eff > xs.back())
       continue;
-    const auto k = static_cast<std::size_t>(
-        std::upper_bound(xs.begin(), xs.end(), p.S_eff) - xs.begin());
+    const auto k =
+        static_cast<std::size_t>(std::upper_bound(xs.begin(), xs.end(), p.S_eff) - xs.begin());
     const std::size_t hi = std::min(k, xs.size() - 1), lo = hi - 1;
     const double t = (p.S_eff - xs[lo]) / (xs[hi] - xs[lo]);
     meas.push_back(p.psi_bar);

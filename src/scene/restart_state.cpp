@@ -12,8 +12,9 @@ std::vector<double> flatten(const std::vector<StepRecord>& records) {
   std::vector<double> out;
   out.reserve(records.size() * io::kRecordColumns);
   for (const auto& r : records)
-    out.insert(out.end(), {r.time, double(transport::sign(r.phase)), double(r.cycle), r.Sr, r.psi, r.psi_bar, r.Theta, r.water,
-                           r.inflow_cumulative, r.dt, double(r.snes_its), double(r.ksp_its)});
+    out.insert(out.end(), {r.time, double(transport::sign(r.phase)), double(r.cycle), r.Sr, r.psi,
+                           r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt,
+                           double(r.snes_its), double(r.ksp_its)});
   return out;
 }
 
@@ -33,7 +34,8 @@ std::vector<StepRecord> unflatten(const std::vector<double>& v) {
   return out;
 }
 
-io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::FlowProblem& flow, const transport::TimeStepper& stepper,
+io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::FlowProblem& flow,
+                               const transport::TimeStepper& stepper,
                                const ScanController& controller, const RecorderCounters& counters) {
   const auto& st = stepper.state();
   const auto& cs = controller.state();
@@ -64,7 +66,7 @@ io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::F
   return h;
 }
 
-}  // namespace
+} // namespace
 
 void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
                          const transport::TimeStepper& stepper, const ScanController& controller,
@@ -93,14 +95,15 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   std::string problem;
   for (std::size_t i = 0; i < g.n_owned && problem.empty(); ++i)
     if (!(c.grains.water[i] < g.void_volume[i]))
-      problem = path + ": the water of grain " + std::to_string(g.gid[i]) + " exceeds its cell's void volume";
+      problem = path + ": the water of grain " + std::to_string(g.gid[i]) +
+                " exceeds its cell's void volume";
   require_collective(comm, problem.empty(), problem);
   const io::CheckpointHeader& h = c.header;
-  transport::TransportState s{std::move(c.grains.gid), std::move(c.grains.water), std::move(c.grains.last_change),
-                              0.0, {}};
+  transport::TransportState s{
+      std::move(c.grains.gid), std::move(c.grains.water), std::move(c.grains.last_change), 0.0, {}};
   for (std::size_t k = 0; k < c.faces.i.size(); ++k)
     s.bridges.push_back({c.faces.i[k], c.faces.j[k], c.faces.theta[k], c.faces.V_ref[k]});
-  flow.restore_state(s, true);  // V_br^n exactly as committed
+  flow.restore_state(s, true); // V_br^n exactly as committed
   flow.set_inflow_cumulative(h.inflow_cumulative);
   stepper.set_state({h.time, h.dt, h.steps, h.failures});
   ControllerState cs;
@@ -110,15 +113,15 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   cs.turning_times = std::move(c.turning_times);
   controller.set_state(cs);
   controller.set_records(unflatten(c.records));
-  controller.apply_loading();  // before the predictor: a change of loading drops it
+  controller.apply_loading(); // before the predictor: a change of loading drops it
   flow.set_predictor(s.last_change, h.predictor_dt);
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   // Totals on rank 0, so the sums over ranks go on from the stored totals.
-  const transport::FlowProblem::BridgeStatistics stats{h.stat_bridge_steps, h.stat_outside_calibration,
-                                                       h.stat_area_fallbacks};
+  const transport::FlowProblem::BridgeStatistics stats{
+      h.stat_bridge_steps, h.stat_outside_calibration, h.stat_area_fallbacks};
   flow.set_local_statistics(rank == 0 ? stats : transport::FlowProblem::BridgeStatistics{});
   return {h.recorder_steps, h.recorder_snapshots, h.recorder_path};
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

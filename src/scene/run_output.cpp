@@ -16,8 +16,8 @@
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/process.hpp"
-#include "wetpack/io/output_manifest.hpp"
 #include "wetpack/core/stop_signal.hpp"
+#include "wetpack/io/output_manifest.hpp"
 #include "wetpack/io/provenance.hpp"
 #include "wetpack/transport/bridge_report.hpp"
 #include "wetpack/water/suction.hpp"
@@ -33,32 +33,40 @@ double wall_now() {
 
 using transport::phase_name;
 
-}  // namespace
+} // namespace
 
 OutputParams read_output_params(OptionReader& opts, const std::string& default_dir) {
   OutputParams p;
   opts.section("Output");
   p.dir = opts.text("output_dir", default_dir, "directory of the run's files");
   p.overwrite = opts.flag("overwrite", false, "replace an existing wetpack output directory");
-  p.snapshot_every = static_cast<int>(opts.integer("output_snapshot_every", 0,
-                                      "also write a state snapshot every N steps (0: turning points and end)", IntRange{0, 2147483647}));
-  p.snapshot_seconds = opts.real("output_snapshot_seconds", 0.0, "s",
-                                 "also write a state snapshot every this many wall-clock seconds (0: off)",
-                                 Range::non_negative());
+  p.snapshot_every = static_cast<int>(
+      opts.integer("output_snapshot_every", 0,
+                   "also write a state snapshot every N steps (0: turning points and end)",
+                   IntRange{0, 2147483647}));
+  p.snapshot_seconds =
+      opts.real("output_snapshot_seconds", 0.0, "s",
+                "also write a state snapshot every this many wall-clock seconds (0: off)",
+                Range::non_negative());
   p.stages = opts.reals("output_stages", {0.3, 0.5, 0.7}, "",
-                        "S_r at which per-cell and per-bridge stage files are written", Range::open_unit());
+                        "S_r at which per-cell and per-bridge stage files are written",
+                        Range::open_unit());
   p.plots = opts.flag("output_plots", true, "make PNG figures at the end (python3-matplotlib)");
   p.quiet = opts.flag("quiet", false, "no progress line");
-  if (p.dir.empty()) throw InputError("option -output_dir must not be empty");
-  if (p.snapshot_every < 0) throw InputError("option -output_snapshot_every must be non-negative");
+  if (p.dir.empty())
+    throw InputError("option -output_dir must not be empty");
+  if (p.snapshot_every < 0)
+    throw InputError("option -output_snapshot_every must be non-negative");
   if (!(p.snapshot_seconds >= 0.0 && std::isfinite(p.snapshot_seconds)))
     throw InputError("option -output_snapshot_seconds must be non-negative");
   for (double s : p.stages)
-    if (!(s > 0 && s < 1)) throw InputError("option -output_stages: values must lie in (0, 1)");
+    if (!(s > 0 && s < 1))
+      throw InputError("option -output_stages: values must lie in (0, 1)");
   return p;
 }
 
-void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite, const std::vector<std::string>& keep) {
+void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite,
+                      const std::vector<std::string>& keep) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   const std::string problem = rank == 0 ? io::output_dir_problem(dir, overwrite, keep) : "";
@@ -71,7 +79,8 @@ void create_output_dir(MPI_Comm comm, const std::string& dir) {
   std::string problem;
   if (rank == 0) {
     std::error_code ec;
-    if (io::has_manifest(dir)) problem = io::clear_output_dir(dir);
+    if (io::has_manifest(dir))
+      problem = io::clear_output_dir(dir);
     if (problem.empty()) {
       fs::create_directories(dir, ec);
       if (!ec) {
@@ -80,7 +89,8 @@ void create_output_dir(MPI_Comm comm, const std::string& dir) {
         fs::create_directories(fs::path(dir) / "snapshots", ec);
         fs::create_directories(fs::path(dir) / "stages", ec);
       }
-      if (ec) problem = "cannot create output directory " + dir + ": " + ec.message();
+      if (ec)
+        problem = "cannot create output directory " + dir + ": " + ec.message();
     }
   }
   require_collective(comm, problem.empty(), problem);
@@ -97,39 +107,44 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
     for (const char* f : {"retention.csv", "stages/index.csv", "snapshots/series.xmf", "run.log"})
       io::manifest_add(params.dir, f);
   last_wall_snapshot_ = wall_start_;
-  csv_ = io::CsvWriter::open_on_rank0(
-      comm, params.dir + "/retention.csv",
-      {"time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta", "water_volume",
-       "inflow_cumulative", "dt", "snes_its", "ksp_its"});
+  csv_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/retention.csv",
+                                      {"time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta",
+                                       "water_volume", "inflow_cumulative", "dt", "snes_its",
+                                       "ksp_its"});
   stage_index_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/stages/index.csv",
                                               {"label", "phase", "cycle", "Sr", "psi_bar", "time"});
   series_ = std::make_unique<io::XdmfSeries>(comm, params.dir + "/snapshots/series.xmf");
   if (rank_ == 0) {
     std::ofstream log(params.dir + "/run.log");
-    log << "# wetpack " << WETPACK_VERSION << " (" << WETPACK_GIT_COMMIT << ")\n# resolved options\n"
+    log << "# wetpack " << WETPACK_VERSION << " (" << WETPACK_GIT_COMMIT
+        << ")\n# resolved options\n"
         << resolved;
     const auto& s = sample.summary();
-    log << "# sample: " << s.n_grains << " grains (" << s.origin << "), porosity " << s.porosity_nominal
-        << " (cells " << s.porosity_cells << "), coordination " << s.coordination << ", "
-        << s.n_faces << " faces\n";
+    log << "# sample: " << s.n_grains << " grains (" << s.origin << "), porosity "
+        << s.porosity_nominal << " (cells " << s.porosity_cells << "), coordination "
+        << s.coordination << ", " << s.n_faces << " faces\n";
   }
 }
 
 void RunRecorder::log_line(const std::string& line) {
-  if (rank_ != 0) return;
+  if (rank_ != 0)
+    return;
   std::ofstream log(params_.dir + "/run.log", std::ios::app);
   log << line << '\n';
 }
 
 void RunRecorder::progress(const StepRecord& r, bool force) {
-  if (params_.quiet || rank_ != 0) return;
+  if (params_.quiet || rank_ != 0)
+    return;
   const double now = wall_now();
-  if (!force && now - last_progress_ < params_.progress_seconds) return;
+  if (!force && now - last_progress_ < params_.progress_seconds)
+    return;
   last_progress_ = now;
   const double elapsed = now - wall_start_;
   char eta[32] = "";
   if (total_path_ > 0.0 && path_ > 1e-3 * total_path_)
-    std::snprintf(eta, sizeof eta, "  ~%.0fs left", elapsed * std::max(total_path_ / path_ - 1.0, 0.0));
+    std::snprintf(eta, sizeof eta, "  ~%.0fs left",
+                  elapsed * std::max(total_path_ / path_ - 1.0, 0.0));
   std::printf("[%s c%d] t %-9.4g Sr %.4f psi_bar %-8.4g step %-6lld dt %-8.3g newton %d  %.0fs%s\n",
               phase_name(r.phase), r.cycle, r.time, r.Sr, r.psi_bar,
               static_cast<long long>(stepper_.state().steps), r.dt, r.snes_its, elapsed, eta);
@@ -139,14 +154,16 @@ void RunRecorder::progress(const StepRecord& r, bool force) {
 void RunRecorder::on_step(const StepRecord& r) {
   // Only rank 0 writes the table: a failed write (full disk) is agreed on, so every rank stops.
   std::string failure;
-  if (csv_) try {
+  if (csv_)
+    try {
       csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
-                       r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
-                       std::int64_t{r.ksp_its}});
+                       r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt,
+                       std::int64_t{r.snes_its}, std::int64_t{r.ksp_its}});
     } catch (const OutputError& e) {
       failure = e.what();
     }
-  if (const std::string f = collective_failure(comm_, failure.empty(), failure); !f.empty()) throw OutputError(f);
+  if (const std::string f = collective_failure(comm_, failure.empty(), failure); !f.empty())
+    throw OutputError(f);
   // Stage files when S_r crosses a requested value.
   if (steps_ > 0)
     for (std::size_t k = 0; k < params_.stages.size(); ++k) {
@@ -155,18 +172,22 @@ void RunRecorder::on_step(const StepRecord& r) {
           last_.phase == r.phase)
         write_stage(r, s);
     }
-  if (steps_ > 0) path_ += std::abs(r.Sr - last_.Sr);
+  if (steps_ > 0)
+    path_ += std::abs(r.Sr - last_.Sr);
   ++steps_;
   last_ = r;
   if (steps_ == 2) {
     const auto st = flow_.bridge_statistics();
     if (st.outside_calibration > 0 && rank_ == 0)
-      std::fprintf(stderr,
-                   "wetpack: warning: %.0f %% of the bridges lie outside the range Soulie's force was "
-                   "fitted on (v <= 0.05, theta <= 50 deg); the share over the run is in run.log\n",
-                   100.0 * static_cast<double>(st.outside_calibration) / static_cast<double>(st.bridge_steps));
+      std::fprintf(
+          stderr,
+          "wetpack: warning: %.0f %% of the bridges lie outside the range Soulie's force was "
+          "fitted on (v <= 0.05, theta <= 50 deg); the share over the run is in run.log\n",
+          100.0 * static_cast<double>(st.outside_calibration) /
+              static_cast<double>(st.bridge_steps));
   }
-  if (params_.snapshot_every > 0 && steps_ % params_.snapshot_every == 0) snapshot("step");
+  if (params_.snapshot_every > 0 && steps_ % params_.snapshot_every == 0)
+    snapshot("step");
   progress(r, false);
   step_boundary();
 }
@@ -174,14 +195,16 @@ void RunRecorder::on_step(const StepRecord& r) {
 void RunRecorder::step_boundary() {
   // One reduction per step: [stop signal (largest number on any rank), snapshot due (rank 0)].
   int flags[2] = {pending_stop_signal(), 0};
-  if (rank_ == 0 && params_.snapshot_seconds > 0.0 && wall_now() - last_wall_snapshot_ >= params_.snapshot_seconds)
+  if (rank_ == 0 && params_.snapshot_seconds > 0.0 &&
+      wall_now() - last_wall_snapshot_ >= params_.snapshot_seconds)
     flags[1] = 1;
   MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, comm_);
   if (flags[0] != 0) {
     const double t0 = wall_now();
     const std::string path = snapshot("stop");
     char line[200];
-    std::snprintf(line, sizeof line, "# stopped by %s at t = %.17g after %lld steps; final snapshot (%.3f s) ",
+    std::snprintf(line, sizeof line,
+                  "# stopped by %s at t = %.17g after %lld steps; final snapshot (%.3f s) ",
                   signal_name(flags[0]).c_str(), stepper_.state().time,
                   static_cast<long long>(stepper_.state().steps), wall_now() - t0);
     log_line(line + path);
@@ -196,8 +219,8 @@ void RunRecorder::step_boundary() {
 void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
   if (csv_)
     csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
-                     r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt, std::int64_t{r.snes_its},
-                     std::int64_t{r.ksp_its}});
+                     r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt,
+                     std::int64_t{r.snes_its}, std::int64_t{r.ksp_its}});
   steps_ = c.steps;
   n_snapshots_ = static_cast<int>(c.snapshots);
   path_ = c.path;
@@ -235,18 +258,20 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
         for (std::size_t b = 0; b < rep.i.size(); ++b)
           std::fprintf(fb, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b], rep.F[b]);
         for (std::size_t i = 0; i < g.n_owned; ++i)
-          std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i], rep.psi[i], rep.sigma_cap_mean[i],
-                       rep.sigma_air_mean[i]);
+          std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i], rep.psi[i],
+                       rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
       }
-      if (fc) std::fclose(fc);
-      if (fb) std::fclose(fb);
+      if (fc)
+        std::fclose(fc);
+      if (fb)
+        std::fclose(fb);
     }
     MPI_Barrier(comm_);
   }
   if (stage_index_)
     stage_index_->write_row({std::string(label), std::string(phase_name(r.phase)),
                              std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});
-  snapshot(std::string("stage_") + label);  // the frame src/plot/wetpack_render.py draws
+  snapshot(std::string("stage_") + label); // the frame src/plot/wetpack_render.py draws
 }
 
 std::string RunRecorder::snapshot(const std::string& tag) {
@@ -256,7 +281,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   const std::string path = params_.dir + "/snapshots/" + name;
   if (rank_ == 0) {
     io::manifest_add(params_.dir, std::string("snapshots/") + name);
-    io::manifest_add(params_.dir, "snapshots/" + std::string(name).replace(std::strlen(name) - 3, 3, ".xmf"));
+    io::manifest_add(params_.dir,
+                     "snapshots/" + std::string(name).replace(std::strlen(name) - 3, 3, ".xmf"));
   }
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   sample_.write(f);
@@ -278,11 +304,13 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   const auto& st = stepper_.state();
   f.write_attribute("/", "tag", tag);
   write_restart_state(f, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
-  io::write_provenance(f, io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_));
+  io::write_provenance(f,
+                       io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion},
+                                           resolved_options_));
   const auto snap = io::describe_snapshot(
       f, name, "/grains/position",
-      {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume", "/cells/S", "/cells/psi",
-       "/cells/du_air", "/cells/sigma_cap_mean", "/cells/sigma_air_mean"},
+      {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume", "/cells/S",
+       "/cells/psi", "/cells/du_air", "/cells/sigma_cap_mean", "/cells/sigma_air_mean"},
       st.time);
   f.commit();
   series_->add(snap);
@@ -295,19 +323,25 @@ void RunRecorder::finish(const std::string& stop_reason) {
   progress(last_, true);
   const auto s = flow_.sample_state();
   const auto st = flow_.bridge_statistics();
-  const double share = st.bridge_steps ? static_cast<double>(st.outside_calibration) / static_cast<double>(st.bridge_steps) : 0.0;
+  const double share = st.bridge_steps ? static_cast<double>(st.outside_calibration) /
+                                             static_cast<double>(st.bridge_steps)
+                                       : 0.0;
   char line[512];
-  std::snprintf(line, sizeof line,
-                "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld; "
-                "bridge-steps %lld, outside the Soulie calibration %.1f %%, toroidal-area fallbacks %lld; wall %.1f s",
-                stop_reason.c_str(), static_cast<long long>(stepper_.state().steps),
-                static_cast<long long>(stepper_.state().failures), stepper_.state().time, s.saturation,
-                static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
-                static_cast<long long>(st.area_fallbacks), wall_now() - wall_start_);
+  std::snprintf(
+      line, sizeof line,
+      "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld; "
+      "bridge-steps %lld, outside the Soulie calibration %.1f %%, toroidal-area fallbacks %lld; "
+      "wall %.1f s",
+      stop_reason.c_str(), static_cast<long long>(stepper_.state().steps),
+      static_cast<long long>(stepper_.state().failures), stepper_.state().time, s.saturation,
+      static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
+      static_cast<long long>(st.area_fallbacks), wall_now() - wall_start_);
   log_line(line);
   write_run_summary(comm_, params_.dir, controller_.records(),
-                    {stop_reason, resolved_options_, stepper_.state().failures, wall_now() - wall_start_,
-                     stage_clock_.elapsed(comm_), sample_.summary().n_grains, sample_.summary().porosity_cells, sample_.summary().mean_diameter});
+                    {stop_reason, resolved_options_, stepper_.state().failures,
+                     wall_now() - wall_start_, stage_clock_.elapsed(comm_),
+                     sample_.summary().n_grains, sample_.summary().porosity_cells,
+                     sample_.summary().mean_diameter});
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
     if (fs::exists(script) && fs::exists("/usr/bin/python3")) {
@@ -318,9 +352,10 @@ void RunRecorder::finish(const std::string& stop_reason) {
                                    params_.dir + "/loop.png", params_.dir});
       const int rc2 = run_process({"/usr/bin/python3", script, "stages", "--overwrite", "-o",
                                    params_.dir + "/stages.png", params_.dir});
-      if (rc1 != 0 || rc2 != 0) log_line("# warning: plotting failed (is python3-matplotlib installed?)");
+      if (rc1 != 0 || rc2 != 0)
+        log_line("# warning: plotting failed (is python3-matplotlib installed?)");
     }
   }
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -7,11 +7,11 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstdlib>
-#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -41,8 +41,9 @@ std::string hex16(std::uint64_t h) {
 }
 
 std::uint64_t hash_string(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ULL;
+  std::uint64_t h = 0xcbf29ce484222325ULL; // FNV-1a
+  for (unsigned char c : s)
+    h = (h ^ c) * 0x100000001b3ULL;
   return h;
 }
 
@@ -50,15 +51,21 @@ std::uint64_t hash_string(const std::string& s) {
 /// be writable; an existing regular file is not replaced; a device or FIFO is written in place.
 std::string export_path_problem(const std::string& path) {
   namespace fs = std::filesystem;
-  if (path.empty()) return {};
+  if (path.empty())
+    return {};
   std::error_code ec;
   const auto status = fs::status(path, ec);
   const std::string what = path + ": cannot write the packing (option -packing_export): ";
-  if (fs::is_directory(status)) return what + "it is a directory";
-  if (fs::is_regular_file(status)) return path + ": exists; refusing to overwrite it (option -packing_export)";
-  if (fs::exists(status)) return {};
-  const fs::path dir = fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
-  if (!fs::is_directory(dir, ec)) return what + "directory " + dir.string() + " does not exist";
+  if (fs::is_directory(status))
+    return what + "it is a directory";
+  if (fs::is_regular_file(status))
+    return path + ": exists; refusing to overwrite it (option -packing_export)";
+  if (fs::exists(status))
+    return {};
+  const fs::path dir =
+      fs::path(path).parent_path().empty() ? fs::path(".") : fs::path(path).parent_path();
+  if (!fs::is_directory(dir, ec))
+    return what + "directory " + dir.string() + " does not exist";
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     return what + "directory " + dir.string() + " is not writable (" + std::strerror(errno) + ")";
   return {};
@@ -86,21 +93,23 @@ void check_memory(MPI_Comm comm, std::int64_t n_grains) {
     const double per_rank = kBytesPerGrain / size * here;
     const double fit = std::max(0.0, (have - here * kBytesPerRank) / per_rank);
     char line[400];
-    std::snprintf(line, sizeof line,
-                  "option -packing_n %lld: the run needs about %s on this node (%.0f bytes per grain, "
-                  "measured, on %d of %d ranks) but only %s is available; use at most about %.3g "
-                  "grains here, or more nodes",
-                  static_cast<long long>(n_grains), gigabytes(need).c_str(), kBytesPerGrain, here, size,
-                  gigabytes(have).c_str(), std::floor(fit));
+    std::snprintf(
+        line, sizeof line,
+        "option -packing_n %lld: the run needs about %s on this node (%.0f bytes per grain, "
+        "measured, on %d of %d ranks) but only %s is available; use at most about %.3g "
+        "grains here, or more nodes",
+        static_cast<long long>(n_grains), gigabytes(need).c_str(), kBytesPerGrain, here, size,
+        gigabytes(have).c_str(), std::floor(fit));
     problem = line;
   }
   require_collective(comm, problem.empty(), problem);
 }
 
-}  // namespace
+} // namespace
 
 double estimated_memory(std::int64_t n_grains, int ranks, int ranks_here) {
-  return kBytesPerGrain * static_cast<double>(n_grains) / ranks * ranks_here + kBytesPerRank * ranks_here;
+  return kBytesPerGrain * static_cast<double>(n_grains) / ranks * ranks_here +
+         kBytesPerRank * ranks_here;
 }
 
 double available_memory() {
@@ -108,11 +117,13 @@ double available_memory() {
   std::ifstream meminfo("/proc/meminfo");
   std::string line;
   while (std::getline(meminfo, line))
-    if (line.rfind("MemAvailable:", 0) == 0) have = std::atof(line.c_str() + 13) * 1024.0;  // kB
+    if (line.rfind("MemAvailable:", 0) == 0)
+      have = std::atof(line.c_str() + 13) * 1024.0; // kB
   // A container's limit (cgroup v2, then v1) may be far below the machine's memory.
   for (const auto& [limit_file, usage_file] :
        {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
-        std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes", "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+        std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                  "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
     std::ifstream lf(limit_file), uf(usage_file);
     double limit = 0.0, usage = 0.0;
     if (lf >> limit && uf >> usage && limit > 0.0 && limit < 1e18) {
@@ -128,62 +139,92 @@ SampleOptions read_sample_options(OptionReader& opts) {
   o.packing = geometry::read_packing_params(opts);
   opts.section("DEM");
   auto& c = o.dem.contact;
-  c.grain_modulus = opts.real("dem_modulus", 1000.0, "stress", "E/(1-nu^2) of a grain (Table 1)", Range::positive());
-  c.poisson = opts.real("dem_poisson", 0.3, "", "Poisson ratio (shear modulus of the Rayleigh time)", Range{-1.0, 0.5, true, true});
-  c.friction = opts.real("dem_friction", 0.5, "", "Coulomb friction coefficient during relaxation", Range::closed(0.0, 10.0));
-  c.restitution = opts.real("dem_restitution", 0.5, "", "normal restitution coefficient (viscous damping)", Range{0.0, 1.0, true, false});
-  o.dem.dt_safety = opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time", Range{0.0, 1.0, true, false});
+  c.grain_modulus = opts.real("dem_modulus", 1000.0, "stress", "E/(1-nu^2) of a grain (Table 1)",
+                              Range::positive());
+  c.poisson =
+      opts.real("dem_poisson", 0.3, "", "Poisson ratio (shear modulus of the Rayleigh time)",
+                Range{-1.0, 0.5, true, true});
+  c.friction = opts.real("dem_friction", 0.5, "", "Coulomb friction coefficient during relaxation",
+                         Range::closed(0.0, 10.0));
+  c.restitution =
+      opts.real("dem_restitution", 0.5, "", "normal restitution coefficient (viscous damping)",
+                Range{0.0, 1.0, true, false});
+  o.dem.dt_safety =
+      opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time",
+                Range{0.0, 1.0, true, false});
   o.dem.skin = opts.real("dem_skin", 0.1, "length", "Verlet skin", Range::positive());
-  o.dem.global_damping = opts.real("dem_global_damping", 0.1, "", "Cundall global damping during packing", Range{0.0, 1.0, false, true});
+  o.dem.global_damping =
+      opts.real("dem_global_damping", 0.1, "", "Cundall global damping during packing",
+                Range{0.0, 1.0, false, true});
   o.compaction.target_porosity = o.packing.porosity;
   o.compaction.friction = c.friction;
-  o.compaction.growth_rate = opts.real("dem_growth_rate", 2e-3, "1/time", "radius growth rate of the compaction", Range::positive());
-  o.compaction.ke_threshold = opts.real("dem_ke_threshold", 1e-9, "energy",
-                                        "kinetic energy per grain that ends the relaxation", Range::positive());
-  o.compaction.max_steps = opts.integer("dem_max_steps", 0, "DEM step budget of the packing (0: 400000 (N/2500)^(1/3), at least 400000)",
-                                        IntRange{0, 1000000000000});
-  o.compaction.stall_steps = opts.integer("dem_stall_steps", 0,
-                                          "relaxation steps before an unsettled packing is quenched (all velocities set to 0; "
-                                          "0: 50000 (N/2500)^(1/3), at least 50000)",
-                                          IntRange{0, 1000000000000});
+  o.compaction.growth_rate = opts.real("dem_growth_rate", 2e-3, "1/time",
+                                       "radius growth rate of the compaction", Range::positive());
+  o.compaction.ke_threshold =
+      opts.real("dem_ke_threshold", 1e-9, "energy",
+                "kinetic energy per grain that ends the relaxation", Range::positive());
+  o.compaction.max_steps =
+      opts.integer("dem_max_steps", 0,
+                   "DEM step budget of the packing (0: 400000 (N/2500)^(1/3), at least 400000)",
+                   IntRange{0, 1000000000000});
+  o.compaction.stall_steps = opts.integer(
+      "dem_stall_steps", 0,
+      "relaxation steps before an unsettled packing is quenched (all velocities set to 0; "
+      "0: 50000 (N/2500)^(1/3), at least 50000)",
+      IntRange{0, 1000000000000});
   opts.section("Tiling");
-  const auto tiles = opts.reals("packing_tile", {1.0, 1.0, 1.0}, "",
-                                "copies nx,ny,nz of the periodic packing (generated, cached or imported) along x,y,z",
-                                Range::closed(1.0, 1000.0));
-  if (tiles.size() != 3 || std::any_of(tiles.begin(), tiles.end(), [](double t) { return t != std::floor(t); }))
+  const auto tiles = opts.reals(
+      "packing_tile", {1.0, 1.0, 1.0}, "",
+      "copies nx,ny,nz of the periodic packing (generated, cached or imported) along x,y,z",
+      Range::closed(1.0, 1000.0));
+  if (tiles.size() != 3 ||
+      std::any_of(tiles.begin(), tiles.end(), [](double t) { return t != std::floor(t); }))
     throw InputError("option -packing_tile needs three whole numbers nx,ny,nz (each 1 to 1000)");
   o.tiles = {static_cast<int>(tiles[0]), static_cast<int>(tiles[1]), static_cast<int>(tiles[2])};
-  o.tile_relax_scale = opts.real("packing_tile_relax", 0.0, "",
-                                 "break the tile periodicity: shrink the tiled grains to this radius scale, shake, "
-                                 "regrow and relax as the packing protocol does (0: exact copies; else 0.5 to 0.99)",
-                                 Range::closed(0.0, 0.99));
+  o.tile_relax_scale =
+      opts.real("packing_tile_relax", 0.0, "",
+                "break the tile periodicity: shrink the tiled grains to this radius scale, shake, "
+                "regrow and relax as the packing protocol does (0: exact copies; else 0.5 to 0.99)",
+                Range::closed(0.0, 0.99));
   if (o.tile_relax_scale != 0.0 && o.tile_relax_scale < 0.5)
-    throw InputError("option -packing_tile_relax must be 0 (no relaxation) or between 0.5 and 0.99");
-  o.tile_speed = opts.real("packing_tile_speed", 0.1, "length/time",
-                           "speed of the random velocities given to the shrunk tiled grains (-packing_tile_relax)",
-                           Range{0.0, 10.0, true, false});
+    throw InputError(
+        "option -packing_tile_relax must be 0 (no relaxation) or between 0.5 and 0.99");
+  o.tile_speed = opts.real(
+      "packing_tile_speed", 0.1, "length/time",
+      "speed of the random velocities given to the shrunk tiled grains (-packing_tile_relax)",
+      Range{0.0, 10.0, true, false});
   opts.section("Tessellation");
-  o.tess_halo = opts.real("tess_halo", 4.0, "diameters", "ghost halo of the tessellation, in largest diameters", Range::closed(1.0, 100.0));
+  o.tess_halo =
+      opts.real("tess_halo", 4.0, "diameters",
+                "ghost halo of the tessellation, in largest diameters", Range::closed(1.0, 100.0));
   o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
   o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
-  o.export_csv = opts.text("packing_export", "", "write the packing to this file (CSV, LAMMPS dump or x y z r)");
+  o.export_csv = opts.text("packing_export", "",
+                           "write the packing to this file (CSV, LAMMPS dump or x y z r)");
   o.formats = geometry::read_packing_format_options(opts, o.packing.import_file);
-  o.overlap_tolerance = opts.real("packing_overlap_tol", geometry::kDefaultOverlapTolerance, "",
-                                  "largest overlap of two imported grains, as a fraction of the smaller radius "
-                                  "(above 1 a grain could hold another's centre; duplicates are always refused)",
-                                  Range::closed(0.0, 1.0));
+  o.overlap_tolerance =
+      opts.real("packing_overlap_tol", geometry::kDefaultOverlapTolerance, "",
+                "largest overlap of two imported grains, as a fraction of the smaller radius "
+                "(above 1 a grain could hold another's centre; duplicates are always refused)",
+                Range::closed(0.0, 1.0));
   // Checked now, before any work: the packing and its export come much later. The options are
   // read on every rank of PETSC_COMM_WORLD (the application's communicator).
   const std::string export_problem = opts.help_requested() ? "" : export_path_problem(o.export_csv);
   require_collective(PETSC_COMM_WORLD, export_problem.empty(), export_problem);
   if (o.packing.import_file.empty() && !opts.help_requested())
     check_memory(PETSC_COMM_WORLD, o.packing.n_grains * o.tiles.count());
-  if (!(c.grain_modulus > 0)) throw InputError("option -dem_modulus must be positive");
-  if (!(c.friction >= 0)) throw InputError("option -dem_friction must be non-negative");
-  if (!(c.restitution > 0 && c.restitution <= 1)) throw InputError("option -dem_restitution must lie in (0, 1]");
-  if (!(o.dem.dt_safety > 0 && o.dem.dt_safety <= 1)) throw InputError("option -dem_dt_safety must lie in (0, 1]");
-  if (!(o.tess_halo >= 1.5)) throw InputError("option -tess_halo must be at least 1.5 diameters");
-  if (!(o.compaction.growth_rate > 0)) throw InputError("option -dem_growth_rate must be positive");
+  if (!(c.grain_modulus > 0))
+    throw InputError("option -dem_modulus must be positive");
+  if (!(c.friction >= 0))
+    throw InputError("option -dem_friction must be non-negative");
+  if (!(c.restitution > 0 && c.restitution <= 1))
+    throw InputError("option -dem_restitution must lie in (0, 1]");
+  if (!(o.dem.dt_safety > 0 && o.dem.dt_safety <= 1))
+    throw InputError("option -dem_dt_safety must lie in (0, 1]");
+  if (!(o.tess_halo >= 1.5))
+    throw InputError("option -tess_halo must be at least 1.5 diameters");
+  if (!(o.compaction.growth_rate > 0))
+    throw InputError("option -dem_growth_rate must be positive");
   // An imported packing is read and checked now, so a bad file is refused before any output.
   if (!o.packing.import_file.empty() && !opts.help_requested())
     o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
@@ -193,17 +234,20 @@ SampleOptions read_sample_options(OptionReader& opts) {
   key << "v2 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
       << p.radius_max << " ln=" << p.lognormal_median << "," << p.lognormal_sigma
       << " sieve=" << p.sieve_file << " phi=" << p.porosity << " aspect=" << p.aspect.x << ","
-      << p.aspect.y << "," << p.aspect.z << " seed=" << p.seed << " ins=" << p.insertion_solid_fraction
-      << " E=" << c.grain_modulus << " nu=" << c.poisson << " mu=" << c.friction
-      << " e=" << c.restitution << " dts=" << o.dem.dt_safety << " gd=" << o.dem.global_damping
-      << " gr=" << o.compaction.growth_rate << " ke=" << o.compaction.ke_threshold;
+      << p.aspect.y << "," << p.aspect.z << " seed=" << p.seed
+      << " ins=" << p.insertion_solid_fraction << " E=" << c.grain_modulus << " nu=" << c.poisson
+      << " mu=" << c.friction << " e=" << c.restitution << " dts=" << o.dem.dt_safety
+      << " gd=" << o.dem.global_damping << " gr=" << o.compaction.growth_rate
+      << " ke=" << o.compaction.ke_threshold;
   // Named only when set, so that the keys (and cached packings) of earlier runs stay valid.
-  if (o.compaction.stall_steps > 0) key << " stall=" << o.compaction.stall_steps;
+  if (o.compaction.stall_steps > 0)
+    key << " stall=" << o.compaction.stall_steps;
   o.cache_key = key.str();
   // The untiled packing is cached; the tiling is part of the packing's identity (snapshots).
   if (!o.tiles.identity()) {
     key << " tile=" << o.tiles.nx << "," << o.tiles.ny << "," << o.tiles.nz;
-    if (o.tile_relax_scale > 0.0) key << " relax=" << o.tile_relax_scale << " speed=" << o.tile_speed;
+    if (o.tile_relax_scale > 0.0)
+      key << " relax=" << o.tile_relax_scale << " speed=" << o.tile_speed;
   }
   o.options_key = key.str();
   return o;
@@ -224,7 +268,8 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
       generate(options);
     }
     summary_.origin = "generated";
-    if (options.cache) save_cache(cache_path);
+    if (options.cache)
+      save_cache(cache_path);
   }
   if (!options.tiles.identity()) {
     WP_PETSC(PetscLogStagePush(log_stage("DEM")));
@@ -233,7 +278,8 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
   }
   summary_.seconds_packing = seconds_since(t0);
   tessellate();
-  if (!options.export_csv.empty()) export_csv(options.export_csv, false);
+  if (!options.export_csv.empty())
+    export_csv(options.export_csv, false);
 }
 
 void Sample::generate(const SampleOptions& o) {
@@ -248,7 +294,8 @@ void Sample::generate(const SampleOptions& o) {
     // Lognormal or sieve: radii from the counter-based draw of geometry::radius_from_hash,
     // a pure function of the insertion's per-candidate hash (rank-independent).
     std::vector<std::pair<double, double>> sieve;
-    if (p.distribution == "sieve") sieve = geometry::read_sieve_curve(p.sieve_file);
+    if (p.distribution == "sieve")
+      sieve = geometry::read_sieve_curve(p.sieve_file);
     ins.radius_sampler = [p, sieve = std::move(sieve)](std::uint64_t h) {
       return geometry::radius_from_hash(p, h, sieve);
     };
@@ -258,8 +305,9 @@ void Sample::generate(const SampleOptions& o) {
   ins.mean_radius_cubed = dem::mean_radius_power(ins, 3);
   const double mean_d = 2.0 * dem::mean_radius_power(ins, 1);
   const double four_thirds_pi = 4.0 / 3.0 * std::numbers::pi;
-  const geometry::Box box0 = geometry::box_for_porosity(
-      static_cast<double>(p.n_grains) * four_thirds_pi * ins.mean_radius_cubed, p.porosity, p.aspect);
+  const geometry::Box box0 = geometry::box_for_porosity(static_cast<double>(p.n_grains) *
+                                                            four_thirds_pi * ins.mean_radius_cubed,
+                                                        p.porosity, p.aspect);
   geometry::check_box_size(box0, mean_d, "options -packing_n/-packing_aspect");
   const double halo = o.tess_halo * 2.0 * p.radius_max;
   dem::InsertionResult inserted;
@@ -273,10 +321,12 @@ void Sample::generate(const SampleOptions& o) {
   std::vector<double> volume(grains_.n_owned);
   for (std::size_t i = 0; i < grains_.n_owned; ++i)
     volume[i] = four_thirds_pi * std::pow(grains_.radius[i], 3);
-  box_ = geometry::box_for_porosity(parallel::reproducible_sum(comm_, volume), p.porosity, p.aspect);
+  box_ =
+      geometry::box_for_porosity(parallel::reproducible_sum(comm_, volume), p.porosity, p.aspect);
   geometry::check_box_size(box_, mean_d, "options -packing_n/-packing_aspect");
   const double lambda = box_.length.x / box0.length.x;
-  for (std::size_t i = 0; i < grains_.n_owned; ++i) grains_.x[i] = box_.wrap(lambda * grains_.x[i]);
+  for (std::size_t i = 0; i < grains_.n_owned; ++i)
+    grains_.x[i] = box_.wrap(lambda * grains_.x[i]);
   decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, halo);
   decomp_->migrate(grains_);
   dem::CompactionParams compaction = o.compaction;
@@ -284,8 +334,10 @@ void Sample::generate(const SampleOptions& o) {
   const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, compaction);
   summary_.dem_steps = rep.steps_growth + rep.steps_relax;
   summary_.quenches = rep.quenches;
-  for (auto& v : grains_.v) v = {};
-  for (auto& w : grains_.omega) w = {};
+  for (auto& v : grains_.v)
+    v = {};
+  for (auto& w : grains_.omega)
+    w = {};
 }
 
 void Sample::tile(const SampleOptions& o) {
@@ -309,13 +361,15 @@ void Sample::tile(const SampleOptions& o) {
     summary_.dem_steps += rep.steps_growth + rep.steps_relax;
     summary_.quenches += rep.quenches;
   }
-  for (auto& v : grains_.v) v = {};
-  for (auto& w : grains_.omega) w = {};
+  for (auto& v : grains_.v)
+    v = {};
+  for (auto& w : grains_.omega)
+    w = {};
 }
 
 ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
-                                      const geometry::PackingFormatOptions& formats, double overlap_tolerance,
-                                      double tess_halo) {
+                                      const geometry::PackingFormatOptions& formats,
+                                      double overlap_tolerance, double tess_halo) {
   ImportedPacking in;
   // Every rank parses the file and keeps the grains of its slab (the slabs of the
   // decomposition are the equal z layers used here); the largest radius then sets the halo.
@@ -330,7 +384,8 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
   in.box = parsed.box;
   in.n_total = parsed.n_total;
   in.mine = std::move(parsed.grains);
-  for (std::size_t k = 0; k < in.mine.size() && k < parsed.line.size(); ++k) in.mine[k].line = parsed.line[k];
+  for (std::size_t k = 0; k < in.mine.size() && k < parsed.line.size(); ++k)
+    in.mine[k].line = parsed.line[k];
   geometry::validate_imported_packing(comm, in.box, in.mine, path, overlap_tolerance);
   for (const auto& g : in.mine) {
     in.radius_max = std::max(in.radius_max, g.radius);
@@ -346,15 +401,18 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
 }
 
 void Sample::import_csv(const std::string& path) {
-  const auto in = options_.imported
-                      ? options_.imported
-                      : std::make_shared<const ImportedPacking>(
-                            read_imported_packing(comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo));
+  const auto in =
+      options_.imported
+          ? options_.imported
+          : std::make_shared<const ImportedPacking>(read_imported_packing(
+                comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo));
   box_ = in->box;
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * in->radius_max);
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(
+      comm_, box_, options_.tess_halo * 2.0 * in->radius_max);
   grains_ = dem::Particles{};
   for (const auto& g : in->mine)
-    grains_.push_back(g.id, g.x, {}, {}, g.radius, 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
+    grains_.push_back(g.id, g.x, {}, {}, g.radius,
+                      4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
   grains_.n_owned = grains_.size();
   decomp_->migrate(grains_);
 }
@@ -365,21 +423,25 @@ bool Sample::load_cache_or_warn(const std::string& path) {
   } catch (const InputError& e) {
     // A damaged cache file is only a cache: say so and make the packing again (the new one
     // replaces it). Reads of the file fail alike on every rank, so all ranks get here.
-    PetscPrintf(comm_, "wetpack: warning: packing cache unusable, making the packing again: %s\n", e.what());
+    PetscPrintf(comm_, "wetpack: warning: packing cache unusable, making the packing again: %s\n",
+                e.what());
     return false;
   }
 }
 
 bool Sample::load_cache(const std::string& path) {
   const bool exists = std::filesystem::exists(path);
-  if (!all_ok(comm_, exists)) return false;
+  if (!all_ok(comm_, exists))
+    return false;
   io::H5File f = io::H5File::open_read(comm_, path);
-  if (f.read_string_attribute("/", "packing_key") != options_.cache_key) return false;
+  if (f.read_string_attribute("/", "packing_key") != options_.cache_key)
+    return false;
   box_.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
                  f.read_double_attribute("/", "box_z")};
   const std::int64_t n = f.row_count("/grains/id");
   double r_max = f.read_double_attribute("/", "radius_max");
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max);
+  decomp_ =
+      std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max);
   grains_ = dem::Particles{};
   // Each rank reads its own contiguous block of rows (N/P, in chunks), then the grains go to
   // the owners of their slabs in one all-to-all: no rank reads or holds all N rows. The owned
@@ -387,14 +449,17 @@ bool Sample::load_cache(const std::string& path) {
   const int rank = decomp_->rank(), size = decomp_->size();
   const std::int64_t lo = n * rank / size, hi = n * (rank + 1) / size;
   const std::int64_t block = 1 << 16;
-  const std::int64_t longest = (n + size - 1) / size;  // the same on every rank: same number of reads
+  const std::int64_t longest =
+      (n + size - 1) / size; // the same on every rank: same number of reads
   for (std::int64_t b = 0; b * block < longest || b == 0; ++b) {
-    const std::int64_t first = std::min(hi, lo + b * block), last = std::min(hi, lo + (b + 1) * block);
+    const std::int64_t first = std::min(hi, lo + b * block),
+                       last = std::min(hi, lo + (b + 1) * block);
     auto id = f.read_rows<std::int64_t>("/grains/id", first, last);
     auto x = f.read_vec3_rows("/grains/position", first, last);
     auto r = f.read_rows<double>("/grains/radius", first, last);
     for (std::size_t k = 0; k < id.size(); ++k)
-      grains_.push_back(id[k], x[k], {}, {}, r[k], 4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
+      grains_.push_back(id[k], x[k], {}, {}, r[k],
+                        4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
   }
   grains_.n_owned = grains_.size();
   decomp_->redistribute(grains_);
@@ -411,7 +476,8 @@ void Sample::save_cache(const std::string& path) const {
   f.write_vec3("/grains/position", std::span<const Vec3>(grains_.x.data(), n));
   f.write_1d("/grains/radius", std::span<const double>(grains_.radius.data(), n));
   double r_max = 0.0;
-  for (std::size_t k = 0; k < n; ++k) r_max = std::max(r_max, grains_.radius[k]);
+  for (std::size_t k = 0; k < n; ++k)
+    r_max = std::max(r_max, grains_.radius[k]);
   MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
   f.write_attribute("/", "packing_key", options_.cache_key);
   f.write_attribute("/", "box_x", box_.length.x);
@@ -429,22 +495,23 @@ void Sample::tessellate() {
     StageGuard stage(log_stage("Tessellate"));
     decomp_->migrate(grains_);
     decomp_->build_ghosts(grains_, decomp_->halo());
-    graph = std::make_shared<geometry::CellGraph>(
-        geometry::tessellate(comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()}));
+    graph = std::make_shared<geometry::CellGraph>(geometry::tessellate(
+        comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()}));
     grains_.clear_ghosts();
   }
   summary_.seconds_tessellation = seconds_since(t0);
   graph_ = std::move(graph);
   const geometry::CellGraph& g = *graph_;
 
-  double sums[5] = {0, 0, 0, 0, 0};  // V_cell, V_void, 4/3πR³, contacts, diameters
+  double sums[5] = {0, 0, 0, 0, 0}; // V_cell, V_void, 4/3πR³, contacts, diameters
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     sums[0] += g.volume[i];
     sums[1] += g.void_volume[i];
     sums[2] += 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius[i], 3);
     sums[4] += 2.0 * g.radius[i];
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-      if (g.face_distance[f] < g.radius[i] + g.radius[g.face_cell[f]]) sums[3] += 1;
+      if (g.face_distance[f] < g.radius[i] + g.radius[g.face_cell[f]])
+        sums[3] += 1;
   }
   long long faces = static_cast<long long>(g.n_faces());
   MPI_Allreduce(MPI_IN_PLACE, sums, 5, MPI_DOUBLE, MPI_SUM, comm_);
@@ -464,11 +531,13 @@ void Sample::write(io::H5File& f) const {
   const std::size_t n = g.n_owned;
   f.write_1d("/grains/id", std::span<const std::int64_t>(g.gid.data(), n));
   // One Polyvertex cell per grain in the XDMF companions (ParaView's readers need it).
-  f.write_2d("/grains/vertex", io::vertex_connectivity_rows(comm_, static_cast<std::int64_t>(n)), 1);
+  f.write_2d("/grains/vertex", io::vertex_connectivity_rows(comm_, static_cast<std::int64_t>(n)),
+             1);
   f.write_vec3("/grains/position", std::span<const Vec3>(g.centre.data(), n), "length");
   f.write_1d("/grains/radius", std::span<const double>(g.radius.data(), n), "length");
   std::vector<Vec3> vel(n);
-  for (std::size_t k = 0; k < n && k < grains_.n_owned; ++k) vel[k] = grains_.v[k];
+  for (std::size_t k = 0; k < n && k < grains_.n_owned; ++k)
+    vel[k] = grains_.v[k];
   f.write_vec3("/grains/velocity", vel, "length/time");
   f.write_1d("/cells/volume", std::span<const double>(g.volume.data(), n), "length^3");
   f.write_1d("/cells/void_volume", std::span<const double>(g.void_volume.data(), n), "length^3");
@@ -492,9 +561,11 @@ void Sample::write(io::H5File& f) const {
 void Sample::export_csv(const std::string& path, bool overwrite) const {
   const geometry::CellGraph& g = *graph_;
   std::vector<geometry::ImportedGrain> owned;
-  for (std::size_t i = 0; i < g.n_owned; ++i) owned.push_back({g.gid[i], g.centre[i], g.radius[i]});
-  geometry::write_packing_file(comm_, path, geometry::export_format_for(path, options_.formats.export_format), box_,
-                               owned, overwrite);
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    owned.push_back({g.gid[i], g.centre[i], g.radius[i]});
+  geometry::write_packing_file(comm_, path,
+                               geometry::export_format_for(path, options_.formats.export_format),
+                               box_, owned, overwrite);
 }
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -111,7 +111,9 @@ SampleHashes sample_hashes(MPI_Comm comm, const geometry::CellGraph& g) {
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     const std::uint64_t id = geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]));
     h[0] += geometry::splitmix64(id ^ bits(g.radius[i]));
-    h[1] += geometry::splitmix64(geometry::splitmix64(geometry::splitmix64(id ^ bits(g.centre[i].x)) ^ bits(g.centre[i].y)) ^ bits(g.centre[i].z));
+    h[1] += geometry::splitmix64(
+        geometry::splitmix64(geometry::splitmix64(id ^ bits(g.centre[i].x)) ^ bits(g.centre[i].y)) ^
+        bits(g.centre[i].z));
   }
   MPI_Allreduce(MPI_IN_PLACE, h, 2, MPI_UINT64_T, MPI_SUM, comm);
   return {h[0], h[1]};
@@ -123,8 +125,8 @@ void check_state_sample(MPI_Comm comm, const std::string& path, const geometry::
   const io::CheckpointHeader h = io::read_checkpoint_header(f);
   const std::uint64_t grains = h.hash_grains, positions = h.hash_positions;
   if (h.n_grains != g.n_global)
-    throw InputError(path + ": holds " + std::to_string(h.n_grains) + " grains but this run's packing has " +
-                     std::to_string(g.n_global));
+    throw InputError(path + ": holds " + std::to_string(h.n_grains) +
+                     " grains but this run's packing has " + std::to_string(g.n_global));
   if (grains != mine.grains)
     throw InputError(path +
                      ": was made on another packing (grain ids and radii differ, same count " +

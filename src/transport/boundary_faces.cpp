@@ -19,7 +19,8 @@ BoundaryFaces::BoundaryFaces(const geometry::CellGraph& graph) : graph_(&graph) 
     if (it != graph.boundary.end())
       for (const int i : it->second)
         for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
-          if (graph.face_cut[f] == n.cut) s.faces.push_back({i, f, n.side});
+          if (graph.face_cut[f] == n.cut)
+            s.faces.push_back({i, f, n.side});
     sets_[n.name] = std::move(s);
   }
   find_interior();
@@ -33,9 +34,11 @@ void BoundaryFaces::add(BoundaryFaceSet set) {
 
 const BoundaryFaceSet& BoundaryFaces::set(const std::string& name) const {
   const auto it = sets_.find(name);
-  if (it != sets_.end()) return it->second;
+  if (it != sets_.end())
+    return it->second;
   std::string known;
-  for (const auto& [n, s] : sets_) known += (known.empty() ? "" : ", ") + n;
+  for (const auto& [n, s] : sets_)
+    known += (known.empty() ? "" : ", ") + n;
   throw RunError("no boundary face set '" + name + "' (known: " + known + ")");
 }
 
@@ -43,12 +46,15 @@ void BoundaryFaces::find_interior() {
   // A face on the z cut joins two cells that are not neighbours in the column, so it is never
   // interior even when no set claims it.
   std::vector<char> boundary(graph_->n_faces(), 0);
-  for (std::size_t f = 0; f < graph_->n_faces(); ++f) boundary[f] = graph_->face_cut[f] != 0;
+  for (std::size_t f = 0; f < graph_->n_faces(); ++f)
+    boundary[f] = graph_->face_cut[f] != 0;
   for (const auto& [name, s] : sets_)
-    for (const BoundaryFace& b : s.faces) boundary[static_cast<std::size_t>(b.face)] = 1;
+    for (const BoundaryFace& b : s.faces)
+      boundary[static_cast<std::size_t>(b.face)] = 1;
   interior_.clear();
   for (std::size_t f = 0; f < graph_->n_faces(); ++f)
-    if (!boundary[f]) interior_.push_back(static_cast<int>(f));
+    if (!boundary[f])
+      interior_.push_back(static_cast<int>(f));
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

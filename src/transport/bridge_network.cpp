@@ -14,7 +14,8 @@
 namespace wetpack::transport {
 
 void BridgeEval::resize(std::size_t n) {
-  for (auto* v : {&V, &dV_i, &dV_j, &theta, &dtheta_i, &dtheta_j, &F, &dF_i, &dF_j, &A, &dA_i, &dA_j})
+  for (auto* v :
+       {&V, &dV_i, &dV_j, &theta, &dtheta_i, &dtheta_j, &F, &dF_i, &dF_j, &A, &dA_i, &dA_j})
     v->assign(n, 0.0);
   area_fallback.assign(n, 0);
 }
@@ -45,9 +46,11 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
   for (std::size_t i = 0; i < graph.n_owned; ++i)
     for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
       const int j = graph.face_cell[f];
-      if (static_cast<std::size_t>(j) >= graph.n_owned || j == static_cast<int>(i)) continue;
+      if (static_cast<std::size_t>(j) >= graph.n_owned || j == static_cast<int>(i))
+        continue;
       for (int g = graph.face_begin[j]; g < graph.face_begin[j + 1]; ++g)
-        if (graph.face_cell[g] == static_cast<int>(i)) mirror_[f] = g;
+        if (graph.face_cell[g] == static_cast<int>(i))
+          mirror_[f] = g;
     }
 }
 
@@ -72,7 +75,7 @@ int BridgeNetwork::update_topology(std::span<const double> V, const BridgeEval& 
     } else if (water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
                                    params_.formation_gap, params_.formation_water)) {
       active_[f] = 1;
-      theta_[f] = params_.theta_min;  // a re-formed bridge restarts at θ_min
+      theta_[f] = params_.theta_min; // a re-formed bridge restarts at θ_min
       ++changed;
     }
   }
@@ -83,7 +86,8 @@ void BridgeNetwork::weight_sums(std::span<double> W) const {
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     double sum = 0.0;
     for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
-      if (active_[f]) sum += weight_[f];
+      if (active_[f])
+        sum += weight_[f];
     W[i] = sum;
   }
 }
@@ -91,7 +95,8 @@ void BridgeNetwork::weight_sums(std::span<double> W) const {
 void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> W,
                              std::span<const double> V_prev, BridgeEval& out) const {
   const std::size_t nf = active_.size();
-  if (out.V.size() != nf) out.resize(nf);
+  if (out.V.size() != nf)
+    out.resize(nf);
   const auto& p = params_;
   for (std::size_t f = 0; f < nf; ++f) {
     if (!active_[f]) {
@@ -120,15 +125,17 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     }
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     const water::BridgeVolume bv = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]);
-    const water::AngleDriverIncrement dx = water::angle_driver_increment(
-        p.angle_driver, bv.V, V_ref_[f], bv.dV_dVw_i, bv.dV_dVw_j, V[i] + V[j],
-        V_prev[i] + V_prev[j]);
+    const water::AngleDriverIncrement dx =
+        water::angle_driver_increment(p.angle_driver, bv.V, V_ref_[f], bv.dV_dVw_i, bv.dV_dVw_j,
+                                      V[i] + V[j], V_prev[i] + V_prev[j]);
     const water::AngleUpdate au = water::update_contact_angle(theta_[f], dx.dX, R_i_[f], R_j_[f],
                                                               p.alpha, p.theta_min, p.theta_max);
-    const water::CapillaryForce cf = water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
-    const water::ForceWaterGradient fg = water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
-    const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f], au.theta,
-                                                            bv.V, graph_->face_area[f]);
+    const water::CapillaryForce cf =
+        water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
+    const water::ForceWaterGradient fg =
+        water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
+    const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f],
+                                                            au.theta, bv.V, graph_->face_area[f]);
     out.V[f] = bv.V;
     out.dV_i[f] = bv.dV_dVw_i;
     out.dV_j[f] = bv.dV_dVw_j;
@@ -155,7 +162,8 @@ void BridgeNetwork::commit(const BridgeEval& eval) {
 
 void BridgeNetwork::rebase(std::span<const double> V, std::span<const double> W) {
   for (std::size_t f = 0; f < active_.size(); ++f) {
-    if (!active_[f]) continue;
+    if (!active_[f])
+      continue;
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     V_ref_[f] = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]).V;
   }
@@ -168,7 +176,8 @@ void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
     }
   };
   std::unordered_map<std::pair<std::int64_t, std::int64_t>, double, PairHash> by_pair;
-  for (const auto& r : records) by_pair[{r.gid_a, r.gid_b}] = r.theta;
+  for (const auto& r : records)
+    by_pair[{r.gid_a, r.gid_b}] = r.theta;
   for (std::size_t f = 0; f < active_.size(); ++f) {
     const std::int64_t a = graph_->gid[owner_cell_[f]], b = graph_->gid[graph_->face_cell[f]];
     auto it = by_pair.find({std::min(a, b), std::max(a, b)});
@@ -181,7 +190,8 @@ std::vector<DirectedBridge> BridgeNetwork::directed_state() const {
   std::vector<DirectedBridge> out;
   for (std::size_t f = 0; f < active_.size(); ++f)
     if (active_[f])
-      out.push_back({graph_->gid[owner_cell_[f]], graph_->gid[graph_->face_cell[f]], theta_[f], V_ref_[f]});
+      out.push_back(
+          {graph_->gid[owner_cell_[f]], graph_->gid[graph_->face_cell[f]], theta_[f], V_ref_[f]});
   return out;
 }
 
@@ -192,11 +202,13 @@ void BridgeNetwork::restore_directed(std::span<const DirectedBridge> records, bo
     }
   };
   std::unordered_map<std::pair<std::int64_t, std::int64_t>, std::size_t, PairHash> by_face;
-  for (std::size_t k = 0; k < records.size(); ++k) by_face[{records[k].gid_i, records[k].gid_j}] = k;
+  for (std::size_t k = 0; k < records.size(); ++k)
+    by_face[{records[k].gid_i, records[k].gid_j}] = k;
   for (std::size_t f = 0; f < active_.size(); ++f) {
     auto it = by_face.find({graph_->gid[owner_cell_[f]], graph_->gid[graph_->face_cell[f]]});
     if (references) {
-      if (it != by_face.end()) V_ref_[f] = records[it->second].V_ref;
+      if (it != by_face.end())
+        V_ref_[f] = records[it->second].V_ref;
       continue;
     }
     active_[f] = it != by_face.end();
@@ -207,8 +219,9 @@ void BridgeNetwork::restore_directed(std::span<const DirectedBridge> records, bo
 std::int64_t BridgeNetwork::local_bridge_count() const {
   std::int64_t n = 0;
   for (std::size_t f = 0; f < active_.size(); ++f)
-    if (active_[f] && graph_->gid[owner_cell_[f]] < graph_->gid[graph_->face_cell[f]]) ++n;
+    if (active_[f] && graph_->gid[owner_cell_[f]] < graph_->gid[graph_->face_cell[f]])
+      ++n;
   return n;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

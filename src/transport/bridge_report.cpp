@@ -20,9 +20,11 @@ BridgeReport bridge_report(FlowProblem& flow) {
   for (std::size_t c = 0; c < n; ++c) {
     sb.clear();
     for (int f = g.face_begin[c]; f < g.face_begin[c + 1]; ++f) {
-      if (!net.active(f)) continue;
+      if (!net.active(f))
+        continue;
       sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], net.share(f)});
-      if (g.gid[c] >= g.gid[g.face_cell[f]]) continue;
+      if (g.gid[c] >= g.gid[g.face_cell[f]])
+        continue;
       r.i.push_back(g.gid[c]);
       r.j.push_back(g.gid[g.face_cell[f]]);
       r.gap.push_back(net.gap(f));
@@ -41,4 +43,4 @@ BridgeReport bridge_report(FlowProblem& flow) {
   return r;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

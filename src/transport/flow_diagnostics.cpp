@@ -19,7 +19,8 @@ FlowEval& FlowDiagnostics::committed() {
   return cache_;
 }
 
-void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du) {
+void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& psi,
+                                  std::vector<double>& du) {
   const FlowEval& e = committed();
   const geometry::CellGraph& g = state_->graph();
   const auto V = state_->water_local();
@@ -35,12 +36,12 @@ void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& p
 
 SampleState FlowDiagnostics::sample_state() {
   FlowEval& e = committed();
-  op_->evaluate_fluxes(state_->bridges(), e);  // under the current loading
+  op_->evaluate_fluxes(state_->bridges(), e); // under the current loading
   const geometry::CellGraph& g = state_->graph();
   const BridgeNetwork& net = state_->bridges();
   const auto V = state_->water_local();
   SampleState s;
-  double sums[4] = {0, 0, 0, 0};  // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
+  double sums[4] = {0, 0, 0, 0}; // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
   long long bridges = 0;
   double max_S = 0.0, min_S = 1.0;
   for (std::size_t i = 0; i < g.n_owned; ++i) {
@@ -51,9 +52,11 @@ SampleState FlowDiagnostics::sample_state() {
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      if (!net.active(f)) continue;
+      if (!net.active(f))
+        continue;
       sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
-      if (g.gid[i] < g.gid[g.face_cell[f]]) ++bridges;
+      if (g.gid[i] < g.gid[g.face_cell[f]])
+        ++bridges;
     }
   }
   MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
@@ -81,4 +84,4 @@ BridgeStatistics FlowDiagnostics::bridge_statistics() const {
   return {v[0], v[1], v[2]};
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -24,23 +24,26 @@ MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
       (c >= lo && c < hi ? d_nnz[i] : o_nnz[i]) += 1;
     }
   MatHandle A;
-  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 0, d_nnz.data(), 0, o_nnz.data(), A.out()));
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 0, d_nnz.data(), 0,
+                        o_nnz.data(), A.out()));
   WP_PETSC(MatSetOption(A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
   std::vector<PetscInt> cols;
   std::vector<PetscScalar> zeros;
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     const PetscInt r = g.row[i];
     cols.assign(1, r);
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) cols.push_back(g.row[g.face_cell[f]]);
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+      cols.push_back(g.row[g.face_cell[f]]);
     zeros.assign(cols.size(), 0.0);
-    WP_PETSC(MatSetValues(A, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(), INSERT_VALUES));
+    WP_PETSC(MatSetValues(A, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(),
+                          INSERT_VALUES));
   }
   WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
   WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
   return A;
 }
 
-}  // namespace
+} // namespace
 
 void ghost_update(Vec v) {
   WP_PETSC(VecGhostUpdateBegin(v, INSERT_VALUES, SCATTER_FORWARD));
@@ -67,10 +70,11 @@ void FlowEval::resize(const geometry::CellGraph& g) {
 }
 
 JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph)
-    : G(face_graph_matrix(comm, graph)), D(face_graph_matrix(comm, graph)), H(face_graph_matrix(comm, graph)) {}
+    : G(face_graph_matrix(comm, graph)), D(face_graph_matrix(comm, graph)),
+      H(face_graph_matrix(comm, graph)) {}
 
-FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
-                           const TransportParams& params)
+FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
+                           const water::WaterParams& water, const TransportParams& params)
     : comm_(comm), graph_(graph), water_(water), params_(params), faces_(graph),
       internal_(graph, faces_, params.K0, params.rho_g, params.limits) {
   stage_bridges_ = log_stage("Bridges");
@@ -83,8 +87,10 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph, cons
   void_total_ = totals[0];
   cell_total_ = totals[1];
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);
-  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
-  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), psi_.out()));
+  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned),
+                               graph.row.end());
+  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()),
+                          ghosts.data(), psi_.out()));
   configure_terms();
 }
 
@@ -98,14 +104,16 @@ void FlowOperator::configure_terms() {
   const Loading& L = loading_;
   const bool wetting = L.phase == Phase::Wetting;
   const BoundaryFaceSet& side = faces_.set(wetting ? "top" : "bottom");
-  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p, wetting ? Sense::Inflow : Sense::Outflow, params_.limits);
+  fixed_flux_ = FixedFluxBoundary(side, params_.K0, L.delta_p,
+                                  wetting ? Sense::Inflow : Sense::Outflow, params_.limits);
   reservoir_ = ReservoirBoundary(side, params_.K0, L.psi_reservoir);
   source_ = HomogeneousSource(sign(L.phase) * L.rate, void_total_);
 }
 
 void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double> V, FlowEval& out,
                                     TestFault::Kind fault) {
-  if (out.psi.size() != graph_.n_local()) out.resize(graph_);
+  if (out.psi.size() != graph_.n_local())
+    out.resize(graph_);
   {
     StageGuard stage(stage_bridges_);
     base.bridges.evaluate(V, base.W, base.V_old, out.bridges);
@@ -113,7 +121,8 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
       for (std::size_t i = 0; i < graph_.n_owned; ++i)
         if (graph_.gid[i] == 0)
           for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-            if (base.bridges.active(f)) out.bridges.F[f] = std::numeric_limits<double>::quiet_NaN();
+            if (base.bridges.active(f))
+              out.bridges.F[f] = std::numeric_limits<double>::quiet_NaN();
   }
   const BridgeEval& be = out.bridges;
   PetscScalar* psi = nullptr;
@@ -122,22 +131,26 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
     terms_.clear();
     for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
       if (base.bridges.active(f))
-        terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f], be.dF_j[f],
-                          static_cast<std::size_t>(f)});
+        terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f],
+                          be.dF_j[f], static_cast<std::size_t>(f)});
     dpsi_other_.assign(terms_.size(), 0.0);
     const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
-    const water::AirPressure air = water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
+    const water::AirPressure air =
+        water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
     const water::CellSuction cs = water::cell_suction(cw, air, terms_, dpsi_other_);
     psi[i] = cs.psi;
     out.dpsi_self[i] = cs.dpsi_dVw_self;
     out.du[i] = air.du;
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f) out.dpsi_face[f] = 0.0;
-    for (std::size_t b = 0; b < terms_.size(); ++b) out.dpsi_face[terms_[b].other] = dpsi_other_[b];
+    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+      out.dpsi_face[f] = 0.0;
+    for (std::size_t b = 0; b < terms_.size(); ++b)
+      out.dpsi_face[terms_[b].other] = dpsi_other_[b];
   }
   WP_PETSC(VecRestoreArray(psi_, &psi));
   ghost_update(psi_);
   local_values(psi_, graph_.n_local(), out.psi);
-  if (params_.limits.on) out.water.assign(V.begin(), V.end());  // the limiters read the cell water
+  if (params_.limits.on)
+    out.water.assign(V.begin(), V.end()); // the limiters read the cell water
 }
 
 void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) const {
@@ -146,26 +159,36 @@ void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) 
   const TermState state{graph_, bridges, out.bridges, out.psi, out.water};
   internal_.add(state, ff);
   switch (loading_.mode) {
-    case Loading::Mode::FixedFlux: fixed_flux_.add(state, ff); break;
-    case Loading::Mode::Reservoir: reservoir_.add(state, ff); break;
-    case Loading::Mode::Homogeneous: source_.add(graph_, ff); break;
-    case Loading::Mode::Closed: break;
+  case Loading::Mode::FixedFlux:
+    fixed_flux_.add(state, ff);
+    break;
+  case Loading::Mode::Reservoir:
+    reservoir_.add(state, ff);
+    break;
+  case Loading::Mode::Homogeneous:
+    source_.add(graph_, ff);
+    break;
+  case Loading::Mode::Closed:
+    break;
   }
   // Σ over the faces of each cell in face order, then the source (the order of the sums is
   // the one of the former single loop, so results are bit for bit those of before).
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
     double q = 0.0;
     for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-      if (ff.used[f]) q += ff.Q[f];
+      if (ff.used[f])
+        q += ff.Q[f];
     out.flux[i] = q + ff.source[i];
   }
 }
 
-void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval& e, JacobianFactors& out,
-                                    NonfiniteRecord& record, TestFault::Kind fault) const {
+void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval& e,
+                                    JacobianFactors& out, NonfiniteRecord& record,
+                                    TestFault::Kind fault) const {
   const FaceFluxes& ff = e.faces;
   const BridgeEval& be = e.bridges;
-  for (Mat M : {out.G.get(), out.D.get(), out.H.get()}) WP_PETSC(MatZeroEntries(M));
+  for (Mat M : {out.G.get(), out.D.get(), out.H.get()})
+    WP_PETSC(MatZeroEntries(M));
   std::vector<PetscInt> cols;
   std::vector<PetscScalar> g, d, h;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
@@ -179,23 +202,28 @@ void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval
     for (int k = 0; k < nf; ++k) {
       const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
       cols[1 + k] = graph_.row[j];
-      if (!bridges.active(f)) continue;
+      if (!bridges.active(f))
+        continue;
       d[1 + k] = e.dpsi_face[f];
-      if (!ff.used[f]) continue;
+      if (!ff.used[f])
+        continue;
       // G = ∂Q/∂ψ, H = ∂Q/∂A · ∂A/∂V (the area of face f depends on the water of i and j).
       g[0] += ff.dQ_dpsi_i[f];
       g[1 + k] += ff.dQ_dpsi_j[f];
       h[0] += ff.dQ_dA[f] * be.dA_i[f];
       h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
-      if (params_.limits.on) {  // the limiters' direct dependence on the cell waters
+      if (params_.limits.on) { // the limiters' direct dependence on the cell waters
         h[0] += ff.dQ_dV_i[f];
         h[1 + k] += ff.dQ_dV_j[f];
       }
     }
-    if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0) d[0] = std::numeric_limits<double>::quiet_NaN();
+    if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0)
+      d[0] = std::numeric_limits<double>::quiet_NaN();
     bool finite = true;
-    for (int k = 0; k <= nf; ++k) finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
-    if (!finite) record.note("Jacobian", i, graph_, bridges, be);
+    for (int k = 0; k <= nf; ++k)
+      finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
+    if (!finite)
+      record.note("Jacobian", i, graph_, bridges, be);
     const PetscInt nc = static_cast<PetscInt>(cols.size());
     WP_PETSC(MatSetValues(out.G, 1, &r, nc, cols.data(), g.data(), ADD_VALUES));
     WP_PETSC(MatSetValues(out.D, 1, &r, nc, cols.data(), d.data(), ADD_VALUES));
@@ -214,4 +242,4 @@ void FlowOperator::form_jacobian(const JacobianFactors& f, double dt, Mat J) {
   WP_PETSC(MatShift(J, StorageTerm::diagonal));
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -21,10 +21,10 @@ MatHandle product_matrix(const JacobianFactors& f) {
   return J;
 }
 
-}  // namespace
+} // namespace
 
-FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
-                         const TransportParams& params)
+FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
+                         const water::WaterParams& water, const TransportParams& params)
     : comm_(comm), water_(water), params_(params), stage_residual_(log_stage("Residual")),
       stage_jacobian_(log_stage("Jacobian")), stage_solve_(log_stage("Solve")) {
   bind(graph);
@@ -36,7 +36,9 @@ FlowProblem::FlowProblem(MPI_Comm comm, std::shared_ptr<const geometry::CellGrap
   graph_owner_ = std::move(graph);
 }
 
-FlowProblem::~FlowProblem() { release(); }
+FlowProblem::~FlowProblem() {
+  release();
+}
 
 void FlowProblem::bind(const geometry::CellGraph& graph) {
   // Everything that depends on the graph, in the order of the former member initialisers
@@ -100,13 +102,15 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
 
 void FlowProblem::set_uniform_saturation(double S) {
   std::vector<double> V(graph_->n_owned);
-  for (std::size_t i = 0; i < graph_->n_owned; ++i) V[i] = S * graph_->void_volume[i];
+  for (std::size_t i = 0; i < graph_->n_owned; ++i)
+    V[i] = S * graph_->void_volume[i];
   set_water(V, true);
 }
 
 void FlowProblem::set_loading(const Loading& loading) {
   const Loading& now = op_->loading();
-  if (loading.phase != now.phase || loading.mode != now.mode) state_->drop_predictor();
+  if (loading.phase != now.phase || loading.mode != now.mode)
+    state_->drop_predictor();
   op_->set_loading(loading);
 }
 
@@ -123,9 +127,11 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
   ghost_update(X_);
   local_values(X_, graph_->n_local(), Xloc_);
   const bool ok = in_domain(Xloc_);
-  if (!ok && in_solve) solver_->flag_function_domain_error();
+  if (!ok && in_solve)
+    solver_->flag_function_domain_error();
   if (fault_ == TestFault::Kind::Throw && in_solve)
-    throw RunError("test fault: an exception thrown inside the residual evaluation (WETPACK_TEST_FAULT=throw_residual)");
+    throw RunError("test fault: an exception thrown inside the residual evaluation "
+                   "(WETPACK_TEST_FAULT=throw_residual)");
   op_->evaluate(state_->base(), Xloc_, out, fault_);
   const auto V_old = state_->water_local();
   PetscScalar* r = nullptr;
@@ -136,8 +142,10 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
     static const PetscLogEvent storage_event = term_event("WpStorage");
     EventScope scope(storage_event);
     for (std::size_t i = 0; i < graph_->n_owned; ++i) {
-      r[i] = ok ? FlowOperator::residual(out, i, Xloc_[i], V_old[i], dt_) : std::numeric_limits<double>::quiet_NaN();
-      if (ok && fault_ == TestFault::Kind::Residual && graph_->gid[i] == 0) r[i] = std::numeric_limits<double>::quiet_NaN();
+      r[i] = ok ? FlowOperator::residual(out, i, Xloc_[i], V_old[i], dt_)
+                : std::numeric_limits<double>::quiet_NaN();
+      if (ok && fault_ == TestFault::Kind::Residual && graph_->gid[i] == 0)
+        r[i] = std::numeric_limits<double>::quiet_NaN();
       if (ok && !std::isfinite(r[i])) {
         finite = false;
         nonfinite_.note("residual", i, *graph_, state_->bridges(), out.bridges);
@@ -145,7 +153,8 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
     }
   }
   WP_PETSC(VecRestoreArray(F, &r));
-  if (!finite && in_solve) solver_->flag_function_domain_error();
+  if (!finite && in_solve)
+    solver_->flag_function_domain_error();
 }
 
 void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
@@ -153,12 +162,14 @@ void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
   WP_PETSC(VecCopy(X, X_));
   ghost_update(X_);
   local_values(X_, graph_->n_local(), Xloc_);
-  if (!in_domain(Xloc_)) solver_->flag_jacobian_domain_error();
+  if (!in_domain(Xloc_))
+    solver_->flag_jacobian_domain_error();
   op_->evaluate(state_->base(), Xloc_, scratch_, fault_);
   // A non-finite entry is noted and left in: the linear solve then fails on every rank
   // (DIVERGED_LINEAR_SOLVE) and the step is cut.
   op_->assemble_factors(state_->bridges(), scratch_, *factors_, nonfinite_, fault_);
-  if (P != J_.get()) throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
+  if (P != J_.get())
+    throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
   FlowOperator::form_jacobian(*factors_, dt_, J_);
   if (A != P) {
     WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
@@ -177,12 +188,14 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   const double tau = params_.fraction_to_boundary;
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     const double step = -y[i], room = step < 0 ? x[i] : graph_->void_volume[i] - x[i];
-    if (step != 0.0 && std::abs(step) > tau * room) scale = std::min(scale, tau * room / std::abs(step));
+    if (step != 0.0 && std::abs(step) > tau * room)
+      scale = std::min(scale, tau * room / std::abs(step));
   }
   WP_PETSC(VecRestoreArrayRead(X, &x));
   WP_PETSC(VecRestoreArrayRead(Y, &y));
   MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_MIN, comm_);
-  if (!(scale < 1.0)) return false;
+  if (!(scale < 1.0))
+    return false;
   WP_PETSC(VecScale(Y, scale));
   return true;
 }
@@ -191,7 +204,8 @@ void FlowProblem::predict(double dt) {
   WP_PETSC(VecCopy(state_->water(), trial_.water));
   // (Not with SNESVI: from an extrapolated start its active-set iteration was seen to stall,
   // so the VI solve starts from V^n.)
-  if (!params_.predictor || solver_->is_vi() || !(state_->predictor_dt() > 0.0)) return;
+  if (!params_.predictor || solver_->is_vi() || !(state_->predictor_dt() > 0.0))
+    return;
   // Initial guess by linear extrapolation of the last step, kept well inside (0, V_void):
   // the first Newton update restores the exact water balance whatever the guess.
   PetscScalar* x = nullptr;
@@ -215,7 +229,8 @@ bool FlowProblem::evaluate_trial() {
   const bool physical = all_ok(comm_, in_domain(trial_.water_local));
   if (!physical)
     for (std::size_t i = 0; i < graph_->n_owned; ++i)
-      if (!std::isfinite(trial_.water_local[i])) nonfinite_.note("state", i, *graph_, state_->bridges(), trial_.eval.bridges);
+      if (!std::isfinite(trial_.water_local[i]))
+        nonfinite_.note("state", i, *graph_, state_->bridges(), trial_.eval.bridges);
   return physical;
 }
 
@@ -225,7 +240,8 @@ void FlowProblem::trial_balance(StepResult& res, bool explicit_step) {
   double inflow = 0.0, max_dS = 0.0;
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     inflow += e.flux[i];
-    const double dV = explicit_step ? dt_ * std::abs(e.flux[i]) : std::abs(trial_.water_local[i] - V_old[i]);
+    const double dV =
+        explicit_step ? dt_ * std::abs(e.flux[i]) : std::abs(trial_.water_local[i] - V_old[i]);
     max_dS = std::max(max_dS, dV / graph_->void_volume[i]);
   }
   MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
@@ -249,12 +265,14 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   res.ksp_iterations = out.linear_iterations;
   res.reason = out.reason;
   res.converged = out.converged;
-  if (!res.converged) return res;
+  if (!res.converged)
+    return res;
   if (fault_ == TestFault::Kind::State) {
     PetscScalar* x = nullptr;
     WP_PETSC(VecGetArray(trial_.water, &x));
     for (std::size_t i = 0; i < graph_->n_owned; ++i)
-      if (graph_->gid[i] == 0) x[i] = std::numeric_limits<double>::quiet_NaN();
+      if (graph_->gid[i] == 0)
+        x[i] = std::numeric_limits<double>::quiet_NaN();
     WP_PETSC(VecRestoreArray(trial_.water, &x));
   }
   if (!evaluate_trial()) {
@@ -272,9 +290,9 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
-  residual(state_->water(), F_, trial_.eval, false);  // F = −dt f(V^n), the evaluation of V^n
+  residual(state_->water(), F_, trial_.eval, false); // F = −dt f(V^n), the evaluation of V^n
   WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
-  trial_.water_local = Xloc_;  // V^n: trial_balance reads only the fluxes here
+  trial_.water_local = Xloc_; // V^n: trial_balance reads only the fluxes here
   trial_balance(res, true);
   WP_PETSC(VecCopy(trial_.water, X_));
   ghost_update(X_);
@@ -282,7 +300,8 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   local_values(X_, graph_->n_local(), trial);
   res.converged = all_ok(comm_, in_domain(trial));
   res.reason = res.converged ? "EXPLICIT" : "STATE_OUTSIDE_(0,1)";
-  if (!res.converged) return res;
+  if (!res.converged)
+    return res;
   // Bridge state (θ^{n+1}, V_br^{n+1}) of the new water, committed by accept().
   residual(trial_.water, F_, trial_.eval, false);
   trial_.water_local = Xloc_;
@@ -319,4 +338,4 @@ std::vector<double> FlowProblem::predictor_change() const {
   return out;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

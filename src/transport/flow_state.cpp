@@ -28,8 +28,9 @@ void FlowProblem::restore_state(const TransportState& s, bool keep_references) {
   const std::vector<DirectedBridge> bridges = surviving_bridges(s, *graph_);
   trial_.ready = false;
   state_->bridges_for_restore().restore_directed(bridges, false);
-  set_water(cells.water, false);  // W and V_br^n with this topology; drops the predictor
-  if (keep_references) state_->bridges_for_restore().restore_directed(bridges, true);
+  set_water(cells.water, false); // W and V_br^n with this topology; drops the predictor
+  if (keep_references)
+    state_->bridges_for_restore().restore_directed(bridges, true);
   set_predictor(cells.last_change, s.last_dt);
 }
 
@@ -43,14 +44,14 @@ struct Carried {
   BridgeStatistics stats;
 };
 
-}  // namespace
+} // namespace
 
 void FlowProblem::rebind(const geometry::CellGraph& graph) {
   const TransportState s = state();
   const Carried c{op_->loading(), state_->inflow_cumulative(), state_->statistics()};
   release();
   bind(graph);
-  graph_owner_.reset();  // the old graph, if shared, is no longer needed
+  graph_owner_.reset(); // the old graph, if shared, is no longer needed
   op_->set_loading(c.loading);
   state_->set_inflow_cumulative(c.inflow);
   state_->set_statistics(c.stats);
@@ -70,4 +71,4 @@ void FlowProblem::rebind(std::shared_ptr<const geometry::CellGraph> graph) {
   restore_state(s);
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

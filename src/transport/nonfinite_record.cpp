@@ -47,8 +47,7 @@ void NonfiniteRecord::note(const char* where, std::size_t i, const geometry::Cel
     where_.append(where);
   }
   const std::int64_t gi = graph.gid[i];
-  if (cells_.size() < kListed &&
-      std::find(cells_.begin(), cells_.end(), gi) == cells_.end())
+  if (cells_.size() < kListed && std::find(cells_.begin(), cells_.end(), gi) == cells_.end())
     cells_.push_back(gi);
   for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
     if (!network.active(f) || finite_bridge(be, static_cast<std::size_t>(f)))
@@ -56,8 +55,7 @@ void NonfiniteRecord::note(const char* where, std::size_t i, const geometry::Cel
     const std::int64_t gj = graph.gid[graph.face_cell[f]];
     const std::pair<std::int64_t, std::int64_t> p{std::min(gi, gj), std::max(gi, gj)};
     if (bridges_.size() < kListed &&
-        std::find(bridges_.begin(), bridges_.end(), p) ==
-            bridges_.end())
+        std::find(bridges_.begin(), bridges_.end(), p) == bridges_.end())
       bridges_.push_back(p);
   }
 }

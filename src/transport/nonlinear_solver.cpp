@@ -7,13 +7,16 @@
 
 namespace wetpack::transport {
 
-NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian, Setup setup)
-    : residual_(std::move(residual)), jacobian_(std::move(jacobian)), precheck_(std::move(setup.precheck)) {
+NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian,
+                                 Setup setup)
+    : residual_(std::move(residual)), jacobian_(std::move(jacobian)),
+      precheck_(std::move(setup.precheck)) {
   WP_PETSC(SNESCreate(comm, snes_.out()));
   WP_PETSC(SNESSetOptionsPrefix(snes_, setup.prefix.c_str()));
   WP_PETSC(SNESSetFunction(snes_, f, function_cb, this));
   WP_PETSC(SNESSetJacobian(snes_, J, J, jacobian_cb, this));
-  if (setup.vi) WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
+  if (setup.vi)
+    WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
   // The critical-point line search needs about half the Newton iterations of backtracking on
   // this residual (angle clamps and the air barrier make it stiff); options override it.
@@ -21,8 +24,8 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
   WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool vi = PETSC_FALSE;
-  WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi, SNESVINEWTONRSLS,
-                                     SNESVINEWTONSSLS, ""));
+  WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi,
+                                     SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));
   is_vi_ = vi == PETSC_TRUE;
   if (is_vi_) {
     WP_PETSC(SNESVISetVariableBounds(snes_, setup.lower, setup.upper));
@@ -58,13 +61,16 @@ PetscErrorCode NonlinearSolver::jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx
   return self->guarded("Jacobian", [&] { self->jacobian_(x, A, P); });
 }
 
-PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed, void* ctx) {
+PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed,
+                                            void* ctx) {
   auto* self = static_cast<NonlinearSolver*>(ctx);
-  return self->guarded("line-search pre-check", [&] { *changed = self->precheck_(x, y) ? PETSC_TRUE : PETSC_FALSE; });
+  return self->guarded("line-search pre-check",
+                       [&] { *changed = self->precheck_(x, y) ? PETSC_TRUE : PETSC_FALSE; });
 }
 
 void NonlinearSolver::rethrow_pending() {
-  if (!pending_) return;
+  if (!pending_)
+    return;
   const std::exception_ptr e = std::exchange(pending_, nullptr);
   const std::string callback = std::exchange(pending_callback_, "");
   clear_petsc_message();
@@ -82,7 +88,8 @@ NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
   pending_ = nullptr;
   const PetscErrorCode ierr = SNESSolve(snes_, nullptr, x);
   rethrow_pending();
-  if (ierr) throw_petsc_failure(ierr, "SNESSolve", __FILE__, __LINE__);
+  if (ierr)
+    throw_petsc_failure(ierr, "SNESSolve", __FILE__, __LINE__);
   Outcome out;
   SNESConvergedReason reason;
   WP_PETSC(SNESGetConvergedReason(snes_, &reason));
@@ -96,7 +103,11 @@ NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
   return out;
 }
 
-void NonlinearSolver::flag_function_domain_error() const { WP_PETSC(SNESSetFunctionDomainError(snes_)); }
-void NonlinearSolver::flag_jacobian_domain_error() const { WP_PETSC(SNESSetJacobianDomainError(snes_)); }
+void NonlinearSolver::flag_function_domain_error() const {
+  WP_PETSC(SNESSetFunctionDomainError(snes_));
+}
+void NonlinearSolver::flag_jacobian_domain_error() const {
+  WP_PETSC(SNESSetJacobianDomainError(snes_));
+}
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -23,21 +23,27 @@ PetscLogEvent term_event(const char* name) {
   return e;
 }
 
-EventScope::EventScope(PetscLogEvent e) : e_(e) { WP_PETSC(PetscLogEventBegin(e_, 0, 0, 0, 0)); }
-EventScope::~EventScope() { PetscLogEventEnd(e_, 0, 0, 0, 0); }
+EventScope::EventScope(PetscLogEvent e) : e_(e) {
+  WP_PETSC(PetscLogEventBegin(e_, 0, 0, 0, 0));
+}
+EventScope::~EventScope() {
+  PetscLogEventEnd(e_, 0, 0, 0, 0);
+}
 
 void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
-  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j}) v->assign(n_faces, 0.0);
+  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j})
+    v->assign(n_faces, 0.0);
   used.assign(n_faces, 0);
   source.assign(n_owned, 0.0);
 }
 
-InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
-                                   double rho_g, const FluxLimits& limits)
+InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces,
+                                   double K0, double rho_g, const FluxLimits& limits)
     : K0_(K0), rho_g_(rho_g), limits_(limits), face_(faces.interior()) {
   std::vector<int> owner(graph.n_faces(), 0);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
-    std::fill(owner.begin() + graph.face_begin[i], owner.begin() + graph.face_begin[i + 1], static_cast<int>(i));
+    std::fill(owner.begin() + graph.face_begin[i], owner.begin() + graph.face_begin[i + 1],
+              static_cast<int>(i));
   cell_.reserve(face_.size());
   dz_.reserve(face_.size());
   for (const int f : face_) {
@@ -52,14 +58,17 @@ void InternalFluxTerm::add(const TermState& s, FaceFluxes& out) const {
   const auto& g = s.graph;
   for (std::size_t k = 0; k < face_.size(); ++k) {
     const auto f = static_cast<std::size_t>(face_[k]);
-    if (!s.bridges.active(f)) continue;
+    if (!s.bridges.active(f))
+      continue;
     const int i = cell_[k], j = g.face_cell[f];
-    const FaceFlux q = water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[i], s.psi[j], rho_g_, dz_[k]);
+    const FaceFlux q =
+        water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[i], s.psi[j], rho_g_, dz_[k]);
     if (!limits_.on) {
       out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
       continue;
     }
-    const LimitedFlux l = limit_interior(limits_, q.Q, s.V[i], g.void_volume[i], s.V[j], g.void_volume[j]);
+    const LimitedFlux l =
+        limit_interior(limits_, q.Q, s.V[i], g.void_volume[i], s.V[j], g.void_volume[j]);
     out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
   }
 }
@@ -69,13 +78,15 @@ void FixedFluxBoundary::add(const TermState& s, FaceFluxes& out) const {
   EventScope scope(event);
   for (const BoundaryFace& b : set_->faces) {
     const auto f = static_cast<std::size_t>(b.face);
-    if (!s.bridges.active(f)) continue;
+    if (!s.bridges.active(f))
+      continue;
     const FaceFlux q = fixed_flux(K0_, s.eval.A[f], delta_p_, sign_);
     if (!limits_.on) {
       out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
       continue;
     }
-    const LimitedFlux l = limit_boundary(limits_, q.Q, sign_ > 0, s.V[b.cell], s.graph.void_volume[b.cell]);
+    const LimitedFlux l =
+        limit_boundary(limits_, q.Q, sign_ > 0, s.V[b.cell], s.graph.void_volume[b.cell]);
     out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
   }
 }
@@ -85,9 +96,11 @@ void ReservoirBoundary::add(const TermState& s, FaceFluxes& out) const {
   EventScope scope(event);
   for (const BoundaryFace& b : set_->faces) {
     const auto f = static_cast<std::size_t>(b.face);
-    if (!s.bridges.active(f)) continue;
+    if (!s.bridges.active(f))
+      continue;
     // The reservoir sits at the cell's height: no gravity head, and ψ_res is held fixed.
-    const FaceFlux q = water_flux(K0_, s.eval.A[f], s.graph.face_distance[f], s.psi[b.cell], psi_res_, 0.0, 0.0);
+    const FaceFlux q =
+        water_flux(K0_, s.eval.A[f], s.graph.face_distance[f], s.psi[b.cell], psi_res_, 0.0, 0.0);
     out.add(f, q.Q, q.dQ_dpsi_i, 0.0, q.dQ_dA);
   }
 }
@@ -95,7 +108,8 @@ void ReservoirBoundary::add(const TermState& s, FaceFluxes& out) const {
 void HomogeneousSource::add(const geometry::CellGraph& graph, FaceFluxes& out) const {
   static const PetscLogEvent event = term_event("WpHomogSource");
   EventScope scope(event);
-  for (std::size_t i = 0; i < graph.n_owned; ++i) out.source[i] += rate_ * graph.void_volume[i] / void_total_;
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    out.source[i] += rate_ * graph.void_volume[i] / void_total_;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -13,17 +13,19 @@
 namespace wetpack::transport {
 namespace {
 
-PetscErrorCode silent_vfprintf(FILE*, const char[], va_list) { return 0; }
+PetscErrorCode silent_vfprintf(FILE*, const char[], va_list) {
+  return 0;
+}
 
 /// Silences PETSc's printing (monitors, viewers, -snes_test_jacobian) while alive.
 class SilencePetsc {
- public:
+public:
   SilencePetsc() : saved_(PetscVFPrintf) { PetscVFPrintf = silent_vfprintf; }
   ~SilencePetsc() { PetscVFPrintf = saved_; }
   SilencePetsc(const SilencePetsc&) = delete;
   SilencePetsc& operator=(const SilencePetsc&) = delete;
 
- private:
+private:
   PetscErrorCode (*saved_)(FILE*, const char[], va_list);
 };
 
@@ -55,17 +57,20 @@ void run_probe(MPI_Comm comm, const TransportParams& params) {
   const PetscInt n = 2;
   WP_PETSC(VecCreateMPI(comm, n, PETSC_DETERMINE, p.x.out()));
   WP_PETSC(VecDuplicate(p.x, p.f.out()));
-  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0, nullptr, p.J.out()));
+  WP_PETSC(MatCreateAIJ(comm, n, n, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0, nullptr,
+                        p.J.out()));
   PetscInt lo = 0, hi = 0;
   WP_PETSC(MatGetOwnershipRange(p.J, &lo, &hi));
-  for (PetscInt r = lo; r < hi; ++r) WP_PETSC(MatSetValue(p.J, r, r, 1.0, INSERT_VALUES));
+  for (PetscInt r = lo; r < hi; ++r)
+    WP_PETSC(MatSetValue(p.J, r, r, 1.0, INSERT_VALUES));
   WP_PETSC(MatAssemblyBegin(p.J, MAT_FINAL_ASSEMBLY));
   WP_PETSC(MatAssemblyEnd(p.J, MAT_FINAL_ASSEMBLY));
   WP_PETSC(SNESCreate(comm, p.snes.out()));
   WP_PETSC(SNESSetOptionsPrefix(p.snes, "flow_"));
   WP_PETSC(SNESSetFunction(p.snes, p.f, probe_function, nullptr));
   WP_PETSC(SNESSetJacobian(p.snes, p.J, p.J, probe_jacobian, nullptr));
-  if (params.bounds == BoundStrategy::VI) WP_PETSC(SNESSetType(p.snes, SNESVINEWTONRSLS));
+  if (params.bounds == BoundStrategy::VI)
+    WP_PETSC(SNESSetType(p.snes, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
   WP_PETSC(SNESGetLineSearch(p.snes, &ls));
   WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
@@ -74,7 +79,7 @@ void run_probe(MPI_Comm comm, const TransportParams& params) {
   WP_PETSC(SNESSolve(p.snes, nullptr, p.x));
 }
 
-}  // namespace
+} // namespace
 
 void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
   std::string problem;
@@ -83,10 +88,11 @@ void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
     try {
       run_probe(comm, params);
     } catch (const PetscFailure& e) {
-      problem = std::string("the flow solver's PETSc options (-flow_...) are not accepted: ") + e.what();
+      problem =
+          std::string("the flow solver's PETSc options (-flow_...) are not accepted: ") + e.what();
     }
   }
   require_collective(comm, problem.empty(), problem);
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

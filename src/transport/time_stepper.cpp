@@ -30,23 +30,26 @@ TimeStepper::Trial TimeStepper::try_step(double dt_limit) {
     return t;
   }
   const TestFault& fault = test_fault();
-  std::string cut_report;  // what made the first failed trial of this step fail, if not finite
+  std::string cut_report; // what made the first failed trial of this step fail, if not finite
   for (;;) {
     const bool poisoned = fault.kind != TestFault::Kind::None && state_.steps + 1 == fault.step &&
                           (fault.count < 0 || t.retries < fault.count);
     flow_.set_fault(poisoned ? fault.kind : TestFault::Kind::None);
     t.result = flow_.try_step(t.dt);
     flow_.set_fault(TestFault::Kind::None);
-    const std::string report = flow_.take_nonfinite_report();  // collective
+    const std::string report = flow_.take_nonfinite_report(); // collective
     if (t.result.converged) {
       if (!cut_report.empty()) {
         MPI_Comm comm = PetscObjectComm(reinterpret_cast<PetscObject>(flow_.snes()));
-        PetscPrintf(comm, "wetpack: warning: %s at t = %.6g; the step was cut to dt = %.3g and went through\n",
-                    cut_report.c_str(), state_.time, t.dt);
+        PetscPrintf(
+            comm,
+            "wetpack: warning: %s at t = %.6g; the step was cut to dt = %.3g and went through\n",
+            cut_report.c_str(), state_.time, t.dt);
       }
       return t;
     }
-    if (cut_report.empty()) cut_report = report;
+    if (cut_report.empty())
+      cut_report = report;
     ++state_.failures;
     if (t.retries >= params_.max_retries || t.dt * 0.5 < params_.dt_min) {
       char msg[256];
@@ -65,19 +68,22 @@ void TimeStepper::accept(const Trial& t) {
   flow_.accept();
   state_.time += t.dt;
   ++state_.steps;
-  if (!implicit_) return;
-  if (!params_.adapt) {  // fixed step: a halved or landing step does not change the next one
+  if (!implicit_)
+    return;
+  if (!params_.adapt) { // fixed step: a halved or landing step does not change the next one
     state_.dt = params_.dt_initial;
     return;
   }
   // Aim at the target |ΔS|: grow at most 2×, shrink after hard or retried steps.
   double factor = t.result.max_dS > 0 ? params_.target_dS / t.result.max_dS : 2.0;
   factor = std::clamp(factor, 0.25, 2.0);
-  if (t.result.snes_iterations > params_.hard_iterations) factor = std::min(factor, 0.7);
-  if (t.retries > 0) factor = std::min(factor, 1.0);
+  if (t.result.snes_iterations > params_.hard_iterations)
+    factor = std::min(factor, 0.7);
+  if (t.retries > 0)
+    factor = std::min(factor, 1.0);
   // A step shortened by the caller (landing on a turning point) keeps the earlier proposal.
   const double base = (t.retries == 0 && t.dt < state_.dt) ? state_.dt : t.dt;
   state_.dt = std::clamp(base * factor, params_.dt_min, params_.dt_max);
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

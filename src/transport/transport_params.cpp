@@ -12,74 +12,99 @@ namespace {
 
 /// The capdem limiters (flux_limits.hpp): -transport_limit and its settings.
 void read_flux_limits(OptionReader& opts, FluxLimits& L) {
-  L.on = opts.flag("transport_limit", false,
-                   "the authors' explicit-code limiters as smooth flux limiters (capdem scene; not conservative "
-                   "of the unlimited model's fluxes, but water is conserved exactly)");
-  L.link_cap = opts.real("transport_limit_link", L.link_cap, "volume/time", "limiter: |Q| of one face saturates here",
-                         Range::positive());
-  const auto fill = opts.reals("transport_limit_fill", {L.fill_begin, L.fill_end}, "",
-                               "limiter: inflow into a cell is switched off between these saturations S0,S1",
-                               Range::open_unit());
+  L.on = opts.flag(
+      "transport_limit", false,
+      "the authors' explicit-code limiters as smooth flux limiters (capdem scene; not conservative "
+      "of the unlimited model's fluxes, but water is conserved exactly)");
+  L.link_cap = opts.real("transport_limit_link", L.link_cap, "volume/time",
+                         "limiter: |Q| of one face saturates here", Range::positive());
+  const auto fill =
+      opts.reals("transport_limit_fill", {L.fill_begin, L.fill_end}, "",
+                 "limiter: inflow into a cell is switched off between these saturations S0,S1",
+                 Range::open_unit());
   if (fill.size() != 2 || !(fill[0] < fill[1]))
-    throw InputError("option -transport_limit_fill needs two saturations S0,S1 with 0 < S0 < S1 < 1");
+    throw InputError(
+        "option -transport_limit_fill needs two saturations S0,S1 with 0 < S0 < S1 < 1");
   L.fill_begin = fill[0];
   L.fill_end = fill[1];
-  L.floor = opts.real("transport_limit_floor", L.floor, "volume", "limiter: boundary outflow stops at this cell water",
-                      Range::non_negative());
+  L.floor = opts.real("transport_limit_floor", L.floor, "volume",
+                      "limiter: boundary outflow stops at this cell water", Range::non_negative());
   L.floor_band = opts.real("transport_limit_floor_band", L.floor_band, "volume",
-                           "limiter: the outflow switch opens over this much water above the floor", Range::positive());
+                           "limiter: the outflow switch opens over this much water above the floor",
+                           Range::positive());
   L.blend = opts.real("transport_limit_blend", L.blend, "volume/time",
-                      "limiter: flux scale over which the receiving cell's switch takes over", Range::positive());
+                      "limiter: flux scale over which the receiving cell's switch takes over",
+                      Range::positive());
 }
 
-}  // namespace
+} // namespace
 
 TransportParams read_transport_params(OptionReader& opts) {
   TransportParams p;
-  const TransportParams d;  // the defaults, defined once (transport_params.hpp)
+  const TransportParams d; // the defaults, defined once (transport_params.hpp)
   opts.section("Water transport");
-  p.K0 = opts.real("transport_K0", d.K0, "1/(pressure time)", "conductivity K0 per unit wet area (Table 1)", Range::positive());
-  p.rho_g = opts.real("transport_rho_g", d.rho_g, "pressure/length", "rho g of the water (0: no gravity)", Range::non_negative());
+  p.K0 = opts.real("transport_K0", d.K0, "1/(pressure time)",
+                   "conductivity K0 per unit wet area (Table 1)", Range::positive());
+  p.rho_g = opts.real("transport_rho_g", d.rho_g, "pressure/length",
+                      "rho g of the water (0: no gravity)", Range::non_negative());
   p.scheme = opts.choice("transport_scheme", d.scheme, {"implicit", "explicit"},
                          "backward Euler with SNES, or the forward-Euler baseline");
-  const std::string bounds = opts.choice("transport_bounds", "precheck", {"precheck", "vi"},
-                                         "how 0 < S < 1 is kept: truncated update or SNESVI bounds");
+  const std::string bounds =
+      opts.choice("transport_bounds", "precheck", {"precheck", "vi"},
+                  "how 0 < S < 1 is kept: truncated update or SNESVI bounds");
   p.bounds = bounds == "vi" ? BoundStrategy::VI : BoundStrategy::PreCheck;
-  p.bound_margin = opts.real("transport_bound_margin", d.bound_margin, "", "VI bounds: S within [margin, 1-margin]", Range{0.0, 0.1, true, true});
-  p.fraction_to_boundary = opts.real("transport_fraction_to_boundary", d.fraction_to_boundary, "",
-                                     "pre-check: max share of the distance to S=0 or S=1 one update may cover", Range::open_unit());
-  p.dt_initial = opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
+  p.bound_margin = opts.real("transport_bound_margin", d.bound_margin, "",
+                             "VI bounds: S within [margin, 1-margin]", Range{0.0, 0.1, true, true});
+  p.fraction_to_boundary =
+      opts.real("transport_fraction_to_boundary", d.fraction_to_boundary, "",
+                "pre-check: max share of the distance to S=0 or S=1 one update may cover",
+                Range::open_unit());
+  p.dt_initial =
+      opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
   p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());
   p.dt_max = opts.real("dt_max", d.dt_max, "time", "largest time step", Range::positive());
-  p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step", Range::open_unit());
-  p.hard_iterations = static_cast<int>(opts.integer("dt_hard_iterations", d.hard_iterations,
-                                       "Newton iterations above which the next step shrinks", IntRange{1, 10000}));
-  p.max_retries = static_cast<int>(opts.integer("dt_max_retries", d.max_retries,
-                                   "halvings of dt after a failed solve before the run stops", IntRange{0, 60}));
+  p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step",
+                          Range::open_unit());
+  p.hard_iterations = static_cast<int>(
+      opts.integer("dt_hard_iterations", d.hard_iterations,
+                   "Newton iterations above which the next step shrinks", IntRange{1, 10000}));
+  p.max_retries = static_cast<int>(
+      opts.integer("dt_max_retries", d.max_retries,
+                   "halvings of dt after a failed solve before the run stops", IntRange{0, 60}));
 
-  p.predictor = opts.flag("dt_predictor", d.predictor, "start Newton from the extrapolated last step");
-  p.adapt = opts.flag("dt_adapt", d.adapt,
-                      "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
-                      "turning point; for convergence studies)");
+  p.predictor =
+      opts.flag("dt_predictor", d.predictor, "start Newton from the extrapolated last step");
+  p.adapt = opts.flag(
+      "dt_adapt", d.adapt,
+      "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
+      "turning point; for convergence studies)");
   read_flux_limits(opts, p.limits);
-  if (!(p.K0 > 0.0)) throw InputError("option -transport_K0 must be positive");
-  if (!(p.rho_g >= 0.0)) throw InputError("option -transport_rho_g must be non-negative");
-  if (!(p.dt_initial > 0.0)) throw InputError("option -dt_initial must be positive");
-  if (!(p.dt_min > 0.0)) throw InputError("option -dt_min must be positive");
+  if (!(p.K0 > 0.0))
+    throw InputError("option -transport_K0 must be positive");
+  if (!(p.rho_g >= 0.0))
+    throw InputError("option -transport_rho_g must be non-negative");
+  if (!(p.dt_initial > 0.0))
+    throw InputError("option -dt_initial must be positive");
+  if (!(p.dt_min > 0.0))
+    throw InputError("option -dt_min must be positive");
   if (!(p.dt_max >= p.dt_min))
-    throw InputError("option -dt_max " + format_g(p.dt_max) + ": is below -dt_min " + format_g(p.dt_min));
+    throw InputError("option -dt_max " + format_g(p.dt_max) + ": is below -dt_min " +
+                     format_g(p.dt_min));
   if (!(p.dt_initial <= p.dt_max && p.dt_initial >= p.dt_min))
-    throw InputError("option -dt_initial " + format_g(p.dt_initial) + ": must lie within [-dt_min, -dt_max] = [" +
-                     format_g(p.dt_min) + ", " + format_g(p.dt_max) + "]");
+    throw InputError("option -dt_initial " + format_g(p.dt_initial) +
+                     ": must lie within [-dt_min, -dt_max] = [" + format_g(p.dt_min) + ", " +
+                     format_g(p.dt_max) + "]");
   if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
     throw InputError("option -dt_target_dS must lie in (0, 1)");
   if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))
     throw InputError("option -transport_bound_margin must lie in (0, 0.1)");
   if (!(p.fraction_to_boundary > 0.0 && p.fraction_to_boundary < 1.0))
     throw InputError("option -transport_fraction_to_boundary must lie in (0, 1)");
-  if (p.hard_iterations < 1) throw InputError("option -dt_hard_iterations must be at least 1");
-  if (p.max_retries < 0) throw InputError("option -dt_max_retries must be non-negative");
+  if (p.hard_iterations < 1)
+    throw InputError("option -dt_hard_iterations must be at least 1");
+  if (p.max_retries < 0)
+    throw InputError("option -dt_max_retries must be non-negative");
   return p;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

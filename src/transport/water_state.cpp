@@ -10,11 +10,14 @@
 
 namespace wetpack::transport {
 
-WaterState::WaterState(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water)
+WaterState::WaterState(MPI_Comm comm, const geometry::CellGraph& graph,
+                       const water::WaterParams& water)
     : comm_(comm), graph_(&graph), bridges_(graph, water) {
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);
-  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned), graph.row.end());
-  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()), ghosts.data(), V_.out()));
+  std::vector<PetscInt> ghosts(graph.row.begin() + static_cast<long>(graph.n_owned),
+                               graph.row.end());
+  WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()),
+                          ghosts.data(), V_.out()));
   W_ = duplicate(V_);
   last_change_ = duplicate(V_);
   Vloc_.assign(graph.n_local(), 0.0);
@@ -28,7 +31,8 @@ void WaterState::set_water(std::span<const double> V_owned, bool form) {
   WP_PETSC(VecRestoreArray(V_, &a));
   ghost_update(V_);
   local_values(V_, graph_->n_local(), Vloc_);
-  if (form) bridges_.form_initial(Vloc_);
+  if (form)
+    bridges_.form_initial(Vloc_);
   last_dt_ = 0.0;
   refresh_topology();
 }
@@ -53,16 +57,20 @@ void WaterState::count_bridges(const BridgeEval& eval) {
   for (std::size_t i = 0; i < g.n_owned; ++i)
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
       const int j = g.face_cell[f];
-      if (!bridges_.active(f) || g.gid[i] > g.gid[j]) continue;
+      if (!bridges_.active(f) || g.gid[i] > g.gid[j])
+        continue;
       const double R2 = std::max(g.radius[i], g.radius[j]);
       ++stats_.bridge_steps;
-      if (water::outside_calibration(eval.V[f] / (R2 * R2 * R2), eval.theta[f])) ++stats_.outside_calibration;
-      if (eval.area_fallback[f]) ++stats_.area_fallbacks;
+      if (water::outside_calibration(eval.V[f] / (R2 * R2 * R2), eval.theta[f]))
+        ++stats_.outside_calibration;
+      if (eval.area_fallback[f])
+        ++stats_.area_fallbacks;
     }
 }
 
 void WaterState::commit(const TrialState& trial) {
-  if (!trial.ready) throw RunError("WaterState::commit: no solved trial step to commit");
+  if (!trial.ready)
+    throw RunError("WaterState::commit: no solved trial step to commit");
   WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial.water));
   last_dt_ = trial.dt;
   count_bridges(trial.eval.bridges);
@@ -83,4 +91,4 @@ void WaterState::set_predictor(std::span<const double> change_owned, double last
   last_dt_ = last_dt;
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

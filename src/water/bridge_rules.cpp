@@ -26,7 +26,8 @@ double rupture_distance(RuptureRule rule, double V_br, double theta) {
 }
 
 bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_i, double R_j) {
-  if (rule == RuptureRule::Exact) return gap > exact_rupture_gap(R_i, R_j, V_br, theta);
+  if (rule == RuptureRule::Exact)
+    return gap > exact_rupture_gap(R_i, R_j, V_br, theta);
   return ruptures(rule, gap, V_br, theta);
 }
 

@@ -123,8 +123,10 @@ struct Step {
   double w = 0.0, dw = 0.0;
 };
 Step smoothstep(double t) {
-  if (t <= 0.0) return {0.0, 0.0};
-  if (t >= 1.0) return {1.0, 0.0};
+  if (t <= 0.0)
+    return {0.0, 0.0};
+  if (t >= 1.0)
+    return {1.0, 0.0};
   return {t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t)};
 }
 
@@ -229,7 +231,8 @@ ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap
     return toroidal_conduction_area(R_i, R_j, gap, theta, V_br, A_face);
   if (rule == AreaRule::ExactNeck) {
     ConductionArea out;
-    if (!(V_br > 0.0)) return out;
+    if (!(V_br > 0.0))
+      return out;
     const ExactBridge b = exact_bridge(R_i, R_j, gap, V_br, 1.0, theta);
     out.A = kPi * b.neck * b.neck;
     if (out.A >= A_face) {

@@ -61,7 +61,8 @@ Value3 interp3(const double* table, const Stencil& a, const Stencil& b, const St
   for (int i = 0; i < 4; ++i)
     for (int j = 0; j < 4; ++j)
       for (int k = 0; k < 4; ++k) {
-        const double p = table[(static_cast<std::size_t>(a.idx[i]) * g::kNu + b.idx[j]) * g::kNt + c.idx[k]];
+        const double p =
+            table[(static_cast<std::size_t>(a.idx[i]) * g::kNu + b.idx[j]) * g::kNt + c.idx[k]];
         out.f += a.w[i] * b.w[j] * c.w[k] * p;
         out.dx += a.dw[i] * b.w[j] * c.w[k] * p;
         out.dy += a.w[i] * b.dw[j] * c.w[k] * p;
@@ -72,9 +73,10 @@ Value3 interp3(const double* table, const Stencil& a, const Stencil& b, const St
 
 /// ln d_rupt at the nodes.
 const std::array<double, g::kNv * g::kNt>& log_rupture() {
-  static const std::array<double, g::kNv * g::kNt> table = [] {
+  static const std::array<double, g::kNv* g::kNt> table = [] {
     std::array<double, g::kNv * g::kNt> t{};
-    for (std::size_t k = 0; k < t.size(); ++k) t[k] = std::log(kTableRupture[k]);
+    for (std::size_t k = 0; k < t.size(); ++k)
+      t[k] = std::log(kTableRupture[k]);
     return t;
   }();
   return table;
@@ -169,7 +171,8 @@ CapillaryForce exact_force(double R_i, double R_j, double gap, double V_br, doub
 
 CapillaryForce bridge_force(BridgeLaw law, double R_i, double R_j, double gap, double V_br,
                             double gamma, double theta) {
-  if (law == BridgeLaw::Exact) return exact_force(R_i, R_j, gap, V_br, gamma, theta);
+  if (law == BridgeLaw::Exact)
+    return exact_force(R_i, R_j, gap, V_br, gamma, theta);
   return soulie_force(R_i, R_j, gap, V_br, gamma, theta);
 }
 

@@ -21,7 +21,8 @@ void require(bool ok, const std::string& message) {
 }
 
 void require_finite(double x, const char* option) {
-  require(std::isfinite(x), std::string(option) + " must be a finite number (got " + format_g(x) + ")");
+  require(std::isfinite(x),
+          std::string(option) + " must be a finite number (got " + format_g(x) + ")");
 }
 
 void check_angle(double rad, const char* option) {

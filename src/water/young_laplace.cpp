@@ -11,8 +11,8 @@ namespace wetpack::water::young_laplace {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr int kSteps = 100;          // RK4 steps over the half profile (arc length)
-constexpr double kFail = 10.0;       // residual of a profile that turns back or pinches
+constexpr int kSteps = 100;    // RK4 steps over the half profile (arc length)
+constexpr double kFail = 10.0; // residual of a profile that turns back or pinches
 
 struct State {
   double x, y, psi, vol;
@@ -90,8 +90,7 @@ Shot shoot(double beta, double d, double theta, double h) {
 }
 
 /// Brent's method on [a, b] with f(a) f(b) < 0.
-template <class Fn>
-double brent(Fn&& f, double a, double b, double fa, double fb, double tol) {
+template <class Fn> double brent(Fn&& f, double a, double b, double fa, double fb, double tol) {
   if (std::abs(fa) < std::abs(fb)) {
     std::swap(a, b);
     std::swap(fa, fb);
@@ -141,7 +140,8 @@ double toroidal_h(double beta, double d, double theta) {
   if (std::cos(phi) > 0.05) {
     const double r1 = xc / std::cos(phi);
     const double rho2 = std::sin(beta) - r1 * (1.0 - std::sin(phi));
-    if (rho2 > 0.0) return 1.0 / r1 - 1.0 / rho2;
+    if (rho2 > 0.0)
+      return 1.0 / r1 - 1.0 / rho2;
   }
   return -1.0 / std::sin(beta);
 }
@@ -151,7 +151,8 @@ double toroidal_h(double beta, double d, double theta) {
 Profile solve_beta(double beta, double d, double theta, double h_guess) {
   Profile p;
   p.beta = beta;
-  if (!(beta > 0.0) || beta >= 0.5 * kPi + 0.3) return p;
+  if (!(beta > 0.0) || beta >= 0.5 * kPi + 0.3)
+    return p;
   auto f = [&](double h) { return shoot(beta, d, theta, h).residual; };
   double h0 = std::isfinite(h_guess) ? h_guess : toroidal_h(beta, d, theta);
   double f0 = f(h0);
@@ -194,11 +195,13 @@ Profile solve_beta(double beta, double d, double theta, double h_guess) {
       f0 = f1;
       step *= 2.0;
     }
-    if (!found) return p;
+    if (!found)
+      return p;
     h = brent(f, h0, h1, f0, f1, 1e-13 * std::max(1.0, std::abs(h1)));
   }
   const Shot s = shoot(beta, d, theta, h);
-  if (std::abs(s.residual) > 1e-7) return p;
+  if (std::abs(s.residual) > 1e-7)
+    return p;
   const double hc = 1.0 - std::cos(beta);
   p.ok = true;
   p.h = h;
@@ -236,7 +239,8 @@ Fold fold(double d, double theta) {
       best = k;
     }
   }
-  if (best < 0) return out;
+  if (best < 0)
+    return out;
   double a = betas[std::max(best - 1, 0)], b = betas[std::min(best + 1, kScan - 1)];
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);
   double x1 = b - g * (b - a), x2 = a + g * (b - a);
@@ -268,7 +272,8 @@ Profile solve_volume(double v, double d, double theta, double beta_fold) {
     lo = beta_fold;
   } else if (d > 0.0) {
     const Fold fd = fold(d, theta);
-    if (!fd.ok || fd.V > v) return {};
+    if (!fd.ok || fd.V > v)
+      return {};
     lo = fd.beta;
   }
   auto f = [&](double beta) {
@@ -276,7 +281,8 @@ Profile solve_volume(double v, double d, double theta, double beta_fold) {
     return p.ok ? p.V - v : 1e3;
   };
   double flo = d > 0.0 ? f(lo) : -v;
-  if (d <= 0.0) lo = 0.0;
+  if (d <= 0.0)
+    lo = 0.0;
   double hi = std::max(lo * 1.5, 0.05), fhi = f(hi);
   while (fhi < 0.0 && hi < kBetaMax) {
     lo = hi;
@@ -284,8 +290,10 @@ Profile solve_volume(double v, double d, double theta, double beta_fold) {
     hi = std::min(hi * 1.5, kBetaMax);
     fhi = f(hi);
   }
-  if (fhi < 0.0) return {};
-  if (flo >= 0.0) return solve_beta(lo, d, theta);
+  if (fhi < 0.0)
+    return {};
+  if (flo >= 0.0)
+    return solve_beta(lo, d, theta);
   const double beta = brent(f, lo, hi, flo, fhi, 1e-12);
   return solve_beta(beta, d, theta);
 }
@@ -301,7 +309,8 @@ double rupture_gap(double v, double theta) {
     } else {
       break;
     }
-    if (hi > 50.0) return hi;
+    if (hi > 50.0)
+      return hi;
   }
   for (int it = 0; it < 60 && hi - lo > 1e-10 * hi; ++it) {
     const double m = lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi;

@@ -13,7 +13,7 @@
 
 int main() {
   const double R_i = 1.0, R_j = 0.8, gap = 0.05, V = 0.01, gamma = 0.01, theta = 0.3;
-  const double v = V / (R_i * R_i * R_i);  // R2 = max(R_i, R_j) = 1
+  const double v = V / (R_i * R_i * R_i); // R2 = max(R_i, R_j) = 1
   const double a = -1.1 * std::pow(v, -0.53);
   const double b = (-0.148 * std::log(v) - 0.96) * theta * theta - 0.0082 * std::log(v) + 0.48;
   const double c = 0.0018 * std::log(v) + 0.078;

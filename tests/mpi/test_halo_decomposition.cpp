@@ -38,14 +38,15 @@ std::vector<Record> all_gather(MPI_Comm comm, const Particles& p) {
   int n = static_cast<int>(mine.size() * sizeof(Record));
   std::vector<int> counts(size), displs(size, 0);
   MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  for (int k = 1; k < size; ++k) displs[k] = displs[k - 1] + counts[k - 1];
+  for (int k = 1; k < size; ++k)
+    displs[k] = displs[k - 1] + counts[k - 1];
   std::vector<Record> all((displs[size - 1] + counts[size - 1]) / sizeof(Record));
   MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
                  comm);
   return all;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("Migration conserves grains, ids and spring history", "[mpi][halo]") {
   int rank = 0, size = 1;
@@ -60,7 +61,8 @@ TEST_CASE("Migration conserves grains, ids and spring history", "[mpi][halo]") {
       const Vec3 x{u(rng) * 4.0, u(rng) * 3.0, u(rng) * 9.0 - 0.3};
       const double r = 0.2 + 0.3 * u(rng);
       // Owned by the slab owner of x shifted by one slab: every grain must move one rank.
-      if (decomp.owner_of(x.z + 9.0 / size) != rank) continue;
+      if (decomp.owner_of(x.z + 9.0 / size) != rank)
+        continue;
       q.push_back(g, x, {0.1 * g, 0, 0}, {0, 0, 0.01 * g}, r, 2.0 * r);
       q.springs.back().push_back({g + 1000, {0.001 * g, 0, 0}});
     }
@@ -73,25 +75,27 @@ TEST_CASE("Migration conserves grains, ids and spring history", "[mpi][halo]") {
   bool ok = true;
   for (std::size_t i = 0; i < q.n_owned; ++i) {
     ok = ok && decomp.owner_of(q.x[i].z) == rank;
-    ok = ok && q.x[i].z >= 0.0 && q.x[i].z < 9.0;  // wrapped
+    ok = ok && q.x[i].z >= 0.0 && q.x[i].z < 9.0; // wrapped
     ok = ok && q.springs[i].size() == 1 && q.springs[i][0].other_id == q.id[i] + 1000 &&
          q.springs[i][0].spring.x == 0.001 * q.id[i] && q.v[i].x == 0.1 * q.id[i];
-    if (i > 0) ok = ok && q.id[i - 1] < q.id[i];  // sorted by id
+    if (i > 0)
+      ok = ok && q.id[i - 1] < q.id[i]; // sorted by id
   }
   CHECK(ok);
   std::vector<Record> all = all_gather(MPI_COMM_WORLD, q);
   std::sort(all.begin(), all.end(), [](auto& a, auto& b) { return a.id < b.id; });
   REQUIRE(all.size() == 200);
-  for (int g = 0; g < 200; ++g) CHECK(all[g].id == g);
+  for (int g = 0; g < 200; ++g)
+    CHECK(all[g].id == g);
 }
 
-TEST_CASE("Ghosts are exactly the grains within the halo, in (id, shift) order",
-          "[mpi][halo]") {
+TEST_CASE("Ghosts are exactly the grains within the halo, in (id, shift) order", "[mpi][halo]") {
   int rank = 0, size = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   for (double halo : {1.0, 2.9}) {
-    if (halo > 9.0 / size) continue;
+    if (halo > 9.0 / size)
+      continue;
     parallel::SlabDecomposition decomp(MPI_COMM_WORLD, test_box, halo);
     Particles p;
     {
@@ -99,14 +103,15 @@ TEST_CASE("Ghosts are exactly the grains within the halo, in (id, shift) order",
       std::uniform_real_distribution<double> u(0.0, 1.0);
       for (int g = 0; g < 300; ++g) {
         const Vec3 x{u(rng) * 4.0, u(rng) * 3.0, u(rng) * 9.0};
-        if (decomp.owner_of(x.z) == rank) p.push_back(g, x, {g * 1.0, 0, 0}, {}, 0.3, 1.0);
+        if (decomp.owner_of(x.z) == rank)
+          p.push_back(g, x, {g * 1.0, 0, 0}, {}, 0.3, 1.0);
       }
       p.n_owned = p.size();
     }
     decomp.migrate(p);
     decomp.build_ghosts(p);
     const std::vector<Record> all = all_gather(MPI_COMM_WORLD, p);
-    using Ghost = std::tuple<std::int64_t, double, double, double, double>;  // id, shift, x, y, z
+    using Ghost = std::tuple<std::int64_t, double, double, double, double>; // id, shift, x, y, z
     std::vector<Ghost> expected, got;
     for (const Record& g : all)
       for (double shift : {-9.0, 0.0, 9.0}) {
@@ -120,7 +125,7 @@ TEST_CASE("Ghosts are exactly the grains within the halo, in (id, shift) order",
       got.emplace_back(p.id[k], decomp.ghost_shift()[k - p.n_owned], p.x[k].x, p.x[k].y, p.x[k].z);
     INFO("rank " << rank << " of " << size << ", halo " << halo);
     CHECK(got.size() == expected.size());
-    CHECK(got == expected);  // same set, same (id, shift) order, exact coordinates
+    CHECK(got == expected); // same set, same (id, shift) order, exact coordinates
     CHECK(expected.size() > 0);
 
     // Refresh: owners move and accelerate their grains; ghosts follow exactly.
@@ -131,14 +136,15 @@ TEST_CASE("Ghosts are exactly the grains within the halo, in (id, shift) order",
     }
     decomp.refresh_ghosts(p);
     std::map<std::int64_t, Record> by_id;
-    for (const Record& g : all) by_id[g.id] = g;
+    for (const Record& g : all)
+      by_id[g.id] = g;
     bool ok = true;
     for (std::size_t k = p.n_owned; k < p.size(); ++k) {
       const auto& e = expected[k - p.n_owned];
       const std::int64_t id = std::get<0>(e);
       ok = ok && p.x[k].x == by_id[id].x + 0.01 * id &&
-           p.x[k].z == (by_id[id].z + 0.001) + std::get<1>(e) &&
-           p.v[k].y == -1.0 * id && p.v[k].x == 1.0 * id;
+           p.x[k].z == (by_id[id].z + 0.001) + std::get<1>(e) && p.v[k].y == -1.0 * id &&
+           p.v[k].x == 1.0 * id;
     }
     CHECK(ok);
   }
@@ -153,7 +159,7 @@ TEST_CASE("A halo thicker than a slab is refused on every rank", "[mpi][halo]") 
   try {
     parallel::SlabDecomposition(MPI_COMM_WORLD, test_box, 1.01 * thickness);
   } catch (const InputError& e) {
-    if (size == 1) {  // not a matter of ranks: the box itself is lower than the halo
+    if (size == 1) { // not a matter of ranks: the box itself is lower than the halo
       CHECK(std::string(e.what()).find("is below the ghost halo") != std::string::npos);
     } else {
       CHECK(std::string(e.what()).find("is thinner than the halo") != std::string::npos);
@@ -173,16 +179,19 @@ TEST_CASE("Reproducible sum is the same for any split of the terms over ranks",
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   std::vector<double> all(1000);
-  for (int k = 0; k < 1000; ++k) all[k] = std::pow(-1.3, k % 37) * (1.0 + 1e-3 * k) * 1e-4;
+  for (int k = 0; k < 1000; ++k)
+    all[k] = std::pow(-1.3, k % 37) * (1.0 + 1e-3 * k) * 1e-4;
   // Rank-dependent split (uneven, interleaved) versus the whole set on one rank.
   std::vector<double> mine;
   for (int k = 0; k < 1000; ++k)
-    if ((k * 7 + k / 13) % size == rank) mine.push_back(all[k]);
+    if ((k * 7 + k / 13) % size == rank)
+      mine.push_back(all[k]);
   const double split = parallel::reproducible_sum(MPI_COMM_WORLD, mine);
   const double whole = parallel::reproducible_sum(MPI_COMM_SELF, all);
   double naive = 0.0;
-  for (double a : all) naive += a;
-  CHECK(split == whole);  // bit-identical
+  for (double a : all)
+    naive += a;
+  CHECK(split == whole); // bit-identical
   CHECK(split == Approx(naive).epsilon(1e-12));
   const std::vector<double> two =
       parallel::reproducible_sums(MPI_COMM_WORLD, std::vector<double>{1.0, 0.0}, 2);

@@ -24,13 +24,15 @@ struct State {
 
 std::vector<State> gather_sorted(MPI_Comm comm, const Particles& p) {
   std::vector<State> mine;
-  for (std::size_t i = 0; i < p.n_owned; ++i) mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
   int size = 1;
   MPI_Comm_size(comm, &size);
   int n = static_cast<int>(mine.size() * sizeof(State));
   std::vector<int> counts(size), displs(size, 0);
   MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  for (int k = 1; k < size; ++k) displs[k] = displs[k - 1] + counts[k - 1];
+  for (int k = 1; k < size; ++k)
+    displs[k] = displs[k - 1] + counts[k - 1];
   std::vector<State> all((displs[size - 1] + counts[size - 1]) / sizeof(State));
   MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
                  comm);
@@ -67,7 +69,7 @@ Outcome simulate(MPI_Comm comm) {
   solver.set_radius_scale(s);
   solver.setup(p);
   for (int k = 0; k < 400; ++k) {
-    s *= 1.0004;  // ≈ 17 % growth: dense, frictional contacts by the end
+    s *= 1.0004; // ≈ 17 % growth: dense, frictional contacts by the end
     solver.set_radius_scale(s);
     solver.step(p);
   }
@@ -78,17 +80,20 @@ Outcome simulate(MPI_Comm comm) {
 }
 
 bool same(const std::vector<State>& a, const std::vector<State>& b) {
-  if (a.size() != b.size()) return false;
+  if (a.size() != b.size())
+    return false;
   for (std::size_t k = 0; k < a.size(); ++k) {
     const State &s = a[k], &t = b[k];
-    if (s.id != t.id) return false;
+    if (s.id != t.id)
+      return false;
     for (int c = 0; c < 3; ++c)
-      if (s.x[c] != t.x[c] || s.v[c] != t.v[c] || s.omega[c] != t.omega[c]) return false;
+      if (s.x[c] != t.x[c] || s.v[c] != t.v[c] || s.omega[c] != t.omega[c])
+        return false;
   }
   return true;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("A DEM run is bit-identical on 1, 2 and 3 ranks", "[mpi][halo][dem]") {
   int rank = 0, size = 1;
@@ -101,13 +106,13 @@ TEST_CASE("A DEM run is bit-identical on 1, 2 and 3 ranks", "[mpi][halo][dem]") 
   CHECK(par.stats.n_contacts > 300);
   if (rank == 0) {
     const Outcome ser = simulate(MPI_COMM_SELF);
-    INFO("ranks " << size << ": contacts " << par.stats.n_contacts << ", rebuilds "
-                  << par.rebuilds << ", KE " << par.stats.kinetic_energy);
+    INFO("ranks " << size << ": contacts " << par.stats.n_contacts << ", rebuilds " << par.rebuilds
+                  << ", KE " << par.stats.kinetic_energy);
     CHECK(same(par.inserted, ser.inserted));
     CHECK(same(par.final_state, ser.final_state));
     CHECK(par.rebuilds == ser.rebuilds);
     CHECK(par.stats.n_contacts == ser.stats.n_contacts);
-    CHECK(par.stats.kinetic_energy == ser.stats.kinetic_energy);  // reproducible sum: exact
+    CHECK(par.stats.kinetic_energy == ser.stats.kinetic_energy); // reproducible sum: exact
     CHECK(par.stats.elastic_energy == ser.stats.elastic_energy);
     CHECK(par.stats.max_overlap == ser.stats.max_overlap);
   }

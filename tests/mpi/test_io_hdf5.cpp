@@ -350,7 +350,7 @@ TEST_CASE("io: atomic output leaves no .tmp and refuses to overwrite", "[io][mpi
   CHECK_FALSE(fs::exists(tmp_path));
 
   // A stale .tmp from a crashed run does not block a new atomic write.
-  MPI_Barrier(MPI_COMM_WORLD);  // every rank has checked the state above
+  MPI_Barrier(MPI_COMM_WORLD); // every rank has checked the state above
   if (comm_rank() == 0)
     std::ofstream(tmp_path) << "half-written";
   MPI_Barrier(MPI_COMM_WORLD);

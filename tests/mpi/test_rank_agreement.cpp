@@ -38,7 +38,8 @@ dem::Particles lattice_slab(const parallel::SlabDecomposition& decomp) {
         }
         x = box.wrap(x);
         const double r = 0.475 + 0.05 * geometry::unit_real(h);
-        if (decomp.owner_of(x.z) == decomp.rank()) p.push_back(id, x, {}, {}, r, 1.0);
+        if (decomp.owner_of(x.z) == decomp.rank())
+          p.push_back(id, x, {}, {}, r, 1.0);
       }
   p.n_owned = p.size();
   return p;
@@ -54,7 +55,7 @@ geometry::CellGraph tessellate_on(MPI_Comm comm, const geometry::Box& box) {
 
 struct CellRecord {
   double volume, void_volume;
-  std::vector<std::pair<std::int64_t, double>> faces;  // (neighbour id, area)
+  std::vector<std::pair<std::int64_t, double>> faces; // (neighbour id, area)
 };
 
 /// Gathers every rank's flat double array on rank 0 (test-only), in rank order.
@@ -65,9 +66,11 @@ std::vector<double> gather_to_root(MPI_Comm comm, const std::vector<double>& fla
   int n = static_cast<int>(flat.size());
   std::vector<int> counts(size), displs(size);
   MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (int r = 1; r < size; ++r) displs[r] = displs[r - 1] + counts[r - 1];
+  for (int r = 1; r < size; ++r)
+    displs[r] = displs[r - 1] + counts[r - 1];
   std::vector<double> all(rank == 0 ? displs[size - 1] + counts[size - 1] : 0);
-  MPI_Gatherv(flat.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm);
+  MPI_Gatherv(flat.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0,
+              comm);
   return all;
 }
 
@@ -91,7 +94,8 @@ std::map<std::int64_t, CellRecord> gather_cells(MPI_Comm comm, const geometry::C
     CellRecord c{all[k + 1], all[k + 2], {}};
     const int nf = static_cast<int>(all[k + 3]);
     k += 4;
-    for (int f = 0; f < nf; ++f, k += 2) c.faces.emplace_back(static_cast<std::int64_t>(all[k]), all[k + 1]);
+    for (int f = 0; f < nf; ++f, k += 2)
+      c.faces.emplace_back(static_cast<std::int64_t>(all[k]), all[k + 1]);
     out[id] = c;
   }
   return out;
@@ -108,7 +112,8 @@ std::map<std::int64_t, double> gather_water(MPI_Comm comm, const geometry::CellG
   VecRestoreArrayRead(V, &a);
   const std::vector<double> all = gather_to_root(comm, flat);
   std::map<std::int64_t, double> out;
-  for (std::size_t k = 0; k < all.size(); k += 2) out[static_cast<std::int64_t>(all[k])] = all[k + 1];
+  for (std::size_t k = 0; k < all.size(); k += 2)
+    out[static_cast<std::int64_t>(all[k])] = all[k + 1];
   return out;
 }
 
@@ -119,7 +124,8 @@ std::map<std::int64_t, double> run_transport(MPI_Comm comm, const geometry::Cell
   transport::FlowProblem flow(comm, g, wp, tp);
   std::vector<double> V(g.n_owned);
   for (std::size_t i = 0; i < g.n_owned; ++i)
-    V[i] = (0.3 + 0.4 * geometry::unit_real(geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]) + 7))) *
+    V[i] = (0.3 + 0.4 * geometry::unit_real(
+                            geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]) + 7))) *
            g.void_volume[i];
   flow.set_water(V, true);
   transport::Loading L;
@@ -128,7 +134,7 @@ std::map<std::int64_t, double> run_transport(MPI_Comm comm, const geometry::Cell
   flow.set_loading(L);
   for (int step = 0; step < 12; ++step) {
     if (step == 6) {
-      L.phase = transport::Phase::Drainage;  // half-way: both boundary sets and angle senses
+      L.phase = transport::Phase::Drainage; // half-way: both boundary sets and angle senses
       flow.set_loading(L);
     }
     auto r = flow.try_step(2.0);
@@ -138,7 +144,7 @@ std::map<std::int64_t, double> run_transport(MPI_Comm comm, const geometry::Cell
   return gather_water(comm, g, flow.water());
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]") {
   int rank = 0;
@@ -147,7 +153,8 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
   box.length = {NX * A, NY * A, NZ * A};
   const auto g = tessellate_on(PETSC_COMM_WORLD, box);
   const auto parallel = gather_cells(PETSC_COMM_WORLD, g);
-  if (rank != 0) return;
+  if (rank != 0)
+    return;
   const auto serial_graph = tessellate_on(MPI_COMM_SELF, box);
   const auto serial = gather_cells(MPI_COMM_SELF, serial_graph);
   REQUIRE(parallel.size() == static_cast<std::size_t>(NX * NY * NZ));
@@ -163,7 +170,8 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
       continue;
     }
     for (std::size_t f = 0; f < c.faces.size(); ++f) {
-      if (p.faces[f].first != c.faces[f].first) ++face_mismatch;
+      if (p.faces[f].first != c.faces[f].first)
+        ++face_mismatch;
       worst_area = std::max(worst_area, std::abs(p.faces[f].second - c.faces[f].second) / c.volume);
     }
   }
@@ -174,15 +182,18 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
 
 TEST_CASE("ranks: fixed-dt implicit transport gives the same water field", "[mpi][ranks]") {
   // Tight tolerances so that the linear solver's rank-dependent preconditioner does not matter.
-  test::ScopedOptions o{{"-flow_snes_rtol", "1e-13"}, {"-flow_snes_atol", "1e-16"},
-                        {"-flow_ksp_rtol", "1e-14"}, {"-flow_snes_max_it", "100"}};
+  test::ScopedOptions o{{"-flow_snes_rtol", "1e-13"},
+                        {"-flow_snes_atol", "1e-16"},
+                        {"-flow_ksp_rtol", "1e-14"},
+                        {"-flow_snes_max_it", "100"}};
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   geometry::Box box;
   box.length = {NX * A, NY * A, NZ * A};
   const auto g = tessellate_on(PETSC_COMM_WORLD, box);
   const auto parallel = run_transport(PETSC_COMM_WORLD, g);
-  if (rank != 0) return;
+  if (rank != 0)
+    return;
   const auto serial_graph = tessellate_on(MPI_COMM_SELF, box);
   const auto serial = run_transport(MPI_COMM_SELF, serial_graph);
   REQUIRE(serial.size() == parallel.size());
@@ -194,7 +205,8 @@ TEST_CASE("ranks: fixed-dt implicit transport gives the same water field", "[mpi
   // The field must have changed for the comparison to mean something.
   for (std::size_t i = 0; i < serial_graph.n_owned; ++i) {
     const auto id = serial_graph.gid[i];
-    const double v0 = (0.3 + 0.4 * geometry::unit_real(geometry::splitmix64(static_cast<std::uint64_t>(id) + 7))) *
+    const double v0 = (0.3 + 0.4 * geometry::unit_real(
+                                       geometry::splitmix64(static_cast<std::uint64_t>(id) + 7))) *
                       serial_graph.void_volume[i];
     moved = std::max(moved, std::abs(serial.at(id) - v0));
   }

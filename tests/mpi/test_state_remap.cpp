@@ -22,13 +22,13 @@ using namespace wetpack;
 
 namespace {
 
-constexpr int NX = 5, NY = 5, NZ = 14;  // tall enough for 3 ranks (slab > halo)
+constexpr int NX = 5, NY = 5, NZ = 14; // tall enough for 3 ranks (slab > halo)
 constexpr double A = 1.06, HALO = 4.4;
 
 /// Jittered lattice grains of this rank's slab; `sideways` moves every grain in x and y only
 /// (by up to that much), so each grain keeps its owner while the tessellation changes.
-std::shared_ptr<const geometry::CellGraph> tessellate_lattice(MPI_Comm comm, const geometry::Box& box,
-                                                             double sideways) {
+std::shared_ptr<const geometry::CellGraph>
+tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways) {
   parallel::SlabDecomposition decomp(comm, box, HALO);
   dem::Particles p;
   for (int k = 0; k < NZ; ++k)
@@ -47,7 +47,8 @@ std::shared_ptr<const geometry::CellGraph> tessellate_lattice(MPI_Comm comm, con
           x[d] += sideways * (2.0 * geometry::unit_real(h) - 1.0);
         }
         x = box.wrap(x);
-        if (decomp.owner_of(x.z) == decomp.rank()) p.push_back(id, x, {}, {}, r, 1.0);
+        if (decomp.owner_of(x.z) == decomp.rank())
+          p.push_back(id, x, {}, {}, r, 1.0);
       }
   p.n_owned = p.size();
   decomp.migrate(p);
@@ -66,7 +67,8 @@ geometry::Box lattice_box() {
 void start(transport::FlowProblem& flow, const geometry::CellGraph& g) {
   std::vector<double> V(g.n_owned);
   for (std::size_t i = 0; i < g.n_owned; ++i)
-    V[i] = (0.3 + 0.4 * geometry::unit_real(geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]) + 7))) *
+    V[i] = (0.3 + 0.4 * geometry::unit_real(
+                            geometry::splitmix64(static_cast<std::uint64_t>(g.gid[i]) + 7))) *
            g.void_volume[i];
   flow.set_water(V, true);
   transport::Loading L;
@@ -83,7 +85,9 @@ void steps(transport::FlowProblem& flow, int n, double dt) {
   }
 }
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
 
 /// The number of ranks on which `local` is false (0: true everywhere).
 int failing_ranks(MPI_Comm comm, bool local) {
@@ -92,9 +96,10 @@ int failing_ranks(MPI_Comm comm, bool local) {
   return bad;
 }
 
-}  // namespace
+} // namespace
 
-TEST_CASE("remap: re-tessellating an unchanged packing gives a bit-identical next step", "[mpi][remap]") {
+TEST_CASE("remap: re-tessellating an unchanged packing gives a bit-identical next step",
+          "[mpi][remap]") {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   const geometry::Box box = lattice_box();
   water::WaterParams wp;
@@ -106,7 +111,7 @@ TEST_CASE("remap: re-tessellating an unchanged packing gives a bit-identical nex
   start(rebound, *g);
   steps(plain, 3, 2.0);
   steps(rebound, 3, 2.0);
-  rebound.rebind(tessellate_lattice(comm, box, 0.0));  // a new graph object, same packing
+  rebound.rebind(tessellate_lattice(comm, box, 0.0)); // a new graph object, same packing
   REQUIRE(&rebound.graph() != g.get());
   for (int k = 0; k < 2; ++k) {
     const auto a = plain.try_step(2.0), b = rebound.try_step(2.0);
@@ -119,17 +124,21 @@ TEST_CASE("remap: re-tessellating an unchanged packing gives a bit-identical nex
     rebound.accept();
   }
   const auto sa = plain.state(), sb = rebound.state();
-  bool same = sa.gid == sb.gid && sa.bridges.size() == sb.bridges.size() && same_bits(sa.last_dt, sb.last_dt);
+  bool same = sa.gid == sb.gid && sa.bridges.size() == sb.bridges.size() &&
+              same_bits(sa.last_dt, sb.last_dt);
   for (std::size_t i = 0; same && i < sa.water.size(); ++i)
     same = same_bits(sa.water[i], sb.water[i]) && same_bits(sa.last_change[i], sb.last_change[i]);
   for (std::size_t k = 0; same && k < sa.bridges.size(); ++k)
-    same = sa.bridges[k].gid_i == sb.bridges[k].gid_i && sa.bridges[k].gid_j == sb.bridges[k].gid_j &&
-           same_bits(sa.bridges[k].theta, sb.bridges[k].theta) && same_bits(sa.bridges[k].V_ref, sb.bridges[k].V_ref);
+    same = sa.bridges[k].gid_i == sb.bridges[k].gid_i &&
+           sa.bridges[k].gid_j == sb.bridges[k].gid_j &&
+           same_bits(sa.bridges[k].theta, sb.bridges[k].theta) &&
+           same_bits(sa.bridges[k].V_ref, sb.bridges[k].V_ref);
   CHECK(failing_ranks(comm, same) == 0);
   CHECK(same_bits(plain.sample_state().psi, rebound.sample_state().psi));
 }
 
-TEST_CASE("remap: a changed graph conserves water and keeps every surviving bridge's angle", "[mpi][remap]") {
+TEST_CASE("remap: a changed graph conserves water and keeps every surviving bridge's angle",
+          "[mpi][remap]") {
   const MPI_Comm comm = PETSC_COMM_WORLD;
   const geometry::Box box = lattice_box();
   water::WaterParams wp;
@@ -148,27 +157,34 @@ TEST_CASE("remap: a changed graph conserves water and keeps every surviving brid
   for (const auto* gr : {g.get(), moved.get()})
     for (std::size_t i = 0; i < gr->n_owned; ++i)
       for (int f = gr->face_begin[i]; f < gr->face_begin[i + 1]; ++f)
-        (gr == g.get() ? old_faces : new_faces)[{gr->gid[i], gr->gid[gr->face_cell[f]]}] = gr->face_area[f];
+        (gr == g.get() ? old_faces : new_faces)[{gr->gid[i], gr->gid[gr->face_cell[f]]}] =
+            gr->face_area[f];
   int changed = 0;
-  for (const auto& [pair, area] : old_faces) changed += new_faces.count(pair) ? 0 : 1;
-  for (const auto& [pair, area] : new_faces) changed += old_faces.count(pair) ? 0 : 1;
+  for (const auto& [pair, area] : old_faces)
+    changed += new_faces.count(pair) ? 0 : 1;
+  for (const auto& [pair, area] : new_faces)
+    changed += old_faces.count(pair) ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_SUM, comm);
   REQUIRE(changed > 0);
 
   const transport::TransportState after = flow.state();
   CHECK(std::abs(transport::total_water(comm, after) - water_before) <= 1e-13 * water_before);
   std::map<std::pair<std::int64_t, std::int64_t>, double> theta_after;
-  for (const auto& b : after.bridges) theta_after[{b.gid_i, b.gid_j}] = b.theta;
+  for (const auto& b : after.bridges)
+    theta_after[{b.gid_i, b.gid_j}] = b.theta;
   int lost_kept = 0, kept = 0, wrong = 0, dropped = 0;
   for (const auto& b : before.bridges) {
     const auto it = theta_after.find({b.gid_i, b.gid_j});
     if (new_faces.count({b.gid_i, b.gid_j})) {
       ++kept;
-      if (it == theta_after.end()) ++lost_kept;
-      else if (!same_bits(it->second, b.theta)) ++wrong;
+      if (it == theta_after.end())
+        ++lost_kept;
+      else if (!same_bits(it->second, b.theta))
+        ++wrong;
     } else {
       ++dropped;
-      if (it != theta_after.end()) ++wrong;
+      if (it != theta_after.end())
+        ++wrong;
     }
   }
   int counts[4] = {lost_kept, wrong, kept, static_cast<int>(after.bridges.size())};
@@ -176,9 +192,10 @@ TEST_CASE("remap: a changed graph conserves water and keeps every surviving brid
   CHECK(counts[0] == 0);
   CHECK(counts[1] == 0);
   CHECK(counts[2] > 0);
-  CHECK(counts[3] == counts[2]);  // no bridge appears before the next accepted state
+  CHECK(counts[3] == counts[2]); // no bridge appears before the next accepted state
   MPI_Allreduce(MPI_IN_PLACE, &dropped, 1, MPI_INT, MPI_SUM, comm);
-  INFO("surviving bridges " << counts[2] << ", dropped " << dropped << ", changed faces " << changed);
+  INFO("surviving bridges " << counts[2] << ", dropped " << dropped << ", changed faces "
+                            << changed);
 
   // A closed step on the new graph moves water between cells but keeps the total.
   flow.set_loading(transport::Loading{});

@@ -21,6 +21,8 @@ inline std::vector<double> owned_water(const transport::FlowProblem& flow) {
 }
 
 /// Σ of a vector, in order.
-inline double total(const std::vector<double>& v) { return std::accumulate(v.begin(), v.end(), 0.0); }
+inline double total(const std::vector<double>& v) {
+  return std::accumulate(v.begin(), v.end(), 0.0);
+}
 
-}  // namespace wetpack::test
+} // namespace wetpack::test

@@ -9,7 +9,7 @@
 namespace wetpack::test {
 
 class ScopedOptions {
- public:
+public:
   ScopedOptions(std::initializer_list<std::pair<std::string, std::string>> opts) {
     for (const auto& [k, v] : opts) {
       PetscOptionsSetValue(nullptr, k.c_str(), v.empty() ? nullptr : v.c_str());
@@ -17,13 +17,14 @@ class ScopedOptions {
     }
   }
   ~ScopedOptions() {
-    for (const auto& k : keys_) PetscOptionsClearValue(nullptr, k.c_str());
+    for (const auto& k : keys_)
+      PetscOptionsClearValue(nullptr, k.c_str());
   }
   ScopedOptions(const ScopedOptions&) = delete;
   ScopedOptions& operator=(const ScopedOptions&) = delete;
 
- private:
+private:
   std::vector<std::string> keys_;
 };
 
-}  // namespace wetpack::test
+} // namespace wetpack::test

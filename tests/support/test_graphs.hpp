@@ -13,7 +13,8 @@
 namespace wetpack::test {
 
 /// Adds the face i→j (and nothing else) to a graph under construction.
-inline void add_face(geometry::CellGraph& g, int j, double area, double ell, Vec3 normal, int cut = 0) {
+inline void add_face(geometry::CellGraph& g, int j, double area, double ell, Vec3 normal,
+                     int cut = 0) {
   g.face_cell.push_back(j);
   g.face_area.push_back(area);
   g.face_distance.push_back(ell);
@@ -23,8 +24,8 @@ inline void add_face(geometry::CellGraph& g, int j, double area, double ell, Vec
 
 /// A closed vertical chain of n cells (rank-local, serial): cell k at z = k·spacing, faces to
 /// k−1 and k+1 only, each cell of volume `v_cell` with `v_void` void, grain radius r.
-inline geometry::CellGraph chain_graph(int n, double spacing, double r, double v_cell, double v_void,
-                                       double area = 1.0) {
+inline geometry::CellGraph chain_graph(int n, double spacing, double r, double v_cell,
+                                       double v_void, double area = 1.0) {
   geometry::CellGraph g;
   g.n_owned = static_cast<std::size_t>(n);
   g.n_global = n;
@@ -37,8 +38,10 @@ inline geometry::CellGraph chain_graph(int n, double spacing, double r, double v
     g.volume.push_back(v_cell);
     g.grain_volume.push_back(v_cell - v_void);
     g.void_volume.push_back(v_void);
-    if (k > 0) add_face(g, k - 1, area, spacing, {0, 0, -1});
-    if (k + 1 < n) add_face(g, k + 1, area, spacing, {0, 0, 1});
+    if (k > 0)
+      add_face(g, k - 1, area, spacing, {0, 0, -1});
+    if (k + 1 < n)
+      add_face(g, k + 1, area, spacing, {0, 0, 1});
     g.face_begin.push_back(static_cast<int>(g.face_cell.size()));
   }
   g.boundary["top"];
@@ -51,7 +54,8 @@ inline geometry::CellGraph chain_graph(int n, double spacing, double r, double v
 inline void add_z_images(dem::Particles& p, const geometry::Box& box, double halo) {
   for (std::size_t k = 0; k < p.n_owned; ++k) {
     const Vec3 x = p.x[k];
-    if (x.z < halo) p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
+    if (x.z < halo)
+      p.push_back(p.id[k], {x.x, x.y, x.z + box.length.z}, {}, {}, p.radius[k], 1.0);
     if (x.z > box.length.z - halo)
       p.push_back(p.id[k], {x.x, x.y, x.z - box.length.z}, {}, {}, p.radius[k], 1.0);
   }
@@ -60,7 +64,8 @@ inline void add_z_images(dem::Particles& p, const geometry::Box& box, double hal
 /// Grains on a jittered nx×ny×nz cubic lattice of spacing `a` with radii uniform in
 /// [r_lo, r_hi], in a periodic box; ghosts are the periodic z images within `halo`.
 inline dem::Particles lattice_grains(int nx, int ny, int nz, double a, double r_lo, double r_hi,
-                                     double jitter, unsigned seed, geometry::Box& box, double halo) {
+                                     double jitter, unsigned seed, geometry::Box& box,
+                                     double halo) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   box.length = {nx * a, ny * a, nz * a};
@@ -70,7 +75,8 @@ inline dem::Particles lattice_grains(int nx, int ny, int nz, double a, double r_
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
         Vec3 x{(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a};
-        for (int d = 0; d < 3; ++d) x[d] += jitter * (2.0 * u(rng) - 1.0);
+        for (int d = 0; d < 3; ++d)
+          x[d] += jitter * (2.0 * u(rng) - 1.0);
         const double r = r_lo + (r_hi - r_lo) * u(rng);
         p.push_back(id++, box.wrap(x), {}, {}, r, 1.0);
       }
@@ -87,4 +93,4 @@ inline geometry::CellGraph lattice_graph(int nx, int ny, int nz, unsigned seed, 
   return geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
 }
 
-}  // namespace wetpack::test
+} // namespace wetpack::test

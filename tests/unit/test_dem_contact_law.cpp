@@ -21,8 +21,8 @@ TEST_CASE("Hertz force is the derivative of the Hertz energy, stiffness of the f
     const HertzForce f = hertz_normal(e, r, delta);
     CHECK(f.force == Approx(dU).epsilon(1e-7));
     CHECK(f.force == Approx(4.0 / 3.0 * e * std::sqrt(r) * std::pow(delta, 1.5)));
-    const double dF = (hertz_normal(e, r, delta + h).force - hertz_normal(e, r, delta - h).force) /
-                      (2 * h);
+    const double dF =
+        (hertz_normal(e, r, delta + h).force - hertz_normal(e, r, delta - h).force) / (2 * h);
     CHECK(f.stiffness == Approx(dF).epsilon(1e-7));
   }
 }
@@ -44,7 +44,8 @@ static double restitution_dimensional(double alpha, double m, double k, double v
     const double k4d = w + h * k3w, k4w = acc(d + h * k3d, k4d);
     const double dn = d + h / 6 * (k1d + 2 * k2d + 2 * k3d + k4d);
     const double wn = w + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w);
-    if (dn <= 0.0 && d > 0.0) return -(w + d / (d - dn) * (wn - w)) / v0;
+    if (dn <= 0.0 && d > 0.0)
+      return -(w + d / (d - dn) * (wn - w)) / v0;
     d = dn;
     w = wn;
   }
@@ -92,12 +93,13 @@ TEST_CASE("Tangential spring: elastic below the cone, truncated to mu F_n when s
     xi += Vec3{0.0, 1e-3, 0.0};
     f = tangential_spring(k_t, mu, f_n, xi);
     f_max = std::max(f_max, norm(f));
-    if (k < 99) CHECK(norm(f) == Approx(k_t * 1e-3 * (k + 1)));
+    if (k < 99)
+      CHECK(norm(f) == Approx(k_t * 1e-3 * (k + 1)));
   }
   CHECK(f_max == Approx(mu * f_n).epsilon(1e-14));
   CHECK(norm(f) == Approx(mu * f_n).epsilon(1e-14));
-  CHECK(norm(xi) == Approx(mu * f_n / k_t).epsilon(1e-14));  // truncated history
-  CHECK(f.y < 0.0);                                          // opposes the slip
+  CHECK(norm(xi) == Approx(mu * f_n / k_t).epsilon(1e-14)); // truncated history
+  CHECK(f.y < 0.0);                                         // opposes the slip
 }
 
 TEST_CASE("Contact sub-models are chosen by name", "[dem][contact]") {

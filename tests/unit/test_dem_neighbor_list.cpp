@@ -29,7 +29,7 @@ TEST_CASE("Neighbour list equals brute force with size ratio 10 and periodic ima
     const double r = u(rng) < 0.05 ? r_max : r_min + (0.15 - r_min) * u(rng);
     p.push_back(1000 - 2 * i, {u(rng) * 4.5, u(rng) * 5.0, u(rng) * 5.5}, {}, {}, r, 1.0);
   }
-  p.x[0] = {0.01, 0.02, 0.01};  // a big grain in a corner touches images across all faces
+  p.x[0] = {0.01, 0.02, 0.01}; // a big grain in a corner touches images across all faces
   p.radius[0] = r_max;
   p.x[1] = {4.49, 4.99, 5.49};
   p.radius[1] = r_max;
@@ -45,14 +45,15 @@ TEST_CASE("Neighbour list equals brute force with size ratio 10 and periodic ima
 
     // Owned index of each id, to turn ghost entries back into integer images.
     std::map<std::int64_t, std::size_t> owned;
-    for (std::size_t i = 0; i < q.n_owned; ++i) owned[q.id[i]] = i;
+    for (std::size_t i = 0; i < q.n_owned; ++i)
+      owned[q.id[i]] = i;
     using Pair = std::tuple<std::int64_t, std::int64_t, int, int, int>;
     std::set<Pair> found;
     for (std::size_t i = 0; i < q.n_owned; ++i) {
       std::int64_t last = -1;
       for (std::size_t k = list.begin(i); k < list.end(i); ++k) {
         const std::uint32_t j = list.neighbor(k);
-        CHECK(q.id[j] > last);  // sorted by global id, no duplicates
+        CHECK(q.id[j] > last); // sorted by global id, no duplicates
         last = q.id[j];
         const Vec3 shifted = q.x[j] + list.image(k) - q.x[owned[q.id[j]]];
         const Pair pr{q.id[i], q.id[j], static_cast<int>(std::lround(shifted.x / box.length.x)),
@@ -67,11 +68,13 @@ TEST_CASE("Neighbour list equals brute force with size ratio 10 and periodic ima
         for (int a = -1; a <= 1; ++a)
           for (int b = -1; b <= 1; ++b)
             for (int c = -1; c <= 1; ++c) {
-              if (i == j) continue;
+              if (i == j)
+                continue;
               const Vec3 img{a * box.length.x, b * box.length.y, c * box.length.z};
               const Vec3 d = q.x[j] + img - q.x[i];
               const double cut = scale * (q.radius[i] + q.radius[j]) + skin;
-              if (dot(d, d) < cut * cut) brute.insert({q.id[i], q.id[j], a, b, c});
+              if (dot(d, d) < cut * cut)
+                brute.insert({q.id[i], q.id[j], a, b, c});
             }
     INFO("scale " << scale << ": list " << found.size() << " pairs, brute force " << brute.size());
     CHECK(brute.size() > 150);

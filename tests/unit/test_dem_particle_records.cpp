@@ -26,7 +26,7 @@ Particles three_grains() {
   return p;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("a migration record carries every field and the spring history", "[unit][dem]") {
   const Particles src = three_grains();
@@ -50,15 +50,15 @@ TEST_CASE("a migration record carries every field and the spring history", "[uni
 }
 
 TEST_CASE("removing leaving grains keeps the order; sorting puts ids in order", "[unit][dem]") {
-  Particles p = three_grains();  // ids 30, 20, 10
+  Particles p = three_grains(); // ids 30, 20, 10
   const std::vector<char> leaving = {0, 1, 0};
   p.remove_owned(leaving);
   REQUIRE(p.n_owned == 2);
   CHECK(p.id == std::vector<std::int64_t>{30, 10});
   p.sort_owned_by_id();
   CHECK(p.id == std::vector<std::int64_t>{10, 30});
-  CHECK(p.x[0].z == 6.0);   // grain 10 kept its centre
-  CHECK(p.mass[1] == 2.0);  // and grain 30 its mass
+  CHECK(p.x[0].z == 6.0);  // grain 10 kept its centre
+  CHECK(p.mass[1] == 2.0); // and grain 30 its mass
 }
 
 TEST_CASE("ghost and motion records shift z only", "[unit][dem]") {

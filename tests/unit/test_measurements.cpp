@@ -81,8 +81,10 @@ TEST_CASE("measurements: r_c has the exact value 0.9 on a worked five-point case
   // Simulated ψ̄ = S, so the interpolated values are x = 0.1, 0.3, 0.5, 0.7, 0.9.
   // Measured y = 1, 2, 3, 5, 4: Σdx dy = 1.8, Σdx² = 0.4, Σdy² = 10, r = 1.8/√4 = 0.9.
   const Branch sim{{0.0, 1.0}, {0.0, 1.0}};
-  const std::vector<MeasuredPoint> meas{{0.1, 1.0, kDrainage}, {0.3, 2.0, kDrainage},
-                                        {0.5, 3.0, kDrainage}, {0.7, 5.0, kDrainage},
+  const std::vector<MeasuredPoint> meas{{0.1, 1.0, kDrainage},
+                                        {0.3, 2.0, kDrainage},
+                                        {0.5, 3.0, kDrainage},
+                                        {0.7, 5.0, kDrainage},
                                         {0.9, 4.0, kDrainage}};
   CHECK(branch_correlation(sim, meas, kDrainage) == Approx(0.9).epsilon(1e-12));
   CHECK(std::isnan(branch_correlation(sim, meas, kWetting))); // no wetting points
@@ -91,17 +93,16 @@ TEST_CASE("measurements: r_c has the exact value 0.9 on a worked five-point case
 TEST_CASE("measurements: r_c interpolates an unsorted branch and skips points out of range",
           "[measurements][unit]") {
   // Unsorted, with a repeated S (ψ̄ 3 and 5 averaged to 4) and a NaN pair to be dropped.
-  const Branch sim{{0.5, 0.0, 1.0, 0.25, 0.5, 0.7},
-                   {3.0, 10.0, 1.0, 6.0, 5.0, std::nan("")}};
+  const Branch sim{{0.5, 0.0, 1.0, 0.25, 0.5, 0.7}, {3.0, 10.0, 1.0, 6.0, 5.0, std::nan("")}};
   // Sorted curve: (0, 10), (0.25, 6), (0.5, 4), (1, 1).
   const std::vector<MeasuredPoint> meas{
-      {0.1, 9.0, kWetting},  // sim 10 − 0.4·4 = 8.4
-      {0.3, 5.0, kWetting},  // sim 6 − 0.2·2 = 5.6
-      {0.5, 4.5, kWetting},  // sim 4
-      {0.8, 1.5, kWetting},  // sim 4 − 0.6·3 = 2.2
-      {1.0, 1.2, kWetting},  // sim 1 (end point counts)
-      {1.2, 50.0, kWetting}, // outside the simulated range: ignored
-      {-0.1, 0.0, kWetting}, // outside: ignored
+      {0.1, 9.0, kWetting},   // sim 10 − 0.4·4 = 8.4
+      {0.3, 5.0, kWetting},   // sim 6 − 0.2·2 = 5.6
+      {0.5, 4.5, kWetting},   // sim 4
+      {0.8, 1.5, kWetting},   // sim 4 − 0.6·3 = 2.2
+      {1.0, 1.2, kWetting},   // sim 1 (end point counts)
+      {1.2, 50.0, kWetting},  // outside the simulated range: ignored
+      {-0.1, 0.0, kWetting},  // outside: ignored
       {0.4, 99.0, kDrainage}, // other branch: ignored
   };
   const std::vector<double> m{9.0, 5.0, 4.5, 1.5, 1.2};
@@ -126,13 +127,12 @@ TEST_CASE("measurements: r_c is NaN with fewer than three points or a flat serie
 TEST_CASE("measurements: head and Theta are normalised to psi_bar and S_eff",
           "[measurements][unit]") {
   const Material& mix = find_material("heinse_mix"); // ρ 1000, γ 0.073, d̄ 1 mm
-  const TempCsv csv("head_theta.csv",
-                    "# Heinse et al. (2007), synthetic\n"
-                    "\n"
-                    "label, Theta ,head,branch,depth\r\n"
-                    "a,0.5,0.1,drainage,3\n"
-                    "  # a comment inside the data\n"
-                    "b,0.32,0.02,Wetting,x\n");
+  const TempCsv csv("head_theta.csv", "# Heinse et al. (2007), synthetic\n"
+                                      "\n"
+                                      "label, Theta ,head,branch,depth\r\n"
+                                      "a,0.5,0.1,drainage,3\n"
+                                      "  # a comment inside the data\n"
+                                      "b,0.32,0.02,Wetting,x\n");
   const auto pts = read_measurements(csv.path, mix, 0.32, 0.75);
   REQUIRE(pts.size() == 2);
   CHECK(pts[0].psi_bar == Approx(0.1 * 1000.0 * 9.81 * 1.0e-3 / 0.073));
@@ -225,8 +225,7 @@ TEST_CASE("measurements: Table 2 materials", "[measurements][unit]") {
   CHECK(head_m(10.0, find_material("heinse_mix")) == Approx(730.0 / 9810.0));
 }
 
-TEST_CASE("measurements: an unknown material name lists the valid ones",
-          "[measurements][unit]") {
+TEST_CASE("measurements: an unknown material name lists the valid ones", "[measurements][unit]") {
   const std::string msg = input_error([] { find_material("heinse_sand"); });
   INFO("message: " << msg);
   CHECK(msg.find("heinse_sand") != std::string::npos);

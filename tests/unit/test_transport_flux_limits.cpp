@@ -17,7 +17,7 @@ FluxLimits limits() {
   L.on = true;
   return L;
 }
-}  // namespace
+} // namespace
 
 TEST_CASE("flux limits: link cap is odd, bounded by q_c and close to identity for small fluxes") {
   const double qc = 0.05;
@@ -26,11 +26,12 @@ TEST_CASE("flux limits: link cap is odd, bounded by q_c and close to identity fo
     CHECK(std::abs(link_cap(q, qc).v) < qc);
     CHECK(link_cap(q, qc).v <= q);
   }
-  CHECK(link_cap(0.005, qc).v == Approx(0.005).epsilon(1e-4));   // 10 % of the cap: 2.5e-5 off
+  CHECK(link_cap(0.005, qc).v == Approx(0.005).epsilon(1e-4)); // 10 % of the cap: 2.5e-5 off
   CHECK(link_cap(100.0, qc).v == Approx(qc).epsilon(1e-9));
   const double h = 1e-7;
   for (double q : {-0.3, -0.04, 0.0, 0.01, 0.06})
-    CHECK(link_cap(q, qc).d == Approx((link_cap(q + h, qc).v - link_cap(q - h, qc).v) / (2 * h)).epsilon(1e-6));
+    CHECK(link_cap(q, qc).d ==
+          Approx((link_cap(q + h, qc).v - link_cap(q - h, qc).v) / (2 * h)).epsilon(1e-6));
 }
 
 TEST_CASE("flux limits: switches take their end values and are C1 at the band edges") {
@@ -42,16 +43,20 @@ TEST_CASE("flux limits: switches take their end values and are C1 at the band ed
   const double e = 1e-9;
   // Value and slope continuous at both edges (slope → 0 from inside).
   for (double S : {0.99, 0.995}) {
-    CHECK(fill_switch(S - e, 0.99, 0.995).v == Approx(fill_switch(S + e, 0.99, 0.995).v).margin(1e-6));
+    CHECK(fill_switch(S - e, 0.99, 0.995).v ==
+          Approx(fill_switch(S + e, 0.99, 0.995).v).margin(1e-6));
     CHECK(std::abs(fill_switch(S + (S < 0.992 ? e : -e), 0.99, 0.995).d) < 1e-3);
   }
   const double h = 1e-8;
   for (double S : {0.991, 0.993, 0.9945})
     CHECK(fill_switch(S, 0.99, 0.995).d ==
-          Approx((fill_switch(S + h, 0.99, 0.995).v - fill_switch(S - h, 0.99, 0.995).v) / (2 * h)).epsilon(1e-6));
+          Approx((fill_switch(S + h, 0.99, 0.995).v - fill_switch(S - h, 0.99, 0.995).v) / (2 * h))
+              .epsilon(1e-6));
   for (double V : {0.011, 0.0125, 0.0149})
-    CHECK(floor_switch(V, 0.01, 0.005).d ==
-          Approx((floor_switch(V + h, 0.01, 0.005).v - floor_switch(V - h, 0.01, 0.005).v) / (2 * h)).epsilon(1e-6));
+    CHECK(
+        floor_switch(V, 0.01, 0.005).d ==
+        Approx((floor_switch(V + h, 0.01, 0.005).v - floor_switch(V - h, 0.01, 0.005).v) / (2 * h))
+            .epsilon(1e-6));
 }
 
 TEST_CASE("flux limits: interior faces are antisymmetric bit for bit and stop at a full receiver") {
@@ -63,10 +68,12 @@ TEST_CASE("flux limits: interior faces are antisymmetric bit for bit and stop at
         const LimitedFlux ij = limit_interior(L, q, Si * Vv_i, Vv_i, Sj * Vv_j, Vv_j);
         const LimitedFlux ji = limit_interior(L, -q, Sj * Vv_j, Vv_j, Si * Vv_i, Vv_i);
         CHECK(ij.Q == -ji.Q);
-        if (std::abs(q) > 100 * L.blend) {  // receiver full → nothing flows into it
+        if (std::abs(q) > 100 * L.blend) { // receiver full → nothing flows into it
           const double S_recv = q > 0 ? Si : Sj;
-          if (S_recv >= L.fill_end) CHECK(std::abs(ij.Q) < 1e-12);
-          if (S_recv <= L.fill_begin) CHECK(std::abs(ij.Q) == Approx(std::abs(link_cap(q, L.link_cap).v)).epsilon(1e-12));
+          if (S_recv >= L.fill_end)
+            CHECK(std::abs(ij.Q) < 1e-12);
+          if (S_recv <= L.fill_begin)
+            CHECK(std::abs(ij.Q) == Approx(std::abs(link_cap(q, L.link_cap).v)).epsilon(1e-12));
         }
       }
 }
@@ -78,11 +85,17 @@ TEST_CASE("flux limits: derivatives of limited fluxes match centred finite diffe
     for (double Si : {0.6, 0.9915, 0.9938})
       for (double Sj : {0.4, 0.992, 0.9941}) {
         const double Vi = Si * Vv_i, Vj = Sj * Vv_j;
-        auto Q = [&](double qq, double a, double b) { return limit_interior(L, qq, a, Vv_i, b, Vv_j).Q; };
+        auto Q = [&](double qq, double a, double b) {
+          return limit_interior(L, qq, a, Vv_i, b, Vv_j).Q;
+        };
         const LimitedFlux l = limit_interior(L, q, Vi, Vv_i, Vj, Vv_j);
-        CHECK(l.dQ_dq == Approx((Q(q + hq, Vi, Vj) - Q(q - hq, Vi, Vj)) / (2 * hq)).epsilon(1e-5).margin(1e-9));
-        CHECK(l.dQ_dV_i == Approx((Q(q, Vi + h, Vj) - Q(q, Vi - h, Vj)) / (2 * h)).epsilon(1e-5).margin(1e-9));
-        CHECK(l.dQ_dV_j == Approx((Q(q, Vi, Vj + h) - Q(q, Vi, Vj - h)) / (2 * h)).epsilon(1e-5).margin(1e-9));
+        CHECK(
+            l.dQ_dq ==
+            Approx((Q(q + hq, Vi, Vj) - Q(q - hq, Vi, Vj)) / (2 * hq)).epsilon(1e-5).margin(1e-9));
+        CHECK(l.dQ_dV_i ==
+              Approx((Q(q, Vi + h, Vj) - Q(q, Vi - h, Vj)) / (2 * h)).epsilon(1e-5).margin(1e-9));
+        CHECK(l.dQ_dV_j ==
+              Approx((Q(q, Vi, Vj + h) - Q(q, Vi, Vj - h)) / (2 * h)).epsilon(1e-5).margin(1e-9));
       }
   for (bool inflow : {true, false})
     for (double V : {0.0105, 0.0123, 0.2, 0.99 * Vv_i + 0.002}) {

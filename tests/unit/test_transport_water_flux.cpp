@@ -26,15 +26,20 @@ TEST_CASE("water_flux and fixed_flux: derivatives match centred finite differenc
   const double K0 = 5.0, A = 0.03, ell = 1.02, rho_g = 1e-3, dz = -0.7, pi = 0.31, pj = 0.12;
   const FaceFlux q = water_flux(K0, A, ell, pi, pj, rho_g, dz);
   const double h = 1e-6;
-  auto Q = [&](double a, double si, double sj) { return water_flux(K0, a, ell, si, sj, rho_g, dz).Q; };
+  auto Q = [&](double a, double si, double sj) {
+    return water_flux(K0, a, ell, si, sj, rho_g, dz).Q;
+  };
   CHECK(q.dQ_dpsi_i == Approx((Q(A, pi + h, pj) - Q(A, pi - h, pj)) / (2 * h)).epsilon(1e-8));
   CHECK(q.dQ_dpsi_j == Approx((Q(A, pi, pj + h) - Q(A, pi, pj - h)) / (2 * h)).epsilon(1e-8));
-  CHECK(q.dQ_dA == Approx((Q(A + h * A, pi, pj) - Q(A - h * A, pi, pj)) / (2 * h * A)).epsilon(1e-8));
+  CHECK(q.dQ_dA ==
+        Approx((Q(A + h * A, pi, pj) - Q(A - h * A, pi, pj)) / (2 * h * A)).epsilon(1e-8));
   for (const int s : {+1, -1}) {
     const FaceFlux b = fixed_flux(K0, A, 0.01, s);
     CHECK(b.Q == Approx(s * K0 * A * 0.01).epsilon(1e-15));
     CHECK(b.dQ_dpsi_i == 0.0);
     CHECK(b.dQ_dpsi_j == 0.0);
-    CHECK(b.dQ_dA == Approx((fixed_flux(K0, A + h, 0.01, s).Q - fixed_flux(K0, A - h, 0.01, s).Q) / (2 * h)).epsilon(1e-8));
+    CHECK(b.dQ_dA ==
+          Approx((fixed_flux(K0, A + h, 0.01, s).Q - fixed_flux(K0, A - h, 0.01, s).Q) / (2 * h))
+              .epsilon(1e-8));
   }
 }

@@ -215,7 +215,8 @@ TEST_CASE("water: Toroidal neck area: C1 across the switch to the authors' rule"
     ConductionArea prev = toroidal_conduction_area(R, R, 0.0, theta, V, 10.0);
     for (int k = 1; k <= n; ++k) {
       const ConductionArea a = toroidal_conduction_area(R, R, gmax * k / n, theta, V, 10.0);
-      if (a.authors_weight > 0.0 && a.authors_weight < 1.0) j.through = true;
+      if (a.authors_weight > 0.0 && a.authors_weight < 1.0)
+        j.through = true;
       j.A = std::max(j.A, std::abs(a.A - prev.A));
       j.dV = std::max(j.dV, std::abs(a.dA_dV - prev.dA_dV));
       j.dt = std::max(j.dt, std::abs(a.dA_dtheta - prev.dA_dtheta));
@@ -250,16 +251,20 @@ TEST_CASE("water: Toroidal neck area: C1 across the switch to the authors' rule"
         // No jump: the change over a step of 0.01 in ln V stays within the mean-value bound
         // set by the analytic slopes V ∂A/∂V at both ends (a jump would exceed it).
         const double slope = std::abs(V * a.dA_dV);
-        if (prevA >= 0.0) CHECK(std::abs(a.A - prevA) <= 0.01 * 1.2 * std::max(slope, prev_slope) + 1e-12);
+        if (prevA >= 0.0)
+          CHECK(std::abs(a.A - prevA) <= 0.01 * 1.2 * std::max(slope, prev_slope) + 1e-12);
         prevA = a.A;
         prev_slope = slope;
-        if (!(a.authors_weight > 0.0 && a.authors_weight < 1.0)) continue;
+        if (!(a.authors_weight > 0.0 && a.authors_weight < 1.0))
+          continue;
         ++in_band;
         const double hV = 1e-6 * V, ht = 1e-6;
         const double fdV = (toroidal_conduction_area(R, R, gap, theta, V + hV, 10.0).A -
-                            toroidal_conduction_area(R, R, gap, theta, V - hV, 10.0).A) / (2 * hV);
+                            toroidal_conduction_area(R, R, gap, theta, V - hV, 10.0).A) /
+                           (2 * hV);
         const double fdt = (toroidal_conduction_area(R, R, gap, theta + ht, V, 10.0).A -
-                            toroidal_conduction_area(R, R, gap, theta - ht, V, 10.0).A) / (2 * ht);
+                            toroidal_conduction_area(R, R, gap, theta - ht, V, 10.0).A) /
+                           (2 * ht);
         INFO("gap=" << gap << " theta=" << theta_deg << " V=" << V << " w=" << a.authors_weight);
         CHECK(a.dA_dV == Approx(fdV).epsilon(1e-4).margin(1e-9));
         CHECK(a.dA_dtheta == Approx(fdt).epsilon(1e-4).margin(1e-8)); // FD near β+θ = 90°: 2e-5

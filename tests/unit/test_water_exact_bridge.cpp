@@ -79,7 +79,9 @@ TEST_CASE("water: exact bridge derivatives against finite differences", "[water]
         const double gap = frac * dr;
         const ExactBridge b = exact_bridge(Ri, Rj, gap, V, gamma, theta);
         const double hV = 1e-6 * V, ht = 1e-6, hg = 1e-7 * dr;
-        auto at = [&](double g, double v, double t) { return exact_bridge(Ri, Rj, g, v, gamma, t); };
+        auto at = [&](double g, double v, double t) {
+          return exact_bridge(Ri, Rj, g, v, gamma, t);
+        };
         const double fdV = (at(gap, V + hV, theta).F - at(gap, V - hV, theta).F) / (2 * hV);
         const double fdt = (at(gap, V, theta + ht).F - at(gap, V, theta - ht).F) / (2 * ht);
         const double fdg = (at(gap + hg, V, theta).F - at(gap - hg, V, theta).F) / (2 * hg);

@@ -23,7 +23,9 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-Tensor3 add(const Tensor3& a, const Tensor3& b) { return a + b; }
+Tensor3 add(const Tensor3& a, const Tensor3& b) {
+  return a + b;
+}
 
 /// Bridge term with a given force and no derivatives.
 BridgeTerm term(double F, double ell, double share, std::size_t other) {

@@ -32,9 +32,11 @@ TEST_CASE("boundary face sets: top and bottom are the faces across the z cut, th
     CHECK(b.face >= g.face_begin[b.cell]);
     CHECK(b.face < g.face_begin[b.cell + 1]);
   }
-  for (const auto& b : bottom) CHECK(g.face_cut[b.face] == -1);
+  for (const auto& b : bottom)
+    CHECK(g.face_cut[b.face] == -1);
   CHECK(faces.interior().size() + top.size() + bottom.size() == g.n_faces());
-  for (const int f : faces.interior()) CHECK(g.face_cut[f] == 0);
+  for (const int f : faces.interior())
+    CHECK(g.face_cut[f] == 0);
   CHECK_THROWS_AS(faces.set("plate"), RunError);
 }
 
@@ -44,12 +46,14 @@ TEST_CASE("boundary face sets: an added set (porous plate) leaves the interior")
   transport::BoundaryFaces faces(g);
   const std::size_t before = faces.interior().size();
   transport::BoundaryFaceSet plate{"plate", {}};
-  const int f = faces.interior().front();  // the first interior face, and its owned cell
+  const int f = faces.interior().front(); // the first interior face, and its owned cell
   int cell = 0;
-  while (f >= g.face_begin[cell + 1]) ++cell;
+  while (f >= g.face_begin[cell + 1])
+    ++cell;
   plate.faces.push_back({cell, f, transport::Side::Bottom});
   faces.add(plate);
   REQUIRE(faces.has("plate"));
   CHECK(faces.interior().size() == before - 1);
-  CHECK(std::find(faces.interior().begin(), faces.interior().end(), plate.faces[0].face) == faces.interior().end());
+  CHECK(std::find(faces.interior().begin(), faces.interior().end(), plate.faces[0].face) ==
+        faces.interior().end());
 }

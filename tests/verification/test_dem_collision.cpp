@@ -21,7 +21,7 @@ struct Collision {
   double peak_force = 0.0;
   double duration = 0.0;
   double restitution = 0.0;
-  double max_sliding_ratio_error = 0.0;  // max | |F_t| / (μ F_n) − 1 | while sliding
+  double max_sliding_ratio_error = 0.0; // max | |F_t| / (μ F_n) − 1 | while sliding
   int sliding_steps = 0;
 };
 
@@ -34,7 +34,8 @@ Collision collide(double r1, double r2, double v, double vt, const ContactParams
   Particles p;
   const double m1 = 4.0 / 3.0 * M_PI * r1 * r1 * r1, m2 = 4.0 / 3.0 * M_PI * r2 * r2 * r2;
   const double gap = 1e-3;
-  p.push_back(0, {6.0 - r1 - gap, 6.0, 6.0}, {v * m2 / (m1 + m2), vt * m2 / (m1 + m2), 0}, {}, r1, m1);
+  p.push_back(0, {6.0 - r1 - gap, 6.0, 6.0}, {v * m2 / (m1 + m2), vt * m2 / (m1 + m2), 0}, {}, r1,
+              m1);
   p.push_back(1, {6.0 + r2, 6.0, 6.0}, {-v * m1 / (m1 + m2), -vt * m1 / (m1 + m2), 0}, {}, r2, m2);
   p.n_owned = 2;
   const ContactModel model = make_contact_model(cp);
@@ -57,7 +58,7 @@ Collision collide(double r1, double r2, double v, double vt, const ContactParams
     const double delta = r1 + r2 - norm(d);
     if (!in_contact && delta > 0.0) {
       in_contact = true;
-      t_start = t - solver.dt() * delta / (delta - prev_delta);  // interpolated onset
+      t_start = t - solver.dt() * delta / (delta - prev_delta); // interpolated onset
     }
     if (in_contact) {
       const Vec3 n = (1.0 / norm(d)) * d;
@@ -85,7 +86,7 @@ Collision collide(double r1, double r2, double v, double vt, const ContactParams
   return c;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("Undamped Hertz collision: peak force and duration match the closed form",
           "[dem][verification]") {
@@ -104,7 +105,7 @@ TEST_CASE("Undamped Hertz collision: peak force and duration match the closed fo
       INFO("v = " << v << ", r2 = " << r2);
       CHECK(c.peak_force == Approx(f_max).epsilon(0.02));
       CHECK(c.duration == Approx(t_c).epsilon(0.02));
-      CHECK(c.restitution == Approx(1.0).epsilon(1e-4));  // elastic
+      CHECK(c.restitution == Approx(1.0).epsilon(1e-4)); // elastic
     }
   }
 }

@@ -25,7 +25,8 @@ Packed pack(std::uint64_t seed) {
   ip.n_grains = 300;
   ip.seed = seed;
   const double a = ip.radius_min, b = ip.radius_max;
-  const double v_grain = 4.0 / 3.0 * std::numbers::pi * (b * b * b * b - a * a * a * a) / (4 * (b - a));
+  const double v_grain =
+      4.0 / 3.0 * std::numbers::pi * (b * b * b * b - a * a * a * a) / (4 * (b - a));
   const geometry::Box box{{5.0, 5.0, 300 * v_grain / (1.0 - 0.37) / 25.0}};
   parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
   Packed out;
@@ -37,7 +38,7 @@ Packed pack(std::uint64_t seed) {
   out.report = compact(out.p, decomp, dp, cp);
   return out;
 }
-}  // namespace
+} // namespace
 
 TEST_CASE("Compaction of 300 grains reaches porosity 0.37 at rest, deterministically",
           "[dem][compaction][verification]") {
@@ -49,13 +50,14 @@ TEST_CASE("Compaction of 300 grains reaches porosity 0.37 at rest, deterministic
   CHECK(std::abs(r.porosity - 0.37) <= 0.003);
   // The nominal porosity is also what the final radii give.
   double v = 0.0;
-  for (std::size_t i = 0; i < a.p.n_owned; ++i) v += 4.0 / 3.0 * M_PI * std::pow(a.p.radius[i], 3);
+  for (std::size_t i = 0; i < a.p.n_owned; ++i)
+    v += 4.0 / 3.0 * M_PI * std::pow(a.p.radius[i], 3);
   const double lz = 300 * 4.0 / 3.0 * M_PI * (std::pow(0.525, 4) - std::pow(0.475, 4)) / 0.2 /
                     (1.0 - 0.37) / 25.0;
   CHECK(1.0 - v / (25.0 * lz) == Approx(0.37).margin(0.003));
-  CHECK(r.max_overlap < 0.01);      // ≤ 1 % of a diameter
+  CHECK(r.max_overlap < 0.01); // ≤ 1 % of a diameter
   CHECK(r.ke_per_grain < 1e-9);
-  CHECK(r.coordination > 4.0);      // mechanically stable frictional packing
+  CHECK(r.coordination > 4.0); // mechanically stable frictional packing
   CHECK(r.coordination < 7.0);
   CHECK(r.steps_relax > 0);
 

@@ -12,8 +12,7 @@
 using namespace wetpack;
 using namespace wetpack::dem;
 
-TEST_CASE("Energy is conserved in an undamped frictionless periodic gas",
-          "[dem][verification]") {
+TEST_CASE("Energy is conserved in an undamped frictionless periodic gas", "[dem][verification]") {
   const geometry::Box box{{6.0, 6.0, 7.0}};
   parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.5);
   InsertionParams ip;
@@ -49,7 +48,7 @@ TEST_CASE("Energy is conserved in an undamped frictionless periodic gas",
   }
   INFO("dt = " << solver.dt() << ", rebuilds = " << solver.n_rebuilds());
   CHECK(solver.n_steps() == 10000);
-  CHECK(contacts_seen > 100);          // the gas really collides
-  CHECK(solver.n_rebuilds() > 5);      // and the list is rebuilt on the way
+  CHECK(contacts_seen > 100);     // the gas really collides
+  CHECK(solver.n_rebuilds() > 5); // and the list is rebuilt on the way
   CHECK(max_drift < 1e-4);
 }

@@ -25,7 +25,8 @@ struct LinearProblem {
     WP_PETSC(VecCreateSeq(PETSC_COMM_SELF, 3, x.out()));
     f = duplicate(x);
     WP_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, 3, 3, 1, nullptr, J.out()));
-    for (PetscInt r = 0; r < 3; ++r) WP_PETSC(MatSetValue(J, r, r, 1.0, INSERT_VALUES));
+    for (PetscInt r = 0; r < 3; ++r)
+      WP_PETSC(MatSetValue(J, r, r, 1.0, INSERT_VALUES));
     WP_PETSC(MatAssemblyBegin(J, MAT_FINAL_ASSEMBLY));
     WP_PETSC(MatAssemblyEnd(J, MAT_FINAL_ASSEMBLY));
   }
@@ -33,40 +34,46 @@ struct LinearProblem {
 
 enum class Throw { None, Residual, Jacobian, PreCheck };
 
-}  // namespace
+} // namespace
 
-TEST_CASE("NonlinearSolver: an exception in a callback comes out of solve() once, stages balanced") {
+TEST_CASE(
+    "NonlinearSolver: an exception in a callback comes out of solve() once, stages balanced") {
   LinearProblem p;
   Throw where = Throw::None;
   const PetscLogStage inner = log_stage("TestCallbackStage");
   NonlinearSolver::Setup setup;
   setup.prefix = "test_cb_";
   setup.precheck = [&](Vec, Vec) {
-    if (where == Throw::PreCheck) throw std::runtime_error("boom in the pre-check");
+    if (where == Throw::PreCheck)
+      throw std::runtime_error("boom in the pre-check");
     return false;
   };
   NonlinearSolver solver(
       PETSC_COMM_SELF, p.f, p.J,
       [&](Vec x, Vec f) {
         StageGuard stage(inner);
-        if (where == Throw::Residual) throw RunError("boom in the residual");
+        if (where == Throw::Residual)
+          throw RunError("boom in the residual");
         WP_PETSC(VecCopy(x, f));
         WP_PETSC(VecShift(f, -1.0));
       },
       [&](Vec, Mat, Mat) {
         StageGuard stage(inner);
-        if (where == Throw::Jacobian) throw PetscFailure(PETSC_ERR_LIB, "boom in the Jacobian");
+        if (where == Throw::Jacobian)
+          throw PetscFailure(PETSC_ERR_LIB, "boom in the Jacobian");
       },
       setup);
   const int stage_before = current_log_stage();
-  REQUIRE(stage_before >= 0);  // logging is on: the balance checks below mean something
+  REQUIRE(stage_before >= 0); // logging is on: the balance checks below mean something
   auto solve_from_zero = [&] {
     WP_PETSC(VecSet(p.x, 0.0));
     return solver.solve(p.x);
   };
-  for (const auto& [kind, text] : {std::pair{Throw::Residual, "residual callback of the flow solver: boom in the residual"},
-                                   std::pair{Throw::Jacobian, "Jacobian callback of the flow solver: boom in the Jacobian"},
-                                   std::pair{Throw::PreCheck, "line-search pre-check callback of the flow solver: boom in the pre-check"}}) {
+  for (const auto& [kind, text] :
+       {std::pair{Throw::Residual, "residual callback of the flow solver: boom in the residual"},
+        std::pair{Throw::Jacobian, "Jacobian callback of the flow solver: boom in the Jacobian"},
+        std::pair{Throw::PreCheck,
+                  "line-search pre-check callback of the flow solver: boom in the pre-check"}}) {
     where = kind;
     CHECK_THROWS_MATCHES(solve_from_zero(), SolverCallbackError, Catch::Matchers::Message(text));
     CHECK(current_log_stage() == stage_before);

@@ -25,7 +25,7 @@ namespace {
 
 scene::SampleOptions base_options() {
   scene::SampleOptions o;
-  o.dem.global_damping = 0.1;  // as read_sample_options
+  o.dem.global_damping = 0.1; // as read_sample_options
   o.compaction.growth_rate = 4e-3;
   o.compaction.ke_threshold = 1e-8;
   o.cache = false;
@@ -43,8 +43,10 @@ double ks_distance(std::vector<double> r, const std::function<double(double)>& c
   double d = 0.0;
   for (std::size_t i = 0; i < r.size(); ++i) {
     // Empirical CDF just below r_i is (first index of r_i)/n, at r_i it is (last index + 1)/n.
-    const std::size_t lo = static_cast<std::size_t>(std::lower_bound(r.begin(), r.end(), r[i]) - r.begin());
-    const std::size_t hi = static_cast<std::size_t>(std::upper_bound(r.begin(), r.end(), r[i]) - r.begin());
+    const std::size_t lo =
+        static_cast<std::size_t>(std::lower_bound(r.begin(), r.end(), r[i]) - r.begin());
+    const std::size_t hi =
+        static_cast<std::size_t>(std::upper_bound(r.begin(), r.end(), r[i]) - r.begin());
     d = std::max({d, std::abs(hi / n - cdf(r[i])), std::abs(lo / n - cdf_left(r[i]))});
   }
   return d;
@@ -55,8 +57,8 @@ void check_sample(const scene::Sample& s, double porosity, double r_min, double 
   const auto& sum = s.summary();
   const auto& g = s.graph();
   INFO("porosity " << sum.porosity_nominal << " grains " << sum.n_grains << " Z "
-                   << sum.coordination << " steps " << sum.dem_steps << " box "
-                   << s.box().length.x << " x " << s.box().length.y << " x " << s.box().length.z);
+                   << sum.coordination << " steps " << sum.dem_steps << " box " << s.box().length.x
+                   << " x " << s.box().length.y << " x " << s.box().length.z);
   CHECK(std::abs(sum.porosity_nominal - porosity) <= 0.003);
   CHECK(std::abs(sum.cell_volume_sum - sum.box_volume) / sum.box_volume < 1e-12);
   radii.assign(g.radius.begin(), g.radius.begin() + static_cast<long>(g.n_owned));
@@ -66,13 +68,16 @@ void check_sample(const scene::Sample& s, double porosity, double r_min, double 
   CHECK(*hi <= r_max * (1 + 1e-12));
   CHECK(*lo <= r_min * (1 + 0.02));
   CHECK(*hi >= r_high);
-  CHECK(sum.coordination > 3.0);  // a jammed packing (small grains are often rattlers)
-  for (std::size_t i = 0; i < g.n_owned; ++i) CHECK(g.void_volume[i] > 0.0);
+  CHECK(sum.coordination > 3.0); // a jammed packing (small grains are often rattlers)
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    CHECK(g.void_volume[i] > 0.0);
 }
 
-double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
+double normal_cdf(double z) {
+  return 0.5 * std::erfc(-z / std::sqrt(2.0));
+}
 
-}  // namespace
+} // namespace
 
 TEST_CASE("lognormal packing (ratio 4): porosity, radius range, volumes, distribution",
           "[polydisperse][verification]") {
@@ -91,7 +96,9 @@ TEST_CASE("lognormal packing (ratio 4): porosity, radius range, volumes, distrib
   // Clipped lognormal: atom Φ(z_min) at r_min and 1 − Φ(z_max) at r_max.
   auto z = [&](double r) { return std::log(r / p.lognormal_median) / p.lognormal_sigma; };
   auto cdf = [&](double r) { return r >= p.radius_max * (1 - 1e-12) ? 1.0 : normal_cdf(z(r)); };
-  auto cdf_left = [&](double r) { return r <= p.radius_min * (1 + 1e-12) ? 0.0 : normal_cdf(z(r)); };
+  auto cdf_left = [&](double r) {
+    return r <= p.radius_min * (1 + 1e-12) ? 0.0 : normal_cdf(z(r));
+  };
   std::vector<double> radii;
   // r_high: 1 − F(0.95) ≈ 3 % of 400 grains lie above it.
   check_sample(s, p.porosity, p.radius_min, p.radius_max, 0.95, radii);
@@ -111,14 +118,15 @@ TEST_CASE("sieve-curve packing (ratio 4): porosity, radius range, volumes, distr
   {
     std::ofstream out(path);
     out << "diameter,passing\n";
-    for (const auto& [d, f] : curve) out << d << "," << f << "\n";
+    for (const auto& [d, f] : curve)
+      out << d << "," << f << "\n";
   }
   scene::SampleOptions o = base_options();
   auto& p = o.packing;
   p.n_grains = 500;
   p.distribution = "sieve";
   p.sieve_file = path.string();
-  p.radius_min = 0.25;  // half the curve's ends (what -packing_radius_min/max default to)
+  p.radius_min = 0.25; // half the curve's ends (what -packing_radius_min/max default to)
   p.radius_max = 1.0;
   p.porosity = 0.33;
   o.compaction.target_porosity = p.porosity;
@@ -132,11 +140,13 @@ TEST_CASE("sieve-curve packing (ratio 4): porosity, radius range, volumes, distr
     const auto [d1, f1] = curve[k];
     return (f1 - f0) / (d1 - d0) * (1.0 / (d0 * d0) - 1.0 / (d * d)) / 2.0;
   };
-  for (std::size_t k = 1; k < curve.size(); ++k) below[k] = below[k - 1] + piece(k, curve[k].first);
+  for (std::size_t k = 1; k < curve.size(); ++k)
+    below[k] = below[k - 1] + piece(k, curve[k].first);
   auto cdf = [&](double r) {
     const double d = std::clamp(2.0 * r, curve.front().first, curve.back().first);
     std::size_t k = 1;
-    while (k + 1 < curve.size() && curve[k].first < d) ++k;
+    while (k + 1 < curve.size() && curve[k].first < d)
+      ++k;
     return (below[k - 1] + piece(k, d)) / below.back();
   };
   std::vector<double> radii;

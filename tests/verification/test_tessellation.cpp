@@ -42,14 +42,15 @@ void check_graph(const geometry::CellGraph& g, const geometry::Box& box) {
       ++asymmetric;
       continue;
     }
-    worst = std::max(worst, std::abs(it->second.first - value.first) / std::max(value.first, 1e-300));
+    worst =
+        std::max(worst, std::abs(it->second.first - value.first) / std::max(value.first, 1e-300));
     CHECK(it->second.second == Approx(value.second).epsilon(1e-12));
   }
   CHECK(asymmetric == 0);
   CHECK(worst < 1e-9);
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("tessellation of a jittered lattice: volumes, symmetry, grain + void = cell",
           "[tessellation][verification]") {
@@ -78,7 +79,8 @@ TEST_CASE("radical cap volume: closed forms", "[tessellation][unit]") {
   // The two caps of unequal spheres are the two halves of the lens: their sum is the lens volume.
   const double r1 = 0.5, r2 = 0.3, d = 0.7;
   const double lens = std::numbers::pi * std::pow(r1 + r2 - d, 2) *
-                      (d * d + 2 * d * r2 - 3 * r2 * r2 + 2 * d * r1 + 6 * r1 * r2 - 3 * r1 * r1) / (12 * d);
+                      (d * d + 2 * d * r2 - 3 * r2 * r2 + 2 * d * r1 + 6 * r1 * r2 - 3 * r1 * r1) /
+                      (12 * d);
   CHECK(geometry::radical_cap_volume(r1, r2, d) + geometry::radical_cap_volume(r2, r1, d) ==
         Approx(lens).epsilon(1e-12));
 }
@@ -107,8 +109,10 @@ TEST_CASE("size ratio 10: tessellation of a bidisperse random packing stays exac
       }
     }
   };
-  for (int k = 0; k < 60; ++k) try_put(1.0);
-  for (int k = 0; k < 3000; ++k) try_put(0.1);
+  for (int k = 0; k < 60; ++k)
+    try_put(1.0);
+  for (int k = 0; k < 3000; ++k)
+    try_put(0.1);
   for (std::size_t k = 0; k < placed.size(); ++k)
     p.push_back(static_cast<std::int64_t>(k), placed[k].first, {}, {}, placed[k].second, 1.0);
   p.n_owned = p.size();
@@ -123,7 +127,8 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   const char* dir = std::getenv("WETPACK_SHARED_DIR");
   const std::string path = std::string(dir ? dir : "../shared") + "/data/column2500.csv";
   if (!std::filesystem::exists(path)) {
-    // ctest reports the case as skipped (SKIP_REGULAR_EXPRESSION "SKIPPED:" in tests/CMakeLists.txt).
+    // ctest reports the case as skipped (SKIP_REGULAR_EXPRESSION "SKIPPED:" in
+    // tests/CMakeLists.txt).
     std::cout << "SKIPPED: " << path << " not found" << std::endl;
     return;
   }
@@ -132,7 +137,8 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   auto grains = geometry::read_packing_csv(path, box, n, [](double) { return true; });
   REQUIRE(n == 2500);
   dem::Particles p;
-  for (const auto& gr : grains) p.push_back(gr.id, gr.x, {}, {}, gr.radius, 1.0);
+  for (const auto& gr : grains)
+    p.push_back(gr.id, gr.x, {}, {}, gr.radius, 1.0);
   p.n_owned = p.size();
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
@@ -150,10 +156,12 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   CHECK(pairs == 10944);
 }
 
-TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][verification][slow]") {
+TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003",
+          "[dem][verification][slow]") {
   geometry::PackingParams pp;
   const double a = pp.radius_min, b = pp.radius_max;
-  const double solid = 2500 * 4.0 / 3.0 * std::numbers::pi * (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a));
+  const double solid =
+      2500 * 4.0 / 3.0 * std::numbers::pi * (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a));
   geometry::Box box = geometry::box_for_porosity(solid, 0.37, pp.aspect);
   parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 4.2);
   dem::InsertionParams ins;
@@ -169,7 +177,8 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   cp.initial_radius_scale = inserted.radius_scale;
   const auto rep = dem::compact(p, decomp, dp, cp);
   double vs = 0.0;
-  for (std::size_t k = 0; k < p.n_owned; ++k) vs += 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3);
+  for (std::size_t k = 0; k < p.n_owned; ++k)
+    vs += 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[k], 3);
   CHECK(std::abs(1.0 - vs / box.volume() - 0.37) <= 0.003);
   CHECK(rep.ke_per_grain < 1e-9);
   CHECK(rep.coordination > 4.0);
@@ -178,7 +187,7 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003", "[dem][ve
   // a grain outside its own cell) within ±0.003 of the target, and the porosity of every
   // z-slab about 4 diameters thick within ±0.02 of the mean (no layering from insertion or
   // growth along z).
-  p.clear_ghosts();  // the compaction's ghosts; the z images are added as the test does
+  p.clear_ghosts(); // the compaction's ghosts; the z images are added as the test does
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
   const auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});

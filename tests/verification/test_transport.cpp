@@ -37,11 +37,12 @@ std::vector<double> random_saturation_water(const geometry::CellGraph& g, double
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(lo, hi);
   std::vector<double> V(g.n_owned);
-  for (std::size_t i = 0; i < g.n_owned; ++i) V[i] = u(rng) * g.void_volume[i];
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    V[i] = u(rng) * g.void_volume[i];
   return V;
 }
 
-}  // namespace
+} // namespace
 
 TEST_CASE("two cells: water flows toward higher suction and they end at equal suction",
           "[transport][verification]") {
@@ -52,16 +53,16 @@ TEST_CASE("two cells: water flows toward higher suction and they end at equal su
   wp.theta_min = wp.theta_max = water::deg_to_rad(20.0);
   transport::TransportParams tp;
   FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
-  flow.set_water(std::vector<double>{0.15, 0.30}, true);  // S = 0.3 and 0.6
+  flow.set_water(std::vector<double>{0.15, 0.30}, true); // S = 0.3 and 0.6
   std::vector<double> S, psi, du;
   flow.cell_fields(S, psi, du);
-  REQUIRE(psi[0] > psi[1]);  // the drier cell has the higher suction
+  REQUIRE(psi[0] > psi[1]); // the drier cell has the higher suction
   const double before = 0.45;
   auto r = flow.try_step(0.5);
   REQUIRE(r.converged);
   flow.accept();
   auto V = owned_water(flow);
-  CHECK(V[0] > 0.15);  // water moved into the higher-suction cell
+  CHECK(V[0] > 0.15); // water moved into the higher-suction cell
   CHECK(total(V) == Approx(before).epsilon(1e-13));
   run_fixed(flow, 50.0, 60);
   flow.cell_fields(S, psi, du);
@@ -72,8 +73,8 @@ TEST_CASE("two cells: water flows toward higher suction and they end at equal su
 TEST_CASE("hydrostatic column: steady state has psi_i - psi_j = rho g (z_i - z_j)",
           "[transport][verification]") {
   // Reference: MODEL.md §4 equilibrium under gravity.
-  test::ScopedOptions o{{"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-16"},
-                        {"-flow_ksp_rtol", "1e-14"}};
+  test::ScopedOptions o{
+      {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-16"}, {"-flow_ksp_rtol", "1e-14"}};
   const int n = 10;
   auto g = test::chain_graph(n, 1.0, 0.5, 1.0, 0.5);
   water::WaterParams wp;
@@ -89,11 +90,13 @@ TEST_CASE("hydrostatic column: steady state has psi_i - psi_j = rho g (z_i - z_j
   // is symmetric about its middle and the centre of mass stays there).
   auto V1 = owned_water(flow);
   double com = 0.0;
-  for (int k = 0; k < n; ++k) com += k * V1[k];
+  for (int k = 0; k < n; ++k)
+    com += k * V1[k];
   com /= total(V1);
   CHECK(com < 0.5 * (n - 1) - 1e-6);
   transport::TimeStepper stepper(flow, tp);
-  for (int k = 0; k < 400; ++k) stepper.accept(stepper.try_step(1e4));
+  for (int k = 0; k < 400; ++k)
+    stepper.accept(stepper.try_step(1e4));
   std::vector<double> S, psi, du;
   flow.cell_fields(S, psi, du);
   for (int k = 0; k + 1 < n; ++k) {
@@ -103,7 +106,8 @@ TEST_CASE("hydrostatic column: steady state has psi_i - psi_j = rho g (z_i - z_j
   CHECK(total(owned_water(flow)) == Approx(0.25 * n).epsilon(1e-12));
 }
 
-TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps", "[transport][verification]") {
+TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps",
+          "[transport][verification]") {
   // Tolerances: Newton rtol 1e-10 and GMRES rtol 1e-14 (the Newton update of a conservative
   // residual keeps Σ V_w exactly when the linear solve is tight; see README).
   test::ScopedOptions o{{"-flow_snes_rtol", "1e-10"}, {"-flow_ksp_rtol", "1e-14"}};
@@ -123,12 +127,12 @@ TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps", "[trans
 
 TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at small dt",
           "[transport][verification]") {
-  test::ScopedOptions o{{"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"},
-                        {"-flow_ksp_rtol", "1e-14"}};
+  test::ScopedOptions o{
+      {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"}, {"-flow_ksp_rtol", "1e-14"}};
   geometry::Box box;
   auto g = test::lattice_graph(4, 4, 4, 11, box);
   water::WaterParams wp;
-  wp.theta_min = wp.theta_max = water::deg_to_rad(30.0);  // smooth problem, no angle kinks
+  wp.theta_min = wp.theta_max = water::deg_to_rad(30.0); // smooth problem, no angle kinks
   transport::TransportParams tp;
   const auto V0 = random_saturation_water(g, 0.3, 0.6, 5);
   const double T = 0.4;
@@ -148,12 +152,14 @@ TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at 
   const auto ref = solve(T / 512, true);
   auto err = [&](const std::vector<double>& v) {
     double e = 0;
-    for (std::size_t i = 0; i < v.size(); ++i) e = std::max(e, std::abs(v[i] - ref[i]));
+    for (std::size_t i = 0; i < v.size(); ++i)
+      e = std::max(e, std::abs(v[i] - ref[i]));
     return e;
   };
-  const double e1 = err(solve(T / 8, true)), e2 = err(solve(T / 16, true)), e3 = err(solve(T / 32, true));
+  const double e1 = err(solve(T / 8, true)), e2 = err(solve(T / 16, true)),
+               e3 = err(solve(T / 32, true));
   INFO("errors " << e1 << " " << e2 << " " << e3);
-  REQUIRE(e1 > 1e-9);  // the problem is not trivially steady
+  REQUIRE(e1 > 1e-9); // the problem is not trivially steady
   CHECK(e1 / e2 == Approx(2.0).margin(0.35));
   CHECK(e2 / e3 == Approx(2.0).margin(0.3));
   // Forward Euler at a small step agrees with the implicit reference to its own O(dt) error.
@@ -169,7 +175,7 @@ TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]"
       water::WaterParams wp;
       transport::TransportParams tp;
       tp.bounds = std::string(strategy) == "vi" ? transport::BoundStrategy::VI
-                                                 : transport::BoundStrategy::PreCheck;
+                                                : transport::BoundStrategy::PreCheck;
       FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
       // Nearly saturated and nearly dry cells side by side, strong inflow at the top.
       auto V = random_saturation_water(g, 0.02, 0.97, 17);
@@ -194,8 +200,8 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   // States perturbed off the kinks: bridges with free and clamped angles, cells above S_rc.
   geometry::Box box;
   auto g = test::lattice_graph(4, 4, 4, 19, box);
-  water::WaterParams wp;  // 5–60°, paper driver, S_rc 0.98
-  wp.s_rc = 0.9;          // more cells in the air branch
+  water::WaterParams wp; // 5–60°, paper driver, S_rc 0.98
+  wp.s_rc = 0.9;         // more cells in the air branch
   transport::TransportParams tp;
   tp.rho_g = 1e-3;
   FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
@@ -212,7 +218,8 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   auto V = owned_water(flow);
   std::mt19937_64 rng(29);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (auto& v : V) v *= 1.0 + 0.01 * u(rng);
+  for (auto& v : V)
+    v *= 1.0 + 0.01 * u(rng);
   const std::size_t n = V.size();
   Vec X, Fp, Fm;
   VecDuplicate(flow.water(), &X);
@@ -273,7 +280,8 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   VecDestroy(&Fm);
 }
 
-TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree", "[transport][water][verification]") {
+TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree",
+          "[transport][water][verification]") {
   // MODEL.md §3: Σ_i V_cell,i S_i ψ_i = V_box S_r ψ and tr(σ_cap + σ_air) = −3 S_r ψ, on a
   // tessellated 2500-grain sample with bridges and cells above S_rc.
   geometry::Box box;
@@ -295,7 +303,8 @@ TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree", "[
     lhs += g.volume[i] * S[i] * psi[i];
     above += S[i] > wp.s_rc;
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-      if (flow.bridges().active(f)) sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
+      if (flow.bridges().active(f))
+        sb.push_back({be.F[f], g.face_distance[f], g.face_normal[f], flow.bridges().share(f)});
   }
   REQUIRE(above > 0);
   const water::StressTensor cap = water::capillary_stress(box.volume(), sb);

@@ -20,4 +20,4 @@ void require_collective(MPI_Comm comm, bool local_ok, const std::string& message
 /// rank passes; collective on `comm`. For failures that are not input errors (RunError).
 std::string collective_failure(MPI_Comm comm, bool local_ok, const std::string& message);
 
-}  // namespace wetpack
+} // namespace wetpack

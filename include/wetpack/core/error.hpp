@@ -25,4 +25,4 @@ struct OutputError : RunError {
   using RunError::RunError;
 };
 
-}  // namespace wetpack
+} // namespace wetpack

@@ -12,4 +12,4 @@ inline std::string format_g(double v, int digits = 6) {
   return b;
 }
 
-}  // namespace wetpack
+} // namespace wetpack

@@ -14,6 +14,8 @@ constexpr std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 /// Uniform double in [0, 1) from a hash value (its top 53 bits).
-constexpr double unit_real(std::uint64_t h) { return static_cast<double>(h >> 11) * 0x1.0p-53; }
+constexpr double unit_real(std::uint64_t h) {
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
 
-}  // namespace wetpack
+} // namespace wetpack

@@ -29,7 +29,9 @@ struct Range {
   std::string text() const;
 
   static Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
-  static Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
+  static Range non_negative() {
+    return {0.0, std::numeric_limits<double>::infinity(), false, false};
+  }
   static Range open_unit() { return {0.0, 1.0, true, true}; }
   static Range closed(double lo, double hi) { return {lo, hi, false, false}; }
   static Range any() { return {}; }
@@ -44,7 +46,7 @@ struct IntRange {
 
 /// Reads wetpack options from PETSc's global options database (collective on `comm`).
 class OptionReader {
- public:
+public:
   explicit OptionReader(MPI_Comm comm);
 
   /// Starts a group in the `-help` listing, e.g. section("Packing").
@@ -57,8 +59,7 @@ class OptionReader {
   std::int64_t integer(const std::string& name, std::int64_t fallback, const std::string& help,
                        const IntRange& range);
   bool flag(const std::string& name, bool fallback, const std::string& help);
-  std::string text(const std::string& name, const std::string& fallback,
-                   const std::string& help);
+  std::string text(const std::string& name, const std::string& fallback, const std::string& help);
   /// A string restricted to `choices`; anything else is an InputError listing them.
   std::string choice(const std::string& name, const std::string& fallback,
                      const std::vector<std::string>& choices, const std::string& help);
@@ -80,7 +81,7 @@ class OptionReader {
   /// Call it once every wetpack option is read and the flow solver's options were probed.
   void check_unknown() const;
 
- private:
+private:
   void record(const std::string& name, const std::string& value, const std::string& unit,
               const std::string& help, const std::string& fallback);
   /// The value given for -name: nullopt when not set; InputError when set without a value.
@@ -100,4 +101,4 @@ bool late_petsc_option(const std::string& name);
 /// Names of set options that nothing used; prints them on rank 0. Returns how many.
 int report_unused_options(MPI_Comm comm);
 
-}  // namespace wetpack
+} // namespace wetpack

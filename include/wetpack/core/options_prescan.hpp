@@ -26,4 +26,4 @@ std::vector<std::string> split_options_line(const std::string& line);
 /// without error, otherwise one line: "FILE:LINE: what is wrong" or "option -X: ...".
 std::string prescan_options(int argc, const char* const* argv, const char* env_options);
 
-}  // namespace wetpack
+} // namespace wetpack

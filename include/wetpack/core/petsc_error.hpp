@@ -42,11 +42,12 @@ int current_log_stage();
 /// error code after its exception was stored), so it is not reported with a later failure.
 void clear_petsc_message();
 
-}  // namespace wetpack
+} // namespace wetpack
 
 /// Call a PETSc function from C++ code; a non-zero code becomes a PetscFailure exception.
-#define WP_PETSC(call)                                                        \
-  do {                                                                        \
-    PetscErrorCode wp_ierr_ = (call);                                         \
-    if (wp_ierr_) ::wetpack::throw_petsc_failure(wp_ierr_, #call, __FILE__, __LINE__); \
+#define WP_PETSC(call)                                                                             \
+  do {                                                                                             \
+    PetscErrorCode wp_ierr_ = (call);                                                              \
+    if (wp_ierr_)                                                                                  \
+      ::wetpack::throw_petsc_failure(wp_ierr_, #call, __FILE__, __LINE__);                         \
   } while (0)

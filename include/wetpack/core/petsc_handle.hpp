@@ -17,9 +17,8 @@ namespace wetpack {
 /// Owns one PETSc object of type T and destroys it with `Destroy` (VecDestroy, MatDestroy, …).
 /// Move-only. Converts to T, so it is passed to PETSc calls as it is; `out()` gives the address
 /// a Create call writes to (dropping what was held before).
-template <class T, PetscErrorCode (*Destroy)(T*)>
-class PetscHandle {
- public:
+template <class T, PetscErrorCode (*Destroy)(T*)> class PetscHandle {
+public:
   PetscHandle() = default;
   /// Takes ownership of `object` (may be null).
   explicit PetscHandle(T object) : object_(object) {}
@@ -36,7 +35,7 @@ class PetscHandle {
   }
 
   T get() const { return object_; }
-  operator T() const { return object_; }  // NOLINT: a handle is used where PETSc wants T
+  operator T() const { return object_; } // NOLINT: a handle is used where PETSc wants T
   explicit operator bool() const { return object_ != nullptr; }
   /// Destroys the held object (if any) and returns where a Create call writes the new one.
   T* out() {
@@ -45,13 +44,14 @@ class PetscHandle {
   }
   /// Destroys the held object; a failing destroy is ignored (it runs in destructors).
   void reset() {
-    if (object_) Destroy(&object_);
+    if (object_)
+      Destroy(&object_);
     object_ = nullptr;
   }
   /// Gives up ownership.
   T release() { return std::exchange(object_, nullptr); }
 
- private:
+private:
   T object_ = nullptr;
 };
 
@@ -71,11 +71,11 @@ inline VecHandle duplicate(Vec v) {
 
 /// Pushes a log stage for its lifetime; the stage is popped on every path out of the scope.
 class StageGuard {
- public:
+public:
   explicit StageGuard(PetscLogStage stage) { WP_PETSC(PetscLogStagePush(stage)); }
   ~StageGuard() { PetscLogStagePop(); }
   StageGuard(const StageGuard&) = delete;
   StageGuard& operator=(const StageGuard&) = delete;
 };
 
-}  // namespace wetpack
+} // namespace wetpack

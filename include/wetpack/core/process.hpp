@@ -12,4 +12,4 @@ namespace wetpack {
 /// when it could not be started or ended by a signal.
 int run_process(const std::vector<std::string>& argv);
 
-}  // namespace wetpack
+} // namespace wetpack

@@ -28,42 +28,42 @@ namespace wetpack::dem {
 
 struct CompactionParams {
   double target_porosity = 0.37;
-  double initial_radius_scale = 1.0;  ///< s0 at which the inserted grains do not overlap [-]
-  double growth_rate = 1e-3;          ///< ds/dt during growth [1/time]
-  double overlap_limit = 0.005;       ///< growth pauses while max δ exceeds this [length]
-  double friction = 0.5;              ///< μ during relaxation [-]
-  double ke_threshold = 1e-9;         ///< kinetic energy per grain ending relaxation [energy]
-  int check_interval = 50;            ///< steps between checks (growth pause, relaxation end)
-  std::int64_t max_steps = 0;         ///< RunError beyond this many steps in total; 0: automatic,
-                                      ///< 400000 max(1, (N/2500)^{1/3})
-  std::int64_t stall_steps = 0;       ///< relaxation steps before the first quench; 0: automatic,
-                                      ///< 50000 max(1, (N/2500)^{1/3})
+  double initial_radius_scale = 1.0; ///< s0 at which the inserted grains do not overlap [-]
+  double growth_rate = 1e-3;         ///< ds/dt during growth [1/time]
+  double overlap_limit = 0.005;      ///< growth pauses while max δ exceeds this [length]
+  double friction = 0.5;             ///< μ during relaxation [-]
+  double ke_threshold = 1e-9;        ///< kinetic energy per grain ending relaxation [energy]
+  int check_interval = 50;           ///< steps between checks (growth pause, relaxation end)
+  std::int64_t max_steps = 0;        ///< RunError beyond this many steps in total; 0: automatic,
+                                     ///< 400000 max(1, (N/2500)^{1/3})
+  std::int64_t stall_steps = 0;      ///< relaxation steps before the first quench; 0: automatic,
+                                     ///< 50000 max(1, (N/2500)^{1/3})
 };
 
 /// The automatic budgets of `params` for N grains: {max_steps, stall_steps}, each the given
 /// value when it is positive. Both grow like the column's sound-crossing time, N^{1/3}.
 std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams& params,
-                                                          std::int64_t n_grains);
+                                                         std::int64_t n_grains);
 
 struct CompactionReport {
-  double porosity = 0.0;          ///< nominal 1 − Σ V_grain / V_box after growth [-]
-  double radius_scale = 1.0;      ///< s_f applied to the radii [-]
-  double coordination = 0.0;      ///< mean contacts per grain, rattlers included [-]
-  double coordination_no_rattlers = 0.0;  ///< over grains with ≥ 4 contacts [-]
-  double max_overlap = 0.0;       ///< [length]
-  double ke_per_grain = 0.0;      ///< at the end [energy]
+  double porosity = 0.0;                 ///< nominal 1 − Σ V_grain / V_box after growth [-]
+  double radius_scale = 1.0;             ///< s_f applied to the radii [-]
+  double coordination = 0.0;             ///< mean contacts per grain, rattlers included [-]
+  double coordination_no_rattlers = 0.0; ///< over grains with ≥ 4 contacts [-]
+  double max_overlap = 0.0;              ///< [length]
+  double ke_per_grain = 0.0;             ///< at the end [energy]
   std::int64_t steps_growth = 0;
   std::int64_t steps_relax = 0;
-  int quenches = 0;               ///< kinetic quenches applied during relaxation
-  double time = 0.0;              ///< simulated time [time]
-  double dt = 0.0;                ///< DEM step used [time]
+  int quenches = 0;  ///< kinetic quenches applied during relaxation
+  double time = 0.0; ///< simulated time [time]
+  double dt = 0.0;   ///< DEM step used [time]
 };
 
 /// Runs growth then relaxation on the grains in `p` (owned, any rank layout; migrated here).
 /// `dem` sets contact law, damping and dt (its tangential model and friction are overridden
 /// per phase). Throws InputError for a target porosity outside (0.2, 1) and RunError when
 /// max_steps is exceeded. Collective on decomp.comm().
-CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp,
-                         const DemParams& dem, const CompactionParams& params);
+CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
+                         const CompactionParams& params);
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

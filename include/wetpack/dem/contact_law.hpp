@@ -45,37 +45,44 @@ struct ContactParams {
   NormalModel normal = NormalModel::hertz;
   TangentialModel tangential = TangentialModel::spring;
   DampingModel damping = DampingModel::viscous;
-  double grain_modulus = 1000.0;  ///< E/(1−ν²) of one grain [stress]
-  double poisson = 0.3;           ///< ν, used only for the shear modulus in the Rayleigh time
-  double friction = 0.5;          ///< Coulomb coefficient μ [-]
-  double kt_over_kn = 2.0 / 3.0;  ///< κ = k_t / (dF_n/dδ) [-]
-  double restitution = 0.5;       ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
+  double grain_modulus = 1000.0; ///< E/(1−ν²) of one grain [stress]
+  double poisson = 0.3;          ///< ν, used only for the shear modulus in the Rayleigh time
+  double friction = 0.5;         ///< Coulomb coefficient μ [-]
+  double kt_over_kn = 2.0 / 3.0; ///< κ = k_t / (dF_n/dδ) [-]
+  double restitution = 0.5;      ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
 };
 
-/// Contact model ready to evaluate: parameters plus derived constants. Build with make_contact_model.
+/// Contact model ready to evaluate: parameters plus derived constants. Build with
+/// make_contact_model.
 struct ContactModel {
   ContactParams params;
-  double pair_modulus = 500.0;  ///< E* of two grains of modulus grain_modulus [stress]
-  double alpha = 0.0;           ///< Tsuji damping coefficient α for params.restitution [-]
+  double pair_modulus = 500.0; ///< E* of two grains of modulus grain_modulus [stress]
+  double alpha = 0.0;          ///< Tsuji damping coefficient α for params.restitution [-]
 };
 
 /// Validates the parameters (throws InputError) and derives E* and α.
 ContactModel make_contact_model(const ContactParams& params);
 
 /// E* = 1/(1/E1' + 1/E2') [stress].
-inline double pair_modulus(double e1, double e2) { return 1.0 / (1.0 / e1 + 1.0 / e2); }
+inline double pair_modulus(double e1, double e2) {
+  return 1.0 / (1.0 / e1 + 1.0 / e2);
+}
 /// R* = R1 R2 / (R1 + R2) [length].
-inline double reduced_radius(double r1, double r2) { return r1 * r2 / (r1 + r2); }
+inline double reduced_radius(double r1, double r2) {
+  return r1 * r2 / (r1 + r2);
+}
 /// m* = m1 m2 / (m1 + m2) [mass].
-inline double reduced_mass(double m1, double m2) { return m1 * m2 / (m1 + m2); }
+inline double reduced_mass(double m1, double m2) {
+  return m1 * m2 / (m1 + m2);
+}
 
 /// Hertz normal force and its tangent stiffness at overlap δ ≥ 0.
 struct HertzForce {
-  double force = 0.0;      ///< F_n = (4/3) E* √R* δ^{3/2} [force], repulsive
-  double stiffness = 0.0;  ///< dF_n/dδ = 2 E* √(R* δ) [force/length]
+  double force = 0.0;     ///< F_n = (4/3) E* √R* δ^{3/2} [force], repulsive
+  double stiffness = 0.0; ///< dF_n/dδ = 2 E* √(R* δ) [force/length]
 };
 inline HertzForce hertz_normal(double e_star, double r_star, double delta) {
-  const double a = std::sqrt(r_star * delta);  // contact radius [length]
+  const double a = std::sqrt(r_star * delta); // contact radius [length]
   return {(4.0 / 3.0) * e_star * a * delta, 2.0 * e_star * a};
 }
 /// Elastic energy stored in a Hertz contact, (8/15) E* √R* δ^{5/2} [energy].
@@ -102,7 +109,8 @@ double tsuji_alpha_fit(double restitution);
 /// Rotates a spring ξ into the tangent plane of unit normal n, keeping its length.
 inline Vec3 rotate_spring(const Vec3& xi, const Vec3& n) {
   const double len2 = dot(xi, xi);
-  if (len2 == 0.0) return xi;
+  if (len2 == 0.0)
+    return xi;
   Vec3 p = xi - dot(xi, n) * n;
   const double p2 = dot(p, p);
   return p2 > 0.0 ? p * std::sqrt(len2 / p2) : Vec3{};
@@ -132,4 +140,4 @@ double rayleigh_time(double radius, double density, double grain_modulus, double
 double critical_time_step(const ContactParams& params, double radius, double mass,
                           double safety = 0.2);
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -31,29 +31,29 @@ namespace wetpack::dem {
 /// must be computed from grain i and its neighbours in an order that does not depend on the
 /// partition (e.g. by neighbour global id) — never from a non-reproducible reduction.
 struct ForceContribution {
-  std::string name;  ///< for logs
+  std::string name; ///< for logs
   std::function<void(const Particles& p, std::vector<Vec3>& force_add)> add;
 };
 
 /// DEM settings. Lengths in grain-diameter units.
 struct DemParams {
   ContactParams contact;
-  double dt = 0.0;              ///< time step [time]; 0 → dt_safety × min Rayleigh time
-  double dt_safety = 0.2;       ///< fraction of the Rayleigh time
-  double skin = 0.1;            ///< Verlet skin [length]
-  double global_damping = 0.0;  ///< Cundall coefficient γ: F_k −= γ |F_k| sign(v_k) [-]
-  Vec3 gravity{};               ///< body acceleration [length/time²]
+  double dt = 0.0;             ///< time step [time]; 0 → dt_safety × min Rayleigh time
+  double dt_safety = 0.2;      ///< fraction of the Rayleigh time
+  double skin = 0.1;           ///< Verlet skin [length]
+  double global_damping = 0.0; ///< Cundall coefficient γ: F_k −= γ |F_k| sign(v_k) [-]
+  Vec3 gravity{};              ///< body acceleration [length/time²]
 };
 
 /// Global diagnostics (collective, reproducible across rank counts).
 struct DemStats {
   std::int64_t n_grains = 0;
-  std::int64_t n_contacts = 0;       ///< pairs with δ > 0 (each pair counted once)
-  double kinetic_energy = 0.0;       ///< Σ ½ m v² + ½ I ω² [energy]
-  double elastic_energy = 0.0;       ///< Σ over pairs of (8/15) E* √R* δ^{5/2} [energy]
-  double max_overlap = 0.0;          ///< max δ [length]
-  double coordination = 0.0;         ///< 2 n_contacts / n_grains, rattlers included [-]
-  double coordination_no_rattlers = 0.0;  ///< mean contacts over grains with ≥ 4 contacts [-]
+  std::int64_t n_contacts = 0;           ///< pairs with δ > 0 (each pair counted once)
+  double kinetic_energy = 0.0;           ///< Σ ½ m v² + ½ I ω² [energy]
+  double elastic_energy = 0.0;           ///< Σ over pairs of (8/15) E* √R* δ^{5/2} [energy]
+  double max_overlap = 0.0;              ///< max δ [length]
+  double coordination = 0.0;             ///< 2 n_contacts / n_grains, rattlers included [-]
+  double coordination_no_rattlers = 0.0; ///< mean contacts over grains with ≥ 4 contacts [-]
   double kinetic_energy_per_grain() const {
     return n_grains > 0 ? kinetic_energy / static_cast<double>(n_grains) : 0.0;
   }
@@ -69,11 +69,10 @@ struct DemStats {
 /// the same order as a per-grain merge would, so results are bit for bit those of the
 /// straightforward loop (and stay independent of the rank count).
 class DemSolver {
- public:
+public:
   /// `decomp` is not owned and must outlive the solver; its box must equal `box`.
   /// Throws InputError for invalid contact parameters or skin.
-  DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp,
-            const DemParams& params);
+  DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp, const DemParams& params);
 
   /// Migrates grains to their owners, builds ghosts and the list, chooses dt if params.dt = 0
   /// (global minimum), and evaluates the forces at the current state. Collective.
@@ -111,31 +110,31 @@ class DemSolver {
   /// Extra forces, applied in this order after the contact forces every evaluation.
   std::vector<ForceContribution> extra_forces;
 
- private:
+private:
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
-  void kick(Particles& p) const;  // half-step velocity update from F, T
-  void load_springs(const Particles& p);  // p.springs → per-entry arrays after a build
+  void kick(Particles& p) const;         // half-step velocity update from F, T
+  void load_springs(const Particles& p); // p.springs → per-entry arrays after a build
 
   geometry::Box box_;
-  parallel::SlabDecomposition& decomp_;  // not owned
+  parallel::SlabDecomposition& decomp_; // not owned
   DemParams params_;
   ContactModel model_;
   NeighborList list_;
   double dt_ = 0.0;
   double radius_scale_ = 1.0;
-  double r_max_ = 0.0;  ///< global largest stored radius [length]
+  double r_max_ = 0.0; ///< global largest stored radius [length]
   bool frozen_ = false;
   std::int64_t n_rebuilds_ = 0, n_steps_ = 0;
   // Per list entry, valid from one rebuild to the next.
-  std::vector<Vec3> spring_;              ///< tangential spring of entry k [length]
-  std::vector<std::uint8_t> has_spring_;  ///< entry k was in contact at the last evaluation
-  std::vector<double> m_star_;            ///< reduced mass of entry k [mass]
-  std::vector<double> r_star_;            ///< reduced radius of entry k at r_star_scale_ [length]
-  double r_star_scale_ = -1.0;            ///< radius scale r_star_ was computed at
-  bool springs_in_list_ = false;          ///< per-entry springs are newer than p.springs
-  std::vector<std::uint32_t> touching_;   ///< scratch: entries of one grain in contact
+  std::vector<Vec3> spring_;             ///< tangential spring of entry k [length]
+  std::vector<std::uint8_t> has_spring_; ///< entry k was in contact at the last evaluation
+  std::vector<double> m_star_;           ///< reduced mass of entry k [mass]
+  std::vector<double> r_star_;           ///< reduced radius of entry k at r_star_scale_ [length]
+  double r_star_scale_ = -1.0;           ///< radius scale r_star_ was computed at
+  bool springs_in_list_ = false;         ///< per-entry springs are newer than p.springs
+  std::vector<std::uint32_t> touching_;  ///< scratch: entries of one grain in contact
   std::vector<Vec3> force_add_;
 };
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

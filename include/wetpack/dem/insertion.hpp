@@ -36,19 +36,19 @@ using RadiusSampler = std::function<double(std::uint64_t hash)>;
 
 struct InsertionParams {
   std::int64_t n_grains = 2500;
-  double radius_min = 0.475;     ///< [length]
-  double radius_max = 0.525;     ///< [length]
-  RadiusSampler radius_sampler;  ///< empty: uniform in [radius_min, radius_max]
-  double mean_radius_cubed = 0;  ///< E[R³] of the sampler [length³]; 0: mean_radius_power(·, 3)
-  double solid_fraction = 0.25;  ///< expected Σ V(s0 R) / V_box at insertion [-]
-  double density = 1.0;          ///< grain mass = density · 4/3 π R³ (unscaled R) [mass/length³]
+  double radius_min = 0.475;    ///< [length]
+  double radius_max = 0.525;    ///< [length]
+  RadiusSampler radius_sampler; ///< empty: uniform in [radius_min, radius_max]
+  double mean_radius_cubed = 0; ///< E[R³] of the sampler [length³]; 0: mean_radius_power(·, 3)
+  double solid_fraction = 0.25; ///< expected Σ V(s0 R) / V_box at insertion [-]
+  double density = 1.0;         ///< grain mass = density · 4/3 π R³ (unscaled R) [mass/length³]
   std::uint64_t seed = 1;
-  int max_rounds = 2000;         ///< RunError when the N grains are not all placed in this many rounds
+  int max_rounds = 2000; ///< RunError when the N grains are not all placed in this many rounds
 };
 
 struct InsertionResult {
-  double radius_scale = 1.0;  ///< s0: grains do not overlap with radii s0 R [-]
-  int rounds = 0;             ///< rounds used
+  double radius_scale = 1.0; ///< s0: grains do not overlap with radii s0 R [-]
+  int rounds = 0;            ///< rounds used
 };
 
 /// E[R^power] of the radius distribution of `params`: exact for the uniform default, else the
@@ -62,4 +62,4 @@ double mean_radius_power(const InsertionParams& params, int power);
 InsertionResult random_insertion(const InsertionParams& params,
                                  const parallel::SlabDecomposition& decomp, Particles& out);
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -20,7 +20,7 @@ namespace wetpack::dem {
 
 /// CSR neighbour list. Rebuild with build(); check staleness with max_displacement().
 class NeighborList {
- public:
+public:
   /// Builds the list. `skin` [length] ≥ 0, `radius_scale` multiplies every stored radius.
   /// Throws InputError when Lx or Ly is shorter than twice the largest interaction range
   /// (a pair would then interact through two images).
@@ -44,7 +44,7 @@ class NeighborList {
   double skin() const { return skin_; }
   double radius_scale() const { return radius_scale_; }
 
- private:
+private:
   std::vector<std::size_t> offset_;
   std::vector<std::uint32_t> neighbor_;
   std::vector<Vec3> image_;
@@ -61,4 +61,4 @@ class NeighborList {
   std::vector<Candidate> scratch_;
 };
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

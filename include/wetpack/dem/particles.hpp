@@ -17,22 +17,22 @@ namespace wetpack::dem {
 /// grain's global id (so it survives re-sorting, migration and restart).
 struct ContactSpring {
   std::int64_t other_id = -1;
-  Vec3 spring;  ///< accumulated tangential displacement [length]
+  Vec3 spring; ///< accumulated tangential displacement [length]
 };
 
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.
 /// Ghost positions may be shifted by ±Lz (periodic images across the z cut); x and y are
 /// handled by minimum image. Only owned entries carry meaningful force and spring history.
 struct Particles final : parallel::GrainRecords {
-  std::vector<std::int64_t> id;       ///< global grain id, unique across ranks
-  std::vector<Vec3> x;                ///< centre position [length]
-  std::vector<Vec3> v;                ///< velocity [length/time]
-  std::vector<Vec3> omega;            ///< angular velocity [1/time]
-  std::vector<Vec3> force;            ///< total force (owned only) [force]
-  std::vector<Vec3> torque;           ///< total torque (owned only)
-  std::vector<double> radius;         ///< [length]
-  std::vector<double> mass;           ///< [mass]; density 1 unless set otherwise
-  std::vector<std::vector<ContactSpring>> springs;  ///< per owned grain, sorted by other_id
+  std::vector<std::int64_t> id;                    ///< global grain id, unique across ranks
+  std::vector<Vec3> x;                             ///< centre position [length]
+  std::vector<Vec3> v;                             ///< velocity [length/time]
+  std::vector<Vec3> omega;                         ///< angular velocity [1/time]
+  std::vector<Vec3> force;                         ///< total force (owned only) [force]
+  std::vector<Vec3> torque;                        ///< total torque (owned only)
+  std::vector<double> radius;                      ///< [length]
+  std::vector<double> mass;                        ///< [mass]; density 1 unless set otherwise
+  std::vector<std::vector<ContactSpring>> springs; ///< per owned grain, sorted by other_id
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
@@ -43,15 +43,28 @@ struct Particles final : parallel::GrainRecords {
 
   /// Resizes every per-grain array to n entries (new entries default-initialised).
   void resize(std::size_t n) {
-    id.resize(n); x.resize(n); v.resize(n); omega.resize(n); force.resize(n); torque.resize(n);
-    radius.resize(n); mass.resize(n); springs.resize(n);
+    id.resize(n);
+    x.resize(n);
+    v.resize(n);
+    omega.resize(n);
+    force.resize(n);
+    torque.resize(n);
+    radius.resize(n);
+    mass.resize(n);
+    springs.resize(n);
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
   void push_back(std::int64_t gid, const Vec3& pos, const Vec3& vel, const Vec3& w, double r,
                  double m) {
-    id.push_back(gid); x.push_back(pos); v.push_back(vel); omega.push_back(w);
-    force.push_back({}); torque.push_back({}); radius.push_back(r); mass.push_back(m);
+    id.push_back(gid);
+    x.push_back(pos);
+    v.push_back(vel);
+    omega.push_back(w);
+    force.push_back({});
+    torque.push_back({});
+    radius.push_back(r);
+    mass.push_back(m);
     springs.emplace_back();
   }
 
@@ -77,4 +90,4 @@ struct Particles final : parallel::GrainRecords {
   void unpack_motion(std::size_t i, const double* record, double z_shift) override;
 };
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -36,10 +36,11 @@ geometry::Box tiled_box(const geometry::Box& box, const TileCounts& t);
 /// not yet redistributed: call SlabDecomposition::redistribute on a decomposition of
 /// tiled_box(box, t). Returns the id stride. Throws InputError for a count below 1.
 /// Collective on `comm`.
-std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCounts& t, MPI_Comm comm);
+std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCounts& t,
+                          MPI_Comm comm);
 
 /// Sets every owned grain's velocity to `speed` [length/time] in a direction drawn from a hash
 /// of (seed, id), spin to zero. Rank-independent.
 void random_velocities(Particles& p, double speed, std::uint64_t seed);
 
-}  // namespace wetpack::dem
+} // namespace wetpack::dem

@@ -14,9 +14,12 @@ struct Box {
 
   /// Minimum-image displacement in the periodic directions flagged (x, y, z).
   Vec3 minimum_image(Vec3 d, bool px = true, bool py = true, bool pz = true) const {
-    if (px) d.x -= length.x * std::nearbyint(d.x / length.x);
-    if (py) d.y -= length.y * std::nearbyint(d.y / length.y);
-    if (pz) d.z -= length.z * std::nearbyint(d.z / length.z);
+    if (px)
+      d.x -= length.x * std::nearbyint(d.x / length.x);
+    if (py)
+      d.y -= length.y * std::nearbyint(d.y / length.y);
+    if (pz)
+      d.z -= length.z * std::nearbyint(d.z / length.z);
     return d;
   }
 
@@ -24,10 +27,11 @@ struct Box {
   Vec3 wrap(Vec3 p) const {
     for (int k = 0; k < 3; ++k) {
       p[k] -= length[k] * std::floor(p[k] / length[k]);
-      if (p[k] >= length[k]) p[k] -= length[k];  // guards -0.0 / rounding at the top edge
+      if (p[k] >= length[k])
+        p[k] -= length[k]; // guards -0.0 / rounding at the top edge
     }
     return p;
   }
 };
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

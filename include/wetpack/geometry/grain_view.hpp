@@ -14,12 +14,12 @@ namespace wetpack::geometry {
 /// copies (z possibly shifted by ±Lz across the periodic cut). Does not own the arrays, which
 /// must outlive the view.
 struct GrainView {
-  std::span<const std::int64_t> id;  ///< global grain id, unique across ranks
-  std::span<const Vec3> x;           ///< centre [length]
-  std::span<const double> radius;    ///< [length]
+  std::span<const std::int64_t> id; ///< global grain id, unique across ranks
+  std::span<const Vec3> x;          ///< centre [length]
+  std::span<const double> radius;   ///< [length]
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
 };
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

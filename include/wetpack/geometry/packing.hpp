@@ -17,15 +17,15 @@ namespace wetpack::geometry {
 /// What the user asked for. Lengths in the paper's units (mean diameter ≈ 1).
 struct PackingParams {
   std::int64_t n_grains = 2500;
-  std::string distribution = "uniform";  ///< uniform | lognormal | sieve
-  double radius_min = 0.475, radius_max = 0.525;  ///< sieve: default half the curve's ends
-  double lognormal_median = 0.5, lognormal_sigma = 0.2;  ///< of the radius; clipped to [min,max]
+  std::string distribution = "uniform";                 ///< uniform | lognormal | sieve
+  double radius_min = 0.475, radius_max = 0.525;        ///< sieve: default half the curve's ends
+  double lognormal_median = 0.5, lognormal_sigma = 0.2; ///< of the radius; clipped to [min,max]
   std::string sieve_file;        ///< CSV "diameter,passing_fraction" (cumulative by mass)
   double porosity = 0.37;        ///< target 1 − ΣV_grain / V_box
   Vec3 aspect{2.0, 1.0, 8.3333}; ///< x : y : z box shape
   std::uint64_t seed = 1;
-  std::string import_file;       ///< CSV or HDF5 packing to import instead of generating
-  double insertion_solid_fraction = 0.24;  ///< solid fraction of the random insertion
+  std::string import_file;                ///< CSV or HDF5 packing to import instead of generating
+  double insertion_solid_fraction = 0.24; ///< solid fraction of the random insertion
 };
 
 /// Reads and validates the packing options (throws InputError naming the option).
@@ -101,4 +101,4 @@ std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
 void write_packing_csv(MPI_Comm comm, const std::string& path, const Box& box,
                        const std::vector<ImportedGrain>& owned, bool overwrite);
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

@@ -27,4 +27,4 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
 /// distance `ell` (0 when the spheres do not overlap) [length^3].
 double radical_cap_volume(double r_i, double r_j, double ell);
 
-}  // namespace wetpack::geometry
+} // namespace wetpack::geometry

@@ -45,7 +45,7 @@ inline constexpr const char* kFaceTheta = "/restart/faces/theta";
 inline constexpr const char* kFaceVref = "/restart/faces/V_ref";
 inline constexpr const char* kRecords = "/restart/records";
 inline constexpr const char* kTurningTimes = "/restart/turning_times";
-}  // namespace state_dataset
+} // namespace state_dataset
 
 /// The root attributes of a snapshot's restart part (equal on every rank).
 struct CheckpointHeader {
@@ -78,8 +78,8 @@ struct Checkpoint {
   CheckpointHeader header;
   CheckpointGrains grains;
   CheckpointFaces faces;
-  std::vector<double> records;        ///< rows of kRecordColumns (the same on every rank)
-  std::vector<double> turning_times;  ///< the same on every rank
+  std::vector<double> records;       ///< rows of kRecordColumns (the same on every rank)
+  std::vector<double> turning_times; ///< the same on every rank
 };
 
 /// Writes the restart part of `c` into `file` (grains in the order the sample wrote
@@ -96,13 +96,14 @@ CheckpointHeader read_checkpoint_header(H5File& file);
 /// The header, the grains `owned` (in that order; a grain the file lacks is an InputError
 /// naming it and the file, agreed on every rank), their directed faces, the records and the
 /// turning times. Collective.
-Checkpoint read_checkpoint(MPI_Comm comm, H5File& file, const std::string& path, std::span<const std::int64_t> owned);
+Checkpoint read_checkpoint(MPI_Comm comm, H5File& file, const std::string& path,
+                           std::span<const std::int64_t> owned);
 
 /// What a state file must match, known from the options alone.
 struct CheckpointExpectation {
-  std::string packing_key;     ///< this run's packing options ("" for an imported packing)
-  std::int64_t n_grains = -1;  ///< this run's grain count (-1: imported, known later)
-  double theta_min = 0.0, theta_max = 0.0;  ///< [rad] range over all runs of the scene
+  std::string packing_key;    ///< this run's packing options ("" for an imported packing)
+  std::int64_t n_grains = -1; ///< this run's grain count (-1: imported, known later)
+  double theta_min = 0.0, theta_max = 0.0; ///< [rad] range over all runs of the scene
 };
 
 /// Checks every value of the restart part, reading the per-grain and per-face datasets in
@@ -111,6 +112,7 @@ struct CheckpointExpectation {
 /// the records (ending at the state's time, phase and cycle) and the water balance
 /// V − V(first record) = inflow − inflow(first record). InputError naming the file and the
 /// value, agreed on every rank. Collective.
-void validate_checkpoint(MPI_Comm comm, H5File& file, const std::string& path, const CheckpointExpectation& expect);
+void validate_checkpoint(MPI_Comm comm, H5File& file, const std::string& path,
+                         const CheckpointExpectation& expect);
 
-}  // namespace wetpack::io
+} // namespace wetpack::io

@@ -36,7 +36,8 @@ public:
   /// fails, every rank throws the same InputError.
   static std::optional<CsvWriter> open_on_rank0(MPI_Comm comm, const std::string& path,
                                                 const std::vector<std::string>& columns,
-                                                bool overwrite = false, const std::string& preamble = {});
+                                                bool overwrite = false,
+                                                const std::string& preamble = {});
 
   /// Writes one row of doubles and flushes; RunError (naming the file) if the number of
   /// values differs from the number of columns or the write fails.

@@ -29,10 +29,11 @@ bool has_manifest(const std::string& dir);
 /// file, a directory without a manifest, one with a manifest but no `overwrite`, or one that
 /// -overwrite would clear of a file listed in `keep` (e.g. the -initial_state snapshot).
 /// Changes nothing.
-std::string output_dir_problem(const std::string& dir, bool overwrite, const std::vector<std::string>& keep);
+std::string output_dir_problem(const std::string& dir, bool overwrite,
+                               const std::vector<std::string>& keep);
 
 /// Removes what dir's manifest lists (files, then directories left empty, deepest first) and
 /// the manifest itself; never follows a symbolic link. Returns "" or what went wrong.
 std::string clear_output_dir(const std::string& dir);
 
-}  // namespace wetpack::io
+} // namespace wetpack::io

@@ -17,7 +17,7 @@ namespace wetpack::parallel {
 /// a ghost record (what a neighbour needs to compute contacts, as doubles; the id travels
 /// beside it) and a motion record (what changes between ghost rebuilds, as doubles).
 class GrainRecords {
- public:
+public:
   /// Number of owned entries.
   virtual std::size_t owned_count() const = 0;
   /// Global id of entry i.
@@ -52,11 +52,11 @@ class GrainRecords {
   /// Overwrites the motion of entry i (a ghost) from `record`, z shifted by `z_shift`.
   virtual void unpack_motion(std::size_t i, const double* record, double z_shift) = 0;
 
- protected:
+protected:
   GrainRecords() = default;
   GrainRecords(const GrainRecords&) = default;
   GrainRecords& operator=(const GrainRecords&) = default;
   ~GrainRecords() = default;
 };
 
-}  // namespace wetpack::parallel
+} // namespace wetpack::parallel

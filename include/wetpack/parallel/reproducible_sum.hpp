@@ -20,4 +20,4 @@ double reproducible_sum(MPI_Comm comm, std::span<const double> terms);
 std::vector<double> reproducible_sums(MPI_Comm comm, std::span<const double> terms,
                                       std::size_t n_sums);
 
-}  // namespace wetpack::parallel
+} // namespace wetpack::parallel

@@ -21,7 +21,7 @@ namespace wetpack::parallel {
 /// Slab partition of a periodic box over the ranks of `comm`. Not copyable (holds send lists).
 /// Moves grains of any store that implements GrainRecords (dem::Particles).
 class SlabDecomposition {
- public:
+public:
   /// `comm` is not duplicated and must outlive the object. Throws wetpack::InputError on every
   /// rank when Lz/P < halo ("subdomain thickness ... is thinner than the halo ...").
   /// `halo` [length] is the default ghost width of build_ghosts.
@@ -34,8 +34,8 @@ class SlabDecomposition {
   int size() const { return size_; }
   const geometry::Box& box() const { return box_; }
   double halo() const { return halo_; }
-  double z_lo() const { return z_lo_; }  ///< lower slab face [length]
-  double z_hi() const { return z_hi_; }  ///< upper slab face (exclusive) [length]
+  double z_lo() const { return z_lo_; } ///< lower slab face [length]
+  double z_hi() const { return z_hi_; } ///< upper slab face (exclusive) [length]
   int rank_below() const { return (rank_ + size_ - 1) % size_; }
   int rank_above() const { return (rank_ + 1) % size_; }
 
@@ -67,24 +67,24 @@ class SlabDecomposition {
   /// z shift [length] applied to each ghost (0 or ±Lz), in ghost order (index − n_owned).
   const std::vector<double>& ghost_shift() const { return ghost_shift_; }
 
- private:
+private:
   /// One direction of the halo exchange: grains sent to `send_to`, ghosts from `recv_from`.
   struct Channel {
     int send_to = 0;
     int recv_from = 0;
     int tag = 0;
-    double recv_shift = 0.0;               ///< z shift applied to what arrives [length]
-    std::vector<std::uint32_t> send;       ///< owned indices sent, in send order
-    std::vector<std::uint32_t> recv_slot;  ///< ghost slot (index − n_owned) of each receive
+    double recv_shift = 0.0;              ///< z shift applied to what arrives [length]
+    std::vector<std::uint32_t> send;      ///< owned indices sent, in send order
+    std::vector<std::uint32_t> recv_slot; ///< ghost slot (index − n_owned) of each receive
   };
 
-  MPI_Comm comm_;  // not owned
+  MPI_Comm comm_; // not owned
   geometry::Box box_;
   double halo_ = 0.0;
   int rank_ = 0, size_ = 1;
   double z_lo_ = 0.0, z_hi_ = 0.0;
-  Channel down_, up_;  ///< down_ sends to rank_below(), up_ sends to rank_above()
+  Channel down_, up_; ///< down_ sends to rank_below(), up_ sends to rank_above()
   std::vector<double> ghost_shift_;
 };
 
-}  // namespace wetpack::parallel
+} // namespace wetpack::parallel

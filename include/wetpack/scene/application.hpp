@@ -8,4 +8,4 @@ namespace wetpack::scene {
 /// Throws InputError for bad input (main prints one line and exits with status 2).
 int run_application(MPI_Comm comm);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -27,7 +27,7 @@ int last_common_loop(const std::vector<StepRecord>& run, const std::vector<StepR
 
 /// The loop error of `run` against `reference` for the window [S_min, S_max]. NaN when they
 /// share no complete loop or a branch does not cover a comparison point.
-double loop_error(const std::vector<StepRecord>& run, const std::vector<StepRecord>& reference, double S_min,
-                  double S_max);
+double loop_error(const std::vector<StepRecord>& run, const std::vector<StepRecord>& reference,
+                  double S_min, double S_max);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -14,9 +14,9 @@
 namespace wetpack::scene {
 
 struct MaterialOptions {
-  std::vector<Material> materials;  ///< Table 2 materials and the user's own, in option order
+  std::vector<Material> materials; ///< Table 2 materials and the user's own, in option order
   std::string measured;            ///< measured-data CSV (optional)
-  double Theta_min = 0.32, Theta_max = 0.75;  ///< for a measured Θ column (Fig. 4d values)
+  double Theta_min = 0.32, Theta_max = 0.75; ///< for a measured Θ column (Fig. 4d values)
 };
 
 /// Reads -scene_materials (comma-separated Table 2 names), the user's own material
@@ -25,10 +25,10 @@ struct MaterialOptions {
 /// the option on a bad value.
 MaterialOptions read_material_options(OptionReader& opts);
 
-/// Writes DIR/materials/<name>.csv for every material (Table 2 or own) and, with measured data, appends the
-/// per-branch r_c to DIR/run.log and returns them as text lines. Rank 0 writes.
+/// Writes DIR/materials/<name>.csv for every material (Table 2 or own) and, with measured data,
+/// appends the per-branch r_c to DIR/run.log and returns them as text lines. Rank 0 writes.
 std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string& dir,
                                                const std::vector<StepRecord>& records,
                                                const MaterialOptions& options, double porosity);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

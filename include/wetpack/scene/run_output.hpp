@@ -12,8 +12,8 @@
 #include "wetpack/core/options.hpp"
 #include "wetpack/io/csv_writer.hpp"
 #include "wetpack/io/xdmf.hpp"
-#include "wetpack/scene/run_summary.hpp"
 #include "wetpack/scene/restart_state.hpp"
+#include "wetpack/scene/run_summary.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -22,14 +22,14 @@
 namespace wetpack::scene {
 
 struct OutputParams {
-  std::string dir;                   ///< run directory
-  bool overwrite = false;            ///< replace an existing wetpack output directory
-  int snapshot_every = 0;            ///< also snapshot every N steps (0: turning points and end)
-  std::vector<double> stages{0.3, 0.5, 0.7};  ///< S_r at which stage files are written
-  bool plots = true;                 ///< make PNG figures at the end
+  std::string dir;        ///< run directory
+  bool overwrite = false; ///< replace an existing wetpack output directory
+  int snapshot_every = 0; ///< also snapshot every N steps (0: turning points and end)
+  std::vector<double> stages{0.3, 0.5, 0.7}; ///< S_r at which stage files are written
+  bool plots = true;                         ///< make PNG figures at the end
   bool quiet = false;
-  double progress_seconds = 2.0;     ///< wall-clock interval of the progress line
-  double snapshot_seconds = 0.0;     ///< also snapshot every this many wall seconds (0: off)
+  double progress_seconds = 2.0; ///< wall-clock interval of the progress line
+  double snapshot_seconds = 0.0; ///< also snapshot every this many wall seconds (0: off)
 };
 
 /// Reads -output_* options, -overwrite and -quiet.
@@ -38,15 +38,15 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
 /// Checks, before any work, that `dir` may be written: absent or empty, or a wetpack output
 /// directory (it has a manifest) and `overwrite` given, and clearing it would not delete a
 /// file in `keep` (inputs of this run). InputError otherwise; changes nothing. Collective.
-void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite, const std::vector<std::string>& keep);
+void check_output_dir(MPI_Comm comm, const std::string& dir, bool overwrite,
+                      const std::vector<std::string>& keep);
 
 /// Clears what dir's manifest lists (if it has one) and creates dir with snapshots/ and
 /// stages/, listed in a new manifest. Call once every input is validated. Collective.
 void create_output_dir(MPI_Comm comm, const std::string& dir);
 
-
 class RunRecorder {
- public:
+public:
   /// Not owned: sample, flow, stepper, controller.
   RunRecorder(MPI_Comm comm, const OutputParams& params, const std::string& resolved_options,
               const Sample& sample, transport::FlowProblem& flow, transport::TimeStepper& stepper,
@@ -67,7 +67,7 @@ class RunRecorder {
   /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
   void resume(const RecorderCounters& c, const StepRecord& last);
 
- private:
+private:
   void write_stage(const StepRecord& r, double S_stage);
   void progress(const StepRecord& r, bool force);
   void log_line(const std::string& line);
@@ -75,11 +75,11 @@ class RunRecorder {
   MPI_Comm comm_;
   int rank_ = 0;
   OutputParams params_;
-  std::string resolved_options_;  ///< every option as "-name value" lines (file provenance)
-  const Sample& sample_;                 // not owned
-  transport::FlowProblem& flow_;         // not owned
-  transport::TimeStepper& stepper_;      // not owned
-  ScanController& controller_;           // not owned
+  std::string resolved_options_;    ///< every option as "-name value" lines (file provenance)
+  const Sample& sample_;            // not owned
+  transport::FlowProblem& flow_;    // not owned
+  transport::TimeStepper& stepper_; // not owned
+  ScanController& controller_;      // not owned
   double gamma_;
   std::optional<io::CsvWriter> csv_, stage_index_;
   std::unique_ptr<io::XdmfSeries> series_;
@@ -89,12 +89,11 @@ class RunRecorder {
   double wall_start_ = 0.0;
   StepRecord last_;
   double total_path_ = 0.0, path_ = 0.0;
-  StageClock stage_clock_;  ///< PETSc stage times since this run started (summary.json)
-  double last_wall_snapshot_ = 0.0;  ///< wall time of the last periodic snapshot (rank 0)
+  StageClock stage_clock_;          ///< PETSc stage times since this run started (summary.json)
+  double last_wall_snapshot_ = 0.0; ///< wall time of the last periodic snapshot (rank 0)
   /// At a step boundary: one reduction agrees on a stop signal (any rank) and on a periodic
   /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
   void step_boundary();
 };
 
-
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -11,9 +11,9 @@
 
 #include "wetpack/core/options.hpp"
 #include "wetpack/dem/compaction.hpp"
-#include "wetpack/dem/tiling.hpp"
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/particles.hpp"
+#include "wetpack/dem/tiling.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/packing_import.hpp"
@@ -30,30 +30,32 @@ struct ImportedPacking {
   double radius_max = 0.0, mean_diameter = 0.0; ///< over the whole file
 };
 
-/// Reads `path` (CSV, LAMMPS dump or x y z r: geometry/packing_import.hpp) keeping this rank's slab, and refuses with one InputError,
-/// agreed on every rank, what the sample could not use: a malformed row, a bad grain or
-/// overlap (geometry::validate_imported_packing), a box under 4 mean diameters or lower than
-/// the tessellation halo (`tess_halo` largest diameters) of a slab. Collective.
+/// Reads `path` (CSV, LAMMPS dump or x y z r: geometry/packing_import.hpp) keeping this rank's
+/// slab, and refuses with one InputError, agreed on every rank, what the sample could not use: a
+/// malformed row, a bad grain or overlap (geometry::validate_imported_packing), a box under 4 mean
+/// diameters or lower than the tessellation halo (`tess_halo` largest diameters) of a slab.
+/// Collective.
 ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
-                                      const geometry::PackingFormatOptions& formats, double overlap_tolerance,
-                                      double tess_halo);
+                                      const geometry::PackingFormatOptions& formats,
+                                      double overlap_tolerance, double tess_halo);
 
 struct SampleOptions {
   geometry::PackingParams packing;
   dem::DemParams dem;
   dem::CompactionParams compaction;
-  double tess_halo = 4.0;            ///< tessellation ghost halo, in largest diameters
-  bool cache = true;                 ///< reuse a packing generated before with the same options
+  double tess_halo = 4.0; ///< tessellation ghost halo, in largest diameters
+  bool cache = true;      ///< reuse a packing generated before with the same options
   std::string cache_dir = "out/packings";
-  std::string export_csv;            ///< write the packing to this file (format: formats.export_format)
-  geometry::PackingFormatOptions formats;  ///< import/export formats and the box of an xyzr file
-  double overlap_tolerance = geometry::kDefaultOverlapTolerance;  ///< imported packings, × min(R)
-  std::shared_ptr<const ImportedPacking> imported;  ///< -packing_file, read by read_sample_options
-  dem::TileCounts tiles;             ///< -packing_tile: copies along x, y, z
-  double tile_relax_scale = 0.0;     ///< -packing_tile_relax: regrow from this radius scale (0: exact copies)
-  double tile_speed = 0.1;           ///< -packing_tile_speed: random speed before regrowing [length/time]
-  std::string cache_key;             ///< the options that define the untiled packing (cache key)
-  std::string options_key;           ///< the options that define the packing: cache_key + tiling
+  std::string export_csv; ///< write the packing to this file (format: formats.export_format)
+  geometry::PackingFormatOptions formats; ///< import/export formats and the box of an xyzr file
+  double overlap_tolerance = geometry::kDefaultOverlapTolerance; ///< imported packings, × min(R)
+  std::shared_ptr<const ImportedPacking> imported; ///< -packing_file, read by read_sample_options
+  dem::TileCounts tiles;                           ///< -packing_tile: copies along x, y, z
+  double tile_relax_scale =
+      0.0;                 ///< -packing_tile_relax: regrow from this radius scale (0: exact copies)
+  double tile_speed = 0.1; ///< -packing_tile_speed: random speed before regrowing [length/time]
+  std::string cache_key;   ///< the options that define the untiled packing (cache key)
+  std::string options_key; ///< the options that define the packing: cache_key + tiling
 };
 
 /// Reads -packing_*, -dem_*, -tess_* options (validated). Before any work it also refuses,
@@ -81,20 +83,20 @@ double available_memory();
 /// What the set-up did, for the log and the tests.
 struct SampleSummary {
   std::int64_t n_grains = 0, n_faces = 0;
-  double porosity_nominal = 0.0;   ///< 1 − Σ 4/3πR³ / V_box
-  double porosity_cells = 0.0;     ///< Σ V_void / Σ V_cell (overlap caps removed)
+  double porosity_nominal = 0.0; ///< 1 − Σ 4/3πR³ / V_box
+  double porosity_cells = 0.0;   ///< Σ V_void / Σ V_cell (overlap caps removed)
   double coordination = 0.0;
   double mean_diameter = 0.0;
   double box_volume = 0.0, cell_volume_sum = 0.0;
-  std::string origin;              ///< generated | cache | imported
-  std::int64_t tiles = 1;          ///< copies of that packing (-packing_tile)
-  int quenches = 0;                ///< kinetic quenches of the relaxations (compaction.hpp)
+  std::string origin;     ///< generated | cache | imported
+  std::int64_t tiles = 1; ///< copies of that packing (-packing_tile)
+  int quenches = 0;       ///< kinetic quenches of the relaxations (compaction.hpp)
   std::int64_t dem_steps = 0;
   double seconds_packing = 0.0, seconds_tessellation = 0.0;
 };
 
 class Sample {
- public:
+public:
   /// Builds the packing (cache, import or DEM) and tessellates it. Collective.
   Sample(MPI_Comm comm, const SampleOptions& options);
 
@@ -120,21 +122,21 @@ class Sample {
   /// extension when "auto"): CSV, LAMMPS dump or x y z r, all importable. Collective.
   void export_csv(const std::string& path, bool overwrite) const;
 
- private:
+private:
   void generate(const SampleOptions& o);
   void import_csv(const std::string& path);
   bool load_cache(const std::string& path);
-  bool load_cache_or_warn(const std::string& path);  ///< a corrupt cache file is a miss
+  bool load_cache_or_warn(const std::string& path); ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
-  void tile(const SampleOptions& o);  ///< -packing_tile (and -packing_tile_relax)
+  void tile(const SampleOptions& o); ///< -packing_tile (and -packing_tile_relax)
 
   MPI_Comm comm_;
   SampleOptions options_;
   geometry::Box box_;
   std::unique_ptr<parallel::SlabDecomposition> decomp_;
-  dem::Particles grains_;   ///< owned grains (+ ghosts while tessellating)
+  dem::Particles grains_; ///< owned grains (+ ghosts while tessellating)
   std::shared_ptr<const geometry::CellGraph> graph_;
   SampleSummary summary_;
 };
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -16,16 +16,16 @@ namespace wetpack::scene {
 struct ScanParams {
   double S_initial = 0.5;
   double S_min = 0.1, S_max = 0.9;
-  int cycles = 2;               ///< full loops (drainage + wetting) after the initial wetting
-  double loop_tolerance = 0.0;  ///< stop early when successive loops differ by less (0: off)
-  std::string loading = "boundary";  ///< boundary (fixed flux) | reservoir | homogeneous
-  double delta_p = 0.00125;      ///< boundary fixed-flux driving Δp (authors: 0.01)
-  double psi_wet = 0.0;         ///< reservoir suction while wetting (top)
-  double psi_dry = 1.0;         ///< reservoir suction while draining (bottom)
-  double rate = 2.5e-4;         ///< homogeneous loading: dS_r/dt
-  double land_tolerance = 1e-6; ///< |S_r − S_turn| accepted as landing
-  double max_time = 1e9;        ///< stop (with a message) beyond this simulated time
-  double dt_after_turn = 0.1;   ///< Δt cap of the first step after a turning point
+  int cycles = 2;                   ///< full loops (drainage + wetting) after the initial wetting
+  double loop_tolerance = 0.0;      ///< stop early when successive loops differ by less (0: off)
+  std::string loading = "boundary"; ///< boundary (fixed flux) | reservoir | homogeneous
+  double delta_p = 0.00125;         ///< boundary fixed-flux driving Δp (authors: 0.01)
+  double psi_wet = 0.0;             ///< reservoir suction while wetting (top)
+  double psi_dry = 1.0;             ///< reservoir suction while draining (bottom)
+  double rate = 2.5e-4;             ///< homogeneous loading: dS_r/dt
+  double land_tolerance = 1e-6;     ///< |S_r − S_turn| accepted as landing
+  double max_time = 1e9;            ///< stop (with a message) beyond this simulated time
+  double dt_after_turn = 0.1;       ///< Δt cap of the first step after a turning point
 };
 
 /// Reads -scan_* and -load_* options (validated).
@@ -47,7 +47,7 @@ struct ControllerState {
   transport::Phase phase = transport::Phase::Wetting;
   int cycle = 0;
   std::vector<double> turning_times;
-  int stalled = 0;  ///< successive steps without a change of S_r (the run stops after 200)
+  int stalled = 0; ///< successive steps without a change of S_r (the run stops after 200)
 };
 
 /// A wetting and a drainage branch, each as (S_r, ψ̄) points in the order they were visited.
@@ -67,7 +67,7 @@ double loop_area(const Loop& loop);
 double loop_change(const Loop& a, const Loop& b);
 
 class ScanController {
- public:
+public:
   using StepHook = std::function<void(const StepRecord&)>;
   using TurnHook = std::function<void(const StepRecord&)>;
 
@@ -90,19 +90,19 @@ class ScanController {
   /// before restoring the predictor, which a change of loading drops).
   void apply_loading();
 
- private:
+private:
   /// Record of the committed state; its SampleState is kept for the next iteration.
   StepRecord record(const transport::TimeStepper::Trial* trial);
 
-  transport::FlowProblem& flow_;      // not owned
-  transport::TimeStepper& stepper_;   // not owned
+  transport::FlowProblem& flow_;    // not owned
+  transport::TimeStepper& stepper_; // not owned
   ScanParams params_;
   double d_mean_, gamma_;
   ControllerState state_;
   std::vector<StepRecord> records_;
   std::string stop_reason_;
-  transport::SampleState state_now_;  ///< sample numbers of the committed state
-  bool state_now_valid_ = false;      ///< false after the loading changed
+  transport::SampleState state_now_; ///< sample numbers of the committed state
+  bool state_now_valid_ = false;     ///< false after the loading changed
 };
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -14,21 +14,21 @@
 namespace wetpack::scene {
 
 class SignChangeDiagnostic {
- public:
+public:
   static bool read_option(OptionReader& opts);
   /// Opens <dir>/sign_changes.csv (rank 0, listed in the manifest) when `on`.
   SignChangeDiagnostic(MPI_Comm comm, bool on, const std::string& dir);
   /// After each accepted step (collective).
   void on_step(transport::FlowProblem& flow, double time, double dt);
 
- private:
+private:
   MPI_Comm comm_;
   bool on_;
   std::string path_;
   long long step_ = 0;
   std::vector<double> S_prev_, dS_prev_;
-  std::vector<int> run_;  // successive sign flips of ΔS per cell
+  std::vector<int> run_; // successive sign flips of ΔS per cell
   std::vector<double> psi_, du_, S_;
 };
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

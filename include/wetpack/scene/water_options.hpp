@@ -9,4 +9,4 @@ namespace wetpack::scene {
 /// Reads -water_* and -bridge_* options (angles in degrees) and validates them.
 water::WaterParams read_water_params(OptionReader& opts);
 
-}  // namespace wetpack::scene
+} // namespace wetpack::scene

@@ -31,7 +31,7 @@ struct BoundaryFaceSet {
 
 /// All named boundary face sets of a graph and the interior faces (faces in no set).
 class BoundaryFaces {
- public:
+public:
   BoundaryFaces() = default;
   /// Builds `top` and `bottom` from graph.boundary (cells) and the faces that cross the cut
   /// on that side. Not owned: graph.
@@ -45,11 +45,11 @@ class BoundaryFaces {
   /// Faces of owned cells that belong to no boundary set, ascending.
   const std::vector<int>& interior() const { return interior_; }
 
- private:
+private:
   void find_interior();
-  const geometry::CellGraph* graph_ = nullptr;  // not owned
+  const geometry::CellGraph* graph_ = nullptr; // not owned
   std::map<std::string, BoundaryFaceSet> sets_;
   std::vector<int> interior_;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -17,11 +17,11 @@ namespace wetpack::transport {
 /// Per-face bridge quantities at one trial water state, with the derivatives with respect to
 /// the water of the face's own cell (i) and of its neighbour (j).
 struct BridgeEval {
-  std::vector<double> V, dV_i, dV_j;           ///< bridge volume
-  std::vector<double> theta, dtheta_i, dtheta_j;  ///< θ^{n+1} [rad]
-  std::vector<double> F, dF_i, dF_j;           ///< Soulié force (total derivatives)
-  std::vector<double> A, dA_i, dA_j;           ///< conduction area
-  std::vector<std::uint8_t> area_fallback;     ///< toroidal rule fell back to the authors'
+  std::vector<double> V, dV_i, dV_j;             ///< bridge volume
+  std::vector<double> theta, dtheta_i, dtheta_j; ///< θ^{n+1} [rad]
+  std::vector<double> F, dF_i, dF_j;             ///< Soulié force (total derivatives)
+  std::vector<double> A, dA_i, dA_j;             ///< conduction area
+  std::vector<std::uint8_t> area_fallback;       ///< toroidal rule fell back to the authors'
   void resize(std::size_t n_faces);
 };
 
@@ -39,7 +39,7 @@ struct DirectedBridge {
 };
 
 class BridgeNetwork {
- public:
+public:
   BridgeNetwork() = default;
   /// Sets up the per-face constants (weights, gaps, shares) for `graph`; no bridge active.
   BridgeNetwork(const geometry::CellGraph& graph, const water::WaterParams& params);
@@ -68,7 +68,7 @@ class BridgeNetwork {
   /// other bridges of i and j does not turn their angles).
   void rebase(std::span<const double> V_local, std::span<const double> W_local);
 
-  void restore(std::span<const BridgeRecord> records);  ///< re-activates bridges by gid pair
+  void restore(std::span<const BridgeRecord> records); ///< re-activates bridges by gid pair
 
   /// Active bridges of every owned face with their committed θ and V_br^n, per direction.
   std::vector<DirectedBridge> directed_state() const;
@@ -85,15 +85,15 @@ class BridgeNetwork {
   /// Bridges counted once (on the face whose own grain has the lower id).
   std::int64_t local_bridge_count() const;
 
- private:
-  const geometry::CellGraph* graph_ = nullptr;  // not owned
+private:
+  const geometry::CellGraph* graph_ = nullptr; // not owned
   water::WaterParams params_;
   std::vector<std::uint8_t> active_;
   std::vector<double> theta_, V_ref_, weight_, gap_, share_, R_i_, R_j_;
-  std::vector<int> owner_cell_;  ///< owned cell of each face
+  std::vector<int> owner_cell_; ///< owned cell of each face
   /// The face j→i of face i→j when both cells are owned here (−1 otherwise): a pair is
   /// evaluated once, on its lower face, and copied to its mirror with i and j swapped.
   std::vector<int> mirror_;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

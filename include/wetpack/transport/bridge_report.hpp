@@ -14,16 +14,16 @@ namespace wetpack::transport {
 
 struct BridgeReport {
   // Per owned cell.
-  std::vector<double> S, psi, du;              ///< S_i, ψ_i, Δu_i
-  std::vector<double> sigma_cap, sigma_air;    ///< 9 values per cell, row-major
-  std::vector<double> sigma_cap_mean, sigma_air_mean;  ///< −tr/3 of each
+  std::vector<double> S, psi, du;                     ///< S_i, ψ_i, Δu_i
+  std::vector<double> sigma_cap, sigma_air;           ///< 9 values per cell, row-major
+  std::vector<double> sigma_cap_mean, sigma_air_mean; ///< −tr/3 of each
   // Per bridge of an owned cell (lower grain id side).
-  std::vector<std::int64_t> i, j;              ///< grain ids
-  std::vector<double> gap, V, theta, F, A;     ///< θ in rad
+  std::vector<std::int64_t> i, j;          ///< grain ids
+  std::vector<double> gap, V, theta, F, A; ///< θ in rad
 };
 
 /// The report of `flow`'s committed state (evaluates the committed bridges once, cached by
 /// the flow). Local to this rank: no communication.
 BridgeReport bridge_report(FlowProblem& flow);
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -16,16 +16,16 @@ namespace wetpack::transport {
 /// Sample-level numbers of a state (reductions over all ranks).
 struct SampleState {
   double water = 0.0, void_volume = 0.0, cell_volume = 0.0;
-  double saturation = 0.0;     ///< S_r
-  double psi = 0.0;            ///< eq. (7)
+  double saturation = 0.0; ///< S_r
+  double psi = 0.0;        ///< eq. (7)
   double sum_F_ell = 0.0, sum_du_V = 0.0;
-  double boundary_rate = 0.0;  ///< Σ_i B_i at this state under the current loading [volume/time]
+  double boundary_rate = 0.0; ///< Σ_i B_i at this state under the current loading [volume/time]
   double max_S = 0.0, min_S = 1.0;
   std::int64_t bridges = 0;
 };
 
 class FlowDiagnostics {
- public:
+public:
   /// Not owned: op (its ψ exchange is used), state.
   FlowDiagnostics(MPI_Comm comm, FlowOperator& op, const WaterState& state);
 
@@ -38,16 +38,16 @@ class FlowDiagnostics {
   /// Totals of the state's bridge statistics over all ranks (collective).
   BridgeStatistics bridge_statistics() const;
 
- private:
+private:
   /// The evaluation of the committed state (suction and bridges), recomputed after a change.
   FlowEval& committed();
 
   MPI_Comm comm_;
-  FlowOperator* op_;         // not owned
-  const WaterState* state_;  // not owned
+  FlowOperator* op_;        // not owned
+  const WaterState* state_; // not owned
   FlowEval cache_;
   std::uint64_t cache_revision_ = 0;
   bool cache_valid_ = false;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -30,21 +30,21 @@ namespace wetpack::transport {
 
 /// What a trial evaluation is measured against: the committed state of the step. Not owned.
 struct StepBase {
-  const BridgeNetwork& bridges;    ///< topology, θ^n, V_br^n
-  std::span<const double> W;       ///< weight sums of owned and ghost cells (fixed in a step)
-  std::span<const double> V_old;   ///< V^n of owned and ghost cells
+  const BridgeNetwork& bridges;  ///< topology, θ^n, V_br^n
+  std::span<const double> W;     ///< weight sums of owned and ghost cells (fixed in a step)
+  std::span<const double> V_old; ///< V^n of owned and ghost cells
 };
 
 /// Everything the operator computes at one water state.
 struct FlowEval {
-  BridgeEval bridges;              ///< per face: V_br, θ^{n+1}, F, A and their derivatives
-  std::vector<double> psi;         ///< ψ of owned and ghost cells
-  std::vector<double> dpsi_self;   ///< ∂ψ_i/∂V_i per owned cell
-  std::vector<double> dpsi_face;   ///< ∂ψ_i/∂V_j per face of an owned cell
-  std::vector<double> du;          ///< entrapped-air pressure Δu_i per owned cell
-  FaceFluxes faces;                ///< the flux terms' per-face results
-  std::vector<double> flux;        ///< Σ Q + B per owned cell
-  std::vector<double> water;       ///< V_w of owned and ghost cells (kept only with the limiters on)
+  BridgeEval bridges;            ///< per face: V_br, θ^{n+1}, F, A and their derivatives
+  std::vector<double> psi;       ///< ψ of owned and ghost cells
+  std::vector<double> dpsi_self; ///< ∂ψ_i/∂V_i per owned cell
+  std::vector<double> dpsi_face; ///< ∂ψ_i/∂V_j per face of an owned cell
+  std::vector<double> du;        ///< entrapped-air pressure Δu_i per owned cell
+  FaceFluxes faces;              ///< the flux terms' per-face results
+  std::vector<double> flux;      ///< Σ Q + B per owned cell
+  std::vector<double> water;     ///< V_w of owned and ghost cells (kept only with the limiters on)
   void resize(const geometry::CellGraph& graph);
 };
 
@@ -56,7 +56,7 @@ struct JacobianFactors {
 };
 
 class FlowOperator {
- public:
+public:
   /// Not owned: graph.
   FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water,
                const TransportParams& params);
@@ -86,32 +86,33 @@ class FlowOperator {
   /// G, D, H from an evaluation with fluxes. Non-finite rows are noted in `record` and left
   /// in. `fault` poisons grain 0's row of D (tests).
   void assemble_factors(const BridgeNetwork& bridges, const FlowEval& e, JacobianFactors& out,
-                        NonfiniteRecord& record, TestFault::Kind fault = TestFault::Kind::None) const;
+                        NonfiniteRecord& record,
+                        TestFault::Kind fault = TestFault::Kind::None) const;
   /// J = I − Δt (G·D + H) into J (its pattern from MatMatMult(G, D) on the same factors).
   static void form_jacobian(const JacobianFactors& f, double dt, Mat J);
 
   const geometry::CellGraph& graph() const { return graph_; }
   const BoundaryFaces& boundary_faces() const { return faces_; }
   const water::WaterParams& water() const { return water_; }
-  double void_total() const { return void_total_; }  ///< Σ V_void over all ranks
-  double cell_total() const { return cell_total_; }  ///< Σ V_cell over all ranks
+  double void_total() const { return void_total_; } ///< Σ V_void over all ranks
+  double cell_total() const { return cell_total_; } ///< Σ V_cell over all ranks
 
- private:
+private:
   void configure_terms();
 
   MPI_Comm comm_;
-  const geometry::CellGraph& graph_;  // not owned
+  const geometry::CellGraph& graph_; // not owned
   water::WaterParams water_;
   TransportParams params_;
   Loading loading_;
-  BoundaryFaces faces_;  ///< named boundary face sets of graph_
+  BoundaryFaces faces_; ///< named boundary face sets of graph_
   InternalFluxTerm internal_;
   FixedFluxBoundary fixed_flux_;
   ReservoirBoundary reservoir_;
   HomogeneousSource source_;
   double void_total_ = 0.0, cell_total_ = 0.0;
-  VecHandle psi_;  ///< ghosted ψ (the exchange of an evaluation)
-  std::vector<water::BridgeTerm> terms_;  ///< per-cell workspace of evaluate_suction
+  VecHandle psi_;                        ///< ghosted ψ (the exchange of an evaluation)
+  std::vector<water::BridgeTerm> terms_; ///< per-cell workspace of evaluate_suction
   std::vector<double> dpsi_other_;
   PetscLogStage stage_bridges_ = 0;
 };
@@ -121,4 +122,4 @@ void ghost_update(Vec v);
 /// Owned and ghost values of a ghosted vector.
 void local_values(Vec v, std::size_t n_local, std::vector<double>& out);
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

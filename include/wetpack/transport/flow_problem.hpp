@@ -38,7 +38,7 @@
 namespace wetpack::transport {
 
 class FlowProblem {
- public:
+public:
   using BridgeStatistics = transport::BridgeStatistics;
 
   /// Builds the operator, the state, the matrices and the SNES for `graph`. Not owned: graph
@@ -85,8 +85,8 @@ class FlowProblem {
     bool converged = false;
     int snes_iterations = 0, ksp_iterations = 0;
     std::string reason;
-    double max_dS = 0.0;       ///< max |ΔS_i| of the step
-    double boundary_in = 0.0;  ///< water that entered through boundaries/sources in the step
+    double max_dS = 0.0;      ///< max |ΔS_i| of the step
+    double boundary_in = 0.0; ///< water that entered through boundaries/sources in the step
   };
   /// Tries one step of length dt from the committed state; on success the new water and its
   /// own evaluation are held as the trial state until accept() or reject().
@@ -154,7 +154,7 @@ class FlowProblem {
   void form_function(Vec X, Vec F) { residual(X, F, scratch_, true); }
   void form_jacobian(Vec X, Mat A, Mat P);
 
- private:
+private:
   /// Creates everything that depends on `graph` (constructors, rebind); release() frees it
   /// (the solver first, the operator last).
   void bind(const geometry::CellGraph& graph);
@@ -173,25 +173,25 @@ class FlowProblem {
   NonlinearSolver::Setup solver_setup();
 
   MPI_Comm comm_;
-  const geometry::CellGraph* graph_ = nullptr;  // not owned (or held by graph_owner_)
-  std::shared_ptr<const geometry::CellGraph> graph_owner_;  ///< set when shared, else empty
-  water::WaterParams water_;  ///< kept for the operator and state of a rebind
+  const geometry::CellGraph* graph_ = nullptr;             // not owned (or held by graph_owner_)
+  std::shared_ptr<const geometry::CellGraph> graph_owner_; ///< set when shared, else empty
+  water::WaterParams water_; ///< kept for the operator and state of a rebind
   TransportParams params_;
   // The objects bound to graph_ (bind() builds them, release() frees them, rebind() both).
   std::unique_ptr<FlowOperator> op_;
   std::unique_ptr<WaterState> state_;
   std::unique_ptr<FlowDiagnostics> diagnostics_;
   std::unique_ptr<JacobianFactors> factors_;
-  MatHandle J_;                      ///< the product-form Jacobian (solver's matrix)
-  VecHandle X_, F_, lower_, upper_;  ///< ghosted work copy of the solver's x; residual; VI bounds
-  std::vector<double> Xloc_;         ///< owned + ghost values of X_
-  FlowEval scratch_;                 ///< evaluations of the solver callbacks (never committed)
+  MatHandle J_;                     ///< the product-form Jacobian (solver's matrix)
+  VecHandle X_, F_, lower_, upper_; ///< ghosted work copy of the solver's x; residual; VI bounds
+  std::vector<double> Xloc_;        ///< owned + ghost values of X_
+  FlowEval scratch_;                ///< evaluations of the solver callbacks (never committed)
   TrialState trial_;
-  double dt_ = 0.0;                  ///< Δt of the step being solved (set by try_step only)
+  double dt_ = 0.0; ///< Δt of the step being solved (set by try_step only)
   NonfiniteRecord nonfinite_;
-  TestFault::Kind fault_ = TestFault::Kind::None;  ///< test-only injection
+  TestFault::Kind fault_ = TestFault::Kind::None; ///< test-only injection
   PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
-  std::unique_ptr<NonlinearSolver> solver_;  ///< built last on the matrices and vectors above
+  std::unique_ptr<NonlinearSolver> solver_; ///< built last on the matrices and vectors above
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

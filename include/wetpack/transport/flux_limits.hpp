@@ -25,12 +25,12 @@ namespace wetpack::transport {
 /// Settings of the limiters (all off unless `on`).
 struct FluxLimits {
   bool on = false;
-  double link_cap = 0.05;     ///< q_c: |Q| of one face saturates at this [volume/time]
-  double fill_begin = 0.99;   ///< S_0: inflow into a cell starts to be switched off here …
-  double fill_end = 0.995;    ///< S_1: … and is off from here [-]
-  double floor = 0.01;        ///< V_f: boundary outflow stops at this cell water [volume]
-  double floor_band = 0.005;  ///< the outflow switch opens over this much water above V_f [volume]
-  double blend = 1e-5;        ///< ε of the receiver blend w(q) [volume/time]
+  double link_cap = 0.05;    ///< q_c: |Q| of one face saturates at this [volume/time]
+  double fill_begin = 0.99;  ///< S_0: inflow into a cell starts to be switched off here …
+  double fill_end = 0.995;   ///< S_1: … and is off from here [-]
+  double floor = 0.01;       ///< V_f: boundary outflow stops at this cell water [volume]
+  double floor_band = 0.005; ///< the outflow switch opens over this much water above V_f [volume]
+  double blend = 1e-5;       ///< ε of the receiver blend w(q) [volume/time]
 };
 
 /// A value and its derivative in its argument.
@@ -49,8 +49,10 @@ inline Limited link_cap(double q, double q_c) {
 
 /// C¹ smoothstep s(t) = 3t² − 2t³ on [0, 1] (0 below, 1 above) and ds/dt.
 inline Limited smoothstep(double t) {
-  if (t <= 0.0) return {0.0, 0.0};
-  if (t >= 1.0) return {1.0, 0.0};
+  if (t <= 0.0)
+    return {0.0, 0.0};
+  if (t >= 1.0)
+    return {1.0, 0.0};
   return {t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t)};
 }
 
@@ -83,8 +85,8 @@ struct LimitedFlux {
 };
 
 /// Interior face: link cap, then the inflow limiter of the receiving cell (S = V/V_void).
-inline LimitedFlux limit_interior(const FluxLimits& L, double q, double V_i, double Vvoid_i, double V_j,
-                                  double Vvoid_j) {
+inline LimitedFlux limit_interior(const FluxLimits& L, double q, double V_i, double Vvoid_i,
+                                  double V_j, double Vvoid_j) {
   const Limited c = link_cap(q, L.link_cap);
   const Limited fi = fill_switch(V_i / Vvoid_i, L.fill_begin, L.fill_end);
   const Limited fj = fill_switch(V_j / Vvoid_j, L.fill_begin, L.fill_end);
@@ -93,14 +95,15 @@ inline LimitedFlux limit_interior(const FluxLimits& L, double q, double V_i, dou
   // Q_ji = −Q_ij bit for bit.
   const bool into_i = c.v >= 0.0;
   const double m = into_i ? a.v * fi.v + (1.0 - a.v) * fj.v : a.v * fj.v + (1.0 - a.v) * fi.v;
-  const double w_i = into_i ? a.v : 1.0 - a.v;  // weight of cell i's switch
+  const double w_i = into_i ? a.v : 1.0 - a.v; // weight of cell i's switch
   const double dg_dc = m + c.v * a.d * (fi.v - fj.v);
   return {c.v * m, dg_dc * c.d, c.v * w_i * fi.d / Vvoid_i, c.v * (1.0 - w_i) * fj.d / Vvoid_j};
 }
 
 /// Boundary face with a fixed flux q of known sign (inflow > 0 when `inflow`): link cap, then
 /// the fill switch (inflow) or the floor switch (outflow) of the boundary cell.
-inline LimitedFlux limit_boundary(const FluxLimits& L, double q, bool inflow, double V_i, double Vvoid_i) {
+inline LimitedFlux limit_boundary(const FluxLimits& L, double q, bool inflow, double V_i,
+                                  double Vvoid_i) {
   const Limited c = link_cap(q, L.link_cap);
   if (inflow) {
     const Limited f = fill_switch(V_i / Vvoid_i, L.fill_begin, L.fill_end);
@@ -110,4 +113,4 @@ inline LimitedFlux limit_boundary(const FluxLimits& L, double q, bool inflow, do
   return {c.v * h.v, c.d * h.v, c.v * h.d, 0.0};
 }
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -15,19 +15,19 @@
 namespace wetpack::transport {
 
 class NonfiniteRecord {
- public:
+public:
   /// Records owned cell i (and its non-finite bridges in `be`) under `where` ("residual",
   /// "Jacobian" or "state"). Local; keeps the first few cells and bridges.
-  void note(const char* where, std::size_t i, const geometry::CellGraph& graph, const BridgeNetwork& bridges,
-            const BridgeEval& be);
+  void note(const char* where, std::size_t i, const geometry::CellGraph& graph,
+            const BridgeNetwork& bridges, const BridgeEval& be);
   /// One line naming the places, cells and bridges of every rank; empty when none. Collective;
   /// clears the record.
   std::string take_report(MPI_Comm comm);
 
- private:
-  std::string where_;  ///< places seen (" residual Jacobian"), "" none
+private:
+  std::string where_; ///< places seen (" residual Jacobian"), "" none
   std::vector<std::int64_t> cells_;
   std::vector<std::pair<std::int64_t, std::int64_t>> bridges_;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -26,7 +26,7 @@ struct SolverCallbackError : std::runtime_error {
 };
 
 class NonlinearSolver {
- public:
+public:
   using Residual = std::function<void(Vec x, Vec f)>;
   using Jacobian = std::function<void(Vec x, Mat A, Mat P)>;
   /// Truncates the Newton update y at x in place; returns whether it changed y.
@@ -34,9 +34,10 @@ class NonlinearSolver {
 
   struct Setup {
     std::string prefix = "flow_";
-    bool vi = false;             ///< start as SNESVINEWTONRSLS (options may still change it)
-    Vec lower = nullptr, upper = nullptr;  ///< VI bounds (used when the final type is a VI); not owned
-    PreCheck precheck;           ///< line-search pre-check (used when it is not)
+    bool vi = false; ///< start as SNESVINEWTONRSLS (options may still change it)
+    Vec lower = nullptr,
+        upper = nullptr; ///< VI bounds (used when the final type is a VI); not owned
+    PreCheck precheck;   ///< line-search pre-check (used when it is not)
   };
 
   /// Builds the SNES on `f` (residual layout) and `J` (the Jacobian and preconditioning
@@ -48,7 +49,7 @@ class NonlinearSolver {
   struct Outcome {
     bool converged = false;
     int iterations = 0, linear_iterations = 0;
-    std::string reason;  ///< SNESConvergedReasons' name
+    std::string reason; ///< SNESConvergedReasons' name
   };
   /// Solves from the guess in x (overwritten). Throws SolverCallbackError when a callback threw
   /// and PetscFailure when PETSc failed otherwise.
@@ -63,23 +64,22 @@ class NonlinearSolver {
   bool is_vi() const { return is_vi_; }
   SNES snes() const { return snes_; }
 
- private:
+private:
   static PetscErrorCode function_cb(SNES, Vec x, Vec f, void* ctx);
   static PetscErrorCode jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx);
   static PetscErrorCode precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed, void* ctx);
   /// Runs `body`, storing any exception under the callback's name; a PETSc error code out.
-  template <class Body>
-  PetscErrorCode guarded(const char* callback, Body&& body) noexcept;
+  template <class Body> PetscErrorCode guarded(const char* callback, Body&& body) noexcept;
   /// Rethrows the stored exception, if any, as a SolverCallbackError.
   void rethrow_pending();
 
   Residual residual_;
   Jacobian jacobian_;
   PreCheck precheck_;
-  std::exception_ptr pending_;  ///< the first exception of a callback since the last solve
+  std::exception_ptr pending_; ///< the first exception of a callback since the last solve
   std::string pending_callback_;
   bool is_vi_ = false;
   SnesHandle snes_;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -39,19 +39,19 @@ struct EventScope {
 /// What a flux term reads at one trial state. Not owned: everything.
 struct TermState {
   const geometry::CellGraph& graph;
-  const BridgeNetwork& bridges;  ///< which faces carry a bridge
-  const BridgeEval& eval;        ///< A, dA/dV_i, dA/dV_j per face
-  std::span<const double> psi;   ///< suction of owned and ghost cells
-  std::span<const double> V = {};  ///< water of owned and ghost cells (read by the limiters only)
+  const BridgeNetwork& bridges;   ///< which faces carry a bridge
+  const BridgeEval& eval;         ///< A, dA/dV_i, dA/dV_j per face
+  std::span<const double> psi;    ///< suction of owned and ghost cells
+  std::span<const double> V = {}; ///< water of owned and ghost cells (read by the limiters only)
 };
 
 /// Per-face contributions of all flux terms at one state, and the per-cell sources.
 struct FaceFluxes {
-  std::vector<double> Q, dQ_dpsi_i, dQ_dpsi_j, dQ_dA;  ///< per face of an owned cell
+  std::vector<double> Q, dQ_dpsi_i, dQ_dpsi_j, dQ_dA; ///< per face of an owned cell
   /// Direct dependence on the cell waters (flux limiters only; zero otherwise).
   std::vector<double> dQ_dV_i, dQ_dV_j;
-  std::vector<std::uint8_t> used;                      ///< a term acted on the face
-  std::vector<double> source;                          ///< B_i of sources, per owned cell
+  std::vector<std::uint8_t> used; ///< a term acted on the face
+  std::vector<double> source;     ///< B_i of sources, per owned cell
   /// Zeroes everything for `n_faces` faces and `n_owned` cells.
   void reset(std::size_t n_faces, std::size_t n_owned);
   /// Adds a face flux (from water_flux.hpp) to face f.
@@ -74,24 +74,24 @@ struct FaceFluxes {
 /// Storage V_w,i − V_w,i^n: its residual entry and its (unit) diagonal in J.
 struct StorageTerm {
   static double residual(double V, double V_old) { return V - V_old; }
-  static constexpr double diagonal = 1.0;  ///< ∂R_i/∂V_w,i of the storage
+  static constexpr double diagonal = 1.0; ///< ∂R_i/∂V_w,i of the storage
 };
 
 /// Internal flux Q_ij = (K0 A_ij/ℓ_ij)[(ψ_i − ψ_j) − ρg (z_i − z_j)] on every interior face.
 class InternalFluxTerm {
- public:
+public:
   InternalFluxTerm() = default;
   /// K0 [1/(pressure time)], ρg [pressure/length]; faces: the interior ones of `faces`.
   /// With limits.on, the capdem limiters (flux_limits.hpp) act on every face.
-  InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0, double rho_g,
-                   const FluxLimits& limits = {});
+  InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
+                   double rho_g, const FluxLimits& limits = {});
   void add(const TermState& s, FaceFluxes& out) const;
 
- private:
+private:
   double K0_ = 0.0, rho_g_ = 0.0;
   FluxLimits limits_;
-  std::vector<int> face_, cell_;  ///< interior faces and their owned cells
-  std::vector<double> dz_;        ///< z_i − z_j = −ℓ n_z per interior face
+  std::vector<int> face_, cell_; ///< interior faces and their owned cells
+  std::vector<double> dz_;       ///< z_i − z_j = −ℓ n_z per interior face
 };
 
 /// Whether a boundary term feeds its cells or empties them.
@@ -100,46 +100,48 @@ enum class Sense { Inflow, Outflow };
 /// The authors' fixed flux s K0 A Δp on each bridged face of a boundary set (s = +1 inflow,
 /// −1 outflow).
 class FixedFluxBoundary {
- public:
+public:
   FixedFluxBoundary() = default;
   /// Not owned: set (lives in the BoundaryFaces of the problem). With limits.on, the capdem
   /// limiters (flux_limits.hpp: link cap, fill switch on inflow, floor switch on outflow).
-  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, Sense sense, const FluxLimits& limits = {})
-      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(sense == Sense::Inflow ? +1 : -1), limits_(limits) {}
+  FixedFluxBoundary(const BoundaryFaceSet& set, double K0, double delta_p, Sense sense,
+                    const FluxLimits& limits = {})
+      : set_(&set), K0_(K0), delta_p_(delta_p), sign_(sense == Sense::Inflow ? +1 : -1),
+        limits_(limits) {}
   void add(const TermState& s, FaceFluxes& out) const;
 
- private:
-  const BoundaryFaceSet* set_ = nullptr;  // not owned
+private:
+  const BoundaryFaceSet* set_ = nullptr; // not owned
   double K0_ = 0.0, delta_p_ = 0.0;
-  int sign_ = +1;  ///< the flux law's sign of `sense`
+  int sign_ = +1; ///< the flux law's sign of `sense`
   FluxLimits limits_;
 };
 
 /// Reservoir boundary Q_b = (K0 A_b/ℓ_b)(ψ_i − ψ_res) on each bridged face of a set: the
 /// water exchanged with a reservoir held at suction ψ_res (at the cell's height).
 class ReservoirBoundary {
- public:
+public:
   ReservoirBoundary() = default;
   /// Not owned: set.
   ReservoirBoundary(const BoundaryFaceSet& set, double K0, double psi_reservoir)
       : set_(&set), K0_(K0), psi_res_(psi_reservoir) {}
   void add(const TermState& s, FaceFluxes& out) const;
 
- private:
-  const BoundaryFaceSet* set_ = nullptr;  // not owned
+private:
+  const BoundaryFaceSet* set_ = nullptr; // not owned
   double K0_ = 0.0, psi_res_ = 0.0;
 };
 
 /// Homogeneous source B_i = rate V_void,i / Σ V_void (MODEL.md §5): rate > 0 wets, < 0 drains.
 class HomogeneousSource {
- public:
+public:
   HomogeneousSource() = default;
   /// rate [volume/time], signed; void_total = Σ_i V_void,i over all ranks.
   HomogeneousSource(double rate, double void_total) : rate_(rate), void_total_(void_total) {}
   void add(const geometry::CellGraph& graph, FaceFluxes& out) const;
 
- private:
+private:
   double rate_ = 0.0, void_total_ = 1.0;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

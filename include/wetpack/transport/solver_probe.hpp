@@ -21,4 +21,4 @@ namespace wetpack::transport {
 /// InputError on every rank naming PETSc's message. Collective.
 void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params);
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

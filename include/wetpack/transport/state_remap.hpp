@@ -20,11 +20,11 @@ namespace wetpack::transport {
 
 /// What the next step depends on, keyed by grain ids (the owned grains of this rank).
 struct TransportState {
-  std::vector<std::int64_t> gid;      ///< owned grains
-  std::vector<double> water;          ///< V_w per grain [length^3]
-  std::vector<double> last_change;    ///< predictor memory V^n − V^{n−1} per grain [length^3]
-  double last_dt = 0.0;               ///< Δt of that change (0: no predictor)
-  std::vector<DirectedBridge> bridges;  ///< active directed faces with θ^n and V_br^n
+  std::vector<std::int64_t> gid;       ///< owned grains
+  std::vector<double> water;           ///< V_w per grain [length^3]
+  std::vector<double> last_change;     ///< predictor memory V^n − V^{n−1} per grain [length^3]
+  double last_dt = 0.0;                ///< Δt of that change (0: no predictor)
+  std::vector<DirectedBridge> bridges; ///< active directed faces with θ^n and V_br^n
 };
 
 /// Per-cell values of a state in the owned-cell order of a graph.
@@ -35,13 +35,15 @@ struct CellValues {
 /// Water and predictor of `state` for the owned cells of `graph`, by grain id. A grain of
 /// `graph` that `state` does not hold on this rank (it changed rank, or it is not the same
 /// packing) is a RunError naming it, agreed on every rank of `comm`. Collective.
-CellValues remap_cells(MPI_Comm comm, const TransportState& state, const geometry::CellGraph& graph);
+CellValues remap_cells(MPI_Comm comm, const TransportState& state,
+                       const geometry::CellGraph& graph);
 
 /// The bridges of `state` whose pair is still a face of an owned cell of `graph` (the others
 /// are dropped: their grains no longer touch the same Voronoi face). Pure function.
-std::vector<DirectedBridge> surviving_bridges(const TransportState& state, const geometry::CellGraph& graph);
+std::vector<DirectedBridge> surviving_bridges(const TransportState& state,
+                                              const geometry::CellGraph& graph);
 
 /// Σ V_w of a state over all ranks, in the order of the owned grains (collective).
 double total_water(MPI_Comm comm, const TransportState& state);
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

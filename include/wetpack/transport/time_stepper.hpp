@@ -13,18 +13,18 @@ namespace wetpack::transport {
 /// Everything the stepper remembers between steps (for checkpoints).
 struct StepperState {
   double time = 0.0;
-  double dt = 0.1;       ///< proposal for the next step
+  double dt = 0.1; ///< proposal for the next step
   std::int64_t steps = 0;
-  std::int64_t failures = 0;  ///< diverged solves so far (each halved Δt)
+  std::int64_t failures = 0; ///< diverged solves so far (each halved Δt)
 };
 
 class TimeStepper {
- public:
+public:
   /// Not owned: flow.
   TimeStepper(FlowProblem& flow, const TransportParams& params);
 
   struct Trial {
-    double dt = 0.0;  ///< the step actually tried (after any halvings)
+    double dt = 0.0; ///< the step actually tried (after any halvings)
     FlowProblem::StepResult result;
     int retries = 0;
   };
@@ -40,11 +40,11 @@ class TimeStepper {
   void set_state(const StepperState& s) { state_ = s; }
   bool implicit() const { return implicit_; }
 
- private:
-  FlowProblem& flow_;  // not owned
+private:
+  FlowProblem& flow_; // not owned
   TransportParams params_;
   StepperState state_;
   bool implicit_ = true;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

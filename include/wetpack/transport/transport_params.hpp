@@ -9,30 +9,32 @@ namespace wetpack::transport {
 
 /// How the implicit solve keeps every cell saturation strictly inside (0, 1).
 enum class BoundStrategy {
-  PreCheck,  ///< line-search pre-check truncating the Newton update (PFLOTRAN style; default)
-  VI         ///< SNESVI bounds (vinewtonrsls) strictly inside (0, 1)
+  PreCheck, ///< line-search pre-check truncating the Newton update (PFLOTRAN style; default)
+  VI        ///< SNESVI bounds (vinewtonrsls) strictly inside (0, 1)
 };
 
 /// Flux law and time-stepping controls. Units: the paper's dimensionless units.
 struct TransportParams {
-  double K0 = 5.0;        ///< conductivity per unit wet area
-  double rho_g = 0.0;     ///< ρ g (0: no gravity, Table 1)
-  std::string scheme = "implicit";  ///< implicit (backward Euler + SNES) | explicit (forward Euler)
+  double K0 = 5.0;                 ///< conductivity per unit wet area
+  double rho_g = 0.0;              ///< ρ g (0: no gravity, Table 1)
+  std::string scheme = "implicit"; ///< implicit (backward Euler + SNES) | explicit (forward Euler)
   BoundStrategy bounds = BoundStrategy::PreCheck;
-  double bound_margin = 1e-6;  ///< S kept in [margin, 1 − margin] by the VI bounds
-  double fraction_to_boundary = 0.9;  ///< pre-check: the update covers at most this share of the way to a bound
+  double bound_margin = 1e-6; ///< S kept in [margin, 1 − margin] by the VI bounds
+  double fraction_to_boundary =
+      0.9; ///< pre-check: the update covers at most this share of the way to a bound
   double dt_initial = 0.1;
   double dt_min = 1e-8;
   double dt_max = 50.0;
-  double target_dS = 0.02;  ///< aim at this max |ΔS_i| per step
-  int hard_iterations = 8;  ///< a step needing more Newton iterations shrinks the next one
-  int max_retries = 16;     ///< halvings of Δt after a diverged solve before giving up
-  bool predictor = true;    ///< initial Newton guess by extrapolating the last step
-  bool adapt = true;        ///< false: every step is dt_initial (shortened only to land on a turning point)
-  FluxLimits limits;        ///< the authors' limiters as smooth flux limiters (capdem scene)
+  double target_dS = 0.02; ///< aim at this max |ΔS_i| per step
+  int hard_iterations = 8; ///< a step needing more Newton iterations shrinks the next one
+  int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
+  bool predictor = true;   ///< initial Newton guess by extrapolating the last step
+  bool adapt =
+      true; ///< false: every step is dt_initial (shortened only to land on a turning point)
+  FluxLimits limits; ///< the authors' limiters as smooth flux limiters (capdem scene)
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
 TransportParams read_transport_params(OptionReader& opts);
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -24,22 +24,22 @@ namespace wetpack::transport {
 /// Bridge-steps accumulated over accepted steps (each bridge counted once per step).
 struct BridgeStatistics {
   std::int64_t bridge_steps = 0;
-  std::int64_t outside_calibration = 0;  ///< v > 0.05 or θ > 50° (Soulié's fit extrapolated)
-  std::int64_t area_fallbacks = 0;       ///< toroidal area rule fell back to the authors'
+  std::int64_t outside_calibration = 0; ///< v > 0.05 or θ > 50° (Soulié's fit extrapolated)
+  std::int64_t area_fallbacks = 0;      ///< toroidal area rule fell back to the authors'
 };
 
 /// A solved step not yet committed: V^{n+1} and the evaluation of exactly this water.
 struct TrialState {
-  VecHandle water;                  ///< V^{n+1} (ghosted)
-  std::vector<double> water_local;  ///< its owned and ghost values
-  FlowEval eval;                    ///< bridges, suction and fluxes at `water` (made for it)
-  double dt = 0.0;                  ///< the step length
-  double inflow = 0.0;              ///< water that entered through boundaries/sources in the step
-  bool ready = false;               ///< holds a step that may be committed
+  VecHandle water;                 ///< V^{n+1} (ghosted)
+  std::vector<double> water_local; ///< its owned and ghost values
+  FlowEval eval;                   ///< bridges, suction and fluxes at `water` (made for it)
+  double dt = 0.0;                 ///< the step length
+  double inflow = 0.0;             ///< water that entered through boundaries/sources in the step
+  bool ready = false;              ///< holds a step that may be committed
 };
 
 class WaterState {
- public:
+public:
   /// No water, no bridge. Not owned: graph.
   WaterState(MPI_Comm comm, const geometry::CellGraph& graph, const water::WaterParams& water);
   WaterState(const WaterState&) = delete;
@@ -80,13 +80,13 @@ class WaterState {
   /// Changes whenever the committed water or bridges may have changed (diagnostics' caches).
   std::uint64_t revision() const { return revision_; }
 
- private:
+private:
   /// W from the current topology, exchanged, then V_br^n rebuilt with it (MODEL.md §2).
   void refresh_topology();
   void count_bridges(const BridgeEval& eval);
 
   MPI_Comm comm_;
-  const geometry::CellGraph* graph_;  // not owned
+  const geometry::CellGraph* graph_; // not owned
   BridgeNetwork bridges_;
   VecHandle V_, W_, last_change_;
   std::vector<double> Vloc_, Wloc_;
@@ -96,4 +96,4 @@ class WaterState {
   std::uint64_t revision_ = 0;
 };
 
-}  // namespace wetpack::transport
+} // namespace wetpack::transport

@@ -29,20 +29,20 @@ inline constexpr double kAuthorsRuptureCap = 0.5;
 
 /// Which rupture distance ends a bridge.
 enum class RuptureRule {
-  Paper,  ///< rupture when δ > (1 + θ/2) V_br^(1/3) (default)
+  Paper,   ///< rupture when δ > (1 + θ/2) V_br^(1/3) (default)
   Authors, ///< rupture when δ ≥ min(V_br^(1/3), 0.5)
-  Exact     ///< rupture when δ exceeds the exact (Young–Laplace) rupture gap (exact_bridge.hpp)
+  Exact    ///< rupture when δ exceeds the exact (Young–Laplace) rupture gap (exact_bridge.hpp)
 };
 
 /// Defaults of the authors' formation rule (MODEL.md §2), used by WaterParams and its options.
-inline constexpr double kDefaultFormationGap = 0.2;    ///< f in δ ≤ f min(R_i, R_j)
-inline constexpr double kDefaultFormationWater = 0.1;  ///< V_w,i + V_w,j threshold
+inline constexpr double kDefaultFormationGap = 0.2;   ///< f in δ ≤ f min(R_i, R_j)
+inline constexpr double kDefaultFormationWater = 0.1; ///< V_w,i + V_w,j threshold
 
 /// True when a bridge forms between neighbours i and j.
 /// @param gap          surface gap δ_ij = ℓ_ij − R_i − R_j (< 0 for overlap)
 /// @param V_w_i, V_w_j cell water volumes
 /// @param gap_factor   f of the authors' rule (≥ 0)
-/// @param water_threshold minimum pair water V_w,i + V_w,j 
+/// @param water_threshold minimum pair water V_w,i + V_w,j
 bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double V_w_i,
                   double V_w_j, double gap_factor = kDefaultFormationGap,
                   double water_threshold = kDefaultFormationWater);

@@ -28,17 +28,17 @@ namespace wetpack::water {
 
 /// Which conduction-area rule the transport uses.
 enum class AreaRule {
-  Authors, ///< min(V_br^(2/3), A_face) (default)
+  Authors,  ///< min(V_br^(2/3), A_face) (default)
   Toroidal, ///< π ρ2² of the toroidal bridge, authors' rule as fallback
   ExactNeck ///< π ρ² of the tabulated exact neck (exact_bridge.hpp), capped by A_face
 };
 
 /// Area and derivatives. dA_dV is 0 where A is capped by A_face or V_br ≤ 0.
 struct ConductionArea {
-  double A = 0.0;         ///< conduction area [length²]
-  double dA_dV = 0.0;     ///< ∂A/∂V_br at fixed θ
-  double dA_dtheta = 0.0; ///< ∂A/∂θ at fixed V_br (toroidal only) [per rad]
-  bool fallback = false;  ///< toroidal rule requested and the authors' rule has a share > 0
+  double A = 0.0;              ///< conduction area [length²]
+  double dA_dV = 0.0;          ///< ∂A/∂V_br at fixed θ
+  double dA_dtheta = 0.0;      ///< ∂A/∂θ at fixed V_br (toroidal only) [per rad]
+  bool fallback = false;       ///< toroidal rule requested and the authors' rule has a share > 0
   double authors_weight = 0.0; ///< share w of the authors' rule in the toroidal blend [0, 1]
 };
 

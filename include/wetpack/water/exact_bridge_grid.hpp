@@ -13,8 +13,12 @@ inline constexpr double kLogVMin = -16.11809565095832; // ln 1e-7
 inline constexpr double kLogVMax = 0.6931471805599453; // ln 2
 inline constexpr double kThetaMaxDeg = 110.0;
 
-inline double log_volume(int i) { return kLogVMin + (kLogVMax - kLogVMin) * i / (kNv - 1); }
-inline double volume(int i) { return std::exp(log_volume(i)); }
+inline double log_volume(int i) {
+  return kLogVMin + (kLogVMax - kLogVMin) * i / (kNv - 1);
+}
+inline double volume(int i) {
+  return std::exp(log_volume(i));
+}
 /// u nodes cluster near contact (u_i = (i/(kNu−1))²): at small volumes the force falls over
 /// gaps of order √(V/R), far below the rupture gap (of order V^(1/3)).
 inline double u(int i) {
@@ -22,7 +26,11 @@ inline double u(int i) {
   return x * x;
 }
 /// Grid coordinate of u (inverse of u(i)) and its derivative.
-inline double u_index(double u) { return (kNu - 1) * std::sqrt(u); }
-inline double theta(int i) { return kThetaMaxDeg * std::numbers::pi / 180.0 * i / (kNt - 1); }
+inline double u_index(double u) {
+  return (kNu - 1) * std::sqrt(u);
+}
+inline double theta(int i) {
+  return kThetaMaxDeg * std::numbers::pi / 180.0 * i / (kNt - 1);
+}
 
 } // namespace wetpack::water::exact_bridge_grid

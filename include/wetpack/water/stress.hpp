@@ -34,13 +34,20 @@ StressTensor capillary_stress(double V, std::span<const StressBridge> bridges);
 StressTensor air_stress(double sum_du_V_cell, double V);
 
 /// Trace of a tensor.
-inline double trace(const StressTensor& s) { return s.trace(); }
+inline double trace(const StressTensor& s) {
+  return s.trace();
+}
 
 /// Mean stress −tr(σ)/3: positive for σ_cap (attractive bridges), negative for σ_air; the
 /// scalar of the per-cell histograms (paper Fig. 7).
-inline double mean_stress(const StressTensor& s) { return -s.trace() / 3.0; }
+inline double mean_stress(const StressTensor& s) {
+  return -s.trace() / 3.0;
+}
 
 /// Writes the 9 values of `s` row by row to out[0..8].
-inline void copy_row_major(const StressTensor& s, double* out) { Eigen::Map<StressTensor> m(out); m = s; }
+inline void copy_row_major(const StressTensor& s, double* out) {
+  Eigen::Map<StressTensor> m(out);
+  m = s;
+}
 
 } // namespace wetpack::water

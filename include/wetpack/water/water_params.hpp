@@ -27,14 +27,15 @@ inline constexpr double kDefaultThetaMaxDeg = 60.0;
 
 /// Water-model parameters, dimensionless (Table 1 units). Option names in brackets.
 struct WaterParams {
-  double gamma = 0.01;                 ///< surface tension γ [-water_gamma]
-  double alpha = 10.0;                 ///< contact-angle coefficient α, θ in rad [-water_alpha]
-  double theta_min = deg_to_rad(kDefaultThetaMinDeg);  ///< θ_min [rad] [-water_theta_min, deg]
+  double gamma = 0.01; ///< surface tension γ [-water_gamma]
+  double alpha = 10.0; ///< contact-angle coefficient α, θ in rad [-water_alpha]
+  double theta_min = deg_to_rad(kDefaultThetaMinDeg); ///< θ_min [rad] [-water_theta_min, deg]
   double theta_max = deg_to_rad(kDefaultThetaMaxDeg); ///< θ_max [rad] [-water_theta_max, deg]
-  double u_a = 0.01;                   ///< atmospheric air pressure u_a [-water_air_pressure]
-  double s_rc = 0.98;                  ///< air-entrapment saturation S_rc [-water_s_rc]
-  double formation_gap = kDefaultFormationGap;          ///< f in δ ≤ f min(R) [-bridge_formation_gap]
-  double formation_water = kDefaultFormationWater;        ///< V_w,i + V_w,j threshold [-bridge_formation_water]
+  double u_a = 0.01;  ///< atmospheric air pressure u_a [-water_air_pressure]
+  double s_rc = 0.98; ///< air-entrapment saturation S_rc [-water_s_rc]
+  double formation_gap = kDefaultFormationGap; ///< f in δ ≤ f min(R) [-bridge_formation_gap]
+  double formation_water =
+      kDefaultFormationWater; ///< V_w,i + V_w,j threshold [-bridge_formation_water]
   FormationRule formation = FormationRule::AuthorsGap; ///< (f = 0 is strict contact)
   RuptureRule rupture = RuptureRule::Paper;            ///< [-bridge_rupture paper|authors]
   AreaRule area = AreaRule::Authors;                   ///< [-water_area authors|toroidal]

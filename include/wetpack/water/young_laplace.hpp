@@ -31,7 +31,8 @@ struct Profile {
 
 /// Profile for filling angle β, gap d ≥ 0 (in R) and contact angle θ [rad]: shoots h,
 /// starting from h_guess (NaN: the toroidal estimate).
-Profile solve_beta(double beta, double d, double theta, double h_guess = std::numeric_limits<double>::quiet_NaN());
+Profile solve_beta(double beta, double d, double theta,
+                   double h_guess = std::numeric_limits<double>::quiet_NaN());
 
 /// Stable-branch bridge of volume v at gap d: ok = false above the rupture gap.
 /// beta_fold (optional, > 0): the fold's filling angle at d if known (skips its search).
