@@ -11,7 +11,8 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(build-essential cmake pkg-config git petsc-dev libopenmpi-dev openmpi-bin
-          libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-scipy python3-numpy)
+          libeigen3-dev libhdf5-openmpi-dev voro++-dev catch2 python3-matplotlib python3-scipy python3-numpy
+          clang-format)
 
 # Optional, only for `render` (never installed by run/test/build).
 OPTIONAL_PACKAGES=(paraview python3-paraview xvfb)

@@ -67,3 +67,12 @@ add_subdirectory(outputs)
 
 # The layers: water and core build without PETSc, MPI or HDF5; include lines follow the links.
 add_subdirectory(layers)
+
+# Formatting: every C++ source follows .clang-format (clang-format 14, Debian 12; wetpack.sh
+# installs it). Fails with the first file and line that differ; apply `clang-format -i` to fix.
+find_program(WETPACK_CLANG_FORMAT clang-format)
+if(WETPACK_CLANG_FORMAT)
+  add_test(NAME format_check
+    COMMAND sh -c "find src include tests benchmarks tools -name '*.cpp' -o -name '*.hpp' | sort | xargs ${WETPACK_CLANG_FORMAT} --dry-run --Werror"
+    WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+endif()
