@@ -10,6 +10,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/hash.hpp"
+#include "wetpack/dem/neighbor_list.hpp"
 
 namespace wetpack::dem {
 
@@ -26,22 +27,6 @@ struct Grain {
   Vec3 x;
   double radius; // unscaled
 };
-
-int distinct_neighbors(int c, int n, int out[3]) {
-  if (n == 1) {
-    out[0] = 0;
-    return 1;
-  }
-  if (n == 2) {
-    out[0] = 0;
-    out[1] = 1;
-    return 2;
-  }
-  out[0] = (c + n - 1) % n;
-  out[1] = c;
-  out[2] = (c + 1) % n;
-  return 3;
-}
 
 /// Hash of the j-th drawn radius.
 inline std::uint64_t radius_hash(std::uint64_t seed, std::int64_t j) {
@@ -244,8 +229,8 @@ InsertionResult random_insertion(const InsertionParams& prm,
             const std::int64_t cell = (static_cast<std::int64_t>(l) * ny + iy) * nx + ix;
             const double r = r_pending;
             int dz[3], dy[3], dx[3];
-            const int mz = distinct_neighbors(l, nz, dz), my = distinct_neighbors(iy, ny, dy),
-                      mx = distinct_neighbors(ix, nx, dx);
+            const int mz = periodic_neighbors(l, nz, dz), my = periodic_neighbors(iy, ny, dy),
+                      mx = periodic_neighbors(ix, nx, dx);
             bool free = false;
             Vec3 x;
             for (int t = 0; t < positions_per_phase && !free; ++t) {

@@ -9,25 +9,6 @@
 
 namespace wetpack::dem {
 
-namespace {
-/// Distinct neighbour-cell indices of cell c along a periodic axis with n cells.
-int periodic_neighbors(int c, int n, int out[3]) {
-  if (n == 1) {
-    out[0] = 0;
-    return 1;
-  }
-  if (n == 2) {
-    out[0] = 0;
-    out[1] = 1;
-    return 2;
-  }
-  out[0] = (c + n - 1) % n;
-  out[1] = c;
-  out[2] = (c + 1) % n;
-  return 3;
-}
-} // namespace
-
 void NeighborList::build(const Particles& p, const geometry::Box& box, double skin,
                          double radius_scale) {
   skin_ = skin;

@@ -6,20 +6,9 @@
 #include <numbers>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/hash.hpp"
 
 namespace wetpack::dem {
-
-namespace {
-inline std::uint64_t splitmix64(std::uint64_t z) {
-  z += 0x9e3779b97f4a7c15ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-inline double unit(std::uint64_t h) {
-  return static_cast<double>(h >> 11) * 0x1.0p-53;
-}
-} // namespace
 
 geometry::Box tiled_box(const geometry::Box& box, const TileCounts& t) {
   return {{box.length.x * t.nx, box.length.y * t.ny, box.length.z * t.nz}};
@@ -58,7 +47,8 @@ void random_velocities(Particles& p, double speed, std::uint64_t seed) {
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     const std::uint64_t h =
         splitmix64(seed ^ splitmix64(0x9e3779b97f4a7c15ULL + static_cast<std::uint64_t>(p.id[i])));
-    const double cz = 2.0 * unit(h) - 1.0, phi = 2.0 * std::numbers::pi * unit(splitmix64(h));
+    const double cz = 2.0 * unit_real(h) - 1.0,
+                 phi = 2.0 * std::numbers::pi * unit_real(splitmix64(h));
     const double sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
     p.v[i] = {speed * sz * std::cos(phi), speed * sz * std::sin(phi), speed * cz};
     p.omega[i] = {};

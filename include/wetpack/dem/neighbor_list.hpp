@@ -18,6 +18,24 @@
 
 namespace wetpack::dem {
 
+/// Distinct neighbour-cell indices of cell c along a periodic axis with n cells (c − 1, c,
+/// c + 1 modulo n; fewer when n < 3). Returns how many were written to `out`.
+inline int periodic_neighbors(int c, int n, int out[3]) {
+  if (n == 1) {
+    out[0] = 0;
+    return 1;
+  }
+  if (n == 2) {
+    out[0] = 0;
+    out[1] = 1;
+    return 2;
+  }
+  out[0] = (c + n - 1) % n;
+  out[1] = c;
+  out[2] = (c + 1) % n;
+  return 3;
+}
+
 /// CSR neighbour list. Rebuild with build(); check staleness with max_displacement().
 class NeighborList {
 public:
