@@ -44,6 +44,7 @@ set(WETPACK_WARNINGS -Wall -Wextra)
 #   parallel    slab decomposition, reproducible sums             (geometry)
 #   dem         grains, contact laws, integrator                  (parallel)
 #   transport   residual, Jacobian, time stepping                 (geometry, water)
+#   mech        capillary forces on grains, quasistatic relaxation (dem, transport)
 #   io          HDF5/XDMF, CSV, provenance                        (core_petsc, HDF5)
 #   scene       protocols, controller, outputs                    (everything)
 # core_petsc's sources sit in src/core/ beside core's; they are the ones named here. Any
@@ -86,13 +87,15 @@ wetpack_layer(dem LINK wetpack_core_petsc wetpack_geometry wetpack_parallel)
 # The DEM force loop: sqrt of a non-negative number needs no errno check (results unchanged).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/dem/dem_solver.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 wetpack_layer(transport LINK wetpack_core_petsc wetpack_geometry wetpack_water)
+wetpack_layer(mech LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpack_parallel
+  wetpack_dem wetpack_transport)
 wetpack_layer(io LINK wetpack_core_petsc ${HDF5_C_LIBRARIES})
 target_include_directories(wetpack_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(wetpack_io PUBLIC
   WETPACK_VERSION="${PROJECT_VERSION}" WETPACK_GIT_COMMIT="${WETPACK_GIT_COMMIT}"
   WETPACK_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 wetpack_layer(scene LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpack_parallel
-  wetpack_dem wetpack_transport wetpack_io)
+  wetpack_dem wetpack_transport wetpack_mech wetpack_io)
 
 # Everything, for the executable, the tests and the benchmarks.
 add_library(wetpack_all INTERFACE)

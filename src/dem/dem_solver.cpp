@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/parallel/reproducible_sum.hpp"
@@ -43,10 +44,100 @@ void DemSolver::rebuild(Particles& p) {
   if (springs_in_list_)
     store_springs(p); // migration carries p.springs
   decomp_.migrate(p);
-  decomp_.build_ghosts(p, 2.0 * r_max_ * radius_scale_ + params_.skin);
+  decomp_.build_ghosts(p, 2.0 * r_max_ * radius_scale_ + params_.skin + bond_range_);
   list_.build(p, box_, params_.skin, radius_scale_);
   load_springs(p);
+  resolve_bonds(p);
   ++n_rebuilds_;
+}
+
+void DemSolver::set_bonds(Particles& p, BondLaw law, double range, bool friction) {
+  if (!(range >= 0.0))
+    throw InputError("DEM bond range must be >= 0");
+  bond_law_ = std::move(law);
+  bond_range_ = bond_law_ ? range : 0.0;
+  bond_friction_ = friction && static_cast<bool>(bond_law_);
+  rebuild(p);
+  compute_forces(p);
+}
+
+// Each bond of owned grain i finds its partner among the entries of p (owned or ghost): the
+// copy nearest by x/y minimum image (z images are separate ghost entries), and the list entry
+// of the pair when the pair is listed (touching pairs always are).
+void DemSolver::resolve_bonds(const Particles& p) {
+  const std::size_t n = p.n_owned;
+  bond_begin_.assign(n + 1, 0);
+  bond_j_.clear();
+  bond_image_.clear();
+  bond_entry_.clear();
+  bond_coef_.clear();
+  entry_bond_force_.assign(bond_law_ ? list_.n_pairs() : 0, 0.0);
+  unresolved_bonds_ = 0;
+  if (!bond_law_)
+    return;
+  std::unordered_map<std::int64_t, std::vector<std::uint32_t>> where;
+  where.reserve(p.size());
+  for (std::size_t j = 0; j < p.size(); ++j)
+    where[p.id[j]].push_back(static_cast<std::uint32_t>(j));
+  for (std::size_t i = 0; i < n; ++i) {
+    for (const GrainBond& b : p.bonds[i]) {
+      const auto it = where.find(b.other_id);
+      double best = std::numeric_limits<double>::infinity();
+      std::uint32_t best_j = 0;
+      Vec3 best_image{};
+      if (it != where.end())
+        for (const std::uint32_t j : it->second) {
+          if (j == i)
+            continue;
+          const Vec3 raw = p.x[j] - p.x[i];
+          const Vec3 d = box_.minimum_image(raw, true, true, false);
+          if (dot(d, d) < best) {
+            best = dot(d, d);
+            best_j = j;
+            best_image = d - raw;
+          }
+        }
+      if (!(best < std::numeric_limits<double>::infinity())) {
+        ++unresolved_bonds_;
+        best_j = static_cast<std::uint32_t>(i); // a self bond pulls nothing (skipped)
+      }
+      std::int64_t entry = -1;
+      for (std::size_t k = list_.begin(i); k < list_.end(i); ++k)
+        if (list_.neighbor(k) == best_j)
+          entry = static_cast<std::int64_t>(k);
+      bond_j_.push_back(best_j);
+      bond_coef_.push_back(
+          bond_law_.prepare(b, p.radius[i] * radius_scale_, p.radius[best_j] * radius_scale_));
+      bond_image_.push_back(best_image);
+      bond_entry_.push_back(entry);
+    }
+    bond_begin_[i + 1] = bond_j_.size();
+  }
+  bond_force_.assign(bond_j_.size(), 0.0);
+  bond_sum_.assign(n, Vec3{});
+}
+
+void DemSolver::bond_forces_into(const Particles& p) {
+  const double s = radius_scale_;
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    Vec3 sum{};
+    const double ri = p.radius[i] * s;
+    for (std::size_t b = bond_begin_[i]; b < bond_begin_[i + 1]; ++b) {
+      const std::uint32_t j = bond_j_[b];
+      double F = 0.0;
+      if (j != i) {
+        const Vec3 d = (p.x[j] + bond_image_[b]) - p.x[i];
+        const double dist = std::sqrt(dot(d, d));
+        const double rj = p.radius[j] * s;
+        F = bond_law_.force(bond_coef_[b], dist - ri - rj);
+        sum += (F / dist) * d; // attraction: towards j
+      }
+      bond_force_[b] = F;
+      if (bond_entry_[b] >= 0)
+        entry_bond_force_[static_cast<std::size_t>(bond_entry_[b])] = F;
+    }
+    bond_sum_[i] = sum;
+  }
 }
 
 void DemSolver::load_springs(const Particles& p) {
@@ -156,6 +247,11 @@ void DemSolver::compute_forces(Particles& p) {
   std::uint8_t* __restrict has = has_spring_.data();
   if (!spring)
     std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
+  const bool bonded = static_cast<bool>(bond_law_);
+  if (bonded)
+    bond_forces_into(p);
+  // Capillary-raised Coulomb limit μ (F_n + F_b): the bond force of each list entry.
+  const double* __restrict cap = bond_friction_ ? entry_bond_force_.data() : nullptr;
 
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 xi = X[i], vi = V[i], wi = W[i];
@@ -198,7 +294,8 @@ void DemSolver::compute_forces(Particles& p) {
         if (has[k])
           xi_t = rotate_spring(hist[k], nrm);
         xi_t += dt * (v_rel - v_n * nrm);
-        const Vec3 ft = tangential_spring(kappa * hz.stiffness, mu, hz.force, xi_t);
+        const Vec3 ft =
+            tangential_spring(kappa * hz.stiffness, mu, cap ? hz.force + cap[k] : hz.force, xi_t);
         tc = ft;
         hist[k] = xi_t;
         has[k] = 1;
@@ -233,6 +330,8 @@ void DemSolver::compute_forces(Particles& p) {
       }
     }
     p.force[i] = f + mi * gravity;
+    if (bonded)
+      p.force[i] += bond_sum_[i];
     p.torque[i] = t;
   }
   springs_in_list_ = true;
@@ -256,6 +355,16 @@ void DemSolver::compute_forces(Particles& p) {
       damp_vec(p.torque[i], p.omega[i]);
     }
   }
+}
+
+double DemSolver::kinetic_energy(const Particles& p) const {
+  std::vector<double> terms(p.n_owned);
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    const double r = p.radius[i] * radius_scale_;
+    terms[i] = 0.5 * p.mass[i] * dot(p.v[i], p.v[i]) +
+               0.2 * p.mass[i] * r * r * dot(p.omega[i], p.omega[i]);
+  }
+  return parallel::reproducible_sum(decomp_.comm(), terms);
 }
 
 DemStats DemSolver::stats(const Particles& p) const {
@@ -309,6 +418,59 @@ DemStats DemSolver::stats(const Particles& p) const {
   st.coordination_no_rattlers =
       global_int[3] > 0 ? static_cast<double>(global_int[2]) / global_int[3] : 0.0;
   return st;
+}
+
+// Love–Weber sums, compression positive: −Σ_pairs F_ij ⊗ d_ij with F_ij the force on i from
+// j and d_ij = x_j − x_i; every owned grain adds half of each of its pairs (the other half
+// comes from j's side), so a pair counts once whatever the partition.
+PairStressSums DemSolver::pair_stress_sums(const Particles& p) const {
+  const std::size_t n = p.n_owned;
+  std::vector<double> terms(18 * n, 0.0);
+  const double s = radius_scale_, e_star = model_.pair_modulus;
+  const double kappa = model_.params.kt_over_kn;
+  const bool spring = model_.params.tangential == TangentialModel::spring;
+  const bool listed = list_.n_owned() == n;
+  auto add = [&](double* t, const Vec3& f, const Vec3& d) {
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        t[3 * a + b] -= 0.5 * f[a] * d[b];
+  };
+  for (std::size_t i = 0; listed && i < n; ++i) {
+    double* t = &terms[18 * i];
+    const Vec3 xi = p.x[i];
+    const double ri = p.radius[i] * s;
+    for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
+      const std::uint32_t j = list_.neighbor(k);
+      const Vec3 d = (p.x[j] + list_.image(k)) - xi;
+      const double rj = p.radius[j] * s, sum_r = ri + rj;
+      const double r2 = dot(d, d);
+      if (r2 >= sum_r * sum_r)
+        continue;
+      const double dist = std::sqrt(r2);
+      const Vec3 nrm = (1.0 / dist) * d;
+      const HertzForce hz = hertz_normal(e_star, reduced_radius(ri, rj), sum_r - dist);
+      Vec3 f = -hz.force * nrm;
+      if (spring && has_spring_.size() > k && has_spring_[k])
+        f += -(kappa * hz.stiffness) * rotate_spring(spring_[k], nrm);
+      add(t, f, d);
+    }
+    if (bond_law_ && bond_begin_.size() == n + 1)
+      for (std::size_t b = bond_begin_[i]; b < bond_begin_[i + 1]; ++b) {
+        const std::uint32_t j = bond_j_[b];
+        if (j == i)
+          continue;
+        const Vec3 d = (p.x[j] + bond_image_[b]) - xi;
+        const double dist = std::sqrt(dot(d, d));
+        add(t + 9, (bond_force_[b] / dist) * d, d);
+      }
+  }
+  const std::vector<double> sums = parallel::reproducible_sums(decomp_.comm(), terms, 18);
+  PairStressSums out;
+  for (int c = 0; c < 9; ++c) {
+    out.contact[c] = sums[c];
+    out.bonds[c] = sums[9 + c];
+  }
+  return out;
 }
 
 } // namespace wetpack::dem

@@ -111,7 +111,11 @@ std::string clear_output_dir(const std::string& dir) {
       dirs.push_back(p.string());
       continue;
     }
-    if (fs::is_symlink(p, ec) || fs::is_regular_file(p, ec))
+    // A listed file that is gone already (removed by hand, or never written because the
+    // run failed first) is no error: only a failed removal is.
+    const bool present = fs::is_symlink(p, ec) || fs::is_regular_file(p, ec);
+    ec.clear();
+    if (present)
       fs::remove(p, ec); // a link itself, never its target
     if (ec)
       return "cannot remove " + p.string() + ": " + ec.message();

@@ -19,7 +19,9 @@
 #include "wetpack/core/stop_signal.hpp"
 #include "wetpack/io/output_manifest.hpp"
 #include "wetpack/io/provenance.hpp"
+#include "wetpack/mech/mech_params.hpp"
 #include "wetpack/scene/material_output.hpp"
+#include "wetpack/scene/mechanics_run.hpp"
 #include "wetpack/scene/run_output.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
@@ -207,6 +209,11 @@ int run_application(MPI_Comm comm) {
   const ScanParams scan_params = read_scan_params(opts);
   const auto runs = scene_runs(opts, scan_params, water_params);
   const MaterialOptions materials = read_material_options(opts);
+  const mech::MechParams mech_params = mech::read_mech_params(opts);
+  if (mech_params.mode != mech::MechMode::Frozen && !initial_state.empty())
+    throw InputError("option -initial_state: a restart of a coupled run (-mech_mode " +
+                     std::string(mech::to_string(mech_params.mode)) +
+                     ") is not implemented yet (the snapshot does not carry the DEM state)");
   OutputParams out = read_output_params(opts, "out/" + scene);
   if (opts.help_requested()) {
     show_solver_help(comm);
@@ -252,7 +259,14 @@ int run_application(MPI_Comm comm) {
   if (mode == "dry") {
     write_dry_outputs(comm, opts, sample, out.dir);
   } else {
+    // Quasistatic runs move the grains: each run of a scene starts from the same packing.
+    const bool moving = mech_params.mode != mech::MechMode::Frozen;
+    const dem::Particles packing = moving ? sample.grains() : dem::Particles{};
     for (const auto& spec : runs) {
+      if (moving && &spec != runs.data()) {
+        sample.grains_for_motion() = packing;
+        sample.tessellate();
+      }
       water::WaterParams wp = water_params;
       wp.theta_min = water::deg_to_rad(spec.theta_min_deg);
       wp.theta_max = water::deg_to_rad(spec.theta_max_deg);
@@ -266,12 +280,17 @@ int run_application(MPI_Comm comm) {
       transport::FlowProblem flow(comm, sample.graph_ptr(), wp, transport_params);
       transport::TimeStepper stepper(flow, transport_params);
       ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+      MechanicsRun mechanics(comm, sample, mech_params, wp);
+      controller.set_accept_hook([&] { mechanics.after_accept(flow); });
+      controller.set_record_hook(
+          [&](StepRecord& r, const transport::SampleState& s) { mechanics.annotate(r, s); });
       RecorderCounters resumed;
       if (initial_state.empty()) {
         flow.set_uniform_saturation(sp.S_initial);
       } else {
         resumed = load_state(comm, initial_state, flow, stepper, controller);
       }
+      mechanics.settle(flow);
       if (!stepper.implicit())
         PetscPrintf(comm,
                     "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the "
@@ -281,8 +300,11 @@ int run_application(MPI_Comm comm) {
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
                               2.0 * (sp.S_max - sp.S_min) * sp.cycles);
-      if (!controller.records().empty())
-        recorder.resume(resumed, controller.records().back());
+      if (!controller.records().empty()) {
+        StepRecord first = controller.records().back(); // the checkpoint has no mechanics columns
+        mechanics.annotate(first, flow.sample_state());
+        recorder.resume(resumed, first);
+      }
       SignChangeDiagnostic diag(comm, diag_sign_changes, op.dir);
       try {
         controller.run(
@@ -307,6 +329,8 @@ int run_application(MPI_Comm comm) {
         const std::string path = recorder.snapshot("failure");
         throw RunError(std::string(e.what()) + "; state written to " + path);
       }
+      recorder.log_line("# " + mechanics.summary());
+      PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());
       recorder.finish(controller.stop_reason());
       for (const auto& line : write_material_tables(comm, op.dir, controller.records(), materials,
                                                     sample.summary().porosity_cells))

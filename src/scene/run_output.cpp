@@ -96,6 +96,35 @@ void create_output_dir(MPI_Comm comm, const std::string& dir) {
   require_collective(comm, problem.empty(), problem);
 }
 
+namespace {
+/// One row of retention.csv, in the order of its header (RunRecorder's constructor).
+std::vector<io::CsvValue> retention_row(const StepRecord& r) {
+  return {r.time,
+          std::string(phase_name(r.phase)),
+          std::int64_t{r.cycle},
+          r.Sr,
+          r.psi,
+          r.psi_bar,
+          r.Theta,
+          r.water,
+          r.inflow_cumulative,
+          r.dt,
+          std::int64_t{r.snes_its},
+          std::int64_t{r.ksp_its},
+          r.p_eff,
+          r.q_eff,
+          r.p_cap,
+          r.p_air,
+          r.p_net,
+          r.chi,
+          r.porosity,
+          r.void_ratio,
+          r.max_displacement,
+          r.max_displacement_skeleton,
+          r.dem_steps};
+}
+} // namespace
+
 RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::string& resolved,
                          const Sample& sample, transport::FlowProblem& flow,
                          transport::TimeStepper& stepper, ScanController& controller, double gamma)
@@ -108,9 +137,29 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
       io::manifest_add(params.dir, f);
   last_wall_snapshot_ = wall_start_;
   csv_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/retention.csv",
-                                      {"time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta",
-                                       "water_volume", "inflow_cumulative", "dt", "snes_its",
-                                       "ksp_its"});
+                                      {"time",
+                                       "phase",
+                                       "cycle",
+                                       "Sr",
+                                       "psi",
+                                       "psi_bar",
+                                       "Theta",
+                                       "water_volume",
+                                       "inflow_cumulative",
+                                       "dt",
+                                       "snes_its",
+                                       "ksp_its",
+                                       "p_eff",
+                                       "q_eff",
+                                       "p_cap",
+                                       "p_air",
+                                       "p_net",
+                                       "chi",
+                                       "porosity",
+                                       "void_ratio",
+                                       "max_displacement",
+                                       "max_displacement_skeleton",
+                                       "dem_steps"});
   stage_index_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/stages/index.csv",
                                               {"label", "phase", "cycle", "Sr", "psi_bar", "time"});
   series_ = std::make_unique<io::XdmfSeries>(comm, params.dir + "/snapshots/series.xmf");
@@ -156,9 +205,7 @@ void RunRecorder::on_step(const StepRecord& r) {
   std::string failure;
   if (csv_)
     try {
-      csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
-                       r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt,
-                       std::int64_t{r.snes_its}, std::int64_t{r.ksp_its}});
+      csv_->write_row(retention_row(r));
     } catch (const OutputError& e) {
       failure = e.what();
     }
@@ -218,9 +265,7 @@ void RunRecorder::step_boundary() {
 
 void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
   if (csv_)
-    csv_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
-                     r.psi_bar, r.Theta, r.water, r.inflow_cumulative, r.dt,
-                     std::int64_t{r.snes_its}, std::int64_t{r.ksp_its}});
+    csv_->write_row(retention_row(r));
   steps_ = c.steps;
   n_snapshots_ = static_cast<int>(c.snapshots);
   path_ = c.path;

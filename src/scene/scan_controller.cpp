@@ -203,6 +203,8 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
     r.snes_its = trial->result.snes_iterations;
     r.ksp_its = trial->result.ksp_iterations;
   }
+  if (annotate_)
+    annotate_(r, s);
   return r;
 }
 
@@ -304,6 +306,8 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
       dt_limit = trial.dt * std::clamp((target - s.saturation) / dS, 0.05, 0.999);
     }
     stepper_.accept(trial);
+    if (after_accept_)
+      after_accept_();
     records_.push_back(record(&trial));
     // Counted before on_step, which may stop the run and snapshot this state.
     state_.stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? state_.stalled + 1 : 0;

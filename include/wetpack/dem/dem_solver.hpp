@@ -11,6 +11,7 @@
 // global-id order and every reduction that drives control flow is order-free, a packing
 // evolves bit-identically on any number of ranks.
 #pragma once
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -33,6 +34,30 @@ namespace wetpack::dem {
 struct ForceContribution {
   std::string name; ///< for logs
   std::function<void(const Particles& p, std::vector<Vec3>& force_add)> add;
+};
+
+/// What a bond law needs of one bond at the current gap, prepared once per list build.
+struct BondCoefficients {
+  double c[8] = {};
+};
+
+/// The law of the bonds (Particles::bonds): `prepare` turns bond b between grains of radii
+/// ri, rj into coefficients (once per list build: a bond's parameters and the radii do not
+/// change in between), `force` gives the attractive force [force] ≥ 0 along the centre line
+/// at surface gap `gap` [length] (< 0 for overlap), 0 once the bond is broken at that gap.
+/// Both must be pure functions: both owners of a pair evaluate them (newton off), so both
+/// grains must hold the bond with the same parameters.
+struct BondLaw {
+  std::function<BondCoefficients(const GrainBond& b, double ri, double rj)> prepare;
+  std::function<double(const BondCoefficients& k, double gap)> force;
+  explicit operator bool() const { return static_cast<bool>(force); }
+};
+
+/// Sums over pairs (each counted once) of f ⊗ ℓ, compression positive: contact pairs give
+/// + f_n ℓ n⊗n (repulsion) plus their tangential part, bonds − F ℓ n⊗n (attraction).
+/// Divided by a volume they are Love–Weber stresses (row-major 3×3).
+struct PairStressSums {
+  std::array<double, 9> contact{}, bonds{};
 };
 
 /// DEM settings. Lengths in grain-diameter units.
@@ -86,6 +111,9 @@ public:
   /// positions and list, which are those of the last force evaluation as long as `p` was not
   /// changed from outside since the last step.
   DemStats stats(const Particles& p) const;
+  /// Σ ½ m v² + ½ I ω² of all grains alone (reproducible, collective): stats() without the
+  /// contact loop, for frequent rest checks.
+  double kinetic_energy(const Particles& p) const;
   /// Writes the per-entry spring history back into p.springs (sorted by other id). step()
   /// alone leaves p.springs stale; run(), setup() and every rebuild keep it current.
   void store_springs(Particles& p) const;
@@ -107,14 +135,32 @@ public:
   std::int64_t n_rebuilds() const { return n_rebuilds_; }
   std::int64_t n_steps() const { return n_steps_; }
 
+  /// Uses the bonds held in p.bonds (they migrate with their grain) with `law`. `range`
+  /// [length] is the largest gap at which a bond can still pull (the ghost halo grows by it);
+  /// with `friction` the bond force adds to the normal force of the Coulomb limit μ (F_n + F_b)
+  /// of a touching pair. Call it whenever p.bonds changed: it rebuilds the list and
+  /// re-evaluates the forces. An empty law switches bonds off. Collective.
+  void set_bonds(Particles& p, BondLaw law, double range, bool friction);
+  /// Bonds whose partner was not among this rank's grains at the last rebuild: farther than
+  /// the ghost halo, so beyond `range`, and they pull nothing (as a broken bond). Local count.
+  std::int64_t unresolved_bonds() const { return unresolved_bonds_; }
+  /// Force of each bond of the owned grains at the last evaluation, in p.bonds order (local).
+  const std::vector<double>& bond_forces() const { return bond_force_; }
+  bool has_bonds() const { return static_cast<bool>(bond_law_); }
+  const NeighborList& list() const { return list_; }
+  /// Contact and bond f ⊗ ℓ sums at the current positions (reproducible; collective).
+  PairStressSums pair_stress_sums(const Particles& p) const;
+
   /// Extra forces, applied in this order after the contact forces every evaluation.
   std::vector<ForceContribution> extra_forces;
 
 private:
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
-  void kick(Particles& p) const;         // half-step velocity update from F, T
-  void load_springs(const Particles& p); // p.springs → per-entry arrays after a build
+  void kick(Particles& p) const;             // half-step velocity update from F, T
+  void load_springs(const Particles& p);     // p.springs → per-entry arrays after a build
+  void resolve_bonds(const Particles& p);    // bonds → partner entries after a build
+  void bond_forces_into(const Particles& p); // bond pass of compute_forces
 
   geometry::Box box_;
   parallel::SlabDecomposition& decomp_; // not owned
@@ -135,6 +181,19 @@ private:
   bool springs_in_list_ = false;         ///< per-entry springs are newer than p.springs
   std::vector<std::uint32_t> touching_;  ///< scratch: entries of one grain in contact
   std::vector<Vec3> force_add_;
+  // Bonds (set_bonds) of p.bonds, resolved at every rebuild.
+  BondLaw bond_law_;
+  double bond_range_ = 0.0;
+  bool bond_friction_ = false;
+  std::vector<std::size_t> bond_begin_;     ///< bonds of owned grain i: [begin[i], begin[i+1])
+  std::vector<std::uint32_t> bond_j_;       ///< partner's index in p (owned or ghost)
+  std::vector<Vec3> bond_image_;            ///< x/y image offset: d = x_j + image − x_i
+  std::vector<std::int64_t> bond_entry_;    ///< list entry of the pair, −1 when not listed
+  std::vector<BondCoefficients> bond_coef_; ///< prepared law of each bond
+  std::vector<double> bond_force_;          ///< F_b of the last evaluation
+  std::vector<Vec3> bond_sum_;              ///< Σ_b F_b n_b per owned grain (last evaluation)
+  std::vector<double> entry_bond_force_;    ///< per list entry: F_b of its bond (0: none)
+  std::int64_t unresolved_bonds_ = 0;
 };
 
 } // namespace wetpack::dem

@@ -20,6 +20,14 @@ struct ContactSpring {
   Vec3 spring; ///< accumulated tangential displacement [length]
 };
 
+/// An attractive pair interaction held by an owned grain (a capillary bridge to `other_id`):
+/// two law parameters the bond law reads (for bridges: volume and contact angle). Both grains
+/// of a pair hold it. Kept sorted by other_id; migrates with its grain.
+struct GrainBond {
+  std::int64_t other_id = -1;
+  double a = 0.0, b = 0.0;
+};
+
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.
 /// Ghost positions may be shifted by ±Lz (periodic images across the z cut); x and y are
 /// handled by minimum image. Only owned entries carry meaningful force and spring history.
@@ -33,6 +41,7 @@ struct Particles final : parallel::GrainRecords {
   std::vector<double> radius;                      ///< [length]
   std::vector<double> mass;                        ///< [mass]; density 1 unless set otherwise
   std::vector<std::vector<ContactSpring>> springs; ///< per owned grain, sorted by other_id
+  std::vector<std::vector<GrainBond>> bonds;       ///< per owned grain, sorted by other_id
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
@@ -52,6 +61,7 @@ struct Particles final : parallel::GrainRecords {
     radius.resize(n);
     mass.resize(n);
     springs.resize(n);
+    bonds.resize(n);
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
@@ -66,6 +76,7 @@ struct Particles final : parallel::GrainRecords {
     radius.push_back(r);
     mass.push_back(m);
     springs.emplace_back();
+    bonds.emplace_back();
   }
 
   /// Ids, centres and radii of every entry, for the tessellation. Valid until the next resize.

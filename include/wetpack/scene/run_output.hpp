@@ -67,10 +67,12 @@ public:
   /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
   void resume(const RecorderCounters& c, const StepRecord& last);
 
+  /// Appends a line to run.log (rank 0).
+  void log_line(const std::string& line);
+
 private:
   void write_stage(const StepRecord& r, double S_stage);
   void progress(const StepRecord& r, bool force);
-  void log_line(const std::string& line);
 
   MPI_Comm comm_;
   int rank_ = 0;

@@ -106,6 +106,11 @@ public:
   const geometry::CellGraph& graph() const { return *graph_; }
   std::shared_ptr<const geometry::CellGraph> graph_ptr() const { return graph_; }
   const dem::Particles& grains() const { return grains_; }
+  /// The grains for the coupled mechanics, which moves them; tessellate() afterwards before
+  /// the cell graph is used again.
+  dem::Particles& grains_for_motion() { return grains_; }
+  /// The options the sample was built with (DEM contact parameters for the mechanics).
+  const SampleOptions& options() const { return options_; }
   const SampleSummary& summary() const { return summary_; }
   /// The options that define the packing (cache key; also stored in state snapshots).
   const std::string& packing_key() const { return options_.options_key; }

@@ -40,6 +40,13 @@ struct StepRecord {
   double water = 0.0, inflow_cumulative = 0.0;
   double dt = 0.0;
   int snes_its = 0, ksp_its = 0;
+  // Mechanics (README "Coupled mechanics"): mean stresses, compression positive, of the
+  // state after the step's relaxation (frozen: the packing's contact stress, computed once).
+  double p_eff = 0.0, q_eff = 0.0, p_cap = 0.0, p_air = 0.0, p_net = 0.0, chi = 0.0;
+  double porosity = 0.0, void_ratio = 0.0;
+  double max_displacement = 0.0;          ///< largest grain displacement since the run began / d̄
+  double max_displacement_skeleton = 0.0; ///< the same over grains with ≥ 4 initial contacts
+  std::int64_t dem_steps = 0;             ///< DEM steps of this step's relaxation
 };
 
 /// Controller state that a restart needs.
@@ -70,6 +77,10 @@ class ScanController {
 public:
   using StepHook = std::function<void(const StepRecord&)>;
   using TurnHook = std::function<void(const StepRecord&)>;
+  /// Called after every accepted step, before its record (the mechanics moves the grains).
+  using AcceptHook = std::function<void()>;
+  /// Adds what the flow does not know to a record (mechanics columns). Collective.
+  using RecordHook = std::function<void(StepRecord&, const transport::SampleState&)>;
 
   /// Not owned: flow, stepper. d_mean and gamma give ψ̄ = ψ d̄ / γ.
   ScanController(transport::FlowProblem& flow, transport::TimeStepper& stepper,
@@ -85,6 +96,9 @@ public:
   void set_state(const ControllerState& s) { state_ = s; }
   /// Why run() stopped: "cycles", "converged" or "time".
   const std::string& stop_reason() const { return stop_reason_; }
+
+  void set_accept_hook(AcceptHook h) { after_accept_ = std::move(h); }
+  void set_record_hook(RecordHook h) { annotate_ = std::move(h); }
 
   /// Sets the flow's loading for the current phase (run() does; a restart does it
   /// before restoring the predictor, which a change of loading drops).
@@ -103,6 +117,8 @@ private:
   std::string stop_reason_;
   transport::SampleState state_now_; ///< sample numbers of the committed state
   bool state_now_valid_ = false;     ///< false after the loading changed
+  AcceptHook after_accept_;
+  RecordHook annotate_;
 };
 
 } // namespace wetpack::scene

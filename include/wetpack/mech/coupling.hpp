@@ -1,0 +1,105 @@
+// Capillary forces on the grains and the quasistatic relaxation of the DEM between hydraulic
+// steps (operator splitting; issue "coupled mechanics").
+//
+// Every active bridge of the committed water state becomes a bond of its two grains
+// (dem::GrainBond: a = V_br of the committed evaluation, b = θ^n): an attractive force along
+// the centre line by the run's bridge law (Soulié or exact) at the *current* gap, also between
+// grains that do not touch, and zero beyond the rupture distance of the run's rupture rule.
+// With -dem_friction_capillary it also raises the Coulomb limit of a touching pair to
+// μ (F_n + F_cap). The water is held while the DEM runs: the transport sees the grains again
+// only through a re-tessellation (scene), so between re-tessellations the transport keeps the
+// gaps, areas and cell volumes of the last tessellation.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+
+#include "wetpack/dem/dem_solver.hpp"
+#include "wetpack/mech/mech_params.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/water/water_params.hpp"
+
+namespace wetpack::mech {
+
+/// The bond law of capillary bridges (a = V_br, b = θ [rad]) under `wp`'s bridge law and
+/// rupture rule: bridge_force(...).F while the bridge holds at that gap, 0 once it ruptures.
+dem::BondLaw bridge_bond_law(const water::WaterParams& wp);
+
+/// Largest gap at which bridge (V, θ) between radii ri, rj still pulls [length].
+double bridge_reach(const water::WaterParams& wp, double V, double theta, double ri, double rj);
+
+/// Replaces p.bonds of the owned grains by the active bridges of `flow`'s committed state, one
+/// bond per directed face (V_br of the committed evaluation, θ^n), sorted by the other id. The
+/// owned grains of `p` must be the owned cells of flow's graph, in order (RunError otherwise:
+/// the scene re-tessellates whenever the DEM moved a grain to another rank). Returns this
+/// rank's largest bridge_reach (0 without bridges).
+double bonds_from_bridges(transport::FlowProblem& flow, dem::Particles& p,
+                          const water::WaterParams& wp);
+
+/// One quasistatic relaxation.
+struct RelaxResult {
+  std::int64_t substeps = 0;
+  double kinetic_energy_per_grain = 0.0; ///< at the end [energy]
+  bool at_rest = false;                  ///< below the threshold before max_substeps
+  bool owners_changed = false;           ///< a grain changed rank: re-tessellate
+};
+
+/// Mean stresses of a state, compression positive (README "Stresses").
+struct MeanStresses {
+  double p_eff = 0.0, q_eff = 0.0; ///< contact (effective) stress: mean, √(3/2 s:s)
+  double p_cap = 0.0, p_air = 0.0; ///< Σ F ℓ / (3 V), −Σ Δu V_cell / V of the transport
+  double p_net = 0.0;              ///< p_eff − p_cap − p_air: what the box carries
+  double chi = 0.0;                ///< Bishop: (p_eff − p_net) / ψ
+};
+
+/// p and q of a row-major tensor sum divided by `volume`.
+std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double volume);
+
+class MechCoupling {
+public:
+  /// Not owned: grains, decomp (their lifetimes exceed this object's).
+  MechCoupling(dem::Particles& grains, parallel::SlabDecomposition& decomp,
+               const geometry::Box& box, const dem::DemParams& dem, const MechParams& mech,
+               const water::WaterParams& water);
+
+  /// Sets the DEM up on the grains as they are now (after a tessellation) and takes their
+  /// positions as the reference of max_displacement(). Quasistatic: the grains start at rest
+  /// (velocities zeroed). Collective.
+  void start();
+  /// Bonds from `flow`'s committed bridges, then, from rest (velocities zeroed: hydraulic and
+  /// DEM times are unrelated in this mode), DEM steps until the kinetic energy per grain
+  /// is below the threshold (checked every check_every steps) or max_substeps. Collective.
+  RelaxResult relax(transport::FlowProblem& flow);
+  /// Largest displacement of a grain since start() [length] (collective, exact max).
+  double max_displacement() const;
+  /// Contact and bond f ⊗ ℓ sums at the current positions (collective).
+  dem::PairStressSums stress_sums() const { return solver_.pair_stress_sums(grains_); }
+  /// Ids of the owned grains with at least `min_contacts` touching neighbours now (the
+  /// load-bearing skeleton; the others are rattlers). Needs start() since the last motion.
+  std::vector<std::int64_t> grains_with_contacts(int min_contacts) const;
+  /// Drops the DEM's ghosts from the grains (before a tessellation or a snapshot).
+  void drop_ghosts();
+
+  const dem::DemSolver& solver() const { return solver_; }
+  const MechParams& params() const { return mech_; }
+  std::int64_t total_substeps() const { return total_substeps_; }
+  std::int64_t relaxations() const { return relaxations_; }
+  std::int64_t not_at_rest() const { return not_at_rest_; } ///< relaxations that hit the cap
+  std::int64_t unresolved_bonds() const;                    ///< collective sum
+
+private:
+  void at_rest(); ///< zero velocities and spins of the owned grains
+  dem::Particles& grains_;
+  parallel::SlabDecomposition& decomp_;
+  MechParams mech_;
+  water::WaterParams water_;
+  dem::DemSolver solver_;
+  dem::BondLaw law_;
+  bool started_ = false;
+  std::int64_t n_global_ = 1;                      ///< grains on all ranks
+  std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
+  geometry::Box box_;
+  std::int64_t total_substeps_ = 0, relaxations_ = 0, not_at_rest_ = 0;
+};
+
+} // namespace wetpack::mech

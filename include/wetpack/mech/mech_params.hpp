@@ -1,0 +1,35 @@
+// Settings of the coupled mechanics (issue "coupled mechanics"): how the grains respond to the
+// capillary forces of the water state. Between hydraulic steps the DEM advances with the water
+// held (operator splitting); `frozen` skips the DEM altogether (the paper's scenes).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "wetpack/core/options.hpp"
+
+namespace wetpack::mech {
+
+enum class MechMode {
+  Frozen,      ///< no DEM work at all: grains keep the packing's positions (default)
+  Quasistatic, ///< after each accepted hydraulic step the DEM relaxes to rest
+  Dynamic      ///< true time coupling (not implemented yet: refused with a message)
+};
+
+MechMode parse_mech_mode(std::string_view name); ///< frozen | quasistatic | dynamic
+std::string_view to_string(MechMode m);
+
+struct MechParams {
+  MechMode mode = MechMode::Frozen;
+  double ke_threshold = 1e-12;      ///< rest: kinetic energy per grain below this [energy]
+  std::int64_t max_substeps = 5000; ///< DEM steps per hydraulic step at most (counted)
+  std::int64_t check_every = 25;    ///< DEM steps between kinetic-energy checks
+  double retess_fraction = 0.05;    ///< re-tessellate beyond this × mean radius of motion [-]
+  bool friction_capillary = true;   ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
+  double global_damping = 0.3;      ///< Cundall damping of the relaxation [-]
+};
+
+/// Reads -mech_* and -dem_friction_capillary (validated; one-line InputError naming the option).
+MechParams read_mech_params(OptionReader& opts);
+
+} // namespace wetpack::mech

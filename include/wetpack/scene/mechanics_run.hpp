@@ -1,0 +1,60 @@
+// The coupled mechanics of one run of a scene (README "Coupled mechanics"): the glue between
+// the scan controller, the sample's grains and tessellation, and mech::MechCoupling.
+//
+//   frozen       the contact stress of the packing is computed once (one DEM force
+//                evaluation); no DEM step, no re-tessellation.
+//   quasistatic  after every accepted hydraulic step the DEM relaxes under the bridge forces
+//                of the committed water (held); when a grain moved more than
+//                -mech_retess_fraction of the mean radius since the last tessellation, or
+//                changed rank, the sample is re-tessellated and the transport rebound
+//                (water by grain id, bridges by grain pair, V_br^n rebased: MODEL.md §2).
+#pragma once
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+
+#include "wetpack/mech/coupling.hpp"
+#include "wetpack/scene/sample.hpp"
+#include "wetpack/scene/scan_controller.hpp"
+
+namespace wetpack::scene {
+
+class MechanicsRun {
+public:
+  /// Not owned: sample (its grains move in quasistatic mode). Collective.
+  MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams& mech,
+               const water::WaterParams& water);
+
+  /// Quasistatic: relaxes the packing with the bridges of the initial water state before the
+  /// first record, and measures displacements from there (the packing's own settling is not
+  /// counted as a response to the water). Frozen: nothing. Collective.
+  void settle(transport::FlowProblem& flow);
+  /// After an accepted step (ScanController accept hook). Collective.
+  void after_accept(transport::FlowProblem& flow);
+  /// The mechanics columns of a record (ScanController record hook). Collective.
+  void annotate(StepRecord& r, const transport::SampleState& s);
+  /// What the mechanics did, for run.log and the console (rank 0 prints).
+  std::string summary() const;
+
+private:
+  /// Relaxes, then re-tessellates and rebinds `flow` when a grain moved far or changed rank.
+  mech::RelaxResult relax_and_retessellate(transport::FlowProblem& flow);
+  /// Takes the current positions as the start of the run's displacements.
+  void mark_start();
+  MPI_Comm comm_;
+  Sample& sample_;
+  mech::MechParams mech_;
+  std::unique_ptr<mech::MechCoupling> coupling_;
+  dem::PairStressSums sums_; ///< at the last relaxation (frozen: once)
+  double solid_volume_ = 0.0;
+  double max_displacement_ = 0.0;          ///< since the run began [length]
+  double max_displacement_skeleton_ = 0.0; ///< the same over the load-bearing grains
+  std::int64_t last_substeps_ = 0, retessellations_ = 0;
+  std::int64_t settle_substeps_ = 0;
+  double settle_displacement_ = 0.0; ///< largest displacement of the settling [length]
+  std::unordered_map<std::int64_t, Vec3> x_run_start_;
+  std::unordered_map<std::int64_t, char> skeleton_; ///< grains with ≥ 4 contacts at the start
+};
+
+} // namespace wetpack::scene

@@ -1,0 +1,216 @@
+// Capillary bonds and the quasistatic relaxation (coupling.hpp).
+#include "wetpack/mech/coupling.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/water/bridge_rules.hpp"
+#include "wetpack/water/capillary_force.hpp"
+#include "wetpack/water/exact_bridge.hpp"
+
+namespace wetpack::mech {
+
+// Coefficients: c[0] the rupture gap, c[1] 1 when the rupture test is δ ≥ D (authors) and 0
+// for δ > D; Soulié: c[2] π γ √(R_i R_j), c[3] a, c[4] R2, c[5] b, c[6] c, so that the force
+// at gap δ is c[2] (c[6] + exp(c[3] max(δ, 0) / c[4] + c[5])), the expression and order of
+// water::soulie_force (the same bits); exact law: c[2] V_br, c[3] θ, c[4] R_i, c[5] R_j.
+dem::BondLaw bridge_bond_law(const water::WaterParams& wp) {
+  dem::BondLaw law;
+  law.prepare = [wp](const dem::GrainBond& b, double ri, double rj) {
+    dem::BondCoefficients k;
+    const double V = b.a, theta = b.b;
+    k.c[0] = bridge_reach(wp, V, theta, ri, rj);
+    k.c[1] = wp.rupture == water::RuptureRule::Authors ? 1.0 : 0.0;
+    if (wp.law == water::BridgeLaw::Exact) {
+      k.c[2] = V;
+      k.c[3] = theta;
+      k.c[4] = ri;
+      k.c[5] = rj;
+      return k;
+    }
+    const double R2 = std::max(ri, rj);
+    const double v_raw = V / (R2 * R2 * R2);
+    const double v = v_raw > water::kMinReducedVolume ? v_raw : water::kMinReducedVolume;
+    const double ln_v = std::log(v);
+    k.c[2] = std::numbers::pi * wp.gamma * std::sqrt(ri * rj);
+    k.c[3] = -1.1 * std::pow(v, -0.53);
+    k.c[4] = R2;
+    k.c[5] = (-0.148 * ln_v - 0.96) * theta * theta - 0.0082 * ln_v + 0.48;
+    k.c[6] = 0.0018 * ln_v + 0.078;
+    return k;
+  };
+  const bool exact = wp.law == water::BridgeLaw::Exact;
+  const double gamma = wp.gamma;
+  law.force = [exact, gamma](const dem::BondCoefficients& k, double gap) {
+    if (k.c[1] != 0.0 ? gap >= k.c[0] : gap > k.c[0])
+      return 0.0;
+    if (exact)
+      return water::bridge_force(water::BridgeLaw::Exact, k.c[4], k.c[5], gap, k.c[2], gamma,
+                                 k.c[3])
+          .F;
+    const double D = std::max(gap, 0.0);
+    return k.c[2] * (k.c[6] + std::exp(k.c[3] * D / k.c[4] + k.c[5]));
+  };
+  return law;
+}
+
+double bridge_reach(const water::WaterParams& wp, double V, double theta, double ri, double rj) {
+  if (wp.rupture == water::RuptureRule::Exact)
+    return water::exact_rupture_gap(ri, rj, V, theta);
+  return water::rupture_distance(wp.rupture, V, theta);
+}
+
+double bonds_from_bridges(transport::FlowProblem& flow, dem::Particles& p,
+                          const water::WaterParams& wp) {
+  const geometry::CellGraph& g = flow.graph();
+  bool same = p.n_owned == g.n_owned;
+  for (std::size_t i = 0; same && i < g.n_owned; ++i)
+    same = p.id[i] == g.gid[i];
+  if (!same)
+    throw RunError("coupled mechanics: the DEM's owned grains are not the owned cells of the "
+                   "tessellation (a grain changed rank without a re-tessellation)");
+  const transport::BridgeEval& eval = flow.committed_bridges();
+  const transport::BridgeNetwork& net = flow.bridges();
+  double reach = 0.0;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    std::vector<dem::GrainBond>& bonds = p.bonds[i];
+    bonds.clear();
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      if (!net.active(static_cast<std::size_t>(f)))
+        continue;
+      const int j = g.face_cell[f];
+      const double V = eval.V[f], theta = net.committed_theta(static_cast<std::size_t>(f));
+      bonds.push_back({g.gid[j], V, theta});
+      reach = std::max(reach, bridge_reach(wp, V, theta, g.radius[i], g.radius[j]));
+    }
+    std::sort(bonds.begin(), bonds.end(), [](const dem::GrainBond& a, const dem::GrainBond& b) {
+      return a.other_id < b.other_id;
+    });
+  }
+  return reach;
+}
+
+std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double volume) {
+  double s[9];
+  for (int c = 0; c < 9; ++c)
+    s[c] = sum[c] / volume;
+  const double p = (s[0] + s[4] + s[8]) / 3.0;
+  double ss = 0.0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) {
+      const double sym = 0.5 * (s[3 * a + b] + s[3 * b + a]) - (a == b ? p : 0.0);
+      ss += sym * sym;
+    }
+  return {p, std::sqrt(1.5 * ss)};
+}
+
+MechCoupling::MechCoupling(dem::Particles& grains, parallel::SlabDecomposition& decomp,
+                           const geometry::Box& box, const dem::DemParams& dem,
+                           const MechParams& mech, const water::WaterParams& water)
+    : grains_(grains), decomp_(decomp), mech_(mech), water_(water), solver_(box, decomp, dem),
+      law_(bridge_bond_law(water)), box_(box) {
+  solver_.set_global_damping(mech.mode == MechMode::Quasistatic ? mech.global_damping
+                                                                : dem.global_damping);
+}
+
+void MechCoupling::start() {
+  if (mech_.mode == MechMode::Quasistatic)
+    at_rest();
+  solver_.setup(grains_);
+  long long n = static_cast<long long>(grains_.n_owned);
+  MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
+  n_global_ = n;
+  x_start_.clear();
+  for (std::size_t i = 0; i < grains_.n_owned; ++i)
+    x_start_[grains_.id[i]] = grains_.x[i];
+  started_ = true;
+}
+
+RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
+  RelaxResult r;
+  std::vector<std::int64_t> owners_before(grains_.id.begin(),
+                                          grains_.id.begin() + static_cast<long>(grains_.n_owned));
+  grains_.clear_ghosts();
+  at_rest(); // a sequence of equilibria: no velocity is carried from one to the next
+  double reach = bonds_from_bridges(flow, grains_, water_);
+  MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary);
+  for (;;) {
+    const std::int64_t n = std::min(mech_.check_every, mech_.max_substeps - r.substeps);
+    for (std::int64_t k = 0; k < n; ++k)
+      solver_.step(grains_);
+    r.substeps += n;
+    r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
+    if (r.kinetic_energy_per_grain < mech_.ke_threshold) {
+      r.at_rest = true;
+      break;
+    }
+    if (r.substeps >= mech_.max_substeps)
+      break;
+  }
+  solver_.store_springs(grains_);
+  int changed = grains_.n_owned != owners_before.size() ||
+                !std::equal(owners_before.begin(), owners_before.end(), grains_.id.begin());
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
+  r.owners_changed = changed != 0;
+  total_substeps_ += r.substeps;
+  ++relaxations_;
+  not_at_rest_ += r.at_rest ? 0 : 1;
+  return r;
+}
+
+double MechCoupling::max_displacement() const {
+  double local = 0.0;
+  for (std::size_t i = 0; i < grains_.n_owned; ++i) {
+    const auto it = x_start_.find(grains_.id[i]);
+    if (it == x_start_.end()) {
+      local = std::numeric_limits<double>::infinity(); // came from another rank
+      continue;
+    }
+    const Vec3 d = box_.minimum_image(grains_.x[i] - it->second);
+    local = std::max(local, std::sqrt(dot(d, d)));
+  }
+  double global = 0.0;
+  MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  return global;
+}
+
+std::vector<std::int64_t> MechCoupling::grains_with_contacts(int min_contacts) const {
+  const dem::NeighborList& list = solver_.neighbor_list();
+  std::vector<std::int64_t> out;
+  const double s = solver_.radius_scale();
+  for (std::size_t i = 0; i < grains_.n_owned && i < list.n_owned(); ++i) {
+    int c = 0;
+    for (std::size_t k = list.begin(i); k < list.end(i); ++k) {
+      const std::uint32_t j = list.neighbor(k);
+      const Vec3 d = (grains_.x[j] + list.image(k)) - grains_.x[i];
+      const double sum_r = (grains_.radius[i] + grains_.radius[j]) * s;
+      c += dot(d, d) < sum_r * sum_r;
+    }
+    if (c >= min_contacts)
+      out.push_back(grains_.id[i]);
+  }
+  return out;
+}
+
+void MechCoupling::at_rest() {
+  for (std::size_t i = 0; i < grains_.n_owned; ++i) {
+    grains_.v[i] = Vec3{};
+    grains_.omega[i] = Vec3{};
+  }
+}
+
+void MechCoupling::drop_ghosts() {
+  grains_.clear_ghosts();
+}
+
+std::int64_t MechCoupling::unresolved_bonds() const {
+  long long n = solver_.unresolved_bonds();
+  MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
+  return n;
+}
+
+} // namespace wetpack::mech

@@ -1,0 +1,25 @@
+# Bad options of the coupled mechanics (-mech_*, -dem_friction_capillary): one line naming the
+# option, exit status 2, nothing written.
+CASES = [
+    dict(name="mech_mode_unknown", args=["{small}", "-mech_mode", "wobbly"],
+         pattern=r"-mech_mode: unknown value"),
+    dict(name="mech_mode_dynamic", args=["{small}", "-mech_mode", "dynamic"],
+         pattern=r"-mech_mode dynamic: the time-coupled mode is not implemented"),
+    dict(name="mech_ke_threshold_zero", args=["{small}", "-mech_mode", "quasistatic", "-mech_ke_threshold", "0"],
+         pattern=r"-mech_ke_threshold"),
+    dict(name="mech_ke_threshold_negative", args=["{small}", "-mech_ke_threshold", "-1e-9"],
+         pattern=r"-mech_ke_threshold"),
+    dict(name="mech_substeps_zero", args=["{small}", "-mech_max_substeps", "0"], pattern=r"-mech_max_substeps"),
+    dict(name="mech_check_every_zero", args=["{small}", "-mech_check_every", "0"], pattern=r"-mech_check_every"),
+    dict(name="mech_retess_zero", args=["{small}", "-mech_retess_fraction", "0"], pattern=r"-mech_retess_fraction"),
+    dict(name="mech_damping_one", args=["{small}", "-mech_damping", "1"], pattern=r"-mech_damping"),
+    dict(name="mech_box_unknown", args=["{small}", "-mech_box", "rubber"], pattern=r"-mech_box: unknown value"),
+    dict(name="mech_box_stress", args=["{small}", "-mech_box", "stress"],
+         pattern=r"-mech_box stress: the stress-controlled box is not implemented"),
+    dict(name="mech_target_fixed_box", args=["{small}", "-mech_stress_target", "0.01"],
+         pattern=r"-mech_stress_target needs -mech_box stress"),
+    dict(name="mech_friction_capillary_value", args=["{small}", "-dem_friction_capillary", "maybe"],
+         pattern=r"-dem_friction_capillary"),
+    dict(name="mech_restart_quasistatic", args=["{small}", "-mech_mode", "quasistatic", "-initial_state", "{tmp}/s.h5"],
+         pattern=r"-initial_state: a restart of a coupled run .* is not implemented"),
+]
