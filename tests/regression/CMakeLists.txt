@@ -196,3 +196,4 @@ add_test(NAME tiling_relaxed
 set_tests_properties(tiling_exact tiling_relaxed PROPERTIES FIXTURES_REQUIRED packing
                      ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
 set_tests_properties(tiling_exact PROPERTIES PROCESSORS 2)
+include(${CMAKE_CURRENT_SOURCE_DIR}/mechanics.cmake)

@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""Checks the coupled-mechanics columns of retention.csv (README "Coupled mechanics").
+
+    check_mechanics.py frozen RUN
+        every row: dem_steps 0, max_displacement 0, p_eff constant (computed once);
+        p_cap + p_air = Sr psi and chi = Sr (eq. 6 against eq. 7).
+    check_mechanics.py quasistatic RUN FROZEN_RUN LOOP_TOL SKELETON_TOL
+        the same identities; every step after the first relaxed (dem_steps > 0); the loop error
+        against the frozen run <= LOOP_TOL; the load-bearing grains (>= 4 contacts at the
+        start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded).
+    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL
+        two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
+        the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d.
+Prints what it compared; exits 1 on a failure."""
+import csv
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src", "plot"))
+import loop_error  # noqa: E402  (src/plot/loop_error.py, the twin of scene/loop_error.cpp)
+
+
+def rows(run):
+    with open(os.path.join(run, "retention.csv")) as f:
+        return [{k: (v if k == "phase" else float(v)) for k, v in r.items()}
+                for r in csv.DictReader(l for l in f if not l.startswith("#"))]
+
+
+def identities(table, failures):
+    worst = 0.0
+    for r in table:
+        if r["psi"] == 0:
+            continue
+        scale = abs(r["Sr"] * r["psi"])
+        worst = max(worst, abs(r["p_cap"] + r["p_air"] - r["Sr"] * r["psi"]) / scale,
+                    abs(r["chi"] - r["Sr"]) / r["Sr"])
+    print(f"eq. 6 vs eq. 7: max relative |p_cap + p_air - Sr psi|, |chi - Sr| = {worst:.3g}")
+    if worst > 1e-9:
+        failures.append(f"p_cap + p_air != Sr psi or chi != Sr (relative {worst:.3g})")
+
+
+def main(argv):
+    mode, failures = argv[1], []
+    a = rows(argv[2])
+    identities(a, failures)
+    if mode == "frozen":
+        if any(r["dem_steps"] != 0 or r["max_displacement"] != 0 for r in a):
+            failures.append("a frozen run did DEM steps or moved a grain")
+        if len({r["p_eff"] for r in a}) != 1:
+            failures.append("p_eff of a frozen run changed")
+        print(f"frozen: {len(a)} rows, p_eff {a[0]['p_eff']:.6g}, no DEM step")
+    elif mode == "quasistatic":
+        loop_tol, skel_tol = float(argv[4]), float(argv[5])
+        err = loop_error.loop_error(loop_error.read_records(argv[2]), loop_error.read_records(argv[3]))
+        moved = max(r["max_displacement"] for r in a)
+        skel = max(r["max_displacement_skeleton"] for r in a)
+        idle = sum(1 for r in a[1:] if r["dem_steps"] <= 0)
+        p_range = max(r["p_eff"] for r in a) - min(r["p_eff"] for r in a)
+        print(f"quasistatic: loop error against frozen {100 * err:.3g} % (tolerance {100 * loop_tol:g} %), "
+              f"largest displacement {moved:.3g} d, of the skeleton {skel:.3g} d (tolerance {skel_tol:g} d), "
+              f"p_eff range {p_range:.3g}, steps without relaxation {idle}")
+        if not err <= loop_tol:
+            failures.append(f"loop error {err:.3g} above {loop_tol:g}")
+        if not skel < skel_tol:
+            failures.append(f"skeleton displacement {skel:.3g} d above {skel_tol:g} d")
+        if idle:
+            failures.append(f"{idle} accepted steps without a DEM relaxation")
+        if not p_range > 0:
+            failures.append("p_eff never changed: the grains did not respond")
+    elif mode == "ranks":
+        b = rows(argv[3])
+        psi_tol, pos_tol = float(argv[4]), float(argv[5])
+        if len(a) != len(b):
+            failures.append(f"{len(a)} rows against {len(b)}")
+        psi_range = max(r["psi_bar"] for r in a) - min(r["psi_bar"] for r in a)
+        d_psi = max(abs(r["psi_bar"] - s["psi_bar"]) for r, s in zip(a, b)) / psi_range
+        d_p = max(abs(r["p_eff"] - s["p_eff"]) / abs(r["p_eff"]) for r, s in zip(a, b))
+        d_x = max(abs(r["max_displacement"] - s["max_displacement"]) for r, s in zip(a, b))
+        d_t = max(abs(r["time"] - s["time"]) for r, s in zip(a, b))
+        print(f"ranks: {len(a)} rows, time {d_t:.3g}, psi_bar {d_psi:.3g} of its range, p_eff {d_p:.3g} "
+              f"relative, max_displacement {d_x:.3g} d")
+        if d_t > 1e-9 or d_psi > psi_tol or d_p > 10 * psi_tol or d_x > pos_tol:
+            failures.append("the rank counts disagree beyond the tolerances")
+    else:
+        failures.append("unknown mode " + mode)
+    for f in failures:
+        print("FAIL:", f)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
