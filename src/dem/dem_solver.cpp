@@ -51,6 +51,13 @@ void DemSolver::rebuild(Particles& p) {
   ++n_rebuilds_;
 }
 
+void DemSolver::set_box(Particles& p, const geometry::Box& box) {
+  box_ = box;
+  decomp_.set_box(box);
+  rebuild(p);
+  compute_forces(p);
+}
+
 void DemSolver::set_bonds(Particles& p, BondLaw law, double range, bool friction) {
   if (!(range >= 0.0))
     throw InputError("DEM bond range must be >= 0");

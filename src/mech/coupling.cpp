@@ -138,13 +138,23 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   double reach = bonds_from_bridges(flow, grains_, water_);
   MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
   solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary);
+  const bool servoed = mech_.box == BoxControl::Stress;
+  double p_air = 0.0;
+  if (servoed) {
+    const transport::SampleState s = flow.sample_state();
+    p_air = s.sum_du_V != 0.0 ? -s.sum_du_V / s.cell_volume : 0.0;
+  }
+  const geometry::Box box_before = box_;
   for (;;) {
     const std::int64_t n = std::min(mech_.check_every, mech_.max_substeps - r.substeps);
     for (std::int64_t k = 0; k < n; ++k)
       solver_.step(grains_);
     r.substeps += n;
     r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
-    if (r.kinetic_energy_per_grain < mech_.ke_threshold) {
+    if (servoed)
+      r.stress_error = servo(p_air);
+    if (r.kinetic_energy_per_grain < mech_.ke_threshold &&
+        !(std::abs(r.stress_error) > mech_.stress_tolerance)) {
       r.at_rest = true;
       break;
     }
@@ -156,6 +166,8 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
                 !std::equal(owners_before.begin(), owners_before.end(), grains_.id.begin());
   MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
   r.owners_changed = changed != 0;
+  r.box_changed = box_.length.x != box_before.length.x || box_.length.y != box_before.length.y ||
+                  box_.length.z != box_before.length.z;
   total_substeps_ += r.substeps;
   ++relaxations_;
   not_at_rest_ += r.at_rest ? 0 : 1;
@@ -194,6 +206,42 @@ std::vector<std::int64_t> MechCoupling::grains_with_contacts(int min_contacts) c
       out.push_back(grains_.id[i]);
   }
   return out;
+}
+
+// The servo of a stress-controlled box: the net stress of the grains (Love–Weber sums of the
+// contacts and bonds over the box, compression positive, minus the held air pressure) against
+// the target; the box lengths, and with them every grain position (affinely), change by the
+// strain ε = clamp(gain (σ − σ_target) Δt, ±max_rate Δt) over the Δt of one check interval:
+// too much stress expands the box. Isotropic: every length on the mean stress; oedometric:
+// Lz on σ_zz, Lx and Ly fixed. The DEM list is rebuilt for the new box.
+double MechCoupling::servo(double p_air) {
+  const dem::PairStressSums sums = solver_.pair_stress_sums(grains_);
+  const double V = box_.volume();
+  const bool oedometric = mech_.path == StressPath::Oedometric;
+  double sigma = 0.0;
+  if (oedometric)
+    sigma = (sums.contact[8] + sums.bonds[8]) / V - p_air;
+  else
+    sigma = (sums.contact[0] + sums.contact[4] + sums.contact[8] + sums.bonds[0] + sums.bonds[4] +
+             sums.bonds[8]) /
+                (3.0 * V) -
+            p_air;
+  const double error = sigma - mech_.stress_target;
+  if (std::abs(error) <= mech_.stress_tolerance)
+    return error;
+  const double dt = solver_.dt() * static_cast<double>(mech_.check_every);
+  const double cap = mech_.max_strain_rate * dt;
+  const double eps = std::clamp(mech_.servo_gain * error * dt, -cap, cap);
+  geometry::Box box = box_;
+  for (int c = oedometric ? 2 : 0; c < 3; ++c)
+    box.length[c] *= 1.0 + eps;
+  grains_.clear_ghosts();
+  for (std::size_t i = 0; i < grains_.n_owned; ++i)
+    for (int c = oedometric ? 2 : 0; c < 3; ++c)
+      grains_.x[i][c] *= 1.0 + eps;
+  box_ = box;
+  solver_.set_box(grains_, box);
+  return error;
 }
 
 void MechCoupling::at_rest() {

@@ -57,16 +57,33 @@ MechParams read_mech_params(OptionReader& opts) {
                                Range{0.0, 1.0, false, true});
   const std::string box = opts.choice(
       "mech_box", "fixed", {"fixed", "stress"},
-      "fixed: periodic box at constant volume (the paper); stress: servo-controlled box");
-  const double target =
-      opts.real("mech_stress_target", 0.0, "pressure",
-                "stress-controlled box: target stress (compression positive)", Range::any());
-  if (opts.was_set("mech_stress_target") && box == "fixed")
-    throw InputError("option -mech_stress_target needs -mech_box stress (the box is fixed)");
-  if (box == "stress")
-    throw InputError("option -mech_box stress: the stress-controlled box is not implemented in "
-                     "this version (only -mech_box fixed)");
-  (void)target;
+      "fixed: periodic box at constant volume (the paper); stress: servo-controlled box lengths");
+  p.box = box == "stress" ? BoxControl::Stress : BoxControl::Fixed;
+  const std::string path =
+      opts.choice("mech_stress_path", "isotropic", {"isotropic", "oedometric"},
+                  "stress-controlled box: isotropic (every length on the mean stress) or "
+                  "oedometric (Lx, Ly fixed, Lz on sigma_zz)");
+  p.path = path == "oedometric" ? StressPath::Oedometric : StressPath::Isotropic;
+  p.stress_target =
+      opts.real("mech_stress_target", d.stress_target, "pressure",
+                "stress-controlled box: net stress to hold (compression positive)", Range::any());
+  p.stress_tolerance = opts.real("mech_stress_tol", d.stress_tolerance, "pressure",
+                                 "stress-controlled box: rest needs |stress - target| below this",
+                                 Range::positive());
+  p.servo_gain =
+      opts.real("mech_servo_gain", d.servo_gain, "1/(pressure time)",
+                "stress-controlled box: strain rate per unit stress error", Range::positive());
+  p.max_strain_rate =
+      opts.real("mech_max_strain_rate", d.max_strain_rate, "1/time",
+                "stress-controlled box: largest strain rate of the servo", Range::positive());
+  for (const char* name : {"mech_stress_target", "mech_stress_path", "mech_stress_tol",
+                           "mech_servo_gain", "mech_max_strain_rate"})
+    if (opts.was_set(name) && p.box == BoxControl::Fixed)
+      throw InputError(std::string("option -") + name +
+                       " needs -mech_box stress (the box is fixed)");
+  if (p.box == BoxControl::Stress && p.mode != MechMode::Quasistatic)
+    throw InputError("option -mech_box stress needs -mech_mode quasistatic (frozen grains cannot "
+                     "follow a box)");
   if (p.mode == MechMode::Dynamic)
     throw InputError("option -mech_mode dynamic: the time-coupled mode is not implemented in this "
                      "version (use frozen or quasistatic)");

@@ -55,6 +55,18 @@ SlabDecomposition::SlabDecomposition(MPI_Comm comm, const geometry::Box& box, do
   up_.recv_shift = rank_ == 0 ? -lz : 0.0;
 }
 
+void SlabDecomposition::set_box(const geometry::Box& box) {
+  const double lz = box.length.z;
+  if (lz / size_ < halo_)
+    throw RunError("the box shrank to a height of " + std::to_string(lz) +
+                   ": its slabs are thinner than the ghost halo " + std::to_string(halo_));
+  box_ = box;
+  z_lo_ = lz * rank_ / size_;
+  z_hi_ = lz * (rank_ + 1) / size_;
+  down_.recv_shift = rank_ == size_ - 1 ? lz : 0.0;
+  up_.recv_shift = rank_ == 0 ? -lz : 0.0;
+}
+
 int SlabDecomposition::owner_of(double z) const {
   const double lz = box_.length.z;
   z -= lz * std::floor(z / lz);

@@ -527,6 +527,58 @@ def cmd_study(args):
 # ----------------------------------------------------------------------------- main
 
 
+# ----------------------------------------------------------------------------- mechanics
+
+
+MECH_COLUMNS = ("Sr", "phase", "Theta", "p_eff", "p_cap", "p_air", "p_net", "chi", "porosity",
+                "void_ratio", "volumetric_strain", "axial_strain")
+
+
+def cmd_mechanics(args):
+    """Coupled mechanics of a run: porosity, stresses, Bishop's chi, the shrinkage curve and the
+    box strains against S_r (README "Coupled mechanics")."""
+    _, rows = read_table(retention_path(args.run), MECH_COLUMNS)
+    S = numeric_column(rows, "Sr")
+    n = numeric_column(rows, "porosity")
+    e = numeric_column(rows, "void_ratio")
+    # Water content by volume of solids: w = V_w / V_s = Theta / (1 - n) (equal densities).
+    w = numeric_column(rows, "Theta") / (1.0 - n)
+    phases = [r["phase"] for r in rows]
+    fig, ax = plt.subplots(2, 3, figsize=(13, 7.5))
+
+    def by_phase(a, x, y, label=None, style="-"):
+        for ph, colour in (("drainage", "tab:red"), ("wetting", "tab:blue")):
+            mask = np.array([p == ph for p in phases])
+            if mask.any():
+                yy = np.where(mask, y, np.nan)
+                a.plot(x, yy, style, color=colour, lw=1.2,
+                       label=f"{label} ({ph})" if label else ph)
+
+    by_phase(ax[0, 0], S, n)
+    ax[0, 0].set(xlabel="S_r", ylabel="porosity", title="porosity")
+    ax[0, 0].legend(fontsize=8)
+    for name, style in (("p_eff", "-"), ("p_cap", "--"), ("p_net", ":")):
+        ax[0, 1].plot(S, numeric_column(rows, name), style, lw=1.2, label=name)
+    ax[0, 1].set(xlabel="S_r", ylabel="mean stress (compression +)", title="stresses (eq. 6)")
+    ax[0, 1].legend(fontsize=8)
+    by_phase(ax[0, 2], S, numeric_column(rows, "chi"))
+    ax[0, 2].plot([0, 1], [0, 1], color="0.7", lw=0.8, label="chi = S_r")
+    ax[0, 2].set(xlabel="S_r", ylabel="chi", title="Bishop's chi = (p_eff - p_net) / psi")
+    ax[0, 2].legend(fontsize=8)
+    by_phase(ax[1, 0], w, e)
+    ax[1, 0].set(xlabel="water content w = V_w / V_s", ylabel="void ratio e", title="shrinkage curve")
+    ax[1, 0].legend(fontsize=8)
+    by_phase(ax[1, 1], S, 100 * numeric_column(rows, "axial_strain"), "axial")
+    by_phase(ax[1, 1], S, 100 * numeric_column(rows, "volumetric_strain"), "volumetric", "--")
+    ax[1, 1].set(xlabel="S_r", ylabel="strain % (compression +)", title="box strains")
+    ax[1, 1].legend(fontsize=7)
+    ax[1, 2].plot(S, numeric_column(rows, "p_air"), lw=1.2)
+    ax[1, 2].set(xlabel="S_r", ylabel="p_air", title="entrapped-air stress")
+    fig.suptitle(run_name(args.run))
+    fig.tight_layout()
+    save(fig, args.output)
+
+
 def parser():
     p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -556,6 +608,12 @@ def parser():
     common(a)
     a.add_argument("run", metavar="RUN")
     a.set_defaults(func=cmd_angles)
+
+    m = sub.add_parser("mechanics", help="porosity, stresses, chi, shrinkage curve and strains "
+                       "of a coupled run")
+    common(m)
+    m.add_argument("run", metavar="RUN")
+    m.set_defaults(func=cmd_mechanics)
 
     t = sub.add_parser("study", help="loop area against driving strength")
     common(t)

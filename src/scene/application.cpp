@@ -194,7 +194,8 @@ int run_application(MPI_Comm comm) {
   OptionReader opts(comm);
   opts.section("Scene");
   const std::string scene = opts.choice(
-      "scene", "custom", {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem"},
+      "scene", "custom",
+      {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem", "drying", "collapse"},
       "scene name (set by inputs/<scene>.opts; sets the default output directory)");
   const std::string mode =
       opts.choice("run", "scan", {"scan", "dry"},
@@ -297,6 +298,7 @@ int run_application(MPI_Comm comm) {
                     "start: dt < %g\n",
                     transport_params.dt_initial, flow.explicit_stability_limit());
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
+      recorder.set_mechanics_plot(mech_params.mode != mech::MechMode::Frozen);
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
                               2.0 * (sp.S_max - sp.S_min) * sp.cycles);

@@ -34,6 +34,7 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
 
 void MechanicsRun::mark_start() {
   const dem::Particles& p = sample_.grains();
+  box_start_ = coupling_->box();
   x_run_start_.clear();
   skeleton_.clear();
   for (std::size_t i = 0; i < p.n_owned; ++i)
@@ -71,6 +72,8 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     r = coupling_->relax(flow);
     sums_ = coupling_->stress_sums();
   }
+  if (r.box_changed)
+    sample_.set_box(coupling_->box()); // the decomposition changed with the DEM's box
   const double mean_radius = 0.5 * sample_.summary().mean_diameter;
   if (r.owners_changed || coupling_->max_displacement() > mech_.retess_fraction * mean_radius) {
     coupling_->drop_ghosts();
@@ -106,7 +109,7 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
 }
 
 void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
-  const double V = sample_.box().volume();
+  const double V = coupling_->box().volume();
   const auto contact = mech::mean_and_deviator(sums_.contact, V);
   r.p_eff = contact[0];
   r.q_eff = contact[1];
@@ -114,8 +117,11 @@ void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
   r.p_air = s.sum_du_V != 0.0 ? -s.sum_du_V / s.cell_volume : 0.0;
   r.p_net = r.p_eff - r.p_cap - r.p_air;
   r.chi = s.psi != 0.0 ? (r.p_eff - r.p_net) / s.psi : 0.0;
-  r.porosity = 1.0 - solid_volume_ / V;
+  r.porosity = 1.0 - solid_volume_ / V; // changes only with a stress-controlled box
   r.void_ratio = r.porosity / (1.0 - r.porosity);
+  const geometry::Box& box = coupling_->box();
+  r.volumetric_strain = 1.0 - V / box_start_.volume();
+  r.axial_strain = 1.0 - box.length.z / box_start_.length.z;
   r.max_displacement = max_displacement_ / sample_.summary().mean_diameter;
   r.max_displacement_skeleton = max_displacement_skeleton_ / sample_.summary().mean_diameter;
   r.dem_steps = last_substeps_;

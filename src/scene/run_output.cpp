@@ -119,6 +119,8 @@ std::vector<io::CsvValue> retention_row(const StepRecord& r) {
           r.chi,
           r.porosity,
           r.void_ratio,
+          r.volumetric_strain,
+          r.axial_strain,
           r.max_displacement,
           r.max_displacement_skeleton,
           r.dem_steps};
@@ -157,6 +159,8 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
                                        "chi",
                                        "porosity",
                                        "void_ratio",
+                                       "volumetric_strain",
+                                       "axial_strain",
                                        "max_displacement",
                                        "max_displacement_skeleton",
                                        "dem_steps"});
@@ -397,7 +401,13 @@ void RunRecorder::finish(const std::string& stop_reason) {
                                    params_.dir + "/loop.png", params_.dir});
       const int rc2 = run_process({"/usr/bin/python3", script, "stages", "--overwrite", "-o",
                                    params_.dir + "/stages.png", params_.dir});
-      if (rc1 != 0 || rc2 != 0)
+      int rc3 = 0;
+      if (mechanics_plot_) {
+        io::manifest_add(params_.dir, "mechanics.png");
+        rc3 = run_process({"/usr/bin/python3", script, "mechanics", "--overwrite", "-o",
+                           params_.dir + "/mechanics.png", params_.dir});
+      }
+      if (rc1 != 0 || rc2 != 0 || rc3 != 0)
         log_line("# warning: plotting failed (is python3-matplotlib installed?)");
     }
   }

@@ -8,6 +8,11 @@
         the same identities; every step after the first relaxed (dem_steps > 0); the loop error
         against the frozen run <= LOOP_TOL; the load-bearing grains (>= 4 contacts at the
         start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded).
+    check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS
+        a stress-controlled box: on every row after the first whose relaxation ended before
+        MAX_SUBSTEPS, p_net (isotropic) within TOL of TARGET; the box moved (porosity changed);
+        volumetric strain and porosity tied by a constant solid volume,
+        1 - V/V0 = 1 - (1 - n0)/(1 - n), to 1e-12. Prints the porosity change along each phase.
     check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
         the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d.
@@ -68,6 +73,27 @@ def main(argv):
             failures.append(f"{idle} accepted steps without a DEM relaxation")
         if not p_range > 0:
             failures.append("p_eff never changed: the grains did not respond")
+    elif mode == "stress":
+        target, tol, cap = float(argv[3]), float(argv[4]), float(argv[5])
+        held = [r for r in a[1:] if r["dem_steps"] < cap]
+        worst = max(abs(r["p_net"] - target) for r in held)
+        n0 = a[0]["porosity"]
+        tie = max(abs(r["volumetric_strain"] - (1 - (1 - n0) / (1 - r["porosity"]))) for r in a)
+        n_range = max(r["porosity"] for r in a) - min(r["porosity"] for r in a)
+        by_phase = {}
+        for r in a[1:]:
+            by_phase.setdefault((int(r["cycle"]), r["phase"]), []).append(r)
+        print(f"stress box: {len(held)} of {len(a) - 1} steps at rest, |p_net - target| <= {worst:.3g} "
+              f"(tolerance {tol:g}), porosity range {n_range:.3g}, strain-porosity tie {tie:.3g}")
+        for (c, ph), rs in sorted(by_phase.items()):
+            print(f"  cycle {c} {ph}: S_r {rs[0]['Sr']:.3f} -> {rs[-1]['Sr']:.3f}, porosity "
+                  f"{rs[0]['porosity']:.5f} -> {rs[-1]['porosity']:.5f}")
+        if not held or worst > tol:
+            failures.append(f"p_net missed the target by {worst:.3g}")
+        if not n_range > 0:
+            failures.append("the box never moved")
+        if tie > 1e-12:
+            failures.append(f"volumetric strain and porosity disagree by {tie:.3g}")
     elif mode == "ranks":
         b = rows(argv[3])
         psi_tol, pos_tol = float(argv[4]), float(argv[5])

@@ -28,3 +28,26 @@ endforeach()
 add_test(NAME mech_ranks_compare
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np2 1e-6 1e-4)
 set_tests_properties(mech_ranks_compare PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np2")
+
+# A stress-controlled box (isotropic servo) on a short wetting, 0.5 to 0.55: p_net held at the
+# target on every step at rest, the box swelling, strain and porosity tied.
+add_test(NAME mech_stress_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode quasistatic
+          -mech_box stress -mech_stress_target 0.02 -output_dir ${RD}/mech_stress)
+set_tests_properties(mech_stress_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_stress
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_stress_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/mech_stress 0.02 1e-4 5000)
+set_tests_properties(mech_stress_check PROPERTIES FIXTURES_REQUIRED mech_stress)
+
+# The drying and collapse scenes, reduced (500 grains); slow (30-60 s each): ctest -L slow.
+foreach(scene drying collapse)
+  add_test(NAME scene_${scene}_reduced
+    COMMAND ${WP} -options_file ${CMAKE_SOURCE_DIR}/inputs/${scene}.opts ${SMALL} -mech_stress_tol 1e-3
+            -mech_ke_threshold 1e-11 -output_dir ${RD}/scene_${scene})
+  set_tests_properties(scene_${scene}_reduced PROPERTIES FIXTURES_REQUIRED packing
+    FIXTURES_SETUP scene_${scene} LABELS slow ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 900)
+endforeach()
+add_test(NAME scene_drying_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/scene_drying 0.005 1e-3 5000)
+set_tests_properties(scene_drying_check PROPERTIES FIXTURES_REQUIRED scene_drying LABELS slow)

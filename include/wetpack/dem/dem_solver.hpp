@@ -118,6 +118,12 @@ public:
   /// alone leaves p.springs stale; run(), setup() and every rebuild keep it current.
   void store_springs(Particles& p) const;
 
+  /// Changes the periodic box (the grains were moved by the caller, e.g. scaled affinely with
+  /// it): the decomposition follows, the list is rebuilt and the forces re-evaluated.
+  /// Collective.
+  void set_box(Particles& p, const geometry::Box& box);
+  const geometry::Box& box() const { return box_; }
+
   double dt() const { return dt_; }
   void set_dt(double dt) { dt_ = dt; }
   /// Common factor applied to every stored radius (grain growth during compaction) [-].

@@ -42,6 +42,8 @@ struct RelaxResult {
   double kinetic_energy_per_grain = 0.0; ///< at the end [energy]
   bool at_rest = false;                  ///< below the threshold before max_substeps
   bool owners_changed = false;           ///< a grain changed rank: re-tessellate
+  bool box_changed = false;              ///< the servo moved the box
+  double stress_error = 0.0;             ///< servoed stress − target at the end [stress]
 };
 
 /// Mean stresses of a state, compression positive (README "Stresses").
@@ -81,6 +83,8 @@ public:
   void drop_ghosts();
 
   const dem::DemSolver& solver() const { return solver_; }
+  /// The current box (changed by the servo of a stress-controlled box).
+  const geometry::Box& box() const { return box_; }
   const MechParams& params() const { return mech_; }
   std::int64_t total_substeps() const { return total_substeps_; }
   std::int64_t relaxations() const { return relaxations_; }
@@ -89,6 +93,9 @@ public:
 
 private:
   void at_rest(); ///< zero velocities and spins of the owned grains
+  /// Stress-controlled box: one servo update from the current net stress (air pressure
+  /// `p_air` of the held water); returns the stress error it acted on. Collective.
+  double servo(double p_air);
   dem::Particles& grains_;
   parallel::SlabDecomposition& decomp_;
   MechParams mech_;

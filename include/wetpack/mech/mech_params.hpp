@@ -19,6 +19,14 @@ enum class MechMode {
 MechMode parse_mech_mode(std::string_view name); ///< frozen | quasistatic | dynamic
 std::string_view to_string(MechMode m);
 
+/// The mechanical boundary: the periodic box at constant volume, or a servo on its lengths.
+enum class BoxControl { Fixed, Stress };
+/// The stress path of a stress-controlled box.
+enum class StressPath {
+  Isotropic, ///< every length servoed on the mean net stress
+  Oedometric ///< Lx, Ly fixed, Lz servoed on σ_zz
+};
+
 struct MechParams {
   MechMode mode = MechMode::Frozen;
   double ke_threshold = 1e-12;      ///< rest: kinetic energy per grain below this [energy]
@@ -27,6 +35,12 @@ struct MechParams {
   double retess_fraction = 0.05;    ///< re-tessellate beyond this × mean radius of motion [-]
   bool friction_capillary = true;   ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
   double global_damping = 0.3;      ///< Cundall damping of the relaxation [-]
+  BoxControl box = BoxControl::Fixed;
+  StressPath path = StressPath::Isotropic;
+  double stress_target = 0.0;     ///< net stress to hold, compression positive [stress]
+  double stress_tolerance = 1e-4; ///< rest also needs |stress − target| below this [stress]
+  double servo_gain = 0.02;       ///< ε̇ = gain (σ − σ_target) [1/(stress·time)]
+  double max_strain_rate = 1e-3;  ///< |ε̇| cap of the servo [1/time]
 };
 
 /// Reads -mech_* and -dem_friction_capillary (validated; one-line InputError naming the option).

@@ -39,6 +39,12 @@ public:
   int rank_below() const { return (rank_ + size_ - 1) % size_; }
   int rank_above() const { return (rank_ + 1) % size_; }
 
+  /// Changes the box (a stress-controlled box): slab faces and periodic shifts follow it;
+  /// existing ghosts are stale until the next build_ghosts, and owned grains may have to
+  /// migrate. RunError on every rank when a slab becomes thinner than the halo. Collective
+  /// in effect: call it on every rank with the same box.
+  void set_box(const geometry::Box& box);
+
   /// Rank owning a (possibly unwrapped) height z [length].
   int owner_of(double z) const;
 

@@ -48,6 +48,7 @@ private:
   std::unique_ptr<mech::MechCoupling> coupling_;
   dem::PairStressSums sums_; ///< at the last relaxation (frozen: once)
   double solid_volume_ = 0.0;
+  geometry::Box box_start_;                ///< the box at the start of the run (strains)
   double max_displacement_ = 0.0;          ///< since the run began [length]
   double max_displacement_skeleton_ = 0.0; ///< the same over the load-bearing grains
   std::int64_t last_substeps_ = 0, retessellations_ = 0;

@@ -67,6 +67,8 @@ public:
   /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
   void resume(const RecorderCounters& c, const StepRecord& last);
 
+  /// Also draw mechanics.png at the end (coupled runs).
+  void set_mechanics_plot(bool on) { mechanics_plot_ = on; }
   /// Appends a line to run.log (rank 0).
   void log_line(const std::string& line);
 
@@ -96,6 +98,7 @@ private:
   /// At a step boundary: one reduction agrees on a stop signal (any rank) and on a periodic
   /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
   void step_boundary();
+  bool mechanics_plot_ = false;
 };
 
 } // namespace wetpack::scene

@@ -109,6 +109,9 @@ public:
   /// The grains for the coupled mechanics, which moves them; tessellate() afterwards before
   /// the cell graph is used again.
   dem::Particles& grains_for_motion() { return grains_; }
+  /// Takes the box of a stress-controlled run (the decomposition was changed with it by the
+  /// DEM); the next tessellate() uses it.
+  void set_box(const geometry::Box& box) { box_ = box; }
   /// The options the sample was built with (DEM contact parameters for the mechanics).
   const SampleOptions& options() const { return options_; }
   const SampleSummary& summary() const { return summary_; }
