@@ -55,6 +55,11 @@ MechParams read_mech_params(OptionReader& opts) {
   p.global_damping = opts.real("mech_damping", d.global_damping, "",
                                "Cundall global damping of the quasistatic relaxation, in [0, 1)",
                                Range{0.0, 1.0, false, true});
+  p.fill_margin = opts.real(
+      "mech_fill_margin", d.fill_margin, "",
+      "after a re-tessellation a cell keeps at most (1 - this) of its void; the excess moves to "
+      "its neighbours",
+      Range{0.0, 1.0, true, true});
   const std::string box = opts.choice(
       "mech_box", "fixed", {"fixed", "stress"},
       "fixed: periodic box at constant volume (the paper); stress: servo-controlled box lengths");

@@ -9,6 +9,7 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/mech/overfill.hpp"
 
 namespace wetpack::scene {
 
@@ -81,12 +82,7 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     flow.rebind(sample_.graph_ptr());
     coupling_->start();
     ++retessellations_;
-    const transport::SampleState s = flow.sample_state();
-    if (s.max_S >= 1.0)
-      throw RunError("coupled mechanics: a cell's void shrank below its water at the "
-                     "re-tessellation (S_i = " +
-                     std::to_string(s.max_S) +
-                     "); moving the excess to the neighbours is not implemented yet");
+    redistribute_overfill(flow);
   }
   // Largest displacement since the run began (the grains' wrapped positions, minimum image),
   // of all grains and of the load-bearing ones (the rattlers are free to be pulled far).
@@ -106,6 +102,28 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
   max_displacement_ = std::max(max_displacement_, global[0]);
   max_displacement_skeleton_ = std::max(max_displacement_skeleton_, global[1]);
   return r;
+}
+
+void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
+  transport::TransportState s = flow.state();
+  const geometry::CellGraph& g = flow.graph();
+  const mech::OverfillResult r = mech::redistribute_overfill(
+      g.face_begin, g.face_cell, s.water, std::span<const double>(g.void_volume.data(), g.n_owned),
+      mech_.fill_margin);
+  long long cells = r.cells;
+  double amounts[2] = {r.moved, r.left};
+  MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, amounts, 2, MPI_DOUBLE, MPI_SUM, comm_);
+  if (cells == 0)
+    return;
+  if (amounts[1] > 0.0)
+    throw RunError("coupled mechanics: after a re-tessellation " + std::to_string(cells) +
+                   " cells hold more water than their void allows (-mech_fill_margin) and " +
+                   std::to_string(amounts[1]) +
+                   " of it has no room in their neighbours on the same rank");
+  flow.restore_state(s); // bridges and angles kept, V_br^n rebuilt with the moved water
+  overfilled_cells_ += cells;
+  overfill_moved_ += amounts[0];
 }
 
 void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
@@ -137,7 +155,8 @@ std::string MechanicsRun::summary() const {
     std::snprintf(line, sizeof line,
                   "mechanics: quasistatic, %lld relaxations, %lld DEM steps, %lld stopped at "
                   "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
-                  "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts)",
+                  "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
+                  "%lld overfilled cells gave %.3g of water to their neighbours",
                   static_cast<long long>(coupling_->relaxations()),
                   static_cast<long long>(coupling_->total_substeps()),
                   static_cast<long long>(coupling_->not_at_rest()),
@@ -145,7 +164,8 @@ std::string MechanicsRun::summary() const {
                   static_cast<long long>(settle_substeps_),
                   settle_displacement_ / sample_.summary().mean_diameter,
                   max_displacement_ / sample_.summary().mean_diameter,
-                  max_displacement_skeleton_ / sample_.summary().mean_diameter);
+                  max_displacement_skeleton_ / sample_.summary().mean_diameter,
+                  static_cast<long long>(overfilled_cells_), overfill_moved_);
   return line;
 }
 

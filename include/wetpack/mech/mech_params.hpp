@@ -35,6 +35,7 @@ struct MechParams {
   double retess_fraction = 0.05;    ///< re-tessellate beyond this × mean radius of motion [-]
   bool friction_capillary = true;   ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
   double global_damping = 0.3;      ///< Cundall damping of the relaxation [-]
+  double fill_margin = 0.01;        ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
   BoxControl box = BoxControl::Fixed;
   StressPath path = StressPath::Isotropic;
   double stress_target = 0.0;     ///< net stress to hold, compression positive [stress]

@@ -40,6 +40,9 @@ public:
 private:
   /// Relaxes, then re-tessellates and rebinds `flow` when a grain moved far or changed rank.
   mech::RelaxResult relax_and_retessellate(transport::FlowProblem& flow);
+  /// After a rebind: moves the water of cells above (1 − margin) of their void to their
+  /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
+  void redistribute_overfill(transport::FlowProblem& flow);
   /// Takes the current positions as the start of the run's displacements.
   void mark_start();
   MPI_Comm comm_;
@@ -53,7 +56,9 @@ private:
   double max_displacement_skeleton_ = 0.0; ///< the same over the load-bearing grains
   std::int64_t last_substeps_ = 0, retessellations_ = 0;
   std::int64_t settle_substeps_ = 0;
-  double settle_displacement_ = 0.0; ///< largest displacement of the settling [length]
+  std::int64_t overfilled_cells_ = 0; ///< cells whose excess water moved (re-tessellations)
+  double overfill_moved_ = 0.0;       ///< water moved so [length³]
+  double settle_displacement_ = 0.0;  ///< largest displacement of the settling [length]
   std::unordered_map<std::int64_t, Vec3> x_run_start_;
   std::unordered_map<std::int64_t, char> skeleton_; ///< grains with ≥ 4 contacts at the start
 };

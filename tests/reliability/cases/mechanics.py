@@ -13,6 +13,7 @@ CASES = [
     dict(name="mech_check_every_zero", args=["{small}", "-mech_check_every", "0"], pattern=r"-mech_check_every"),
     dict(name="mech_retess_zero", args=["{small}", "-mech_retess_fraction", "0"], pattern=r"-mech_retess_fraction"),
     dict(name="mech_damping_one", args=["{small}", "-mech_damping", "1"], pattern=r"-mech_damping"),
+    dict(name="mech_fill_margin_one", args=["{small}", "-mech_fill_margin", "1"], pattern=r"-mech_fill_margin"),
     dict(name="mech_box_unknown", args=["{small}", "-mech_box", "rubber"], pattern=r"-mech_box: unknown value"),
     dict(name="mech_box_stress_frozen", args=["{small}", "-mech_box", "stress"],
          pattern=r"-mech_box stress needs -mech_mode quasistatic"),

@@ -1,0 +1,50 @@
+// The redistribution of an overfilled cell's water (mech/overfill.hpp): conserved, no cell left
+// above its cap when the neighbours have room, shares proportional to free void, ghosts and
+// full neighbours take nothing, and what cannot be placed is reported.
+#include <catch2/catch.hpp>
+
+#include <numeric>
+#include <vector>
+
+#include "wetpack/mech/overfill.hpp"
+
+using namespace wetpack;
+
+TEST_CASE("overfill: the excess goes to the owned neighbours by free void, conserved",
+          "[mech][overfill]") {
+  // Cell 0 (void 1.0, water 1.2) with neighbours 1 (void 2, water 0.5), 2 (void 1, water 0.8),
+  // 3 (void 1, water 1.0: full) and a ghost 4.
+  const std::vector<int> begin = {0, 4, 5, 6, 7};
+  const std::vector<int> cell = {1, 2, 3, 4, 0, 0, 0};
+  std::vector<double> V = {1.2, 0.5, 0.8, 1.0};
+  const std::vector<double> voids = {1.0, 2.0, 1.0, 1.0};
+  const double margin = 0.01;
+  const double before = std::accumulate(V.begin(), V.end(), 0.0);
+  const mech::OverfillResult r = mech::redistribute_overfill(begin, cell, V, voids, margin);
+  const double after = std::accumulate(V.begin(), V.end(), 0.0);
+  CHECK(std::abs(after - before) <= 1e-15 * before);
+  CHECK(r.cells == 2); // cells 0 and 3 were above 0.99 V_void
+  const double excess0 = 1.2 - 0.99;
+  const double free1 = 0.99 * 2.0 - 0.5, free2 = 0.99 - 0.8;
+  CHECK(V[1] == Approx(0.5 + excess0 * free1 / (free1 + free2)).epsilon(1e-14));
+  CHECK(V[2] == Approx(0.8 + excess0 * free2 / (free1 + free2)).epsilon(1e-14));
+  CHECK(V[0] == Approx(0.99).epsilon(1e-14));
+  // Cell 3 (excess 0.01) has only cell 0 as neighbour, which is at its cap now: it stays.
+  CHECK(V[3] == 1.0);
+  CHECK(r.left == Approx(0.01).epsilon(1e-12));
+  CHECK(r.moved == Approx(excess0).epsilon(1e-14));
+  for (std::size_t i = 0; i < V.size(); ++i)
+    CHECK(V[i] <= 0.99 * voids[i] + 0.01 + 1e-15);
+}
+
+TEST_CASE("overfill: nothing moves when every cell is below its cap", "[mech][overfill]") {
+  const std::vector<int> begin = {0, 1, 2};
+  const std::vector<int> cell = {1, 0};
+  std::vector<double> V = {0.5, 0.98};
+  const std::vector<double> voids = {1.0, 1.0};
+  const mech::OverfillResult r = mech::redistribute_overfill(begin, cell, V, voids, 0.01);
+  CHECK(r.cells == 0);
+  CHECK(r.moved == 0.0);
+  CHECK(V[0] == 0.5);
+  CHECK(V[1] == 0.98);
+}
