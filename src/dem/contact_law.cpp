@@ -33,6 +33,15 @@ DampingModel damping_model_from_name(std::string_view name) {
                    "' (valid: none, viscous)");
 }
 
+RollingModel rolling_model_from_name(std::string_view name) {
+  if (name == "none")
+    return RollingModel::none;
+  if (name == "spring")
+    return RollingModel::spring;
+  throw InputError("unknown rolling resistance model '" + std::string(name) +
+                   "' (valid: none, spring)");
+}
+
 std::string to_string(NormalModel) {
   return "hertz";
 }
@@ -41,6 +50,9 @@ std::string to_string(TangentialModel m) {
 }
 std::string to_string(DampingModel m) {
   return m == DampingModel::none ? "none" : "viscous";
+}
+std::string to_string(RollingModel m) {
+  return m == RollingModel::none ? "none" : "spring";
 }
 
 ContactModel make_contact_model(const ContactParams& params) {
@@ -57,6 +69,11 @@ ContactModel make_contact_model(const ContactParams& params) {
       !(params.restitution > 0.0 && params.restitution <= 1.0))
     throw InputError("restitution coefficient must be in (0, 1], got " +
                      std::to_string(params.restitution));
+  if (params.rolling == RollingModel::spring && !(params.rolling_friction >= 0.0))
+    throw InputError("rolling friction coefficient must be >= 0, got " +
+                     std::to_string(params.rolling_friction));
+  if (params.rolling == RollingModel::spring && !(params.kr_over_kt > 0.0))
+    throw InputError("kr/kt must be positive, got " + std::to_string(params.kr_over_kt));
   ContactModel m;
   m.params = params;
   m.pair_modulus = pair_modulus(params.grain_modulus, params.grain_modulus);

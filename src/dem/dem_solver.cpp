@@ -9,6 +9,29 @@
 #include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::dem {
+namespace {
+
+/// Per-entry rolling history of the list from p.rolls (matched by other id, as the springs).
+void load_rolls(const Particles& p, const NeighborList& list, std::vector<Vec3>& roll,
+                std::vector<std::uint8_t>& has) {
+  roll.assign(list.n_pairs(), Vec3{});
+  has.assign(list.n_pairs(), 0);
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    const std::vector<ContactRoll>& old = p.rolls[i];
+    std::size_t k_old = 0;
+    for (std::size_t k = list.begin(i); k < list.end(i) && k_old < old.size(); ++k) {
+      const std::int64_t jid = p.id[list.neighbor(k)];
+      while (k_old < old.size() && old[k_old].other_id < jid)
+        ++k_old;
+      if (k_old < old.size() && old[k_old].other_id == jid) {
+        roll[k] = old[k_old].theta;
+        has[k] = 1;
+      }
+    }
+  }
+}
+
+} // namespace
 
 DemSolver::DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp,
                      const DemParams& params)
@@ -77,6 +100,12 @@ void DemSolver::load_springs(const Particles& p) {
   }
   r_star_scale_ = s;
   springs_in_list_ = true;
+  if (model_.params.rolling == RollingModel::spring) {
+    load_rolls(p, list_, roll_, has_roll_);
+  } else {
+    roll_.clear();
+    has_roll_.clear();
+  }
 }
 
 void DemSolver::store_springs(Particles& p) const {
@@ -91,6 +120,14 @@ void DemSolver::store_springs(Particles& p) const {
     for (std::size_t k = off[i]; k < off[i + 1]; ++k)
       if (has_spring_[k])
         out.push_back({p.id[nb[k]], spring_[k]});
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<ContactRoll>& out = p.rolls[i];
+    out.clear();
+    if (!roll_.empty())
+      for (std::size_t k = off[i]; k < off[i + 1]; ++k)
+        if (has_roll_[k])
+          out.push_back({p.id[nb[k]], roll_[k]});
   }
 }
 
@@ -156,6 +193,18 @@ void DemSolver::compute_forces(Particles& p) {
   std::uint8_t* __restrict has = has_spring_.data();
   if (!spring)
     std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
+  // Rolling resistance: its history exists only while it is on (switched on: fresh springs).
+  const bool rolling = model_.params.rolling == RollingModel::spring;
+  const double mu_r = model_.params.rolling_friction, beta_r = model_.params.kr_over_kt;
+  if (rolling && roll_.size() != list_.n_pairs()) {
+    roll_.assign(list_.n_pairs(), Vec3{});
+    has_roll_.assign(list_.n_pairs(), 0);
+  } else if (!rolling && !roll_.empty()) {
+    roll_.clear();
+    has_roll_.clear();
+  }
+  Vec3* __restrict theta = roll_.data();
+  std::uint8_t* __restrict has_r = has_roll_.data();
 
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 xi = X[i], vi = V[i], wi = W[i];
@@ -231,6 +280,34 @@ void DemSolver::compute_forces(Particles& p) {
         f += ta;
         t += qa;
       }
+    }
+    if (rolling) {
+      // Pass 3: rolling springs of grain i, in list order; an entry out of contact loses its
+      // history. The contact test is pass 1's, so the touching set is the same.
+      Vec3 m{};
+      for (std::size_t k = k_begin; k < k_end; ++k) {
+        const std::uint32_t j = nb[k];
+        const Vec3 d = (X[j] + img[k]) - xi;
+        const double rj = R[j] * s, sum_r = ri + rj;
+        const double r2 = dot(d, d);
+        if (!(r2 < sum_r * sum_r)) {
+          has_r[k] = 0;
+          continue;
+        }
+        const double dist = std::sqrt(r2);
+        const Vec3 nrm = (1.0 / dist) * d;
+        const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
+        const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
+        Vec3 th{};
+        if (has_r[k])
+          th = rotate_spring(theta[k], nrm);
+        th += dt * rolling_spin(wi - W[j], nrm);
+        const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
+        m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
+        theta[k] = th;
+        has_r[k] = 1;
+      }
+      t += m;
     }
     p.force[i] = f + mi * gravity;
     p.torque[i] = t;

@@ -47,6 +47,9 @@ void Particles::pack_owned(std::size_t i, std::vector<char>& out) const {
   put(out, static_cast<std::uint64_t>(springs[i].size()));
   for (const auto& s : springs[i])
     put(out, s);
+  put(out, static_cast<std::uint64_t>(rolls[i].size()));
+  for (const auto& r : rolls[i])
+    put(out, r);
 }
 
 void Particles::remove_owned(std::span<const char> leaving) {
@@ -64,6 +67,7 @@ void Particles::remove_owned(std::span<const char> leaving) {
       radius[kept] = radius[i];
       mass[kept] = mass[i];
       springs[kept] = std::move(springs[i]);
+      rolls[kept] = std::move(rolls[i]);
     }
     ++kept;
   }
@@ -87,6 +91,9 @@ void Particles::unpack_owned(std::span<const char> bytes) {
     springs[i].resize(get<std::uint64_t>(bytes, pos));
     for (auto& s : springs[i])
       s = get<ContactSpring>(bytes, pos);
+    rolls[i].resize(get<std::uint64_t>(bytes, pos));
+    for (auto& r : rolls[i])
+      r = get<ContactRoll>(bytes, pos);
   }
   n_owned = size();
 }
@@ -107,6 +114,7 @@ void Particles::sort_owned_by_id() {
   permute(radius, perm);
   permute(mass, perm);
   permute(springs, perm);
+  permute(rolls, perm);
 }
 
 void Particles::pack_ghost(std::size_t i, std::vector<double>& out) const {

@@ -14,6 +14,14 @@
 //               plane with its length kept), F_t = −k_t ξ, k_t = κ dF_n/dδ (κ = kt_over_kn,
 //               default 2/3, Mindlin's 2(1−ν)/(2−ν) for ν = 0.5); Coulomb cone |F_t| ≤ μ F_n
 //               with F_n the elastic Hertz force; on sliding ξ is truncated to the cone.
+//   rolling     none | spring: elastic-plastic rolling spring (Iwashita & Oda 1998, J. Eng.
+//               Mech. 124:285; YADE's rolling moment, LAMMPS `rolling sds` without its
+//               damping): θ_r (history) accumulates the relative rolling rotation
+//               (ω_i − ω_j)_t dt, the part of ω_i − ω_j normal to n (the twist along n is
+//               left free), rotated into the current tangent plane with its length kept;
+//               M_r = −k_r θ_r on grain i (+M_r on j), k_r = β_r k_t R*² (β_r = kr_over_kt);
+//               limit |M_r| ≤ μ_r R* F_n (μ_r = rolling_friction, F_n the elastic Hertz force);
+//               beyond it M_r is scaled back to the limit and θ_r truncated (plastic rolling).
 //
 // Pair moduli: E* = 1/(1/E1' + 1/E2') with E' = E/(1−ν²) per grain (1000 in the paper's
 // units, so E* = 500 for equal grains), R* = RiRj/(Ri+Rj), m* = mimj/(mi+mj).
@@ -29,6 +37,7 @@ namespace wetpack::dem {
 enum class NormalModel { hertz };
 enum class TangentialModel { none, spring };
 enum class DampingModel { none, viscous };
+enum class RollingModel { none, spring };
 
 /// Parses "hertz"; throws InputError naming the valid choices otherwise.
 NormalModel normal_model_from_name(std::string_view name);
@@ -36,9 +45,12 @@ NormalModel normal_model_from_name(std::string_view name);
 TangentialModel tangential_model_from_name(std::string_view name);
 /// Parses "none" | "viscous"; throws InputError otherwise.
 DampingModel damping_model_from_name(std::string_view name);
+/// Parses "none" | "spring"; throws InputError otherwise.
+RollingModel rolling_model_from_name(std::string_view name);
 std::string to_string(NormalModel m);
 std::string to_string(TangentialModel m);
 std::string to_string(DampingModel m);
+std::string to_string(RollingModel m);
 
 /// User-facing contact parameters (dimensionless paper units unless a scene sets SI data).
 struct ContactParams {
@@ -50,6 +62,9 @@ struct ContactParams {
   double friction = 0.5;         ///< Coulomb coefficient μ [-]
   double kt_over_kn = 2.0 / 3.0; ///< κ = k_t / (dF_n/dδ) [-]
   double restitution = 0.5;      ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
+  RollingModel rolling = RollingModel::none;
+  double rolling_friction = 0.1; ///< μ_r: |M_r| ≤ μ_r R* F_n (rolling spring) [-]
+  double kr_over_kt = 1.0;       ///< β_r = k_r / (k_t R*²) (rolling spring) [-]
 };
 
 /// Contact model ready to evaluate: parameters plus derived constants. Build with
@@ -127,6 +142,32 @@ inline Vec3 tangential_spring(double k_t, double mu, double f_n, Vec3& xi) {
     xi = (-1.0 / k_t) * f;
   }
   return f;
+}
+
+/// Rolling part of the relative spin w_rel = ω_i − ω_j at unit normal n: w_rel minus its
+/// twist (component along n) [1/time].
+inline Vec3 rolling_spin(const Vec3& w_rel, const Vec3& n) {
+  return w_rel - dot(w_rel, n) * n;
+}
+
+/// Rolling spring with its plastic limit. `theta` [rad] is the history, already rotated into
+/// the tangent plane and advanced by the rolling spin times dt; k_r [torque/rad] ≥ 0, limit
+/// = μ_r R* F_n [torque] ≥ 0. When |k_r θ| exceeds the limit the torque is scaled back to it
+/// and θ truncated to match (the excess rotation is plastic). Returns M_r on grain i; grain j
+/// receives −M_r from its own side of the pair [torque].
+inline Vec3 rolling_spring(double k_r, double limit, Vec3& theta) {
+  Vec3 m = -k_r * theta;
+  const double m2 = dot(m, m);
+  if (m2 > limit * limit) {
+    m *= limit / std::sqrt(m2);
+    theta = (-1.0 / k_r) * m;
+  }
+  return m;
+}
+
+/// Elastic energy ½ k_r |θ|² held by a rolling spring [energy].
+inline double rolling_energy(double k_r, const Vec3& theta) {
+  return 0.5 * k_r * dot(theta, theta);
 }
 
 /// Hertz collision duration t_c = 2.868 (m*² / (R* E*² v))^{1/5} at impact speed v [time].

@@ -97,6 +97,8 @@ public:
   double radius_scale() const { return radius_scale_; }
   void set_friction(double mu) { model_.params.friction = mu; }
   void set_tangential(TangentialModel m) { model_.params.tangential = m; }
+  /// Rolling resistance on or off (its parameters are those the solver was built with).
+  void set_rolling(RollingModel m) { model_.params.rolling = m; }
   void set_global_damping(double gamma) { params_.global_damping = gamma; }
   /// Frozen: step() does nothing (grains keep their state). Collective in effect: set it on
   /// every rank alike.
@@ -135,6 +137,10 @@ private:
   bool springs_in_list_ = false;         ///< per-entry springs are newer than p.springs
   std::vector<std::uint32_t> touching_;  ///< scratch: entries of one grain in contact
   std::vector<Vec3> force_add_;
+
+  // Rolling-spring history per list entry, sized only while rolling resistance is on.
+  std::vector<Vec3> roll_;             ///< rolling rotation θ_r of entry k [rad]
+  std::vector<std::uint8_t> has_roll_; ///< entry k touched at the last rolling evaluation
 };
 
 } // namespace wetpack::dem

@@ -20,6 +20,13 @@ struct ContactSpring {
   Vec3 spring; ///< accumulated tangential displacement [length]
 };
 
+/// Rolling-spring history of one contact (contact_law.hpp, rolling spring), stored like
+/// ContactSpring. Only contacts evaluated with rolling resistance on have one.
+struct ContactRoll {
+  std::int64_t other_id = -1;
+  Vec3 theta; ///< accumulated relative rolling rotation θ_r [rad]
+};
+
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.
 /// Ghost positions may be shifted by ±Lz (periodic images across the z cut); x and y are
 /// handled by minimum image. Only owned entries carry meaningful force and spring history.
@@ -33,6 +40,7 @@ struct Particles final : parallel::GrainRecords {
   std::vector<double> radius;                      ///< [length]
   std::vector<double> mass;                        ///< [mass]; density 1 unless set otherwise
   std::vector<std::vector<ContactSpring>> springs; ///< per owned grain, sorted by other_id
+  std::vector<std::vector<ContactRoll>> rolls;     ///< per owned grain, sorted by other_id
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
@@ -52,6 +60,7 @@ struct Particles final : parallel::GrainRecords {
     radius.resize(n);
     mass.resize(n);
     springs.resize(n);
+    rolls.resize(n);
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
@@ -66,12 +75,14 @@ struct Particles final : parallel::GrainRecords {
     radius.push_back(r);
     mass.push_back(m);
     springs.emplace_back();
+    rolls.emplace_back();
   }
 
   /// Ids, centres and radii of every entry, for the tessellation. Valid until the next resize.
   geometry::GrainView view() const { return {id, x, radius, n_owned}; }
 
-  // parallel::GrainRecords: migration record = every field and the spring history; ghost
+  // parallel::GrainRecords: migration record = every field and the spring and rolling
+  // history; ghost
   // record = x, v, omega, radius, mass (id beside it); motion record = x, v, omega.
   std::size_t owned_count() const override { return n_owned; }
   std::int64_t record_id(std::size_t i) const override { return id[i]; }
