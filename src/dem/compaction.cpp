@@ -11,6 +11,18 @@
 
 namespace wetpack::dem {
 
+PackingProtocol packing_protocol_from_name(std::string_view name) {
+  if (name == "dense")
+    return PackingProtocol::dense;
+  if (name == "loose")
+    return PackingProtocol::loose;
+  throw InputError("unknown packing protocol '" + std::string(name) + "' (valid: dense, loose)");
+}
+
+std::string to_string(PackingProtocol p) {
+  return p == PackingProtocol::dense ? "dense" : "loose";
+}
+
 std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams& c,
                                                          std::int64_t n_grains) {
   const double scale = std::max(1.0, std::cbrt(static_cast<double>(n_grains) / 2500.0));
@@ -24,6 +36,12 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
     throw InputError("target porosity must be in (0.2, 1)");
   if (!(c.initial_radius_scale > 0.0) || !(c.growth_rate > 0.0) || c.check_interval < 1)
     throw InputError("compaction needs s0 > 0, a positive growth rate and check interval");
+  if (c.protocol == PackingProtocol::loose && c.jam_checks < 1)
+    throw InputError("the loose packing protocol needs jam_checks >= 1");
+  const bool loose = c.protocol == PackingProtocol::loose;
+  const TangentialModel relax_tangential = dem.contact.tangential == TangentialModel::none
+                                               ? TangentialModel::none
+                                               : TangentialModel::spring;
   const geometry::Box& box = decomp.box();
   std::vector<double> volume(p.n_owned);
   for (std::size_t i = 0; i < p.n_owned; ++i)
@@ -34,18 +52,25 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
 
   DemParams growth_params = dem;
   growth_params.contact.tangential = TangentialModel::none;
+  if (loose) {
+    growth_params.contact.tangential = relax_tangential;
+    growth_params.contact.friction = c.friction;
+  }
   DemSolver solver(box, decomp, growth_params);
+  if (!loose)
+    solver.set_rolling(RollingModel::none);
   solver.set_radius_scale(s0);
   solver.setup(p);
   CompactionReport rep;
   rep.dt = solver.dt();
   const auto [max_steps, stall_steps] = compaction_budgets(c, solver.stats(p).n_grains);
 
-  // 1. Growth, frictionless.
+  // 1. Growth, frictionless (dense) or frictional (loose: until jammed).
   double s = s0;
   std::int64_t steps = 0;
   bool paused = false;
-  while (s < s_final) {
+  int paused_checks = 0;
+  while (s < s_final && !rep.jammed) {
     for (int k = 0; k < c.check_interval && s < s_final; ++k) {
       if (!paused)
         s = std::min(s_final, s + c.growth_rate * solver.dt());
@@ -53,16 +78,24 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
       solver.step(p);
       ++steps;
     }
-    paused = solver.stats(p).max_overlap > c.overlap_limit;
+    const DemStats gs = solver.stats(p);
+    paused = gs.max_overlap > c.overlap_limit;
+    if (loose) {
+      // Jammed: the growth stays paused with the grains nearly at rest, i.e. a load-bearing
+      // network holds the overlaps (a pause that motion can undo is not counted).
+      const bool held = paused && gs.kinetic_energy_per_grain() < c.jam_ke;
+      paused_checks = held ? paused_checks + 1 : 0;
+      rep.jammed = paused_checks >= c.jam_checks && s < s_final;
+    }
     if (steps > max_steps)
       throw RunError("compaction growth did not finish in max_steps");
   }
   rep.steps_growth = steps;
 
   // 2. Relaxation with friction.
-  solver.set_tangential(dem.contact.tangential == TangentialModel::none ? TangentialModel::none
-                                                                        : TangentialModel::spring);
+  solver.set_tangential(relax_tangential);
   solver.set_friction(c.friction);
+  solver.set_rolling(dem.contact.rolling);
   DemStats st = solver.stats(p);
   std::int64_t next_quench = stall_steps;
   while (st.kinetic_energy_per_grain() >= c.ke_threshold) {
@@ -86,10 +119,12 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
     }
   }
   // Bake the final scale into the radii.
+  const double s_end = rep.jammed ? s : s_final;
   for (std::size_t i = 0; i < p.size(); ++i)
-    p.radius[i] *= s_final;
-  rep.porosity = 1.0 - s_final * s_final * s_final * v_solid / box.volume();
-  rep.radius_scale = s_final;
+    p.radius[i] *= s_end;
+  rep.porosity = 1.0 - s_end * s_end * s_end * v_solid / box.volume();
+  rep.radius_scale = s_end;
+  rep.target_radius_scale = s_final;
   rep.coordination = st.coordination;
   rep.coordination_no_rattlers = st.coordination_no_rattlers;
   rep.max_overlap = st.max_overlap;

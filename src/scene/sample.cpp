@@ -144,11 +144,24 @@ SampleOptions read_sample_options(OptionReader& opts) {
   c.poisson =
       opts.real("dem_poisson", 0.3, "", "Poisson ratio (shear modulus of the Rayleigh time)",
                 Range{-1.0, 0.5, true, true});
-  c.friction = opts.real("dem_friction", 0.5, "", "Coulomb friction coefficient during relaxation",
+  c.friction = opts.real("dem_friction", 0.5, "",
+                         "Coulomb friction coefficient during relaxation (and loose growth)",
                          Range::closed(0.0, 10.0));
   c.restitution =
       opts.real("dem_restitution", 0.5, "", "normal restitution coefficient (viscous damping)",
                 Range{0.0, 1.0, true, false});
+  c.rolling = dem::rolling_model_from_name(
+      opts.choice("dem_rolling", "none", {"none", "spring"},
+                  "rolling resistance sub-model: none, or spring (elastic-plastic rolling "
+                  "spring, torque -k_r theta limited to mu_r R* F_n; during relaxation, and "
+                  "during growth with -packing_protocol loose)"));
+  c.rolling_friction = opts.real("dem_rolling_friction", 0.1, "",
+                                 "rolling resistance coefficient mu_r (-dem_rolling spring): "
+                                 "rolling torque limit mu_r R* F_n",
+                                 Range::closed(0.0, 10.0));
+  c.kr_over_kt = opts.real("dem_rolling_stiffness", 1.0, "",
+                           "rolling stiffness k_r / (k_t R*^2) (-dem_rolling spring)",
+                           Range{0.0, 100.0, true, false});
   o.dem.dt_safety =
       opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time",
                 Range{0.0, 1.0, true, false});
@@ -158,6 +171,11 @@ SampleOptions read_sample_options(OptionReader& opts) {
                 Range{0.0, 1.0, false, true});
   o.compaction.target_porosity = o.packing.porosity;
   o.compaction.friction = c.friction;
+  o.compaction.protocol = dem::packing_protocol_from_name(
+      opts.choice("packing_protocol", "dense", {"dense", "loose"},
+                  "packing protocol: dense (frictionless growth to -packing_porosity) or loose "
+                  "(growth with friction and rolling resistance until jammed; -packing_porosity "
+                  "is then the lowest porosity allowed)"));
   o.compaction.growth_rate = opts.real("dem_growth_rate", 2e-3, "1/time",
                                        "radius growth rate of the compaction", Range::positive());
   o.compaction.ke_threshold =
@@ -242,6 +260,12 @@ SampleOptions read_sample_options(OptionReader& opts) {
   // Named only when set, so that the keys (and cached packings) of earlier runs stay valid.
   if (o.compaction.stall_steps > 0)
     key << " stall=" << o.compaction.stall_steps;
+  if (c.rolling != dem::RollingModel::none)
+    key << " roll=" << dem::to_string(c.rolling) << "," << c.rolling_friction << ","
+        << c.kr_over_kt;
+  if (o.compaction.protocol != dem::PackingProtocol::dense)
+    key << " protocol=" << dem::to_string(o.compaction.protocol)
+        << " jam=" << o.compaction.jam_checks << "," << o.compaction.jam_ke;
   o.cache_key = key.str();
   // The untiled packing is cached; the tiling is part of the packing's identity (snapshots).
   if (!o.tiles.identity()) {
@@ -332,12 +356,31 @@ void Sample::generate(const SampleOptions& o) {
   dem::CompactionParams compaction = o.compaction;
   compaction.initial_radius_scale = inserted.radius_scale * std::min(1.0, lambda);
   const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, compaction);
+  keep_drawn_radii(rep);
   summary_.dem_steps = rep.steps_growth + rep.steps_relax;
   summary_.quenches = rep.quenches;
   for (auto& v : grains_.v)
     v = {};
   for (auto& w : grains_.omega)
     w = {};
+}
+
+void Sample::keep_drawn_radii(const dem::CompactionReport& rep) {
+  if (!rep.jammed)
+    return;
+  // A loose packing jammed at s_jam < s_f: scale positions, radii and box by s_f / s_jam, so
+  // the radii are those drawn (as after a dense packing) and the porosity the one reached.
+  const double g = rep.target_radius_scale / rep.radius_scale;
+  grains_.clear_ghosts();
+  for (std::size_t i = 0; i < grains_.n_owned; ++i) {
+    grains_.x[i] = g * grains_.x[i];
+    grains_.radius[i] *= g;
+  }
+  box_.length = g * box_.length;
+  for (std::size_t i = 0; i < grains_.n_owned; ++i)
+    grains_.x[i] = box_.wrap(grains_.x[i]);
+  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, decomp_->halo());
+  decomp_->migrate(grains_);
 }
 
 void Sample::tile(const SampleOptions& o) {
@@ -358,6 +401,7 @@ void Sample::tile(const SampleOptions& o) {
     c.initial_radius_scale = o.tile_relax_scale;
     dem::random_velocities(grains_, o.tile_speed, o.packing.seed ^ 0x74696c6552656c78ULL);
     const dem::CompactionReport rep = dem::compact(grains_, *decomp_, o.dem, c);
+    keep_drawn_radii(rep);
     summary_.dem_steps += rep.steps_growth + rep.steps_relax;
     summary_.quenches += rep.quenches;
   }

@@ -13,11 +13,25 @@
 //      ever (`-seed 3` at 2500 grains: 2.2e-9 per grain after 400000 steps); the quench
 //      removes it. A packing that settles before stall_steps is not touched, so it is bit for
 //      bit what it was without the quench.
+// Protocols (CompactionParams::protocol):
+//   dense  — as above: frictionless growth, so the packing ends at the target porosity (a
+//      monodisperse-ish packing jams near 0.36–0.37, random close packing).
+//   loose  — growth with friction μ (tangential spring) and, if the contact law has it,
+//      rolling resistance on, so that contacts stick as they form and the packing jams early.
+//      The growth ends when it has stayed paused (max δ above overlap_limit) with the kinetic
+//      energy per grain below `jam_ke` for `jam_checks` consecutive checks — the grains are
+//      at rest and can no longer make room: a load-bearing network holds the overlaps — or at
+//      s_f, whichever comes first (a pause that motion undoes is not a jam: stopping there
+//      would leave an unjammed packing with almost no contacts after the relaxation); relaxation is
+//      then as above. The target porosity is the lowest the loose protocol may reach; the porosity
+//      reached is reported (radius_scale = s_jam ≤ s_f).
 // At the end the radii are multiplied by s_f (Particles::radius then holds the final radii).
 // Masses are not changed during growth (they are those of the final grains). Every decision
 // uses exact or reproducible reductions, so the packing is the same on any number of ranks.
 #pragma once
 #include <cstdint>
+#include <string>
+#include <string_view>
 #include <utility>
 
 #include "wetpack/dem/dem_solver.hpp"
@@ -26,8 +40,16 @@
 
 namespace wetpack::dem {
 
+enum class PackingProtocol { dense, loose };
+/// Parses "dense" | "loose"; throws InputError otherwise.
+PackingProtocol packing_protocol_from_name(std::string_view name);
+std::string to_string(PackingProtocol p);
+
 struct CompactionParams {
-  double target_porosity = 0.37;
+  PackingProtocol protocol = PackingProtocol::dense;
+  int jam_checks = 20;  ///< loose: consecutive held checks that end the growth (jammed)
+  double jam_ke = 1e-7; ///< loose: a paused check holds if the KE per grain is below [energy]
+  double target_porosity = 0.37;     ///< dense: reached; loose: the lowest allowed [-]
   double initial_radius_scale = 1.0; ///< s0 at which the inserted grains do not overlap [-]
   double growth_rate = 1e-3;         ///< ds/dt during growth [1/time]
   double overlap_limit = 0.005;      ///< growth pauses while max δ exceeds this [length]
@@ -47,7 +69,9 @@ std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams&
 
 struct CompactionReport {
   double porosity = 0.0;                 ///< nominal 1 − Σ V_grain / V_box after growth [-]
-  double radius_scale = 1.0;             ///< s_f applied to the radii [-]
+  double radius_scale = 1.0;             ///< scale applied to the radii: s_f, or s_jam [-]
+  double target_radius_scale = 1.0;      ///< s_f of the target porosity [-]
+  bool jammed = false;                   ///< loose: the growth jammed before s_f
   double coordination = 0.0;             ///< mean contacts per grain, rattlers included [-]
   double coordination_no_rattlers = 0.0; ///< over grains with ≥ 4 contacts [-]
   double max_overlap = 0.0;              ///< [length]
@@ -60,9 +84,11 @@ struct CompactionReport {
 };
 
 /// Runs growth then relaxation on the grains in `p` (owned, any rank layout; migrated here).
-/// `dem` sets contact law, damping and dt (its tangential model and friction are overridden
-/// per phase). Throws InputError for a target porosity outside (0.2, 1) and RunError when
-/// max_steps is exceeded. Collective on decomp.comm().
+/// `dem` sets contact law, damping and dt (its tangential model, rolling model and friction
+/// are overridden per phase: growth frictionless for dense, with friction and rolling for
+/// loose; relaxation with both). With the loose protocol the radii end scaled by s_jam. Throws
+/// InputError for a target porosity outside (0.2, 1) and RunError when max_steps is exceeded.
+/// Collective on decomp.comm().
 CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
                          const CompactionParams& params);
 

@@ -129,6 +129,8 @@ private:
   bool load_cache_or_warn(const std::string& path); ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
   void tile(const SampleOptions& o); ///< -packing_tile (and -packing_tile_relax)
+  /// After a loose packing jammed early: scales the packing back to the drawn radii.
+  void keep_drawn_radii(const dem::CompactionReport& rep);
 
   MPI_Comm comm_;
   SampleOptions options_;
