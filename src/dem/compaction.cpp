@@ -36,8 +36,9 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
     throw InputError("target porosity must be in (0.2, 1)");
   if (!(c.initial_radius_scale > 0.0) || !(c.growth_rate > 0.0) || c.check_interval < 1)
     throw InputError("compaction needs s0 > 0, a positive growth rate and check interval");
-  if (c.protocol == PackingProtocol::loose && c.jam_checks < 1)
-    throw InputError("the loose packing protocol needs jam_checks >= 1");
+  if (c.protocol == PackingProtocol::loose &&
+      (c.jam_checks < 1 || !(c.jam_relax >= 0.0 && c.jam_relax < 1.0)))
+    throw InputError("the loose packing protocol needs jam_checks >= 1 and jam_relax in [0, 1)");
   const bool loose = c.protocol == PackingProtocol::loose;
   const TangentialModel relax_tangential = dem.contact.tangential == TangentialModel::none
                                                ? TangentialModel::none
@@ -69,7 +70,8 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
   double s = s0;
   std::int64_t steps = 0;
   bool paused = false;
-  int paused_checks = 0;
+  int paused_checks = 0;     // loose: consecutive paused checks with the overlap held
+  double held_overlap = 0.0; // loose: largest max δ over those checks
   while (s < s_final && !rep.jammed) {
     for (int k = 0; k < c.check_interval && s < s_final; ++k) {
       if (!paused)
@@ -81,10 +83,15 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
     const DemStats gs = solver.stats(p);
     paused = gs.max_overlap > c.overlap_limit;
     if (loose) {
-      // Jammed: the growth stays paused with the grains nearly at rest, i.e. a load-bearing
-      // network holds the overlaps (a pause that motion can undo is not counted).
-      const bool held = paused && gs.kinetic_energy_per_grain() < c.jam_ke;
-      paused_checks = held ? paused_checks + 1 : 0;
+      // Jammed: the growth stays paused and the largest overlap does not relax, i.e. a
+      // load-bearing network holds it (a pause that the grains' motion undoes is not counted).
+      if (!paused || gs.max_overlap < (1.0 - c.jam_relax) * held_overlap) {
+        paused_checks = paused ? 1 : 0;
+        held_overlap = gs.max_overlap;
+      } else {
+        ++paused_checks;
+        held_overlap = std::max(held_overlap, gs.max_overlap);
+      }
       rep.jammed = paused_checks >= c.jam_checks && s < s_final;
     }
     if (steps > max_steps)

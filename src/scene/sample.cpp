@@ -265,7 +265,7 @@ SampleOptions read_sample_options(OptionReader& opts) {
         << c.kr_over_kt;
   if (o.compaction.protocol != dem::PackingProtocol::dense)
     key << " protocol=" << dem::to_string(o.compaction.protocol)
-        << " jam=" << o.compaction.jam_checks << "," << o.compaction.jam_ke;
+        << " jam=" << o.compaction.jam_checks << "," << o.compaction.jam_relax;
   o.cache_key = key.str();
   // The untiled packing is cached; the tiling is part of the packing's identity (snapshots).
   if (!o.tiles.identity()) {

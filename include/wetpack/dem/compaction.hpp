@@ -18,11 +18,13 @@
 //      monodisperse-ish packing jams near 0.36–0.37, random close packing).
 //   loose  — growth with friction μ (tangential spring) and, if the contact law has it,
 //      rolling resistance on, so that contacts stick as they form and the packing jams early.
-//      The growth ends when it has stayed paused (max δ above overlap_limit) with the kinetic
-//      energy per grain below `jam_ke` for `jam_checks` consecutive checks — the grains are
-//      at rest and can no longer make room: a load-bearing network holds the overlaps — or at
-//      s_f, whichever comes first (a pause that motion undoes is not a jam: stopping there
-//      would leave an unjammed packing with almost no contacts after the relaxation); relaxation is
+//      The growth ends when it has stayed paused (max δ above overlap_limit) for `jam_checks`
+//      consecutive checks while max δ relaxed by less than the fraction `jam_relax` of its
+//      largest value since the pause began — the grains can no longer make room: a load-bearing
+//      network holds the overlap — or at s_f, whichever comes first. A pause that the
+//      grains' motion undoes is not a jam (stopping there leaves an unjammed packing with
+//      almost no contacts after the relaxation); the kinetic energy is not used, since
+//      rattlers can keep it up while the network is static; relaxation is
 //      then as above. The target porosity is the lowest the loose protocol may reach; the porosity
 //      reached is reported (radius_scale = s_jam ≤ s_f).
 // At the end the radii are multiplied by s_f (Particles::radius then holds the final radii).
@@ -47,9 +49,10 @@ std::string to_string(PackingProtocol p);
 
 struct CompactionParams {
   PackingProtocol protocol = PackingProtocol::dense;
-  int jam_checks = 20;  ///< loose: consecutive held checks that end the growth (jammed)
-  double jam_ke = 1e-7; ///< loose: a paused check holds if the KE per grain is below [energy]
-  double target_porosity = 0.37;     ///< dense: reached; loose: the lowest allowed [-]
+  int jam_checks = 40;           ///< loose: consecutive held checks that end the growth (jammed)
+  double jam_relax = 0.02;       ///< loose: a pause holds while max δ stays above (1 − this) of
+                                 ///< its largest value since the pause began [-]
+  double target_porosity = 0.37; ///< dense: reached; loose: the lowest allowed [-]
   double initial_radius_scale = 1.0; ///< s0 at which the inserted grains do not overlap [-]
   double growth_rate = 1e-3;         ///< ds/dt during growth [1/time]
   double overlap_limit = 0.005;      ///< growth pauses while max δ exceeds this [length]
