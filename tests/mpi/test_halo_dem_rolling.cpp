@@ -1,0 +1,119 @@
+// MPI test (1, 2, 3 ranks): the DEM run of test_halo_dem_reproducible with rolling resistance
+// on (rolling spring, μ_r = 0.2) — growing radii, tangential and rolling springs, rebuilds
+// with migration, so that rolling histories move between ranks in the migration records —
+// gives bit-identical positions, velocities and spin on MPI_COMM_WORLD and in a serial copy
+// on MPI_COMM_SELF; and the rolling torque changes the run (spins differ from rolling none).
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "wetpack/dem/dem_solver.hpp"
+#include "wetpack/dem/insertion.hpp"
+
+using namespace wetpack;
+using namespace wetpack::dem;
+
+namespace {
+
+struct Grain {
+  std::int64_t id;
+  Vec3 x, v, omega;
+};
+
+std::vector<Grain> gather_grains(MPI_Comm comm, const Particles& p) {
+  std::vector<Grain> mine;
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  int n = static_cast<int>(mine.size() * sizeof(Grain));
+  std::vector<int> counts(size), displs(size, 0);
+  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+  for (int k = 1; k < size; ++k)
+    displs[k] = displs[k - 1] + counts[k - 1];
+  std::vector<Grain> all((displs[size - 1] + counts[size - 1]) / sizeof(Grain));
+  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
+                 comm);
+  std::sort(all.begin(), all.end(), [](const Grain& a, const Grain& b) { return a.id < b.id; });
+  return all;
+}
+
+struct RollingOutcome {
+  std::vector<Grain> final_state;
+  std::int64_t rebuilds = 0, roll_histories = 0;
+};
+
+RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling) {
+  const geometry::Box box{{5.0, 5.0, 12.0}};
+  parallel::SlabDecomposition decomp(comm, box, 1.2);
+  InsertionParams ip;
+  ip.n_grains = 300;
+  ip.solid_fraction = 0.3;
+  ip.seed = 9;
+  Particles p;
+  const InsertionResult ins = random_insertion(ip, decomp, p);
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    const double a = std::sin(78.233 * p.id[i]) * 43758.5453, u = a - std::floor(a);
+    p.v[i] = {0.5 * std::cos(6.2832 * u), 0.5 * std::sin(6.2832 * u), u - 0.5};
+    p.omega[i] = {2.0 * u - 1.0, 1.0 - u, 0.5 * u};
+  }
+  DemParams dp;
+  dp.global_damping = 0.05;
+  dp.contact.restitution = 0.6;
+  dp.contact.rolling = rolling;
+  dp.contact.rolling_friction = 0.2;
+  DemSolver solver(box, decomp, dp);
+  double s = ins.radius_scale;
+  solver.set_radius_scale(s);
+  solver.setup(p);
+  for (int k = 0; k < 400; ++k) {
+    s *= 1.0004;
+    solver.set_radius_scale(s);
+    solver.step(p);
+  }
+  solver.store_springs(p);
+  RollingOutcome out;
+  out.final_state = gather_grains(comm, p);
+  out.rebuilds = solver.n_rebuilds();
+  std::int64_t local = 0;
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    local += static_cast<std::int64_t>(p.rolls[i].size());
+  MPI_Allreduce(&local, &out.roll_histories, 1, MPI_INT64_T, MPI_SUM, comm);
+  return out;
+}
+
+bool identical(const std::vector<Grain>& a, const std::vector<Grain>& b) {
+  if (a.size() != b.size())
+    return false;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    for (int c = 0; c < 3; ++c)
+      if (a[k].id != b[k].id || a[k].x[c] != b[k].x[c] || a[k].v[c] != b[k].v[c] ||
+          a[k].omega[c] != b[k].omega[c])
+        return false;
+  return true;
+}
+
+} // namespace
+
+TEST_CASE("A DEM run with rolling resistance is bit-identical on 1, 2 and 3 ranks",
+          "[mpi][halo][dem][rolling]") {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  const RollingOutcome par = simulate_rolling(MPI_COMM_WORLD, RollingModel::spring);
+  CHECK(par.final_state.size() == 300);
+  CHECK(par.rebuilds > 3);
+  CHECK(par.roll_histories > 300); // both sides of > 150 touching pairs
+  if (rank == 0) {
+    const RollingOutcome ser = simulate_rolling(MPI_COMM_SELF, RollingModel::spring);
+    const RollingOutcome off = simulate_rolling(MPI_COMM_SELF, RollingModel::none);
+    INFO("rebuilds " << par.rebuilds << ", rolling histories " << par.roll_histories);
+    CHECK(identical(par.final_state, ser.final_state));
+    CHECK(par.rebuilds == ser.rebuilds);
+    CHECK(par.roll_histories == ser.roll_histories);
+    CHECK(off.roll_histories == 0);
+    CHECK(!identical(ser.final_state, off.final_state));
+  }
+}
