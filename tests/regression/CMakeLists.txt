@@ -196,3 +196,11 @@ add_test(NAME tiling_relaxed
 set_tests_properties(tiling_exact tiling_relaxed PROPERTIES FIXTURES_REQUIRED packing
                      ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
 set_tests_properties(tiling_exact PROPERTIES PROCESSORS 2)
+
+# The loose packing protocol (-packing_protocol loose): porosity and coordination against
+# the dense packing, drawn radii kept, identical at 1 and 2 ranks (check_loose_packing.py).
+add_test(NAME packing_loose
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_loose_packing.py ${WP} ${RD}/packings ${RD}/packing_loose
+          ${WETPACK_MPIEXEC})
+set_tests_properties(packing_loose PROPERTIES FIXTURES_REQUIRED packing PROCESSORS 2
+                     ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
