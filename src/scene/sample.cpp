@@ -162,6 +162,10 @@ SampleOptions read_sample_options(OptionReader& opts) {
   c.kr_over_kt = opts.real("dem_rolling_stiffness", 1.0, "",
                            "rolling stiffness k_r / (k_t R*^2) (-dem_rolling spring)",
                            Range{0.0, 100.0, true, false});
+  for (const char* name : {"dem_rolling_friction", "dem_rolling_stiffness"})
+    if (c.rolling == dem::RollingModel::none && opts.was_set(name))
+      throw InputError(std::string("option -") + name +
+                       " has no effect without -dem_rolling spring");
   o.dem.dt_safety =
       opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time",
                 Range{0.0, 1.0, true, false});
