@@ -282,19 +282,19 @@ void DemSolver::compute_forces(Particles& p) {
       }
     }
     if (rolling) {
-      // Pass 3: rolling springs of grain i, in list order; an entry out of contact loses its
-      // history. The contact test is pass 1's, so the touching set is the same.
+      // Pass 3: rolling springs of grain i over pass 1's touching entries, in list order; an
+      // entry out of contact loses its history.
       Vec3 m{};
-      for (std::size_t k = k_begin; k < k_end; ++k) {
+      std::size_t k_next = k_begin;
+      for (std::size_t c = 0; c < n_touch; ++c) {
+        const std::size_t k = k_begin + touch[c];
+        for (; k_next < k; ++k_next)
+          has_r[k_next] = 0;
+        k_next = k + 1;
         const std::uint32_t j = nb[k];
         const Vec3 d = (X[j] + img[k]) - xi;
         const double rj = R[j] * s, sum_r = ri + rj;
-        const double r2 = dot(d, d);
-        if (!(r2 < sum_r * sum_r)) {
-          has_r[k] = 0;
-          continue;
-        }
-        const double dist = std::sqrt(r2);
+        const double dist = std::sqrt(dot(d, d));
         const Vec3 nrm = (1.0 / dist) * d;
         const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
         const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
@@ -307,6 +307,8 @@ void DemSolver::compute_forces(Particles& p) {
         theta[k] = th;
         has_r[k] = 1;
       }
+      for (; k_next < k_end; ++k_next)
+        has_r[k_next] = 0;
       t += m;
     }
     p.force[i] = f + mi * gravity;
