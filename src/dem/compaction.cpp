@@ -58,8 +58,10 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
     growth_params.contact.friction = c.friction;
   }
   DemSolver solver(box, decomp, growth_params);
-  if (!loose)
+  if (!loose) {
     solver.set_rolling(RollingModel::none);
+    solver.set_twisting(TwistingModel::none);
+  }
   solver.set_radius_scale(s0);
   solver.setup(p);
   CompactionReport rep;
@@ -103,6 +105,7 @@ CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, cons
   solver.set_tangential(relax_tangential);
   solver.set_friction(c.friction);
   solver.set_rolling(dem.contact.rolling);
+  solver.set_twisting(dem.contact.twisting);
   DemStats st = solver.stats(p);
   std::int64_t next_quench = stall_steps;
   while (st.kinetic_energy_per_grain() >= c.ke_threshold) {

@@ -42,6 +42,15 @@ RollingModel rolling_model_from_name(std::string_view name) {
                    "' (valid: none, spring)");
 }
 
+TwistingModel twisting_model_from_name(std::string_view name) {
+  if (name == "none")
+    return TwistingModel::none;
+  if (name == "marshall")
+    return TwistingModel::marshall;
+  throw InputError("unknown twisting resistance model '" + std::string(name) +
+                   "' (valid: none, marshall)");
+}
+
 std::string to_string(NormalModel) {
   return "hertz";
 }
@@ -53,6 +62,9 @@ std::string to_string(DampingModel m) {
 }
 std::string to_string(RollingModel m) {
   return m == RollingModel::none ? "none" : "spring";
+}
+std::string to_string(TwistingModel m) {
+  return m == TwistingModel::none ? "none" : "marshall";
 }
 
 ContactModel make_contact_model(const ContactParams& params) {

@@ -13,8 +13,9 @@ namespace {
 
 /// Per-entry rolling history of the list from p.rolls (matched by other id, as the springs).
 void load_rolls(const Particles& p, const NeighborList& list, std::vector<Vec3>& roll,
-                std::vector<std::uint8_t>& has) {
+                std::vector<double>& twist, std::vector<std::uint8_t>& has) {
   roll.assign(list.n_pairs(), Vec3{});
+  twist.assign(list.n_pairs(), 0.0);
   has.assign(list.n_pairs(), 0);
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     const std::vector<ContactRoll>& old = p.rolls[i];
@@ -25,6 +26,7 @@ void load_rolls(const Particles& p, const NeighborList& list, std::vector<Vec3>&
         ++k_old;
       if (k_old < old.size() && old[k_old].other_id == jid) {
         roll[k] = old[k_old].theta;
+        twist[k] = old[k_old].twist;
         has[k] = 1;
       }
     }
@@ -100,10 +102,12 @@ void DemSolver::load_springs(const Particles& p) {
   }
   r_star_scale_ = s;
   springs_in_list_ = true;
-  if (model_.params.rolling == RollingModel::spring) {
-    load_rolls(p, list_, roll_, has_roll_);
+  if (model_.params.rolling != RollingModel::none ||
+      model_.params.twisting != TwistingModel::none) {
+    load_rolls(p, list_, roll_, twist_, has_roll_);
   } else {
     roll_.clear();
+    twist_.clear();
     has_roll_.clear();
   }
 }
@@ -127,7 +131,7 @@ void DemSolver::store_springs(Particles& p) const {
     if (!roll_.empty())
       for (std::size_t k = off[i]; k < off[i + 1]; ++k)
         if (has_roll_[k])
-          out.push_back({p.id[nb[k]], roll_[k]});
+          out.push_back({p.id[nb[k]], roll_[k], twist_[k]});
   }
 }
 
@@ -193,17 +197,23 @@ void DemSolver::compute_forces(Particles& p) {
   std::uint8_t* __restrict has = has_spring_.data();
   if (!spring)
     std::fill(has_spring_.begin(), has_spring_.end(), std::uint8_t{0});
-  // Rolling resistance: its history exists only while it is on (switched on: fresh springs).
+  // Rolling and twisting resistance: their history exists only while one is on (switched on:
+  // fresh springs).
   const bool rolling = model_.params.rolling == RollingModel::spring;
+  const bool twisting = model_.params.twisting == TwistingModel::marshall;
+  const bool moments = rolling || twisting;
   const double mu_r = model_.params.rolling_friction, beta_r = model_.params.kr_over_kt;
-  if (rolling && roll_.size() != list_.n_pairs()) {
+  if (moments && roll_.size() != list_.n_pairs()) {
     roll_.assign(list_.n_pairs(), Vec3{});
+    twist_.assign(list_.n_pairs(), 0.0);
     has_roll_.assign(list_.n_pairs(), 0);
-  } else if (!rolling && !roll_.empty()) {
+  } else if (!moments && !roll_.empty()) {
     roll_.clear();
+    twist_.clear();
     has_roll_.clear();
   }
   Vec3* __restrict theta = roll_.data();
+  double* __restrict psi = twist_.data();
   std::uint8_t* __restrict has_r = has_roll_.data();
 
   for (std::size_t i = 0; i < n; ++i) {
@@ -281,9 +291,9 @@ void DemSolver::compute_forces(Particles& p) {
         t += qa;
       }
     }
-    if (rolling) {
-      // Pass 3: rolling springs of grain i over pass 1's touching entries, in list order; an
-      // entry out of contact loses its history.
+    if (moments) {
+      // Pass 3: rolling and twisting springs of grain i over pass 1's touching entries, in
+      // list order; an entry out of contact loses its history.
       Vec3 m{};
       std::size_t k_next = k_begin;
       for (std::size_t c = 0; c < n_touch; ++c) {
@@ -298,13 +308,25 @@ void DemSolver::compute_forces(Particles& p) {
         const Vec3 nrm = (1.0 / dist) * d;
         const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
         const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
-        Vec3 th{};
-        if (has_r[k])
-          th = rotate_spring(theta[k], nrm);
-        th += dt * rolling_spin(wi - W[j], nrm);
-        const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
-        m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
-        theta[k] = th;
+        const Vec3 w_rel = wi - W[j];
+        if (rolling) {
+          Vec3 th{};
+          if (has_r[k])
+            th = rotate_spring(theta[k], nrm);
+          th += dt * rolling_spin(w_rel, nrm);
+          const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
+          m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
+          theta[k] = th;
+        }
+        if (twisting) {
+          // Contact radius a² = R* δ: k_tw = ½ κ (dF_n/dδ) a², limit ⅔ μ a F_n.
+          const double a2 = r_star * (sum_r - dist);
+          double ps = has_r[k] ? psi[k] : 0.0;
+          ps += dt * dot(w_rel, nrm);
+          const double k_tw = 0.5 * kappa * hz.stiffness * a2;
+          m += twisting_spring(k_tw, (2.0 / 3.0) * mu * std::sqrt(a2) * hz.force, ps) * nrm;
+          psi[k] = ps;
+        }
         has_r[k] = 1;
       }
       for (; k_next < k_end; ++k_next)

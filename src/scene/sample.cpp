@@ -162,6 +162,11 @@ SampleOptions read_sample_options(OptionReader& opts) {
   c.kr_over_kt = opts.real("dem_rolling_stiffness", 1.0, "",
                            "rolling stiffness k_r / (k_t R*^2) (-dem_rolling spring)",
                            Range{0.0, 100.0, true, false});
+  c.twisting = dem::twisting_model_from_name(
+      opts.choice("dem_twisting", "none", {"none", "marshall"},
+                  "twisting resistance sub-model: none, or marshall (twisting spring k_t a^2/2 "
+                  "with limit 2/3 mu a F_n on the Hertz contact radius a; active like "
+                  "-dem_rolling)"));
   for (const char* name : {"dem_rolling_friction", "dem_rolling_stiffness"})
     if (c.rolling == dem::RollingModel::none && opts.was_set(name))
       throw InputError(std::string("option -") + name +
@@ -267,6 +272,8 @@ SampleOptions read_sample_options(OptionReader& opts) {
   if (c.rolling != dem::RollingModel::none)
     key << " roll=" << dem::to_string(c.rolling) << "," << c.rolling_friction << ","
         << c.kr_over_kt;
+  if (c.twisting != dem::TwistingModel::none)
+    key << " twist=" << dem::to_string(c.twisting);
   if (o.compaction.protocol != dem::PackingProtocol::dense)
     key << " protocol=" << dem::to_string(o.compaction.protocol)
         << " jam=" << o.compaction.jam_checks << "," << o.compaction.jam_relax;

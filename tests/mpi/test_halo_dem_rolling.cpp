@@ -1,8 +1,9 @@
-// MPI test (1, 2, 3 ranks): the DEM run of test_halo_dem_reproducible with rolling resistance
-// on (rolling spring, μ_r = 0.2) — growing radii, tangential and rolling springs, rebuilds
-// with migration, so that rolling histories move between ranks in the migration records —
-// gives bit-identical positions, velocities and spin on MPI_COMM_WORLD and in a serial copy
-// on MPI_COMM_SELF; and the rolling torque changes the run (spins differ from rolling none).
+// MPI test (1, 2, 3 ranks): the DEM run of test_halo_dem_reproducible with rolling and
+// twisting resistance on (rolling spring, μ_r = 0.2; twisting marshall) — growing radii, tangential
+// and rolling springs, rebuilds with migration, so that rolling histories move between ranks in the
+// migration records — gives bit-identical positions, velocities and spin on MPI_COMM_WORLD and in a
+// serial copy on MPI_COMM_SELF; and the resistance changes the run (spins differ from rolling
+// none).
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
@@ -46,7 +47,7 @@ struct RollingOutcome {
   std::int64_t rebuilds = 0, roll_histories = 0;
 };
 
-RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling) {
+RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling, TwistingModel twisting) {
   const geometry::Box box{{5.0, 5.0, 12.0}};
   parallel::SlabDecomposition decomp(comm, box, 1.2);
   InsertionParams ip;
@@ -65,6 +66,7 @@ RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling) {
   dp.contact.restitution = 0.6;
   dp.contact.rolling = rolling;
   dp.contact.rolling_friction = 0.2;
+  dp.contact.twisting = twisting;
   DemSolver solver(box, decomp, dp);
   double s = ins.radius_scale;
   solver.set_radius_scale(s);
@@ -98,17 +100,20 @@ bool identical(const std::vector<Grain>& a, const std::vector<Grain>& b) {
 
 } // namespace
 
-TEST_CASE("A DEM run with rolling resistance is bit-identical on 1, 2 and 3 ranks",
+TEST_CASE("A DEM run with rolling and twisting resistance is bit-identical on 1, 2, 3 ranks",
           "[mpi][halo][dem][rolling]") {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  const RollingOutcome par = simulate_rolling(MPI_COMM_WORLD, RollingModel::spring);
+  const RollingOutcome par =
+      simulate_rolling(MPI_COMM_WORLD, RollingModel::spring, TwistingModel::marshall);
   CHECK(par.final_state.size() == 300);
   CHECK(par.rebuilds > 3);
   CHECK(par.roll_histories > 300); // both sides of > 150 touching pairs
   if (rank == 0) {
-    const RollingOutcome ser = simulate_rolling(MPI_COMM_SELF, RollingModel::spring);
-    const RollingOutcome off = simulate_rolling(MPI_COMM_SELF, RollingModel::none);
+    const RollingOutcome ser =
+        simulate_rolling(MPI_COMM_SELF, RollingModel::spring, TwistingModel::marshall);
+    const RollingOutcome off =
+        simulate_rolling(MPI_COMM_SELF, RollingModel::none, TwistingModel::none);
     INFO("rebuilds " << par.rebuilds << ", rolling histories " << par.roll_histories);
     CHECK(identical(par.final_state, ser.final_state));
     CHECK(par.rebuilds == ser.rebuilds);

@@ -1,8 +1,10 @@
 // Unit tests of the rolling-resistance sub-model (contact_law.hpp, rolling spring):
 // the closed form M_r = −k_r θ below the limit, saturation at μ_r R* F_n with the history
 // truncated, the sign (the torque resists the relative rolling and does negative work on it),
-// the twist left free, names and validation, and the rolling history in migration records.
-// Reference: Iwashita & Oda (1998) J. Eng. Mech. 124:285 (elastic-plastic rolling spring).
+// the twist left free, names and validation, and the rolling history in migration records;
+// the twisting spring (−k_tw ψ, saturating at its limit).
+// References: Iwashita & Oda (1998) J. Eng. Mech. 124:285 (elastic-plastic rolling spring);
+// Marshall (2009) J. Comput. Phys. 228:1541 (twisting spring on the contact disc).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -56,6 +58,20 @@ TEST_CASE("Rolling spring: -k_r theta below the limit, mu_r R* F_n above it",
   CHECK(norm(t0) == 0.0);
 }
 
+TEST_CASE("Twisting spring: -k_tw psi below the limit, saturated and truncated above",
+          "[dem][contact][rolling]") {
+  const double k_tw = 2.0, limit = 0.01;
+  double psi = 0.003;
+  CHECK(twisting_spring(k_tw, limit, psi) == -k_tw * 0.003);
+  CHECK(psi == 0.003);
+  psi = -0.02; // k_tw |ψ| = 0.04 > limit
+  CHECK(twisting_spring(k_tw, limit, psi) == Approx(limit));
+  CHECK(psi == Approx(-limit / k_tw));
+  CHECK(twisting_model_from_name("marshall") == TwistingModel::marshall);
+  CHECK(to_string(TwistingModel::none) == "none");
+  CHECK_THROWS_AS(twisting_model_from_name("sds"), InputError);
+}
+
 TEST_CASE("Rolling spin drops the twist about the normal", "[dem][contact][rolling]") {
   const Vec3 n{0.0, 0.6, 0.8};
   const Vec3 w{0.3, -0.2, 0.5};
@@ -89,7 +105,7 @@ TEST_CASE("A migration record carries the rolling history", "[unit][dem][rolling
     src.push_back(10 + k, {1.0 * k, 0.0, 0.0}, {}, {}, 0.5, 1.0);
   src.n_owned = 3;
   src.springs[1] = {{11, {1e-3, 0.0, 0.0}}};
-  src.rolls[1] = {{10, {0.0, 2e-3, 0.0}}, {12, {0.0, 0.0, -4e-3}}};
+  src.rolls[1] = {{10, {0.0, 2e-3, 0.0}, 0.5e-3}, {12, {0.0, 0.0, -4e-3}, -1e-3}};
   std::vector<char> bytes;
   src.pack_owned(1, bytes);
   src.pack_owned(2, bytes);
@@ -100,6 +116,8 @@ TEST_CASE("A migration record carries the rolling history", "[unit][dem][rolling
   CHECK(dst.rolls[0][0].other_id == 10);
   CHECK(dst.rolls[0][0].theta.y == 2e-3);
   CHECK(dst.rolls[0][1].theta.z == -4e-3);
+  CHECK(dst.rolls[0][0].twist == 0.5e-3);
+  CHECK(dst.rolls[0][1].twist == -1e-3);
   CHECK(dst.springs[0].size() == 1);
   CHECK(dst.rolls[1].empty());
   CHECK(dst.id[1] == 12);

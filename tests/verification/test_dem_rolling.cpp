@@ -7,7 +7,9 @@
 //   - the history persists: a new solver set up on the grains continues from Particles::rolls
 //     (the path a list rebuild and a migration take), and a run with a tiny skin (many list
 //     rebuilds) is bit-identical to one with no rebuild;
-//   - rolling none leaves the spin untouched (no torque without tangential springs).
+//   - rolling none leaves the spin untouched (no torque without tangential springs);
+//   - twisting (marshall): a spin about n gives M = −k_tw dt (ω_i − ω_j)·n n, k_tw = ½ k_t a²,
+//     a² = R* δ, and a fast one the limit ⅔ μ a F_n.
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
@@ -89,6 +91,32 @@ TEST_CASE("Rolling torque of two grains: closed form, twist free, saturation",
   DemSolver none(box, decomp, off);
   none.setup(o);
   CHECK(norm(o.torque[0]) == 0.0);
+}
+
+TEST_CASE("Twisting torque of two grains: closed form and limit", "[dem][rolling][verification]") {
+  const geometry::Box box{{6.0, 6.0, 6.0}};
+  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
+  DemParams dp = rolling_params();
+  dp.contact.rolling = RollingModel::none;
+  dp.contact.twisting = TwistingModel::marshall;
+  const ContactModel m = make_contact_model(dp.contact);
+  const double r_star = reduced_radius(0.5, 0.5), delta = 1.0 - kGap, a2 = r_star * delta;
+  const HertzForce hz = hertz_normal(m.pair_modulus, r_star, delta);
+  const double k_tw = 0.5 * dp.contact.kt_over_kn * hz.stiffness * a2;
+  const double limit = 2.0 / 3.0 * dp.contact.friction * std::sqrt(a2) * hz.force;
+  // Twist about n = +x, plus a rolling spin that (rolling none) must give nothing.
+  Particles p = two_grains({0.4, 0.3, 0.0});
+  DemSolver solver(box, decomp, dp);
+  solver.setup(p);
+  REQUIRE(k_tw * dp.dt * 0.4 < limit);
+  CHECK(p.torque[0].x == Approx(-k_tw * dp.dt * 0.4).epsilon(1e-12));
+  CHECK(p.torque[0].y == 0.0);
+  CHECK(p.torque[0].z == 0.0);
+  CHECK(p.torque[1].x == Approx(k_tw * dp.dt * 0.4).epsilon(1e-12)); // −M on the other grain
+  Particles q = two_grains({-1e4, 0.0, 0.0});
+  DemSolver fast(box, decomp, dp);
+  fast.setup(q);
+  CHECK(q.torque[0].x == Approx(limit).epsilon(1e-12));
 }
 
 TEST_CASE("Rolling history persists through Particles::rolls and list rebuilds",

@@ -16,11 +16,11 @@
 // Protocols (CompactionParams::protocol):
 //   dense  — as above: frictionless growth, so the packing ends at the target porosity (a
 //      monodisperse-ish packing jams near 0.36–0.37, random close packing).
-//   loose  — growth with friction μ (tangential spring) and, if the contact law has it,
-//      rolling resistance on, so that contacts stick as they form and the packing jams early.
-//      The growth ends when it has stayed paused (max δ above overlap_limit) for `jam_checks`
-//      consecutive checks while max δ relaxed by less than the fraction `jam_relax` of its
-//      largest value since the pause began — the grains can no longer make room: a load-bearing
+//   loose  — growth with friction μ (tangential spring) and, if the contact law has them,
+//      rolling and twisting resistance on, so that contacts stick as they form and the packing jams
+//      early. The growth ends when it has stayed paused (max δ above overlap_limit) for
+//      `jam_checks` consecutive checks while max δ relaxed by less than the fraction `jam_relax` of
+//      its largest value since the pause began — the grains can no longer make room: a load-bearing
 //      network holds the overlap — or at s_f, whichever comes first. A pause that the
 //      grains' motion undoes is not a jam (stopping there leaves an unjammed packing with
 //      almost no contacts after the relaxation); the kinetic energy is not used, since
@@ -87,11 +87,11 @@ struct CompactionReport {
 };
 
 /// Runs growth then relaxation on the grains in `p` (owned, any rank layout; migrated here).
-/// `dem` sets contact law, damping and dt (its tangential model, rolling model and friction
-/// are overridden per phase: growth frictionless for dense, with friction and rolling for
-/// loose; relaxation with both). With the loose protocol the radii end scaled by s_jam. Throws
-/// InputError for a target porosity outside (0.2, 1) and RunError when max_steps is exceeded.
-/// Collective on decomp.comm().
+/// `dem` sets contact law, damping and dt (its tangential, rolling and twisting models and
+/// friction are overridden per phase: growth frictionless for dense, with friction, rolling
+/// and twisting for loose; relaxation with all of them). With the loose protocol the radii end
+/// scaled by s_jam. Throws InputError for a target porosity outside (0.2, 1) and RunError when
+/// max_steps is exceeded. Collective on decomp.comm().
 CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
                          const CompactionParams& params);
 

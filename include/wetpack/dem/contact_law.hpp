@@ -22,6 +22,12 @@
 //               M_r = −k_r θ_r on grain i (+M_r on j), k_r = β_r k_t R*² (β_r = kr_over_kt);
 //               limit |M_r| ≤ μ_r R* F_n (μ_r = rolling_friction, F_n the elastic Hertz force);
 //               beyond it M_r is scaled back to the limit and θ_r truncated (plastic rolling).
+//   twisting    none | marshall (Marshall 2009, J. Comput. Phys. 228:1541, eq. 37–39; LAMMPS
+//               `twisting marshall`): ψ (history) accumulates the relative twist
+//               (ω_i − ω_j)·n dt; M_tw = −k_tw ψ n on grain i, k_tw = ½ k_t a², limit
+//               |M_tw| ≤ ⅔ μ a F_n, a = √(R* δ) the Hertz contact radius (no parameters of its
+//               own: the tangential stiffness and friction on the contact disc); beyond the
+//               limit ψ is truncated.
 //
 // Pair moduli: E* = 1/(1/E1' + 1/E2') with E' = E/(1−ν²) per grain (1000 in the paper's
 // units, so E* = 500 for equal grains), R* = RiRj/(Ri+Rj), m* = mimj/(mi+mj).
@@ -38,6 +44,7 @@ enum class NormalModel { hertz };
 enum class TangentialModel { none, spring };
 enum class DampingModel { none, viscous };
 enum class RollingModel { none, spring };
+enum class TwistingModel { none, marshall };
 
 /// Parses "hertz"; throws InputError naming the valid choices otherwise.
 NormalModel normal_model_from_name(std::string_view name);
@@ -47,10 +54,13 @@ TangentialModel tangential_model_from_name(std::string_view name);
 DampingModel damping_model_from_name(std::string_view name);
 /// Parses "none" | "spring"; throws InputError otherwise.
 RollingModel rolling_model_from_name(std::string_view name);
+/// Parses "none" | "marshall"; throws InputError otherwise.
+TwistingModel twisting_model_from_name(std::string_view name);
 std::string to_string(NormalModel m);
 std::string to_string(TangentialModel m);
 std::string to_string(DampingModel m);
 std::string to_string(RollingModel m);
+std::string to_string(TwistingModel m);
 
 /// User-facing contact parameters (dimensionless paper units unless a scene sets SI data).
 struct ContactParams {
@@ -65,6 +75,7 @@ struct ContactParams {
   RollingModel rolling = RollingModel::none;
   double rolling_friction = 0.1; ///< μ_r: |M_r| ≤ μ_r R* F_n (rolling spring) [-]
   double kr_over_kt = 1.0;       ///< β_r = k_r / (k_t R*²) (rolling spring) [-]
+  TwistingModel twisting = TwistingModel::none;
 };
 
 /// Contact model ready to evaluate: parameters plus derived constants. Build with
@@ -161,6 +172,18 @@ inline Vec3 rolling_spring(double k_r, double limit, Vec3& theta) {
   if (m2 > limit * limit) {
     m *= limit / std::sqrt(m2);
     theta = (-1.0 / k_r) * m;
+  }
+  return m;
+}
+
+/// Twisting spring with its plastic limit (Marshall). `psi` [rad] is the history, already
+/// advanced by (ω_i − ω_j)·n dt; k_tw = ½ k_t a² [torque/rad], limit = ⅔ μ a F_n [torque].
+/// Returns the twisting torque on grain i about n (M_tw = returned value × n) [torque].
+inline double twisting_spring(double k_tw, double limit, double& psi) {
+  double m = -k_tw * psi;
+  if (std::abs(m) > limit) {
+    m = std::copysign(limit, m);
+    psi = -m / k_tw;
   }
   return m;
 }

@@ -99,6 +99,7 @@ public:
   void set_tangential(TangentialModel m) { model_.params.tangential = m; }
   /// Rolling resistance on or off (its parameters are those the solver was built with).
   void set_rolling(RollingModel m) { model_.params.rolling = m; }
+  void set_twisting(TwistingModel m) { model_.params.twisting = m; }
   void set_global_damping(double gamma) { params_.global_damping = gamma; }
   /// Frozen: step() does nothing (grains keep their state). Collective in effect: set it on
   /// every rank alike.
@@ -138,8 +139,9 @@ private:
   std::vector<std::uint32_t> touching_;  ///< scratch: entries of one grain in contact
   std::vector<Vec3> force_add_;
 
-  // Rolling-spring history per list entry, sized only while rolling resistance is on.
+  // Rolling/twisting history per list entry, sized only while either resistance is on.
   std::vector<Vec3> roll_;             ///< rolling rotation θ_r of entry k [rad]
+  std::vector<double> twist_;          ///< twist ψ of entry k [rad]
   std::vector<std::uint8_t> has_roll_; ///< entry k touched at the last rolling evaluation
 };
 

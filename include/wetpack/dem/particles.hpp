@@ -20,11 +20,12 @@ struct ContactSpring {
   Vec3 spring; ///< accumulated tangential displacement [length]
 };
 
-/// Rolling-spring history of one contact (contact_law.hpp, rolling spring), stored like
-/// ContactSpring. Only contacts evaluated with rolling resistance on have one.
+/// Rolling- and twisting-spring history of one contact (contact_law.hpp), stored like
+/// ContactSpring. Only contacts evaluated with rolling or twisting resistance on have one.
 struct ContactRoll {
   std::int64_t other_id = -1;
-  Vec3 theta; ///< accumulated relative rolling rotation θ_r [rad]
+  Vec3 theta;         ///< accumulated relative rolling rotation θ_r [rad]
+  double twist = 0.0; ///< accumulated relative twist ψ about the normal [rad]
 };
 
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.

@@ -72,6 +72,8 @@ CASES = [
          pattern=r"option -dem_rolling_stiffness 0: must be in \(0, 100\]"),
     dict(name="dem_rolling_friction_without_rolling", args=["{small}", "-dem_rolling_friction", "0.2"],
          pattern=r"option -dem_rolling_friction has no effect without -dem_rolling spring"),
+    dict(name="dem_twisting_unknown", args=["{small}", "-dem_twisting", "spring"],
+         pattern=r"option -dem_twisting: unknown value 'spring' \(choose none\|marshall\)"),
     dict(name="packing_protocol_unknown", args=["{small}", "-packing_protocol", "fluffy"],
          pattern=r"option -packing_protocol: unknown value 'fluffy' \(choose dense\|loose\)"),
     dict(name="packing_n_wraps", args=["{small}", "-packing_n", "4294967796"], pattern=r"-packing_n 4294967796: must be an integer in \[1,"),
