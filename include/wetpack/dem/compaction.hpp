@@ -17,16 +17,16 @@
 //   dense  — as above: frictionless growth, so the packing ends at the target porosity (a
 //      monodisperse-ish packing jams near 0.36–0.37, random close packing).
 //   loose  — growth with friction μ (tangential spring) and, if the contact law has them,
-//      rolling and twisting resistance on, so that contacts stick as they form and the packing jams
-//      early. The growth ends when it has stayed paused (max δ above overlap_limit) for
-//      `jam_checks` consecutive checks while max δ relaxed by less than the fraction `jam_relax` of
-//      its largest value since the pause began — the grains can no longer make room: a load-bearing
-//      network holds the overlap — or at s_f, whichever comes first. A pause that the
-//      grains' motion undoes is not a jam (stopping there leaves an unjammed packing with
-//      almost no contacts after the relaxation); the kinetic energy is not used, since
-//      rattlers can keep it up while the network is static; relaxation is
-//      then as above. The target porosity is the lowest the loose protocol may reach; the porosity
-//      reached is reported (radius_scale = s_jam ≤ s_f).
+//      rolling and twisting resistance on, so that contacts stick as they form and the
+//      packing jams early. The growth ends when it has stayed paused (max δ above
+//      overlap_limit) for `jam_checks` consecutive checks while max δ relaxed by less than
+//      the fraction `jam_relax` of its largest value since the pause began — the grains can
+//      no longer make room: a load-bearing network holds the overlap — or at s_f, whichever
+//      comes first. A pause that the grains' motion undoes is not a jam (stopping there
+//      leaves an unjammed packing with almost no contacts after the relaxation); the kinetic
+//      energy is not used, since rattlers can keep it up while the network is static.
+//      Relaxation is then as above. The target porosity is the lowest the loose protocol may
+//      reach; the porosity reached is reported (radius_scale = s_jam ≤ s_f).
 // At the end the radii are multiplied by s_f (Particles::radius then holds the final radii).
 // Masses are not changed during growth (they are those of the final grains). Every decision
 // uses exact or reproducible reductions, so the packing is the same on any number of ranks.
