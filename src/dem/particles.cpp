@@ -50,6 +50,9 @@ void Particles::pack_owned(std::size_t i, std::vector<char>& out) const {
   put(out, static_cast<std::uint64_t>(bonds[i].size()));
   for (const auto& b : bonds[i])
     put(out, b);
+  put(out, static_cast<std::uint64_t>(rolls[i].size()));
+  for (const auto& r : rolls[i])
+    put(out, r);
 }
 
 void Particles::remove_owned(std::span<const char> leaving) {
@@ -68,6 +71,7 @@ void Particles::remove_owned(std::span<const char> leaving) {
       mass[kept] = mass[i];
       springs[kept] = std::move(springs[i]);
       bonds[kept] = std::move(bonds[i]);
+      rolls[kept] = std::move(rolls[i]);
     }
     ++kept;
   }
@@ -94,6 +98,9 @@ void Particles::unpack_owned(std::span<const char> bytes) {
     bonds[i].resize(get<std::uint64_t>(bytes, pos));
     for (auto& b : bonds[i])
       b = get<GrainBond>(bytes, pos);
+    rolls[i].resize(get<std::uint64_t>(bytes, pos));
+    for (auto& r : rolls[i])
+      r = get<ContactRoll>(bytes, pos);
   }
   n_owned = size();
 }
@@ -115,6 +122,7 @@ void Particles::sort_owned_by_id() {
   permute(mass, perm);
   permute(springs, perm);
   permute(bonds, perm);
+  permute(rolls, perm);
 }
 
 void Particles::pack_ghost(std::size_t i, std::vector<double>& out) const {

@@ -131,6 +131,9 @@ public:
   double radius_scale() const { return radius_scale_; }
   void set_friction(double mu) { model_.params.friction = mu; }
   void set_tangential(TangentialModel m) { model_.params.tangential = m; }
+  /// Rolling resistance on or off (its parameters are those the solver was built with).
+  void set_rolling(RollingModel m) { model_.params.rolling = m; }
+  void set_twisting(TwistingModel m) { model_.params.twisting = m; }
   void set_global_damping(double gamma) { params_.global_damping = gamma; }
   /// Frozen: step() does nothing (grains keep their state). Collective in effect: set it on
   /// every rank alike.
@@ -200,6 +203,11 @@ private:
   std::vector<Vec3> bond_sum_;              ///< Σ_b F_b n_b per owned grain (last evaluation)
   std::vector<double> entry_bond_force_;    ///< per list entry: F_b of its bond (0: none)
   std::int64_t unresolved_bonds_ = 0;
+
+  // Rolling/twisting history per list entry, sized only while either resistance is on.
+  std::vector<Vec3> roll_;             ///< rolling rotation θ_r of entry k [rad]
+  std::vector<double> twist_;          ///< twist ψ of entry k [rad]
+  std::vector<std::uint8_t> has_roll_; ///< entry k touched at the last rolling evaluation
 };
 
 } // namespace wetpack::dem

@@ -28,6 +28,14 @@ struct GrainBond {
   double a = 0.0, b = 0.0;
 };
 
+/// Rolling- and twisting-spring history of one contact (contact_law.hpp), stored like
+/// ContactSpring. Only contacts evaluated with rolling or twisting resistance on have one.
+struct ContactRoll {
+  std::int64_t other_id = -1;
+  Vec3 theta;         ///< accumulated relative rolling rotation θ_r [rad]
+  double twist = 0.0; ///< accumulated relative twist ψ about the normal [rad]
+};
+
 /// Structure-of-arrays grain store. Entries [0, n_owned) are owned; [n_owned, size()) ghosts.
 /// Ghost positions may be shifted by ±Lz (periodic images across the z cut); x and y are
 /// handled by minimum image. Only owned entries carry meaningful force and spring history.
@@ -42,6 +50,7 @@ struct Particles final : parallel::GrainRecords {
   std::vector<double> mass;                        ///< [mass]; density 1 unless set otherwise
   std::vector<std::vector<ContactSpring>> springs; ///< per owned grain, sorted by other_id
   std::vector<std::vector<GrainBond>> bonds;       ///< per owned grain, sorted by other_id
+  std::vector<std::vector<ContactRoll>> rolls;     ///< per owned grain, sorted by other_id
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
@@ -62,6 +71,7 @@ struct Particles final : parallel::GrainRecords {
     mass.resize(n);
     springs.resize(n);
     bonds.resize(n);
+    rolls.resize(n);
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
@@ -77,12 +87,14 @@ struct Particles final : parallel::GrainRecords {
     mass.push_back(m);
     springs.emplace_back();
     bonds.emplace_back();
+    rolls.emplace_back();
   }
 
   /// Ids, centres and radii of every entry, for the tessellation. Valid until the next resize.
   geometry::GrainView view() const { return {id, x, radius, n_owned}; }
 
-  // parallel::GrainRecords: migration record = every field and the spring history; ghost
+  // parallel::GrainRecords: migration record = every field and the spring and rolling
+  // history; ghost
   // record = x, v, omega, radius, mass (id beside it); motion record = x, v, omega.
   std::size_t owned_count() const override { return n_owned; }
   std::int64_t record_id(std::size_t i) const override { return id[i]; }
