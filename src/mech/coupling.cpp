@@ -135,9 +135,7 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
                                           grains_.id.begin() + static_cast<long>(grains_.n_owned));
   grains_.clear_ghosts();
   at_rest(); // a sequence of equilibria: no velocity is carried from one to the next
-  double reach = bonds_from_bridges(flow, grains_, water_);
-  MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
-  solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary);
+  set_bridge_bonds(flow);
   const bool servoed = mech_.box == BoxControl::Stress;
   double p_air = 0.0;
   if (servoed) {
@@ -171,6 +169,36 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   total_substeps_ += r.substeps;
   ++relaxations_;
   not_at_rest_ += r.at_rest ? 0 : 1;
+  return r;
+}
+
+void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow) {
+  grains_.clear_ghosts();
+  double reach = bonds_from_bridges(flow, grains_, water_);
+  MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary);
+}
+
+RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration) {
+  RelaxResult r;
+  std::vector<std::int64_t> owners_before(grains_.id.begin(),
+                                          grains_.id.begin() + static_cast<long>(grains_.n_owned));
+  set_bridge_bonds(flow);
+  clock_lag_ += duration;
+  const double dt = solver_.dt();
+  const auto n = static_cast<std::int64_t>(std::floor(clock_lag_ / dt));
+  for (std::int64_t k = 0; k < n; ++k)
+    solver_.step(grains_);
+  clock_lag_ -= static_cast<double>(n) * dt;
+  solver_.store_springs(grains_);
+  r.substeps = n;
+  r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
+  int changed = grains_.n_owned != owners_before.size() ||
+                !std::equal(owners_before.begin(), owners_before.end(), grains_.id.begin());
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
+  r.owners_changed = changed != 0;
+  total_substeps_ += n;
+  ++relaxations_;
   return r;
 }
 

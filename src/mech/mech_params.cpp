@@ -35,7 +35,8 @@ MechParams read_mech_params(OptionReader& opts) {
   p.mode = parse_mech_mode(opts.choice(
       "mech_mode", std::string(to_string(d.mode)), {"frozen", "quasistatic", "dynamic"},
       "frozen: grains never move (no DEM work); quasistatic: the DEM relaxes to rest under the "
-      "capillary forces after every hydraulic step"));
+      "capillary forces after every hydraulic step; dynamic: the DEM follows the hydraulic "
+      "clock (same time units)"));
   p.ke_threshold = opts.real("mech_ke_threshold", d.ke_threshold, "energy",
                              "quasistatic: rest when the kinetic energy per grain is below this",
                              Range::positive());
@@ -87,11 +88,9 @@ MechParams read_mech_params(OptionReader& opts) {
       throw InputError(std::string("option -") + name +
                        " needs -mech_box stress (the box is fixed)");
   if (p.box == BoxControl::Stress && p.mode != MechMode::Quasistatic)
-    throw InputError("option -mech_box stress needs -mech_mode quasistatic (frozen grains cannot "
-                     "follow a box)");
-  if (p.mode == MechMode::Dynamic)
-    throw InputError("option -mech_mode dynamic: the time-coupled mode is not implemented in this "
-                     "version (use frozen or quasistatic)");
+    throw InputError("option -mech_box stress needs -mech_mode quasistatic (" +
+                     std::string(to_string(p.mode)) + " grains do not follow a servo here)");
+
   return p;
 }
 

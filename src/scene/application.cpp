@@ -282,7 +282,7 @@ int run_application(MPI_Comm comm) {
       transport::TimeStepper stepper(flow, transport_params);
       ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
       MechanicsRun mechanics(comm, sample, mech_params, wp);
-      controller.set_accept_hook([&] { mechanics.after_accept(flow); });
+      controller.set_accept_hook([&](double dt) { mechanics.after_accept(flow, dt); });
       controller.set_record_hook(
           [&](StepRecord& r, const transport::SampleState& s) { mechanics.annotate(r, s); });
       RecorderCounters resumed;

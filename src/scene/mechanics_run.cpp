@@ -46,8 +46,8 @@ void MechanicsRun::mark_start() {
 }
 
 void MechanicsRun::settle(transport::FlowProblem& flow) {
-  if (mech_.mode != mech::MechMode::Quasistatic)
-    return;
+  if (mech_.mode == mech::MechMode::Frozen)
+    return; // dynamic runs start from the same settled state as quasistatic ones
   // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges.
   for (int k = 0; k < 10; ++k) {
     const mech::RelaxResult r = relax_and_retessellate(flow);
@@ -60,17 +60,18 @@ void MechanicsRun::settle(transport::FlowProblem& flow) {
   mark_start();
 }
 
-void MechanicsRun::after_accept(transport::FlowProblem& flow) {
-  if (mech_.mode != mech::MechMode::Quasistatic)
+void MechanicsRun::after_accept(transport::FlowProblem& flow, double dt) {
+  if (mech_.mode == mech::MechMode::Frozen)
     return;
-  last_substeps_ = relax_and_retessellate(flow).substeps;
+  last_substeps_ =
+      relax_and_retessellate(flow, mech_.mode == mech::MechMode::Dynamic ? dt : -1.0).substeps;
 }
 
-mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& flow) {
+mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& flow, double dt) {
   mech::RelaxResult r;
   {
     StageGuard stage(log_stage("DEM"));
-    r = coupling_->relax(flow);
+    r = dt < 0.0 ? coupling_->relax(flow) : coupling_->advance(flow, dt);
     sums_ = coupling_->stress_sums();
   }
   if (r.box_changed)
@@ -153,10 +154,11 @@ std::string MechanicsRun::summary() const {
                   "mechanics: frozen (no DEM step; contact stress computed once)");
   else
     std::snprintf(line, sizeof line,
-                  "mechanics: quasistatic, %lld relaxations, %lld DEM steps, %lld stopped at "
+                  "mechanics: %s, %lld relaxations, %lld DEM steps, %lld stopped at "
                   "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
                   "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
                   "%lld overfilled cells gave %.3g of water to their neighbours",
+                  std::string(mech::to_string(mech_.mode)).c_str(),
                   static_cast<long long>(coupling_->relaxations()),
                   static_cast<long long>(coupling_->total_substeps()),
                   static_cast<long long>(coupling_->not_at_rest()),

@@ -307,7 +307,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     }
     stepper_.accept(trial);
     if (after_accept_)
-      after_accept_();
+      after_accept_(trial.dt);
     records_.push_back(record(&trial));
     // Counted before on_step, which may stop the run and snapshot this state.
     state_.stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? state_.stalled + 1 : 0;

@@ -51,3 +51,15 @@ endforeach()
 add_test(NAME scene_drying_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/scene_drying 0.005 1e-3 5000)
 set_tests_properties(scene_drying_check PROPERTIES FIXTURES_REQUIRED scene_drying LABELS slow)
+
+# The dynamic mode (the DEM follows the hydraulic clock) on the same loop as
+# mech_quasistatic_run: within 1 % of the frozen loop (measured 0.16 %; 0.05 % from the
+# quasistatic one). About 20 s of CPU: slow.
+add_test(NAME mech_dynamic_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+          -mech_mode dynamic -output_dir ${RD}/mech_dynamic)
+set_tests_properties(mech_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_dynamic
+                     LABELS slow ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
+add_test(NAME mech_dynamic_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/ranks_np1 0.01 2e-3)
+set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;ranks_np1" LABELS slow)

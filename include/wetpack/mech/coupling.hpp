@@ -72,6 +72,10 @@ public:
   /// DEM times are unrelated in this mode), DEM steps until the kinetic energy per grain
   /// is below the threshold (checked every check_every steps) or max_substeps. Collective.
   RelaxResult relax(transport::FlowProblem& flow);
+  /// Dynamic mode: bonds from `flow`'s committed bridges, then DEM steps (velocities kept, no
+  /// rest test) until the DEM clock has caught up with the hydraulic clock advanced by
+  /// `duration` [time] (whole DEM steps: the remainder carries over). Collective.
+  RelaxResult advance(transport::FlowProblem& flow, double duration);
   /// Largest displacement of a grain since start() [length] (collective, exact max).
   double max_displacement() const;
   /// Contact and bond f ⊗ ℓ sums at the current positions (collective).
@@ -103,7 +107,10 @@ private:
   dem::DemSolver solver_;
   dem::BondLaw law_;
   bool started_ = false;
-  std::int64_t n_global_ = 1;                      ///< grains on all ranks
+  std::int64_t n_global_ = 1; ///< grains on all ranks
+  double clock_lag_ = 0.0;    ///< hydraulic time the DEM has still to cover (dynamic) [time]
+  /// Bonds from the committed bridges (owned grains must be the graph's owned cells).
+  void set_bridge_bonds(transport::FlowProblem& flow);
   std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
   geometry::Box box_;
   std::int64_t total_substeps_ = 0, relaxations_ = 0, not_at_rest_ = 0;

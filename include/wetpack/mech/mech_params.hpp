@@ -13,7 +13,7 @@ namespace wetpack::mech {
 enum class MechMode {
   Frozen,      ///< no DEM work at all: grains keep the packing's positions (default)
   Quasistatic, ///< after each accepted hydraulic step the DEM relaxes to rest
-  Dynamic      ///< true time coupling (not implemented yet: refused with a message)
+  Dynamic      ///< true time coupling: the DEM follows the hydraulic clock
 };
 
 MechMode parse_mech_mode(std::string_view name); ///< frozen | quasistatic | dynamic

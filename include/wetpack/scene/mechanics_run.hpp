@@ -3,6 +3,8 @@
 //
 //   frozen       the contact stress of the packing is computed once (one DEM force
 //                evaluation); no DEM step, no re-tessellation.
+//   dynamic      the DEM follows the hydraulic clock (velocities kept), with the same
+//                re-tessellation rule as quasistatic.
 //   quasistatic  after every accepted hydraulic step the DEM relaxes under the bridge forces
 //                of the committed water (held); when a grain moved more than
 //                -mech_retess_fraction of the mean radius since the last tessellation, or
@@ -30,8 +32,9 @@ public:
   /// first record, and measures displacements from there (the packing's own settling is not
   /// counted as a response to the water). Frozen: nothing. Collective.
   void settle(transport::FlowProblem& flow);
-  /// After an accepted step (ScanController accept hook). Collective.
-  void after_accept(transport::FlowProblem& flow);
+  /// After an accepted step of length `dt` (ScanController accept hook): quasistatic relaxes,
+  /// dynamic advances the DEM by dt. Collective.
+  void after_accept(transport::FlowProblem& flow, double dt);
   /// The mechanics columns of a record (ScanController record hook). Collective.
   void annotate(StepRecord& r, const transport::SampleState& s);
   /// What the mechanics did, for run.log and the console (rank 0 prints).
@@ -39,7 +42,8 @@ public:
 
 private:
   /// Relaxes, then re-tessellates and rebinds `flow` when a grain moved far or changed rank.
-  mech::RelaxResult relax_and_retessellate(transport::FlowProblem& flow);
+  /// dt < 0: a quasistatic relaxation; dt ≥ 0: a dynamic advance by dt.
+  mech::RelaxResult relax_and_retessellate(transport::FlowProblem& flow, double dt = -1.0);
   /// After a rebind: moves the water of cells above (1 − margin) of their void to their
   /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
   void redistribute_overfill(transport::FlowProblem& flow);

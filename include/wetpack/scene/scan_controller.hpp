@@ -78,8 +78,9 @@ class ScanController {
 public:
   using StepHook = std::function<void(const StepRecord&)>;
   using TurnHook = std::function<void(const StepRecord&)>;
-  /// Called after every accepted step, before its record (the mechanics moves the grains).
-  using AcceptHook = std::function<void()>;
+  /// Called after every accepted step with its Δt, before its record (the mechanics moves the
+  /// grains).
+  using AcceptHook = std::function<void(double dt)>;
   /// Adds what the flow does not know to a record (mechanics columns). Collective.
   using RecordHook = std::function<void(StepRecord&, const transport::SampleState&)>;
 

@@ -3,8 +3,8 @@
 CASES = [
     dict(name="mech_mode_unknown", args=["{small}", "-mech_mode", "wobbly"],
          pattern=r"-mech_mode: unknown value"),
-    dict(name="mech_mode_dynamic", args=["{small}", "-mech_mode", "dynamic"],
-         pattern=r"-mech_mode dynamic: the time-coupled mode is not implemented"),
+    dict(name="mech_stress_dynamic", args=["{small}", "-mech_mode", "dynamic", "-mech_box", "stress"],
+         pattern=r"-mech_box stress needs -mech_mode quasistatic"),
     dict(name="mech_ke_threshold_zero", args=["{small}", "-mech_mode", "quasistatic", "-mech_ke_threshold", "0"],
          pattern=r"-mech_ke_threshold"),
     dict(name="mech_ke_threshold_negative", args=["{small}", "-mech_ke_threshold", "-1e-9"],
