@@ -531,7 +531,7 @@ DemStats DemSolver::stats(const Particles& p) const {
 // Love–Weber sums, compression positive: −Σ_pairs F_ij ⊗ d_ij with F_ij the force on i from
 // j and d_ij = x_j − x_i; every owned grain adds half of each of its pairs (the other half
 // comes from j's side), so a pair counts once whatever the partition.
-PairStressSums DemSolver::pair_stress_sums(const Particles& p) const {
+std::vector<double> DemSolver::pair_stress_terms(const Particles& p) const {
   const std::size_t n = p.n_owned;
   std::vector<double> terms(18 * n, 0.0);
   const double s = radius_scale_, e_star = model_.pair_modulus;
@@ -572,6 +572,11 @@ PairStressSums DemSolver::pair_stress_sums(const Particles& p) const {
         add(t + 9, (bond_force_[b] / dist) * d, d);
       }
   }
+  return terms;
+}
+
+PairStressSums DemSolver::pair_stress_sums(const Particles& p) const {
+  const std::vector<double> terms = pair_stress_terms(p);
   const std::vector<double> sums = parallel::reproducible_sums(decomp_.comm(), terms, 18);
   PairStressSums out;
   for (int c = 0; c < 9; ++c) {

@@ -299,6 +299,7 @@ int run_application(MPI_Comm comm) {
                     transport_params.dt_initial, flow.explicit_stability_limit());
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
       recorder.set_mechanics_plot(mech_params.mode != mech::MechMode::Frozen);
+      recorder.set_snapshot_extra([&](io::H5File& f) { mechanics.write_cell_stress(f); });
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
                               2.0 * (sp.S_max - sp.S_min) * sp.cycles);

@@ -23,6 +23,7 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
     StageGuard stage(log_stage("DEM"));
     coupling_->start();
     sums_ = coupling_->stress_sums();
+    keep_cell_terms();
   }
   if (mech.mode == mech::MechMode::Frozen)
     coupling_->drop_ghosts(); // the sample's grains as they were; nothing more is computed
@@ -73,6 +74,7 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     StageGuard stage(log_stage("DEM"));
     r = dt < 0.0 ? coupling_->relax(flow) : coupling_->advance(flow, dt);
     sums_ = coupling_->stress_sums();
+    keep_cell_terms();
   }
   if (r.box_changed)
     sample_.set_box(coupling_->box()); // the decomposition changed with the DEM's box
@@ -125,6 +127,32 @@ void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
   flow.restore_state(s); // bridges and angles kept, V_br^n rebuilt with the moved water
   overfilled_cells_ += cells;
   overfill_moved_ += amounts[0];
+}
+
+void MechanicsRun::keep_cell_terms() {
+  const std::vector<double> t = coupling_->solver().pair_stress_terms(sample_.grains());
+  const std::size_t n = t.size() / 18;
+  cell_terms_.resize(9 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 9; ++c)
+      cell_terms_[9 * i + c] = t[18 * i + c];
+}
+
+void MechanicsRun::write_cell_stress(io::H5File& f) {
+  const geometry::CellGraph& g = sample_.graph();
+  const std::size_t n = g.n_owned;
+  if (cell_terms_.size() != 9 * n)
+    throw RunError("coupled mechanics: the cell stresses do not match the cells (" +
+                   std::to_string(cell_terms_.size() / 9) + " grains, " + std::to_string(n) +
+                   " cells)");
+  std::vector<double> sigma(9 * n), mean(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 9; ++c)
+      sigma[9 * i + c] = cell_terms_[9 * i + c] / g.volume[i];
+    mean[i] = (sigma[9 * i] + sigma[9 * i + 4] + sigma[9 * i + 8]) / 3.0;
+  }
+  f.write_2d("/cells/sigma_eff", sigma, 9, "pressure");
+  f.write_1d("/cells/sigma_eff_mean", mean, "pressure");
 }
 
 void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {

@@ -343,6 +343,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.write_2d("/cells/sigma_air", rep.sigma_air, 9, "pressure");
   f.write_1d("/cells/sigma_cap_mean", rep.sigma_cap_mean, "pressure");
   f.write_1d("/cells/sigma_air_mean", rep.sigma_air_mean, "pressure");
+  if (snapshot_extra_)
+    snapshot_extra_(f);
   f.write_1d("/bridges/i", rep.i);
   f.write_1d("/bridges/j", rep.j);
   f.write_1d("/bridges/gap", rep.gap, "length");
@@ -356,11 +358,18 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   io::write_provenance(f,
                        io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion},
                                            resolved_options_));
-  const auto snap = io::describe_snapshot(
-      f, name, "/grains/position",
-      {"/grains/radius", "/grains/id", "/cells/volume", "/cells/void_volume", "/cells/S",
-       "/cells/psi", "/cells/du_air", "/cells/sigma_cap_mean", "/cells/sigma_air_mean"},
-      st.time);
+  std::vector<std::string> fields = {"/grains/radius",
+                                     "/grains/id",
+                                     "/cells/volume",
+                                     "/cells/void_volume",
+                                     "/cells/S",
+                                     "/cells/psi",
+                                     "/cells/du_air",
+                                     "/cells/sigma_cap_mean",
+                                     "/cells/sigma_air_mean"};
+  if (snapshot_extra_)
+    fields.push_back("/cells/sigma_eff_mean");
+  const auto snap = io::describe_snapshot(f, name, "/grains/position", fields, st.time);
   f.commit();
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);

@@ -159,6 +159,9 @@ public:
   const NeighborList& list() const { return list_; }
   /// Contact and bond f ⊗ ℓ sums at the current positions (reproducible; collective).
   PairStressSums pair_stress_sums(const Particles& p) const;
+  /// The same per owned grain (its half of each of its pairs), 18 values per grain: contact
+  /// then bonds, row-major; local (no reduction). pair_stress_sums adds these up.
+  std::vector<double> pair_stress_terms(const Particles& p) const;
 
   /// Extra forces, applied in this order after the contact forces every evaluation.
   std::vector<ForceContribution> extra_forces;

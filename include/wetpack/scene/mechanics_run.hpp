@@ -37,6 +37,10 @@ public:
   void after_accept(transport::FlowProblem& flow, double dt);
   /// The mechanics columns of a record (ScanController record hook). Collective.
   void annotate(StepRecord& r, const transport::SampleState& s);
+  /// Writes /cells/sigma_eff (n × 9, row-major) and /cells/sigma_eff_mean of the owned cells:
+  /// each grain's half of its contact pairs, −Σ F ⊗ d / 2, over its cell volume, compression
+  /// positive (the per-cell effective stress of eq. 6, mean = tr/3). Collective.
+  void write_cell_stress(io::H5File& f);
   /// What the mechanics did, for run.log and the console (rank 0 prints).
   std::string summary() const;
 
@@ -47,13 +51,16 @@ private:
   /// After a rebind: moves the water of cells above (1 − margin) of their void to their
   /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
   void redistribute_overfill(transport::FlowProblem& flow);
+  /// Keeps the per-grain contact stress terms of the current DEM state (write_cell_stress).
+  void keep_cell_terms();
   /// Takes the current positions as the start of the run's displacements.
   void mark_start();
   MPI_Comm comm_;
   Sample& sample_;
   mech::MechParams mech_;
   std::unique_ptr<mech::MechCoupling> coupling_;
-  dem::PairStressSums sums_; ///< at the last relaxation (frozen: once)
+  dem::PairStressSums sums_;       ///< at the last relaxation (frozen: once)
+  std::vector<double> cell_terms_; ///< per-grain contact terms (9 each) of the last relaxation
   double solid_volume_ = 0.0;
   geometry::Box box_start_;                ///< the box at the start of the run (strains)
   double max_displacement_ = 0.0;          ///< since the run began [length]

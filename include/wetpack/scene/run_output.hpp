@@ -4,6 +4,7 @@
 #pragma once
 #include <mpi.h>
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -67,6 +68,8 @@ public:
   /// retention.csv and the counters (snapshot numbers, periodic schedule) go on from `c`.
   void resume(const RecorderCounters& c, const StepRecord& last);
 
+  /// Writes more per-cell datasets into every snapshot (the mechanics' stress tensors).
+  void set_snapshot_extra(std::function<void(io::H5File&)> f) { snapshot_extra_ = std::move(f); }
   /// Also draw mechanics.png at the end (coupled runs).
   void set_mechanics_plot(bool on) { mechanics_plot_ = on; }
   /// Appends a line to run.log (rank 0).
@@ -99,6 +102,7 @@ private:
   /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
   void step_boundary();
   bool mechanics_plot_ = false;
+  std::function<void(io::H5File&)> snapshot_extra_;
 };
 
 } // namespace wetpack::scene
