@@ -48,7 +48,7 @@ DemSolver::DemSolver(const geometry::Box& box, parallel::SlabDecomposition& deco
     throw InputError("global damping must be in [0, 1)");
 }
 
-void DemSolver::setup(Particles& p) {
+void DemSolver::setup(Particles& p, bool evaluate) {
   double local[2] = {0.0, std::numeric_limits<double>::infinity()}, global[2];
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     local[0] = std::max(local[0], p.radius[i]);
@@ -62,7 +62,8 @@ void DemSolver::setup(Particles& p) {
     dt_ = global[1];
   springs_in_list_ = false; // p comes from outside: its springs are the history
   rebuild(p);
-  compute_forces(p);
+  if (evaluate)
+    compute_forces(p);
 }
 
 void DemSolver::rebuild(Particles& p) {

@@ -172,6 +172,21 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   return r;
 }
 
+void MechCoupling::resume(const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
+                          std::int64_t relaxations, std::int64_t substeps,
+                          std::int64_t not_at_rest) {
+  solver_.setup(grains_, false); // the histories as stored, not advanced once more
+  long long n = static_cast<long long>(grains_.n_owned);
+  MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
+  n_global_ = n;
+  x_start_ = reference;
+  clock_lag_ = clock_lag;
+  relaxations_ = relaxations;
+  total_substeps_ = substeps;
+  not_at_rest_ = not_at_rest;
+  started_ = true;
+}
+
 void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow) {
   grains_.clear_ghosts();
   double reach = bonds_from_bridges(flow, grains_, water_);

@@ -211,10 +211,6 @@ int run_application(MPI_Comm comm) {
   const auto runs = scene_runs(opts, scan_params, water_params);
   const MaterialOptions materials = read_material_options(opts);
   const mech::MechParams mech_params = mech::read_mech_params(opts);
-  if (mech_params.mode != mech::MechMode::Frozen && !initial_state.empty())
-    throw InputError("option -initial_state: a restart of a coupled run (-mech_mode " +
-                     std::string(mech::to_string(mech_params.mode)) +
-                     ") is not implemented yet (the snapshot does not carry the DEM state)");
   OutputParams out = read_output_params(opts, "out/" + scene);
   if (opts.help_requested()) {
     show_solver_help(comm);
@@ -242,6 +238,8 @@ int run_application(MPI_Comm comm) {
   // 4. The sample (its packing cache is written only once its inputs were read and valid),
   // then the output directories.
   Sample sample(comm, sample_opts);
+  if (!initial_state.empty() && mech_params.mode != mech::MechMode::Frozen)
+    MechanicsRun::restore_tessellation_positions(comm, initial_state, sample);
   if (!initial_state.empty())
     check_state_sample(comm, initial_state, sample.graph());
   print_summary(comm, sample.summary());
@@ -291,6 +289,8 @@ int run_application(MPI_Comm comm) {
       } else {
         resumed = load_state(comm, initial_state, flow, stepper, controller);
       }
+      if (!initial_state.empty())
+        mechanics.read_restart(initial_state);
       mechanics.settle(flow);
       if (!stepper.implicit())
         PetscPrintf(comm,
@@ -299,7 +299,10 @@ int run_application(MPI_Comm comm) {
                     transport_params.dt_initial, flow.explicit_stability_limit());
       RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
       recorder.set_mechanics_plot(mech_params.mode != mech::MechMode::Frozen);
-      recorder.set_snapshot_extra([&](io::H5File& f) { mechanics.write_cell_stress(f); });
+      recorder.set_snapshot_extra([&](io::H5File& f) {
+        mechanics.write_cell_stress(f);
+        mechanics.write_restart(f);
+      });
       // Progress estimate: the saturation path of the whole scan (initial branch + loops).
       recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
                               2.0 * (sp.S_max - sp.S_min) * sp.cycles);

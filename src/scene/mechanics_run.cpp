@@ -6,9 +6,11 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/io/checkpoint.hpp"
 #include "wetpack/mech/overfill.hpp"
 
 namespace wetpack::scene {
@@ -47,7 +49,7 @@ void MechanicsRun::mark_start() {
 }
 
 void MechanicsRun::settle(transport::FlowProblem& flow) {
-  if (mech_.mode == mech::MechMode::Frozen)
+  if (mech_.mode == mech::MechMode::Frozen || resumed_)
     return; // dynamic runs start from the same settled state as quasistatic ones
   // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges.
   for (int k = 0; k < 10; ++k) {
@@ -155,6 +157,188 @@ void MechanicsRun::write_cell_stress(io::H5File& f) {
   f.write_1d("/cells/sigma_eff_mean", mean, "pressure");
 }
 
+namespace {
+
+namespace md = io::mech_dataset;
+
+/// Index of every grain id of a whole-file /grains/id.
+std::unordered_map<std::int64_t, std::size_t> id_index(const std::vector<std::int64_t>& ids) {
+  std::unordered_map<std::int64_t, std::size_t> index;
+  index.reserve(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    index[ids[k]] = k;
+  return index;
+}
+
+/// The row of grain `gid` in the file, or an InputError naming the file (agreed on by the
+/// caller's collective check).
+std::size_t row_of(const std::unordered_map<std::int64_t, std::size_t>& index, std::int64_t gid,
+                   const std::string& path) {
+  const auto it = index.find(gid);
+  if (it == index.end())
+    throw InputError(path + ": the snapshot does not hold grain " + std::to_string(gid));
+  return it->second;
+}
+
+} // namespace
+
+void MechanicsRun::restore_tessellation_positions(MPI_Comm comm, const std::string& path,
+                                                  Sample& sample) {
+  io::H5File f = io::H5File::open_read(comm, path);
+  if (!f.exists(md::kPosition))
+    throw InputError(path + ": holds no coupled-mechanics state (" + md::kPosition +
+                     "): it comes from a frozen run; continue it with -mech_mode frozen");
+  const std::vector<std::int64_t> ids = f.read_all<std::int64_t>(io::state_dataset::kGrainId);
+  const std::vector<Vec3> x =
+      f.read_vec3_rows("/grains/position", 0, f.row_count("/grains/position"));
+  const auto index = id_index(ids);
+  dem::Particles& p = sample.grains_for_motion();
+  p.clear_ghosts();
+  std::string problem;
+  for (std::size_t i = 0; i < p.n_owned && problem.empty(); ++i)
+    try {
+      p.x[i] = x[row_of(index, p.id[i], path)];
+    } catch (const InputError& e) {
+      problem = e.what();
+    }
+  require_collective(comm, problem.empty(), problem);
+  geometry::Box box;
+  box.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
+                f.read_double_attribute("/", "box_z")};
+  sample.decomposition().set_box(box);
+  sample.set_box(box);
+  sample.tessellate();
+}
+
+void MechanicsRun::write_restart(io::H5File& f) {
+  if (mech_.mode == mech::MechMode::Frozen)
+    return;
+  const dem::Particles& p = sample_.grains();
+  const geometry::CellGraph& g = sample_.graph();
+  const std::size_t n = g.n_owned;
+  bool same = p.n_owned == n;
+  for (std::size_t i = 0; same && i < n; ++i)
+    same = p.id[i] == g.gid[i];
+  require_collective(comm_, same,
+                     "coupled mechanics: the DEM's grains are not the cells' at a snapshot");
+  std::vector<Vec3> start(n);
+  std::vector<std::int32_t> skeleton(n);
+  std::vector<std::int64_t> si, sj, ri, rj;
+  std::vector<Vec3> xi, theta;
+  std::vector<double> twist;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto it = x_run_start_.find(p.id[i]);
+    start[i] = it == x_run_start_.end() ? p.x[i] : it->second;
+    skeleton[i] = skeleton_.count(p.id[i]) ? 1 : 0;
+    for (const dem::ContactSpring& c : p.springs[i]) {
+      si.push_back(p.id[i]);
+      sj.push_back(c.other_id);
+      xi.push_back(c.spring);
+    }
+    for (const dem::ContactRoll& c : p.rolls[i]) {
+      ri.push_back(p.id[i]);
+      rj.push_back(c.other_id);
+      theta.push_back(c.theta);
+      twist.push_back(c.twist);
+    }
+  }
+  f.write_vec3(md::kPosition, std::span<const Vec3>(p.x.data(), n), "length");
+  f.write_vec3(md::kVelocity, std::span<const Vec3>(p.v.data(), n), "length/time");
+  f.write_vec3(md::kOmega, std::span<const Vec3>(p.omega.data(), n), "1/time");
+  f.write_vec3(md::kRunStart, start, "length");
+  f.write_1d(md::kSkeleton, skeleton);
+  f.write_1d(md::kSpringI, si);
+  f.write_1d(md::kSpringJ, sj);
+  f.write_vec3(md::kSpring, xi, "length");
+  f.write_1d(md::kRollI, ri);
+  f.write_1d(md::kRollJ, rj);
+  f.write_vec3(md::kRollTheta, theta, "rad");
+  f.write_1d(md::kRollTwist, twist, "rad");
+  const auto put = [&](const char* name, double v) { f.write_attribute(md::kGroup, name, v); };
+  const auto put_int = [&](const char* name, std::int64_t v) {
+    f.write_attribute(md::kGroup, name, v);
+  };
+  put("box0_x", box_start_.length.x);
+  put("box0_y", box_start_.length.y);
+  put("box0_z", box_start_.length.z);
+  put("max_displacement", max_displacement_);
+  put("max_displacement_skeleton", max_displacement_skeleton_);
+  put("settle_displacement", settle_displacement_);
+  put("overfill_moved", overfill_moved_);
+  put("clock_lag", coupling_->clock_lag());
+  put_int("relaxations", coupling_->relaxations());
+  put_int("substeps", coupling_->total_substeps());
+  put_int("not_at_rest", coupling_->not_at_rest());
+  put_int("retessellations", retessellations_);
+  put_int("settle_substeps", settle_substeps_);
+  put_int("overfilled_cells", overfilled_cells_);
+  put_int("last_substeps", last_substeps_);
+}
+
+void MechanicsRun::read_restart(const std::string& path) {
+  if (mech_.mode == mech::MechMode::Frozen)
+    return;
+  io::H5File f = io::H5File::open_read(comm_, path);
+  const std::vector<std::int64_t> ids = f.read_all<std::int64_t>(io::state_dataset::kGrainId);
+  const auto index = id_index(ids);
+  const auto all_vec3 = [&](const char* d) { return f.read_vec3_rows(d, 0, f.row_count(d)); };
+  const std::vector<Vec3> x = all_vec3(md::kPosition), v = all_vec3(md::kVelocity),
+                          w = all_vec3(md::kOmega), start = all_vec3(md::kRunStart),
+                          tess = all_vec3("/grains/position");
+  const std::vector<std::int32_t> skel = f.read_all<std::int32_t>(md::kSkeleton);
+  const std::vector<std::int64_t> si = f.read_all<std::int64_t>(md::kSpringI),
+                                  sj = f.read_all<std::int64_t>(md::kSpringJ),
+                                  ri = f.read_all<std::int64_t>(md::kRollI),
+                                  rj = f.read_all<std::int64_t>(md::kRollJ);
+  const std::vector<Vec3> xi = all_vec3(md::kSpring), theta = all_vec3(md::kRollTheta);
+  const std::vector<double> twist = f.read_all<double>(md::kRollTwist);
+  dem::Particles& p = sample_.grains_for_motion();
+  coupling_->drop_ghosts();
+  std::unordered_map<std::int64_t, std::size_t> local;
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    local[p.id[i]] = i;
+  std::unordered_map<std::int64_t, Vec3> reference;
+  x_run_start_.clear();
+  skeleton_.clear();
+  for (std::size_t i = 0; i < p.n_owned; ++i) {
+    const std::size_t k = row_of(index, p.id[i], path);
+    p.x[i] = x[k];
+    p.v[i] = v[k];
+    p.omega[i] = w[k];
+    p.springs[i].clear();
+    p.rolls[i].clear();
+    reference[p.id[i]] = tess[k];
+    x_run_start_[p.id[i]] = start[k];
+    if (skel[k])
+      skeleton_[p.id[i]] = 1;
+  }
+  for (std::size_t k = 0; k < si.size(); ++k)
+    if (const auto it = local.find(si[k]); it != local.end())
+      p.springs[it->second].push_back({sj[k], xi[k]});
+  for (std::size_t k = 0; k < ri.size(); ++k)
+    if (const auto it = local.find(ri[k]); it != local.end())
+      p.rolls[it->second].push_back({rj[k], theta[k], twist[k]});
+  const auto get = [&](const char* name) { return f.read_double_attribute(md::kGroup, name); };
+  const auto get_int = [&](const char* name) { return f.read_int_attribute(md::kGroup, name); };
+  box_start_.length = {get("box0_x"), get("box0_y"), get("box0_z")};
+  max_displacement_ = get("max_displacement");
+  max_displacement_skeleton_ = get("max_displacement_skeleton");
+  settle_displacement_ = get("settle_displacement");
+  overfill_moved_ = get("overfill_moved");
+  retessellations_ = get_int("retessellations");
+  settle_substeps_ = get_int("settle_substeps");
+  overfilled_cells_ = get_int("overfilled_cells");
+  last_substeps_ = get_int("last_substeps");
+  {
+    StageGuard stage(log_stage("DEM"));
+    coupling_->resume(reference, get("clock_lag"), get_int("relaxations"), get_int("substeps"),
+                      get_int("not_at_rest"));
+    sums_ = coupling_->stress_sums();
+    keep_cell_terms();
+  }
+  resumed_ = true;
+}
+
 void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
   const double V = coupling_->box().volume();
   const auto contact = mech::mean_and_deviator(sums_.contact, V);
@@ -171,8 +355,7 @@ void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
   r.axial_strain = 1.0 - box.length.z / box_start_.length.z;
   r.max_displacement = max_displacement_ / sample_.summary().mean_diameter;
   r.max_displacement_skeleton = max_displacement_skeleton_ / sample_.summary().mean_diameter;
-  r.dem_steps = last_substeps_;
-  last_substeps_ = 0;
+  r.dem_steps = last_substeps_; // set by each step's relaxation (0 before the first)
 }
 
 std::string MechanicsRun::summary() const {

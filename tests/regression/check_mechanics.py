@@ -13,6 +13,9 @@
         MAX_SUBSTEPS, p_net (isotropic) within TOL of TARGET; the box moved (porosity changed);
         volumetric strain and porosity tied by a constant solid volume,
         1 - V/V0 = 1 - (1 - n0)/(1 - n), to 1e-12. Prints the porosity change along each phase.
+    check_mechanics.py restart RUN RESTARTED_RUN
+        a coupled run continued from one of RUN's snapshots: every row of the continuation,
+        every column, equal (as text, i.e. bit for bit) to RUN's row of the same time.
     check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
         the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d.
@@ -94,6 +97,21 @@ def main(argv):
             failures.append("the box never moved")
         if tie > 1e-12:
             failures.append(f"volumetric strain and porosity disagree by {tie:.3g}")
+    elif mode == "restart":
+        with open(os.path.join(argv[2], "retention.csv")) as f:
+            ra = list(csv.DictReader(l for l in f if not l.startswith("#")))
+        with open(os.path.join(argv[3], "retention.csv")) as f:
+            rb = list(csv.DictReader(l for l in f if not l.startswith("#")))
+        start = [k for k, r in enumerate(ra) if r["time"] == rb[0]["time"]]
+        if not start:
+            failures.append("the continuation starts at a time the run never had")
+        else:
+            pairs = list(zip(ra[start[0]:], rb))
+            diff = [(r["time"], c) for r, s in pairs for c in r if r[c] != s[c]]
+            print(f"restart: {len(pairs)} rows from t = {rb[0]['time']}, {len(diff)} differing values"
+                  + (f", first {diff[0]}" if diff else ""))
+            if diff or len(pairs) < 5 or len(ra) - start[0] != len(rb):
+                failures.append("the continued coupled run is not the uninterrupted one")
     elif mode == "ranks":
         b = rows(argv[3])
         psi_tol, pos_tol = float(argv[4]), float(argv[5])

@@ -101,7 +101,11 @@ public:
 
   /// Migrates grains to their owners, builds ghosts and the list, chooses dt if params.dt = 0
   /// (global minimum), and evaluates the forces at the current state. Collective.
-  void setup(Particles& p);
+  void setup(Particles& p) { setup(p, true); }
+  /// The same; without `evaluate` the forces are left as they are and the contact histories
+  /// are only loaded, not advanced (a restart: a force evaluation would add one more spring
+  /// increment than the uninterrupted run has).
+  void setup(Particles& p, bool evaluate);
   /// One velocity-Verlet step (nothing when frozen). Collective.
   void step(Particles& p);
   /// n steps. Collective.

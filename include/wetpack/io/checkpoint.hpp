@@ -47,6 +47,28 @@ inline constexpr const char* kRecords = "/restart/records";
 inline constexpr const char* kTurningTimes = "/restart/turning_times";
 } // namespace state_dataset
 
+/// The coupled-mechanics part of a snapshot (only with -mech_mode quasistatic|dynamic):
+/// per grain in the order of /grains/id the DEM's current positions, velocities and spins
+/// (/grains/position holds the positions of the last tessellation, the cells'), the positions
+/// the run's displacements are measured from and the load-bearing flag; the contact
+/// histories as flat (grain, other grain, values) rows; counters and boxes as attributes of
+/// kGroup. Optional: a snapshot without it is a frozen run's.
+namespace mech_dataset {
+inline constexpr const char* kGroup = "/mech";
+inline constexpr const char* kPosition = "/mech/position";
+inline constexpr const char* kVelocity = "/mech/velocity";
+inline constexpr const char* kOmega = "/mech/omega";
+inline constexpr const char* kRunStart = "/mech/run_start";
+inline constexpr const char* kSkeleton = "/mech/skeleton";
+inline constexpr const char* kSpringI = "/mech/springs/i";
+inline constexpr const char* kSpringJ = "/mech/springs/j";
+inline constexpr const char* kSpring = "/mech/springs/xi";
+inline constexpr const char* kRollI = "/mech/rolls/i";
+inline constexpr const char* kRollJ = "/mech/rolls/j";
+inline constexpr const char* kRollTheta = "/mech/rolls/theta";
+inline constexpr const char* kRollTwist = "/mech/rolls/twist";
+} // namespace mech_dataset
+
 /// The root attributes of a snapshot's restart part (equal on every rank).
 struct CheckpointHeader {
   double time = 0.0, dt = 0.0;

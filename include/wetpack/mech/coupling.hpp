@@ -83,6 +83,12 @@ public:
   /// Ids of the owned grains with at least `min_contacts` touching neighbours now (the
   /// load-bearing skeleton; the others are rattlers). Needs start() since the last motion.
   std::vector<std::int64_t> grains_with_contacts(int min_contacts) const;
+  /// Restart: the DEM set up at the grains' current positions (already restored by the
+  /// caller) with `reference` (by grain id) as the positions of the last tessellation, the
+  /// dynamic clock lag and the counters. Collective.
+  void resume(const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
+              std::int64_t relaxations, std::int64_t substeps, std::int64_t not_at_rest);
+  double clock_lag() const { return clock_lag_; }
   /// Drops the DEM's ghosts from the grains (before a tessellation or a snapshot).
   void drop_ghosts();
 

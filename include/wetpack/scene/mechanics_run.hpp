@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 
+#include "wetpack/io/hdf5_file.hpp"
 #include "wetpack/mech/coupling.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
@@ -41,6 +42,18 @@ public:
   /// each grain's half of its contact pairs, −Σ F ⊗ d / 2, over its cell volume, compression
   /// positive (the per-cell effective stress of eq. 6, mean = tr/3). Collective.
   void write_cell_stress(io::H5File& f);
+  /// Coupled runs: the DEM state a restart needs (io/checkpoint.hpp, mech_dataset) into a
+  /// snapshot. Frozen: nothing. Collective.
+  void write_restart(io::H5File& f);
+  /// Restart of a coupled run: the DEM state of snapshot `path` (after
+  /// restore_tessellation_positions and the sample's tessellation); the run then continues
+  /// without settling. InputError naming the file for a snapshot without it. Collective.
+  void read_restart(const std::string& path);
+  /// Before the sample's tessellation of a restarted coupled run: the grains go to the
+  /// positions of the snapshot's last tessellation (/grains/position) and the box to its box,
+  /// so that the cells are those the snapshot's water lives on. Collective.
+  static void restore_tessellation_positions(MPI_Comm comm, const std::string& path,
+                                             Sample& sample);
   /// What the mechanics did, for run.log and the console (rank 0 prints).
   std::string summary() const;
 
@@ -72,6 +85,7 @@ private:
   double settle_displacement_ = 0.0;  ///< largest displacement of the settling [length]
   std::unordered_map<std::int64_t, Vec3> x_run_start_;
   std::unordered_map<std::int64_t, char> skeleton_; ///< grains with ≥ 4 contacts at the start
+  bool resumed_ = false;                            ///< restarted: no settling
 };
 
 } // namespace wetpack::scene

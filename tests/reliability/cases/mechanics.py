@@ -29,6 +29,6 @@ CASES = [
          pattern=r"-mech_stress_target needs -mech_box stress"),
     dict(name="mech_friction_capillary_value", args=["{small}", "-dem_friction_capillary", "maybe"],
          pattern=r"-dem_friction_capillary"),
-    dict(name="mech_restart_quasistatic", args=["{small}", "-mech_mode", "quasistatic", "-initial_state", "{tmp}/s.h5"],
-         pattern=r"-initial_state: a restart of a coupled run .* is not implemented"),
+    dict(name="mech_restart_missing", args=["{small}", "-mech_mode", "quasistatic", "-initial_state", "{tmp}/s.h5"],
+         pattern=r"s.h5"),
 ]
