@@ -21,7 +21,7 @@ foreach(np 1 2)
   add_test(NAME mech_ranks_np${np}
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
             -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
-            -mech_mode quasistatic -output_dir ${RD}/mech_ranks_np${np})
+            -mech_mode quasistatic -output_snapshot_every 10 -output_dir ${RD}/mech_ranks_np${np})
   set_tests_properties(mech_ranks_np${np} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_ranks_np${np}
                        ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np})
 endforeach()
@@ -64,18 +64,15 @@ add_test(NAME mech_dynamic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/ranks_np1 0.01 2e-3)
 set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;ranks_np1" LABELS slow)
 
-# Restart of a coupled run: a quasistatic wetting (0.5 to 0.55) with a snapshot every 10 steps,
-# continued from its second snapshot, repeats the uninterrupted run bit for bit (every column).
-add_test(NAME mech_restart_first
-  COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode quasistatic
-          -output_snapshot_every 10 -output_dir ${RD}/mech_restart_a)
-set_tests_properties(mech_restart_first PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_restart_a
-                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+# Restart of a coupled run: mech_ranks_np1 (a snapshot every 10 steps) continued from its
+# second snapshot repeats the uninterrupted run bit for bit (every column).
 add_test(NAME mech_restart_continue
-  COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode quasistatic
-          -initial_state ${RD}/mech_restart_a/snapshots/state_0001.h5 -output_dir ${RD}/mech_restart_b)
-set_tests_properties(mech_restart_continue PROPERTIES FIXTURES_REQUIRED mech_restart_a FIXTURES_SETUP mech_restart_b
+  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -output_snapshot_every 10 -initial_state ${RD}/mech_ranks_np1/snapshots/state_0001.h5
+          -output_dir ${RD}/mech_restart_b)
+set_tests_properties(mech_restart_continue PROPERTIES FIXTURES_REQUIRED mech_ranks_np1 FIXTURES_SETUP mech_restart_b
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_restart_a ${RD}/mech_restart_b)
-set_tests_properties(mech_restart_check PROPERTIES FIXTURES_REQUIRED "mech_restart_a;mech_restart_b")
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_ranks_np1 ${RD}/mech_restart_b)
+set_tests_properties(mech_restart_check PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_restart_b")
