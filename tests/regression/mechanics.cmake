@@ -28,6 +28,16 @@ endforeach()
 add_test(NAME mech_ranks_compare
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np2 1e-6 1e-4)
 set_tests_properties(mech_ranks_compare PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np2")
+# The same at 3 ranks.
+add_test(NAME mech_ranks_np3
+  COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 3 ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
+          -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
+          -mech_mode quasistatic -output_dir ${RD}/mech_ranks_np3)
+set_tests_properties(mech_ranks_np3 PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_ranks_np3
+                     ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 3)
+add_test(NAME mech_ranks_compare_np3
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np3 1e-6 1e-4)
+set_tests_properties(mech_ranks_compare_np3 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np3")
 
 # A stress-controlled box (isotropic servo) on a short wetting, 0.5 to 0.55: p_net held at the
 # target on every step at rest, the box swelling, strain and porosity tied.
