@@ -184,6 +184,158 @@ StateExpectation state_expectation(const SampleOptions& o, const std::vector<Run
   return e;
 }
 
+/// Everything the options say, read and validated before any work (step 1).
+struct AppConfig {
+  std::string scene, mode, initial_state;
+  bool diag_sign_changes = false;
+  SampleOptions sample;
+  water::WaterParams water;
+  transport::TransportParams transport;
+  ScanParams scan;
+  std::vector<RunSpec> runs;
+  MaterialOptions materials;
+  mech::MechParams mech;
+  OutputParams out;
+  bool several() const { return runs.size() > 1; }
+  bool moving() const { return mech.mode != mech::MechMode::Frozen; }
+};
+
+AppConfig read_config(OptionReader& opts) {
+  AppConfig c;
+  opts.section("Scene");
+  c.scene = opts.choice(
+      "scene", "custom",
+      {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem", "drying", "collapse"},
+      "scene name (set by inputs/<scene>.opts; sets the default output directory)");
+  c.mode =
+      opts.choice("run", "scan", {"scan", "dry"},
+                  "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only "
+                  "(-flow_* options are checked as for scan, then ignored)");
+  c.initial_state = opts.text("initial_state", "", "start from this state snapshot (HDF5)");
+  c.diag_sign_changes = SignChangeDiagnostic::read_option(opts);
+  c.sample = read_sample_options(opts);
+  c.water = read_water_params(opts);
+  c.transport = transport::read_transport_params(opts);
+  c.scan = read_scan_params(opts);
+  c.runs = scene_runs(opts, c.scan, c.water);
+  c.materials = read_material_options(opts);
+  c.mech = mech::read_mech_params(opts);
+  c.out = read_output_params(opts, "out/" + c.scene);
+  return c;
+}
+
+/// Step 3: the output directories may be written and the initial state fits (checked only: a
+/// refused run changes nothing).
+void check_outputs(MPI_Comm comm, const AppConfig& c, const OptionReader& opts) {
+  const std::vector<std::string> inputs = {c.initial_state, c.sample.packing.import_file};
+  check_output_dir(comm, c.out.dir, c.out.overwrite, inputs);
+  if (c.several())
+    for (const auto& r : c.runs)
+      check_output_dir(comm, c.out.dir + "/" + r.label, c.out.overwrite, inputs);
+  if (!c.initial_state.empty())
+    check_state_file(comm, c.initial_state,
+                     state_expectation(c.sample, c.runs, c.out.dir, opts.resolved()));
+}
+
+/// Step 4b: the output directory of the scene and those of its runs.
+void create_outputs(MPI_Comm comm, const AppConfig& c, const OptionReader& opts) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  create_output_dir(comm, c.out.dir);
+  if (!c.several())
+    return;
+  if (rank == 0) {
+    io::manifest_add(c.out.dir, "scene.log");
+    std::ofstream(c.out.dir + "/scene.log") << opts.resolved();
+  }
+  for (const auto& r : c.runs) {
+    if (rank == 0)
+      io::manifest_add(c.out.dir, r.label + "/");
+    create_output_dir(comm, c.out.dir + "/" + r.label);
+  }
+}
+
+/// One run of the scene (window × angle pair `index`) on `sample`: its transport, stepper,
+/// controller, mechanics and recorder, from a uniform saturation or the initial state.
+/// Returns 0, or kExitStopped after a stop signal (state saved).
+int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample& sample,
+            std::size_t index) {
+  const RunSpec& spec = c.runs[index];
+  water::WaterParams wp = c.water;
+  wp.theta_min = water::deg_to_rad(spec.theta_min_deg);
+  wp.theta_max = water::deg_to_rad(spec.theta_max_deg);
+  ScanParams sp = c.scan;
+  sp.S_min = spec.S_min;
+  sp.S_max = spec.S_max;
+  OutputParams op = c.out;
+  if (c.several())
+    op.dir = c.out.dir + "/" + spec.label;
+  PetscPrintf(comm, "wetpack: run %s -> %s\n", spec.label.c_str(), op.dir.c_str());
+  transport::FlowProblem flow(comm, sample.graph_ptr(), wp, c.transport);
+  transport::TimeStepper stepper(flow, c.transport);
+  ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+  MechanicsRun mechanics(comm, sample, c.mech, wp);
+  controller.set_accept_hook([&](double dt) { mechanics.after_accept(flow, dt); });
+  controller.set_record_hook(
+      [&](StepRecord& r, const transport::SampleState& s) { mechanics.annotate(r, s); });
+  RecorderCounters resumed;
+  if (c.initial_state.empty()) {
+    flow.set_uniform_saturation(sp.S_initial);
+  } else {
+    resumed = load_state(comm, c.initial_state, flow, stepper, controller);
+    mechanics.read_restart(c.initial_state);
+  }
+  mechanics.settle(flow);
+  if (!stepper.implicit())
+    PetscPrintf(comm,
+                "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the "
+                "start: dt < %g\n",
+                c.transport.dt_initial, flow.explicit_stability_limit());
+  RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
+  recorder.set_mechanics_plot(c.moving());
+  recorder.set_snapshot_extra([&](io::H5File& f) {
+    mechanics.write_cell_stress(f);
+    mechanics.write_restart(f);
+  });
+  // Progress estimate: the saturation path of the whole scan (initial branch + loops).
+  recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
+                          2.0 * (sp.S_max - sp.S_min) * sp.cycles);
+  if (!controller.records().empty()) {
+    StepRecord first = controller.records().back(); // the checkpoint has no mechanics columns
+    mechanics.annotate(first, flow.sample_state());
+    recorder.resume(resumed, first);
+  }
+  SignChangeDiagnostic diag(comm, c.diag_sign_changes, op.dir);
+  try {
+    controller.run(
+        [&](const StepRecord& r) {
+          diag.on_step(flow, r.time, r.dt);
+          recorder.on_step(r);
+        },
+        [&](const StepRecord& r) { recorder.on_turn(r); });
+  } catch (const StopRequested& e) {
+    const std::string pick = c.several() ? " -scene_run " + std::to_string(index) : "";
+    PetscPrintf(comm,
+                "wetpack: %s at t = %.6g (step %lld); state saved in %s; continue with the "
+                "same options%s and -initial_state %s -output_dir <new directory>\n",
+                e.what(), stepper.state().time, static_cast<long long>(stepper.state().steps),
+                e.snapshot.c_str(), pick.c_str(), e.snapshot.c_str());
+    return kExitStopped;
+  } catch (const OutputError&) {
+    throw; // a failed write (disk full): another snapshot would fail too and hide which
+  } catch (const RunError& e) {
+    const std::string path = recorder.snapshot("failure");
+    throw RunError(std::string(e.what()) + "; state written to " + path);
+  }
+  recorder.log_line("# " + mechanics.summary());
+  PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());
+  recorder.finish(controller.stop_reason());
+  for (const auto& line : write_material_tables(comm, op.dir, controller.records(), c.materials,
+                                                sample.summary().porosity_cells))
+    PetscPrintf(comm, "wetpack: %s\n", line.c_str() + 2);
+  return 0;
+}
+
 } // namespace
 
 int run_application(MPI_Comm comm) {
@@ -192,158 +344,45 @@ int run_application(MPI_Comm comm) {
   // 1. Every option is read and validated; nothing is created before step 4.
   install_stop_handlers(); // after PetscInitialize: replaces PETSc's handlers for these signals
   OptionReader opts(comm);
-  opts.section("Scene");
-  const std::string scene = opts.choice(
-      "scene", "custom",
-      {"custom", "fig3a", "fig3b", "fig3c", "fig4", "fig5", "fig6", "capdem", "drying", "collapse"},
-      "scene name (set by inputs/<scene>.opts; sets the default output directory)");
-  const std::string mode =
-      opts.choice("run", "scan", {"scan", "dry"},
-                  "scan: wetting-drainage cycles; dry: packing, tessellation and snapshot only "
-                  "(-flow_* options are checked as for scan, then ignored)");
-  const std::string initial_state =
-      opts.text("initial_state", "", "start from this state snapshot (HDF5)");
-  const bool diag_sign_changes = SignChangeDiagnostic::read_option(opts);
-  SampleOptions sample_opts = read_sample_options(opts);
-  const water::WaterParams water_params = read_water_params(opts);
-  const transport::TransportParams transport_params = transport::read_transport_params(opts);
-  const ScanParams scan_params = read_scan_params(opts);
-  const auto runs = scene_runs(opts, scan_params, water_params);
-  const MaterialOptions materials = read_material_options(opts);
-  const mech::MechParams mech_params = mech::read_mech_params(opts);
-  OutputParams out = read_output_params(opts, "out/" + scene);
+  const AppConfig c = read_config(opts);
   if (opts.help_requested()) {
     show_solver_help(comm);
     return 0;
   }
   // 2. The flow solver reads its PETSc options now, so that every option left unread is a
   // mistake: refused here, before any file is created.
-  transport::probe_flow_solver_options(comm, transport_params);
+  transport::probe_flow_solver_options(comm, c.transport);
   opts.check_unknown();
-  if (water::should_warn_angles(water_params))
+  if (water::should_warn_angles(c.water))
     PetscPrintf(comm,
                 "wetpack: warning: theta_max above 90 deg: the Soulie force stays attractive there "
                 "although real bridges repel (MODEL.md §2)\n");
-  // 3. The output directories may be written (checked only: a refused run changes nothing).
-  const bool several = runs.size() > 1;
-  const std::vector<std::string> inputs = {initial_state, sample_opts.packing.import_file};
-  check_output_dir(comm, out.dir, out.overwrite, inputs);
-  if (several)
-    for (const auto& r : runs)
-      check_output_dir(comm, out.dir + "/" + r.label, out.overwrite, inputs);
-  if (!initial_state.empty())
-    check_state_file(comm, initial_state,
-                     state_expectation(sample_opts, runs, out.dir, opts.resolved()));
-
+  // 3. The output directories may be written (checked only).
+  check_outputs(comm, c, opts);
   // 4. The sample (its packing cache is written only once its inputs were read and valid),
-  // then the output directories.
-  Sample sample(comm, sample_opts);
-  if (!initial_state.empty() && mech_params.mode != mech::MechMode::Frozen)
-    MechanicsRun::restore_tessellation_positions(comm, initial_state, sample);
-  if (!initial_state.empty())
-    check_state_sample(comm, initial_state, sample.graph());
+  // then the output directories. A restarted coupled run tessellates the snapshot's cells.
+  Sample sample(comm, c.sample);
+  if (!c.initial_state.empty() && c.moving())
+    MechanicsRun::restore_tessellation_positions(comm, c.initial_state, sample);
+  if (!c.initial_state.empty())
+    check_state_sample(comm, c.initial_state, sample.graph());
   print_summary(comm, sample.summary());
-  create_output_dir(comm, out.dir);
-  if (several) {
-    if (rank == 0) {
-      io::manifest_add(out.dir, "scene.log");
-      std::ofstream(out.dir + "/scene.log") << opts.resolved();
-    }
-    for (const auto& r : runs) {
-      if (rank == 0)
-        io::manifest_add(out.dir, r.label + "/");
-      create_output_dir(comm, out.dir + "/" + r.label);
-    }
-  }
-  if (mode == "dry") {
-    write_dry_outputs(comm, opts, sample, out.dir);
+  create_outputs(comm, c, opts);
+  if (c.mode == "dry") {
+    write_dry_outputs(comm, opts, sample, c.out.dir);
   } else {
-    // Quasistatic runs move the grains: each run of a scene starts from the same packing.
-    const bool moving = mech_params.mode != mech::MechMode::Frozen;
-    const dem::Particles packing = moving ? sample.grains() : dem::Particles{};
-    for (const auto& spec : runs) {
-      if (moving && &spec != runs.data()) {
+    // Moving grains: each run of a scene starts from the same packing.
+    const dem::Particles packing = c.moving() ? sample.grains() : dem::Particles{};
+    for (std::size_t k = 0; k < c.runs.size(); ++k) {
+      if (c.moving() && k > 0) {
         sample.grains_for_motion() = packing;
         sample.tessellate();
       }
-      water::WaterParams wp = water_params;
-      wp.theta_min = water::deg_to_rad(spec.theta_min_deg);
-      wp.theta_max = water::deg_to_rad(spec.theta_max_deg);
-      ScanParams sp = scan_params;
-      sp.S_min = spec.S_min;
-      sp.S_max = spec.S_max;
-      OutputParams op = out;
-      if (several)
-        op.dir = out.dir + "/" + spec.label;
-      PetscPrintf(comm, "wetpack: run %s -> %s\n", spec.label.c_str(), op.dir.c_str());
-      transport::FlowProblem flow(comm, sample.graph_ptr(), wp, transport_params);
-      transport::TimeStepper stepper(flow, transport_params);
-      ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
-      MechanicsRun mechanics(comm, sample, mech_params, wp);
-      controller.set_accept_hook([&](double dt) { mechanics.after_accept(flow, dt); });
-      controller.set_record_hook(
-          [&](StepRecord& r, const transport::SampleState& s) { mechanics.annotate(r, s); });
-      RecorderCounters resumed;
-      if (initial_state.empty()) {
-        flow.set_uniform_saturation(sp.S_initial);
-      } else {
-        resumed = load_state(comm, initial_state, flow, stepper, controller);
-      }
-      if (!initial_state.empty())
-        mechanics.read_restart(initial_state);
-      mechanics.settle(flow);
-      if (!stepper.implicit())
-        PetscPrintf(comm,
-                    "wetpack: explicit scheme, dt = %g; forward-Euler stability estimate at the "
-                    "start: dt < %g\n",
-                    transport_params.dt_initial, flow.explicit_stability_limit());
-      RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
-      recorder.set_mechanics_plot(mech_params.mode != mech::MechMode::Frozen);
-      recorder.set_snapshot_extra([&](io::H5File& f) {
-        mechanics.write_cell_stress(f);
-        mechanics.write_restart(f);
-      });
-      // Progress estimate: the saturation path of the whole scan (initial branch + loops).
-      recorder.set_total_path(std::abs(sp.S_max - sp.S_initial) +
-                              2.0 * (sp.S_max - sp.S_min) * sp.cycles);
-      if (!controller.records().empty()) {
-        StepRecord first = controller.records().back(); // the checkpoint has no mechanics columns
-        mechanics.annotate(first, flow.sample_state());
-        recorder.resume(resumed, first);
-      }
-      SignChangeDiagnostic diag(comm, diag_sign_changes, op.dir);
-      try {
-        controller.run(
-            [&](const StepRecord& r) {
-              diag.on_step(flow, r.time, r.dt);
-              recorder.on_step(r);
-            },
-            [&](const StepRecord& r) { recorder.on_turn(r); });
-      } catch (const StopRequested& e) {
-        PetscPrintf(comm,
-                    "wetpack: %s at t = %.6g (step %lld); state saved in %s; continue with the "
-                    "same options%s and "
-                    "-initial_state %s -output_dir <new directory>\n",
-                    e.what(), stepper.state().time, static_cast<long long>(stepper.state().steps),
-                    e.snapshot.c_str(),
-                    several ? (" -scene_run " + std::to_string(&spec - runs.data())).c_str() : "",
-                    e.snapshot.c_str());
-        return kExitStopped;
-      } catch (const OutputError&) {
-        throw; // a failed write (disk full): another snapshot would fail too and hide which
-      } catch (const RunError& e) {
-        const std::string path = recorder.snapshot("failure");
-        throw RunError(std::string(e.what()) + "; state written to " + path);
-      }
-      recorder.log_line("# " + mechanics.summary());
-      PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());
-      recorder.finish(controller.stop_reason());
-      for (const auto& line : write_material_tables(comm, op.dir, controller.records(), materials,
-                                                    sample.summary().porosity_cells))
-        PetscPrintf(comm, "wetpack: %s\n", line.c_str() + 2);
+      if (const int status = run_one(comm, c, opts, sample, k); status != 0)
+        return status;
     }
-    if (several && rank == 0 && out.plots)
-      plot_scene(out.dir, runs);
+    if (c.several() && rank == 0 && c.out.plots)
+      plot_scene(c.out.dir, c.runs);
   }
   // Options that nothing used fail the run (a safety net: check_unknown refused them earlier).
   return report_unused_options(comm) > 0 ? 2 : 0;
