@@ -134,9 +134,10 @@ double available_memory() {
   return std::max(have, 0.0);
 }
 
-SampleOptions read_sample_options(OptionReader& opts) {
-  SampleOptions o;
-  o.packing = geometry::read_packing_params(opts);
+namespace {
+
+/// The -dem_* and -packing_protocol options (DEM section of -help).
+void read_dem_options(OptionReader& opts, SampleOptions& o) {
   opts.section("DEM");
   auto& c = o.dem.contact;
   c.grain_modulus = opts.real("dem_modulus", 1000.0, "stress", "E/(1-nu^2) of a grain (Table 1)",
@@ -199,6 +200,10 @@ SampleOptions read_sample_options(OptionReader& opts) {
       "relaxation steps before an unsettled packing is quenched (all velocities set to 0; "
       "0: 50000 (N/2500)^(1/3), at least 50000)",
       IntRange{0, 1000000000000});
+}
+
+/// The -packing_tile* options.
+void read_tiling_options(OptionReader& opts, SampleOptions& o) {
   opts.section("Tiling");
   const auto tiles = opts.reals(
       "packing_tile", {1.0, 1.0, 1.0}, "",
@@ -220,6 +225,10 @@ SampleOptions read_sample_options(OptionReader& opts) {
       "packing_tile_speed", 0.1, "length/time",
       "speed of the random velocities given to the shrunk tiled grains (-packing_tile_relax)",
       Range{0.0, 10.0, true, false});
+}
+
+/// The -tess_* options, the packing cache, export, formats and overlap tolerance.
+void read_tessellation_options(OptionReader& opts, SampleOptions& o) {
   opts.section("Tessellation");
   o.tess_halo =
       opts.real("tess_halo", 4.0, "diameters",
@@ -234,6 +243,12 @@ SampleOptions read_sample_options(OptionReader& opts) {
                 "largest overlap of two imported grains, as a fraction of the smaller radius "
                 "(above 1 a grain could hold another's centre; duplicates are always refused)",
                 Range::closed(0.0, 1.0));
+}
+
+/// What must be refused before any work: the export path, the memory, value checks, and an
+/// imported packing read and checked now (a bad file is refused before any output).
+void check_sample_options(const OptionReader& opts, SampleOptions& o) {
+  const auto& c = o.dem.contact;
   // Checked now, before any work: the packing and its export come much later. The options are
   // read on every rank of PETSC_COMM_WORLD (the application's communicator).
   const std::string export_problem = opts.help_requested() ? "" : export_path_problem(o.export_csv);
@@ -256,6 +271,11 @@ SampleOptions read_sample_options(OptionReader& opts) {
   if (!o.packing.import_file.empty() && !opts.help_requested())
     o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
         PETSC_COMM_WORLD, o.packing.import_file, o.formats, o.overlap_tolerance, o.tess_halo));
+}
+
+/// The packing's identity: the cache key (untiled) and the options key (with the tiling).
+void set_packing_keys(SampleOptions& o) {
+  const auto& c = o.dem.contact;
   std::ostringstream key;
   const auto& p = o.packing;
   key << "v2 n=" << p.n_grains << " dist=" << p.distribution << " r=" << p.radius_min << ","
@@ -285,6 +305,18 @@ SampleOptions read_sample_options(OptionReader& opts) {
       key << " relax=" << o.tile_relax_scale << " speed=" << o.tile_speed;
   }
   o.options_key = key.str();
+}
+
+} // namespace
+
+SampleOptions read_sample_options(OptionReader& opts) {
+  SampleOptions o;
+  o.packing = geometry::read_packing_params(opts);
+  read_dem_options(opts, o);
+  read_tiling_options(opts, o);
+  read_tessellation_options(opts, o);
+  check_sample_options(opts, o);
+  set_packing_keys(o);
   return o;
 }
 
