@@ -301,24 +301,7 @@ void DemSolver::compute_forces(Particles& p) {
     bond_forces_into(p);
   // Capillary-raised Coulomb limit μ (F_n + F_b): the bond force of each list entry.
   const double* __restrict cap = bond_friction_ ? entry_bond_force_.data() : nullptr;
-  // Rolling and twisting resistance: their history exists only while one is on (switched on:
-  // fresh springs).
-  const bool rolling = model_.params.rolling == RollingModel::spring;
-  const bool twisting = model_.params.twisting == TwistingModel::marshall;
-  const bool moments = rolling || twisting;
-  const double mu_r = model_.params.rolling_friction, beta_r = model_.params.kr_over_kt;
-  if (moments && roll_.size() != list_.n_pairs()) {
-    roll_.assign(list_.n_pairs(), Vec3{});
-    twist_.assign(list_.n_pairs(), 0.0);
-    has_roll_.assign(list_.n_pairs(), 0);
-  } else if (!moments && !roll_.empty()) {
-    roll_.clear();
-    twist_.clear();
-    has_roll_.clear();
-  }
-  Vec3* __restrict theta = roll_.data();
-  double* __restrict psi = twist_.data();
-  std::uint8_t* __restrict has_r = has_roll_.data();
+  const bool moments = size_moment_history();
 
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 xi = X[i], vi = V[i], wi = W[i];
@@ -396,54 +379,100 @@ void DemSolver::compute_forces(Particles& p) {
         t += qa;
       }
     }
-    if (moments) {
-      // Pass 3: rolling and twisting springs of grain i over pass 1's touching entries, in
-      // list order; an entry out of contact loses its history.
-      Vec3 m{};
-      std::size_t k_next = k_begin;
-      for (std::size_t c = 0; c < n_touch; ++c) {
-        const std::size_t k = k_begin + touch[c];
-        for (; k_next < k; ++k_next)
-          has_r[k_next] = 0;
-        k_next = k + 1;
-        const std::uint32_t j = nb[k];
-        const Vec3 d = (X[j] + img[k]) - xi;
-        const double rj = R[j] * s, sum_r = ri + rj;
-        const double dist = std::sqrt(dot(d, d));
-        const Vec3 nrm = (1.0 / dist) * d;
-        const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
-        const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
-        const Vec3 w_rel = wi - W[j];
-        if (rolling) {
-          Vec3 th{};
-          if (has_r[k])
-            th = rotate_spring(theta[k], nrm);
-          th += dt * rolling_spin(w_rel, nrm);
-          const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
-          m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
-          theta[k] = th;
-        }
-        if (twisting) {
-          // Contact radius a² = R* δ: k_tw = ½ κ (dF_n/dδ) a², limit ⅔ μ a F_n.
-          const double a2 = r_star * (sum_r - dist);
-          double ps = has_r[k] ? psi[k] : 0.0;
-          ps += dt * dot(w_rel, nrm);
-          const double k_tw = 0.5 * kappa * hz.stiffness * a2;
-          m += twisting_spring(k_tw, (2.0 / 3.0) * mu * std::sqrt(a2) * hz.force, ps) * nrm;
-          psi[k] = ps;
-        }
-        has_r[k] = 1;
-      }
-      for (; k_next < k_end; ++k_next)
-        has_r[k_next] = 0;
-      t += m;
-    }
+    if (moments) // pass 3: rolling and twisting springs over pass 1's touching entries
+      t += moment_pass(p, i, touch, n_touch);
     p.force[i] = f + mi * gravity;
     if (bonded)
       p.force[i] += bond_sum_[i];
     p.torque[i] = t;
   }
   springs_in_list_ = true;
+  add_extra_forces_and_damping(p);
+}
+
+// Rolling and twisting history per list entry exists only while one resistance is on
+// (switched on: fresh springs). Returns whether either is on.
+bool DemSolver::size_moment_history() {
+  const bool moments = model_.params.rolling == RollingModel::spring ||
+                       model_.params.twisting == TwistingModel::marshall;
+  if (moments && roll_.size() != list_.n_pairs()) {
+    roll_.assign(list_.n_pairs(), Vec3{});
+    twist_.assign(list_.n_pairs(), 0.0);
+    has_roll_.assign(list_.n_pairs(), 0);
+  } else if (!moments && !roll_.empty()) {
+    roll_.clear();
+    twist_.clear();
+    has_roll_.clear();
+  }
+  return moments;
+}
+
+// Pass 3 of the force loop for owned grain i: the rolling and twisting springs over pass 1's
+// touching entries (`touch`, offsets from the grain's first entry), in list order; an entry
+// out of contact loses its history. Returns the moment on grain i.
+Vec3 DemSolver::moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
+                            std::size_t n_touch) {
+  const bool rolling = model_.params.rolling == RollingModel::spring;
+  const bool twisting = model_.params.twisting == TwistingModel::marshall;
+  const double mu_r = model_.params.rolling_friction, beta_r = model_.params.kr_over_kt;
+  const double s = radius_scale_, dt = dt_, e_star = model_.pair_modulus;
+  const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
+  const bool cached_r_star = r_star_scale_ == s;
+  const Vec3* __restrict X = p.x.data();
+  const Vec3* __restrict W = p.omega.data();
+  const double* __restrict R = p.radius.data();
+  const std::uint32_t* __restrict nb = list_.neighbors();
+  const Vec3* __restrict img = list_.images();
+  const double* __restrict r_star_k = r_star_.data();
+  Vec3* __restrict theta = roll_.data();
+  double* __restrict psi = twist_.data();
+  std::uint8_t* __restrict has_r = has_roll_.data();
+  const Vec3 xi = X[i], wi = W[i];
+  const double ri = R[i] * s;
+  const std::size_t k_begin = list_.offsets()[i], k_end = list_.offsets()[i + 1];
+  Vec3 m{};
+  std::size_t k_next = k_begin;
+  for (std::size_t c = 0; c < n_touch; ++c) {
+    const std::size_t k = k_begin + touch[c];
+    for (; k_next < k; ++k_next)
+      has_r[k_next] = 0;
+    k_next = k + 1;
+    const std::uint32_t j = nb[k];
+    const Vec3 d = (X[j] + img[k]) - xi;
+    const double rj = R[j] * s, sum_r = ri + rj;
+    const double dist = std::sqrt(dot(d, d));
+    const Vec3 nrm = (1.0 / dist) * d;
+    const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
+    const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
+    const Vec3 w_rel = wi - W[j];
+    if (rolling) {
+      Vec3 th{};
+      if (has_r[k])
+        th = rotate_spring(theta[k], nrm);
+      th += dt * rolling_spin(w_rel, nrm);
+      const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
+      m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
+      theta[k] = th;
+    }
+    if (twisting) {
+      // Contact radius a² = R* δ: k_tw = ½ κ (dF_n/dδ) a², limit ⅔ μ a F_n.
+      const double a2 = r_star * (sum_r - dist);
+      double ps = has_r[k] ? psi[k] : 0.0;
+      ps += dt * dot(w_rel, nrm);
+      const double k_tw = 0.5 * kappa * hz.stiffness * a2;
+      m += twisting_spring(k_tw, (2.0 / 3.0) * mu * std::sqrt(a2) * hz.force, ps) * nrm;
+      psi[k] = ps;
+    }
+    has_r[k] = 1;
+  }
+  for (; k_next < k_end; ++k_next)
+    has_r[k_next] = 0;
+  return m;
+}
+
+// After the pair loop: the extra force contributions, then Cundall's global damping.
+void DemSolver::add_extra_forces_and_damping(Particles& p) {
+  const std::size_t n = p.n_owned;
 
   for (const ForceContribution& c : extra_forces) {
     force_add_.assign(n, Vec3{});

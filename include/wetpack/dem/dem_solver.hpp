@@ -177,6 +177,10 @@ private:
   void load_springs(const Particles& p);     // p.springs → per-entry arrays after a build
   void resolve_bonds(const Particles& p);    // bonds → partner entries after a build
   void bond_forces_into(const Particles& p); // bond pass of compute_forces
+  bool size_moment_history();                // rolling/twisting history sized to the list
+  Vec3 moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
+                   std::size_t n_touch);           // pass 3 of compute_forces for grain i
+  void add_extra_forces_and_damping(Particles& p); // tail of compute_forces
 
   geometry::Box box_;
   parallel::SlabDecomposition& decomp_; // not owned
