@@ -373,9 +373,12 @@ int run_application(MPI_Comm comm) {
   } else {
     // Moving grains: each run of a scene starts from the same packing.
     const dem::Particles packing = c.moving() ? sample.grains() : dem::Particles{};
+    const geometry::Box box = sample.box(); // a stress-controlled run changes it
     for (std::size_t k = 0; k < c.runs.size(); ++k) {
       if (c.moving() && k > 0) {
         sample.grains_for_motion() = packing;
+        sample.decomposition().set_box(box);
+        sample.set_box(box);
         sample.tessellate();
       }
       if (const int status = run_one(comm, c, opts, sample, k); status != 0)

@@ -27,13 +27,23 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }
-  if (mech.mode == mech::MechMode::Frozen)
-    coupling_->drop_ghosts(); // the sample's grains as they were; nothing more is computed
   double solid = 0.0;
   for (std::size_t i = 0; i < p.n_owned; ++i)
     solid += 4.0 / 3.0 * std::numbers::pi * p.radius[i] * p.radius[i] * p.radius[i];
   MPI_Allreduce(&solid, &solid_volume_, 1, MPI_DOUBLE, MPI_SUM, comm);
+  if (mech.mode == mech::MechMode::Frozen) {
+    // Nothing more is computed: the grains as they were, the DEM (its list) freed, no
+    // per-grain displacement tracking.
+    box_start_ = sample.box();
+    coupling_->drop_ghosts();
+    coupling_.reset();
+    return;
+  }
   mark_start();
+}
+
+const geometry::Box& MechanicsRun::current_box() const {
+  return coupling_ ? coupling_->box() : sample_.box();
 }
 
 void MechanicsRun::mark_start() {
@@ -340,7 +350,7 @@ void MechanicsRun::read_restart(const std::string& path) {
 }
 
 void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
-  const double V = coupling_->box().volume();
+  const double V = current_box().volume();
   const auto contact = mech::mean_and_deviator(sums_.contact, V);
   r.p_eff = contact[0];
   r.q_eff = contact[1];
@@ -350,7 +360,7 @@ void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
   r.chi = s.psi != 0.0 ? (r.p_eff - r.p_net) / s.psi : 0.0;
   r.porosity = 1.0 - solid_volume_ / V; // changes only with a stress-controlled box
   r.void_ratio = r.porosity / (1.0 - r.porosity);
-  const geometry::Box& box = coupling_->box();
+  const geometry::Box& box = current_box();
   r.volumetric_strain = 1.0 - V / box_start_.volume();
   r.axial_strain = 1.0 - box.length.z / box_start_.length.z;
   r.max_displacement = max_displacement_ / sample_.summary().mean_diameter;

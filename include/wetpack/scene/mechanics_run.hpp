@@ -64,6 +64,8 @@ private:
   /// After a rebind: moves the water of cells above (1 − margin) of their void to their
   /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
   void redistribute_overfill(transport::FlowProblem& flow);
+  /// The DEM's box (frozen: the sample's).
+  const geometry::Box& current_box() const;
   /// Keeps the per-grain contact stress terms of the current DEM state (write_cell_stress).
   void keep_cell_terms();
   /// Takes the current positions as the start of the run's displacements.
