@@ -2,6 +2,7 @@
 #include "wetpack/transport/flow_diagnostics.hpp"
 
 #include <algorithm>
+#include <utility>
 
 #include "wetpack/water/suction.hpp"
 
@@ -15,8 +16,27 @@ FlowEval& FlowDiagnostics::committed() {
     op_->evaluate_suction(state_->base(), state_->water_local(), cache_);
     cache_revision_ = state_->revision();
     cache_valid_ = true;
+    fluxes_valid_ = false;
   }
   return cache_;
+}
+
+FlowEval& FlowDiagnostics::committed_with_fluxes() {
+  FlowEval& e = committed();
+  if (!fluxes_valid_ || fluxes_loading_ != op_->loading_generation()) {
+    op_->evaluate_fluxes(state_->bridges(), e); // under the current loading
+    fluxes_valid_ = true;
+    fluxes_loading_ = op_->loading_generation();
+  }
+  return e;
+}
+
+void FlowDiagnostics::adopt(FlowEval& e, bool with_fluxes) {
+  std::swap(cache_, e);
+  cache_revision_ = state_->revision();
+  cache_valid_ = true;
+  fluxes_valid_ = with_fluxes;
+  fluxes_loading_ = op_->loading_generation();
 }
 
 void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& psi,
@@ -35,8 +55,7 @@ void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& p
 }
 
 SampleState FlowDiagnostics::sample_state() {
-  FlowEval& e = committed();
-  op_->evaluate_fluxes(state_->bridges(), e); // under the current loading
+  FlowEval& e = committed_with_fluxes();
   const geometry::CellGraph& g = state_->graph();
   const BridgeNetwork& net = state_->bridges();
   const auto V = state_->water_local();

@@ -96,6 +96,7 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
 
 void FlowOperator::set_loading(const Loading& loading) {
   loading_ = loading;
+  ++loading_generation_;
   configure_terms();
 }
 
@@ -182,52 +183,60 @@ void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) 
   }
 }
 
+bool FlowOperator::factor_row(const BridgeNetwork& bridges, const FlowEval& e, std::size_t i,
+                              FactorRow& out, TestFault::Kind fault) const {
+  const FaceFluxes& ff = e.faces;
+  const BridgeEval& be = e.bridges;
+  const PetscInt r = graph_.row[i];
+  const int nf = graph_.degree(i);
+  out.cols.assign(1 + nf, r);
+  out.g.assign(1 + nf, 0.0);
+  out.d.assign(1 + nf, 0.0);
+  out.h.assign(1 + nf, 0.0);
+  auto& g = out.g;
+  auto& d = out.d;
+  auto& h = out.h;
+  d[0] = e.dpsi_self[i];
+  for (int k = 0; k < nf; ++k) {
+    const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
+    out.cols[1 + k] = graph_.row[j];
+    if (!bridges.active(f))
+      continue;
+    d[1 + k] = e.dpsi_face[f];
+    if (!ff.used[f])
+      continue;
+    // G = ∂Q/∂ψ, H = ∂Q/∂A · ∂A/∂V (the area of face f depends on the water of i and j).
+    g[0] += ff.dQ_dpsi_i[f];
+    g[1 + k] += ff.dQ_dpsi_j[f];
+    h[0] += ff.dQ_dA[f] * be.dA_i[f];
+    h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
+    if (params_.limits.on) { // the limiters' direct dependence on the cell waters
+      h[0] += ff.dQ_dV_i[f];
+      h[1 + k] += ff.dQ_dV_j[f];
+    }
+  }
+  if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0)
+    d[0] = std::numeric_limits<double>::quiet_NaN();
+  bool finite = true;
+  for (int k = 0; k <= nf; ++k)
+    finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
+  return finite;
+}
+
 void FlowOperator::assemble_factors(const BridgeNetwork& bridges, const FlowEval& e,
                                     JacobianFactors& out, NonfiniteRecord& record,
                                     TestFault::Kind fault) const {
-  const FaceFluxes& ff = e.faces;
-  const BridgeEval& be = e.bridges;
   for (Mat M : {out.G.get(), out.D.get(), out.H.get()})
     WP_PETSC(MatZeroEntries(M));
-  std::vector<PetscInt> cols;
-  std::vector<PetscScalar> g, d, h;
+  FactorRow& row = row_;
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+    if (!factor_row(bridges, e, i, row, fault))
+      record.note("Jacobian", i, graph_, bridges, e.bridges);
     const PetscInt r = graph_.row[i];
-    const int nf = graph_.degree(i);
-    cols.assign(1 + nf, r);
-    g.assign(1 + nf, 0.0);
-    d.assign(1 + nf, 0.0);
-    h.assign(1 + nf, 0.0);
-    d[0] = e.dpsi_self[i];
-    for (int k = 0; k < nf; ++k) {
-      const int f = graph_.face_begin[i] + k, j = graph_.face_cell[f];
-      cols[1 + k] = graph_.row[j];
-      if (!bridges.active(f))
-        continue;
-      d[1 + k] = e.dpsi_face[f];
-      if (!ff.used[f])
-        continue;
-      // G = ∂Q/∂ψ, H = ∂Q/∂A · ∂A/∂V (the area of face f depends on the water of i and j).
-      g[0] += ff.dQ_dpsi_i[f];
-      g[1 + k] += ff.dQ_dpsi_j[f];
-      h[0] += ff.dQ_dA[f] * be.dA_i[f];
-      h[1 + k] += ff.dQ_dA[f] * be.dA_j[f];
-      if (params_.limits.on) { // the limiters' direct dependence on the cell waters
-        h[0] += ff.dQ_dV_i[f];
-        h[1 + k] += ff.dQ_dV_j[f];
-      }
-    }
-    if (fault == TestFault::Kind::Jacobian && graph_.gid[i] == 0)
-      d[0] = std::numeric_limits<double>::quiet_NaN();
-    bool finite = true;
-    for (int k = 0; k <= nf; ++k)
-      finite = finite && std::isfinite(g[k]) && std::isfinite(d[k]) && std::isfinite(h[k]);
-    if (!finite)
-      record.note("Jacobian", i, graph_, bridges, be);
-    const PetscInt nc = static_cast<PetscInt>(cols.size());
-    WP_PETSC(MatSetValues(out.G, 1, &r, nc, cols.data(), g.data(), ADD_VALUES));
-    WP_PETSC(MatSetValues(out.D, 1, &r, nc, cols.data(), d.data(), ADD_VALUES));
-    WP_PETSC(MatSetValues(out.H, 1, &r, nc, cols.data(), h.data(), ADD_VALUES));
+    const PetscInt nc = static_cast<PetscInt>(row.cols.size());
+    WP_PETSC(MatSetValues(out.G, 1, &r, nc, row.cols.data(), row.g.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(out.D, 1, &r, nc, row.cols.data(), row.d.data(), ADD_VALUES));
+    WP_PETSC(MatSetValues(out.H, 1, &r, nc, row.cols.data(), row.h.data(), ADD_VALUES));
   }
   for (Mat M : {out.G.get(), out.D.get(), out.H.get()}) {
     WP_PETSC(MatAssemblyBegin(M, MAT_FINAL_ASSEMBLY));

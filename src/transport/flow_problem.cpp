@@ -50,6 +50,12 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
   factors_ = std::make_unique<JacobianFactors>(comm_, graph);
   J_ = product_matrix(*factors_);
+  int ranks = 1;
+  MPI_Comm_size(comm_, &ranks);
+  if (params_.jacobian == "direct" && ranks > 1)
+    throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
+  if (params_.jacobian != "product" && ranks == 1)
+    direct_ = std::make_unique<DirectJacobian>(graph, J_);
   X_ = duplicate(state_->water());
   F_ = duplicate(state_->water());
   lower_ = duplicate(state_->water());
@@ -63,6 +69,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   scratch_.resize(graph);
   trial_.eval.resize(graph);
   Xloc_.clear();
+  scratch_key_ = ScratchKey{};
 }
 
 void FlowProblem::release() {
@@ -74,6 +81,7 @@ void FlowProblem::release() {
   lower_ = VecHandle{};
   F_ = VecHandle{};
   X_ = VecHandle{};
+  direct_.reset();
   J_ = MatHandle{};
   factors_.reset();
   diagnostics_.reset();
@@ -121,18 +129,45 @@ bool FlowProblem::in_domain(std::span<const double> V) const {
   return ok;
 }
 
-void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
-  StageGuard stage(stage_residual_);
+void FlowProblem::load(Vec X) {
   WP_PETSC(VecCopy(X, X_));
   ghost_update(X_);
   local_values(X_, graph_->n_local(), Xloc_);
+}
+
+void FlowProblem::evaluate_scratch() {
+  ScratchKey& k = scratch_key_;
+  const bool same = k.valid && k.revision == state_->revision() &&
+                    k.loading == op_->loading_generation() && k.fault == fault_ && k.water == Xloc_;
+  if (all_ok(comm_, same))
+    return;
+  k.valid = false; // until the evaluation is complete (it may throw)
+  op_->evaluate(state_->base(), Xloc_, scratch_, fault_);
+  k.water = Xloc_;
+  k.revision = state_->revision();
+  k.loading = op_->loading_generation();
+  k.fault = fault_;
+  k.valid = true;
+}
+
+void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
+  StageGuard stage(stage_residual_);
+  load(X);
   const bool ok = in_domain(Xloc_);
   if (!ok && in_solve)
     solver_->flag_function_domain_error();
   if (fault_ == TestFault::Kind::Throw && in_solve)
     throw RunError("test fault: an exception thrown inside the residual evaluation "
                    "(WETPACK_TEST_FAULT=throw_residual)");
-  op_->evaluate(state_->base(), Xloc_, out, fault_);
+  if (&out == &scratch_) {
+    evaluate_scratch();
+  } else {
+    op_->evaluate(state_->base(), Xloc_, out, fault_);
+  }
+  fill_residual(F, out, ok, in_solve);
+}
+
+void FlowProblem::fill_residual(Vec F, const FlowEval& out, bool ok, bool in_solve) {
   const auto V_old = state_->water_local();
   PetscScalar* r = nullptr;
   WP_PETSC(VecGetArray(F, &r));
@@ -159,18 +194,21 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
 
 void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
   StageGuard stage(stage_jacobian_);
-  WP_PETSC(VecCopy(X, X_));
-  ghost_update(X_);
-  local_values(X_, graph_->n_local(), Xloc_);
+  load(X);
   if (!in_domain(Xloc_))
     solver_->flag_jacobian_domain_error();
-  op_->evaluate(state_->base(), Xloc_, scratch_, fault_);
-  // A non-finite entry is noted and left in: the linear solve then fails on every rank
-  // (DIVERGED_LINEAR_SOLVE) and the step is cut.
-  op_->assemble_factors(state_->bridges(), scratch_, *factors_, nonfinite_, fault_);
+  // Usually the state of the residual just evaluated: its bridges and fluxes are reused.
+  evaluate_scratch();
   if (P != J_.get())
     throw RunError("FlowProblem: the preconditioning matrix must be the product matrix");
-  FlowOperator::form_jacobian(*factors_, dt_, J_);
+  // A non-finite entry is noted and left in: the linear solve then fails on every rank
+  // (DIVERGED_LINEAR_SOLVE) and the step is cut.
+  if (direct_) {
+    direct_->assemble(*op_, state_->bridges(), scratch_, dt_, J_, nonfinite_, fault_);
+  } else {
+    op_->assemble_factors(state_->bridges(), scratch_, *factors_, nonfinite_, fault_);
+    FlowOperator::form_jacobian(*factors_, dt_, J_);
+  }
   if (A != P) {
     WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
     WP_PETSC(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY));
@@ -224,7 +262,10 @@ void FlowProblem::predict(double dt) {
 bool FlowProblem::evaluate_trial() {
   // The trial's own evaluation (bridge state θ^{n+1}, V_br^{n+1} and the boundary inflow of
   // the solved water), into the trial: not the solver's last evaluation.
-  residual(trial_.water, F_, trial_.eval, false);
+  // Usually the solver's last residual state: its evaluation moves over from the scratch.
+  residual(trial_.water, F_, scratch_, false);
+  std::swap(trial_.eval, scratch_);
+  scratch_key_.valid = false;
   trial_.water_local = Xloc_;
   const bool physical = all_ok(comm_, in_domain(trial_.water_local));
   if (!physical)
@@ -234,8 +275,7 @@ bool FlowProblem::evaluate_trial() {
   return physical;
 }
 
-void FlowProblem::trial_balance(StepResult& res, bool explicit_step) {
-  const FlowEval& e = trial_.eval;
+void FlowProblem::trial_balance(StepResult& res, const FlowEval& e, bool explicit_step) {
   const auto V_old = state_->water_local();
   double inflow = 0.0, max_dS = 0.0;
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
@@ -280,39 +320,55 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
     res.reason = "STATE_OUTSIDE_(0,1)";
     return res;
   }
-  trial_balance(res, false);
+  trial_balance(res, trial_.eval, false);
   trial_.dt = dt;
   trial_.ready = true;
+  trial_.fluxes = true;
   return res;
 }
 
 FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
+  // One bridge, suction and flux evaluation per step: the fluxes at V^n are those of the
+  // committed evaluation (the diagnostics' cache, which the last accept() filled with its
+  // trial's evaluation when no bridge formed or ruptured), and the new water's evaluation is
+  // bridges and suction only (what the commit and the next step read).
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
-  residual(state_->water(), F_, trial_.eval, false); // F = −dt f(V^n), the evaluation of V^n
-  WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
-  trial_.water_local = Xloc_; // V^n: trial_balance reads only the fluxes here
-  trial_balance(res, true);
-  WP_PETSC(VecCopy(trial_.water, X_));
-  ghost_update(X_);
-  std::vector<double> trial;
-  local_values(X_, graph_->n_local(), trial);
-  res.converged = all_ok(comm_, in_domain(trial));
+  {
+    StageGuard stage(stage_residual_);
+    const FlowEval& e = diagnostics_->committed_with_fluxes();
+    Xloc_.assign(state_->water_local().begin(), state_->water_local().end());
+    fill_residual(F_, e, in_domain(Xloc_), false); // F = −dt f(V^n)
+    WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
+    trial_.water_local = Xloc_; // V^n: trial_balance reads only the fluxes here
+    trial_balance(res, e, true);
+  }
+  load(trial_.water);
+  res.converged = all_ok(comm_, in_domain(Xloc_));
   res.reason = res.converged ? "EXPLICIT" : "STATE_OUTSIDE_(0,1)";
   if (!res.converged)
     return res;
   // Bridge state (θ^{n+1}, V_br^{n+1}) of the new water, committed by accept().
-  residual(trial_.water, F_, trial_.eval, false);
+  {
+    StageGuard stage(stage_residual_);
+    op_->evaluate_suction(state_->base(), Xloc_, trial_.eval);
+  }
   trial_.water_local = Xloc_;
   trial_.dt = dt;
   trial_.ready = true;
+  trial_.fluxes = false;
   return res;
 }
 
 void FlowProblem::accept() {
-  state_->commit(trial_);
+  const int changed = state_->commit(trial_);
   trial_.ready = false;
+  scratch_key_.valid = false;
+  // With no bridge formed or ruptured anywhere, the trial's evaluation is the committed
+  // state's (same W, V_br^n = V_br and θ^n = θ, so ΔX = 0 and θ stays): no re-evaluation.
+  if (all_ok(comm_, changed == 0))
+    diagnostics_->adopt(trial_.eval, trial_.fluxes);
 }
 
 double FlowProblem::explicit_stability_limit() {

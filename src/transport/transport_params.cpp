@@ -78,6 +78,10 @@ TransportParams read_transport_params(OptionReader& opts) {
       "dt_adapt", d.adapt,
       "adapt the time step (false: every step is -dt_initial, shortened only to land on a "
       "turning point; for convergence studies)");
+  p.jacobian =
+      opts.choice("transport_jacobian", d.jacobian, {"auto", "product", "direct"},
+                  "assembly of the Jacobian: matrices G, D, H and their product, or "
+                  "directly into J (one rank; the same numbers); auto: direct on one rank");
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");

@@ -68,7 +68,7 @@ void WaterState::count_bridges(const BridgeEval& eval) {
     }
 }
 
-void WaterState::commit(const TrialState& trial) {
+int WaterState::commit(const TrialState& trial) {
   if (!trial.ready)
     throw RunError("WaterState::commit: no solved trial step to commit");
   WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial.water));
@@ -79,8 +79,9 @@ void WaterState::commit(const TrialState& trial) {
   inflow_cumulative_ += trial.inflow;
   bridges_.commit(trial.eval.bridges);
   local_values(V_, graph_->n_local(), Vloc_);
-  bridges_.update_topology(Vloc_, trial.eval.bridges);
+  const int changed = bridges_.update_topology(Vloc_, trial.eval.bridges);
   refresh_topology();
+  return changed;
 }
 
 void WaterState::set_predictor(std::span<const double> change_owned, double last_dt) {

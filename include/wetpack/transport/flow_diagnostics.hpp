@@ -38,16 +38,29 @@ public:
   /// Totals of the state's bridge statistics over all ranks (collective).
   BridgeStatistics bridge_statistics() const;
 
-private:
-  /// The evaluation of the committed state (suction and bridges), recomputed after a change.
+  /// The evaluation of the committed state (suction and bridges), recomputed after a change
+  /// (collective then).
   FlowEval& committed();
+  /// committed() with the flux terms of the current loading evaluated (once per state and
+  /// loading; collective when recomputed).
+  FlowEval& committed_with_fluxes();
+  /// Takes `e` (swapped with the cache) as the evaluation of the committed state. The caller
+  /// guarantees, on every rank at once, that a fresh evaluation would give the same values:
+  /// the trial evaluation of a step whose commit changed no bridge (same W, V_br^n = V_br,
+  /// ΔX = 0 so θ stays). Its derivative fields are the trial's (a fresh evaluation would
+  /// take the one-sided angle derivative at ΔX = 0); no reader of the committed evaluation
+  /// uses them. `with_fluxes`: e's flux terms are those of the current loading.
+  void adopt(FlowEval& e, bool with_fluxes);
 
+private:
   MPI_Comm comm_;
   FlowOperator* op_;        // not owned
   const WaterState* state_; // not owned
   FlowEval cache_;
   std::uint64_t cache_revision_ = 0;
   bool cache_valid_ = false;
+  bool fluxes_valid_ = false;
+  std::uint64_t fluxes_loading_ = 0; ///< the loading generation of the cached fluxes
 };
 
 } // namespace wetpack::transport

@@ -12,6 +12,7 @@
 #pragma once
 #include <petscmat.h>
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -66,6 +67,8 @@ public:
   /// Rebuilds the boundary and source terms for `loading`.
   void set_loading(const Loading& loading);
   const Loading& loading() const { return loading_; }
+  /// Counts set_loading calls: a cached flux evaluation is valid for one generation only.
+  std::uint64_t loading_generation() const { return loading_generation_; }
 
   /// Bridges and suction at water V (owned + ghost) from `base` into `out` (ψ ghosts
   /// exchanged: collective). `fault` poisons the bridge forces of grain 0 (tests).
@@ -91,6 +94,18 @@ public:
   /// J = I − Δt (G·D + H) into J (its pattern from MatMatMult(G, D) on the same factors).
   static void form_jacobian(const JacobianFactors& f, double dt, Mat J);
 
+  /// Row i of G, D and H in the order assemble_factors inserts it: column 0 is i itself, then
+  /// one column per face of i in face order (global rows; a neighbour met on two faces comes
+  /// twice and its entries add up). Reused buffers.
+  struct FactorRow {
+    std::vector<PetscInt> cols;
+    std::vector<PetscScalar> g, d, h;
+  };
+  /// Fills `out` with row i of the factors at evaluation `e`; false when an entry is not
+  /// finite. `fault` poisons grain 0's diagonal of D (tests).
+  bool factor_row(const BridgeNetwork& bridges, const FlowEval& e, std::size_t i, FactorRow& out,
+                  TestFault::Kind fault = TestFault::Kind::None) const;
+
   const geometry::CellGraph& graph() const { return graph_; }
   const BoundaryFaces& boundary_faces() const { return faces_; }
   const water::WaterParams& water() const { return water_; }
@@ -105,6 +120,7 @@ private:
   water::WaterParams water_;
   TransportParams params_;
   Loading loading_;
+  std::uint64_t loading_generation_ = 0;
   BoundaryFaces faces_; ///< named boundary face sets of graph_
   InternalFluxTerm internal_;
   FixedFluxBoundary fixed_flux_;
@@ -114,6 +130,7 @@ private:
   VecHandle psi_;                        ///< ghosted ψ (the exchange of an evaluation)
   std::vector<water::BridgeTerm> terms_; ///< per-cell workspace of evaluate_suction
   std::vector<double> dpsi_other_;
+  mutable FactorRow row_; ///< workspace of assemble_factors
   PetscLogStage stage_bridges_ = 0;
 };
 

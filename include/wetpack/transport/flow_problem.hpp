@@ -18,6 +18,7 @@
 #pragma once
 #include <petscsnes.h>
 
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string>
@@ -26,6 +27,7 @@
 #include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/test_fault.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/transport/direct_jacobian.hpp"
 #include "wetpack/transport/flow_diagnostics.hpp"
 #include "wetpack/transport/flow_operator.hpp"
 #include "wetpack/transport/loading.hpp"
@@ -146,6 +148,8 @@ public:
   const WaterState& water_state() const { return *state_; }
   const FlowOperator& op() const { return *op_; }
   SNES snes() const { return solver_->snes(); }
+  /// Whether J is assembled directly (DirectJacobian) rather than as the product form.
+  bool direct_jacobian() const { return direct_ != nullptr; }
   /// The committed water (ghosted).
   Vec water() const { return state_->water(); }
 
@@ -161,12 +165,21 @@ private:
   void release();
   /// R(X) into F with the evaluation of X into `out`; `in_solve` flags domain errors to the SNES.
   void residual(Vec X, Vec F, FlowEval& out, bool in_solve);
+  /// X into X_ and Xloc_ (owned + ghost values).
+  void load(Vec X);
+  /// The evaluation of Xloc_ into scratch_, skipped when scratch_ already holds the evaluation
+  /// of the same water against the same committed state, loading and fault on every rank (a
+  /// Newton iteration's Jacobian at the residual's state; the trial's own evaluation at the
+  /// solver's last state). Collective.
+  void evaluate_scratch();
+  /// The residual entries at Xloc_ from the evaluation `e` into F (`ok`: Xloc_ in the domain).
+  void fill_residual(Vec F, const FlowEval& e, bool ok, bool in_solve);
   /// Linear extrapolation of the last step into trial_.water (the Newton start).
   void predict(double dt);
   /// The trial's own evaluation of its water; false when it left (0, 1) on some rank.
   bool evaluate_trial();
-  /// Σ_i flux_i and max |ΔS_i| of the trial (reductions), into res and trial_.inflow.
-  void trial_balance(StepResult& res, bool explicit_step);
+  /// Σ_i flux_i of `e` and max |ΔS_i| of the trial (reductions), into res and trial_.inflow.
+  void trial_balance(StepResult& res, const FlowEval& e, bool explicit_step);
   bool in_domain(std::span<const double> V) const;
   /// The line-search pre-check: truncate Y to the fraction-to-boundary (PFLOTRAN style).
   bool precheck(Vec X, Vec Y) const;
@@ -182,10 +195,19 @@ private:
   std::unique_ptr<WaterState> state_;
   std::unique_ptr<FlowDiagnostics> diagnostics_;
   std::unique_ptr<JacobianFactors> factors_;
-  MatHandle J_;                     ///< the product-form Jacobian (solver's matrix)
+  std::unique_ptr<DirectJacobian> direct_; ///< set when J is assembled directly (one rank)
+  MatHandle J_;                            ///< the product-form Jacobian (solver's matrix)
   VecHandle X_, F_, lower_, upper_; ///< ghosted work copy of the solver's x; residual; VI bounds
   std::vector<double> Xloc_;        ///< owned + ghost values of X_
   FlowEval scratch_;                ///< evaluations of the solver callbacks (never committed)
+  /// What scratch_ was evaluated at (evaluate_scratch): the water (owned + ghost), the
+  /// committed state's revision, the loading generation and the fault.
+  struct ScratchKey {
+    bool valid = false;
+    std::vector<double> water;
+    std::uint64_t revision = 0, loading = 0;
+    TestFault::Kind fault = TestFault::Kind::None;
+  } scratch_key_;
   TrialState trial_;
   double dt_ = 0.0; ///< Δt of the step being solved (set by try_step only)
   NonfiniteRecord nonfinite_;

@@ -32,6 +32,9 @@ struct TransportParams {
   bool adapt =
       true; ///< false: every step is dt_initial (shortened only to land on a turning point)
   FluxLimits limits; ///< the authors' limiters as smooth flux limiters (capdem scene)
+  /// Assembly of J = I − Δt (G·D + H): "product" (matrices G, D, H and MatMatMult), "direct"
+  /// (into J's values, one rank only; bit for bit the product's), "auto" (direct on one rank).
+  std::string jacobian = "auto";
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.

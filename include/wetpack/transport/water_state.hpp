@@ -36,6 +36,7 @@ struct TrialState {
   double dt = 0.0;                 ///< the step length
   double inflow = 0.0;             ///< water that entered through boundaries/sources in the step
   bool ready = false;              ///< holds a step that may be committed
+  bool fluxes = false;             ///< eval holds the flux terms too (not after an explicit step)
 };
 
 class WaterState {
@@ -50,8 +51,9 @@ public:
   void set_water(std::span<const double> V_owned, bool form);
   /// Commits a trial: predictor memory, statistics, water, inflow, θ^{n+1} and V_br^{n+1},
   /// rupture and formation, then W and V_br^n of the new topology. Throws RunError when the
-  /// trial is not ready.
-  void commit(const TrialState& trial);
+  /// trial is not ready. Returns the number of this rank's faces whose bridge formed or
+  /// ruptured.
+  int commit(const TrialState& trial);
 
   /// The base a trial of the next step is evaluated against.
   StepBase base() const { return {bridges_, Wloc_, Vloc_}; }

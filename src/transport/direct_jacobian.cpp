@@ -1,0 +1,129 @@
+// Direct assembly of J = I − Δt (G·D + H) on one rank (see direct_jacobian.hpp).
+#include "wetpack/transport/direct_jacobian.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
+
+namespace wetpack::transport {
+namespace {
+
+/// Position of column c in the sorted columns [b, e) of a CSR row (−1 if absent).
+int find_column(const PetscInt* cols, PetscInt b, PetscInt e, PetscInt c) {
+  const PetscInt* p = std::lower_bound(cols + b, cols + e, c);
+  return (p != cols + e && *p == c) ? static_cast<int>(p - cols) : -1;
+}
+
+} // namespace
+
+DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_(graph) {
+  const std::size_t n = graph.n_owned;
+  if (graph.n_local() != n)
+    throw RunError("DirectJacobian: needs one rank (the graph has ghost cells)");
+  // Local cell of each global row (one rank: rows are 0..n-1 in some order).
+  std::vector<int> cell_of_row(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const PetscInt r = graph.row[i];
+    if (r < 0 || r >= static_cast<PetscInt>(n))
+      throw RunError("DirectJacobian: global rows are not 0..n-1");
+    cell_of_row[static_cast<std::size_t>(r)] = static_cast<int>(i);
+  }
+  // The face-graph pattern, rows in local cell order, columns sorted by global row.
+  fptr_.assign(n + 1, 0);
+  insert_ptr_.assign(n + 1, 0);
+  std::vector<PetscInt> cols;
+  for (std::size_t i = 0; i < n; ++i) {
+    cols.assign(1, graph.row[i]);
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
+      cols.push_back(graph.row[graph.face_cell[f]]);
+    std::vector<PetscInt> sorted = cols;
+    std::sort(sorted.begin(), sorted.end());
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+    for (const PetscInt c : cols)
+      insert_.push_back(
+          fptr_[i] +
+          static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin()));
+    for (const PetscInt c : sorted)
+      fcell_.push_back(cell_of_row[static_cast<std::size_t>(c)]);
+    fptr_[i + 1] = static_cast<int>(fcell_.size());
+    insert_ptr_[i + 1] = static_cast<int>(insert_.size());
+  }
+  gv_.assign(fcell_.size(), 0.0);
+  dv_.assign(fcell_.size(), 0.0);
+  hv_.assign(fcell_.size(), 0.0);
+  // J's pattern (rows and columns are global rows here).
+  PetscInt nrows = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  WP_PETSC(MatGetRowIJ(J, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done));
+  if (!done || nrows != static_cast<PetscInt>(n))
+    throw RunError("DirectJacobian: J is not a one-rank AIJ matrix of the graph's size");
+  nnz_ = ia[nrows];
+  prod_ptr_.assign(n + 1, 0);
+  diag_pos_.assign(n, -1);
+  h_pos_.assign(fcell_.size(), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const PetscInt r = graph.row[i], b = ia[r], e = ia[r + 1];
+    diag_pos_[i] = find_column(ja, b, e, r);
+    for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
+      const int j = fcell_[static_cast<std::size_t>(p)];
+      h_pos_[static_cast<std::size_t>(p)] = find_column(ja, b, e, graph.row[j]);
+      for (int q = fptr_[j]; q < fptr_[j + 1]; ++q)
+        prod_pos_.push_back(find_column(ja, b, e, graph.row[fcell_[static_cast<std::size_t>(q)]]));
+    }
+    prod_ptr_[i + 1] = static_cast<int>(prod_pos_.size());
+  }
+  WP_PETSC(MatRestoreRowIJ(J, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done));
+  const auto missing = [](int p) { return p < 0; };
+  if (std::any_of(prod_pos_.begin(), prod_pos_.end(), missing) ||
+      std::any_of(h_pos_.begin(), h_pos_.end(), missing) ||
+      std::any_of(diag_pos_.begin(), diag_pos_.end(), missing))
+    throw RunError("DirectJacobian: J lacks an entry of the pattern of G·D + H + I");
+}
+
+void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridges,
+                              const FlowEval& e, double dt, Mat J, NonfiniteRecord& record,
+                              TestFault::Kind fault) {
+  const std::size_t n = graph_.n_owned;
+  // The factors on the face-graph pattern, added in assemble_factors' order from zero.
+  std::fill(gv_.begin(), gv_.end(), 0.0);
+  std::fill(dv_.begin(), dv_.end(), 0.0);
+  std::fill(hv_.begin(), hv_.end(), 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!op.factor_row(bridges, e, i, row_, fault))
+      record.note("Jacobian", i, graph_, bridges, e.bridges);
+    const int* ins = insert_.data() + insert_ptr_[i];
+    const std::size_t m = row_.cols.size();
+    for (std::size_t k = 0; k < m; ++k) {
+      const auto p = static_cast<std::size_t>(ins[k]);
+      gv_[p] += row_.g[k];
+      dv_[p] += row_.d[k];
+      hv_[p] += row_.h[k];
+    }
+  }
+  PetscScalar* a = nullptr;
+  WP_PETSC(MatSeqAIJGetArray(J, &a));
+  std::fill(a, a + nnz_, 0.0);
+  // G·D: for each entry (i,j) of G in ascending column order, G_ij times D's row j.
+  for (std::size_t i = 0; i < n; ++i) {
+    const int* pos = prod_pos_.data() + prod_ptr_[i];
+    for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
+      const double gij = gv_[static_cast<std::size_t>(p)];
+      const int j = fcell_[static_cast<std::size_t>(p)];
+      for (int q = fptr_[j]; q < fptr_[j + 1]; ++q)
+        a[*pos++] += gij * dv_[static_cast<std::size_t>(q)];
+    }
+  }
+  const double s = -dt;
+  for (PetscInt k = 0; k < nnz_; ++k)
+    a[k] *= s;
+  for (std::size_t p = 0; p < h_pos_.size(); ++p)
+    a[h_pos_[p]] += s * hv_[p];
+  for (std::size_t i = 0; i < n; ++i)
+    a[diag_pos_[i]] += StorageTerm::diagonal;
+  WP_PETSC(MatSeqAIJRestoreArray(J, &a));
+}
+
+} // namespace wetpack::transport

@@ -1,0 +1,196 @@
+// The cheap hydraulic step changes no number (issue 10, item 5): the directly assembled
+// Jacobian is bit for bit the product form's, and the evaluations a step reuses (the residual's
+// in the Jacobian, the solver's last in the trial, the trial's as the committed state's) are
+// bit for bit fresh ones.
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "support/flow_helpers.hpp"
+#include "support/test_graphs.hpp"
+#include "wetpack/transport/flow_problem.hpp"
+
+using namespace wetpack;
+using transport::FlowProblem;
+
+namespace {
+
+std::vector<double> random_water(const geometry::CellGraph& g, double lo, double hi,
+                                 unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(lo, hi);
+  std::vector<double> V(g.n_owned);
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    V[i] = u(rng) * g.void_volume[i];
+  return V;
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+/// Every entry of two matrices with the same pattern, compared bit for bit.
+std::size_t differing_entries(Mat A, Mat B) {
+  PetscInt n = 0;
+  MatGetLocalSize(A, &n, nullptr);
+  std::size_t bad = 0;
+  for (PetscInt r = 0; r < n; ++r) {
+    PetscInt na = 0, nb = 0;
+    const PetscInt *ca = nullptr, *cb = nullptr;
+    const PetscScalar *va = nullptr, *vb = nullptr;
+    MatGetRow(A, r, &na, &ca, &va);
+    MatGetRow(B, r, &nb, &cb, &vb);
+    if (na != nb)
+      ++bad;
+    else
+      for (PetscInt k = 0; k < na; ++k)
+        if (ca[k] != cb[k] || !same_bits(va[k], vb[k]))
+          ++bad;
+    MatRestoreRow(B, r, &nb, &cb, &vb);
+    MatRestoreRow(A, r, &na, &ca, &va);
+  }
+  return bad;
+}
+
+transport::Loading loading_of(const std::string& name) {
+  transport::Loading L;
+  if (name == "fixed_flux") {
+    L.mode = transport::Loading::Mode::FixedFlux;
+  } else if (name == "reservoir") {
+    L.mode = transport::Loading::Mode::Reservoir;
+    L.psi_reservoir = 0.05;
+  } else if (name == "homogeneous") {
+    L.mode = transport::Loading::Mode::Homogeneous;
+    L.rate = 1e-3;
+    L.phase = transport::Phase::Drainage;
+  }
+  return L;
+}
+
+} // namespace
+
+TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transport][jacobian]") {
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 31, box);
+  water::WaterParams wp;
+  wp.s_rc = 0.9;
+  for (const std::string load : {"fixed_flux", "reservoir", "homogeneous", "limiters"}) {
+    INFO("loading " << load);
+    transport::TransportParams tp;
+    tp.rho_g = 1e-3;
+    tp.limits.on = load == "limiters";
+    transport::TransportParams tp_product = tp, tp_direct = tp;
+    tp_product.jacobian = "product";
+    tp_direct.jacobian = "direct";
+    FlowProblem product(MPI_COMM_SELF, g, wp, tp_product), direct(MPI_COMM_SELF, g, wp, tp_direct);
+    REQUIRE_FALSE(product.direct_jacobian());
+    REQUIRE(direct.direct_jacobian());
+    const auto V0 = random_water(g, 0.3, 0.95, 37);
+    const transport::Loading L = loading_of(load == "limiters" ? "fixed_flux" : load);
+    for (FlowProblem* f : {&product, &direct}) {
+      f->set_water(V0, true);
+      f->set_loading(L);
+    }
+    Vec X = nullptr;
+    VecDuplicate(product.water(), &X);
+    std::mt19937_64 rng(41);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int step = 0; step < 4; ++step) {
+      // Both solve the same step (the same numbers if their Jacobians agree), then J of each at
+      // the same perturbed state.
+      const auto rp = product.try_step(1.0), rd = direct.try_step(1.0);
+      REQUIRE(rp.converged);
+      REQUIRE(rd.converged);
+      CHECK(rp.snes_iterations == rd.snes_iterations);
+      CHECK(rp.ksp_iterations == rd.ksp_iterations);
+      product.accept();
+      direct.accept();
+      const auto Vp = test::owned_water(product), Vd = test::owned_water(direct);
+      std::size_t water_bits = 0;
+      for (std::size_t i = 0; i < Vp.size(); ++i)
+        water_bits += same_bits(Vp[i], Vd[i]) ? 0 : 1;
+      CHECK(water_bits == 0);
+      auto V = Vp;
+      for (auto& v : V)
+        v *= 1.0 + 0.01 * u(rng);
+      PetscScalar* a = nullptr;
+      VecGetArray(X, &a);
+      std::copy(V.begin(), V.end(), a);
+      VecRestoreArray(X, &a);
+      product.try_step(2.0);
+      product.reject();
+      direct.try_step(2.0);
+      direct.reject();
+      Mat Jp = nullptr, Jd = nullptr;
+      SNESGetJacobian(product.snes(), &Jp, nullptr, nullptr, nullptr);
+      SNESGetJacobian(direct.snes(), &Jd, nullptr, nullptr, nullptr);
+      product.form_jacobian(X, Jp, Jp);
+      direct.form_jacobian(X, Jd, Jd);
+      CHECK(differing_entries(Jp, Jd) == 0);
+    }
+    VecDestroy(&X);
+  }
+}
+
+TEST_CASE("reused evaluations are bit for bit fresh ones", "[transport][verification]") {
+  // One problem reuses what it can; the other bumps the committed state's revision after every
+  // accept (bridges_for_restore), which forces fresh evaluations of the committed state and of
+  // the next solve. Trajectories, fields and sample numbers must agree bit for bit, through
+  // steps with bridge ruptures and formations.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 43, box);
+  water::WaterParams wp;
+  for (const std::string scheme : {"implicit", "explicit"}) {
+    INFO("scheme " << scheme);
+    transport::TransportParams tp;
+    tp.scheme = scheme;
+    FlowProblem reuse(MPI_COMM_SELF, g, wp, tp), fresh(MPI_COMM_SELF, g, wp, tp);
+    const auto V0 = random_water(g, 0.02, 0.3, 47);
+    transport::Loading L = loading_of("homogeneous");
+    L.rate = 0.002;
+    for (FlowProblem* f : {&reuse, &fresh}) {
+      f->set_water(V0, true);
+      f->set_loading(L);
+    }
+    const double dt = scheme == "implicit" ? 1.0 : 0.05;
+    const int steps = scheme == "implicit" ? 20 : 400;
+    long long bridges_first = -1, bridges_last = -1;
+    std::size_t bad = 0;
+    for (int k = 0; k < steps; ++k) {
+      for (FlowProblem* f : {&reuse, &fresh}) {
+        const auto r = scheme == "implicit" ? f->try_step(dt) : f->try_explicit_step(dt);
+        REQUIRE(r.converged);
+        f->accept();
+      }
+      fresh.bridges_for_restore(); // a new revision: nothing cached survives
+      const auto a = reuse.sample_state(), b = fresh.sample_state();
+      for (const auto& [x, y] : {std::pair{a.water, b.water},
+                                 {a.psi, b.psi},
+                                 {a.sum_F_ell, b.sum_F_ell},
+                                 {a.boundary_rate, b.boundary_rate}})
+        bad += same_bits(x, y) ? 0 : 1;
+      bad += a.bridges == b.bridges ? 0 : 1;
+      std::vector<double> S1, p1, u1, S2, p2, u2;
+      reuse.cell_fields(S1, p1, u1);
+      fresh.cell_fields(S2, p2, u2);
+      for (std::size_t i = 0; i < S1.size(); ++i)
+        bad +=
+            (same_bits(S1[i], S2[i]) && same_bits(p1[i], p2[i]) && same_bits(u1[i], u2[i])) ? 0 : 1;
+      const auto &e1 = reuse.committed_bridges(), &e2 = fresh.committed_bridges();
+      for (std::size_t f = 0; f < g.n_faces(); ++f)
+        bad += (same_bits(e1.V[f], e2.V[f]) && same_bits(e1.theta[f], e2.theta[f]) &&
+                same_bits(e1.F[f], e2.F[f]) && same_bits(e1.A[f], e2.A[f]))
+                   ? 0
+                   : 1;
+      if (bridges_first < 0)
+        bridges_first = a.bridges;
+      bridges_last = a.bridges;
+    }
+    INFO("bridges " << bridges_first << " -> " << bridges_last);
+    CHECK(bridges_first != bridges_last); // the run went through topology changes
+    CHECK(bad == 0);
+  }
+}
