@@ -38,6 +38,11 @@ term_jacobian(toroidal_area -water_area toroidal -scan_s_initial 0.2 -scan_s_min
 # differences resolve it: 9e-6 at the default 1e-5, 0.12 with dQ/dV_i dropped).
 term_jacobian(limiters -transport_limit 1 -transport_limit_link 0.002 -transport_limit_fill 0.45,0.65 -transport_limit_blend 1e-3
               -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3)
+# The cases above assemble J directly (-transport_jacobian auto = direct on one rank); the
+# product form G D + H (what several ranks use) on the fixed-flux and limiter cases.
+term_jacobian(product_fixed_flux -transport_jacobian product -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3)
+term_jacobian(product_limiters -transport_jacobian product -transport_limit 1 -transport_limit_link 0.002 -transport_limit_fill 0.45,0.65
+              -transport_limit_blend 1e-3 -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3)
 # Exact (tabulated Young–Laplace) bridge law, with its neck as conduction area (issue 13).
 # Measured worst ||J - Jfd||/||J|| = 6.4e-4, not < 1e-5: an inconsistency in the table
 # derivatives not found yet (the unit test of the interpolant's derivatives passes); the case

@@ -1,0 +1,226 @@
+#!/usr/bin/python3
+"""The cheap hydraulic step (issue 10, item 5): the same runs with a build of the old main
+(--base) and with this build, side by side, and a check that their retention curves are the
+same bit for bit (the step got cheaper, not different).
+
+    /usr/bin/python3 benchmarks/speed/cheap_step.py --base BASE_BUILD [--cases explicit,a,bnd]
+        [--repeats 3] [--callgrind] [--tiny]
+
+Cases (wpbench.case_options):
+  explicit  case a's options, forward Euler at dt = 0.003 (the issue's probe) for 3 and for 6
+            time units (1000 and 2000 steps); the cost of one step is the difference of the
+            two runs' CPU times over the difference of their steps (set-up cancels out), and
+            the transport stages' time per step of the longer run;
+  a         case a, implicit, defaults (window 0.4-0.6, one loop);
+  bnd       the default scene (fig3b 0.1-0.9, two loops).
+Per run: CPU time of the whole run (wait4), the PETSc stages Bridges, Residual, Jacobian and
+Solve (summary.json), steps, Newton and Krylov iterations, load average. The minimum over
+--repeats is kept. --callgrind adds load-independent instruction counts per step (valgrind
+--tool=callgrind collecting only inside FlowProblem::try_step / try_explicit_step / accept and
+FlowDiagnostics::sample_state; 100 explicit steps, the implicit steps of the first 20 time
+units, about 8).
+--tiny (ctest): 300 grains, the explicit and implicit tiny runs with --base = this build and
+-transport_jacobian product against the default; checks the CSV and that the retention
+curves are identical.
+CSV/PNG: benchmarks/results/cheap_step.*
+"""
+import filecmp
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import wpbench as wb  # noqa: E402
+
+COLUMNS = ["case", "side", "commit", "status", "steps", "newton", "krylov", "cpu_s", "wall_s",
+           "transport_s", "bridges_s", "residual_s", "jacobian_s", "solve_s", "ms_per_step",
+           "cpu_ms_per_step", "Ir_per_step", "identical_to_base", "load_avg"]
+STAGES = ("Bridges", "Residual", "Jacobian", "Solve")
+
+
+def explicit_options(base_opts, t):
+    return base_opts + ["-transport_scheme", "explicit", "-dt_initial", "0.003", "-dt_max",
+                        "0.003", "-scan_max_time", str(t)]
+
+
+def best_run(build, args, out_dir, repeats):
+    """Runs `repeats` times; returns the run with the least CPU time (its directory kept)."""
+    best = None
+    for k in range(repeats):
+        d = out_dir if k == 0 else out_dir + ".r%d" % k
+        r = wb.run_wetpack(build, args, d)
+        if r["status"] != 0:
+            return r
+        if best is None or r["cpu"] < best["cpu"]:
+            best = r
+    return best
+
+
+def row_of(case, side, r):
+    s = r["summary"] or {}
+    st = s.get("stage_wall_seconds") or {}
+    row = {"case": case, "side": side, "commit": s.get("git_commit", ""),
+           "status": "ok" if r["status"] == 0 else "failed(%d)" % r["status"],
+           "steps": s.get("steps", ""), "newton": s.get("newton_iterations", ""),
+           "krylov": s.get("krylov_iterations", ""), "cpu_s": r["cpu"], "wall_s": r["wall"],
+           "transport_s": wb.transport_seconds(s), "load_avg": max(r["load0"], r["load1"])}
+    for k in STAGES:
+        row[k.lower() + "_s"] = st.get(k, 0.0)
+    if s.get("steps"):
+        row["ms_per_step"] = 1e3 * row["transport_s"] / s["steps"]
+    return row
+
+
+def retention(d):
+    """retention.csv files of a run directory (a scene writes one per run)."""
+    out = []
+    for root, _, files in os.walk(d):
+        out += [os.path.join(root, f) for f in files if f == "retention.csv"]
+    return sorted(os.path.relpath(p, d) for p in out)
+
+
+def identical(d_base, d_new):
+    a, b = retention(d_base), retention(d_new)
+    return bool(a) and a == b and all(
+        filecmp.cmp(os.path.join(d_base, p), os.path.join(d_new, p), shallow=False) for p in a)
+
+
+def callgrind_ir(build, args, out_dir):
+    """Instructions executed inside the step functions (callgrind), and the run's steps."""
+    exe = os.path.join(build, "wetpack")
+    os.makedirs(out_dir, exist_ok=True)
+    cg = os.path.join(out_dir, "callgrind.out")
+    toggles = ["wetpack::transport::FlowProblem::try_step*",
+               "wetpack::transport::FlowProblem::try_explicit_step*",
+               "wetpack::transport::FlowProblem::accept*",
+               "wetpack::transport::FlowDiagnostics::sample_state*"]
+    argv = (["valgrind", "--tool=callgrind", "--collect-atstart=no", "--callgrind-out-file=" + cg]
+            + ["--toggle-collect=" + t for t in toggles] + [exe] + list(args)
+            + ["-output_dir", os.path.join(out_dir, "run")])
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    with open(os.path.join(out_dir, "valgrind.log"), "w") as log:
+        st = subprocess.call(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+    if st != 0 or not os.path.isfile(cg):
+        return math.nan, 0
+    ir = math.nan
+    with open(cg) as f:
+        for line in f:
+            m = re.match(r"(summary|totals):\s+(\d+)", line)
+            if m:
+                ir = float(m.group(2))
+    with open(os.path.join(out_dir, "run", "summary.json")) as f:
+        steps = json.load(f).get("steps", 0)
+    return ir, steps
+
+
+def main():
+    ap = wb.common_argparser(__doc__)
+    ap.add_argument("--base", default=None,
+                    help="build directory of the old main (default: this build, i.e. a self-check)")
+    ap.add_argument("--cases", default="explicit,a,bnd")
+    ap.add_argument("--callgrind", action="store_true")
+    ap.add_argument("--merge", action="store_true", help="keep rows of other cases in the CSV")
+    args = ap.parse_args()
+    base_build = args.base or args.build
+    cache = wb.cache_dir(args)
+    work = os.path.join(args.work, "tiny" if args.tiny else "full", "cheap_step")
+    sides = [("base", base_build, []), ("new", args.build, [])]
+    if args.tiny:  # no old build in ctest: the product form against the default assembly
+        sides = [("base", args.build, ["-transport_jacobian", "product"]), ("new", args.build, [])]
+    rows = []
+    for case in args.cases.split(","):
+        opts, _ = wb.case_options("a" if case == "explicit" else case, args.tiny)
+        opts = opts + wb.QUIET + ["-packing_cache_dir", cache]
+        if case == "explicit":
+            t1, t2 = (0.3, 0.6) if args.tiny else (3, 6)
+            runs = {}
+            for side, build, extra in sides:
+                for t in (t1, t2):
+                    d = os.path.join(work, "%s-%s-t%g" % (case, side, t))
+                    runs[side, t] = best_run(build, explicit_options(opts, t) + extra, d,
+                                             args.repeats)
+                row = row_of(case, side, runs[side, t2])
+                s1, s2 = runs[side, t1]["summary"] or {}, runs[side, t2]["summary"] or {}
+                if s1.get("steps") and s2.get("steps") and s2["steps"] > s1["steps"]:
+                    row["cpu_ms_per_step"] = 1e3 * (runs[side, t2]["cpu"] - runs[side, t1]["cpu"]) / (
+                        s2["steps"] - s1["steps"])
+                rows.append(row)
+            same = identical(runs["base", t2]["dir"], runs["new", t2]["dir"])
+        else:
+            runs = {}
+            for side, build, extra in sides:
+                d = os.path.join(work, "%s-%s" % (case, side))
+                runs[side] = best_run(build, opts + extra, d, args.repeats)
+                rows.append(row_of(case, side, runs[side]))
+            same = identical(runs["base"]["dir"], runs["new"]["dir"])
+        for r in rows:
+            if r["case"] == case:
+                r["identical_to_base"] = "yes" if same else "NO"
+        if args.callgrind and not args.tiny:
+            cg_opts = explicit_options(opts, 0.3) if case == "explicit" else opts + [
+                "-scan_max_time", "20"]
+            for side, build, extra in sides:
+                ir, steps = callgrind_ir(build, cg_opts + extra,
+                                         os.path.join(work, "callgrind-%s-%s" % (case, side)))
+                for r in rows:
+                    if r["case"] == case and r["side"] == side and steps:
+                        r["Ir_per_step"] = ir / steps
+    path = os.path.join(args.results, "cheap_step%s.csv" % ("_tiny" if args.tiny else ""))
+    if args.merge and os.path.isfile(path):
+        done = {r["case"] for r in rows}
+        rows = [r for r in wb.read_csv(path) if r["case"] not in done] + rows
+    wb.write_csv(path, rows, COLUMNS)
+    for r in rows:
+        print("%-9s %-4s steps %-6s transport %8s s  %8s ms/step  cpu/step %8s ms  Ir/step %10s  "
+              "identical %s" % (r["case"], r["side"], r["steps"], wb.fmt(r["transport_s"]),
+                                wb.fmt(r.get("ms_per_step", "")), wb.fmt(r.get("cpu_ms_per_step", "")),
+                                wb.fmt(r.get("Ir_per_step", "")), r.get("identical_to_base", "")))
+    if args.tiny:
+        wb.check_csv(path, COLUMNS, min_rows=2)
+        bad = [r["case"] for r in rows if r.get("identical_to_base") != "yes"]
+        if bad:
+            raise SystemExit("check failed: retention differs between the two sides in %s" % bad)
+        for r in rows:
+            if r["status"] != "ok":
+                raise SystemExit("check failed: a run failed: %s" % r)
+        print("tiny check passed")
+        return
+    plot(rows, os.path.join(args.results, "cheap_step.png"))
+
+
+def plot(rows, path):
+    plt = wb.plt()
+    cases = []
+    for r in rows:
+        if r["case"] not in cases:
+            cases.append(r["case"])
+    fig, axes = plt.subplots(1, len(cases), figsize=(4 * len(cases), 4), squeeze=False)
+    colors = {"Bridges": "#4c72b0", "Residual": "#55a868", "Jacobian": "#c44e52", "Solve": "#8172b2"}
+    for ax, case in zip(axes[0], cases):
+        rs = [r for r in rows if r["case"] == case]
+        for x, r in enumerate(rs):
+            bottom = 0.0
+            for k in STAGES:
+                v = float(r[k.lower() + "_s"] or 0.0)
+                ax.bar(x, v, bottom=bottom, color=colors[k], label=k if x == 0 else None)
+                bottom += v
+            extra = ""
+            if r.get("cpu_ms_per_step") not in (None, ""):
+                extra = "\n%.2f ms/step (CPU)" % float(r["cpu_ms_per_step"])
+            ax.text(x, bottom, "%.1f s%s" % (bottom, extra), ha="center", va="bottom", fontsize=8)
+        ax.set_xticks(range(len(rs)))
+        ax.set_xticklabels(["%s\n%s" % (r["side"], r["commit"]) for r in rs], fontsize=8)
+        ax.set_title("%s (identical: %s)" % (case, rs[0].get("identical_to_base", "")), fontsize=9)
+        ax.set_ylabel("transport stages [s] (min of repeats)")
+        ax.margins(y=0.2)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print("wrote %s" % path)
+
+
+if __name__ == "__main__":
+    main()
