@@ -22,7 +22,8 @@ units, about 8).
 --tiny (ctest): 300 grains, the explicit and implicit tiny runs with --base = this build and
 -transport_jacobian product against the default; checks the CSV and that the retention
 curves are identical.
-CSV/PNG: benchmarks/results/cheap_step.*
+CSV/PNG: benchmarks/results/cheap_step.* (the commit column is what the build's summary.json
+names: the commit the build was configured at, "unknown" for a build outside git).
 """
 import filecmp
 import json
@@ -123,7 +124,12 @@ def main():
     ap.add_argument("--cases", default="explicit,a,bnd")
     ap.add_argument("--callgrind", action="store_true")
     ap.add_argument("--merge", action="store_true", help="keep rows of other cases in the CSV")
+    ap.add_argument("--plot_only", action="store_true", help="redraw the PNG from the CSV")
     args = ap.parse_args()
+    if args.plot_only:
+        plot(wb.read_csv(os.path.join(args.results, "cheap_step.csv")),
+             os.path.join(args.results, "cheap_step.png"))
+        return
     base_build = args.base or args.build
     cache = wb.cache_dir(args)
     work = os.path.join(args.work, "tiny" if args.tiny else "full", "cheap_step")
@@ -212,7 +218,7 @@ def plot(rows, path):
                 extra = "\n%.2f ms/step (CPU)" % float(r["cpu_ms_per_step"])
             ax.text(x, bottom, "%.1f s%s" % (bottom, extra), ha="center", va="bottom", fontsize=8)
         ax.set_xticks(range(len(rs)))
-        ax.set_xticklabels(["%s\n%s" % (r["side"], r["commit"]) for r in rs], fontsize=8)
+        ax.set_xticklabels([r["side"] for r in rs], fontsize=8)
         ax.set_title("%s (identical: %s)" % (case, rs[0].get("identical_to_base", "")), fontsize=9)
         ax.set_ylabel("transport stages [s] (min of repeats)")
         ax.margins(y=0.2)
