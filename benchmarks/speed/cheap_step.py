@@ -213,15 +213,18 @@ def plot(rows, path):
                 v = float(r[k.lower() + "_s"] or 0.0)
                 ax.bar(x, v, bottom=bottom, color=colors[k], label=k if x == 0 else None)
                 bottom += v
-            extra = ""
+            extra = "\nCPU %.1f s" % float(r["cpu_s"])
             if r.get("cpu_ms_per_step") not in (None, ""):
                 extra = "\n%.2f ms/step (CPU)" % float(r["cpu_ms_per_step"])
+            if r.get("Ir_per_step") not in (None, ""):
+                extra += "\n%.1f M instr./step" % (float(r["Ir_per_step"]) / 1e6)
             ax.text(x, bottom, "%.1f s%s" % (bottom, extra), ha="center", va="bottom", fontsize=8)
         ax.set_xticks(range(len(rs)))
         ax.set_xticklabels([r["side"] for r in rs], fontsize=8)
         ax.set_title("%s (identical: %s)" % (case, rs[0].get("identical_to_base", "")), fontsize=9)
-        ax.set_ylabel("transport stages [s] (min of repeats)")
-        ax.margins(y=0.2)
+        ax.set_ylabel("transport stages, wall [s] (min of repeats)")
+        top = max(sum(float(r[k.lower() + "_s"] or 0.0) for k in STAGES) for r in rs)
+        ax.set_ylim(0.0, 1.45 * top if top > 0 else 1.0)
     axes[0][0].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

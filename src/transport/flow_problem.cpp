@@ -261,8 +261,9 @@ void FlowProblem::predict(double dt) {
 
 bool FlowProblem::evaluate_trial() {
   // The trial's own evaluation (bridge state θ^{n+1}, V_br^{n+1} and the boundary inflow of
-  // the solved water), into the trial: not the solver's last evaluation.
-  // Usually the solver's last residual state: its evaluation moves over from the scratch.
+  // the solved water), into the trial. When the solver last evaluated exactly this water
+  // against this state (the usual case), that evaluation is the same numbers and moves over
+  // from the scratch; otherwise the water is evaluated afresh.
   residual(trial_.water, F_, scratch_, false);
   std::swap(trial_.eval, scratch_);
   scratch_key_.valid = false;
