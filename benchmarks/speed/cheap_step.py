@@ -174,7 +174,9 @@ def main():
                 for r in rows:
                     if r["case"] == case and r["side"] == side and steps:
                         r["Ir_per_step"] = ir / steps
-    path = os.path.join(args.results, "cheap_step%s.csv" % ("_tiny" if args.tiny else ""))
+    # The tiny mode's CSV stays in the work directory (not the source tree's results).
+    path = os.path.join(args.work if args.tiny else args.results,
+                        "cheap_step%s.csv" % ("_tiny" if args.tiny else ""))
     if args.merge and os.path.isfile(path):
         done = {r["case"] for r in rows}
         rows = [r for r in wb.read_csv(path) if r["case"] not in done] + rows
