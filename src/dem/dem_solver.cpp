@@ -509,7 +509,7 @@ DemStats DemSolver::stats(const Particles& p) const {
   const std::size_t n = p.n_owned;
   std::vector<double> terms(2 * n);
   std::int64_t local_int[4] = {static_cast<std::int64_t>(n), 0, 0, 0}, global_int[4];
-  const double s = radius_scale_, e_star = model_.pair_modulus;
+  const double e_star = model_.pair_modulus;
   const bool listed = list_.n_owned() == n;
   double max_overlap = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -519,22 +519,14 @@ DemStats DemSolver::stats(const Particles& p) const {
     // Contacts at the positions of the last force evaluation, as in the force loop.
     double energy = 0.0;
     std::int64_t c = 0;
-    if (listed) {
-      const Vec3 xi = p.x[i];
-      const double ri = p.radius[i] * s;
-      for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
-        const std::uint32_t j = list_.neighbor(k);
-        const Vec3 d = (p.x[j] + list_.image(k)) - xi;
-        const double rj = p.radius[j] * s, sum_r = ri + rj;
-        const double r2 = dot(d, d);
-        if (r2 >= sum_r * sum_r)
-          continue;
-        const double delta = sum_r - std::sqrt(r2);
-        energy += 0.5 * hertz_energy(e_star, reduced_radius(ri, rj), delta);
-        max_overlap = std::max(max_overlap, delta);
-        ++c;
-      }
-    }
+    if (listed)
+      for_each_contact(
+          p, i, [&](std::size_t, std::uint32_t, const Vec3&, double ri, double rj, double r2) {
+            const double delta = (ri + rj) - std::sqrt(r2);
+            energy += 0.5 * hertz_energy(e_star, reduced_radius(ri, rj), delta);
+            max_overlap = std::max(max_overlap, delta);
+            ++c;
+          });
     terms[2 * i + 1] = energy;
     local_int[1] += c;
     if (c >= 4) {
@@ -564,7 +556,7 @@ DemStats DemSolver::stats(const Particles& p) const {
 std::vector<double> DemSolver::pair_stress_terms(const Particles& p) const {
   const std::size_t n = p.n_owned;
   std::vector<double> terms(18 * n, 0.0);
-  const double s = radius_scale_, e_star = model_.pair_modulus;
+  const double e_star = model_.pair_modulus;
   const double kappa = model_.params.kt_over_kn;
   const bool spring = model_.params.tangential == TangentialModel::spring;
   const bool listed = list_.n_owned() == n;
@@ -576,22 +568,16 @@ std::vector<double> DemSolver::pair_stress_terms(const Particles& p) const {
   for (std::size_t i = 0; listed && i < n; ++i) {
     double* t = &terms[18 * i];
     const Vec3 xi = p.x[i];
-    const double ri = p.radius[i] * s;
-    for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
-      const std::uint32_t j = list_.neighbor(k);
-      const Vec3 d = (p.x[j] + list_.image(k)) - xi;
-      const double rj = p.radius[j] * s, sum_r = ri + rj;
-      const double r2 = dot(d, d);
-      if (r2 >= sum_r * sum_r)
-        continue;
-      const double dist = std::sqrt(r2);
-      const Vec3 nrm = (1.0 / dist) * d;
-      const HertzForce hz = hertz_normal(e_star, reduced_radius(ri, rj), sum_r - dist);
-      Vec3 f = -hz.force * nrm;
-      if (spring && has_spring_.size() > k && has_spring_[k])
-        f += -(kappa * hz.stiffness) * rotate_spring(spring_[k], nrm);
-      add(t, f, d);
-    }
+    for_each_contact(
+        p, i, [&](std::size_t k, std::uint32_t, const Vec3& d, double ri, double rj, double r2) {
+          const double dist = std::sqrt(r2);
+          const Vec3 nrm = (1.0 / dist) * d;
+          const HertzForce hz = hertz_normal(e_star, reduced_radius(ri, rj), (ri + rj) - dist);
+          Vec3 f = -hz.force * nrm;
+          if (spring && has_spring_.size() > k && has_spring_[k])
+            f += -(kappa * hz.stiffness) * rotate_spring(spring_[k], nrm);
+          add(t, f, d);
+        });
     if (bond_law_ && bond_begin_.size() == n + 1)
       for (std::size_t b = bond_begin_[i]; b < bond_begin_[i + 1]; ++b) {
         const std::uint32_t j = bond_j_[b];

@@ -234,17 +234,10 @@ double MechCoupling::max_displacement() const {
 }
 
 std::vector<std::int64_t> MechCoupling::grains_with_contacts(int min_contacts) const {
-  const dem::NeighborList& list = solver_.neighbor_list();
   std::vector<std::int64_t> out;
-  const double s = solver_.radius_scale();
-  for (std::size_t i = 0; i < grains_.n_owned && i < list.n_owned(); ++i) {
+  for (std::size_t i = 0; i < grains_.n_owned && i < solver_.neighbor_list().n_owned(); ++i) {
     int c = 0;
-    for (std::size_t k = list.begin(i); k < list.end(i); ++k) {
-      const std::uint32_t j = list.neighbor(k);
-      const Vec3 d = (grains_.x[j] + list.image(k)) - grains_.x[i];
-      const double sum_r = (grains_.radius[i] + grains_.radius[j]) * s;
-      c += dot(d, d) < sum_r * sum_r;
-    }
+    solver_.for_each_contact(grains_, i, [&](auto&&...) { ++c; });
     if (c >= min_contacts)
       out.push_back(grains_.id[i]);
   }

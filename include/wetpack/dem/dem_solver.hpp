@@ -167,6 +167,22 @@ public:
   /// then bonds, row-major; local (no reduction). pair_stress_sums adds these up.
   std::vector<double> pair_stress_terms(const Particles& p) const;
 
+  /// Calls f(k, j, d, ri, rj, r2) for every list entry k of owned grain i that touches now
+  /// (|d|² = r2 < (ri + rj)², d = x_j + image − x_i, radii scaled), in list order. For the
+  /// diagnostics (stats, stresses, contact counts); the force loop has its own faster loop.
+  template <class F> void for_each_contact(const Particles& p, std::size_t i, F&& f) const {
+    const Vec3 xi = p.x[i];
+    const double ri = p.radius[i] * radius_scale_;
+    for (std::size_t k = list_.begin(i); k < list_.end(i); ++k) {
+      const std::uint32_t j = list_.neighbor(k);
+      const Vec3 d = (p.x[j] + list_.image(k)) - xi;
+      const double rj = p.radius[j] * radius_scale_, sum_r = ri + rj;
+      const double r2 = dot(d, d);
+      if (r2 < sum_r * sum_r)
+        f(k, j, d, ri, rj, r2);
+    }
+  }
+
   /// Extra forces, applied in this order after the contact forces every evaluation.
   std::vector<ForceContribution> extra_forces;
 
