@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "support/grain_gather.hpp"
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/insertion.hpp"
 
@@ -17,27 +18,10 @@ using namespace wetpack::dem;
 
 namespace {
 
-struct State {
-  std::int64_t id;
-  Vec3 x, v, omega;
-};
+using State = test::GrainState;
 
 std::vector<State> gather_sorted(MPI_Comm comm, const Particles& p) {
-  std::vector<State> mine;
-  for (std::size_t i = 0; i < p.n_owned; ++i)
-    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(mine.size() * sizeof(State));
-  std::vector<int> counts(size), displs(size, 0);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  for (int k = 1; k < size; ++k)
-    displs[k] = displs[k - 1] + counts[k - 1];
-  std::vector<State> all((displs[size - 1] + counts[size - 1]) / sizeof(State));
-  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
-                 comm);
-  std::sort(all.begin(), all.end(), [](const State& a, const State& b) { return a.id < b.id; });
-  return all;
+  return test::gather_grains(comm, p);
 }
 
 struct Outcome {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <vector>
 
+#include "support/grain_gather.hpp"
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/insertion.hpp"
 
@@ -19,27 +20,10 @@ using namespace wetpack::dem;
 
 namespace {
 
-struct Grain {
-  std::int64_t id;
-  Vec3 x, v, omega;
-};
+using Grain = test::GrainState;
 
 std::vector<Grain> gather_grains(MPI_Comm comm, const Particles& p) {
-  std::vector<Grain> mine;
-  for (std::size_t i = 0; i < p.n_owned; ++i)
-    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(mine.size() * sizeof(Grain));
-  std::vector<int> counts(size), displs(size, 0);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  for (int k = 1; k < size; ++k)
-    displs[k] = displs[k - 1] + counts[k - 1];
-  std::vector<Grain> all((displs[size - 1] + counts[size - 1]) / sizeof(Grain));
-  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
-                 comm);
-  std::sort(all.begin(), all.end(), [](const Grain& a, const Grain& b) { return a.id < b.id; });
-  return all;
+  return test::gather_grains(comm, p);
 }
 
 struct RollingOutcome {
