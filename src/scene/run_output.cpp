@@ -229,7 +229,9 @@ void RunRecorder::on_step(const StepRecord& r) {
   last_ = r;
   if (steps_ == 2) {
     const auto st = flow_.bridge_statistics();
-    if (st.outside_calibration > 0 && rank_ == 0)
+    // Only a run that uses Soulie's fit is warned (the exact law has no calibration range).
+    if (st.outside_calibration > 0 && rank_ == 0 &&
+        flow_.bridges().params().law == water::BridgeLaw::Soulie)
       std::fprintf(
           stderr,
           "wetpack: warning: %.0f %% of the bridges lie outside the range Soulie's force was "

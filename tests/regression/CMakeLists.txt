@@ -206,3 +206,11 @@ set_tests_properties(packing_loose PROPERTIES FIXTURES_REQUIRED packing PROCESSO
                      ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
 
 include(${CMAKE_CURRENT_SOURCE_DIR}/mechanics.cmake)
+
+# The Soulie calibration warning belongs to runs that use Soulie's fit: an exact-law run
+# (-bridge_law exact, its bridges far outside v <= 0.05 as well) prints none.
+add_test(NAME warning_soulie_not_exact
+  COMMAND ${WP} ${SMALL} -bridge_law exact -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0
+          -scan_max_time 2 -output_plots 0 -output_dir ${RD}/warning_exact)
+set_tests_properties(warning_soulie_not_exact PROPERTIES FIXTURES_REQUIRED packing
+  ENVIRONMENT "${WETPACK_MPI_ENV}" FAIL_REGULAR_EXPRESSION "Soulie's force was fitted")
