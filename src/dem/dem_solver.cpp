@@ -84,14 +84,17 @@ void DemSolver::set_box(Particles& p, const geometry::Box& box) {
   compute_forces(p);
 }
 
-void DemSolver::set_bonds(Particles& p, BondLaw law, double range, bool friction) {
+void DemSolver::set_bonds(Particles& p, BondLaw law, double range, bool friction, bool evaluate) {
   if (!(range >= 0.0))
     throw InputError("DEM bond range must be >= 0");
   bond_law_ = std::move(law);
   bond_range_ = bond_law_ ? range : 0.0;
   bond_friction_ = friction && static_cast<bool>(bond_law_);
   rebuild(p);
-  compute_forces(p);
+  if (evaluate)
+    compute_forces(p);
+  else if (bond_law_)
+    bond_forces_into(p);
 }
 
 // Each bond of owned grain i finds its partner among the entries of p (owned or ghost): the

@@ -172,10 +172,12 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   return r;
 }
 
-void MechCoupling::resume(const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
+void MechCoupling::resume(transport::FlowProblem& flow,
+                          const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
                           std::int64_t relaxations, std::int64_t substeps,
                           std::int64_t not_at_rest) {
   solver_.setup(grains_, false); // the histories as stored, not advanced once more
+  set_bridge_bonds(flow, false);
   long long n = static_cast<long long>(grains_.n_owned);
   MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
   n_global_ = n;
@@ -187,11 +189,11 @@ void MechCoupling::resume(const std::unordered_map<std::int64_t, Vec3>& referenc
   started_ = true;
 }
 
-void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow) {
+void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow, bool evaluate) {
   grains_.clear_ghosts();
   double reach = bonds_from_bridges(flow, grains_, water_);
   MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
-  solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary);
+  solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary, evaluate);
 }
 
 RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration) {

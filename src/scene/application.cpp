@@ -283,7 +283,7 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
     flow.set_uniform_saturation(sp.S_initial);
   } else {
     resumed = load_state(comm, c.initial_state, flow, stepper, controller);
-    mechanics.read_restart(c.initial_state);
+    mechanics.read_restart(c.initial_state, flow);
   }
   mechanics.settle(flow);
   if (!stepper.implicit())

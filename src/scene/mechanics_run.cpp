@@ -285,7 +285,7 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put_int("last_substeps", last_substeps_);
 }
 
-void MechanicsRun::read_restart(const std::string& path) {
+void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem& flow) {
   if (mech_.mode == mech::MechMode::Frozen)
     return;
   io::H5File f = io::H5File::open_read(comm_, path);
@@ -341,8 +341,8 @@ void MechanicsRun::read_restart(const std::string& path) {
   last_substeps_ = get_int("last_substeps");
   {
     StageGuard stage(log_stage("DEM"));
-    coupling_->resume(reference, get("clock_lag"), get_int("relaxations"), get_int("substeps"),
-                      get_int("not_at_rest"));
+    coupling_->resume(flow, reference, get("clock_lag"), get_int("relaxations"),
+                      get_int("substeps"), get_int("not_at_rest"));
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }
@@ -363,6 +363,9 @@ void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
   const geometry::Box& box = current_box();
   r.volumetric_strain = 1.0 - V / box_start_.volume();
   r.axial_strain = 1.0 - box.length.z / box_start_.length.z;
+  // What the oedometric servo holds: the grains' own zz sums (contacts and bridges at current
+  // positions) over the box, minus the held air pressure.
+  r.sigma_zz_net = (sums_.contact[8] + sums_.bonds[8]) / V - r.p_air;
   r.max_displacement = max_displacement_ / sample_.summary().mean_diameter;
   r.max_displacement_skeleton = max_displacement_skeleton_ / sample_.summary().mean_diameter;
   r.dem_steps = last_substeps_; // set by each step's relaxation (0 before the first)

@@ -121,6 +121,7 @@ std::vector<io::CsvValue> retention_row(const StepRecord& r) {
           r.void_ratio,
           r.volumetric_strain,
           r.axial_strain,
+          r.sigma_zz_net,
           r.max_displacement,
           r.max_displacement_skeleton,
           r.dem_steps};
@@ -161,6 +162,7 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
                                        "void_ratio",
                                        "volumetric_strain",
                                        "axial_strain",
+                                       "sigma_zz_net",
                                        "max_displacement",
                                        "max_displacement_skeleton",
                                        "dem_steps"});

@@ -8,9 +8,9 @@
         the same identities; every step after the first relaxed (dem_steps > 0); the loop error
         against the frozen run <= LOOP_TOL; the load-bearing grains (>= 4 contacts at the
         start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded).
-    check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS
+    check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS [--zz]
         a stress-controlled box: on every row after the first whose relaxation ended before
-        MAX_SUBSTEPS, p_net (isotropic) within TOL of TARGET; the box moved (porosity changed);
+        MAX_SUBSTEPS, p_net (isotropic; with --zz sigma_zz_net, oedometric) within TOL of TARGET; the box moved (porosity changed);
         volumetric strain and porosity tied by a constant solid volume,
         1 - V/V0 = 1 - (1 - n0)/(1 - n), to 1e-12. Prints the porosity change along each phase.
     check_mechanics.py restart RUN RESTARTED_RUN
@@ -79,14 +79,15 @@ def main(argv):
     elif mode == "stress":
         target, tol, cap = float(argv[3]), float(argv[4]), float(argv[5])
         held = [r for r in a[1:] if r["dem_steps"] < cap]
-        worst = max(abs(r["p_net"] - target) for r in held)
+        column = "sigma_zz_net" if "--zz" in argv else "p_net"
+        worst = max(abs(r[column] - target) for r in held)
         n0 = a[0]["porosity"]
         tie = max(abs(r["volumetric_strain"] - (1 - (1 - n0) / (1 - r["porosity"]))) for r in a)
         n_range = max(r["porosity"] for r in a) - min(r["porosity"] for r in a)
         by_phase = {}
         for r in a[1:]:
             by_phase.setdefault((int(r["cycle"]), r["phase"]), []).append(r)
-        print(f"stress box: {len(held)} of {len(a) - 1} steps at rest, |p_net - target| <= {worst:.3g} "
+        print(f"stress box: {len(held)} of {len(a) - 1} steps at rest, |{column} - target| <= {worst:.3g} "
               f"(tolerance {tol:g}), porosity range {n_range:.3g}, strain-porosity tie {tie:.3g}")
         for (c, ph), rs in sorted(by_phase.items()):
             print(f"  cycle {c} {ph}: S_r {rs[0]['Sr']:.3f} -> {rs[-1]['Sr']:.3f}, porosity "

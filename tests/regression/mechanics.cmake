@@ -61,6 +61,9 @@ endforeach()
 add_test(NAME scene_drying_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/scene_drying 0.005 1e-3 5000)
 set_tests_properties(scene_drying_check PROPERTIES FIXTURES_REQUIRED scene_drying LABELS slow)
+add_test(NAME scene_collapse_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/scene_collapse 0.02 1e-3 5000 --zz)
+set_tests_properties(scene_collapse_check PROPERTIES FIXTURES_REQUIRED scene_collapse LABELS slow)
 
 # The dynamic mode (the DEM follows the hydraulic clock) on the same loop as
 # mech_quasistatic_run: within 1 % of the frozen loop (measured 0.16 %; 0.05 % from the

@@ -153,7 +153,12 @@ public:
   /// with `friction` the bond force adds to the normal force of the Coulomb limit μ (F_n + F_b)
   /// of a touching pair. Call it whenever p.bonds changed: it rebuilds the list and
   /// re-evaluates the forces. An empty law switches bonds off. Collective.
-  void set_bonds(Particles& p, BondLaw law, double range, bool friction);
+  void set_bonds(Particles& p, BondLaw law, double range, bool friction) {
+    set_bonds(p, std::move(law), range, friction, true);
+  }
+  /// The same; without `evaluate` only the bond forces are evaluated (a restart: the contact
+  /// histories are not advanced, the bond stresses are those of the state).
+  void set_bonds(Particles& p, BondLaw law, double range, bool friction, bool evaluate);
   /// Bonds whose partner was not among this rank's grains at the last rebuild: farther than
   /// the ghost halo, so beyond `range`, and they pull nothing (as a broken bond). Local count.
   std::int64_t unresolved_bonds() const { return unresolved_bonds_; }

@@ -86,8 +86,11 @@ public:
   /// Restart: the DEM set up at the grains' current positions (already restored by the
   /// caller) with `reference` (by grain id) as the positions of the last tessellation, the
   /// dynamic clock lag and the counters. Collective.
-  void resume(const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
-              std::int64_t relaxations, std::int64_t substeps, std::int64_t not_at_rest);
+  /// The bonds are set from `flow`'s committed bridges and evaluated (forces of the contacts
+  /// are not: their histories would advance).
+  void resume(transport::FlowProblem& flow, const std::unordered_map<std::int64_t, Vec3>& reference,
+              double clock_lag, std::int64_t relaxations, std::int64_t substeps,
+              std::int64_t not_at_rest);
   double clock_lag() const { return clock_lag_; }
   /// Drops the DEM's ghosts from the grains (before a tessellation or a snapshot).
   void drop_ghosts();
@@ -116,7 +119,7 @@ private:
   std::int64_t n_global_ = 1; ///< grains on all ranks
   double clock_lag_ = 0.0;    ///< hydraulic time the DEM has still to cover (dynamic) [time]
   /// Bonds from the committed bridges (owned grains must be the graph's owned cells).
-  void set_bridge_bonds(transport::FlowProblem& flow);
+  void set_bridge_bonds(transport::FlowProblem& flow, bool evaluate = true);
   std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
   geometry::Box box_;
   std::int64_t total_substeps_ = 0, relaxations_ = 0, not_at_rest_ = 0;

@@ -48,7 +48,7 @@ public:
   /// Restart of a coupled run: the DEM state of snapshot `path` (after
   /// restore_tessellation_positions and the sample's tessellation); the run then continues
   /// without settling. InputError naming the file for a snapshot without it. Collective.
-  void read_restart(const std::string& path);
+  void read_restart(const std::string& path, transport::FlowProblem& flow);
   /// Before the sample's tessellation of a restarted coupled run: the grains go to the
   /// positions of the snapshot's last tessellation (/grains/position) and the box to its box,
   /// so that the cells are those the snapshot's water lives on. Collective.

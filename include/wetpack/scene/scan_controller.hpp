@@ -45,7 +45,8 @@ struct StepRecord {
   double p_eff = 0.0, q_eff = 0.0, p_cap = 0.0, p_air = 0.0, p_net = 0.0, chi = 0.0;
   double porosity = 0.0, void_ratio = 0.0;
   double volumetric_strain = 0.0, axial_strain = 0.0; ///< of the box, compression positive
-  double max_displacement = 0.0;          ///< largest grain displacement since the run began / d̄
+  double sigma_zz_net = 0.0;     ///< vertical net stress of the grains (DEM sums), compression +
+  double max_displacement = 0.0; ///< largest grain displacement since the run began / d̄
   double max_displacement_skeleton = 0.0; ///< the same over grains with ≥ 4 initial contacts
   std::int64_t dem_steps = 0;             ///< DEM steps of this step's relaxation
 };
