@@ -293,10 +293,4 @@ void MechCoupling::drop_ghosts() {
   grains_.clear_ghosts();
 }
 
-std::int64_t MechCoupling::unresolved_bonds() const {
-  long long n = solver_.unresolved_bonds();
-  MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
-  return n;
-}
-
 } // namespace wetpack::mech

@@ -164,8 +164,6 @@ public:
   std::int64_t unresolved_bonds() const { return unresolved_bonds_; }
   /// Force of each bond of the owned grains at the last evaluation, in p.bonds order (local).
   const std::vector<double>& bond_forces() const { return bond_force_; }
-  bool has_bonds() const { return static_cast<bool>(bond_law_); }
-  const NeighborList& list() const { return list_; }
   /// Contact and bond f ⊗ ℓ sums at the current positions (reproducible; collective).
   PairStressSums pair_stress_sums(const Particles& p) const;
   /// The same per owned grain (its half of each of its pairs), 18 values per grain: contact

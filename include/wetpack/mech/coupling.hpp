@@ -102,7 +102,6 @@ public:
   std::int64_t total_substeps() const { return total_substeps_; }
   std::int64_t relaxations() const { return relaxations_; }
   std::int64_t not_at_rest() const { return not_at_rest_; } ///< relaxations that hit the cap
-  std::int64_t unresolved_bonds() const;                    ///< collective sum
 
 private:
   void at_rest(); ///< zero velocities and spins of the owned grains
