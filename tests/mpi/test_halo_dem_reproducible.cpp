@@ -20,10 +20,6 @@ namespace {
 
 using State = test::GrainState;
 
-std::vector<State> gather_sorted(MPI_Comm comm, const Particles& p) {
-  return test::gather_grains(comm, p);
-}
-
 struct Outcome {
   std::vector<State> inserted, final_state;
   DemStats stats;
@@ -40,7 +36,7 @@ Outcome simulate(MPI_Comm comm) {
   Particles p;
   const InsertionResult ins = random_insertion(ip, decomp, p);
   Outcome out;
-  out.inserted = gather_sorted(comm, p);
+  out.inserted = test::gather_grains(comm, p);
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     const double a = std::sin(78.233 * p.id[i]) * 43758.5453, u = a - std::floor(a);
     p.v[i] = {0.5 * std::cos(6.2832 * u), 0.5 * std::sin(6.2832 * u), u - 0.5};
@@ -57,24 +53,10 @@ Outcome simulate(MPI_Comm comm) {
     solver.set_radius_scale(s);
     solver.step(p);
   }
-  out.final_state = gather_sorted(comm, p);
+  out.final_state = test::gather_grains(comm, p);
   out.stats = solver.stats(p);
   out.rebuilds = solver.n_rebuilds();
   return out;
-}
-
-bool same(const std::vector<State>& a, const std::vector<State>& b) {
-  if (a.size() != b.size())
-    return false;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    const State &s = a[k], &t = b[k];
-    if (s.id != t.id)
-      return false;
-    for (int c = 0; c < 3; ++c)
-      if (s.x[c] != t.x[c] || s.v[c] != t.v[c] || s.omega[c] != t.omega[c])
-        return false;
-  }
-  return true;
 }
 
 } // namespace
@@ -92,8 +74,8 @@ TEST_CASE("A DEM run is bit-identical on 1, 2 and 3 ranks", "[mpi][halo][dem]") 
     const Outcome ser = simulate(MPI_COMM_SELF);
     INFO("ranks " << size << ": contacts " << par.stats.n_contacts << ", rebuilds " << par.rebuilds
                   << ", KE " << par.stats.kinetic_energy);
-    CHECK(same(par.inserted, ser.inserted));
-    CHECK(same(par.final_state, ser.final_state));
+    CHECK(test::bit_identical(par.inserted, ser.inserted));
+    CHECK(test::bit_identical(par.final_state, ser.final_state));
     CHECK(par.rebuilds == ser.rebuilds);
     CHECK(par.stats.n_contacts == ser.stats.n_contacts);
     CHECK(par.stats.kinetic_energy == ser.stats.kinetic_energy); // reproducible sum: exact

@@ -22,10 +22,6 @@ namespace {
 
 using Grain = test::GrainState;
 
-std::vector<Grain> gather_grains(MPI_Comm comm, const Particles& p) {
-  return test::gather_grains(comm, p);
-}
-
 struct RollingOutcome {
   std::vector<Grain> final_state;
   std::int64_t rebuilds = 0, roll_histories = 0;
@@ -62,24 +58,13 @@ RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling, TwistingMod
   }
   solver.store_springs(p);
   RollingOutcome out;
-  out.final_state = gather_grains(comm, p);
+  out.final_state = test::gather_grains(comm, p);
   out.rebuilds = solver.n_rebuilds();
   std::int64_t local = 0;
   for (std::size_t i = 0; i < p.n_owned; ++i)
     local += static_cast<std::int64_t>(p.rolls[i].size());
   MPI_Allreduce(&local, &out.roll_histories, 1, MPI_INT64_T, MPI_SUM, comm);
   return out;
-}
-
-bool identical(const std::vector<Grain>& a, const std::vector<Grain>& b) {
-  if (a.size() != b.size())
-    return false;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    for (int c = 0; c < 3; ++c)
-      if (a[k].id != b[k].id || a[k].x[c] != b[k].x[c] || a[k].v[c] != b[k].v[c] ||
-          a[k].omega[c] != b[k].omega[c])
-        return false;
-  return true;
 }
 
 } // namespace
@@ -99,10 +84,10 @@ TEST_CASE("A DEM run with rolling and twisting resistance is bit-identical on 1,
     const RollingOutcome off =
         simulate_rolling(MPI_COMM_SELF, RollingModel::none, TwistingModel::none);
     INFO("rebuilds " << par.rebuilds << ", rolling histories " << par.roll_histories);
-    CHECK(identical(par.final_state, ser.final_state));
+    CHECK(test::bit_identical(par.final_state, ser.final_state));
     CHECK(par.rebuilds == ser.rebuilds);
     CHECK(par.roll_histories == ser.roll_histories);
     CHECK(off.roll_histories == 0);
-    CHECK(!identical(ser.final_state, off.final_state));
+    CHECK(!test::bit_identical(ser.final_state, off.final_state));
   }
 }

@@ -8,59 +8,16 @@ regression sample, against the dense (default) packing of the same seed:
   - the same packing at one and two ranks (every exported line, to the last digit).
 Usage: check_loose_packing.py WETPACK CACHE_DIR WORK_DIR [MPIEXEC ...]
 """
-import math
 import os
-import subprocess
 import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
-from structure_factor import read_packing  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from packing_checks import PackingRuns, contacts, porosity  # noqa: E402
 
-wetpack, cache, work = sys.argv[1:4]
-mpiexec = sys.argv[4:]
-SMALL = ["-packing_n", "500", "-packing_aspect", "1,1,2.5", "-packing_cache_dir", cache, "-quiet", "-overwrite",
-         "-run", "dry"]
-os.makedirs(work, exist_ok=True)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
-
-
-def run(name, extra, ranks=1):
-    csv = os.path.join(work, name + ".csv")
-    if os.path.exists(csv):
-        os.remove(csv)
-    cmd = [wetpack] + SMALL + ["-output_dir", os.path.join(work, name), "-packing_export", csv] + extra
-    if ranks > 1:
-        cmd = mpiexec + ["-n", str(ranks)] + cmd
-    subprocess.run(cmd, check=True)
-    box, xyz = read_packing(csv)
-    r = np.loadtxt(csv, delimiter=",", skiprows=2, usecols=(3,), ndmin=1)
-    return csv, box, xyz, r
-
-
-def contacts(box, xyz, r):
-    """(coordination, largest overlap) from the exported centres and radii."""
-    n_pairs, worst = 0, 0.0
-    for i in range(len(xyz)):
-        d = xyz[i + 1:] - xyz[i]
-        d -= box * np.round(d / box)
-        gap = np.sqrt((d * d).sum(axis=1)) - (r[i] + r[i + 1:])
-        n_pairs += int((gap < 0).sum())
-        if len(gap):
-            worst = max(worst, -gap.min())
-    return 2.0 * n_pairs / len(r), worst
-
-
-def porosity(box, r):
-    return 1.0 - (4.0 / 3.0 * math.pi * np.sum(r ** 3)) / np.prod(box)
-
+runs = PackingRuns(sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:])
+run, check, mpiexec = runs.run, runs.check, runs.mpiexec
 
 _, box_d, xyz_d, r_d = run("dense", [])
 csv_l, box_l, xyz_l, r_l = run("loose", ["-packing_protocol", "loose"])
@@ -82,5 +39,5 @@ if mpiexec:
     with open(csv_l) as a, open(csv_2) as b:
         same = sorted(a.read().splitlines()) == sorted(b.read().splitlines())
     check(same, "loose packing identical (every line) at 1 and 2 ranks")
-print(f"{1 if not failures else 0} passed, {1 if failures else 0} failed")
-sys.exit(1 if failures else 0)
+print(f"{1 if not runs.failures else 0} passed, {1 if runs.failures else 0} failed")
+sys.exit(1 if runs.failures else 0)

@@ -9,56 +9,27 @@ relaxed: tiled 2,1,1 with -packing_tile_relax 0.9: the same count and porosity, 
          times the untiled one; exact copies give 2 times).
 Usage: check_tiling.py exact|relaxed WETPACK CACHE_DIR WORK_DIR [MPIEXEC ...]
 """
-import math
 import os
-import subprocess
 import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
-from structure_factor import read_packing, structure_factor, tile_wavevectors  # noqa: E402
+from packing_checks import PackingRuns, contacts, porosity  # noqa: E402
+from structure_factor import structure_factor, tile_wavevectors  # noqa: E402
 
-mode, wetpack, cache, work = sys.argv[1:5]
-mpiexec = sys.argv[5:]
-SMALL = ["-packing_n", "500", "-packing_aspect", "1,1,2.5", "-packing_cache_dir", cache, "-quiet", "-overwrite",
-         "-run", "dry"]
-os.makedirs(work, exist_ok=True)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
+mode = sys.argv[1]
+runs = PackingRuns(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
+check, mpiexec, failures, work = runs.check, runs.mpiexec, runs.failures, runs.work
 
 
 def run(name, extra, ranks=1):
-    csv = os.path.join(work, name + ".csv")
-    if os.path.exists(csv):
-        os.remove(csv)
-    cmd = [wetpack] + SMALL + ["-output_dir", os.path.join(work, name), "-packing_export", csv] + extra
-    if ranks > 1:
-        cmd = mpiexec + ["-n", str(ranks)] + cmd
-    subprocess.run(cmd, check=True)
-    box, xyz = read_packing(csv)
-    r = np.loadtxt(csv, delimiter=",", skiprows=2, usecols=(3,), ndmin=1)
-    return box, xyz, r
-
-
-def porosity(box, r):
-    return 1.0 - (4.0 / 3.0 * math.pi * np.sum(r ** 3)) / np.prod(box)
+    return runs.run(name, extra, ranks)[1:]
 
 
 def max_overlap(box, xyz, r):
-    worst = 0.0
-    for i in range(len(xyz)):
-        d = xyz[i + 1:] - xyz[i]
-        d -= box * np.round(d / box)
-        gap = np.sqrt((d * d).sum(axis=1)) - (r[i] + r[i + 1:])
-        if len(gap):
-            worst = max(worst, -gap.min())
-    return worst
+    return contacts(box, xyz, r)[1]
 
 
 def mean_s(xyz, tile):

@@ -1,5 +1,5 @@
 // Test helper (MPI cases): every rank's owned grains gathered on every rank, sorted by id, so
-// that a distributed run can be compared with a serial one.
+// that a distributed run can be compared with a serial one, bit for bit.
 #pragma once
 #include <mpi.h>
 
@@ -33,6 +33,20 @@ inline std::vector<GrainState> gather_grains(MPI_Comm comm, const dem::Particles
   std::sort(all.begin(), all.end(),
             [](const GrainState& a, const GrainState& b) { return a.id < b.id; });
   return all;
+}
+
+/// True when both lists hold the same grains with bit-identical positions, velocities, spins.
+inline bool bit_identical(const std::vector<GrainState>& a, const std::vector<GrainState>& b) {
+  if (a.size() != b.size())
+    return false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if (a[k].id != b[k].id)
+      return false;
+    for (int c = 0; c < 3; ++c)
+      if (a[k].x[c] != b[k].x[c] || a[k].v[c] != b[k].v[c] || a[k].omega[c] != b[k].omega[c])
+        return false;
+  }
+  return true;
 }
 
 } // namespace wetpack::test
