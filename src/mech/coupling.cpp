@@ -131,9 +131,7 @@ void MechCoupling::start() {
 
 RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   RelaxResult r;
-  std::vector<std::int64_t> owners_before(grains_.id.begin(),
-                                          grains_.id.begin() + static_cast<long>(grains_.n_owned));
-  grains_.clear_ghosts();
+  const std::vector<std::int64_t> owners_before = owned_ids();
   at_rest(); // a sequence of equilibria: no velocity is carried from one to the next
   set_bridge_bonds(flow);
   const bool servoed = mech_.box == BoxControl::Stress;
@@ -160,10 +158,7 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
       break;
   }
   solver_.store_springs(grains_);
-  int changed = grains_.n_owned != owners_before.size() ||
-                !std::equal(owners_before.begin(), owners_before.end(), grains_.id.begin());
-  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
-  r.owners_changed = changed != 0;
+  r.owners_changed = owners_changed(owners_before);
   r.box_changed = box_.length.x != box_before.length.x || box_.length.y != box_before.length.y ||
                   box_.length.z != box_before.length.z;
   total_substeps_ += r.substeps;
@@ -198,8 +193,7 @@ void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow, bool evaluate)
 
 RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration) {
   RelaxResult r;
-  std::vector<std::int64_t> owners_before(grains_.id.begin(),
-                                          grains_.id.begin() + static_cast<long>(grains_.n_owned));
+  const std::vector<std::int64_t> owners_before = owned_ids();
   set_bridge_bonds(flow);
   clock_lag_ += duration;
   const double dt = solver_.dt();
@@ -210,10 +204,7 @@ RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration)
   solver_.store_springs(grains_);
   r.substeps = n;
   r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
-  int changed = grains_.n_owned != owners_before.size() ||
-                !std::equal(owners_before.begin(), owners_before.end(), grains_.id.begin());
-  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
-  r.owners_changed = changed != 0;
+  r.owners_changed = owners_changed(owners_before);
   total_substeps_ += n;
   ++relaxations_;
   return r;
@@ -280,6 +271,16 @@ double MechCoupling::servo(double p_air) {
   box_ = box;
   solver_.set_box(grains_, box);
   return error;
+}
+
+std::vector<std::int64_t> MechCoupling::owned_ids() const {
+  return {grains_.id.begin(), grains_.id.begin() + static_cast<long>(grains_.n_owned)};
+}
+
+bool MechCoupling::owners_changed(const std::vector<std::int64_t>& before) const {
+  int changed = owned_ids() != before;
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, decomp_.comm());
+  return changed != 0;
 }
 
 void MechCoupling::at_rest() {

@@ -54,7 +54,7 @@ void MechanicsRun::mark_start() {
   for (std::size_t i = 0; i < p.n_owned; ++i)
     x_run_start_[p.id[i]] = p.x[i];
   for (const std::int64_t id : coupling_->grains_with_contacts(4))
-    skeleton_[id] = 1;
+    skeleton_.insert(id);
   max_displacement_ = max_displacement_skeleton_ = 0.0;
 }
 
@@ -320,7 +320,7 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
     reference[p.id[i]] = tess[k];
     x_run_start_[p.id[i]] = start[k];
     if (skel[k])
-      skeleton_[p.id[i]] = 1;
+      skeleton_.insert(p.id[i]);
   }
   for (std::size_t k = 0; k < si.size(); ++k)
     if (const auto it = local.find(si[k]); it != local.end())

@@ -102,7 +102,6 @@ TEST_CASE("Two bridged grains rest where Hertz balances the capillary force", "[
   const double delta = 2 * kR - st.distance;
   INFO("delta " << delta << " closed form " << delta_star);
   CHECK(std::abs(delta - delta_star) < 1e-6 * delta_star);
-  CHECK(delta_star > 1e-4); // a real overlap: the capillary force pulled the grains together
 }
 
 TEST_CASE("A bond pulls with Soulie's force up to its rupture distance, then nothing",

@@ -104,7 +104,10 @@ public:
   std::int64_t not_at_rest() const { return not_at_rest_; } ///< relaxations that hit the cap
 
 private:
-  void at_rest(); ///< zero velocities and spins of the owned grains
+  void at_rest();                              ///< zero velocities and spins of the owned grains
+  std::vector<std::int64_t> owned_ids() const; ///< ids of the owned grains, in order
+  /// True on every rank when some rank's owned grains are not `before` (collective).
+  bool owners_changed(const std::vector<std::int64_t>& before) const;
   /// Stress-controlled box: one servo update from the current net stress (air pressure
   /// `p_air` of the held water); returns the stress error it acted on. Collective.
   double servo(double p_air);

@@ -15,6 +15,7 @@
 
 #include <memory>
 #include <string>
+#include <unordered_set>
 
 #include "wetpack/io/hdf5_file.hpp"
 #include "wetpack/mech/coupling.hpp"
@@ -86,8 +87,8 @@ private:
   double overfill_moved_ = 0.0;       ///< water moved so [length³]
   double settle_displacement_ = 0.0;  ///< largest displacement of the settling [length]
   std::unordered_map<std::int64_t, Vec3> x_run_start_;
-  std::unordered_map<std::int64_t, char> skeleton_; ///< grains with ≥ 4 contacts at the start
-  bool resumed_ = false;                            ///< restarted: no settling
+  std::unordered_set<std::int64_t> skeleton_; ///< grains with ≥ 4 contacts at the start
+  bool resumed_ = false;                      ///< restarted: no settling
 };
 
 } // namespace wetpack::scene
