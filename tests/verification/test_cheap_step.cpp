@@ -18,16 +18,6 @@ using transport::FlowProblem;
 
 namespace {
 
-std::vector<double> random_water(const geometry::CellGraph& g, double lo, double hi,
-                                 unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(lo, hi);
-  std::vector<double> V(g.n_owned);
-  for (std::size_t i = 0; i < g.n_owned; ++i)
-    V[i] = u(rng) * g.void_volume[i];
-  return V;
-}
-
 bool same_bits(double a, double b) {
   return std::memcmp(&a, &b, sizeof a) == 0;
 }
@@ -88,7 +78,7 @@ TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transpor
     FlowProblem product(MPI_COMM_SELF, g, wp, tp_product), direct(MPI_COMM_SELF, g, wp, tp_direct);
     REQUIRE_FALSE(product.direct_jacobian());
     REQUIRE(direct.direct_jacobian());
-    const auto V0 = random_water(g, 0.3, 0.95, 37);
+    const auto V0 = test::random_saturation_water(g, 0.3, 0.95, 37);
     const transport::Loading L = loading_of(load == "limiters" ? "fixed_flux" : load);
     for (FlowProblem* f : {&product, &direct}) {
       f->set_water(V0, true);
@@ -148,7 +138,7 @@ TEST_CASE("reused evaluations are bit for bit fresh ones", "[transport][verifica
     transport::TransportParams tp;
     tp.scheme = scheme;
     FlowProblem reuse(MPI_COMM_SELF, g, wp, tp), fresh(MPI_COMM_SELF, g, wp, tp);
-    const auto V0 = random_water(g, 0.02, 0.3, 47);
+    const auto V0 = test::random_saturation_water(g, 0.02, 0.3, 47);
     transport::Loading L = loading_of("homogeneous");
     L.rate = 0.002;
     for (FlowProblem* f : {&reuse, &fresh}) {

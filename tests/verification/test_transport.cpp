@@ -32,16 +32,6 @@ void run_fixed(FlowProblem& flow, double dt, int steps) {
   }
 }
 
-std::vector<double> random_saturation_water(const geometry::CellGraph& g, double lo, double hi,
-                                            unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(lo, hi);
-  std::vector<double> V(g.n_owned);
-  for (std::size_t i = 0; i < g.n_owned; ++i)
-    V[i] = u(rng) * g.void_volume[i];
-  return V;
-}
-
 } // namespace
 
 TEST_CASE("two cells: water flows toward higher suction and they end at equal suction",
@@ -116,7 +106,7 @@ TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps",
   water::WaterParams wp;
   transport::TransportParams tp;
   FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
-  flow.set_water(random_saturation_water(g, 0.2, 0.8, 3), true);
+  flow.set_water(test::random_saturation_water(g, 0.2, 0.8, 3), true);
   const double w0 = total(owned_water(flow));
   run_fixed(flow, 20.0, 100);
   const double w1 = total(owned_water(flow));
@@ -134,7 +124,7 @@ TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at 
   water::WaterParams wp;
   wp.theta_min = wp.theta_max = water::deg_to_rad(30.0); // smooth problem, no angle kinks
   transport::TransportParams tp;
-  const auto V0 = random_saturation_water(g, 0.3, 0.6, 5);
+  const auto V0 = test::random_saturation_water(g, 0.3, 0.6, 5);
   const double T = 0.4;
   auto solve = [&](double dt, bool implicit) {
     transport::TransportParams p = tp;
@@ -178,7 +168,7 @@ TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]"
                                                 : transport::BoundStrategy::PreCheck;
       FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
       // Nearly saturated and nearly dry cells side by side, strong inflow at the top.
-      auto V = random_saturation_water(g, 0.02, 0.97, 17);
+      auto V = test::random_saturation_water(g, 0.02, 0.97, 17);
       flow.set_water(V, true);
       transport::Loading L;
       L.mode = transport::Loading::Mode::FixedFlux;
@@ -205,7 +195,7 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   transport::TransportParams tp;
   tp.rho_g = 1e-3;
   FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
-  flow.set_water(random_saturation_water(g, 0.3, 0.95, 23), true);
+  flow.set_water(test::random_saturation_water(g, 0.3, 0.95, 23), true);
   transport::Loading L;
   L.mode = transport::Loading::Mode::FixedFlux;
   flow.set_loading(L);
@@ -290,7 +280,7 @@ TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree",
   water::WaterParams wp;
   transport::TransportParams tp;
   FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
-  flow.set_water(random_saturation_water(g, 0.05, 0.995, 37), true);
+  flow.set_water(test::random_saturation_water(g, 0.05, 0.995, 37), true);
   std::vector<double> S, psi, du;
   flow.cell_fields(S, psi, du);
   const auto s = flow.sample_state();
