@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   const double ly = n <= 2500 ? 5.0 : 5.0 * std::sqrt(n / 2500.0);
   const geometry::Box box{{10.0, ly, v_box / (10.0 * ly)}};
   try {
-    parallel::SlabDecomposition decomp(MPI_COMM_WORLD, box, 1.2);
+    parallel::Decomposition decomp(MPI_COMM_WORLD, box, 1.2);
     Particles p;
     const auto t0 = std::chrono::steady_clock::now();
     const InsertionResult ins = random_insertion(ip, decomp, p);

@@ -1,7 +1,7 @@
 // Tessellation throughput: radical Voronoi cells per second of geometry::tessellate (voro++)
 // on a jittered cubic lattice of N = 20 k³ grains (box 2k × k × 10k, the column shape of
 // MODEL.md §1), radii uniform in [0.475, 0.525] scaled to porosity ≈ 0.45 (small overlaps),
-// distributed in z slabs by parallel::SlabDecomposition with ghosts over the tessellation
+// distributed in z slabs by parallel::Decomposition with ghosts over the tessellation
 // halo (4 largest diameters, as -tess_halo). Only tessellate() is timed (best of `reps`); a
 // second timing runs the bare voro++ loop of the same container (compute_cell + neighbours +
 // face areas) to show how much of it is voro++.
@@ -21,7 +21,7 @@
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/tessellation.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 using namespace wetpack;
 
@@ -88,16 +88,16 @@ int main(int argc, char** argv) {
     const double scale =
         std::cbrt((1.0 - porosity) * a * a * a / (4.0 / 3.0 * std::numbers::pi * mean_r3));
     const double r_max = scale * r_hi, halo = 4.0 * 2.0 * r_max;
-    parallel::SlabDecomposition decomp(comm, box, halo);
+    parallel::Decomposition decomp(comm, box, halo);
     dem::Particles p;
     for (int iz = 0; iz < nz; ++iz) {
-      if (decomp.owner_of((iz + 0.5) * a) != rank)
-        continue;
       for (int iy = 0; iy < ny; ++iy)
         for (int ix = 0; ix < nx; ++ix) {
           const std::int64_t id = (static_cast<std::int64_t>(iz) * ny + iy) * nx + ix;
           std::uint64_t h = geometry::splitmix64(static_cast<std::uint64_t>(id) + 12345);
           Vec3 x{(ix + 0.5) * a, (iy + 0.5) * a, (iz + 0.5) * a};
+          if (decomp.owner_of(x) != rank)
+            continue;
           for (int d = 0; d < 3; ++d) {
             x[d] += jitter * (2.0 * geometry::unit_real(h) - 1.0);
             h = geometry::splitmix64(h);
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
     p.n_owned = p.size();
     decomp.migrate(p);
     decomp.build_ghosts(p, halo);
-    const geometry::SlabExtent extent{decomp.z_lo(), decomp.z_hi(), halo};
+    const geometry::Subdomain extent = decomp.subdomain(halo);
     double best = 1e300, best_voro = 1e300;
     long long faces = 0;
     double vol = 0.0;
@@ -126,8 +126,8 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < g.n_owned; ++i)
         vol += g.volume[i];
       MPI_Barrier(comm);
-      const double tv = std::abs(bare_voro(p, box, extent.z_lo - halo - 1e-9 * box.length.z,
-                                           extent.z_hi + halo + 1e-9 * box.length.z, r_max));
+      const double tv = std::abs(bare_voro(p, box, extent.lo.z - halo - 1e-9 * box.length.z,
+                                           extent.hi.z + halo + 1e-9 * box.length.z, r_max));
       double tv_max = 0.0;
       MPI_Allreduce(&tv, &tv_max, 1, MPI_DOUBLE, MPI_MAX, comm);
       best_voro = std::min(best_voro, tv_max);

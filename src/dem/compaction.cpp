@@ -30,7 +30,7 @@ std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams&
           c.stall_steps > 0 ? c.stall_steps : static_cast<std::int64_t>(std::ceil(50000 * scale))};
 }
 
-CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
+CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const DemParams& dem,
                          const CompactionParams& c) {
   if (!(c.target_porosity > 0.2 && c.target_porosity < 1.0))
     throw InputError("target porosity must be in (0.2, 1)");

@@ -36,7 +36,7 @@ void load_rolls(const Particles& p, const NeighborList& list, std::vector<Vec3>&
 
 } // namespace
 
-DemSolver::DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp,
+DemSolver::DemSolver(const geometry::Box& box, parallel::Decomposition& decomp,
                      const DemParams& params)
     : box_(box), decomp_(decomp), params_(params), model_(make_contact_model(params.contact)),
       dt_(params.dt) {

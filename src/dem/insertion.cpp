@@ -57,7 +57,7 @@ double mean_radius_power(const InsertionParams& prm, int power) {
 }
 
 InsertionResult random_insertion(const InsertionParams& prm,
-                                 const parallel::SlabDecomposition& decomp, Particles& out) {
+                                 const parallel::Decomposition& decomp, Particles& out) {
   const geometry::Box& box = decomp.box();
   const MPI_Comm comm = decomp.comm();
   const int rank = decomp.rank(), P = decomp.size();
@@ -122,9 +122,10 @@ InsertionResult random_insertion(const InsertionParams& prm,
     return cells[static_cast<std::size_t>(slot[l]) * cells_per_layer +
                  static_cast<std::size_t>(iy) * nx + ix];
   };
-  // Peers and the layers of mine each peer needs as its halo.
+  // Peers (the owners of the layers next to mine) and the layers of mine each needs as halo.
+  // The insertion's z layers are its own partition, whatever the decomposition's rank grid.
   std::vector<int> peers;
-  for (int q : {decomp.rank_below(), decomp.rank_above()})
+  for (int q : {layer_owner((l_lo - 1 + nz) % nz), layer_owner((l_hi + 1) % nz)})
     if (q != rank && std::find(peers.begin(), peers.end(), q) == peers.end())
       peers.push_back(q);
   std::vector<std::vector<int>> peer_layers(peers.size());
@@ -350,7 +351,7 @@ InsertionResult random_insertion(const InsertionParams& prm,
                   prm.density * 4.0 / 3.0 * std::numbers::pi * r * r * r);
   }
   out.n_owned = out.size();
-  decomp.migrate(out);
+  decomp.redistribute(out); // layers to the decomposition's subdomains
   return {s0, rounds};
 }
 

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <unordered_map>
@@ -65,27 +66,43 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
 } // namespace
 
 CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
-                     const SlabExtent& extent) {
+                     const Subdomain& extent) {
   const std::size_t n_owned = grains.n_owned, n_all = grains.size();
   double r_max = 0.0;
   for (std::size_t k = 0; k < n_all; ++k)
     r_max = std::max(r_max, grains.radius[k]);
   MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm);
 
-  // Container: periodic in x and y, bounded in z by the halo around the slab.
-  const double margin = 1e-9 * box.length.z;
-  const double z0 = extent.z_lo - extent.halo - margin, z1 = extent.z_hi + extent.halo + margin;
+  // Container: periodic along an unsplit x or y, bounded by the halo around the subdomain along
+  // a split direction (always z). A ghost along a split x or y arrives at its owner's wrapped
+  // coordinate and is unwrapped into the window here; `wrapped` keeps the serial coordinates
+  // so that face vectors are computed exactly as on one rank.
+  double lo[3], hi[3];
+  bool periodic[3];
+  int n_blocks[3];
   const double block = std::max(2.0 * r_max, 1e-3);
-  auto blocks = [&](double len) { return std::max(1, static_cast<int>(len / block)); };
-  voro::container_poly con(0.0, box.length.x, 0.0, box.length.y, z0, z1, blocks(box.length.x),
-                           blocks(box.length.y), blocks(z1 - z0), true, true, false, 8);
-  std::vector<Vec3> pos(n_all);
+  for (int d = 0; d < 3; ++d) {
+    periodic[d] = !extent.split[d];
+    const double margin = 1e-9 * box.length[d];
+    lo[d] = periodic[d] ? 0.0 : extent.lo[d] - extent.halo - margin;
+    hi[d] = periodic[d] ? box.length[d] : extent.hi[d] + extent.halo + margin;
+    n_blocks[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / block));
+  }
+  voro::container_poly con(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], n_blocks[0], n_blocks[1],
+                           n_blocks[2], periodic[0], periodic[1], false, 8);
+  std::vector<Vec3> pos(n_all), wrapped(n_all);
   for (std::size_t k = 0; k < n_all; ++k) {
     Vec3 p = grains.x[k];
     p.x -= box.length.x * std::floor(p.x / box.length.x);
     p.y -= box.length.y * std::floor(p.y / box.length.y);
     if (k < n_owned)
       p.z -= box.length.z * std::floor(p.z / box.length.z);
+    wrapped[k] = p;
+    for (int d = 0; d < 2; ++d)
+      if (extent.split[d] && k >= n_owned) {
+        const double start = extent.lo[d] - extent.halo;
+        p[d] -= box.length[d] * std::floor((p[d] - start) / box.length[d]);
+      }
     pos[k] = p;
     con.put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
   }
@@ -131,11 +148,16 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       // Exactness: grain j cuts this cell only if at some vertex v its power is lower,
       // |v − x_j|² − R_j² < |v − x_k|² − R_k² ≤ ρ² − R_k², and |v − x_j| ≥ d − ρ, so only
       // grains within ρ + sqrt(ρ² − R_k² + r_max²) of x_k can.
-      const double rho = std::sqrt(cell.max_radius_squared());
+      // voro++ keeps vertices at twice their offsets (max_radius_squared() of the cube
+      // [-1, 1]^3 is 12), so ρ is half the root.
+      const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
       const double r_k = grains.radius[k];
       const double reach = rho + std::sqrt(rho * rho - r_k * r_k + r_max * r_max);
-      const double room =
-          std::min(pos[k].z - (extent.z_lo - extent.halo), (extent.z_hi + extent.halo) - pos[k].z);
+      double room = std::numeric_limits<double>::infinity();
+      for (int d = 0; d < 3; ++d)
+        if (extent.split[d])
+          room = std::min({room, pos[k][d] - (extent.lo[d] - extent.halo),
+                           (extent.hi[d] + extent.halo) - pos[k][d]});
       if (reach > room && halo_problem.empty())
         halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
                        std::to_string(reach) + " but the ghost halo covers only " +
@@ -181,7 +203,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       } else {
         c = it->second;
       }
-      Vec3 d = box.minimum_image(pos[p] - pos[i], true, true, false);
+      Vec3 d = box.minimum_image(wrapped[p] - wrapped[i], true, true, false);
       const double ell = norm(d);
       g.face_cell.push_back(c);
       g.face_area.push_back(faces[i][f].area);

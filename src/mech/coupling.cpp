@@ -107,7 +107,7 @@ std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double
   return {p, std::sqrt(1.5 * ss)};
 }
 
-MechCoupling::MechCoupling(dem::Particles& grains, parallel::SlabDecomposition& decomp,
+MechCoupling::MechCoupling(dem::Particles& grains, parallel::Decomposition& decomp,
                            const geometry::Box& box, const dem::DemParams& dem,
                            const MechParams& mech, const water::WaterParams& water)
     : grains_(grains), decomp_(decomp), mech_(mech), water_(water), solver_(box, decomp, dem),

@@ -233,6 +233,18 @@ void read_tessellation_options(OptionReader& opts, SampleOptions& o) {
   o.tess_halo =
       opts.real("tess_halo", 4.0, "diameters",
                 "ghost halo of the tessellation, in largest diameters", Range::closed(1.0, 100.0));
+  const auto grid = opts.reals(
+      "decomp_grid", {0.0, 0.0, 0.0}, "",
+      "ranks px,py,pz of the domain decomposition along x,y,z (0,0,0: the grid of least ghost "
+      "volume whose subdomains are wider than the halo)",
+      Range::closed(0.0, 1.0e6));
+  if (grid.size() != 3 ||
+      std::any_of(grid.begin(), grid.end(), [](double t) { return t != std::floor(t); }) ||
+      ((grid[0] == 0.0 || grid[1] == 0.0 || grid[2] == 0.0) &&
+       !(grid[0] == 0.0 && grid[1] == 0.0 && grid[2] == 0.0)))
+    throw InputError("option -decomp_grid needs three whole numbers px,py,pz, each at least 1 "
+                     "(or 0,0,0 for an automatic grid)");
+  o.grid.n = {static_cast<int>(grid[0]), static_cast<int>(grid[1]), static_cast<int>(grid[2])};
   o.cache = opts.flag("packing_cache", true, "reuse a packing made before with the same options");
   o.cache_dir = opts.text("packing_cache_dir", "out/packings", "directory of the packing cache");
   o.export_csv = opts.text("packing_export", "",
@@ -265,12 +277,18 @@ void check_sample_options(const OptionReader& opts, SampleOptions& o) {
     throw InputError("option -dem_dt_safety must lie in (0, 1]");
   if (!(o.tess_halo >= 1.5))
     throw InputError("option -tess_halo must be at least 1.5 diameters");
+  if (int size = 1; !o.grid.automatic() && (MPI_Comm_size(PETSC_COMM_WORLD, &size), true) &&
+                    o.grid.count() != size)
+    throw InputError("option -decomp_grid: " + o.grid.str() + " is " +
+                     std::to_string(o.grid.count()) + " ranks, but the run has " +
+                     std::to_string(size));
   if (!(o.compaction.growth_rate > 0))
     throw InputError("option -dem_growth_rate must be positive");
   // An imported packing is read and checked now, so a bad file is refused before any output.
   if (!o.packing.import_file.empty() && !opts.help_requested())
     o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
-        PETSC_COMM_WORLD, o.packing.import_file, o.formats, o.overlap_tolerance, o.tess_halo));
+        PETSC_COMM_WORLD, o.packing.import_file, o.formats, o.overlap_tolerance, o.tess_halo,
+        o.grid));
 }
 
 /// The packing's identity: the cache key (untiled) and the options key (with the tiling).
@@ -379,7 +397,7 @@ void Sample::generate(const SampleOptions& o) {
   const double halo = o.tess_halo * 2.0 * p.radius_max;
   dem::InsertionResult inserted;
   {
-    parallel::SlabDecomposition decomp0(comm_, box0, halo);
+    parallel::Decomposition decomp0(comm_, box0, halo, o.grid);
     inserted = dem::random_insertion(ins, decomp0, grains_);
   }
   // Box from the solid volume actually drawn, so the compaction keeps the drawn radii (final
@@ -394,7 +412,7 @@ void Sample::generate(const SampleOptions& o) {
   const double lambda = box_.length.x / box0.length.x;
   for (std::size_t i = 0; i < grains_.n_owned; ++i)
     grains_.x[i] = box_.wrap(lambda * grains_.x[i]);
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, halo);
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, halo, options_.grid);
   decomp_->migrate(grains_);
   dem::CompactionParams compaction = o.compaction;
   compaction.initial_radius_scale = inserted.radius_scale * std::min(1.0, lambda);
@@ -422,7 +440,8 @@ void Sample::keep_drawn_radii(const dem::CompactionReport& rep) {
   box_.length = g * box_.length;
   for (std::size_t i = 0; i < grains_.n_owned; ++i)
     grains_.x[i] = box_.wrap(grains_.x[i]);
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, decomp_->halo());
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, decomp_->halo(),
+                                                      options_.grid);
   decomp_->migrate(grains_);
 }
 
@@ -431,7 +450,7 @@ void Sample::tile(const SampleOptions& o) {
   const geometry::Box tile_box = box_;
   dem::tile_packing(grains_, tile_box, o.tiles, comm_);
   box_ = dem::tiled_box(tile_box, o.tiles);
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(comm_, box_, halo);
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, halo, options_.grid);
   decomp_->redistribute(grains_);
   summary_.tiles = o.tiles.count();
   if (o.tile_relax_scale > 0.0) {
@@ -456,7 +475,8 @@ void Sample::tile(const SampleOptions& o) {
 
 ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
                                       const geometry::PackingFormatOptions& formats,
-                                      double overlap_tolerance, double tess_halo) {
+                                      double overlap_tolerance, double tess_halo,
+                                      const parallel::RankGrid& grid) {
   ImportedPacking in;
   // Every rank parses the file and keeps the grains of its slab (the slabs of the
   // decomposition are the equal z layers used here); the largest radius then sets the halo.
@@ -483,7 +503,7 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
   in.mean_diameter /= static_cast<double>(in.n_total);
   geometry::check_box_size(in.box, in.mean_diameter, path);
   // The decomposition's own check (box or slab thinner than the ghost halo), now.
-  parallel::SlabDecomposition probe(comm, in.box, tess_halo * 2.0 * in.radius_max);
+  parallel::Decomposition probe(comm, in.box, tess_halo * 2.0 * in.radius_max, grid);
   return in;
 }
 
@@ -492,16 +512,17 @@ void Sample::import_csv(const std::string& path) {
       options_.imported
           ? options_.imported
           : std::make_shared<const ImportedPacking>(read_imported_packing(
-                comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo));
+                comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo,
+                options_.grid));
   box_ = in->box;
-  decomp_ = std::make_unique<parallel::SlabDecomposition>(
-      comm_, box_, options_.tess_halo * 2.0 * in->radius_max);
+  decomp_ = std::make_unique<parallel::Decomposition>(
+      comm_, box_, options_.tess_halo * 2.0 * in->radius_max, options_.grid);
   grains_ = dem::Particles{};
   for (const auto& g : in->mine)
     grains_.push_back(g.id, g.x, {}, {}, g.radius,
                       4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
   grains_.n_owned = grains_.size();
-  decomp_->migrate(grains_);
+  decomp_->redistribute(grains_); // from the reader's z slabs to the rank grid
 }
 
 bool Sample::load_cache_or_warn(const std::string& path) {
@@ -527,8 +548,8 @@ bool Sample::load_cache(const std::string& path) {
                  f.read_double_attribute("/", "box_z")};
   const std::int64_t n = f.row_count("/grains/id");
   double r_max = f.read_double_attribute("/", "radius_max");
-  decomp_ =
-      std::make_unique<parallel::SlabDecomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max);
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max,
+                                                      options_.grid);
   grains_ = dem::Particles{};
   // Each rank reads its own contiguous block of rows (N/P, in chunks), then the grains go to
   // the owners of their slabs in one all-to-all: no rank reads or holds all N rows. The owned
@@ -550,7 +571,6 @@ bool Sample::load_cache(const std::string& path) {
   }
   grains_.n_owned = grains_.size();
   decomp_->redistribute(grains_);
-  decomp_->migrate(grains_);
   return true;
 }
 
@@ -583,7 +603,7 @@ void Sample::tessellate() {
     decomp_->migrate(grains_);
     decomp_->build_ghosts(grains_, decomp_->halo());
     graph = std::make_shared<geometry::CellGraph>(geometry::tessellate(
-        comm_, grains_.view(), box_, {decomp_->z_lo(), decomp_->z_hi(), decomp_->halo()}));
+        comm_, grains_.view(), box_, decomp_->subdomain()));
     grains_.clear_ghosts();
   }
   summary_.seconds_tessellation = seconds_since(t0);

@@ -28,7 +28,7 @@ struct Outcome {
 
 Outcome simulate(MPI_Comm comm) {
   const geometry::Box box{{5.0, 5.0, 12.0}};
-  parallel::SlabDecomposition decomp(comm, box, 1.2);
+  parallel::Decomposition decomp(comm, box, 1.2);
   InsertionParams ip;
   ip.n_grains = 300;
   ip.solid_fraction = 0.3;

@@ -29,7 +29,7 @@ struct RollingOutcome {
 
 RollingOutcome simulate_rolling(MPI_Comm comm, RollingModel rolling, TwistingModel twisting) {
   const geometry::Box box{{5.0, 5.0, 12.0}};
-  parallel::SlabDecomposition decomp(comm, box, 1.2);
+  parallel::Decomposition decomp(comm, box, 1.2);
   InsertionParams ip;
   ip.n_grains = 300;
   ip.solid_fraction = 0.3;

@@ -76,7 +76,7 @@ PairState pair_state(MPI_Comm comm, const Particles& p) {
 
 TEST_CASE("Two bridged grains rest where Hertz balances the capillary force", "[mpi][mech]") {
   const geometry::Box box{{4.0, 4.0, 12.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_WORLD, box, 1.5);
+  parallel::Decomposition decomp(MPI_COMM_WORLD, box, 1.5);
   Particles p = two_grains(MPI_COMM_WORLD, 0.05);
   DemParams dp;
   dp.global_damping = 0.3;
@@ -111,7 +111,7 @@ TEST_CASE("A bond pulls with Soulie's force up to its rupture distance, then not
   const double reach = mech::bridge_reach(wp, kV, kTheta, kR, kR);
   REQUIRE(reach == water::rupture_distance(water::RuptureRule::Paper, kV, kTheta));
   for (const double factor : {0.5, 0.999, 1.001, 1.5}) {
-    parallel::SlabDecomposition decomp(MPI_COMM_WORLD, box, 1.5);
+    parallel::Decomposition decomp(MPI_COMM_WORLD, box, 1.5);
     const double gap = factor * reach;
     Particles p = two_grains(MPI_COMM_WORLD, gap);
     DemParams dp;
@@ -136,7 +136,7 @@ TEST_CASE("A bond pulls with Soulie's force up to its rupture distance, then not
 
 TEST_CASE("Linear momentum of a periodic sample with bonds is conserved", "[mpi][mech]") {
   const geometry::Box box{{5.0, 5.0, 12.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_WORLD, box, 1.5);
+  parallel::Decomposition decomp(MPI_COMM_WORLD, box, 1.5);
   InsertionParams ip;
   ip.n_grains = 250;
   ip.solid_fraction = 0.35;

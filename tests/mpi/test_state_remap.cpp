@@ -15,7 +15,7 @@
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/tessellation.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 
 using namespace wetpack;
@@ -29,7 +29,7 @@ constexpr double A = 1.06, HALO = 4.4;
 /// (by up to that much), so each grain keeps its owner while the tessellation changes.
 std::shared_ptr<const geometry::CellGraph>
 tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways) {
-  parallel::SlabDecomposition decomp(comm, box, HALO);
+  parallel::Decomposition decomp(comm, box, HALO);
   dem::Particles p;
   for (int k = 0; k < NZ; ++k)
     for (int j = 0; j < NY; ++j)
@@ -47,14 +47,14 @@ tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways) {
           x[d] += sideways * (2.0 * geometry::unit_real(h) - 1.0);
         }
         x = box.wrap(x);
-        if (decomp.owner_of(x.z) == decomp.rank())
+        if (decomp.owner_of(x) == decomp.rank())
           p.push_back(id, x, {}, {}, r, 1.0);
       }
   p.n_owned = p.size();
   decomp.migrate(p);
   decomp.build_ghosts(p, HALO);
   return std::make_shared<const geometry::CellGraph>(
-      geometry::tessellate(comm, p.view(), box, {decomp.z_lo(), decomp.z_hi(), HALO}));
+      geometry::tessellate(comm, p.view(), box, decomp.subdomain(HALO)));
 }
 
 geometry::Box lattice_box() {

@@ -11,7 +11,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/dem/neighbor_list.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 using namespace wetpack;
 using namespace wetpack::dem;
@@ -36,7 +36,7 @@ TEST_CASE("Neighbour list equals brute force with size ratio 10 and periodic ima
   p.n_owned = n;
   for (double scale : {1.0, 0.8}) {
     const double halo = 2.0 * r_max * scale + skin;
-    parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, halo);
+    parallel::Decomposition decomp(MPI_COMM_SELF, box, halo);
     Particles q = p;
     decomp.migrate(q);
     decomp.build_ghosts(q);

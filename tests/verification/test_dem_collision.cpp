@@ -30,7 +30,7 @@ struct Collision {
 Collision collide(double r1, double r2, double v, double vt, const ContactParams& cp,
                   double dt_fraction) {
   geometry::Box box{{12.0, 12.0, 12.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 2.0);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 2.0);
   Particles p;
   const double m1 = 4.0 / 3.0 * M_PI * r1 * r1 * r1, m2 = 4.0 / 3.0 * M_PI * r2 * r2 * r2;
   const double gap = 1e-3;

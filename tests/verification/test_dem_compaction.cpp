@@ -28,7 +28,7 @@ Packed pack(std::uint64_t seed) {
   const double v_grain =
       4.0 / 3.0 * std::numbers::pi * (b * b * b * b - a * a * a * a) / (4 * (b - a));
   const geometry::Box box{{5.0, 5.0, 300 * v_grain / (1.0 - 0.37) / 25.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 1.2);
   Packed out;
   const InsertionResult ins = random_insertion(ip, decomp, out.p);
   DemParams dp;

@@ -14,7 +14,7 @@ using namespace wetpack::dem;
 
 TEST_CASE("Energy is conserved in an undamped frictionless periodic gas", "[dem][verification]") {
   const geometry::Box box{{6.0, 6.0, 7.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.5);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 1.5);
   InsertionParams ip;
   ip.n_grains = 150;
   ip.solid_fraction = 0.3;

@@ -58,7 +58,7 @@ std::pair<double, double> rolling_constants(const DemParams& dp, double dist) {
 TEST_CASE("Rolling torque of two grains: closed form, twist free, saturation",
           "[dem][rolling][verification]") {
   const geometry::Box box{{6.0, 6.0, 6.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 1.2);
   const DemParams dp = rolling_params();
   const auto [k_r, limit] = rolling_constants(dp, kGap);
   // n = +x; the spin about x is twist (free), about y and z rolling.
@@ -95,7 +95,7 @@ TEST_CASE("Rolling torque of two grains: closed form, twist free, saturation",
 
 TEST_CASE("Twisting torque of two grains: closed form and limit", "[dem][rolling][verification]") {
   const geometry::Box box{{6.0, 6.0, 6.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 1.2);
   DemParams dp = rolling_params();
   dp.contact.rolling = RollingModel::none;
   dp.contact.twisting = TwistingModel::marshall;
@@ -122,7 +122,7 @@ TEST_CASE("Twisting torque of two grains: closed form and limit", "[dem][rolling
 TEST_CASE("Rolling history persists through Particles::rolls and list rebuilds",
           "[dem][rolling][verification]") {
   const geometry::Box box{{6.0, 6.0, 6.0}};
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 1.2);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 1.2);
   const DemParams dp = rolling_params();
   Particles p = two_grains({0.0, 0.03, -0.05});
   {

@@ -15,7 +15,7 @@
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/tessellation.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 using namespace wetpack;
 
@@ -118,7 +118,7 @@ TEST_CASE("size ratio 10: tessellation of a bidisperse random packing stays exac
   p.n_owned = p.size();
   const double halo = 8.0;
   test::add_z_images(p, box, halo);
-  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
+  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, geometry::whole_box(box, halo));
   check_graph(g, box);
 }
 
@@ -142,7 +142,7 @@ TEST_CASE("the authors' packing imports and tessellates (skipped without ../shar
   p.n_owned = p.size();
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
-  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
+  auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, geometry::whole_box(box, halo));
   check_graph(g, box);
   // MODEL.md §2: the 0.2 min(R) gap rule gives exactly 10 944 candidate bridges on this packing.
   int pairs = 0;
@@ -163,7 +163,7 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003",
   const double solid =
       2500 * 4.0 / 3.0 * std::numbers::pi * (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a));
   geometry::Box box = geometry::box_for_porosity(solid, 0.37, pp.aspect);
-  parallel::SlabDecomposition decomp(MPI_COMM_SELF, box, 4.2);
+  parallel::Decomposition decomp(MPI_COMM_SELF, box, 4.2);
   dem::InsertionParams ins;
   ins.solid_fraction = 0.24;
   dem::Particles p;
@@ -190,7 +190,7 @@ TEST_CASE("the 2500-grain DEM packing reaches porosity 0.37 +- 0.003",
   p.clear_ghosts(); // the compaction's ghosts; the z images are added as the test does
   const double halo = 4.5;
   test::add_z_images(p, box, halo);
-  const auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
+  const auto g = geometry::tessellate(MPI_COMM_SELF, p.view(), box, geometry::whole_box(box, halo));
   const int n_slabs = static_cast<int>(box.length.z / 4.0);
   std::vector<double> slab_void(n_slabs, 0.0), slab_cell(n_slabs, 0.0);
   double sum_void = 0.0, sum_cell = 0.0;

@@ -38,7 +38,7 @@
 
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/particles.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 namespace wetpack::dem {
 
@@ -92,7 +92,7 @@ struct CompactionReport {
 /// and twisting for loose; relaxation with all of them). With the loose protocol the radii end
 /// scaled by s_jam. Throws InputError for a target porosity outside (0.2, 1) and RunError when
 /// max_steps is exceeded. Collective on decomp.comm().
-CompactionReport compact(Particles& p, parallel::SlabDecomposition& decomp, const DemParams& dem,
+CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const DemParams& dem,
                          const CompactionParams& params);
 
 } // namespace wetpack::dem

@@ -21,7 +21,7 @@
 #include "wetpack/dem/neighbor_list.hpp"
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/box.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 namespace wetpack::dem {
 
@@ -97,7 +97,7 @@ class DemSolver {
 public:
   /// `decomp` is not owned and must outlive the solver; its box must equal `box`.
   /// Throws InputError for invalid contact parameters or skin.
-  DemSolver(const geometry::Box& box, parallel::SlabDecomposition& decomp, const DemParams& params);
+  DemSolver(const geometry::Box& box, parallel::Decomposition& decomp, const DemParams& params);
 
   /// Migrates grains to their owners, builds ghosts and the list, chooses dt if params.dt = 0
   /// (global minimum), and evaluates the forces at the current state. Collective.
@@ -202,7 +202,7 @@ private:
   void add_extra_forces_and_damping(Particles& p); // tail of compute_forces
 
   geometry::Box box_;
-  parallel::SlabDecomposition& decomp_; // not owned
+  parallel::Decomposition& decomp_; // not owned
   DemParams params_;
   ContactModel model_;
   NeighborList list_;

@@ -26,7 +26,7 @@
 #include <functional>
 
 #include "wetpack/dem/particles.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 namespace wetpack::dem {
 
@@ -60,6 +60,6 @@ double mean_radius_power(const InsertionParams& params, int power);
 /// when the box is narrower than two inserted diameters or has fewer cell layers than ranks,
 /// RunError when the sampler returns a radius outside [radius_min, radius_max].
 InsertionResult random_insertion(const InsertionParams& params,
-                                 const parallel::SlabDecomposition& decomp, Particles& out);
+                                 const parallel::Decomposition& decomp, Particles& out);
 
 } // namespace wetpack::dem

@@ -16,7 +16,7 @@
 
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/box.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 namespace wetpack::dem {
 
@@ -33,7 +33,7 @@ geometry::Box tiled_box(const geometry::Box& box, const TileCounts& t);
 /// Replaces the owned grains of `p` (any rank layout on `comm`, positions in `box`, ghosts
 /// dropped) by this rank's copies of them, with their velocities and spin; spring history is
 /// dropped (cached and imported packings carry none either). The copies are
-/// not yet redistributed: call SlabDecomposition::redistribute on a decomposition of
+/// not yet redistributed: call Decomposition::redistribute on a decomposition of
 /// tiled_box(box, t). Returns the id stride. Throws InputError for a count below 1.
 /// Collective on `comm`.
 std::int64_t tile_packing(Particles& p, const geometry::Box& box, const TileCounts& t,

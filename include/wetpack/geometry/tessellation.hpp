@@ -11,17 +11,26 @@
 
 namespace wetpack::geometry {
 
-/// The slab of space whose grains a rank owns, and the ghost halo around it [length].
-struct SlabExtent {
-  double z_lo = 0.0, z_hi = 0.0, halo = 0.0;
+/// The box of space whose grains a rank owns, and the ghost halo around it [length]. Along a
+/// split direction the ghosts cover `halo` beyond both faces (z: with z shifted across the
+/// periodic cut; x, y: at their owners' wrapped coordinates); an unsplit x or y is periodic.
+struct Subdomain {
+  Vec3 lo, hi;       ///< owned box [lo, hi) [length]
+  double halo = 0.0; ///< ghost width [length]
+  bool split[3] = {false, false, true}; ///< x, y have ghosts (else periodic); z always has
 };
 
+/// The whole box as one subdomain (a serial run: x and y periodic, z images within `halo`).
+inline Subdomain whole_box(const Box& box, double halo) {
+  return {{0.0, 0.0, 0.0}, box.length, halo, {false, false, true}};
+}
+
 /// Tessellates the owned grains of `grains` (e.g. dem::Particles::view(); ghosts must cover
-/// `extent.halo` above and below the slab, with z shifted across the periodic cut).
+/// `extent.halo` around the subdomain along its split directions).
 /// Collective on `comm` (row numbering).
 /// Throws RunError when the halo is too thin to make every owned cell exact.
 CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
-                     const SlabExtent& extent);
+                     const Subdomain& extent);
 
 /// Volume of the part of sphere i beyond the radical plane shared with sphere j at centre
 /// distance `ell` (0 when the spheres do not overlap) [length^3].

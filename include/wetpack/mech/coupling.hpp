@@ -60,7 +60,7 @@ std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double
 class MechCoupling {
 public:
   /// Not owned: grains, decomp (their lifetimes exceed this object's).
-  MechCoupling(dem::Particles& grains, parallel::SlabDecomposition& decomp,
+  MechCoupling(dem::Particles& grains, parallel::Decomposition& decomp,
                const geometry::Box& box, const dem::DemParams& dem, const MechParams& mech,
                const water::WaterParams& water);
 
@@ -112,7 +112,7 @@ private:
   /// `p_air` of the held water); returns the stress error it acted on. Collective.
   double servo(double p_air);
   dem::Particles& grains_;
-  parallel::SlabDecomposition& decomp_;
+  parallel::Decomposition& decomp_;
   MechParams mech_;
   water::WaterParams water_;
   dem::DemSolver solver_;

@@ -18,7 +18,7 @@
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/geometry/packing_import.hpp"
 #include "wetpack/io/hdf5_file.hpp"
-#include "wetpack/parallel/slab_decomposition.hpp"
+#include "wetpack/parallel/decomposition.hpp"
 
 namespace wetpack::scene {
 
@@ -37,13 +37,15 @@ struct ImportedPacking {
 /// Collective.
 ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
                                       const geometry::PackingFormatOptions& formats,
-                                      double overlap_tolerance, double tess_halo);
+                                      double overlap_tolerance, double tess_halo,
+                                      const parallel::RankGrid& grid = {});
 
 struct SampleOptions {
   geometry::PackingParams packing;
   dem::DemParams dem;
   dem::CompactionParams compaction;
   double tess_halo = 4.0; ///< tessellation ghost halo, in largest diameters
+  parallel::RankGrid grid; ///< -decomp_grid (automatic: parallel::choose_grid)
   bool cache = true;      ///< reuse a packing generated before with the same options
   std::string cache_dir = "out/packings";
   std::string export_csv; ///< write the packing to this file (format: formats.export_format)
@@ -117,7 +119,7 @@ public:
   const SampleSummary& summary() const { return summary_; }
   /// The options that define the packing (cache key; also stored in state snapshots).
   const std::string& packing_key() const { return options_.options_key; }
-  parallel::SlabDecomposition& decomposition() { return *decomp_; }
+  parallel::Decomposition& decomposition() { return *decomp_; }
 
   /// Re-tessellates the owned grains (after grains moved) into a new graph; rebind the
   /// transport to graph_ptr() afterwards (FlowProblem::rebind). Collective.
@@ -143,7 +145,7 @@ private:
   MPI_Comm comm_;
   SampleOptions options_;
   geometry::Box box_;
-  std::unique_ptr<parallel::SlabDecomposition> decomp_;
+  std::unique_ptr<parallel::Decomposition> decomp_;
   dem::Particles grains_; ///< owned grains (+ ghosts while tessellating)
   std::shared_ptr<const geometry::CellGraph> graph_;
   SampleSummary summary_;
