@@ -56,8 +56,8 @@ double mean_radius_power(const InsertionParams& prm, int power) {
   return terms[0] / n;
 }
 
-InsertionResult random_insertion(const InsertionParams& prm,
-                                 const parallel::Decomposition& decomp, Particles& out) {
+InsertionResult random_insertion(const InsertionParams& prm, const parallel::Decomposition& decomp,
+                                 Particles& out) {
   const geometry::Box& box = decomp.box();
   const MPI_Comm comm = decomp.comm();
   const int rank = decomp.rank(), P = decomp.size();

@@ -130,6 +130,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   voro::voronoicell_neighbor cell;
   voro::c_loop_all loop(con);
   std::string halo_problem, engulfed;
+  double needed_halo = 0.0; // the halo every owned cell here would have been exact with
   if (loop.start())
     do {
       const int k = loop.pid();
@@ -153,11 +154,12 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
       const double r_k = grains.radius[k];
       const double reach = rho + std::sqrt(rho * rho - r_k * r_k + r_max * r_max);
-      double room = std::numeric_limits<double>::infinity();
+      double inner = std::numeric_limits<double>::infinity(); // to the nearest subdomain face
       for (int d = 0; d < 3; ++d)
         if (extent.split[d])
-          room = std::min({room, pos[k][d] - (extent.lo[d] - extent.halo),
-                           (extent.hi[d] + extent.halo) - pos[k][d]});
+          inner = std::min({inner, pos[k][d] - extent.lo[d], extent.hi[d] - pos[k][d]});
+      const double room = inner + extent.halo;
+      needed_halo = std::max(needed_halo, reach - inner);
       if (reach > room && halo_problem.empty())
         halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
                        std::to_string(reach) + " but the ghost halo covers only " +
@@ -167,6 +169,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
           if (halo_problem.empty())
             halo_problem = "the cell of grain " + std::to_string(grains.id[k]) +
                            " touches the edge of the ghost halo";
+          needed_halo = std::max(needed_halo, 2.0 * extent.halo);
           continue;
         }
         faces[k].push_back({neighbours[f], areas[f]});
@@ -176,8 +179,10 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   if (const std::string e = collective_failure(comm, engulfed.empty(), engulfed); !e.empty())
     throw RunError("tessellation: " + e);
   if (const std::string h = collective_failure(comm, halo_problem.empty(), halo_problem);
-      !h.empty())
-    throw RunError("tessellation: " + h + " (raise -tess_halo)");
+      !h.empty()) {
+    MPI_Allreduce(MPI_IN_PLACE, &needed_halo, 1, MPI_DOUBLE, MPI_MAX, comm);
+    throw HaloTooThin("tessellation: " + h + " (raise -tess_halo)", needed_halo);
+  }
 
   // Faces in CSR form, neighbours mapped to cells, sorted by neighbour grain id.
   g.face_begin.assign(1, 0);

@@ -240,15 +240,20 @@ void Decomposition::place() {
   ghost_shift_.clear();
 }
 
+double Decomposition::max_halo() const {
+  double h = std::numeric_limits<double>::infinity();
+  for (int d = 0; d < 3; ++d) {
+    const double width = hi_[d] - lo_[d];
+    if (d == 2)
+      h = std::min(h, width);
+    else if (grid_.n[d] > 1)
+      h = std::min({h, width, 0.5 * (box_.length[d] - width)});
+  }
+  return h;
+}
+
 geometry::Subdomain Decomposition::subdomain(double halo) const {
-  geometry::Subdomain s;
-  s.lo = lo_;
-  s.hi = hi_;
-  s.halo = halo;
-  s.split[0] = grid_.n[0] > 1;
-  s.split[1] = grid_.n[1] > 1;
-  s.split[2] = true;
-  return s;
+  return geometry::Subdomain(lo_, hi_, halo, grid_.n[0] > 1, grid_.n[1] > 1);
 }
 
 void Decomposition::set_box(const geometry::Box& box) {
@@ -298,8 +303,7 @@ void Decomposition::migrate(GrainRecords& p) const {
   int far_any = far ? 1 : 0, far_global = 0;
   MPI_Allreduce(&far_any, &far_global, 1, MPI_INT, MPI_MAX, comm_);
   if (far_global)
-    throw RunError(
-        "a grain moved further than one subdomain between two neighbour-list rebuilds");
+    throw RunError("a grain moved further than one subdomain between two neighbour-list rebuilds");
   const auto in = exchange(comm_, peers_, out, tag_migrate_size, tag_migrate);
 
   // Compact the staying grains, append the arrivals, restore the canonical order (by id).
@@ -377,8 +381,8 @@ void Decomposition::build_ghosts(GrainRecords& p, double halo) {
       bool needed = true;
       for (int d = 0; d < 3 && needed; ++d)
         needed = o.d[d] == 0 || (o.d[d] < 0 ? near_lo[d] : near_hi[d]);
-      if (needed && std::find(keys.begin(), keys.end(), std::pair{o.channel, o.z_wrap}) ==
-                        keys.end())
+      if (needed &&
+          std::find(keys.begin(), keys.end(), std::pair{o.channel, o.z_wrap}) == keys.end())
         keys.emplace_back(o.channel, o.z_wrap);
     }
     std::sort(keys.begin(), keys.end());
@@ -421,8 +425,8 @@ void Decomposition::build_ghosts(GrainRecords& p, double halo) {
     for (std::size_t k = 0; k < n; ++k) {
       std::int64_t id;
       std::memcpy(&id, &in[c][k * rec], sizeof id);
-      arrivals.push_back({id, in[c][k * rec + 1], static_cast<int>(c),
-                          static_cast<std::uint32_t>(k)});
+      arrivals.push_back(
+          {id, in[c][k * rec + 1], static_cast<int>(c), static_cast<std::uint32_t>(k)});
     }
   }
   std::sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) {

@@ -118,6 +118,8 @@ void print_summary(MPI_Comm comm, const SampleSummary& s) {
               static_cast<long long>(s.n_grains), origin.c_str(), s.porosity_nominal,
               s.porosity_cells, s.coordination, static_cast<long long>(s.n_faces),
               s.seconds_packing, s.seconds_tessellation);
+  PetscPrintf(comm, "wetpack: decomposition: rank grid %s, tessellation ghost halo %.3f\n",
+              s.rank_grid.c_str(), s.tess_halo);
   if (s.dem_steps > 0)
     PetscPrintf(comm, "wetpack: packing protocol: %lld DEM steps, %d quenches\n",
                 static_cast<long long>(s.dem_steps), s.quenches);

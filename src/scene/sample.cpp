@@ -231,8 +231,10 @@ void read_tiling_options(OptionReader& opts, SampleOptions& o) {
 void read_tessellation_options(OptionReader& opts, SampleOptions& o) {
   opts.section("Tessellation");
   o.tess_halo =
-      opts.real("tess_halo", 4.0, "diameters",
-                "ghost halo of the tessellation, in largest diameters", Range::closed(1.0, 100.0));
+      opts.real("tess_halo", 2.0, "diameters",
+                "first ghost halo of the tessellation, in largest diameters (grows when the "
+                "exactness check asks for more)",
+                Range::closed(1.0, 100.0));
   const auto grid = opts.reals(
       "decomp_grid", {0.0, 0.0, 0.0}, "",
       "ranks px,py,pz of the domain decomposition along x,y,z (0,0,0: the grid of least ghost "
@@ -286,9 +288,9 @@ void check_sample_options(const OptionReader& opts, SampleOptions& o) {
     throw InputError("option -dem_growth_rate must be positive");
   // An imported packing is read and checked now, so a bad file is refused before any output.
   if (!o.packing.import_file.empty() && !opts.help_requested())
-    o.imported = std::make_shared<const ImportedPacking>(read_imported_packing(
-        PETSC_COMM_WORLD, o.packing.import_file, o.formats, o.overlap_tolerance, o.tess_halo,
-        o.grid));
+    o.imported = std::make_shared<const ImportedPacking>(
+        read_imported_packing(PETSC_COMM_WORLD, o.packing.import_file, o.formats,
+                              o.overlap_tolerance, o.tess_halo, o.grid));
 }
 
 /// The packing's identity: the cache key (untiled) and the options key (with the tiling).
@@ -440,8 +442,7 @@ void Sample::keep_drawn_radii(const dem::CompactionReport& rep) {
   box_.length = g * box_.length;
   for (std::size_t i = 0; i < grains_.n_owned; ++i)
     grains_.x[i] = box_.wrap(grains_.x[i]);
-  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, decomp_->halo(),
-                                                      options_.grid);
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, decomp_->halo(), options_.grid);
   decomp_->migrate(grains_);
 }
 
@@ -508,12 +509,10 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
 }
 
 void Sample::import_csv(const std::string& path) {
-  const auto in =
-      options_.imported
-          ? options_.imported
-          : std::make_shared<const ImportedPacking>(read_imported_packing(
-                comm_, path, options_.formats, options_.overlap_tolerance, options_.tess_halo,
-                options_.grid));
+  const auto in = options_.imported ? options_.imported
+                                    : std::make_shared<const ImportedPacking>(read_imported_packing(
+                                          comm_, path, options_.formats, options_.overlap_tolerance,
+                                          options_.tess_halo, options_.grid));
   box_ = in->box;
   decomp_ = std::make_unique<parallel::Decomposition>(
       comm_, box_, options_.tess_halo * 2.0 * in->radius_max, options_.grid);
@@ -525,9 +524,18 @@ void Sample::import_csv(const std::string& path) {
   decomp_->redistribute(grains_); // from the reader's z slabs to the rank grid
 }
 
+namespace {
+/// The rank grid refused the cached packing's box: the user's options, not a damaged cache.
+struct GridRefused : InputError {
+  using InputError::InputError;
+};
+} // namespace
+
 bool Sample::load_cache_or_warn(const std::string& path) {
   try {
     return load_cache(path);
+  } catch (const GridRefused&) {
+    throw;
   } catch (const InputError& e) {
     // A damaged cache file is only a cache: say so and make the packing again (the new one
     // replaces it). Reads of the file fail alike on every rank, so all ranks get here.
@@ -548,8 +556,12 @@ bool Sample::load_cache(const std::string& path) {
                  f.read_double_attribute("/", "box_z")};
   const std::int64_t n = f.row_count("/grains/id");
   double r_max = f.read_double_attribute("/", "radius_max");
-  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max,
-                                                      options_.grid);
+  try {
+    decomp_ = std::make_unique<parallel::Decomposition>(
+        comm_, box_, options_.tess_halo * 2.0 * r_max, options_.grid);
+  } catch (const InputError& e) {
+    throw GridRefused(e.what());
+  }
   grains_ = dem::Particles{};
   // Each rank reads its own contiguous block of rows (N/P, in chunks), then the grains go to
   // the owners of their slabs in one all-to-all: no rank reads or holds all N rows. The owned
@@ -600,10 +612,30 @@ void Sample::tessellate() {
   std::shared_ptr<geometry::CellGraph> graph;
   {
     StageGuard stage(log_stage("Tessellate"));
-    decomp_->migrate(grains_);
-    decomp_->build_ghosts(grains_, decomp_->halo());
-    graph = std::make_shared<geometry::CellGraph>(geometry::tessellate(
-        comm_, grains_.view(), box_, decomp_->subdomain()));
+    // The halo starts at -tess_halo (or the one a tessellation before needed) and grows to what
+    // the exactness check asks for, within what the rank grid allows.
+    double halo = std::max(decomp_->halo(), summary_.tess_halo);
+    for (;;) {
+      decomp_->migrate(grains_);
+      decomp_->build_ghosts(grains_, halo);
+      try {
+        graph = std::make_shared<geometry::CellGraph>(
+            geometry::tessellate(comm_, grains_.view(), box_, decomp_->subdomain(halo)));
+        break;
+      } catch (const geometry::HaloTooThin& e) {
+        const double wider = std::max(1.05 * e.needed, 1.25 * halo);
+        if (wider > decomp_->max_halo()) {
+          std::ostringstream msg;
+          msg << e.what() << "; the rank grid " << decomp_->grid().str()
+              << " allows a halo of at most " << decomp_->max_halo()
+              << ": use fewer ranks or another -decomp_grid";
+          throw RunError(msg.str());
+        }
+        halo = std::min(wider, decomp_->max_halo());
+      }
+    }
+    summary_.tess_halo = halo;
+    summary_.rank_grid = decomp_->grid().str();
     grains_.clear_ghosts();
   }
   summary_.seconds_tessellation = seconds_since(t0);

@@ -42,9 +42,8 @@ TEST_CASE("grid: every rank grid tessellates as one rank does", "[mpi][grid]") {
     if (rank == 0)
       serial = test::gather_cells(MPI_COMM_SELF, test::tessellate_lattice(MPI_COMM_SELF, l, HALO));
     for (const parallel::RankGrid& grid : grids) {
-      const auto parallel =
-          test::gather_cells(PETSC_COMM_WORLD, test::tessellate_lattice(PETSC_COMM_WORLD, l, HALO,
-                                                                        grid));
+      const auto parallel = test::gather_cells(
+          PETSC_COMM_WORLD, test::tessellate_lattice(PETSC_COMM_WORLD, l, HALO, grid));
       if (rank != 0)
         continue;
       INFO("box " << l.nx << "x" << l.ny << "x" << l.nz << ", grid " << grid.str());
@@ -73,9 +72,10 @@ TEST_CASE("grid: fixed-dt transport on the most split rank grid equals the seria
     // One grid per box (the transport is the costly part): the one split along most directions.
     const auto grids = parallel::valid_grids(size, l.box(), HALO);
     REQUIRE(!grids.empty());
-    const parallel::RankGrid grid = *std::max_element(
-        grids.begin(), grids.end(),
-        [](const auto& a, const auto& b) { return split_directions(a) < split_directions(b); });
+    const parallel::RankGrid grid =
+        *std::max_element(grids.begin(), grids.end(), [](const auto& a, const auto& b) {
+          return split_directions(a) < split_directions(b);
+        });
     {
       const auto parallel = test::run_transport(
           PETSC_COMM_WORLD, test::tessellate_lattice(PETSC_COMM_WORLD, l, HALO, grid));

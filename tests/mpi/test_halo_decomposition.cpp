@@ -14,8 +14,8 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/dem/particles.hpp"
-#include "wetpack/parallel/reproducible_sum.hpp"
 #include "wetpack/parallel/decomposition.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
 
 using namespace wetpack;
 using namespace wetpack::dem;
@@ -209,8 +209,7 @@ TEST_CASE("A halo thicker than a slab is refused on every rank", "[mpi][halo]") 
   int size = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   const double thickness = 9.0 / size;
-  CHECK_THROWS_AS(parallel::Decomposition(MPI_COMM_WORLD, test_box, 1.01 * thickness),
-                  InputError);
+  CHECK_THROWS_AS(parallel::Decomposition(MPI_COMM_WORLD, test_box, 1.01 * thickness), InputError);
   try {
     parallel::Decomposition(MPI_COMM_WORLD, test_box, 1.01 * thickness);
   } catch (const InputError& e) {

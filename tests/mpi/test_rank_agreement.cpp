@@ -29,8 +29,8 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
   const auto parallel = test::gather_cells(PETSC_COMM_WORLD, g);
   if (rank != 0)
     return;
-  const auto serial = test::gather_cells(MPI_COMM_SELF,
-                                         test::tessellate_lattice(MPI_COMM_SELF, column, HALO));
+  const auto serial =
+      test::gather_cells(MPI_COMM_SELF, test::tessellate_lattice(MPI_COMM_SELF, column, HALO));
   REQUIRE(parallel.size() == static_cast<std::size_t>(column.nx * column.ny * column.nz));
   REQUIRE(serial.size() == parallel.size());
   const test::CellDifference d = test::compare_cells(parallel, serial);
@@ -62,8 +62,8 @@ TEST_CASE("ranks: fixed-dt implicit transport gives the same water field", "[mpi
   // The field must have changed for the comparison to mean something.
   for (std::size_t i = 0; i < serial_graph.n_owned; ++i) {
     const auto id = serial_graph.gid[i];
-    moved = std::max(moved,
-                     std::abs(serial.at(id) - test::initial_water(id, serial_graph.void_volume[i])));
+    moved = std::max(
+        moved, std::abs(serial.at(id) - test::initial_water(id, serial_graph.void_volume[i])));
   }
   CHECK(moved > 1e-3 * vmax);
   INFO("max |dV| = " << worst << " of max V " << vmax);

@@ -90,7 +90,7 @@ inline geometry::CellGraph lattice_graph(int nx, int ny, int nz, unsigned seed, 
                                          double a = 1.06, double jitter = 0.01) {
   const double halo = 3.5 * a;
   dem::Particles p = lattice_grains(nx, ny, nz, a, 0.475, 0.525, jitter, seed, box, halo);
-  return geometry::tessellate(MPI_COMM_SELF, p.view(), box, {0.0, box.length.z, halo});
+  return geometry::tessellate(MPI_COMM_SELF, p.view(), box, geometry::whole_box(box, halo));
 }
 
 } // namespace wetpack::test

@@ -60,9 +60,8 @@ std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double
 class MechCoupling {
 public:
   /// Not owned: grains, decomp (their lifetimes exceed this object's).
-  MechCoupling(dem::Particles& grains, parallel::Decomposition& decomp,
-               const geometry::Box& box, const dem::DemParams& dem, const MechParams& mech,
-               const water::WaterParams& water);
+  MechCoupling(dem::Particles& grains, parallel::Decomposition& decomp, const geometry::Box& box,
+               const dem::DemParams& dem, const MechParams& mech, const water::WaterParams& water);
 
   /// Sets the DEM up on the grains as they are now (after a tessellation) and takes their
   /// positions as the reference of max_displacement(). Quasistatic: the grains start at rest

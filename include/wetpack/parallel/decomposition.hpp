@@ -72,6 +72,8 @@ public:
   Vec3 hi() const { return hi_; } ///< upper corner (exclusive) [length]
   double z_lo() const { return lo_.z; }
   double z_hi() const { return hi_.z; }
+  /// The widest ghost halo build_ghosts accepts for this grid and box [length].
+  double max_halo() const;
   /// The owned box with ghost width `halo` (the constructor's by default), for tessellate.
   geometry::Subdomain subdomain(double halo) const;
   geometry::Subdomain subdomain() const { return subdomain(halo_); }
@@ -118,9 +120,9 @@ private:
   /// Ghost traffic with one neighbouring rank (possibly this one, along an unsplit z).
   struct Channel {
     int rank = 0;
-    std::vector<std::uint32_t> send;       ///< owned indices sent, in send order
-    std::vector<double> send_shift;        ///< z shift the receiver applies to each [length]
-    std::vector<std::uint32_t> recv_slot;  ///< ghost slot (index − n_owned) of each receive
+    std::vector<std::uint32_t> send;      ///< owned indices sent, in send order
+    std::vector<double> send_shift;       ///< z shift the receiver applies to each [length]
+    std::vector<std::uint32_t> recv_slot; ///< ghost slot (index − n_owned) of each receive
   };
   /// A neighbour offset in the rank grid, where it leads, and the z shift a grain sent that
   /// way takes at the receiver (-1, 0, +1 times Lz).

@@ -44,9 +44,9 @@ struct SampleOptions {
   geometry::PackingParams packing;
   dem::DemParams dem;
   dem::CompactionParams compaction;
-  double tess_halo = 4.0; ///< tessellation ghost halo, in largest diameters
+  double tess_halo = 2.0;  ///< first tessellation ghost halo, in largest diameters
   parallel::RankGrid grid; ///< -decomp_grid (automatic: parallel::choose_grid)
-  bool cache = true;      ///< reuse a packing generated before with the same options
+  bool cache = true;       ///< reuse a packing generated before with the same options
   std::string cache_dir = "out/packings";
   std::string export_csv; ///< write the packing to this file (format: formats.export_format)
   geometry::PackingFormatOptions formats; ///< import/export formats and the box of an xyzr file
@@ -95,6 +95,8 @@ struct SampleSummary {
   int quenches = 0;       ///< kinetic quenches of the relaxations (compaction.hpp)
   std::int64_t dem_steps = 0;
   double seconds_packing = 0.0, seconds_tessellation = 0.0;
+  double tess_halo = 0.0; ///< ghost halo of the last tessellation [length] (grown if it had to)
+  std::string rank_grid;  ///< the decomposition's rank grid, "px x py x pz"
 };
 
 class Sample {
