@@ -24,3 +24,12 @@ foreach(script references work_precision stability_map solver_study dt_convergen
   set_tests_properties(bench_${script} PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endforeach()
+
+# Scaling study (issue 11, item 4), tiny mode: 300 and 600 (tiled) grains, 1 and 2 ranks.
+add_test(NAME bench_scaling
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scaling.py --tiny
+                 --build $<TARGET_FILE_DIR:wetpack> --out ${BENCH_TINY}/scaling
+                 --cache ${BENCH_TINY}/packings)
+set_tests_properties(bench_scaling PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench
+                     TIMEOUT 300 PROCESSORS 2
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

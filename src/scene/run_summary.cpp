@@ -3,6 +3,8 @@
 // the sample and the options in force. Written once, at the end of the run.
 #include "wetpack/scene/run_summary.hpp"
 
+#include <sys/resource.h>
+
 #include <petscsys.h>
 
 #include <algorithm>
@@ -201,13 +203,23 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
     o << (first ? "" : ", ") << json_string(name) << ": " << json_number(t);
     first = false;
   }
-  o << "},\n  \"options\": " << options_json(info.resolved_options) << "\n}\n";
+  o << "}";
+  if (info.peak_memory_total > 0.0)
+    o << ",\n  \"peak_memory_bytes\": {\"total\": " << json_number(info.peak_memory_total)
+      << ", \"max_rank\": " << json_number(info.peak_memory_max_rank) << "}";
+  o << ",\n  \"options\": " << options_json(info.resolved_options) << "\n}\n";
   return o.str();
 }
 
 void write_run_summary(MPI_Comm comm, const std::string& dir,
                        const std::vector<StepRecord>& records, const RunSummaryInfo& info) {
-  io::write_text_file(comm, dir + "/summary.json", run_summary_json(records, info), true);
+  RunSummaryInfo with_memory = info;
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const double mine = 1024.0 * static_cast<double>(ru.ru_maxrss); // Linux: kilobytes
+  MPI_Allreduce(&mine, &with_memory.peak_memory_total, 1, MPI_DOUBLE, MPI_SUM, comm);
+  MPI_Allreduce(&mine, &with_memory.peak_memory_max_rank, 1, MPI_DOUBLE, MPI_MAX, comm);
+  io::write_text_file(comm, dir + "/summary.json", run_summary_json(records, with_memory), true);
 }
 
 } // namespace wetpack::scene

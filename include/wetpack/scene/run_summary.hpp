@@ -38,6 +38,9 @@ struct RunSummaryInfo {
   std::map<std::string, double> stage_seconds;
   std::int64_t n_grains = 0;
   double porosity = 0.0, mean_diameter = 0.0;
+  /// Peak resident memory so far [bytes]: summed over ranks and the largest rank's
+  /// (getrusage; filled by write_run_summary, 0 = not measured).
+  double peak_memory_total = 0.0, peak_memory_max_rank = 0.0;
 };
 
 /// The last complete loop of `records`: the highest cycle k ≥ 1 with a drainage and a wetting
@@ -56,7 +59,8 @@ double psi_on_branch(const std::vector<double>& S, const std::vector<double>& ps
 /// JSON text of the summary. Pure function.
 std::string run_summary_json(const std::vector<StepRecord>& records, const RunSummaryInfo& info);
 
-/// Writes DIR/summary.json atomically (rank 0; collective). RunError if it cannot be written.
+/// Writes DIR/summary.json atomically (rank 0; collective), with the ranks' peak memory.
+/// RunError if it cannot be written.
 void write_run_summary(MPI_Comm comm, const std::string& dir,
                        const std::vector<StepRecord>& records, const RunSummaryInfo& info);
 
