@@ -69,8 +69,26 @@ void DemSolver::setup(Particles& p, bool evaluate) {
 void DemSolver::rebuild(Particles& p) {
   if (springs_in_list_)
     store_springs(p); // migration carries p.springs
-  decomp_.migrate(p);
-  decomp_.build_ghosts(p, 2.0 * r_max_ * radius_scale_ + params_.skin + bond_range_);
+  const double range = 2.0 * r_max_ * radius_scale_ + params_.skin + bond_range_;
+  double slack = 0.0; // kept grains outside their subdomain widen every rank's halo
+  if (keep_owners_) {
+    decomp_.keep_owned(p);
+    const double local = decomp_.outside_distance(p);
+    MPI_Allreduce(&local, &slack, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+    double narrowest = std::numeric_limits<double>::infinity();
+    for (int d = 0; d < 3; ++d)
+      if (d == 2 || decomp_.grid().n[d] > 1)
+        narrowest = std::min(narrowest, decomp_.hi()[d] - decomp_.lo()[d]);
+    if (range + 2.0 * slack > narrowest)
+      throw RunError("DEM: a grain kept by its rank lies " + std::to_string(slack) +
+                     " outside its subdomain, too far for the ghost halo of subdomains " +
+                     std::to_string(narrowest) +
+                     " wide (re-tessellate more often: "
+                     "-mech_retess_fraction, or fewer ranks)");
+  } else {
+    decomp_.migrate(p);
+  }
+  decomp_.build_ghosts(p, range + slack);
   list_.build(p, box_, params_.skin, radius_scale_);
   load_springs(p);
   resolve_bonds(p);

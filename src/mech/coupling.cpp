@@ -114,6 +114,9 @@ MechCoupling::MechCoupling(dem::Particles& grains, parallel::Decomposition& deco
       law_(bridge_bond_law(water)), box_(box) {
   solver_.set_global_damping(mech.mode == MechMode::Quasistatic ? mech.global_damping
                                                                 : dem.global_damping);
+  // The flow's cells are the owned grains until the next tessellation: no grain changes rank
+  // in between, so when the sample is re-tessellated does not depend on the rank grid.
+  solver_.set_keep_owners(true);
 }
 
 void MechCoupling::start() {

@@ -313,6 +313,40 @@ void Decomposition::migrate(GrainRecords& p) const {
   p.sort_owned_by_id();
 }
 
+void Decomposition::keep_owned(GrainRecords& p) const {
+  p.drop_ghosts();
+  // x and y wrapped as always; z at the image nearest the subdomain, so that a grain that
+  // crossed the periodic cut keeps its neighbours (z has no minimum image). Inside the
+  // subdomain nothing changes.
+  const double lz = box_.length.z, zc = 0.5 * (lo_.z + hi_.z);
+  for (std::size_t i = 0; i < p.owned_count(); ++i) {
+    Vec3 x = p.position(i);
+    const double z = x.z;
+    x = box_.wrap(x);
+    x.z = z;
+    if (z < lo_.z || z >= hi_.z)
+      x.z -= lz * std::nearbyint((z - zc) / lz);
+    p.set_position(i, x);
+  }
+}
+
+double Decomposition::outside_distance(const GrainRecords& p) const {
+  double out = 0.0;
+  for (std::size_t i = 0; i < p.owned_count(); ++i) {
+    const Vec3 x = p.position(i);
+    for (int d = 0; d < 3; ++d) {
+      if (d < 2 && grid_.n[d] == 1)
+        continue;
+      const double len = box_.length[d];
+      double u = x[d];
+      if (u < lo_[d] || u >= hi_[d])
+        u -= len * std::nearbyint((u - 0.5 * (lo_[d] + hi_[d])) / len);
+      out = std::max({out, lo_[d] - u, u - hi_[d]});
+    }
+  }
+  return out;
+}
+
 void Decomposition::redistribute(GrainRecords& p) const {
   p.drop_ghosts();
   const std::size_t n_owned = p.owned_count();
@@ -371,8 +405,14 @@ void Decomposition::build_ghosts(GrainRecords& p, double halo) {
     const Vec3 x = p.position(i);
     bool near_lo[3], near_hi[3];
     for (int d = 0; d < 3; ++d) {
-      near_lo[d] = x[d] < lo_[d] + halo;
-      near_hi[d] = x[d] >= hi_[d] - halo;
+      // The image nearest the subdomain (a grain kept by keep_owned may have wrapped across
+      // the periodic boundary); for a grain inside it, its own coordinate.
+      const double len = box_.length[d];
+      double u = x[d];
+      if (u < lo_[d] || u >= hi_[d])
+        u -= len * std::nearbyint((u - 0.5 * (lo_[d] + hi_[d])) / len);
+      near_lo[d] = u < lo_[d] + halo;
+      near_hi[d] = u >= hi_[d] - halo;
     }
     if (!(near_lo[0] || near_hi[0] || near_lo[1] || near_hi[1] || near_lo[2] || near_hi[2]))
       continue;

@@ -126,6 +126,11 @@ public:
   /// it): the decomposition follows, the list is rebuilt and the forces re-evaluated.
   /// Collective.
   void set_box(Particles& p, const geometry::Box& box);
+
+  /// With `keep` true, rebuilds keep every grain on its rank (Decomposition::keep_owned)
+  /// instead of migrating it: the coupled mechanics, whose flow cells are the owned grains
+  /// until the next tessellation. The forces do not depend on which rank owns a grain.
+  void set_keep_owners(bool keep) { keep_owners_ = keep; }
   const geometry::Box& box() const { return box_; }
 
   double dt() const { return dt_; }
@@ -203,6 +208,7 @@ private:
 
   geometry::Box box_;
   parallel::Decomposition& decomp_; // not owned
+  bool keep_owners_ = false;
   DemParams params_;
   ContactModel model_;
   NeighborList list_;

@@ -41,9 +41,9 @@ struct RelaxResult {
   std::int64_t substeps = 0;
   double kinetic_energy_per_grain = 0.0; ///< at the end [energy]
   bool at_rest = false;                  ///< below the threshold before max_substeps
-  bool owners_changed = false;           ///< a grain changed rank: re-tessellate
-  bool box_changed = false;              ///< the servo moved the box
-  double stress_error = 0.0;             ///< servoed stress − target at the end [stress]
+  bool owners_changed = false; ///< a grain changed rank (none should: DemSolver keeps owners)
+  bool box_changed = false;    ///< the servo moved the box
+  double stress_error = 0.0;   ///< servoed stress − target at the end [stress]
 };
 
 /// Mean stresses of a state, compression positive (README "Stresses").

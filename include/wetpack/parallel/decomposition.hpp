@@ -93,6 +93,19 @@ public:
   /// sorted by id. Collective.
   void migrate(GrainRecords& p) const;
 
+  /// Wraps owned positions into the box and drops ghosts, but moves no grain: each stays with
+  /// its rank even when its centre has left the subdomain (by less than the halo's slack), so
+  /// ownership does not depend on when neighbour lists are rebuilt. build_ghosts still sends
+  /// every grain to each rank whose halo it lies in. For the coupled mechanics between two
+  /// tessellations (the flow's cells are the owned grains). Local.
+  void keep_owned(GrainRecords& p) const;
+
+  /// Largest distance by which an owned centre lies outside this rank's subdomain, along any
+  /// direction that exchanges ghosts (nearest periodic image; 0 when all are inside) [length].
+  /// After keep_owned, build_ghosts needs the halo widened by its maximum over the ranks.
+  /// Local.
+  double outside_distance(const GrainRecords& p) const;
+
   /// migrate() without the neighbour limit: every owned grain goes to the owner of its centre,
   /// however far (one all-to-all; for set-up steps such as tiling, not for every step).
   /// Owned grains come out sorted by id. Collective.
