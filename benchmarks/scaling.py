@@ -32,14 +32,7 @@ import wpbench  # noqa: E402  (shared run/CSV helpers of the benchmarks)
 COLUMNS = ["grains", "ranks", "tiles", "status", "wall_s", "cpu_s", "load",
            "packing_s", "tessellation_s", "transport_s", "steps", "newton", "krylov",
            "us_per_cell_newton", "krylov_per_newton", "peak_rss_mb", "bytes_per_grain",
-           "marginal_bytes_per_grain", "petsc_mat_mb", "petsc_vec_mb", "petsc_pc_mb",
-           "petsc_ksp_mb", "halo"]
-
-
-def log_memory(log, kind):
-    """Bytes PETSc's -log_view lists for an object type (0 when the table lacks it)."""
-    m = re.search(r"^\s*%s\s+\d+\s+\d+\s+(\d+)" % re.escape(kind), log, re.M)
-    return float(m.group(1)) if m else 0.0
+           "marginal_bytes_per_grain", "transport_cpu_s", "halo"]
 
 
 def run_one(build, base, tiles, ranks, steps, dt, cache, out):
@@ -91,9 +84,10 @@ def run_one(build, base, tiles, ranks, steps, dt, cache, out):
             row["krylov_per_newton"] = row["krylov"] / it
         if n:
             row["bytes_per_grain"] = rss_total / n
-    for col, kind in (("petsc_mat_mb", "Matrix"), ("petsc_vec_mb", "Vector"),
-                      ("petsc_pc_mb", "Preconditioner"), ("petsc_ksp_mb", "Krylov Solver")):
-        row[col] = log_memory(text, kind) / 2**20
+    if isinstance(row.get("transport_s"), float) and wall > 0:
+        # On a loaded machine wall time overstates the work: the transport's share of the
+        # run's CPU time (user + system of all ranks) is the load-independent estimate.
+        row["transport_cpu_s"] = row["transport_s"] * row["cpu_s"] / wall
     return row
 
 
