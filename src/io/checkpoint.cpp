@@ -4,7 +4,11 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
@@ -74,26 +78,90 @@ CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path,
   return g;
 }
 
-/// The directed faces whose own grain is in `owned`.
+using FaceKey = std::pair<std::int64_t, std::int64_t>;
+struct FaceKeyHash {
+  std::size_t operator()(const FaceKey& k) const {
+    return std::hash<std::int64_t>()(k.first * 1000003 ^ k.second);
+  }
+};
+
+/// The bridge rows (faces with i < j, in their order, with the reverse flag) and the directed
+/// faces not implied by a row, from every active directed face of this rank's owned grains.
+struct SplitFaces {
+  CheckpointFaces rows, others;
+  std::vector<std::int32_t> reverse;
+};
+
+SplitFaces split_faces(const CheckpointFaces& d, std::span<const std::int64_t> owned) {
+  const std::unordered_set<std::int64_t> mine(owned.begin(), owned.end());
+  std::unordered_map<FaceKey, std::size_t, FaceKeyHash> index;
+  index.reserve(d.i.size());
+  for (std::size_t k = 0; k < d.i.size(); ++k)
+    index[{d.i[k], d.j[k]}] = k;
+  // The reverse of face k is implied when this rank owns both grains and that face holds the
+  // same bits (a face whose other grain is a ghost here is written by that grain's rank).
+  auto same_reverse = [&](std::size_t k) {
+    if (!mine.count(d.j[k]))
+      return false;
+    const auto it = index.find({d.j[k], d.i[k]});
+    return it != index.end() &&
+           std::bit_cast<std::uint64_t>(d.theta[it->second]) ==
+               std::bit_cast<std::uint64_t>(d.theta[k]) &&
+           std::bit_cast<std::uint64_t>(d.V_ref[it->second]) ==
+               std::bit_cast<std::uint64_t>(d.V_ref[k]);
+  };
+  SplitFaces out;
+  for (std::size_t k = 0; k < d.i.size(); ++k) {
+    CheckpointFaces& to = d.i[k] < d.j[k] ? out.rows : out.others;
+    if (d.i[k] < d.j[k])
+      out.reverse.push_back(same_reverse(k) ? 1 : 0);
+    else if (same_reverse(k))
+      continue; // restored from the row of (j, i)
+    to.i.push_back(d.i[k]);
+    to.j.push_back(d.j[k]);
+    to.theta.push_back(d.theta[k]);
+    to.V_ref.push_back(d.V_ref[k]);
+  }
+  return out;
+}
+
+/// The directed faces whose own grain is in `owned`: from the bridge rows (face i -> j, and
+/// j -> i where the row says so) and the other directed faces.
 CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
-  std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t k = 0; k < owned.size(); ++k)
-    index[owned[k]] = k;
+  const std::unordered_set<std::int64_t> mine(owned.begin(), owned.end());
   CheckpointFaces out;
-  const std::int64_t n = f.row_count(ds::kFaceI), block = 1 << 16;
+  auto keep = [&](std::int64_t i, std::int64_t j, double theta, double V_ref) {
+    out.i.push_back(i);
+    out.j.push_back(j);
+    out.theta.push_back(theta);
+    out.V_ref.push_back(V_ref);
+  };
+  const std::int64_t block = 1 << 16;
+  const std::int64_t n = f.row_count(ds::kBridgeI);
   for (std::int64_t b = 0; b < n; b += block) {
     const std::int64_t e = std::min(n, b + block);
+    const auto i = f.read_rows<std::int64_t>(ds::kBridgeI, b, e);
+    const auto j = f.read_rows<std::int64_t>(ds::kBridgeJ, b, e);
+    const auto th = f.read_rows<double>(ds::kBridgeTheta, b, e);
+    const auto vr = f.read_rows<double>(ds::kBridgeV, b, e);
+    const auto rev = f.read_rows<std::int32_t>(ds::kBridgeReverse, b, e);
+    for (std::size_t k = 0; k < i.size(); ++k) {
+      if (mine.count(i[k]))
+        keep(i[k], j[k], th[k], vr[k]);
+      if (rev[k] != 0 && mine.count(j[k]))
+        keep(j[k], i[k], th[k], vr[k]);
+    }
+  }
+  const std::int64_t m = f.row_count(ds::kFaceI);
+  for (std::int64_t b = 0; b < m; b += block) {
+    const std::int64_t e = std::min(m, b + block);
     const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, e);
     const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, e);
     const auto th = f.read_rows<double>(ds::kFaceTheta, b, e);
     const auto vr = f.read_rows<double>(ds::kFaceVref, b, e);
     for (std::size_t k = 0; k < i.size(); ++k)
-      if (index.count(i[k])) {
-        out.i.push_back(i[k]);
-        out.j.push_back(j[k]);
-        out.theta.push_back(th[k]);
-        out.V_ref.push_back(vr[k]);
-      }
+      if (mine.count(i[k]))
+        keep(i[k], j[k], th[k], vr[k]);
   }
   return out;
 }
@@ -102,17 +170,45 @@ CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
 
 void write_checkpoint(H5File& f, const Checkpoint& c) {
   write_header(f, c.header);
+  f.write_1d(ds::kGrainId, c.grains.gid);
   f.write_1d(ds::kWater, c.grains.water, "length^3");
   f.write_1d(ds::kLastChange, c.grains.last_change, "length^3");
-  f.write_1d(ds::kFaceI, c.faces.i);
-  f.write_1d(ds::kFaceJ, c.faces.j);
-  f.write_1d(ds::kFaceTheta, c.faces.theta, "rad");
-  f.write_1d(ds::kFaceVref, c.faces.V_ref, "length^3");
+  const SplitFaces s = split_faces(c.faces, c.grains.gid);
+  // The grain ids of the bridge rows as 32-bit integers when every id fits (the reader
+  // converts): a third of the bytes of a bridge row's identity.
+  long long largest = 0;
+  for (std::size_t k = 0; k < s.rows.i.size(); ++k)
+    largest = std::max<long long>(largest, std::max(std::abs(s.rows.i[k]), std::abs(s.rows.j[k])));
+  MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_LONG_LONG, MPI_MAX, f.comm());
+  if (largest <= std::numeric_limits<std::int32_t>::max()) {
+    const std::vector<std::int32_t> i32(s.rows.i.begin(), s.rows.i.end());
+    const std::vector<std::int32_t> j32(s.rows.j.begin(), s.rows.j.end());
+    f.write_1d(ds::kBridgeI, i32);
+    f.write_1d(ds::kBridgeJ, j32);
+  } else {
+    f.write_1d(ds::kBridgeI, s.rows.i);
+    f.write_1d(ds::kBridgeJ, s.rows.j);
+  }
+  f.write_1d(ds::kBridgeTheta, s.rows.theta, "rad");
+  f.write_1d(ds::kBridgeV, s.rows.V_ref, "length^3");
+  f.write_1d(ds::kBridgeReverse, s.reverse);
+  f.write_1d(ds::kFaceI, s.others.i);
+  f.write_1d(ds::kFaceJ, s.others.j);
+  f.write_1d(ds::kFaceTheta, s.others.theta, "rad");
+  f.write_1d(ds::kFaceVref, s.others.V_ref, "length^3");
   int rank = 0;
   MPI_Comm_rank(f.comm(), &rank);
   const std::vector<double> none;
   f.write_2d(ds::kRecords, rank == 0 ? c.records : none, kRecordColumns);
   f.write_1d(ds::kTurningTimes, rank == 0 ? c.turning_times : none, "time");
+}
+
+std::string state_geometry_path(const H5File& f, const std::string& path) {
+  if (!f.has_attribute("/", kGeometryAttribute))
+    throw InputError(path + ": names no geometry file (root attribute " +
+                     std::string(kGeometryAttribute) + ")");
+  const std::string name = f.read_string_attribute("/", kGeometryAttribute);
+  return (std::filesystem::path(path).parent_path() / name).string();
 }
 
 void require_state_schema(H5File& f, const std::string& path) {

@@ -3,6 +3,7 @@
 // over the ranks.
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "wetpack/core/collective.hpp"
@@ -49,7 +50,7 @@ std::string key_difference(const std::string& file_key, const std::string& run_k
 void check_identity(H5File& f, const std::string& path, const CheckpointExpectation& e) {
   const std::int64_t n = f.read_int_attribute("/", "n_grains");
   if (n < 1 || n != f.row_count(ds::kGrainId) || n != f.row_count(ds::kWater) ||
-      n != f.row_count(ds::kLastChange) || n != f.row_count(ds::kVoidVolume))
+      n != f.row_count(ds::kLastChange))
     throw InputError(path + ": the grain count " + std::to_string(n) +
                      " does not match its datasets");
   if (e.n_grains >= 0 && n != e.n_grains)
@@ -96,24 +97,21 @@ void check_scalars(H5File& f, const std::string& path) {
     throw InputError(path + ": cycle 0 is the initial wetting, but direction is drainage");
 }
 
-/// Water, void volumes and predictor per grain; returns Σ V over all grains.
+/// Water and predictor per grain (their bound by the void volume needs the cells, which the
+/// restart checks once it has rebuilt them); returns Σ V over all grains.
 double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
   std::string problem;
   double sum = 0.0;
   for_my_rows(comm, f.row_count(ds::kGrainId), [&](std::int64_t b, std::int64_t e) {
     const auto id = f.read_rows<std::int64_t>(ds::kGrainId, b, e);
     const auto V = f.read_rows<double>(ds::kWater, b, e);
-    const auto Vv = f.read_rows<double>(ds::kVoidVolume, b, e);
     const auto dV = f.read_rows<double>(ds::kLastChange, b, e);
     for (std::size_t k = 0; k < id.size() && problem.empty(); ++k) {
       const std::string grain = " of grain " + std::to_string(id[k]);
-      if (!(std::isfinite(Vv[k]) && Vv[k] > 0.0))
-        problem =
-            path + ": " + ds::kVoidVolume + grain + " = " + format_17g(Vv[k]) + " must be positive";
-      else if (!(std::isfinite(V[k]) && V[k] > 0.0 && V[k] < Vv[k]))
+      if (!(std::isfinite(V[k]) && V[k] > 0.0))
         problem = path + ": " + ds::kWater + grain + " = " + format_17g(V[k]) +
-                  " must lie strictly between 0 and the cell's void volume " + format_17g(Vv[k]);
-      else if (!(std::isfinite(dV[k]) && std::abs(dV[k]) < Vv[k]))
+                  " must lie strictly between 0 and the cell's void volume";
+      else if (!std::isfinite(dV[k]))
         problem =
             path + ": " + ds::kLastChange + grain + " = " + format_17g(dV[k]) + " is out of range";
       sum += V[k];
@@ -124,27 +122,50 @@ double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
   return sum;
 }
 
+/// One directed face or bridge row: grains, angle and reference volume; "" if it is sound.
+std::string face_problem(const std::string& path, const char* group, std::int64_t i,
+                         std::int64_t j, double th, double Vr, const CheckpointExpectation& e) {
+  const double tol = 1e-12;
+  const std::string bridge = " of bridge " + std::to_string(i) + "-" + std::to_string(j);
+  if (i == j)
+    return path + ": " + group + bridge + " joins a grain to itself";
+  if (!(std::isfinite(th) && th >= e.theta_min - tol && th <= e.theta_max + tol))
+    return path + ": contact angle" + bridge + " = " + format_17g(th) + " rad lies outside this run's [" +
+           format_17g(e.theta_min) + ", " + format_17g(e.theta_max) +
+           "] (options -water_theta_min/max)";
+  if (!(std::isfinite(Vr) && Vr >= 0.0))
+    return path + ": " + group + bridge + " volume = " + format_17g(Vr) + " is out of range";
+  return {};
+}
+
 void check_faces(MPI_Comm comm, H5File& f, const std::string& path,
                  const CheckpointExpectation& e) {
   std::string problem;
-  const double tol = 1e-12;
+  const std::int64_t rows = f.row_count(ds::kBridgeI);
+  if (rows != f.row_count(ds::kBridgeJ) || rows != f.row_count(ds::kBridgeTheta) ||
+      rows != f.row_count(ds::kBridgeV) || rows != f.row_count(ds::kBridgeReverse))
+    throw InputError(path + ": the bridge datasets (/bridges/i, j, theta, V, " +
+                     std::string(ds::kBridgeReverse) + ") differ in length");
+  for_my_rows(comm, rows, [&](std::int64_t b, std::int64_t end) {
+    const auto i = f.read_rows<std::int64_t>(ds::kBridgeI, b, end);
+    const auto j = f.read_rows<std::int64_t>(ds::kBridgeJ, b, end);
+    const auto th = f.read_rows<double>(ds::kBridgeTheta, b, end);
+    const auto Vr = f.read_rows<double>(ds::kBridgeV, b, end);
+    const auto rev = f.read_rows<std::int32_t>(ds::kBridgeReverse, b, end);
+    for (std::size_t k = 0; k < i.size() && problem.empty(); ++k) {
+      problem = face_problem(path, "/bridges", i[k], j[k], th[k], Vr[k], e);
+      if (problem.empty() && !(i[k] < j[k] && (rev[k] == 0 || rev[k] == 1)))
+        problem = path + ": /bridges row " + std::to_string(b + static_cast<std::int64_t>(k)) +
+                  " needs i < j and " + ds::kBridgeReverse + " 0 or 1";
+    }
+  });
   for_my_rows(comm, f.row_count(ds::kFaceI), [&](std::int64_t b, std::int64_t end) {
     const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, end);
     const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, end);
     const auto th = f.read_rows<double>(ds::kFaceTheta, b, end);
     const auto Vr = f.read_rows<double>(ds::kFaceVref, b, end);
-    for (std::size_t k = 0; k < i.size() && problem.empty(); ++k) {
-      const std::string bridge = " of bridge " + std::to_string(i[k]) + "-" + std::to_string(j[k]);
-      if (i[k] == j[k])
-        problem = path + ": /restart/faces" + bridge + " joins a grain to itself";
-      else if (!(std::isfinite(th[k]) && th[k] >= e.theta_min - tol && th[k] <= e.theta_max + tol))
-        problem = path + ": contact angle" + bridge + " = " + format_17g(th[k]) +
-                  " rad lies outside this run's [" + format_17g(e.theta_min) + ", " +
-                  format_17g(e.theta_max) + "] (options -water_theta_min/max)";
-      else if (!(std::isfinite(Vr[k]) && Vr[k] >= 0.0))
-        problem =
-            path + ": " + ds::kFaceVref + bridge + " = " + format_17g(Vr[k]) + " is out of range";
-    }
+    for (std::size_t k = 0; k < i.size() && problem.empty(); ++k)
+      problem = face_problem(path, "/restart/faces", i[k], j[k], th[k], Vr[k], e);
   });
   require_collective(comm, problem.empty(), problem);
 }
@@ -186,6 +207,19 @@ void validate_checkpoint(MPI_Comm comm, H5File& f, const std::string& path,
   const double water = check_grains(comm, f, path);
   check_faces(comm, f, path, e);
   const std::vector<double> rec = check_history(f, path);
+  if (f.exists(mech_dataset::kPosition)) {
+    // A coupled run's restart tessellates at the positions in the geometry file: it must be there.
+    const std::string geometry = state_geometry_path(f, path);
+    if (!std::filesystem::exists(geometry))
+      throw InputError(path + ": its geometry file " + geometry +
+                       " is missing (keep it next to the snapshot)");
+    const H5File g = H5File::open_read(comm, geometry);
+    const std::int64_t n = f.row_count(ds::kGrainId);
+    if (!g.exists("/grains/position") || g.row_count("/grains/position") != n ||
+        !g.exists(ds::kGrainId) || g.row_count(ds::kGrainId) != n)
+      throw InputError(geometry + ": does not hold the " + std::to_string(n) +
+                       " grain positions of " + path);
+  }
   // Water balance against the first record (the start of the run): columns water, inflow.
   const double w0 = rec[7], inflow0 = rec[8];
   const double inflow = f.read_double_attribute("/", "inflow_cumulative");

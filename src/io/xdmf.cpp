@@ -69,17 +69,18 @@ const char* attribute_type(std::int64_t cols) {
   }
 }
 
-/// <DataItem> referencing `dataset` of the snapshot's HDF5 file.
-void data_item(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& dataset,
+/// <DataItem> referencing `dataset` of the HDF5 file `h5` (as seen from the .xmf).
+void data_item(std::ostringstream& xml, const std::string& h5, const std::string& dataset,
                const std::string& dims, bool is_integer, int bytes, const std::string& indent) {
   xml << indent << "<DataItem Format=\"HDF\" Dimensions=\"" << dims << "\" NumberType=\""
       << (is_integer ? "Int" : "Float") << "\" Precision=\"" << bytes << "\">"
-      << xml_escape(s.h5_reference) << ':' << xml_escape(dataset) << "</DataItem>\n";
+      << xml_escape(h5) << ':' << xml_escape(dataset) << "</DataItem>\n";
 }
 
 /// One <Grid> element for a snapshot.
 void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& indent) {
   const std::string n = std::to_string(s.n_points);
+  const std::string& geometry = s.geometry_reference.empty() ? s.h5_reference : s.geometry_reference;
   xml << indent << "<Grid Name=\"grains\" GridType=\"Uniform\">\n";
   if (s.time)
     xml << indent << "  <Time Value=\"" << format_g17(*s.time) << "\"/>\n";
@@ -89,18 +90,18 @@ void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& ind
     xml << "/>\n";
   } else {
     xml << ">\n";
-    data_item(xml, s, s.connectivity_dataset, n + " 1", true, s.connectivity_bytes,
+    data_item(xml, geometry, s.connectivity_dataset, n + " 1", true, s.connectivity_bytes,
               indent + "    ");
     xml << indent << "  </Topology>\n";
   }
   xml << indent << "  <Geometry GeometryType=\"XYZ\">\n";
-  data_item(xml, s, s.position_dataset, n + " 3", false, 8, indent + "    ");
+  data_item(xml, geometry, s.position_dataset, n + " 3", false, 8, indent + "    ");
   xml << indent << "  </Geometry>\n";
   for (const XdmfAttribute& a : s.attributes) {
     xml << indent << "  <Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\""
         << attribute_type(a.cols) << "\" Center=\"Node\">\n";
     const std::string dims = a.ndims == 1 ? n : n + " " + std::to_string(a.cols);
-    data_item(xml, s, a.dataset, dims, a.is_integer, a.element_bytes, indent + "    ");
+    data_item(xml, a.h5_reference.empty() ? s.h5_reference : a.h5_reference, a.dataset, dims, a.is_integer, a.element_bytes, indent + "    ");
     xml << indent << "  </Attribute>\n";
   }
   xml << indent << "</Grid>\n";
@@ -124,30 +125,70 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
                                const std::string& position_dataset,
                                const std::vector<std::string>& attribute_datasets,
                                std::optional<double> time) {
-  const DatasetShape pos = file.shape(position_dataset);
-  if (pos.ndims != 2 || pos.cols != 3 || pos.is_integer)
-    throw InputError(file.path() + ": " + position_dataset +
-                     ": positions must be an n x 3 floating-point dataset");
-  XdmfSnapshot s{h5_ref, pos.rows, position_dataset, {}, time, {}, 8};
-  const std::string conn = connectivity_dataset_for(position_dataset);
-  if (file.exists(conn)) {
-    const DatasetShape c = file.shape(conn);
-    if (c.rows != pos.rows || c.cols != 1 || !c.is_integer)
-      throw InputError(file.path() + ": " + conn + ": connectivity must be " +
-                       std::to_string(pos.rows) + " integers");
-    s.connectivity_dataset = conn;
-    s.connectivity_bytes = c.element_bytes;
+  std::int64_t n = -1;
+  XdmfSnapshot s{h5_ref, 0, position_dataset, {}, time, {}, 8, {}};
+  if (!position_dataset.empty()) {
+    const DatasetShape pos = file.shape(position_dataset);
+    if (pos.ndims != 2 || pos.cols != 3 || pos.is_integer)
+      throw InputError(file.path() + ": " + position_dataset +
+                       ": positions must be an n x 3 floating-point dataset");
+    n = pos.rows;
+    const std::string conn = connectivity_dataset_for(position_dataset);
+    if (file.exists(conn)) {
+      const DatasetShape c = file.shape(conn);
+      if (c.rows != pos.rows || c.cols != 1 || !c.is_integer)
+        throw InputError(file.path() + ": " + conn + ": connectivity must be " +
+                         std::to_string(pos.rows) + " integers");
+      s.connectivity_dataset = conn;
+      s.connectivity_bytes = c.element_bytes;
+    }
   }
   for (const std::string& d : attribute_datasets) {
     const DatasetShape a = file.shape(d);
-    if (a.rows != pos.rows)
+    if (n < 0)
+      n = a.rows; // no positions in this file: the first attribute sets the count
+    if (a.rows != n)
       throw InputError(file.path() + ": " + d + ": " + std::to_string(a.rows) +
-                       " rows, but there are " + std::to_string(pos.rows) + " grains");
+                       " rows, but there are " + std::to_string(n) + " grains");
     const std::size_t slash = d.find_last_of('/');
     s.attributes.push_back({slash == std::string::npos ? d : d.substr(slash + 1), d, a.cols,
-                            a.ndims, a.is_integer, a.element_bytes});
+                            a.ndims, a.is_integer, a.element_bytes, {}});
   }
+  s.n_points = std::max<std::int64_t>(n, 0);
   return s;
+}
+
+XdmfSnapshot with_geometry(const XdmfSnapshot& state, const XdmfSnapshot& geometry,
+                           const std::vector<std::string>& order) {
+  if (state.n_points != geometry.n_points)
+    throw InputError(state.h5_reference + ": " + std::to_string(state.n_points) +
+                     " grains, but its geometry " + geometry.h5_reference + " has " +
+                     std::to_string(geometry.n_points));
+  XdmfSnapshot out = state;
+  out.geometry_reference = geometry.h5_reference;
+  out.position_dataset = geometry.position_dataset;
+  out.connectivity_dataset = geometry.connectivity_dataset;
+  out.connectivity_bytes = geometry.connectivity_bytes;
+  out.attributes.clear();
+  auto find = [](const XdmfSnapshot& s, const std::string& name) -> const XdmfAttribute* {
+    for (const XdmfAttribute& a : s.attributes)
+      if (a.name == name)
+        return &a;
+    return nullptr;
+  };
+  for (const std::string& name : order) {
+    if (const XdmfAttribute* a = find(state, name)) {
+      out.attributes.push_back(*a);
+    } else if (const XdmfAttribute* g = find(geometry, name)) {
+      out.attributes.push_back(*g);
+      if (out.attributes.back().h5_reference.empty())
+        out.attributes.back().h5_reference = geometry.h5_reference;
+    } else {
+      throw InputError(state.h5_reference + ": no dataset for the attribute " + name +
+                       " in the snapshot or its geometry " + geometry.h5_reference);
+    }
+  }
+  return out;
 }
 
 std::string connectivity_dataset_for(const std::string& position_dataset) {

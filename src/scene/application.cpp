@@ -293,8 +293,13 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
                 c.transport.dt_initial, flow.explicit_stability_limit());
   RunRecorder recorder(comm, op, opts.resolved(), sample, flow, stepper, controller, wp.gamma);
   recorder.set_mechanics_plot(c.moving());
-  recorder.set_snapshot_extra([&](io::H5File& f) {
-    mechanics.write_cell_stress(f);
+  // Frozen grains: the contact stress is computed once, so it is part of the geometry file.
+  const bool moving = c.moving();
+  if (!moving)
+    recorder.set_geometry_extra([&](io::H5File& f) { mechanics.write_cell_stress(f); });
+  recorder.set_snapshot_extra([&, moving](io::H5File& f) {
+    if (moving)
+      mechanics.write_cell_stress(f);
     mechanics.write_restart(f);
   });
   // Progress estimate: the saturation path of the whole scan (initial branch + loops).

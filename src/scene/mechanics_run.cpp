@@ -198,16 +198,19 @@ void MechanicsRun::restore_tessellation_positions(MPI_Comm comm, const std::stri
   if (!f.exists(md::kPosition))
     throw InputError(path + ": holds no coupled-mechanics state (" + md::kPosition +
                      "): it comes from a frozen run; continue it with -mech_mode frozen");
-  const std::vector<std::int64_t> ids = f.read_all<std::int64_t>(io::state_dataset::kGrainId);
+  // The cells' positions are the geometry file's (one per tessellation, named by the snapshot).
+  const std::string geometry = io::state_geometry_path(f, path);
+  const io::H5File gf = io::H5File::open_read(comm, geometry);
+  const std::vector<std::int64_t> ids = gf.read_all<std::int64_t>(io::state_dataset::kGrainId);
   const std::vector<Vec3> x =
-      f.read_vec3_rows("/grains/position", 0, f.row_count("/grains/position"));
+      gf.read_vec3_rows("/grains/position", 0, gf.row_count("/grains/position"));
   const auto index = id_index(ids);
   dem::Particles& p = sample.grains_for_motion();
   p.clear_ghosts();
   std::string problem;
   for (std::size_t i = 0; i < p.n_owned && problem.empty(); ++i)
     try {
-      p.x[i] = x[row_of(index, p.id[i], path)];
+      p.x[i] = x[row_of(index, p.id[i], geometry)];
     } catch (const InputError& e) {
       problem = e.what();
     }

@@ -2,6 +2,8 @@
 // the file layout itself is io/checkpoint.cpp's.
 #include "wetpack/scene/restart_state.hpp"
 
+#include <cmath>
+
 #include "wetpack/core/collective.hpp"
 #include "wetpack/scene/state_check.hpp"
 
@@ -93,9 +95,13 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   const std::span<const std::int64_t> owned(g.gid.data(), g.n_owned);
   io::Checkpoint c = io::read_checkpoint(comm, f, path, owned);
   std::string problem;
+  // The bounds by the void volume (the file's checks could not: the cells are the rebuilt ones).
   for (std::size_t i = 0; i < g.n_owned && problem.empty(); ++i)
     if (!(c.grains.water[i] < g.void_volume[i]))
       problem = path + ": the water of grain " + std::to_string(g.gid[i]) +
+                " exceeds its cell's void volume";
+    else if (!(std::abs(c.grains.last_change[i]) < g.void_volume[i]))
+      problem = path + ": /restart/last_change of grain " + std::to_string(g.gid[i]) +
                 " exceeds its cell's void volume";
   require_collective(comm, problem.empty(), problem);
   const io::CheckpointHeader& h = c.header;

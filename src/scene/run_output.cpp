@@ -327,8 +327,61 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   snapshot(std::string("stage_") + label); // the frame src/plot/wetpack_render.py draws
 }
 
+namespace {
+
+/// Size of a file just written (rank 0's view; 0 if it cannot be read).
+std::uintmax_t file_bytes(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t n = fs::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
+/// "NAME: B bytes in T s (R MB/s)" for run.log (benchmarks/snapshot_io.py reads it).
+std::string write_timing(const std::string& name, std::uintmax_t bytes, double seconds) {
+  char line[200];
+  std::snprintf(line, sizeof line, "%s: %ju bytes in %.6f s (%.1f MB/s)", name.c_str(), bytes,
+                seconds, seconds > 0.0 ? 1e-6 * static_cast<double>(bytes) / seconds : 0.0);
+  return line;
+}
+
+} // namespace
+
+void RunRecorder::write_geometry_if_new() {
+  const std::shared_ptr<const geometry::CellGraph> cells = sample_.graph_ptr();
+  if (!geometry_graph_.expired() && geometry_graph_.lock() == cells)
+    return;
+  const double t0 = wall_now();
+  char name[64];
+  std::snprintf(name, sizeof name, "geometry_%04d.h5", n_geometries_++);
+  const std::string path = params_.dir + "/snapshots/" + name;
+  if (rank_ == 0)
+    io::manifest_add(params_.dir, std::string("snapshots/") + name);
+  io::H5File f = io::H5File::create_atomic(comm_, path, true);
+  sample_.write(f); // /grains/{id,vertex,position,radius,velocity}, /cells/{...}, /faces/{...}
+  const geometry::CellGraph& g = *cells;
+  std::vector<double> gap(g.face_area.size());
+  for (std::size_t k = 0; k < gap.size(); ++k)
+    gap[k] = flow_.bridges().gap(k);
+  f.write_1d("/faces/gap", gap, "length");
+  if (geometry_extra_)
+    geometry_extra_(f);
+  f.write_attribute("/", "tessellation", n_geometries_ - 1);
+  f.write_attribute("/", "time", stepper_.state().time);
+  io::write_provenance(f, io::make_provenance(comm_, {"wetpack-geometry", 1}, resolved_options_));
+  std::vector<std::string> fields = {"/grains/radius", "/cells/volume", "/cells/void_volume"};
+  if (f.exists("/cells/sigma_eff_mean"))
+    fields.push_back("/cells/sigma_eff_mean");
+  geometry_xdmf_ = io::describe_snapshot(f, name, "/grains/position", fields);
+  f.commit();
+  geometry_graph_ = cells;
+  geometry_name_ = name;
+  if (rank_ == 0)
+    log_line("# geometry " + write_timing(name, file_bytes(path), wall_now() - t0));
+}
+
 std::string RunRecorder::snapshot(const std::string& tag) {
   StageGuard stage(log_stage("Output"));
+  write_geometry_if_new();
   char name[64];
   std::snprintf(name, sizeof name, "state_%04d.h5", n_snapshots_++);
   const std::string path = params_.dir + "/snapshots/" + name;
@@ -337,46 +390,66 @@ std::string RunRecorder::snapshot(const std::string& tag) {
     io::manifest_add(params_.dir,
                      "snapshots/" + std::string(name).replace(std::strlen(name) - 3, 3, ".xmf"));
   }
-  io::H5File f = io::H5File::create_atomic(comm_, path, true);
-  sample_.write(f);
   const transport::BridgeReport rep = transport::bridge_report(flow_);
+  {
+    // /bridges/F and A are rows of the restart part's bridges: the same faces, in the same order.
+    std::size_t row = 0;
+    bool same = true;
+    for (const auto& b : flow_.state().bridges)
+      if (b.gid_i < b.gid_j)
+        same = same && row < rep.i.size() && rep.i[row] == b.gid_i && rep.j[row++] == b.gid_j;
+    same = same && row == rep.i.size();
+    const std::string f = collective_failure(comm_, same, "the bridge report is not in the order "
+                                                          "of the committed bridges");
+    if (!f.empty())
+      throw RunError(path + ": " + f);
+  }
+  const double t0 = wall_now();
+  io::H5File f = io::H5File::create_atomic(comm_, path, true);
   f.write_1d("/cells/S", rep.S);
   f.write_1d("/cells/psi", rep.psi, "pressure");
   f.write_1d("/cells/du_air", rep.du, "pressure");
   f.write_2d("/cells/sigma_cap", rep.sigma_cap, 9, "pressure");
-  f.write_2d("/cells/sigma_air", rep.sigma_air, 9, "pressure");
+  // σ_air is isotropic, (du_air V_cell / V_cell) I (water/stress.hpp): its tensor is not stored.
   f.write_1d("/cells/sigma_cap_mean", rep.sigma_cap_mean, "pressure");
   f.write_1d("/cells/sigma_air_mean", rep.sigma_air_mean, "pressure");
   if (snapshot_extra_)
     snapshot_extra_(f);
-  f.write_1d("/bridges/i", rep.i);
-  f.write_1d("/bridges/j", rep.j);
-  f.write_1d("/bridges/gap", rep.gap, "length");
-  f.write_1d("/bridges/V", rep.V, "length^3");
-  f.write_1d("/bridges/theta", rep.theta, "rad");
+  // Per bridge: the grains, angle and volume are the restart part's rows (/bridges/{i,j,theta,V},
+  // io/checkpoint.hpp), in the report's order; the gap is the geometry's /faces/gap.
   f.write_1d("/bridges/F", rep.F, "force");
   f.write_1d("/bridges/A", rep.A, "length^2");
   const auto& st = stepper_.state();
   f.write_attribute("/", "tag", tag);
+  f.write_attribute("/", io::kGeometryAttribute, geometry_name_);
   write_restart_state(f, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
   io::write_provenance(f,
                        io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion},
                                            resolved_options_));
-  std::vector<std::string> fields = {"/grains/radius",
-                                     "/grains/id",
-                                     "/cells/volume",
-                                     "/cells/void_volume",
+  std::vector<std::string> fields = {"/grains/id",
                                      "/cells/S",
                                      "/cells/psi",
                                      "/cells/du_air",
                                      "/cells/sigma_cap_mean",
                                      "/cells/sigma_air_mean"};
-  if (snapshot_extra_)
+  if (f.exists("/cells/sigma_eff_mean"))
     fields.push_back("/cells/sigma_eff_mean");
-  const auto snap = io::describe_snapshot(f, name, "/grains/position", fields, st.time);
+  const auto state = io::describe_snapshot(f, name, "", fields, st.time);
   f.commit();
+  const double seconds = wall_now() - t0;
+  // The arrays ParaView shows, in the order of earlier versions (the static ones from the
+  // geometry file).
+  std::vector<std::string> order = {"radius", "id", "volume", "void_volume", "S", "psi",
+                                    "du_air", "sigma_cap_mean", "sigma_air_mean"};
+  for (const io::XdmfSnapshot* d : {&state, static_cast<const io::XdmfSnapshot*>(&geometry_xdmf_)})
+    for (const io::XdmfAttribute& a : d->attributes)
+      if (a.name == "sigma_eff_mean" && order.back() != a.name)
+        order.push_back(a.name);
+  const auto snap = io::with_geometry(state, geometry_xdmf_, order);
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
+  if (rank_ == 0)
+    log_line("# snapshot " + write_timing(name, file_bytes(path), seconds) + " " + tag);
   return path;
 }
 

@@ -1,17 +1,27 @@
-// State snapshots (checkpoints), schema wetpack-state version 3: the names of every dataset and
-// attribute the restart reads, written and read here and nowhere else. A snapshot is the dry
-// sample's /grains, /cells and /faces (written by the sample), the outputs (/cells/S, ...,
-// /bridges/...) and the restart part written here:
+// State snapshots (checkpoints), schema wetpack-state version 4: the names of every dataset and
+// attribute the restart reads, written and read here and nowhere else. A snapshot holds the
+// evolving state only; the sample's static /grains, /cells and /faces are in the run's geometry
+// file (snapshots/geometry_NNNN.h5, one per tessellation, named by the root attribute
+// "geometry"; see scene/run_output.hpp). It holds the outputs (/cells/S, ..., /bridges/F, A)
+// and the restart part written here:
 //
-//   /water/V, /restart/last_change         per grain, in the order of /grains/id
-//   /restart/faces/{i,j,theta,V_ref}       committed θ^n and V_br^n of every directed bridge face
+//   /grains/id                             the grains, in the order of every per-grain dataset
+//   /water/V, /restart/last_change         per grain
+//   /bridges/{i,j,theta,V}                 one row per bridge (i < j): the committed θ^n and
+//                                          V_br^n of the directed face of grain i towards j
+//   /restart/reverse                       per bridge row, 1 if the face j -> i holds the same
+//                                          θ^n and V_br^n (the usual case: it is not stored)
+//   /restart/faces/{i,j,theta,V_ref}       every other active directed face (i > j), e.g. one
+//                                          whose grains lie on two ranks
 //   /restart/records                       step records (kRecordColumns per row), rank 0
 //   /restart/turning_times                 rank 0
 //   root attributes                        stepping, controller, statistics, recorder and the
 //                                          packing's identity (CheckpointHeader)
 //
-// Version 3 dropped the unused root attribute water_initial (the water balance is checked
-// against the first step record); older snapshots are refused in one line naming the file.
+// So the directed faces are restored exactly while each bridge is stored once. Version 4 moved
+// the geometry out (and /cells/void_volume with it: the water is checked against the rebuilt
+// cells) and stores each bridge once; version 3 (every directed face in /restart/faces, the
+// geometry in every snapshot) and older snapshots are refused in one line naming the file.
 #pragma once
 #include <mpi.h>
 
@@ -27,7 +37,7 @@ namespace wetpack::io {
 
 /// Schema of the state snapshots (bump on any change of the names or layout below).
 inline constexpr const char* kStateSchemaName = "wetpack-state";
-inline constexpr int kStateSchemaVersion = 3;
+inline constexpr int kStateSchemaVersion = 4;
 
 /// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,
 /// inflow_cumulative, dt, snes_its, ksp_its (as in retention.csv; phase as ±1).
@@ -36,9 +46,13 @@ inline constexpr std::size_t kRecordColumns = 12;
 /// Dataset names of the restart part (and the sample datasets it reads).
 namespace state_dataset {
 inline constexpr const char* kGrainId = "/grains/id";
-inline constexpr const char* kVoidVolume = "/cells/void_volume";
 inline constexpr const char* kWater = "/water/V";
 inline constexpr const char* kLastChange = "/restart/last_change";
+inline constexpr const char* kBridgeI = "/bridges/i";
+inline constexpr const char* kBridgeJ = "/bridges/j";
+inline constexpr const char* kBridgeTheta = "/bridges/theta";
+inline constexpr const char* kBridgeV = "/bridges/V";
+inline constexpr const char* kBridgeReverse = "/restart/reverse";
 inline constexpr const char* kFaceI = "/restart/faces/i";
 inline constexpr const char* kFaceJ = "/restart/faces/j";
 inline constexpr const char* kFaceTheta = "/restart/faces/theta";
@@ -46,6 +60,14 @@ inline constexpr const char* kFaceVref = "/restart/faces/V_ref";
 inline constexpr const char* kRecords = "/restart/records";
 inline constexpr const char* kTurningTimes = "/restart/turning_times";
 } // namespace state_dataset
+
+/// Root attribute of a snapshot naming its geometry file, relative to the snapshot's directory
+/// (e.g. "geometry_0000.h5"); a coupled run's restart reads the cells' positions there.
+inline constexpr const char* kGeometryAttribute = "geometry";
+
+/// The geometry file of the snapshot `file` (at `path`): its kGeometryAttribute resolved
+/// against the snapshot's directory. InputError naming `path` if the attribute is missing.
+std::string state_geometry_path(const H5File& file, const std::string& path);
 
 /// The coupled-mechanics part of a snapshot (only with -mech_mode quasistatic|dynamic):
 /// per grain in the order of /grains/id the DEM's current positions, velocities and spins
@@ -90,7 +112,8 @@ struct CheckpointGrains {
   std::vector<double> water, last_change;
 };
 
-/// Directed bridge faces of this rank's owned cells: face of grain i's cell towards grain j.
+/// Directed bridge faces of this rank's owned cells: face of grain i's cell towards grain j
+/// (in memory every active directed face; on file split as the header comment says).
 struct CheckpointFaces {
   std::vector<std::int64_t> i, j;
   std::vector<double> theta, V_ref;
@@ -104,11 +127,12 @@ struct Checkpoint {
   std::vector<double> turning_times; ///< the same on every rank
 };
 
-/// Writes the restart part of `c` into `file` (grains in the order the sample wrote
-/// /grains/id; records and turning times from rank 0). Collective.
+/// Writes the restart part of `c` into `file`: /grains/id from c.grains.gid, the bridges (rows
+/// in the order of c.faces' faces with i < j, which is the order of the outputs' per-bridge
+/// datasets), records and turning times from rank 0. Collective.
 void write_checkpoint(H5File& file, const Checkpoint& c);
 
-/// InputError "PATH: schema wetpack-state version V, expected 3 (...)" unless `file` is a state
+/// InputError "PATH: schema wetpack-state version V, expected 4 (...)" unless `file` is a state
 /// snapshot of this schema version.
 void require_state_schema(H5File& file, const std::string& path);
 
@@ -130,7 +154,8 @@ struct CheckpointExpectation {
 
 /// Checks every value of the restart part, reading the per-grain and per-face datasets in
 /// blocks spread over the ranks: grain count and packing key against `expect`, the scalars
-/// (finite, in range), water 0 < V < V_void, the predictor, the angles within [θ_min, θ_max],
+/// (finite, in range), water V > 0 and the predictor finite (V < V_void is checked against the
+/// rebuilt cells by the restart), the angles within [θ_min, θ_max],
 /// the records (ending at the state's time, phase and cycle) and the water balance
 /// V − V(first record) = inflow − inflow(first record). InputError naming the file and the
 /// value, agreed on every rank. Collective.

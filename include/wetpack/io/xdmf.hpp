@@ -26,6 +26,9 @@ struct XdmfAttribute {
   int ndims = 1;         ///< 1 for an n dataset, 2 for n x cols
   bool is_integer = false; ///< NumberType "Int" instead of "Float"
   int element_bytes = 8;   ///< Precision: 4 or 8
+  /// HDF5 file holding `dataset` as seen from the .xmf; empty: the snapshot's own file
+  /// (XdmfSnapshot::h5_reference). Set for the datasets of a separate geometry file.
+  std::string h5_reference;
 };
 
 /// One snapshot: the point set and its attributes in one HDF5 file.
@@ -39,7 +42,18 @@ struct XdmfSnapshot {
   /// no connectivity (some readers then make points without cells).
   std::string connectivity_dataset;
   int connectivity_bytes = 8; ///< Precision of the connectivity dataset
+  /// HDF5 file of the positions and the connectivity; empty: h5_reference. Snapshots of a run
+  /// share one geometry file per tessellation (see with_geometry).
+  std::string geometry_reference;
 };
+
+/// The snapshot `state` drawn on the grains of `geometry` (described from the geometry file):
+/// positions and connectivity from `geometry`'s file, then the attributes named in `order`,
+/// each taken from `state` if it has it, else from `geometry` (its file recorded in the
+/// attribute). Throws InputError if the point counts differ or a name of `order` is in
+/// neither. Pure function.
+XdmfSnapshot with_geometry(const XdmfSnapshot& state, const XdmfSnapshot& geometry,
+                           const std::vector<std::string>& order);
 
 /// Name of the connectivity dataset that describe_snapshot looks for next to the positions
 /// ("/grains/position" -> "/grains/vertex").
@@ -57,6 +71,8 @@ std::string h5_reference(const std::string& xmf_path, const std::string& h5_path
 /// and each attribute dataset must have n rows (InputError naming the file otherwise). The
 /// attribute name is the last component of its path. If the file holds
 /// connectivity_dataset_for(position_dataset) with n rows, it becomes the connectivity.
+/// An empty `position_dataset` describes a file of attributes only (a state snapshot whose
+/// grains are in a geometry file, see with_geometry): n is the first attribute's row count.
 /// Collective on the file's communicator.
 XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_reference,
                                const std::string& position_dataset,

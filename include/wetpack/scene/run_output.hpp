@@ -1,6 +1,11 @@
 // Outputs of one run, in one directory (written as the run goes, so a crash leaves usable
 // partial results): retention.csv, run.log, HDF5 state snapshots with XDMF companions (which
 // double as restartable state), per-stage CSV files for the profile/histogram figures, PNGs.
+// The static geometry (grains, cells, faces) goes to snapshots/geometry_NNNN.h5, written at
+// the first snapshot of each tessellation (once for frozen grains, again after every
+// re-tessellation of a coupled run); each state_NNNN.h5 holds only the evolving state and
+// names its geometry file (root attribute "geometry"), and its .xmf takes the positions and
+// the static per-cell arrays from there.
 #pragma once
 #include <mpi.h>
 
@@ -70,6 +75,9 @@ public:
 
   /// Writes more per-cell datasets into every snapshot (the mechanics' stress tensors).
   void set_snapshot_extra(std::function<void(io::H5File&)> f) { snapshot_extra_ = std::move(f); }
+  /// Writes more per-cell datasets into every geometry file (what is static with the cells,
+  /// e.g. a frozen packing's contact stress).
+  void set_geometry_extra(std::function<void(io::H5File&)> f) { geometry_extra_ = std::move(f); }
   /// Also draw mechanics.png at the end (coupled runs).
   void set_mechanics_plot(bool on) { mechanics_plot_ = on; }
   /// Appends a line to run.log (rank 0).
@@ -77,6 +85,8 @@ public:
 
 private:
   void write_stage(const StepRecord& r, double S_stage);
+  /// Writes snapshots/geometry_NNNN.h5 of the current cells if no file holds them yet.
+  void write_geometry_if_new();
   void progress(const StepRecord& r, bool force);
 
   MPI_Comm comm_;
@@ -102,7 +112,11 @@ private:
   /// wall-time snapshot (rank 0's clock); writes the snapshot; throws StopRequested.
   void step_boundary();
   bool mechanics_plot_ = false;
-  std::function<void(io::H5File&)> snapshot_extra_;
+  std::function<void(io::H5File&)> snapshot_extra_, geometry_extra_;
+  std::weak_ptr<const geometry::CellGraph> geometry_graph_; ///< cells of the newest geometry file
+  int n_geometries_ = 0;
+  std::string geometry_name_;     ///< newest geometry file, relative to snapshots/
+  io::XdmfSnapshot geometry_xdmf_; ///< its positions and static per-cell arrays
 };
 
 } // namespace wetpack::scene
