@@ -296,8 +296,13 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
   const auto index = id_index(ids);
   const auto all_vec3 = [&](const char* d) { return f.read_vec3_rows(d, 0, f.row_count(d)); };
   const std::vector<Vec3> x = all_vec3(md::kPosition), v = all_vec3(md::kVelocity),
-                          w = all_vec3(md::kOmega), start = all_vec3(md::kRunStart),
-                          tess = all_vec3("/grains/position");
+                          w = all_vec3(md::kOmega), start = all_vec3(md::kRunStart);
+  // The positions of the last tessellation are the snapshot's geometry file's (own row order).
+  const std::string geometry = io::state_geometry_path(f, path);
+  const io::H5File gf = io::H5File::open_read(comm_, geometry);
+  const auto tess_index = id_index(gf.read_all<std::int64_t>(io::state_dataset::kGrainId));
+  const std::vector<Vec3> tess =
+      gf.read_vec3_rows("/grains/position", 0, gf.row_count("/grains/position"));
   const std::vector<std::int32_t> skel = f.read_all<std::int32_t>(md::kSkeleton);
   const std::vector<std::int64_t> si = f.read_all<std::int64_t>(md::kSpringI),
                                   sj = f.read_all<std::int64_t>(md::kSpringJ),
@@ -320,7 +325,7 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
     p.omega[i] = w[k];
     p.springs[i].clear();
     p.rolls[i].clear();
-    reference[p.id[i]] = tess[k];
+    reference[p.id[i]] = tess[row_of(tess_index, p.id[i], geometry)];
     x_run_start_[p.id[i]] = start[k];
     if (skel[k])
       skeleton_.insert(p.id[i]);

@@ -27,6 +27,14 @@ add_test(NAME outputs_xdmf COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_xdmf.
 set_tests_properties(outputs_xdmf PROPERTIES FIXTURES_REQUIRED outputs_run
                      ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 60)
 
+# Snapshot layout (issue 11, item 3): one geometry file for the frozen run, named by every
+# snapshot, none of its datasets repeated in them, S = V_w / V_void against it and S_r against
+# retention.csv, at most 500 bytes per grain.
+add_test(NAME outputs_snapshots COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_snapshots.py
+         $<TARGET_FILE:wetpack_h5_describe> ${OD}/run --frozen --max-bytes-per-grain 500)
+set_tests_properties(outputs_snapshots PROPERTIES FIXTURES_REQUIRED outputs_run
+                     ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 60)
+
 add_test(NAME outputs_summary COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_summary.py
          ${CMAKE_SOURCE_DIR}/benchmarks/study/loop_area.py ${OD}/run --material my_sand,0.5e-3,0.072,998)
 set_tests_properties(outputs_summary PROPERTIES FIXTURES_REQUIRED outputs_run TIMEOUT 60)

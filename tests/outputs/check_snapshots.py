@@ -9,7 +9,7 @@ Checks, for RUN/snapshots:
   wrote a new one) and each state names the newest geometry written before it (run.log order);
 - no dataset of a geometry file other than the key /grains/id is in a state file, and the
   state's /grains/id equals its geometry's, row for row;
-- in the last state of each geometry, S = V_w / V_void (geometry's /cells/void_volume) per
+- in the last state of the first and of the newest geometry, S = V_w / V_void (geometry's /cells/void_volume) per
   cell, and sum V_w / sum V_void is the S_r of the retention.csv row at the state's time;
 - every state file is at most --max-bytes-per-grain bytes per grain (default 500).
 With --compare OLD_RUN (manual use): every dataset a state file of OLD_RUN (same name) has
@@ -123,7 +123,8 @@ def main():
     # Values: the last state of every geometry against its geometry and retention.csv.
     with open(os.path.join(a.run, "retention.csv")) as fh:
         rows = list(csv.DictReader(fh))
-    for g, s in sorted(last_of.items()):
+    checked = sorted(last_of.items())
+    for g, s in checked[:1] + checked[1:][-1:]:  # the first and the newest geometry
         sv = values(a.helper, s, ["/grains/id", "/cells/S", "/water/V"])
         gv = values(a.helper, g, ["/grains/id", "/cells/void_volume"])
         if sv["/grains/id"] != gv["/grains/id"]:

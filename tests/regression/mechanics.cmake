@@ -89,3 +89,20 @@ set_tests_properties(mech_restart_continue PROPERTIES FIXTURES_REQUIRED mech_ran
 add_test(NAME mech_restart_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_ranks_np1 ${RD}/mech_restart_b)
 set_tests_properties(mech_restart_check PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_restart_b")
+
+# Snapshots of a re-tessellating coupled run (issue 11, item 3; -mech_retess_fraction 1e-5
+# re-tessellates after every step): a new geometry file at the first snapshot after each
+# re-tessellation, each snapshot naming the newest, the cells' S against that file's void
+# volumes. The DEM's contact histories (/mech/springs, 40 B per contact) make a coupled
+# snapshot about 800 B per grain, hence the looser bound.
+add_test(NAME mech_retess_run
+  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -mech_retess_fraction 1e-5 -output_snapshot_every 5 -output_dir ${RD}/mech_retess)
+set_tests_properties(mech_retess_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_retess
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_retess_snapshots
+  COMMAND ${PY} ${CMAKE_SOURCE_DIR}/tests/outputs/check_snapshots.py $<TARGET_FILE:wetpack_h5_describe>
+          ${RD}/mech_retess --moving --max-bytes-per-grain 1000)
+set_tests_properties(mech_retess_snapshots PROPERTIES FIXTURES_REQUIRED mech_retess
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")

@@ -52,8 +52,11 @@ CASES = [
          pattern=r"attribute time = nan is out of range", check=no_packing_built),
     dict(name="state_negative_dt", args=STATE, setup=edited(("attr", "dt", "-0.5")),
          pattern=r"attribute dt = -0\.5 is out of range"),
-    dict(name="state_angle_out_of_range", args=STATE, setup=edited(("data", "/restart/faces/theta", 0, "2.5")),
+    dict(name="state_angle_out_of_range", args=STATE, setup=edited(("data", "/bridges/theta", 0, "2.5")),
          pattern=r"contact angle of bridge \d+-\d+ = 2\.5 rad lies outside this run's \[0\.087\d*, 1\.047\d*\]"),
+    # Each bridge is stored once; the flag restoring its reverse face must be 0 or 1.
+    dict(name="state_bad_reverse_flag", args=STATE, setup=edited(("data", "/restart/reverse", 0, "2")),
+         pattern=r"/bridges row 0 needs i < j and /restart/reverse 0 or 1", check=no_packing_built),
     dict(name="state_nan_predictor", args=STATE, setup=edited(("data", "/restart/last_change", 3, "nan")),
          pattern=r"/restart/last_change of grain \d+ = nan is out of range"),
     dict(name="state_records_disagree", args=STATE, setup=edited(("attr", "time", "1.5")),
@@ -65,10 +68,11 @@ CASES = [
     dict(name="state_drainage_in_cycle_0", args=STATE, setup=edited(("attr", "cycle", 0), ("attr", "direction", -1)),
          pattern=r"cycle 0 is the initial wetting, but direction is drainage"),
     dict(name="state_old_schema", args=STATE, setup=edited(("attr", "schema_version", 1)),
-         pattern=r"schema wetpack-state version 1, expected 3 \(a run restarts only from snapshots"),
-    # Version 2 (before the checkpoint module: it still had water_initial) is refused alike.
-    dict(name="state_schema_2", args=STATE, setup=edited(("attr", "schema_version", 2)),
-         pattern=r"state\.h5: schema wetpack-state version 2, expected 3 \(a run restarts only from snapshots of "
+         pattern=r"schema wetpack-state version 1, expected 4 \(a run restarts only from snapshots"),
+    # Version 3 (the geometry in every snapshot, every directed face in /restart/faces) is
+    # refused alike, in one line naming the file.
+    dict(name="state_schema_3", args=STATE, setup=edited(("attr", "schema_version", 3)),
+         pattern=r"state\.h5: schema wetpack-state version 3, expected 4 \(a run restarts only from snapshots of "
                  r"this wetpack's schema; continue an older one with the wetpack that wrote it\)",
          check=no_packing_built),
     dict(name="state_wrong_grain_count", args=["{small}", "-packing_n", "400", "-initial_state", "{tmp}/state.h5"],
