@@ -24,3 +24,12 @@ foreach(script references work_precision stability_map solver_study dt_convergen
   set_tests_properties(bench_${script} PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endforeach()
+
+# Snapshot I/O (issue 11, item 3; README "Snapshot I/O"): the tiny mode of
+# benchmarks/snapshot_io.py, 300 grains and 16 MB of dd; checks the CSV's columns, positive
+# bandwidths and at most 500 bytes per grain per state snapshot (timings are not checked).
+add_test(NAME bench_snapshot_io
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/snapshot_io.py --tiny
+                 --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY}/snapshot_io --cache ${BENCH_TINY}/packings)
+set_tests_properties(bench_snapshot_io PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 120
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
