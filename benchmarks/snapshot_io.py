@@ -10,8 +10,9 @@ dt = 2, a snapshot every 5 steps, 500 grains of aspect 1,1,2.5 or 2500 of it, ti
 4000 and 20000 grains). wetpack's run.log has one line per file written,
 "# snapshot state_NNNN.h5: B bytes in T s" (T from creating the file to its rename, HDF5's
 own writes through the page cache; no fsync) and the same for each geometry_NNNN.h5. Before
-the runs, `dd if=/dev/zero bs=1M count=--dd-mb` into --work three ways: through the page cache
-(the path HDF5 takes), with conv=fdatasync (until on disk) and with oflag=direct.
+the runs, `dd if=/dev/zero bs=1M count=--dd-mb` into --work three ways, the median of three
+runs each: through the page cache (the path HDF5 takes), with conv=fdatasync (until on disk)
+and with oflag=direct.
 CSV columns: see COLUMNS; one row per size and file kind (state, geometry): the file count,
 the median size, the largest bytes per grain, the median write time and bandwidth, the three
 dd bandwidths and the snapshot bandwidth over each.
@@ -96,9 +97,10 @@ def main():
     out_csv = a.out or (os.path.join(a.work, "snapshot_io.csv") if a.tiny else os.path.join(
         os.path.dirname(os.path.abspath(__file__)), "results", "snapshot_io.csv"))
     probe = os.path.join(a.work, "dd_probe.bin")
-    dd = {"cache": dd_MBps(probe, a.dd_mb, []),
-          "fdatasync": dd_MBps(probe, a.dd_mb, ["conv=fdatasync"]),
-          "direct": dd_MBps(probe, a.dd_mb, ["oflag=direct"])}
+    # The median of three of each (the machine is shared: single runs scatter).
+    dd = {k: statistics.median(dd_MBps(probe, a.dd_mb, extra) for _ in range(3))
+          for k, extra in (("cache", []), ("fdatasync", ["conv=fdatasync"]),
+                           ("direct", ["oflag=direct"]))}
     print(f"snapshot_io: dd {a.dd_mb} MiB into {a.work}: page cache {dd['cache']:.0f} MB/s, "
           f"fdatasync {dd['fdatasync']:.0f} MB/s, direct {dd['direct']:.0f} MB/s")
     rows = []

@@ -78,13 +78,6 @@ CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path,
   return g;
 }
 
-using FaceKey = std::pair<std::int64_t, std::int64_t>;
-struct FaceKeyHash {
-  std::size_t operator()(const FaceKey& k) const {
-    return std::hash<std::int64_t>()(k.first * 1000003 ^ k.second);
-  }
-};
-
 /// The bridge rows (faces with i < j, in their order, with the reverse flag) and the directed
 /// faces not implied by a row, from every active directed face of this rank's owned grains.
 struct SplitFaces {
@@ -93,24 +86,43 @@ struct SplitFaces {
 };
 
 SplitFaces split_faces(const CheckpointFaces& d, std::span<const std::int64_t> owned) {
-  const std::unordered_set<std::int64_t> mine(owned.begin(), owned.end());
-  std::unordered_map<FaceKey, std::size_t, FaceKeyHash> index;
-  index.reserve(d.i.size());
-  for (std::size_t k = 0; k < d.i.size(); ++k)
-    index[{d.i[k], d.j[k]}] = k;
+  // Each owned grain's faces [first, last) in d: they are contiguous (FlowProblem::state lists
+  // them cell by cell), so the reverse of a face is found among the few faces of its other
+  // grain.
+  struct Run {
+    std::size_t first = 0, last = 0;
+  };
+  std::unordered_map<std::int64_t, Run> runs;
+  runs.reserve(owned.size());
+  for (const std::int64_t id : owned)
+    runs.emplace(id, Run{});
+  for (std::size_t k = 0; k < d.i.size();) {
+    std::size_t e = k + 1;
+    while (e < d.i.size() && d.i[e] == d.i[k])
+      ++e;
+    const auto it = runs.find(d.i[k]);
+    if (it == runs.end() || it->second.last != 0)
+      throw RunError("checkpoint: the bridge faces of grain " + std::to_string(d.i[k]) +
+                     " are not one contiguous run of an owned grain");
+    it->second = {k, e};
+    k = e;
+  }
+  const auto same = [](double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+  };
   // The reverse of face k is implied when this rank owns both grains and that face holds the
   // same bits (a face whose other grain is a ghost here is written by that grain's rank).
   auto same_reverse = [&](std::size_t k) {
-    if (!mine.count(d.j[k]))
+    const auto it = runs.find(d.j[k]);
+    if (it == runs.end())
       return false;
-    const auto it = index.find({d.j[k], d.i[k]});
-    return it != index.end() &&
-           std::bit_cast<std::uint64_t>(d.theta[it->second]) ==
-               std::bit_cast<std::uint64_t>(d.theta[k]) &&
-           std::bit_cast<std::uint64_t>(d.V_ref[it->second]) ==
-               std::bit_cast<std::uint64_t>(d.V_ref[k]);
+    for (std::size_t r = it->second.first; r < it->second.last; ++r)
+      if (d.j[r] == d.i[k])
+        return same(d.theta[r], d.theta[k]) && same(d.V_ref[r], d.V_ref[k]);
+    return false;
   };
   SplitFaces out;
+  out.rows.i.reserve(d.i.size() / 2 + 1);
   for (std::size_t k = 0; k < d.i.size(); ++k) {
     CheckpointFaces& to = d.i[k] < d.j[k] ? out.rows : out.others;
     if (d.i[k] < d.j[k])

@@ -73,8 +73,14 @@ io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::F
 void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
                          const transport::TimeStepper& stepper, const ScanController& controller,
                          const RecorderCounters& counters) {
+  io::write_checkpoint(f, make_checkpoint(f.comm(), sample, flow, stepper, controller, counters));
+}
+
+io::Checkpoint make_checkpoint(MPI_Comm comm, const Sample& sample, transport::FlowProblem& flow,
+                               const transport::TimeStepper& stepper,
+                               const ScanController& controller, const RecorderCounters& counters) {
   io::Checkpoint c;
-  c.header = header_of(f.comm(), sample, flow, stepper, controller, counters);
+  c.header = header_of(comm, sample, flow, stepper, controller, counters);
   transport::TransportState s = flow.state();
   c.grains = {std::move(s.gid), std::move(s.water), std::move(s.last_change)};
   for (const auto& b : s.bridges) {
@@ -85,7 +91,7 @@ void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowPro
   }
   c.records = flatten(controller.records());
   c.turning_times = controller.state().turning_times;
-  io::write_checkpoint(f, c);
+  return c;
 }
 
 RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,

@@ -391,19 +391,25 @@ std::string RunRecorder::snapshot(const std::string& tag) {
                      "snapshots/" + std::string(name).replace(std::strlen(name) - 3, 3, ".xmf"));
   }
   const transport::BridgeReport rep = transport::bridge_report(flow_);
+  // Everything is gathered before the file is opened (the timing line is the writing's).
+  const io::Checkpoint checkpoint = make_checkpoint(comm_, sample_, flow_, stepper_, controller_,
+                                                    {steps_, n_snapshots_, path_});
   {
     // /bridges/F and A are rows of the restart part's bridges: the same faces, in the same order.
     std::size_t row = 0;
     bool same = true;
-    for (const auto& b : flow_.state().bridges)
-      if (b.gid_i < b.gid_j)
-        same = same && row < rep.i.size() && rep.i[row] == b.gid_i && rep.j[row++] == b.gid_j;
+    const io::CheckpointFaces& d = checkpoint.faces;
+    for (std::size_t k = 0; k < d.i.size(); ++k)
+      if (d.i[k] < d.j[k])
+        same = same && row < rep.i.size() && rep.i[row] == d.i[k] && rep.j[row++] == d.j[k];
     same = same && row == rep.i.size();
     const std::string f = collective_failure(comm_, same, "the bridge report is not in the order "
                                                           "of the committed bridges");
     if (!f.empty())
       throw RunError(path + ": " + f);
   }
+  const io::Provenance provenance =
+      io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_);
   const double t0 = wall_now();
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   f.write_1d("/cells/S", rep.S);
@@ -422,10 +428,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   const auto& st = stepper_.state();
   f.write_attribute("/", "tag", tag);
   f.write_attribute("/", io::kGeometryAttribute, geometry_name_);
-  write_restart_state(f, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
-  io::write_provenance(f,
-                       io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion},
-                                           resolved_options_));
+  io::write_checkpoint(f, checkpoint);
+  io::write_provenance(f, provenance);
   std::vector<std::string> fields = {"/grains/id",
                                      "/cells/S",
                                      "/cells/psi",

@@ -129,7 +129,8 @@ struct Checkpoint {
 
 /// Writes the restart part of `c` into `file`: /grains/id from c.grains.gid, the bridges (rows
 /// in the order of c.faces' faces with i < j, which is the order of the outputs' per-bridge
-/// datasets), records and turning times from rank 0. Collective.
+/// datasets), records and turning times from rank 0. c.faces must list each grain's faces in
+/// one contiguous run (FlowProblem::state does; RunError otherwise). Collective.
 void write_checkpoint(H5File& file, const Checkpoint& c);
 
 /// InputError "PATH: schema wetpack-state version V, expected 4 (...)" unless `file` is a state

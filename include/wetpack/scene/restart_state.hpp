@@ -28,6 +28,12 @@ struct RecorderCounters {
   double path = 0.0;          ///< Σ |ΔS_r| so far (progress estimate)
 };
 
+/// The restart data and the stepping and controller attributes of the run now (what
+/// write_restart_state writes), gathered before a snapshot file is opened. Collective.
+io::Checkpoint make_checkpoint(MPI_Comm comm, const Sample& sample, transport::FlowProblem& flow,
+                               const transport::TimeStepper& stepper,
+                               const ScanController& controller, const RecorderCounters& counters);
+
 /// Writes the restart data and the stepping and controller attributes into snapshot `f`.
 /// Collective.
 void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
