@@ -92,47 +92,86 @@ SplitFaces split_faces(const CheckpointFaces& d, std::span<const std::int64_t> o
   struct Run {
     std::size_t first = 0, last = 0;
   };
-  std::unordered_map<std::int64_t, Run> runs;
-  runs.reserve(owned.size());
-  for (const std::int64_t id : owned)
-    runs.emplace(id, Run{});
+  // Grain id -> its run: a dense table over the ids' range when they are compact (the usual
+  // numbering 0..N-1 split into blocks), else a hash map.
+  std::int64_t lo = 0, hi = -1;
+  if (!owned.empty()) {
+    const auto [a, b] = std::minmax_element(owned.begin(), owned.end());
+    lo = *a;
+    hi = *b;
+  }
+  const bool dense = hi - lo < 8 * static_cast<std::int64_t>(owned.size()) + 1024;
+  std::vector<Run> table;
+  std::vector<std::uint8_t> is_owned;
+  std::unordered_map<std::int64_t, Run> map;
+  if (dense) {
+    table.resize(static_cast<std::size_t>(hi - lo + 1));
+    is_owned.resize(table.size(), 0);
+    for (const std::int64_t id : owned)
+      is_owned[static_cast<std::size_t>(id - lo)] = 1;
+  } else {
+    map.reserve(owned.size());
+    for (const std::int64_t id : owned)
+      map.emplace(id, Run{});
+  }
+  auto run_of = [&](std::int64_t id) -> Run* {
+    if (!dense) {
+      const auto it = map.find(id);
+      return it == map.end() ? nullptr : &it->second;
+    }
+    if (id < lo || id > hi || !is_owned[static_cast<std::size_t>(id - lo)])
+      return nullptr;
+    return &table[static_cast<std::size_t>(id - lo)];
+  };
   for (std::size_t k = 0; k < d.i.size();) {
     std::size_t e = k + 1;
     while (e < d.i.size() && d.i[e] == d.i[k])
       ++e;
-    const auto it = runs.find(d.i[k]);
-    if (it == runs.end() || it->second.last != 0)
+    Run* run = run_of(d.i[k]);
+    if (!run || run->last != 0)
       throw RunError("checkpoint: the bridge faces of grain " + std::to_string(d.i[k]) +
                      " are not one contiguous run of an owned grain");
-    it->second = {k, e};
+    *run = {k, e};
     k = e;
   }
   const auto same = [](double a, double b) {
     return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
   };
-  // The reverse of face k is implied when this rank owns both grains and that face holds the
-  // same bits (a face whose other grain is a ghost here is written by that grain's rank).
-  auto same_reverse = [&](std::size_t k) {
-    const auto it = runs.find(d.j[k]);
-    if (it == runs.end())
-      return false;
-    for (std::size_t r = it->second.first; r < it->second.last; ++r)
-      if (d.j[r] == d.i[k])
-        return same(d.theta[r], d.theta[k]) && same(d.V_ref[r], d.V_ref[k]);
-    return false;
-  };
+  // The reverse of a row's face k (i < j) is implied when this rank owns both grains and that
+  // face holds the same bits (a face whose other grain is a ghost here is written by that
+  // grain's rank, as one of the others).
+  std::vector<std::uint8_t> implied(d.i.size(), 0);
   SplitFaces out;
-  out.rows.i.reserve(d.i.size() / 2 + 1);
+  std::size_t n_rows = 0;
+  for (std::size_t k = 0; k < d.i.size(); ++k)
+    n_rows += d.i[k] < d.j[k] ? 1 : 0;
+  for (auto* v : {&out.rows.i, &out.rows.j})
+    v->reserve(n_rows);
+  for (auto* v : {&out.rows.theta, &out.rows.V_ref})
+    v->reserve(n_rows);
+  out.reverse.reserve(n_rows);
+  auto keep = [](CheckpointFaces& to, const CheckpointFaces& from, std::size_t k) {
+    to.i.push_back(from.i[k]);
+    to.j.push_back(from.j[k]);
+    to.theta.push_back(from.theta[k]);
+    to.V_ref.push_back(from.V_ref[k]);
+  };
   for (std::size_t k = 0; k < d.i.size(); ++k) {
-    CheckpointFaces& to = d.i[k] < d.j[k] ? out.rows : out.others;
-    if (d.i[k] < d.j[k])
-      out.reverse.push_back(same_reverse(k) ? 1 : 0);
-    else if (same_reverse(k))
-      continue; // restored from the row of (j, i)
-    to.i.push_back(d.i[k]);
-    to.j.push_back(d.j[k]);
-    to.theta.push_back(d.theta[k]);
-    to.V_ref.push_back(d.V_ref[k]);
+    if (!(d.i[k] < d.j[k])) {
+      if (!implied[k])
+        keep(out.others, d, k);
+      continue;
+    }
+    std::int32_t reverse = 0;
+    if (const Run* run = run_of(d.j[k]))
+      for (std::size_t r = run->first; r < run->last; ++r)
+        if (d.j[r] == d.i[k]) {
+          reverse = same(d.theta[r], d.theta[k]) && same(d.V_ref[r], d.V_ref[k]) ? 1 : 0;
+          implied[r] = static_cast<std::uint8_t>(reverse);
+          break;
+        }
+    out.reverse.push_back(reverse);
+    keep(out.rows, d, k);
   }
   return out;
 }
