@@ -9,13 +9,16 @@ Per size, one run of a short fixed-step homogeneous wetting (S_r 0.45 to 0.55, 2
 dt = 2, a snapshot every 5 steps, 500 grains of aspect 1,1,2.5 or 2500 of it, tiled 2x2x2 for
 4000 and 20000 grains). wetpack's run.log has one line per file written,
 "# snapshot state_NNNN.h5: B bytes in T s" (T from creating the file to its rename, HDF5's
-own writes through the page cache; no fsync) and the same for each geometry_NNNN.h5. Before
+own writes through the page cache; no fsync; and the process CPU time C of it, "C s CPU")
+and the same for each geometry_NNNN.h5. Before
 the runs, `dd if=/dev/zero bs=1M count=--dd-mb` into --work three ways, the median of three
 runs each: through the page cache (the path HDF5 takes), with conv=fdatasync (until on disk)
 and with oflag=direct.
 CSV columns: see COLUMNS; one row per size and file kind (state, geometry): the file count,
-the median size, the largest bytes per grain, the median write time and bandwidth, the three
-dd bandwidths and the snapshot bandwidth over each.
+the median size, the largest bytes per grain, the median and shortest write time, the median
+and best bandwidth, the three dd bandwidths, the median snapshot bandwidth over each and the
+best over dd fdatasync, and the 1-minute load average after the run (on a shared machine the
+wall time of a 10 ms write is mostly the scheduler's).
 --tiny (ctest): 300 grains, 16 MB of dd; checks the CSV's columns, that every bandwidth is
 positive and that no state snapshot exceeds 500 bytes per grain (timings are not checked).
 """
@@ -29,12 +32,14 @@ import subprocess
 import sys
 
 COLUMNS = ["grains", "ranks", "kind", "files", "bytes_median", "bytes_per_grain_max",
-           "write_s_median", "MBps_median", "dd_cache_MBps", "dd_fdatasync_MBps",
-           "dd_direct_MBps", "ratio_cache", "ratio_fdatasync", "ratio_direct"]
+           "write_s_median", "write_s_min", "MBps_median", "MBps_best", "dd_cache_MBps",
+           "dd_fdatasync_MBps", "dd_direct_MBps", "ratio_cache", "ratio_fdatasync",
+           "ratio_direct", "best_ratio_fdatasync", "cpu_s_median", "MBps_per_cpu_s", "loadavg"]
 # grains -> (packing_n, tile per axis)
 LAYOUT = {300: (300, 1), 500: (500, 1), 2500: (2500, 1), 4000: (500, 2), 20000: (2500, 2),
           160000: (2500, 4)}
-LINE = re.compile(r"# (snapshot|geometry) (\S+\.h5): (\d+) bytes in ([0-9.eE+-]+) s")
+LINE = re.compile(r"# (snapshot|geometry) (\S+\.h5): (\d+) bytes in ([0-9.eE+-]+) s "
+                  r"\([0-9.]+ MB/s\), ([0-9.eE+-]+) s CPU")
 
 
 def dd_MBps(path, mb, extra):
@@ -70,7 +75,7 @@ def run_size(a, grains, outdir):
             m = LINE.match(line)
             if m:
                 kind = "state" if m.group(1) == "snapshot" else "geometry"
-                files[kind].append((int(m.group(3)), float(m.group(4))))
+                files[kind].append((int(m.group(3)), float(m.group(4)), float(m.group(5))))
     return files
 
 
@@ -107,23 +112,32 @@ def main():
     for grains in sizes:
         outdir = os.path.join(a.work, f"run_{grains}")
         files = run_size(a, grains, outdir)
+        load = os.getloadavg()[0]  # the machine may be shared: wall times depend on it
         for kind, got in files.items():
             if not got:
                 continue
-            rate = statistics.median(1e-6 * b / t if t > 0 else float("inf") for b, t in got)
+            rate = statistics.median(1e-6 * b / t if t > 0 else float("inf") for b, t, _ in got)
             row = {"grains": grains, "ranks": a.ranks, "kind": kind, "files": len(got),
-                   "bytes_median": int(statistics.median(b for b, _ in got)),
-                   "bytes_per_grain_max": round(max(b for b, _ in got) / grains, 1),
-                   "write_s_median": statistics.median(t for _, t in got),
-                   "MBps_median": round(rate, 1)}
+                   "bytes_median": int(statistics.median(b for b, *_ in got)),
+                   "bytes_per_grain_max": round(max(b for b, *_ in got) / grains, 1),
+                   "write_s_median": statistics.median(t for _, t, _ in got),
+                   "write_s_min": min(t for _, t, _ in got),
+                   "MBps_median": round(rate, 1),
+                   "MBps_best": round(max(1e-6 * b / t for b, t, _ in got if t > 0), 1),
+                   "cpu_s_median": statistics.median(c for *_, c in got),
+                   "MBps_per_cpu_s": round(statistics.median(
+                       1e-6 * b / c if c > 0 else float("inf") for b, _, c in got), 1),
+                   "loadavg": round(load, 2)}
             for k, v in dd.items():
                 row[f"dd_{k}_MBps"] = round(v, 1)
                 row[f"ratio_{k}"] = round(rate / v, 3) if v > 0 else float("nan")
+            row["best_ratio_fdatasync"] = round(row["MBps_best"] / dd["fdatasync"], 3)
             rows.append(row)
             print(f"snapshot_io: {grains} grains, {len(got)} {kind} files: median "
                   f"{row['bytes_median']} B ({row['bytes_per_grain_max']} B/grain at most), "
                   f"{row['write_s_median']:.4f} s, {rate:.0f} MB/s = {row['ratio_fdatasync']:.2f} "
-                  f"x dd fdatasync, {row['ratio_cache']:.2f} x dd page cache")
+                  f"x dd fdatasync, {row['ratio_cache']:.2f} x dd page cache; best "
+                  f"{row['MBps_best']:.0f} MB/s; load average {load:.1f}")
         if a.tiny:
             shutil.rmtree(outdir, ignore_errors=True)
     os.makedirs(os.path.dirname(out_csv), exist_ok=True)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <unordered_map>
@@ -336,11 +337,18 @@ std::uintmax_t file_bytes(const std::string& path) {
   return ec ? 0 : n;
 }
 
-/// "NAME: B bytes in T s (R MB/s)" for run.log (benchmarks/snapshot_io.py reads it).
-std::string write_timing(const std::string& name, std::uintmax_t bytes, double seconds) {
+/// This process's CPU time [s] (a shared machine stretches wall times, not this).
+double cpu_now() {
+  return static_cast<double>(std::clock()) / CLOCKS_PER_SEC;
+}
+
+/// "NAME: B bytes in T s (R MB/s), C s CPU" for run.log (benchmarks/snapshot_io.py reads it).
+std::string write_timing(const std::string& name, std::uintmax_t bytes, double seconds,
+                         double cpu) {
   char line[200];
-  std::snprintf(line, sizeof line, "%s: %ju bytes in %.6f s (%.1f MB/s)", name.c_str(), bytes,
-                seconds, seconds > 0.0 ? 1e-6 * static_cast<double>(bytes) / seconds : 0.0);
+  std::snprintf(line, sizeof line, "%s: %ju bytes in %.6f s (%.1f MB/s), %.6f s CPU",
+                name.c_str(), bytes, seconds,
+                seconds > 0.0 ? 1e-6 * static_cast<double>(bytes) / seconds : 0.0, cpu);
   return line;
 }
 
@@ -350,7 +358,7 @@ void RunRecorder::write_geometry_if_new() {
   const std::shared_ptr<const geometry::CellGraph> cells = sample_.graph_ptr();
   if (!geometry_graph_.expired() && geometry_graph_.lock() == cells)
     return;
-  const double t0 = wall_now();
+  const double t0 = wall_now(), c0 = cpu_now();
   char name[64];
   std::snprintf(name, sizeof name, "geometry_%04d.h5", n_geometries_++);
   const std::string path = params_.dir + "/snapshots/" + name;
@@ -376,7 +384,7 @@ void RunRecorder::write_geometry_if_new() {
   geometry_graph_ = cells;
   geometry_name_ = name;
   if (rank_ == 0)
-    log_line("# geometry " + write_timing(name, file_bytes(path), wall_now() - t0));
+    log_line("# geometry " + write_timing(name, file_bytes(path), wall_now() - t0, cpu_now() - c0));
 }
 
 std::string RunRecorder::snapshot(const std::string& tag) {
@@ -410,7 +418,7 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   }
   const io::Provenance provenance =
       io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_);
-  const double t0 = wall_now();
+  const double t0 = wall_now(), c0 = cpu_now();
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   f.write_1d("/cells/S", rep.S);
   f.write_1d("/cells/psi", rep.psi, "pressure");
@@ -440,7 +448,7 @@ std::string RunRecorder::snapshot(const std::string& tag) {
     fields.push_back("/cells/sigma_eff_mean");
   const auto state = io::describe_snapshot(f, name, "", fields, st.time);
   f.commit();
-  const double seconds = wall_now() - t0;
+  const double seconds = wall_now() - t0, cpu = cpu_now() - c0;
   // The arrays ParaView shows, in the order of earlier versions (the static ones from the
   // geometry file).
   std::vector<std::string> order = {"radius", "id", "volume", "void_volume", "S", "psi",
@@ -453,7 +461,7 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
   if (rank_ == 0)
-    log_line("# snapshot " + write_timing(name, file_bytes(path), seconds) + " " + tag);
+    log_line("# snapshot " + write_timing(name, file_bytes(path), seconds, cpu) + " " + tag);
   return path;
 }
 
