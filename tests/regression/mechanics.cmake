@@ -106,3 +106,16 @@ add_test(NAME mech_retess_snapshots
           ${RD}/mech_retess --moving --max-bytes-per-grain 1000)
 set_tests_properties(mech_retess_snapshots PROPERTIES FIXTURES_REQUIRED mech_retess
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
+# A coupled snapshot copied without its geometry file is refused before any work, in one line
+# naming the missing file (exit status 2): its restart tessellates at the positions there.
+add_test(NAME mech_retess_lone_copy
+  COMMAND ${CMAKE_COMMAND} -E copy ${RD}/mech_retess/snapshots/state_0003.h5 ${RD}/mech_retess_lone_state.h5)
+set_tests_properties(mech_retess_lone_copy PROPERTIES FIXTURES_REQUIRED mech_retess FIXTURES_SETUP mech_retess_lone)
+add_test(NAME mech_retess_missing_geometry
+  COMMAND ${EXPECT} 2 "mech_retess_lone_state.h5: its geometry file .*geometry_0003.h5 is missing"
+          ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -mech_retess_fraction 1e-5 -initial_state ${RD}/mech_retess_lone_state.h5
+          -output_dir ${RD}/mech_retess_lone_out)
+set_tests_properties(mech_retess_missing_geometry PROPERTIES FIXTURES_REQUIRED mech_retess_lone
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
