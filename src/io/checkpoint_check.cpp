@@ -123,16 +123,16 @@ double check_grains(MPI_Comm comm, H5File& f, const std::string& path) {
 }
 
 /// One directed face or bridge row: grains, angle and reference volume; "" if it is sound.
-std::string face_problem(const std::string& path, const char* group, std::int64_t i,
-                         std::int64_t j, double th, double Vr, const CheckpointExpectation& e) {
+std::string face_problem(const std::string& path, const char* group, std::int64_t i, std::int64_t j,
+                         double th, double Vr, const CheckpointExpectation& e) {
   const double tol = 1e-12;
   const std::string bridge = " of bridge " + std::to_string(i) + "-" + std::to_string(j);
   if (i == j)
     return path + ": " + group + bridge + " joins a grain to itself";
   if (!(std::isfinite(th) && th >= e.theta_min - tol && th <= e.theta_max + tol))
-    return path + ": contact angle" + bridge + " = " + format_17g(th) + " rad lies outside this run's [" +
-           format_17g(e.theta_min) + ", " + format_17g(e.theta_max) +
-           "] (options -water_theta_min/max)";
+    return path + ": contact angle" + bridge + " = " + format_17g(th) +
+           " rad lies outside this run's [" + format_17g(e.theta_min) + ", " +
+           format_17g(e.theta_max) + "] (options -water_theta_min/max)";
   if (!(std::isfinite(Vr) && Vr >= 0.0))
     return path + ": " + group + bridge + " volume = " + format_17g(Vr) + " is out of range";
   return {};

@@ -73,14 +73,15 @@ const char* attribute_type(std::int64_t cols) {
 void data_item(std::ostringstream& xml, const std::string& h5, const std::string& dataset,
                const std::string& dims, bool is_integer, int bytes, const std::string& indent) {
   xml << indent << "<DataItem Format=\"HDF\" Dimensions=\"" << dims << "\" NumberType=\""
-      << (is_integer ? "Int" : "Float") << "\" Precision=\"" << bytes << "\">"
-      << xml_escape(h5) << ':' << xml_escape(dataset) << "</DataItem>\n";
+      << (is_integer ? "Int" : "Float") << "\" Precision=\"" << bytes << "\">" << xml_escape(h5)
+      << ':' << xml_escape(dataset) << "</DataItem>\n";
 }
 
 /// One <Grid> element for a snapshot.
 void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& indent) {
   const std::string n = std::to_string(s.n_points);
-  const std::string& geometry = s.geometry_reference.empty() ? s.h5_reference : s.geometry_reference;
+  const std::string& geometry =
+      s.geometry_reference.empty() ? s.h5_reference : s.geometry_reference;
   xml << indent << "<Grid Name=\"grains\" GridType=\"Uniform\">\n";
   if (s.time)
     xml << indent << "  <Time Value=\"" << format_g17(*s.time) << "\"/>\n";
@@ -101,7 +102,8 @@ void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& ind
     xml << indent << "  <Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\""
         << attribute_type(a.cols) << "\" Center=\"Node\">\n";
     const std::string dims = a.ndims == 1 ? n : n + " " + std::to_string(a.cols);
-    data_item(xml, a.h5_reference.empty() ? s.h5_reference : a.h5_reference, a.dataset, dims, a.is_integer, a.element_bytes, indent + "    ");
+    data_item(xml, a.h5_reference.empty() ? s.h5_reference : a.h5_reference, a.dataset, dims,
+              a.is_integer, a.element_bytes, indent + "    ");
     xml << indent << "  </Attribute>\n";
   }
   xml << indent << "</Grid>\n";
@@ -151,8 +153,13 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
       throw InputError(file.path() + ": " + d + ": " + std::to_string(a.rows) +
                        " rows, but there are " + std::to_string(n) + " grains");
     const std::size_t slash = d.find_last_of('/');
-    s.attributes.push_back({slash == std::string::npos ? d : d.substr(slash + 1), d, a.cols,
-                            a.ndims, a.is_integer, a.element_bytes, {}});
+    s.attributes.push_back({slash == std::string::npos ? d : d.substr(slash + 1),
+                            d,
+                            a.cols,
+                            a.ndims,
+                            a.is_integer,
+                            a.element_bytes,
+                            {}});
   }
   s.n_points = std::max<std::int64_t>(n, 0);
   return s;

@@ -346,9 +346,9 @@ double cpu_now() {
 std::string write_timing(const std::string& name, std::uintmax_t bytes, double seconds,
                          double cpu) {
   char line[200];
-  std::snprintf(line, sizeof line, "%s: %ju bytes in %.6f s (%.1f MB/s), %.6f s CPU",
-                name.c_str(), bytes, seconds,
-                seconds > 0.0 ? 1e-6 * static_cast<double>(bytes) / seconds : 0.0, cpu);
+  std::snprintf(line, sizeof line, "%s: %ju bytes in %.6f s (%.1f MB/s), %.6f s CPU", name.c_str(),
+                bytes, seconds, seconds > 0.0 ? 1e-6 * static_cast<double>(bytes) / seconds : 0.0,
+                cpu);
   return line;
 }
 
@@ -400,8 +400,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   }
   const transport::BridgeReport rep = transport::bridge_report(flow_);
   // Everything is gathered before the file is opened (the timing line is the writing's).
-  const io::Checkpoint checkpoint = make_checkpoint(comm_, sample_, flow_, stepper_, controller_,
-                                                    {steps_, n_snapshots_, path_});
+  const io::Checkpoint checkpoint =
+      make_checkpoint(comm_, sample_, flow_, stepper_, controller_, {steps_, n_snapshots_, path_});
   {
     // /bridges/F and A are rows of the restart part's bridges: the same faces, in the same order.
     std::size_t row = 0;
@@ -411,13 +411,14 @@ std::string RunRecorder::snapshot(const std::string& tag) {
       if (d.i[k] < d.j[k])
         same = same && row < rep.i.size() && rep.i[row] == d.i[k] && rep.j[row++] == d.j[k];
     same = same && row == rep.i.size();
-    const std::string f = collective_failure(comm_, same, "the bridge report is not in the order "
-                                                          "of the committed bridges");
+    const std::string f = collective_failure(comm_, same,
+                                             "the bridge report is not in the order "
+                                             "of the committed bridges");
     if (!f.empty())
       throw RunError(path + ": " + f);
   }
-  const io::Provenance provenance =
-      io::make_provenance(comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_);
+  const io::Provenance provenance = io::make_provenance(
+      comm_, {io::kStateSchemaName, io::kStateSchemaVersion}, resolved_options_);
   const double t0 = wall_now(), c0 = cpu_now();
   io::H5File f = io::H5File::create_atomic(comm_, path, true);
   f.write_1d("/cells/S", rep.S);
@@ -438,12 +439,9 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   f.write_attribute("/", io::kGeometryAttribute, geometry_name_);
   io::write_checkpoint(f, checkpoint);
   io::write_provenance(f, provenance);
-  std::vector<std::string> fields = {"/grains/id",
-                                     "/cells/S",
-                                     "/cells/psi",
-                                     "/cells/du_air",
-                                     "/cells/sigma_cap_mean",
-                                     "/cells/sigma_air_mean"};
+  std::vector<std::string> fields = {
+      "/grains/id",           "/cells/S", "/cells/psi", "/cells/du_air", "/cells/sigma_cap_mean",
+      "/cells/sigma_air_mean"};
   if (f.exists("/cells/sigma_eff_mean"))
     fields.push_back("/cells/sigma_eff_mean");
   const auto state = io::describe_snapshot(f, name, "", fields, st.time);
@@ -451,8 +449,8 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   const double seconds = wall_now() - t0, cpu = cpu_now() - c0;
   // The arrays ParaView shows, in the order of earlier versions (the static ones from the
   // geometry file).
-  std::vector<std::string> order = {"radius", "id", "volume", "void_volume", "S", "psi",
-                                    "du_air", "sigma_cap_mean", "sigma_air_mean"};
+  std::vector<std::string> order = {"radius", "id",     "volume",         "void_volume",   "S",
+                                    "psi",    "du_air", "sigma_cap_mean", "sigma_air_mean"};
   for (const io::XdmfSnapshot* d : {&state, static_cast<const io::XdmfSnapshot*>(&geometry_xdmf_)})
     for (const io::XdmfAttribute& a : d->attributes)
       if (a.name == "sigma_eff_mean" && order.back() != a.name)

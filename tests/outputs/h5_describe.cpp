@@ -176,7 +176,8 @@ int main(int argc, char** argv) {
   else if (mode.empty())
     describe_stdin();
   else {
-    std::fprintf(stderr, "usage: wetpack_h5_describe [--list FILE... | --values FILE DATASET...]\n");
+    std::fprintf(stderr,
+                 "usage: wetpack_h5_describe [--list FILE... | --values FILE DATASET...]\n");
     status = 2;
   }
   MPI_Finalize();

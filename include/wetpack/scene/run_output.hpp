@@ -115,7 +115,7 @@ private:
   std::function<void(io::H5File&)> snapshot_extra_, geometry_extra_;
   std::weak_ptr<const geometry::CellGraph> geometry_graph_; ///< cells of the newest geometry file
   int n_geometries_ = 0;
-  std::string geometry_name_;     ///< newest geometry file, relative to snapshots/
+  std::string geometry_name_;      ///< newest geometry file, relative to snapshots/
   io::XdmfSnapshot geometry_xdmf_; ///< its positions and static per-cell arrays
 };
 
