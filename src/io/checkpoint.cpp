@@ -4,7 +4,11 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
@@ -74,26 +78,141 @@ CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path,
   return g;
 }
 
-/// The directed faces whose own grain is in `owned`.
+/// The bridge rows (faces with i < j, in their order, with the reverse flag) and the directed
+/// faces not implied by a row, from every active directed face of this rank's owned grains.
+struct SplitFaces {
+  CheckpointFaces rows, others;
+  std::vector<std::int32_t> reverse;
+};
+
+SplitFaces split_faces(const CheckpointFaces& d, std::span<const std::int64_t> owned) {
+  // Each owned grain's faces [first, last) in d: they are contiguous (FlowProblem::state lists
+  // them cell by cell), so the reverse of a face is found among the few faces of its other
+  // grain.
+  struct Run {
+    std::size_t first = 0, last = 0;
+  };
+  // Grain id -> its run: a dense table over the ids' range when they are compact (the usual
+  // numbering 0..N-1 split into blocks), else a hash map.
+  std::int64_t lo = 0, hi = -1;
+  if (!owned.empty()) {
+    const auto [a, b] = std::minmax_element(owned.begin(), owned.end());
+    lo = *a;
+    hi = *b;
+  }
+  const bool dense = hi - lo < 8 * static_cast<std::int64_t>(owned.size()) + 1024;
+  std::vector<Run> table;
+  std::vector<std::uint8_t> is_owned;
+  std::unordered_map<std::int64_t, Run> map;
+  if (dense) {
+    table.resize(static_cast<std::size_t>(hi - lo + 1));
+    is_owned.resize(table.size(), 0);
+    for (const std::int64_t id : owned)
+      is_owned[static_cast<std::size_t>(id - lo)] = 1;
+  } else {
+    map.reserve(owned.size());
+    for (const std::int64_t id : owned)
+      map.emplace(id, Run{});
+  }
+  auto run_of = [&](std::int64_t id) -> Run* {
+    if (!dense) {
+      const auto it = map.find(id);
+      return it == map.end() ? nullptr : &it->second;
+    }
+    if (id < lo || id > hi || !is_owned[static_cast<std::size_t>(id - lo)])
+      return nullptr;
+    return &table[static_cast<std::size_t>(id - lo)];
+  };
+  for (std::size_t k = 0; k < d.i.size();) {
+    std::size_t e = k + 1;
+    while (e < d.i.size() && d.i[e] == d.i[k])
+      ++e;
+    Run* run = run_of(d.i[k]);
+    if (!run || run->last != 0)
+      throw RunError("checkpoint: the bridge faces of grain " + std::to_string(d.i[k]) +
+                     " are not one contiguous run of an owned grain");
+    *run = {k, e};
+    k = e;
+  }
+  const auto same = [](double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+  };
+  // The reverse of a row's face k (i < j) is implied when this rank owns both grains and that
+  // face holds the same bits (a face whose other grain is a ghost here is written by that
+  // grain's rank, as one of the others).
+  std::vector<std::uint8_t> implied(d.i.size(), 0);
+  SplitFaces out;
+  std::size_t n_rows = 0;
+  for (std::size_t k = 0; k < d.i.size(); ++k)
+    n_rows += d.i[k] < d.j[k] ? 1 : 0;
+  for (auto* v : {&out.rows.i, &out.rows.j})
+    v->reserve(n_rows);
+  for (auto* v : {&out.rows.theta, &out.rows.V_ref})
+    v->reserve(n_rows);
+  out.reverse.reserve(n_rows);
+  auto keep = [](CheckpointFaces& to, const CheckpointFaces& from, std::size_t k) {
+    to.i.push_back(from.i[k]);
+    to.j.push_back(from.j[k]);
+    to.theta.push_back(from.theta[k]);
+    to.V_ref.push_back(from.V_ref[k]);
+  };
+  for (std::size_t k = 0; k < d.i.size(); ++k) {
+    if (!(d.i[k] < d.j[k])) {
+      if (!implied[k])
+        keep(out.others, d, k);
+      continue;
+    }
+    std::int32_t reverse = 0;
+    if (const Run* run = run_of(d.j[k]))
+      for (std::size_t r = run->first; r < run->last; ++r)
+        if (d.j[r] == d.i[k]) {
+          reverse = same(d.theta[r], d.theta[k]) && same(d.V_ref[r], d.V_ref[k]) ? 1 : 0;
+          implied[r] = static_cast<std::uint8_t>(reverse);
+          break;
+        }
+    out.reverse.push_back(reverse);
+    keep(out.rows, d, k);
+  }
+  return out;
+}
+
+/// The directed faces whose own grain is in `owned`: from the bridge rows (face i -> j, and
+/// j -> i where the row says so) and the other directed faces.
 CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
-  std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t k = 0; k < owned.size(); ++k)
-    index[owned[k]] = k;
+  const std::unordered_set<std::int64_t> mine(owned.begin(), owned.end());
   CheckpointFaces out;
-  const std::int64_t n = f.row_count(ds::kFaceI), block = 1 << 16;
+  auto keep = [&](std::int64_t i, std::int64_t j, double theta, double V_ref) {
+    out.i.push_back(i);
+    out.j.push_back(j);
+    out.theta.push_back(theta);
+    out.V_ref.push_back(V_ref);
+  };
+  const std::int64_t block = 1 << 16;
+  const std::int64_t n = f.row_count(ds::kBridgeI);
   for (std::int64_t b = 0; b < n; b += block) {
     const std::int64_t e = std::min(n, b + block);
+    const auto i = f.read_rows<std::int64_t>(ds::kBridgeI, b, e);
+    const auto j = f.read_rows<std::int64_t>(ds::kBridgeJ, b, e);
+    const auto th = f.read_rows<double>(ds::kBridgeTheta, b, e);
+    const auto vr = f.read_rows<double>(ds::kBridgeV, b, e);
+    const auto rev = f.read_rows<std::int32_t>(ds::kBridgeReverse, b, e);
+    for (std::size_t k = 0; k < i.size(); ++k) {
+      if (mine.count(i[k]))
+        keep(i[k], j[k], th[k], vr[k]);
+      if (rev[k] != 0 && mine.count(j[k]))
+        keep(j[k], i[k], th[k], vr[k]);
+    }
+  }
+  const std::int64_t m = f.row_count(ds::kFaceI);
+  for (std::int64_t b = 0; b < m; b += block) {
+    const std::int64_t e = std::min(m, b + block);
     const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, e);
     const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, e);
     const auto th = f.read_rows<double>(ds::kFaceTheta, b, e);
     const auto vr = f.read_rows<double>(ds::kFaceVref, b, e);
     for (std::size_t k = 0; k < i.size(); ++k)
-      if (index.count(i[k])) {
-        out.i.push_back(i[k]);
-        out.j.push_back(j[k]);
-        out.theta.push_back(th[k]);
-        out.V_ref.push_back(vr[k]);
-      }
+      if (mine.count(i[k]))
+        keep(i[k], j[k], th[k], vr[k]);
   }
   return out;
 }
@@ -102,17 +221,45 @@ CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
 
 void write_checkpoint(H5File& f, const Checkpoint& c) {
   write_header(f, c.header);
+  f.write_1d(ds::kGrainId, c.grains.gid);
   f.write_1d(ds::kWater, c.grains.water, "length^3");
   f.write_1d(ds::kLastChange, c.grains.last_change, "length^3");
-  f.write_1d(ds::kFaceI, c.faces.i);
-  f.write_1d(ds::kFaceJ, c.faces.j);
-  f.write_1d(ds::kFaceTheta, c.faces.theta, "rad");
-  f.write_1d(ds::kFaceVref, c.faces.V_ref, "length^3");
+  const SplitFaces s = split_faces(c.faces, c.grains.gid);
+  // The grain ids of the bridge rows as 32-bit integers when every id fits (the reader
+  // converts): a third of the bytes of a bridge row's identity.
+  long long largest = 0;
+  for (std::size_t k = 0; k < s.rows.i.size(); ++k)
+    largest = std::max<long long>(largest, std::max(std::abs(s.rows.i[k]), std::abs(s.rows.j[k])));
+  MPI_Allreduce(MPI_IN_PLACE, &largest, 1, MPI_LONG_LONG, MPI_MAX, f.comm());
+  if (largest <= std::numeric_limits<std::int32_t>::max()) {
+    const std::vector<std::int32_t> i32(s.rows.i.begin(), s.rows.i.end());
+    const std::vector<std::int32_t> j32(s.rows.j.begin(), s.rows.j.end());
+    f.write_1d(ds::kBridgeI, i32);
+    f.write_1d(ds::kBridgeJ, j32);
+  } else {
+    f.write_1d(ds::kBridgeI, s.rows.i);
+    f.write_1d(ds::kBridgeJ, s.rows.j);
+  }
+  f.write_1d(ds::kBridgeTheta, s.rows.theta, "rad");
+  f.write_1d(ds::kBridgeV, s.rows.V_ref, "length^3");
+  f.write_1d(ds::kBridgeReverse, s.reverse);
+  f.write_1d(ds::kFaceI, s.others.i);
+  f.write_1d(ds::kFaceJ, s.others.j);
+  f.write_1d(ds::kFaceTheta, s.others.theta, "rad");
+  f.write_1d(ds::kFaceVref, s.others.V_ref, "length^3");
   int rank = 0;
   MPI_Comm_rank(f.comm(), &rank);
   const std::vector<double> none;
   f.write_2d(ds::kRecords, rank == 0 ? c.records : none, kRecordColumns);
   f.write_1d(ds::kTurningTimes, rank == 0 ? c.turning_times : none, "time");
+}
+
+std::string state_geometry_path(const H5File& f, const std::string& path) {
+  if (!f.has_attribute("/", kGeometryAttribute))
+    throw InputError(path + ": names no geometry file (root attribute " +
+                     std::string(kGeometryAttribute) + ")");
+  const std::string name = f.read_string_attribute("/", kGeometryAttribute);
+  return (std::filesystem::path(path).parent_path() / name).string();
 }
 
 void require_state_schema(H5File& f, const std::string& path) {

@@ -2,6 +2,8 @@
 // the file layout itself is io/checkpoint.cpp's.
 #include "wetpack/scene/restart_state.hpp"
 
+#include <cmath>
+
 #include "wetpack/core/collective.hpp"
 #include "wetpack/scene/state_check.hpp"
 
@@ -71,8 +73,14 @@ io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::F
 void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowProblem& flow,
                          const transport::TimeStepper& stepper, const ScanController& controller,
                          const RecorderCounters& counters) {
+  io::write_checkpoint(f, make_checkpoint(f.comm(), sample, flow, stepper, controller, counters));
+}
+
+io::Checkpoint make_checkpoint(MPI_Comm comm, const Sample& sample, transport::FlowProblem& flow,
+                               const transport::TimeStepper& stepper,
+                               const ScanController& controller, const RecorderCounters& counters) {
   io::Checkpoint c;
-  c.header = header_of(f.comm(), sample, flow, stepper, controller, counters);
+  c.header = header_of(comm, sample, flow, stepper, controller, counters);
   transport::TransportState s = flow.state();
   c.grains = {std::move(s.gid), std::move(s.water), std::move(s.last_change)};
   for (const auto& b : s.bridges) {
@@ -83,7 +91,7 @@ void write_restart_state(io::H5File& f, const Sample& sample, transport::FlowPro
   }
   c.records = flatten(controller.records());
   c.turning_times = controller.state().turning_times;
-  io::write_checkpoint(f, c);
+  return c;
 }
 
 RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::FlowProblem& flow,
@@ -93,9 +101,13 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   const std::span<const std::int64_t> owned(g.gid.data(), g.n_owned);
   io::Checkpoint c = io::read_checkpoint(comm, f, path, owned);
   std::string problem;
+  // The bounds by the void volume (the file's checks could not: the cells are the rebuilt ones).
   for (std::size_t i = 0; i < g.n_owned && problem.empty(); ++i)
     if (!(c.grains.water[i] < g.void_volume[i]))
       problem = path + ": the water of grain " + std::to_string(g.gid[i]) +
+                " exceeds its cell's void volume";
+    else if (!(std::abs(c.grains.last_change[i]) < g.void_volume[i]))
+      problem = path + ": /restart/last_change of grain " + std::to_string(g.gid[i]) +
                 " exceeds its cell's void volume";
   require_collective(comm, problem.empty(), problem);
   const io::CheckpointHeader& h = c.header;

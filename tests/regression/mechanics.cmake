@@ -117,3 +117,33 @@ endforeach()
 add_test(NAME mech_grid_compare
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 1e-8)
 set_tests_properties(mech_grid_compare PROPERTIES FIXTURES_REQUIRED "mech_grid_np1;mech_grid_np2")
+
+# Snapshots of a re-tessellating coupled run (issue 11, item 3; -mech_retess_fraction 1e-5
+# re-tessellates after every step): a new geometry file at the first snapshot after each
+# re-tessellation, each snapshot naming the newest, the cells' S against that file's void
+# volumes. The DEM's contact histories (/mech/springs, 40 B per contact) make a coupled
+# snapshot about 800 B per grain, hence the looser bound.
+add_test(NAME mech_retess_run
+  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -mech_retess_fraction 1e-5 -output_snapshot_every 5 -output_dir ${RD}/mech_retess)
+set_tests_properties(mech_retess_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_retess
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_retess_snapshots
+  COMMAND ${PY} ${CMAKE_SOURCE_DIR}/tests/outputs/check_snapshots.py $<TARGET_FILE:wetpack_h5_describe>
+          ${RD}/mech_retess --moving --max-bytes-per-grain 1000)
+set_tests_properties(mech_retess_snapshots PROPERTIES FIXTURES_REQUIRED mech_retess
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+# A coupled snapshot copied without its geometry file is refused before any work, in one line
+# naming the missing file (exit status 2): its restart tessellates at the positions there.
+add_test(NAME mech_retess_lone_copy
+  COMMAND ${CMAKE_COMMAND} -E copy ${RD}/mech_retess/snapshots/state_0003.h5 ${RD}/mech_retess_lone_state.h5)
+set_tests_properties(mech_retess_lone_copy PROPERTIES FIXTURES_REQUIRED mech_retess FIXTURES_SETUP mech_retess_lone)
+add_test(NAME mech_retess_missing_geometry
+  COMMAND ${EXPECT} 2 "mech_retess_lone_state.h5: its geometry file .*geometry_0003.h5 is missing"
+          ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -mech_retess_fraction 1e-5 -initial_state ${RD}/mech_retess_lone_state.h5
+          -output_dir ${RD}/mech_retess_lone_out)
+set_tests_properties(mech_retess_missing_geometry PROPERTIES FIXTURES_REQUIRED mech_retess_lone
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
