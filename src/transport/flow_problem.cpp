@@ -105,6 +105,7 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
   s.lower = lower_;
   s.upper = upper_;
   s.precheck = [this](Vec X, Vec Y) { return precheck(X, Y); };
+  s.pc_reuse = params_.pc_reuse;
   return s;
 }
 

@@ -1,6 +1,7 @@
 // The flow solver's SNES with exception-safe callbacks (see nonlinear_solver.hpp).
 #include "wetpack/transport/nonlinear_solver.hpp"
 
+#include <algorithm>
 #include <utility>
 
 #include "wetpack/core/petsc_error.hpp"
@@ -10,7 +11,7 @@ namespace wetpack::transport {
 NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian,
                                  Setup setup)
     : residual_(std::move(residual)), jacobian_(std::move(jacobian)),
-      precheck_(std::move(setup.precheck)) {
+      precheck_(std::move(setup.precheck)), pc_reuse_(setup.pc_reuse) {
   WP_PETSC(SNESCreate(comm, snes_.out()));
   WP_PETSC(SNESSetOptionsPrefix(snes_, setup.prefix.c_str()));
   WP_PETSC(SNESSetFunction(snes_, f, function_cb, this));
@@ -58,7 +59,36 @@ PetscErrorCode NonlinearSolver::function_cb(SNES, Vec x, Vec f, void* ctx) {
 
 PetscErrorCode NonlinearSolver::jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx) {
   auto* self = static_cast<NonlinearSolver*>(ctx);
-  return self->guarded("Jacobian", [&] { self->jacobian_(x, A, P); });
+  return self->guarded("Jacobian", [&] {
+    self->jacobian_(x, A, P);
+    if (self->pc_reuse_ > 0.0)
+      self->decide_pc_reuse();
+  });
+}
+
+void NonlinearSolver::decide_pc_reuse() {
+  // SNESComputeJacobian reads the lag after this callback: -2 rebuilds the preconditioner once
+  // (then the lag is -1), -1 keeps it (KSPSetReusePreconditioner). The Krylov iterations and
+  // reason are those of the last linear solve (the same on every rank, so is the decision).
+  KSP ksp = nullptr;
+  WP_PETSC(SNESGetKSP(snes_, &ksp));
+  PetscInt last = 0;
+  KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
+  WP_PETSC(KSPGetIterationNumber(ksp, &last));
+  WP_PETSC(KSPGetConvergedReason(ksp, &reason));
+  bool rebuild = pc_rebuild_ || reason < 0;
+  if (!rebuild && pc_measure_) {
+    pc_fresh_its_ = last;
+    pc_measure_ = false;
+  } else if (!rebuild) {
+    rebuild = static_cast<double>(last) > pc_reuse_ * static_cast<double>(std::max<PetscInt>(pc_fresh_its_, 1));
+  }
+  WP_PETSC(SNESSetLagPreconditioner(snes_, rebuild ? -2 : -1));
+  if (rebuild) {
+    pc_rebuild_ = false;
+    pc_measure_ = true;
+    ++pc_builds_;
+  }
 }
 
 PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed,

@@ -7,6 +7,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
 
@@ -91,6 +92,15 @@ void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
       problem =
           std::string("the flow solver's PETSc options (-flow_...) are not accepted: ") + e.what();
     }
+  }
+  if (problem.empty() && params.pc_reuse > 0.0) {
+    // The reuse policy sets the lag itself after every Jacobian: PETSc's lag would be ignored.
+    PetscBool lag = PETSC_FALSE;
+    WP_PETSC(PetscOptionsHasName(nullptr, "flow_", "-snes_lag_preconditioner", &lag));
+    if (lag)
+      problem = "option -flow_snes_lag_preconditioner: needs -transport_pc_reuse 0 (the "
+                "reuse policy of -transport_pc_reuse " + format_g(params.pc_reuse) +
+                " decides when the preconditioner is rebuilt)";
   }
   require_collective(comm, problem.empty(), problem);
 }

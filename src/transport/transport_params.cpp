@@ -82,6 +82,12 @@ TransportParams read_transport_params(OptionReader& opts) {
       opts.choice("transport_jacobian", d.jacobian, {"auto", "product", "direct"},
                   "assembly of the Jacobian: matrices G, D, H and their product, or "
                   "directly into J (one rank; the same numbers); auto: direct on one rank");
+  p.pc_reuse = opts.real(
+      "transport_pc_reuse", d.pc_reuse, "",
+      "reuse the preconditioner across Newton iterations and time steps until a linear solve "
+      "needs more than this many times the Krylov iterations of the first one after its "
+      "set-up (0: rebuilt every Newton iteration, or as -flow_snes_lag_preconditioner says)",
+      Range::non_negative());
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");
@@ -106,6 +112,9 @@ TransportParams read_transport_params(OptionReader& opts) {
     throw InputError("option -transport_fraction_to_boundary must lie in (0, 1)");
   if (p.hard_iterations < 1)
     throw InputError("option -dt_hard_iterations must be at least 1");
+  if (p.pc_reuse > 0.0 && p.pc_reuse < 1.0)
+    throw InputError("option -transport_pc_reuse " + format_g(p.pc_reuse) +
+                     ": must be 0 (off) or at least 1");
   if (p.max_retries < 0)
     throw InputError("option -dt_max_retries must be non-negative");
   return p;

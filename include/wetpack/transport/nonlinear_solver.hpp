@@ -38,6 +38,11 @@ public:
     Vec lower = nullptr,
         upper = nullptr; ///< VI bounds (used when the final type is a VI); not owned
     PreCheck precheck;   ///< line-search pre-check (used when it is not)
+    /// Preconditioner reuse (> 1; 0: off, PETSc's -flow_snes_lag_preconditioner decides): the
+    /// preconditioner is kept across Newton iterations and time steps and rebuilt only when
+    /// the last linear solve needed more than this many times the Krylov iterations of the
+    /// first solve after the last rebuild, when it failed, or after request_pc_rebuild().
+    double pc_reuse = 0.0;
   };
 
   /// Builds the SNES on `f` (residual layout) and `J` (the Jacobian and preconditioning
@@ -60,6 +65,12 @@ public:
   /// Marks the Jacobian being evaluated as out of the domain (inside a Jacobian callback).
   void flag_jacobian_domain_error() const;
 
+  /// The next Jacobian rebuilds the preconditioner (with -transport_pc_reuse; e.g. after a
+  /// failed step).
+  void request_pc_rebuild() { pc_rebuild_ = true; }
+  /// Preconditioner set-ups requested by the reuse policy (0 when it is off).
+  long pc_builds() const { return pc_builds_; }
+
   /// The final solver type is a variational-inequality one (bounds instead of a pre-check).
   bool is_vi() const { return is_vi_; }
   SNES snes() const { return snes_; }
@@ -72,6 +83,8 @@ private:
   template <class Body> PetscErrorCode guarded(const char* callback, Body&& body) noexcept;
   /// Rethrows the stored exception, if any, as a SolverCallbackError.
   void rethrow_pending();
+  /// After the Jacobian: rebuild the preconditioner or keep it (see Setup::pc_reuse).
+  void decide_pc_reuse();
 
   Residual residual_;
   Jacobian jacobian_;
@@ -79,6 +92,11 @@ private:
   std::exception_ptr pending_; ///< the first exception of a callback since the last solve
   std::string pending_callback_;
   bool is_vi_ = false;
+  double pc_reuse_ = 0.0;
+  bool pc_rebuild_ = true;   ///< the next Jacobian rebuilds the preconditioner
+  bool pc_measure_ = false;  ///< the next Jacobian records the fresh preconditioner's iterations
+  PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild
+  long pc_builds_ = 0;
   SnesHandle snes_;
 };
 
