@@ -19,10 +19,9 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
   if (setup.vi)
     WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
-  // The critical-point line search needs about half the Newton iterations of backtracking on
-  // this residual (angle clamps and the air barrier make it stiff); options override it.
+  // Options override the default line search (one residual evaluation per Newton iteration).
   WP_PETSC(SNESGetLineSearch(snes_, &ls));
-  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi,

@@ -10,6 +10,7 @@
 #include "wetpack/core/format.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/transport/nonlinear_solver.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -74,7 +75,7 @@ void run_probe(MPI_Comm comm, const TransportParams& params) {
     WP_PETSC(SNESSetType(p.snes, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
   WP_PETSC(SNESGetLineSearch(p.snes, &ls));
-  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
   WP_PETSC(SNESSetFromOptions(p.snes));
   WP_PETSC(VecSet(p.x, 0.5));
   WP_PETSC(SNESSolve(p.snes, nullptr, p.x));

@@ -19,6 +19,11 @@
 
 namespace wetpack::transport {
 
+/// The flow solver's line search unless -flow_snes_linesearch_type says otherwise: backtracking
+/// (with the Newton predictor it needs about as many iterations as the critical-point search
+/// and one residual evaluation per iteration instead of about two; README "A cheap step").
+inline constexpr const char* default_line_search = SNESLINESEARCHBT;
+
 /// An exception thrown inside a solver callback, rethrown after SNESSolve. what(): "<callback>
 /// callback of the flow solver: <the original message>".
 struct SolverCallbackError : std::runtime_error {

@@ -24,8 +24,8 @@ struct TransportParams {
       0.9; ///< pre-check: the update covers at most this share of the way to a bound
   double dt_initial = 0.1;
   double dt_min = 1e-8;
-  double dt_max = 50.0;
-  double target_dS = 0.02; ///< aim at this max |ΔS_i| per step
+  double dt_max = 200.0;
+  double target_dS = 0.05; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
   int hard_iterations = 8; ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;   ///< initial Newton guess by extrapolating the last step
@@ -38,7 +38,7 @@ struct TransportParams {
   /// Preconditioner reuse across Newton iterations and time steps: rebuilt when the last linear
   /// solve needed more than this many times the Krylov iterations of the first one after the
   /// last rebuild (or failed, or the step was cut); 0: rebuilt as PETSc's lag options say.
-  double pc_reuse = 0.0;
+  double pc_reuse = 2.0;
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
