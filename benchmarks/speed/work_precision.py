@@ -26,7 +26,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wpbench as wb  # noqa: E402
 
 VARIANTS = {
-    "default": [],  # analytic J, GMRES + block-Jacobi ILU(0), cp line search
+    # analytic J, GMRES + block-Jacobi ILU(0) kept across iterations by -transport_pc_reuse 2,
+    # bt line search (the defaults since issue 10's item 5)
+    "default": [],
+    "old_solver": ["-flow_snes_linesearch_type", "cp", "-transport_pc_reuse", "0"],  # before them
     "fd_color": ["-flow_snes_fd_color"],
     "mf_operator": ["-flow_snes_mf_operator"],
     "lu_petsc": ["-flow_ksp_type", "preonly", "-flow_pc_type", "lu"],
@@ -34,13 +37,14 @@ VARIANTS = {
     "gamg_reuse": ["-flow_pc_type", "gamg", "-flow_pc_gamg_reuse_interpolation", "true"],
     "hypre": ["-flow_pc_type", "hypre", "-flow_pc_hypre_type", "boomeramg"],
     "asm": ["-flow_pc_type", "asm"],
-    "lag_pc2": ["-flow_snes_lag_preconditioner", "2"],
+    "pc_rebuild": ["-transport_pc_reuse", "0"],
+    "lag_pc2": ["-transport_pc_reuse", "0", "-flow_snes_lag_preconditioner", "2"],
     "lag_jac2": ["-flow_snes_lag_jacobian", "2"],
     "ew": ["-flow_snes_ksp_ew"],
-    "ls_bt": ["-flow_snes_linesearch_type", "bt"],
+    "ls_cp": ["-flow_snes_linesearch_type", "cp"],
 }
 DEFAULT = "default"
-SETTINGS_B = [(0.02, 50.0), (0.05, 200.0), (0.1, 1000.0)]        # default first
+SETTINGS_B = [(0.05, 200.0), (0.02, 50.0), (0.1, 1000.0)]        # default first (0.02/50 before issue 10)
 SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 1000.0)]
 EXPLICIT_DT_A = [0.002, 0.005, 0.01, 0.02]
 COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", "loop_error",

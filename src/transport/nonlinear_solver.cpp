@@ -80,7 +80,8 @@ void NonlinearSolver::decide_pc_reuse() {
     pc_fresh_its_ = last;
     pc_measure_ = false;
   } else if (!rebuild) {
-    rebuild = static_cast<double>(last) > pc_reuse_ * static_cast<double>(std::max<PetscInt>(pc_fresh_its_, 1));
+    rebuild = static_cast<double>(last) >
+              pc_reuse_ * static_cast<double>(std::max<PetscInt>(pc_fresh_its_, 1));
   }
   WP_PETSC(SNESSetLagPreconditioner(snes_, rebuild ? -2 : -1));
   if (rebuild) {
@@ -115,6 +116,10 @@ void NonlinearSolver::rethrow_pending() {
 
 NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
   pending_ = nullptr;
+  // Each step builds its own preconditioner at its first Newton iteration: a step then does not
+  // depend on the solver's history, so a restarted run or a rebuilt solver (re-tessellation)
+  // repeats the uninterrupted run's steps bit for bit.
+  pc_rebuild_ = true;
   const PetscErrorCode ierr = SNESSolve(snes_, nullptr, x);
   rethrow_pending();
   if (ierr)

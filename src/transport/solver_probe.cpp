@@ -100,8 +100,8 @@ void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
     WP_PETSC(PetscOptionsHasName(nullptr, "flow_", "-snes_lag_preconditioner", &lag));
     if (lag)
       problem = "option -flow_snes_lag_preconditioner: needs -transport_pc_reuse 0 (the "
-                "reuse policy of -transport_pc_reuse " + format_g(params.pc_reuse) +
-                " decides when the preconditioner is rebuilt)";
+                "reuse policy of -transport_pc_reuse " +
+                format_g(params.pc_reuse) + " decides when the preconditioner is rebuilt)";
   }
   require_collective(comm, problem.empty(), problem);
 }

@@ -84,9 +84,10 @@ TransportParams read_transport_params(OptionReader& opts) {
                   "directly into J (one rank; the same numbers); auto: direct on one rank");
   p.pc_reuse = opts.real(
       "transport_pc_reuse", d.pc_reuse, "",
-      "reuse the preconditioner across Newton iterations and time steps until a linear solve "
-      "needs more than this many times the Krylov iterations of the first one after its "
-      "set-up (0: rebuilt every Newton iteration, or as -flow_snes_lag_preconditioner says)",
+      "reuse the preconditioner across the Newton iterations of a step (built at its first) "
+      "until a linear solve needs more than this many times the Krylov iterations of the first "
+      "one after its set-up (0: rebuilt every Newton iteration, or as "
+      "-flow_snes_lag_preconditioner says)",
       Range::non_negative());
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))

@@ -78,9 +78,14 @@ set_tests_properties(help PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
 
 # Solver alternatives give the same retention curve as the analytic Jacobian: finite-difference
 # colouring, Jacobian-free Newton-Krylov preconditioned by the analytic matrix, SNESVI bounds.
+# The VI run takes other steps (no predictor, cut steps at active bounds): at the default step
+# control (0.05/200) the two curves differ by up to 2.4 % pointwise while each lies within
+# 0.35 % (loop error) of a fine reference (-dt_target_dS 0.002 -dt_max 5), so its bound is 3 %.
 foreach(alt fd_color mf_operator vi)
+  set(ALT_TOL 0.02)
   if(alt STREQUAL "vi")
     set(ALT_ARGS -transport_bounds vi)
+    set(ALT_TOL 0.03)
   else()
     set(ALT_ARGS -flow_snes_${alt})
   endif()
@@ -90,7 +95,7 @@ foreach(alt fd_color mf_operator vi)
   set_tests_properties(solver_${alt} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP solver_${alt}
                        ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
   add_test(NAME solver_${alt}_compare
-    COMMAND ${PY} ${CHECK} ${RD}/solver_${alt} 0.4 0.6 --compare ${RD}/ranks_np1 0.02)
+    COMMAND ${PY} ${CHECK} ${RD}/solver_${alt} 0.4 0.6 --compare ${RD}/ranks_np1 ${ALT_TOL})
   set_tests_properties(solver_${alt}_compare PROPERTIES FIXTURES_REQUIRED "ranks_np1;solver_${alt}")
 endforeach()
 

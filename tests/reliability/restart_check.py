@@ -179,7 +179,9 @@ def mode_ranks():
 
 
 def mode_nan():
-    short = ["-scan_max_time", "0.3"]
+    # The step control the faults at step 5 were placed for (the default 0.05/200 reaches
+    # t = 0.3 in 4 steps).
+    short = ["-scan_max_time", "0.3", "-dt_target_dS", "0.02", "-dt_max", "50"]
     for kind, names in (("nan_residual", r"residual in cells \(grain ids\) 0\b"),
                         ("nan_jacobian", r"Jacobian in cells \(grain ids\) 0\b"),
                         ("nan_bridge", r"residual in cells \(grain ids\) 0\b.*; bridges \(grain-id pairs\) 0-\d+"),

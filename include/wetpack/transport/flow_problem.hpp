@@ -98,10 +98,7 @@ public:
   /// Commits the trial state (WaterState::commit). Throws RunError without one.
   void accept();
   /// Drops the trial state.
-  void reject() {
-    trial_.ready = false;
-    solver_->request_pc_rebuild();
-  }
+  void reject() { trial_.ready = false; }
 
   /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
   /// (changes no state: its Jacobian goes to a matrix of its own).

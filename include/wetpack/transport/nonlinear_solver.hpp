@@ -43,10 +43,10 @@ public:
     Vec lower = nullptr,
         upper = nullptr; ///< VI bounds (used when the final type is a VI); not owned
     PreCheck precheck;   ///< line-search pre-check (used when it is not)
-    /// Preconditioner reuse (> 1; 0: off, PETSc's -flow_snes_lag_preconditioner decides): the
-    /// preconditioner is kept across Newton iterations and time steps and rebuilt only when
-    /// the last linear solve needed more than this many times the Krylov iterations of the
-    /// first solve after the last rebuild, when it failed, or after request_pc_rebuild().
+    /// Preconditioner reuse (>= 1; 0: off, PETSc's -flow_snes_lag_preconditioner decides): the
+    /// preconditioner is built at the first Newton iteration of each solve and kept across its
+    /// later iterations until the last linear solve needed more than this many times the
+    /// Krylov iterations of the first solve after the last rebuild, or failed.
     double pc_reuse = 0.0;
   };
 
@@ -70,9 +70,6 @@ public:
   /// Marks the Jacobian being evaluated as out of the domain (inside a Jacobian callback).
   void flag_jacobian_domain_error() const;
 
-  /// The next Jacobian rebuilds the preconditioner (with -transport_pc_reuse; e.g. after a
-  /// failed step).
-  void request_pc_rebuild() { pc_rebuild_ = true; }
   /// Preconditioner set-ups requested by the reuse policy (0 when it is off).
   long pc_builds() const { return pc_builds_; }
 
@@ -98,8 +95,8 @@ private:
   std::string pending_callback_;
   bool is_vi_ = false;
   double pc_reuse_ = 0.0;
-  bool pc_rebuild_ = true;   ///< the next Jacobian rebuilds the preconditioner
-  bool pc_measure_ = false;  ///< the next Jacobian records the fresh preconditioner's iterations
+  bool pc_rebuild_ = true;    ///< the next Jacobian rebuilds the preconditioner
+  bool pc_measure_ = false;   ///< the next Jacobian records the fresh preconditioner's iterations
   PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild
   long pc_builds_ = 0;
   SnesHandle snes_;

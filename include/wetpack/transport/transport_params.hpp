@@ -35,9 +35,9 @@ struct TransportParams {
   /// Assembly of J = I − Δt (G·D + H): "product" (matrices G, D, H and MatMatMult), "direct"
   /// (into J's values, one rank only; bit for bit the product's), "auto" (direct on one rank).
   std::string jacobian = "auto";
-  /// Preconditioner reuse across Newton iterations and time steps: rebuilt when the last linear
-  /// solve needed more than this many times the Krylov iterations of the first one after the
-  /// last rebuild (or failed, or the step was cut); 0: rebuilt as PETSc's lag options say.
+  /// Preconditioner reuse across the Newton iterations of a step (built at its first): rebuilt
+  /// when the last linear solve needed more than this many times the Krylov iterations of the
+  /// first one after the last rebuild (or failed); 0: rebuilt as PETSc's lag options say.
   double pc_reuse = 2.0;
 };
 
