@@ -87,7 +87,6 @@ void NonlinearSolver::decide_pc_reuse() {
   if (rebuild) {
     pc_rebuild_ = false;
     pc_measure_ = true;
-    ++pc_builds_;
   }
 }
 

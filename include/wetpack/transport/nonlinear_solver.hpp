@@ -70,9 +70,6 @@ public:
   /// Marks the Jacobian being evaluated as out of the domain (inside a Jacobian callback).
   void flag_jacobian_domain_error() const;
 
-  /// Preconditioner set-ups requested by the reuse policy (0 when it is off).
-  long pc_builds() const { return pc_builds_; }
-
   /// The final solver type is a variational-inequality one (bounds instead of a pre-check).
   bool is_vi() const { return is_vi_; }
   SNES snes() const { return snes_; }
@@ -98,7 +95,6 @@ private:
   bool pc_rebuild_ = true;    ///< the next Jacobian rebuilds the preconditioner
   bool pc_measure_ = false;   ///< the next Jacobian records the fresh preconditioner's iterations
   PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild
-  long pc_builds_ = 0;
   SnesHandle snes_;
 };
 
