@@ -63,7 +63,12 @@ def main(argv):
         err = loop_error.loop_error(loop_error.read_records(argv[2]), loop_error.read_records(argv[3]))
         moved = max(r["max_displacement"] for r in a)
         skel = max(r["max_displacement_skeleton"] for r in a)
-        idle = sum(1 for r in a[1:] if r["dem_steps"] <= 0)
+        # In dynamic mode a hydraulic step shorter than one DEM step (a landing step on a
+        # turning point) runs no whole DEM step: its time carries over to the next. The DEM
+        # step is estimated as the run's time over its DEM steps (quasistatic: no such rows).
+        dem_total = sum(r["dem_steps"] for r in a[1:])
+        dt_dem = (a[-1]["time"] - a[0]["time"]) / dem_total if dem_total > 0 else float("inf")
+        idle = sum(1 for r in a[1:] if r["dem_steps"] <= 0 and r["dt"] >= dt_dem)
         p_range = max(r["p_eff"] for r in a) - min(r["p_eff"] for r in a)
         print(f"quasistatic: loop error against frozen {100 * err:.3g} % (tolerance {100 * loop_tol:g} %), "
               f"largest displacement {moved:.3g} d, of the skeleton {skel:.3g} d (tolerance {skel_tol:g} d), "
