@@ -1,6 +1,7 @@
 // The flow solver's SNES with exception-safe callbacks (see nonlinear_solver.hpp).
 #include "wetpack/transport/nonlinear_solver.hpp"
 
+#include <algorithm>
 #include <utility>
 
 #include "wetpack/core/petsc_error.hpp"
@@ -10,7 +11,7 @@ namespace wetpack::transport {
 NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian,
                                  Setup setup)
     : residual_(std::move(residual)), jacobian_(std::move(jacobian)),
-      precheck_(std::move(setup.precheck)) {
+      precheck_(std::move(setup.precheck)), pc_reuse_(setup.pc_reuse) {
   WP_PETSC(SNESCreate(comm, snes_.out()));
   WP_PETSC(SNESSetOptionsPrefix(snes_, setup.prefix.c_str()));
   WP_PETSC(SNESSetFunction(snes_, f, function_cb, this));
@@ -18,10 +19,9 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
   if (setup.vi)
     WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
-  // The critical-point line search needs about half the Newton iterations of backtracking on
-  // this residual (angle clamps and the air barrier make it stiff); options override it.
+  // Options override the default line search (one residual evaluation per Newton iteration).
   WP_PETSC(SNESGetLineSearch(snes_, &ls));
-  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
   WP_PETSC(SNESSetFromOptions(snes_));
   PetscBool vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi,
@@ -58,7 +58,36 @@ PetscErrorCode NonlinearSolver::function_cb(SNES, Vec x, Vec f, void* ctx) {
 
 PetscErrorCode NonlinearSolver::jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx) {
   auto* self = static_cast<NonlinearSolver*>(ctx);
-  return self->guarded("Jacobian", [&] { self->jacobian_(x, A, P); });
+  return self->guarded("Jacobian", [&] {
+    self->jacobian_(x, A, P);
+    if (self->pc_reuse_ > 0.0)
+      self->decide_pc_reuse();
+  });
+}
+
+void NonlinearSolver::decide_pc_reuse() {
+  // SNESComputeJacobian reads the lag after this callback: -2 rebuilds the preconditioner once
+  // (then the lag is -1), -1 keeps it (KSPSetReusePreconditioner). The Krylov iterations and
+  // reason are those of the last linear solve (the same on every rank, so is the decision).
+  KSP ksp = nullptr;
+  WP_PETSC(SNESGetKSP(snes_, &ksp));
+  PetscInt last = 0;
+  KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
+  WP_PETSC(KSPGetIterationNumber(ksp, &last));
+  WP_PETSC(KSPGetConvergedReason(ksp, &reason));
+  bool rebuild = pc_rebuild_ || reason < 0;
+  if (!rebuild && pc_measure_) {
+    pc_fresh_its_ = last;
+    pc_measure_ = false;
+  } else if (!rebuild) {
+    rebuild = static_cast<double>(last) >
+              pc_reuse_ * static_cast<double>(std::max<PetscInt>(pc_fresh_its_, 1));
+  }
+  WP_PETSC(SNESSetLagPreconditioner(snes_, rebuild ? -2 : -1));
+  if (rebuild) {
+    pc_rebuild_ = false;
+    pc_measure_ = true;
+  }
 }
 
 PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed,
@@ -86,6 +115,10 @@ void NonlinearSolver::rethrow_pending() {
 
 NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
   pending_ = nullptr;
+  // Each step builds its own preconditioner at its first Newton iteration: a step then does not
+  // depend on the solver's history, so a restarted run or a rebuilt solver (re-tessellation)
+  // repeats the uninterrupted run's steps bit for bit.
+  pc_rebuild_ = true;
   const PetscErrorCode ierr = SNESSolve(snes_, nullptr, x);
   rethrow_pending();
   if (ierr)

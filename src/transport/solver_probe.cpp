@@ -7,8 +7,10 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/transport/nonlinear_solver.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -73,7 +75,7 @@ void run_probe(MPI_Comm comm, const TransportParams& params) {
     WP_PETSC(SNESSetType(p.snes, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
   WP_PETSC(SNESGetLineSearch(p.snes, &ls));
-  WP_PETSC(SNESLineSearchSetType(ls, SNESLINESEARCHCP));
+  WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
   WP_PETSC(SNESSetFromOptions(p.snes));
   WP_PETSC(VecSet(p.x, 0.5));
   WP_PETSC(SNESSolve(p.snes, nullptr, p.x));
@@ -91,6 +93,15 @@ void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
       problem =
           std::string("the flow solver's PETSc options (-flow_...) are not accepted: ") + e.what();
     }
+  }
+  if (problem.empty() && params.pc_reuse > 0.0) {
+    // The reuse policy sets the lag itself after every Jacobian: PETSc's lag would be ignored.
+    PetscBool lag = PETSC_FALSE;
+    WP_PETSC(PetscOptionsHasName(nullptr, "flow_", "-snes_lag_preconditioner", &lag));
+    if (lag)
+      problem = "option -flow_snes_lag_preconditioner: needs -transport_pc_reuse 0 (the "
+                "reuse policy of -transport_pc_reuse " +
+                format_g(params.pc_reuse) + " decides when the preconditioner is rebuilt)";
   }
   require_collective(comm, problem.empty(), problem);
 }

@@ -19,6 +19,11 @@
 
 namespace wetpack::transport {
 
+/// The flow solver's line search unless -flow_snes_linesearch_type says otherwise: backtracking
+/// (with the Newton predictor it needs about as many iterations as the critical-point search
+/// and one residual evaluation per iteration instead of about two; README "A cheap step").
+inline constexpr const char* default_line_search = SNESLINESEARCHBT;
+
 /// An exception thrown inside a solver callback, rethrown after SNESSolve. what(): "<callback>
 /// callback of the flow solver: <the original message>".
 struct SolverCallbackError : std::runtime_error {
@@ -38,6 +43,11 @@ public:
     Vec lower = nullptr,
         upper = nullptr; ///< VI bounds (used when the final type is a VI); not owned
     PreCheck precheck;   ///< line-search pre-check (used when it is not)
+    /// Preconditioner reuse (>= 1; 0: off, PETSc's -flow_snes_lag_preconditioner decides): the
+    /// preconditioner is built at the first Newton iteration of each solve and kept across its
+    /// later iterations until the last linear solve needed more than this many times the
+    /// Krylov iterations of the first solve after the last rebuild, or failed.
+    double pc_reuse = 0.0;
   };
 
   /// Builds the SNES on `f` (residual layout) and `J` (the Jacobian and preconditioning
@@ -72,6 +82,8 @@ private:
   template <class Body> PetscErrorCode guarded(const char* callback, Body&& body) noexcept;
   /// Rethrows the stored exception, if any, as a SolverCallbackError.
   void rethrow_pending();
+  /// After the Jacobian: rebuild the preconditioner or keep it (see Setup::pc_reuse).
+  void decide_pc_reuse();
 
   Residual residual_;
   Jacobian jacobian_;
@@ -79,6 +91,10 @@ private:
   std::exception_ptr pending_; ///< the first exception of a callback since the last solve
   std::string pending_callback_;
   bool is_vi_ = false;
+  double pc_reuse_ = 0.0;
+  bool pc_rebuild_ = true;    ///< the next Jacobian rebuilds the preconditioner
+  bool pc_measure_ = false;   ///< the next Jacobian records the fresh preconditioner's iterations
+  PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild
   SnesHandle snes_;
 };
 
