@@ -42,3 +42,9 @@ add_test(NAME bench_snapshot_io
                  --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY}/snapshot_io --cache ${BENCH_TINY}/packings)
 set_tests_properties(bench_snapshot_io PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench TIMEOUT 120
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# The weak-scaling model (issue 11, item 4): its own checks on the committed scaling table.
+add_test(NAME bench_weak_scaling_model
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/weak_scaling_model.py --tiny
+                 --csv ${CMAKE_CURRENT_SOURCE_DIR}/results/scaling.csv)
+set_tests_properties(bench_weak_scaling_model PROPERTIES LABELS bench TIMEOUT 60)
