@@ -81,6 +81,10 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_
       std::any_of(h_pos_.begin(), h_pos_.end(), missing) ||
       std::any_of(diag_pos_.begin(), diag_pos_.end(), missing))
     throw RunError("DirectJacobian: J lacks an entry of the pattern of G·D + H + I");
+  // Grown by push_back: up to twice their size (prod_pos_ is ~225 entries per row).
+  prod_pos_.shrink_to_fit();
+  insert_.shrink_to_fit();
+  fcell_.shrink_to_fit();
 }
 
 void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridges,
