@@ -10,7 +10,6 @@
 
 #include "support/grain_gather.hpp"
 #include "support/rank_compare.hpp"
-#include "support/scoped_options.hpp"
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/mech/coupling.hpp"
@@ -65,10 +64,7 @@ TEST_CASE("grid: fixed-dt transport on the most split rank grid equals the seria
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
   if (size == 1)
     return; // one rank has one grid, the serial one itself
-  test::ScopedOptions o{{"-flow_snes_rtol", "1e-13"},
-                        {"-flow_snes_atol", "1e-16"},
-                        {"-flow_ksp_rtol", "1e-14"},
-                        {"-flow_snes_max_it", "100"}};
+  const test::TightSolverOptions tight;
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   for (const test::Lattice& l : {cube, flat}) {

@@ -11,7 +11,6 @@
 #include <map>
 
 #include "support/rank_compare.hpp"
-#include "support/scoped_options.hpp"
 
 using namespace wetpack;
 
@@ -40,11 +39,7 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
 }
 
 TEST_CASE("ranks: fixed-dt implicit transport gives the same water field", "[mpi][ranks]") {
-  // Tight tolerances so that the linear solver's rank-dependent preconditioner does not matter.
-  test::ScopedOptions o{{"-flow_snes_rtol", "1e-13"},
-                        {"-flow_snes_atol", "1e-16"},
-                        {"-flow_ksp_rtol", "1e-14"},
-                        {"-flow_snes_max_it", "100"}};
+  const test::TightSolverOptions tight;
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   const auto g = test::tessellate_lattice(PETSC_COMM_WORLD, column, HALO);

@@ -12,6 +12,7 @@
 #include <map>
 #include <vector>
 
+#include "support/scoped_options.hpp"
 #include "wetpack/core/hash.hpp"
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/tessellation.hpp"
@@ -157,6 +158,16 @@ inline std::map<std::int64_t, double> gather_water(MPI_Comm comm, const geometry
     out[static_cast<std::int64_t>(all[k])] = all[k + 1];
   return out;
 }
+
+/// Solver tolerances tight enough that the rank-dependent preconditioner does not matter when a
+/// distributed run is compared with a serial one (for the lifetime of the object).
+struct TightSolverOptions : ScopedOptions {
+  TightSolverOptions()
+      : ScopedOptions{{"-flow_snes_rtol", "1e-13"},
+                      {"-flow_snes_atol", "1e-16"},
+                      {"-flow_ksp_rtol", "1e-14"},
+                      {"-flow_snes_max_it", "100"}} {}
+};
 
 /// The seeded initial water of cell `id`: 0.3–0.7 of its void volume.
 inline double initial_water(std::int64_t id, double void_volume) {
