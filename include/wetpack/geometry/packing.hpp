@@ -75,7 +75,8 @@ inline constexpr double kDefaultOverlapTolerance = 0.05;
 /// radius, a radius that is not positive, a grain whose diameter exceeds half the smallest box
 /// side, and two grains overlapping by more than `overlap_tolerance` × the smaller radius (a
 /// duplicated row, a wrong unit or column). `grains` are the grains this rank read: those whose
-/// wrapped z lies in its slab [r Lz/P, (r+1) Lz/P) (the slabs of parallel::Decomposition),
+/// wrapped z lies in its reading slab [r Lz/P, (r+1) Lz/P) (the reader's own partition; the
+/// sample redistributes them to the rank grid afterwards),
 /// positions wrapped into the box. Pairs across slab faces are found through a band of 2 R_max
 /// exchanged with the neighbouring ranks; the search is a cell list (O(N) time and memory).
 /// Collective on `comm`: every rank throws the same InputError or none does.

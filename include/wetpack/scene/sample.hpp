@@ -31,10 +31,10 @@ struct ImportedPacking {
 };
 
 /// Reads `path` (CSV, LAMMPS dump or x y z r: geometry/packing_import.hpp) keeping this rank's
-/// slab, and refuses with one InputError, agreed on every rank, what the sample could not use: a
-/// malformed row, a bad grain or overlap (geometry::validate_imported_packing), a box under 4 mean
-/// diameters or lower than the tessellation halo (`tess_halo` largest diameters) of a slab.
-/// Collective.
+/// reading slab in z, and refuses with one InputError, agreed on every rank, what the sample could
+/// not use: a malformed row, a bad grain or overlap (geometry::validate_imported_packing), a box
+/// under 4 mean diameters, or a box the rank grid `grid` (automatic: parallel::choose_grid)
+/// cannot decompose with the tessellation halo (`tess_halo` largest diameters). Collective.
 ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
                                       const geometry::PackingFormatOptions& formats,
                                       double overlap_tolerance, double tess_halo,
