@@ -48,3 +48,13 @@ add_test(NAME bench_weak_scaling_model
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/weak_scaling_model.py --tiny
                  --csv ${CMAKE_CURRENT_SOURCE_DIR}/results/scaling.csv)
 set_tests_properties(bench_weak_scaling_model PROPERTIES LABELS bench TIMEOUT 60)
+
+# Tiled against untiled samples on the loop (issue 11, item 2), tiny mode: the comparison's
+# plumbing on 300 grains (one tile is its own packing: loop error 0; two seeds differ).
+add_test(NAME bench_tile_loop
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tile_loop.py --tiny
+                 --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY}/tile_loop
+                 --cache ${BENCH_TINY}/packings)
+set_tests_properties(bench_tile_loop PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench
+                     TIMEOUT 300
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
