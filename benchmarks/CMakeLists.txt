@@ -58,3 +58,13 @@ add_test(NAME bench_tile_loop
 set_tests_properties(bench_tile_loop PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench
                      TIMEOUT 300
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+
+# How many grains a loop needs (issue 11, item 5), tiny mode: two 300-grain seeds on a short
+# window (a run against itself has loop error 0; two seeds differ).
+add_test(NAME bench_rve_study
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/rve_study.py --tiny
+                 --build $<TARGET_FILE_DIR:wetpack> --work ${BENCH_TINY}/rve
+                 --cache ${BENCH_TINY}/packings)
+set_tests_properties(bench_rve_study PROPERTIES FIXTURES_REQUIRED bench_packing LABELS bench
+                     TIMEOUT 300
+                     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
