@@ -75,10 +75,7 @@ void DemSolver::rebuild(Particles& p) {
     decomp_.keep_owned(p);
     const double local = decomp_.outside_distance(p);
     MPI_Allreduce(&local, &slack, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
-    double narrowest = std::numeric_limits<double>::infinity();
-    for (int d = 0; d < 3; ++d)
-      if (d == 2 || decomp_.grid().n[d] > 1)
-        narrowest = std::min(narrowest, decomp_.hi()[d] - decomp_.lo()[d]);
+    const double narrowest = decomp_.min_width();
     if (range + 2.0 * slack > narrowest)
       throw RunError("DEM: a grain kept by its rank lies " + std::to_string(slack) +
                      " outside its subdomain, too far for the ghost halo of subdomains " +

@@ -187,16 +187,27 @@ int Decomposition::rank_at(std::array<int, 3> c) const {
   return (c[2] * grid_.n[1] + c[1]) * grid_.n[0] + c[0];
 }
 
-void Decomposition::place() {
+void Decomposition::set_corners() {
   for (int d = 0; d < 3; ++d) {
     const double len = box_.length[d];
     lo_[d] = len * coords_[d] / grid_.n[d];
     hi_[d] = len * (coords_[d] + 1) / grid_.n[d];
   }
+}
+
+double Decomposition::near_coordinate(int d, double u) const {
+  if (u < lo_[d] || u >= hi_[d])
+    u -= box_.length[d] * std::nearbyint((u - 0.5 * (lo_[d] + hi_[d])) / box_.length[d]);
+  return u;
+}
+
+void Decomposition::place() {
+  set_corners();
   // Offsets: along x and y only where split, along z always (a lone rank is its own neighbour).
+  // One channel per distinct neighbour rank, in rank order: the message order does not matter
+  // (arrivals are sorted), but a fixed one keeps runs repeatable.
   offsets_.clear();
-  channels_.clear();
-  peers_.clear();
+  std::vector<int> ranks;
   auto range = [&](int d) { return d == 2 || grid_.n[d] > 1 ? 1 : 0; };
   for (int dz = -range(2); dz <= range(2); ++dz)
     for (int dy = -range(1); dy <= range(1); ++dy)
@@ -204,51 +215,43 @@ void Decomposition::place() {
         if (dx == 0 && dy == 0 && dz == 0)
           continue;
         Offset o{{dx, dy, dz}, 0, 0};
-        const int q = rank_at({coords_[0] + dx, coords_[1] + dy, coords_[2] + dz});
+        // channel holds the rank until the ranks are numbered below
+        o.channel = rank_at({coords_[0] + dx, coords_[1] + dy, coords_[2] + dz});
         if (dz > 0 && coords_[2] == grid_.n[2] - 1)
           o.z_wrap = -1; // my top grains appear below the receiver's bottom
         if (dz < 0 && coords_[2] == 0)
           o.z_wrap = 1;
-        auto it = std::find_if(channels_.begin(), channels_.end(),
-                               [&](const Channel& c) { return c.rank == q; });
-        if (it == channels_.end()) {
-          channels_.push_back({q, {}, {}, {}});
-          it = channels_.end() - 1;
-        }
-        o.channel = static_cast<int>(it - channels_.begin());
         offsets_.push_back(o);
-        if (q != rank_ && std::find(peers_.begin(), peers_.end(), q) == peers_.end())
-          peers_.push_back(q);
+        ranks.push_back(o.channel);
       }
-  // Channels by rank: the message order does not matter (arrivals are sorted), but a fixed one
-  // keeps runs repeatable.
-  std::vector<int> order(channels_.size());
-  for (std::size_t k = 0; k < order.size(); ++k)
-    order[k] = static_cast<int>(k);
-  std::sort(order.begin(), order.end(),
-            [&](int a, int b) { return channels_[a].rank < channels_[b].rank; });
-  std::vector<Channel> sorted;
-  std::vector<int> new_index(channels_.size());
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    new_index[order[k]] = static_cast<int>(k);
-    sorted.push_back(std::move(channels_[order[k]]));
+  std::sort(ranks.begin(), ranks.end());
+  ranks.erase(std::unique(ranks.begin(), ranks.end()), ranks.end());
+  channels_.assign(ranks.size(), Channel{});
+  peers_.clear();
+  for (std::size_t k = 0; k < ranks.size(); ++k) {
+    channels_[k].rank = ranks[k];
+    if (ranks[k] != rank_)
+      peers_.push_back(ranks[k]); // also the migration peers
   }
-  channels_ = std::move(sorted);
   for (Offset& o : offsets_)
-    o.channel = new_index[o.channel];
-  std::sort(peers_.begin(), peers_.end());
+    o.channel =
+        static_cast<int>(std::lower_bound(ranks.begin(), ranks.end(), o.channel) - ranks.begin());
   ghost_shift_.clear();
 }
 
+double Decomposition::min_width() const {
+  double w = hi_.z - lo_.z;
+  for (int d = 0; d < 2; ++d)
+    if (grid_.n[d] > 1)
+      w = std::min(w, hi_[d] - lo_[d]);
+  return w;
+}
+
 double Decomposition::max_halo() const {
-  double h = std::numeric_limits<double>::infinity();
-  for (int d = 0; d < 3; ++d) {
-    const double width = hi_[d] - lo_[d];
-    if (d == 2)
-      h = std::min(h, width);
-    else if (grid_.n[d] > 1)
-      h = std::min({h, width, 0.5 * (box_.length[d] - width)});
-  }
+  double h = min_width();
+  for (int d = 0; d < 2; ++d)
+    if (grid_.n[d] > 1)
+      h = std::min(h, 0.5 * (box_.length[d] - (hi_[d] - lo_[d])));
   return h;
 }
 
@@ -262,11 +265,7 @@ void Decomposition::set_box(const geometry::Box& box) {
                    std::to_string(box.length.y) + " x " + std::to_string(box.length.z) +
                    " and the rank grid " + grid_.str() + " no longer fits it: " + e);
   box_ = box;
-  for (int d = 0; d < 3; ++d) {
-    const double len = box_.length[d];
-    lo_[d] = len * coords_[d] / grid_.n[d];
-    hi_[d] = len * (coords_[d] + 1) / grid_.n[d];
-  }
+  set_corners();
 }
 
 int Decomposition::owner_of(const Vec3& x) const {
@@ -318,14 +317,10 @@ void Decomposition::keep_owned(GrainRecords& p) const {
   // x and y wrapped as always; z at the image nearest the subdomain, so that a grain that
   // crossed the periodic cut keeps its neighbours (z has no minimum image). Inside the
   // subdomain nothing changes.
-  const double lz = box_.length.z, zc = 0.5 * (lo_.z + hi_.z);
   for (std::size_t i = 0; i < p.owned_count(); ++i) {
-    Vec3 x = p.position(i);
-    const double z = x.z;
-    x = box_.wrap(x);
-    x.z = z;
-    if (z < lo_.z || z >= hi_.z)
-      x.z -= lz * std::nearbyint((z - zc) / lz);
+    const double z = p.position(i).z;
+    Vec3 x = box_.wrap(p.position(i));
+    x.z = near_coordinate(2, z);
     p.set_position(i, x);
   }
 }
@@ -337,10 +332,7 @@ double Decomposition::outside_distance(const GrainRecords& p) const {
     for (int d = 0; d < 3; ++d) {
       if (d < 2 && grid_.n[d] == 1)
         continue;
-      const double len = box_.length[d];
-      double u = x[d];
-      if (u < lo_[d] || u >= hi_[d])
-        u -= len * std::nearbyint((u - 0.5 * (lo_[d] + hi_[d])) / len);
+      const double u = near_coordinate(d, x[d]);
       out = std::max({out, lo_[d] - u, u - hi_[d]});
     }
   }
@@ -405,12 +397,8 @@ void Decomposition::build_ghosts(GrainRecords& p, double halo) {
     const Vec3 x = p.position(i);
     bool near_lo[3], near_hi[3];
     for (int d = 0; d < 3; ++d) {
-      // The image nearest the subdomain (a grain kept by keep_owned may have wrapped across
-      // the periodic boundary); for a grain inside it, its own coordinate.
-      const double len = box_.length[d];
-      double u = x[d];
-      if (u < lo_[d] || u >= hi_[d])
-        u -= len * std::nearbyint((u - 0.5 * (lo_[d] + hi_[d])) / len);
+      // A grain kept by keep_owned may have wrapped across the periodic boundary.
+      const double u = near_coordinate(d, x[d]);
       near_lo[d] = u < lo_[d] + halo;
       near_hi[d] = u >= hi_[d] - halo;
     }

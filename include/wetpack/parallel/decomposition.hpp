@@ -74,6 +74,8 @@ public:
   double z_hi() const { return hi_.z; }
   /// The widest ghost halo build_ghosts accepts for this grid and box [length].
   double max_halo() const;
+  /// The narrowest subdomain width along a direction that exchanges ghosts [length].
+  double min_width() const;
   /// The owned box with ghost width `halo` (the constructor's by default), for tessellate.
   geometry::Subdomain subdomain(double halo) const;
   geometry::Subdomain subdomain() const { return subdomain(halo_); }
@@ -145,7 +147,10 @@ private:
     int z_wrap;
   };
 
-  void place(); ///< subdomain corners, offsets and channels from rank_, grid_ and box_
+  void place();       ///< subdomain corners, offsets and channels from rank_, grid_ and box_
+  void set_corners(); ///< lo_, hi_ from coords_, grid_ and box_
+  /// Coordinate d of a position at its periodic image nearest the subdomain (unchanged inside).
+  double near_coordinate(int d, double u) const;
   std::array<int, 3> coords_of(int rank) const;
   int rank_at(std::array<int, 3> c) const;
 
