@@ -26,6 +26,33 @@ std::string quote(const std::string& s) {
 
 } // namespace
 
+void write_rank_blocks(MPI_Comm comm, const std::string& path, const std::string& header,
+                       const std::string& rows) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const std::string& mine = rank == 0 ? header + rows : rows;
+  long long size = static_cast<long long>(mine.size()), offset = 0;
+  MPI_Exscan(&size, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm);
+  if (rank == 0)
+    offset = 0;
+  // MPI-IO calls return their errors (files default to MPI_ERRORS_RETURN).
+  MPI_File fh = MPI_FILE_NULL;
+  int rc = MPI_File_open(comm, path.c_str(), MPI_MODE_CREATE | MPI_MODE_WRONLY, MPI_INFO_NULL, &fh);
+  if (!detail::all_ranks_ok(comm, rc == MPI_SUCCESS)) {
+    if (rc == MPI_SUCCESS)
+      MPI_File_close(&fh);
+    throw OutputError(path + ": cannot create file");
+  }
+  rc = MPI_File_set_size(fh, 0);
+  MPI_Status status;
+  if (rc == MPI_SUCCESS)
+    rc = MPI_File_write_at_all(fh, static_cast<MPI_Offset>(offset), mine.data(),
+                               static_cast<int>(mine.size()), MPI_CHAR, &status);
+  const int closed = MPI_File_close(&fh);
+  if (!detail::all_ranks_ok(comm, rc == MPI_SUCCESS && closed == MPI_SUCCESS))
+    throw OutputError(path + ": write failed");
+}
+
 std::string format_double(double v) {
   char text[40];
   std::snprintf(text, sizeof text, "%.17g", v);

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <tuple>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 
 namespace wetpack::parallel {
@@ -353,27 +354,10 @@ void Decomposition::redistribute(GrainRecords& p) const {
     p.pack_owned(i, out[static_cast<std::size_t>(o)]);
     leaving[i] = 1;
   }
-  std::vector<int> send_count(size_), recv_count(size_), send_displ(size_, 0), recv_displ(size_, 0);
-  for (int q = 0; q < size_; ++q)
-    send_count[q] = static_cast<int>(out[q].size());
-  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm_);
-  std::vector<char> send, recv;
-  for (int q = 0; q < size_; ++q) {
-    send_displ[q] = static_cast<int>(send.size());
-    send.insert(send.end(), out[q].begin(), out[q].end());
-  }
-  int total = 0;
-  for (int q = 0; q < size_; ++q) {
-    recv_displ[q] = total;
-    total += recv_count[q];
-  }
-  recv.resize(static_cast<std::size_t>(total));
-  MPI_Alltoallv(send.data(), send_count.data(), send_displ.data(), MPI_BYTE, recv.data(),
-                recv_count.data(), recv_displ.data(), MPI_BYTE, comm_);
+  const std::vector<std::vector<char>> in = exchange_bytes(comm_, out);
   p.remove_owned(leaving);
-  for (int q = 0; q < size_; ++q)
-    p.unpack_owned(std::span<const char>(recv.data() + recv_displ[q],
-                                         static_cast<std::size_t>(recv_count[q])));
+  for (const std::vector<char>& bytes : in)
+    p.unpack_owned(std::span<const char>(bytes.data(), bytes.size()));
   p.sort_owned_by_id();
 }
 

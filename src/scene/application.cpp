@@ -29,6 +29,7 @@
 #include "wetpack/scene/state_check.hpp"
 #include "wetpack/scene/water_options.hpp"
 #include "wetpack/transport/flow_problem.hpp"
+#include "wetpack/transport/nonlinear_solver.hpp"
 #include "wetpack/transport/solver_probe.hpp"
 #include "wetpack/transport/time_stepper.hpp"
 
@@ -333,6 +334,16 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   } catch (const RunError& e) {
     const std::string path = recorder.snapshot("failure");
     throw RunError(std::string(e.what()) + "; state written to " + path);
+  } catch (const transport::SolverCallbackError& e) {
+    // Rank-local: with several ranks the others may wait inside the solve, so no collective
+    // write is possible (main aborts them; the last periodic snapshot is the restart point).
+    // On one rank the committed state (never the failed trial) is written as after a RunError.
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    if (size > 1)
+      throw;
+    const std::string path = recorder.snapshot("failure");
+    throw transport::SolverCallbackError(std::string(e.what()) + "; state written to " + path);
   }
   recorder.log_line("# " + mechanics.summary());
   PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());

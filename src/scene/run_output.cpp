@@ -291,37 +291,28 @@ void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.phase), r.cycle, S_stage);
   const transport::BridgeReport rep = transport::bridge_report(flow_);
   const auto& g = flow_.graph();
-  // Written by the ranks in turn through the file (small per-rank pieces, nothing gathered).
-  int size = 1;
-  MPI_Comm_size(comm_, &size);
+  // Each rank writes its own rows into the shared file (nothing gathered on one rank).
   const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
   const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
   if (rank_ == 0) {
     io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
     io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
   }
-  for (int turn = 0; turn < size; ++turn) {
-    if (turn == rank_) {
-      std::FILE* fc = std::fopen(cells.c_str(), turn == 0 ? "w" : "a");
-      std::FILE* fb = std::fopen(bridges.c_str(), turn == 0 ? "w" : "a");
-      if (fc && fb) {
-        if (turn == 0) {
-          std::fprintf(fc, "z,S,psi,sigma_cap,sigma_air\n");
-          std::fprintf(fb, "theta_deg,V,F\n");
-        }
-        for (std::size_t b = 0; b < rep.i.size(); ++b)
-          std::fprintf(fb, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b], rep.F[b]);
-        for (std::size_t i = 0; i < g.n_owned; ++i)
-          std::fprintf(fc, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i], rep.psi[i],
-                       rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
-      }
-      if (fc)
-        std::fclose(fc);
-      if (fb)
-        std::fclose(fb);
-    }
-    MPI_Barrier(comm_);
+  std::string rows;
+  char line[160];
+  for (std::size_t b = 0; b < rep.i.size(); ++b) {
+    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b],
+                  rep.F[b]);
+    rows += line;
   }
+  io::write_rank_blocks(comm_, bridges, "theta_deg,V,F\n", rows);
+  rows.clear();
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i],
+                  rep.psi[i], rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
+    rows += line;
+  }
+  io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
   if (stage_index_)
     stage_index_->write_row({std::string(label), std::string(phase_name(r.phase)),
                              std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});

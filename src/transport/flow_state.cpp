@@ -23,7 +23,8 @@ TransportState FlowProblem::state() const {
   return s;
 }
 
-void FlowProblem::restore_state(const TransportState& s, bool keep_references) {
+void FlowProblem::restore_state(const TransportState& state, bool keep_references) {
+  const TransportState s = owned_state(comm_, state, *graph_); // grains that changed rank
   const CellValues cells = remap_cells(comm_, s, *graph_);
   const std::vector<DirectedBridge> bridges = surviving_bridges(s, *graph_);
   trial_.ready = false;

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include "wetpack/dem/particles.hpp"
 #include "wetpack/geometry/packing.hpp"
@@ -26,9 +27,10 @@ constexpr int NX = 5, NY = 5, NZ = 14; // tall enough for 3 ranks (slab > halo)
 constexpr double A = 1.06, HALO = 4.4;
 
 /// Jittered lattice grains of this rank's slab; `sideways` moves every grain in x and y only
-/// (by up to that much), so each grain keeps its owner while the tessellation changes.
+/// (by up to that much), so each grain keeps its owner while the tessellation changes;
+/// `lift` translates the whole packing along z (periodic), which moves grains across ranks.
 std::shared_ptr<const geometry::CellGraph>
-tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways) {
+tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways, double lift = 0.0) {
   parallel::Decomposition decomp(comm, box, HALO);
   dem::Particles p;
   for (int k = 0; k < NZ; ++k)
@@ -46,6 +48,7 @@ tessellate_lattice(MPI_Comm comm, const geometry::Box& box, double sideways) {
           h = geometry::splitmix64(h);
           x[d] += sideways * (2.0 * geometry::unit_real(h) - 1.0);
         }
+        x.z += lift;
         x = box.wrap(x);
         if (decomp.owner_of(x) == decomp.rank())
           p.push_back(id, x, {}, {}, r, 1.0);
@@ -202,4 +205,98 @@ TEST_CASE("remap: a changed graph conserves water and keeps every surviving brid
   steps(flow, 1, 2.0);
   const double water_next = transport::total_water(comm, flow.state());
   CHECK(std::abs(water_next - water_before) <= 1e-13 * water_before);
+}
+
+TEST_CASE("remap: grains that change rank bring their water and bridges with them",
+          "[mpi][remap]") {
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const geometry::Box box = lattice_box();
+  water::WaterParams wp;
+  transport::TransportParams tp;
+  const auto g = tessellate_lattice(comm, box, 0.0);
+  transport::FlowProblem flow(comm, g, wp, tp);
+  start(flow, *g);
+  steps(flow, 3, 2.0);
+  const transport::TransportState before = flow.state();
+
+  // Every rank's view of the whole state before (a test may hold it; wetpack does not).
+  auto gather = [&](const std::vector<double>& local, const std::vector<std::int64_t>& gid) {
+    const int n = static_cast<int>(gid.size());
+    std::vector<int> counts(size), displ(size, 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+    for (int q = 1; q < size; ++q)
+      displ[q] = displ[q - 1] + counts[q - 1];
+    const int total = displ[size - 1] + counts[size - 1];
+    std::vector<std::int64_t> all_gid(total);
+    std::vector<double> all(total);
+    MPI_Allgatherv(gid.data(), n, MPI_INT64_T, all_gid.data(), counts.data(), displ.data(),
+                   MPI_INT64_T, comm);
+    MPI_Allgatherv(local.data(), n, MPI_DOUBLE, all.data(), counts.data(), displ.data(), MPI_DOUBLE,
+                   comm);
+    std::map<std::int64_t, double> by_gid;
+    for (int k = 0; k < total; ++k)
+      by_gid[all_gid[k]] = all[k];
+    return by_gid;
+  };
+  const auto water_before = gather(before.water, before.gid);
+  const auto change_before = gather(before.last_change, before.gid);
+  std::vector<double> owner_as_double(before.gid.size(), static_cast<double>(rank));
+  const auto owner_of = gather(owner_as_double, before.gid);
+  std::vector<double> theta_local;
+  std::vector<std::int64_t> pair_key;
+  const std::int64_t n_grains = NX * NY * NZ;
+  for (const auto& b : before.bridges) {
+    theta_local.push_back(b.theta);
+    pair_key.push_back(b.gid_i * n_grains + b.gid_j);
+  }
+  const auto theta_before = gather(theta_local, pair_key);
+
+  // The same packing lifted by 0.6 of a layer: the tessellation is the same up to rounding,
+  // but every grain near a rank cut now belongs to the next rank.
+  const auto lifted = tessellate_lattice(comm, box, 0.0, 0.6 * A);
+  flow.rebind(lifted);
+  const transport::TransportState after = flow.state();
+  int moved = 0, wrong = 0, seen = static_cast<int>(after.gid.size());
+  for (std::size_t k = 0; k < after.gid.size(); ++k) {
+    moved += owner_of.at(after.gid[k]) != rank;
+    wrong += !same_bits(after.water[k], water_before.at(after.gid[k]));
+  }
+  int bridges_kept = 0, bridges_wrong = 0;
+  for (const auto& b : after.bridges) {
+    const auto it = theta_before.find(b.gid_i * n_grains + b.gid_j);
+    if (it == theta_before.end())
+      ++bridges_wrong; // no bridge appears before the next accepted state
+    else {
+      ++bridges_kept;
+      bridges_wrong += !same_bits(it->second, b.theta);
+    }
+  }
+  int counts[5] = {moved, wrong, seen, bridges_kept, bridges_wrong};
+  MPI_Allreduce(MPI_IN_PLACE, counts, 5, MPI_INT, MPI_SUM, comm);
+  INFO("grains that changed rank " << counts[0] << ", bridges kept " << counts[3] << " of "
+                                   << theta_before.size());
+  if (size > 1)
+    CHECK(counts[0] > 0);
+  CHECK(counts[1] == 0);
+  CHECK(counts[2] == n_grains);
+  CHECK(counts[4] == 0);
+  CHECK(counts[3] == static_cast<int>(theta_before.size())); // same faces: every bridge kept
+  // The predictor moved with its grain too (the next step's initial guess).
+  int change_wrong = 0;
+  for (std::size_t k = 0; k < after.gid.size(); ++k)
+    change_wrong += !same_bits(after.last_change[k], change_before.at(after.gid[k]));
+  MPI_Allreduce(MPI_IN_PLACE, &change_wrong, 1, MPI_INT, MPI_SUM, comm);
+  CHECK(change_wrong == 0);
+  // And the run goes on: a closed step on the new ranks keeps the water to the per-step balance
+  // of a solve at Newton tolerance (1.1e-13 measured at 2 ranks; the water it starts from is
+  // the old state bit for bit, checked above).
+  const double total = transport::total_water(comm, after);
+  flow.set_loading(transport::Loading{});
+  steps(flow, 1, 2.0);
+  const double next = transport::total_water(comm, flow.state());
+  INFO("closed step: relative change of the water " << (next - total) / total);
+  CHECK(std::abs(next - total) <= 1e-12 * total);
 }

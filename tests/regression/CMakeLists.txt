@@ -70,7 +70,7 @@ set_tests_properties(bad_schema PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT
 # An exception inside a PETSc callback (the test-only WETPACK_TEST_FAULT=throw_residual throws
 # in the residual of the second step): one clear line, exit status 1, no PETSc traceback, every
 # log stage popped (main reports a stage left open) and -log_view still printed.
-add_test(NAME callback_exception COMMAND sh -c "WETPACK_TEST_FAULT=throw_residual:2 ${EXPECT} 1 '^wetpack: error: residual callback of the flow solver: test fault' ${WP} ${SMALL_ARGS} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1 -output_plots 0 -output_dir ${RD}/callback_exception -log_view :${RD}/callback_exception.log && grep -q 'Summary of Stages' ${RD}/callback_exception.log")
+add_test(NAME callback_exception COMMAND sh -c "WETPACK_TEST_FAULT=throw_residual:2 ${EXPECT} 1 '^wetpack: error: residual callback of the flow solver: test fault.*; state written to .*/snapshots/state_0001.h5' ${WP} ${SMALL_ARGS} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1 -output_plots 0 -output_dir ${RD}/callback_exception -log_view :${RD}/callback_exception.log && grep -q 'Summary of Stages' ${RD}/callback_exception.log && test -s ${RD}/callback_exception/snapshots/state_0001.h5")
 set_tests_properties(callback_exception PROPERTIES FIXTURES_REQUIRED packing FAIL_REGULAR_EXPRESSION "left open;PETSC ERROR;0 passed")
 add_test(NAME help COMMAND ${WP} -help)
 set_tests_properties(help PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"

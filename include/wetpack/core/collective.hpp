@@ -4,6 +4,7 @@
 #include <mpi.h>
 
 #include <string>
+#include <vector>
 
 #include "wetpack/core/error.hpp"
 
@@ -19,5 +20,12 @@ void require_collective(MPI_Comm comm, bool local_ok, const std::string& message
 /// The message of the lowest rank with `local_ok == false`, on every rank, or "" when every
 /// rank passes; collective on `comm`. For failures that are not input errors (RunError).
 std::string collective_failure(MPI_Comm comm, bool local_ok, const std::string& message);
+
+/// All-to-all of byte buffers: `out[q]` goes to rank q, and the result's [q] is what rank q
+/// sent here. One MPI_Alltoall of the sizes (O(P) integers per rank) and one MPI_Alltoallv of
+/// the data; for sparse patterns with a few peers a neighbour exchange would be cheaper.
+/// `out` has one buffer per rank. Collective on `comm`.
+std::vector<std::vector<char>> exchange_bytes(MPI_Comm comm,
+                                              const std::vector<std::vector<char>>& out);
 
 } // namespace wetpack

@@ -16,6 +16,13 @@
 
 namespace wetpack::io {
 
+/// Collective: writes rank 0's `header` and then every rank's `rows` (complete lines) in rank
+/// order into `path`, created or truncated. Each rank writes its own block through MPI-IO at
+/// the offset an exclusive scan of the block sizes gives, so a per-cell or per-grain table is
+/// never gathered on one rank. OutputError naming the file on every rank if any rank fails.
+void write_rank_blocks(MPI_Comm comm, const std::string& path, const std::string& header,
+                       const std::string& rows);
+
 /// One cell of a row: a real, an integer (step counters, ids) or text.
 using CsvValue = std::variant<double, std::int64_t, std::string>;
 

@@ -32,9 +32,20 @@ struct CellValues {
   std::vector<double> water, last_change;
 };
 
+/// `state` with every grain's record (water, predictor and the bridges of its own side,
+/// gid_i) moved to the rank that owns the grain in `graph`: grains that changed rank bring
+/// their state with them. Records of grains owned here stay where they are, in their order.
+/// When no grain changed rank (one reduction says so) `state` is returned as it is; otherwise
+/// the records go through a rendezvous rank (gid mod P), which matches each record with the
+/// rank that asks for it, so no rank holds more than its own grains' records. A grain that
+/// nobody owns in `graph`, or one that several ranks' states hold, is a RunError naming it,
+/// agreed on every rank. Collective.
+TransportState owned_state(MPI_Comm comm, TransportState state, const geometry::CellGraph& graph);
+
 /// Water and predictor of `state` for the owned cells of `graph`, by grain id. A grain of
-/// `graph` that `state` does not hold on this rank (it changed rank, or it is not the same
-/// packing) is a RunError naming it, agreed on every rank of `comm`. Collective.
+/// `graph` that `state` does not hold on this rank (call owned_state first when grains may
+/// have changed rank, or it is not the same packing) is a RunError naming it, agreed on every
+/// rank of `comm`. Collective.
 CellValues remap_cells(MPI_Comm comm, const TransportState& state,
                        const geometry::CellGraph& graph);
 
