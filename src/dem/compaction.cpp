@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/sphere.hpp"
 #include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::dem {
@@ -46,7 +47,7 @@ CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const De
   const geometry::Box& box = decomp.box();
   std::vector<double> volume(p.n_owned);
   for (std::size_t i = 0; i < p.n_owned; ++i)
-    volume[i] = 4.0 / 3.0 * std::numbers::pi * std::pow(p.radius[i], 3);
+    volume[i] = sphere_volume(p.radius[i]);
   const double v_solid = parallel::reproducible_sum(decomp.comm(), volume);
   const double s_final = std::cbrt((1.0 - c.target_porosity) * box.volume() / v_solid);
   const double s0 = std::min(c.initial_radius_scale, s_final);

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/sphere.hpp"
 
 namespace wetpack::dem {
 
@@ -170,7 +171,7 @@ double rayleigh_time(double radius, double density, double grain_modulus, double
 double critical_time_step(const ContactParams& params, double radius, double mass, double safety) {
   if (!(safety > 0.0))
     throw InputError("DEM time-step safety factor must be positive");
-  const double density = mass / (4.0 / 3.0 * std::numbers::pi * radius * radius * radius);
+  const double density = mass / sphere_volume(radius);
   return safety * rayleigh_time(radius, density, params.grain_modulus, params.poisson);
 }
 

@@ -10,6 +10,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/hash.hpp"
+#include "wetpack/core/sphere.hpp"
 #include "wetpack/dem/neighbor_list.hpp"
 
 namespace wetpack::dem {
@@ -423,7 +424,7 @@ void Inserter::collect(Particles& out) const {
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const double r = mine[k].radius;
     out.push_back(first_id + static_cast<std::int64_t>(k), box_.wrap(mine[k].x), {}, {}, r,
-                  prm_.density * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+                  prm_.density * sphere_volume(r));
   }
   out.n_owned = out.size();
 }

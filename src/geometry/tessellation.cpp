@@ -18,6 +18,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/sphere.hpp"
 
 namespace wetpack::geometry {
 
@@ -219,7 +220,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
     }
     g.face_begin.push_back(static_cast<int>(g.face_cell.size()));
     const double r = grains.radius[i];
-    g.grain_volume[i] = 4.0 / 3.0 * std::numbers::pi * r * r * r - caps;
+    g.grain_volume[i] = sphere_volume(r) - caps;
     g.void_volume[i] = g.volume[i] - g.grain_volume[i];
   }
   if (!all_ok(comm, duplicate.empty()))

@@ -10,6 +10,7 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/core/sphere.hpp"
 #include "wetpack/io/checkpoint.hpp"
 #include "wetpack/mech/overfill.hpp"
 
@@ -29,7 +30,7 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
   }
   double solid = 0.0;
   for (std::size_t i = 0; i < p.n_owned; ++i)
-    solid += 4.0 / 3.0 * std::numbers::pi * p.radius[i] * p.radius[i] * p.radius[i];
+    solid += sphere_volume(p.radius[i]);
   MPI_Allreduce(&solid, &solid_volume_, 1, MPI_DOUBLE, MPI_SUM, comm);
   if (mech.mode == mech::MechMode::Frozen) {
     // Nothing more is computed: the grains as they were, the DEM (its list) freed, no

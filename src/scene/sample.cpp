@@ -21,6 +21,7 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/core/sphere.hpp"
 #include "wetpack/dem/insertion.hpp"
 #include "wetpack/geometry/tessellation.hpp"
 #include "wetpack/io/provenance.hpp"
@@ -458,7 +459,7 @@ void Sample::tile(const SampleOptions& o) {
     // The packing protocol from radius scale s0 back to the packing's own nominal porosity.
     std::vector<double> volume(grains_.n_owned);
     for (std::size_t i = 0; i < grains_.n_owned; ++i)
-      volume[i] = 4.0 / 3.0 * std::numbers::pi * std::pow(grains_.radius[i], 3);
+      volume[i] = sphere_volume(grains_.radius[i]);
     dem::CompactionParams c = o.compaction;
     c.target_porosity = 1.0 - parallel::reproducible_sum(comm_, volume) / box_.volume();
     c.initial_radius_scale = o.tile_relax_scale;
@@ -518,8 +519,7 @@ void Sample::import_csv(const std::string& path) {
       comm_, box_, options_.tess_halo * 2.0 * in->radius_max, options_.grid);
   grains_ = dem::Particles{};
   for (const auto& g : in->mine)
-    grains_.push_back(g.id, g.x, {}, {}, g.radius,
-                      4.0 / 3.0 * std::numbers::pi * std::pow(g.radius, 3));
+    grains_.push_back(g.id, g.x, {}, {}, g.radius, sphere_volume(g.radius));
   grains_.n_owned = grains_.size();
   decomp_->redistribute(grains_); // from the reader's z slabs to the rank grid
 }
@@ -578,8 +578,7 @@ bool Sample::load_cache(const std::string& path) {
     auto x = f.read_vec3_rows("/grains/position", first, last);
     auto r = f.read_rows<double>("/grains/radius", first, last);
     for (std::size_t k = 0; k < id.size(); ++k)
-      grains_.push_back(id[k], x[k], {}, {}, r[k],
-                        4.0 / 3.0 * std::numbers::pi * std::pow(r[k], 3));
+      grains_.push_back(id[k], x[k], {}, {}, r[k], sphere_volume(r[k]));
   }
   grains_.n_owned = grains_.size();
   decomp_->redistribute(grains_);
@@ -646,7 +645,7 @@ void Sample::tessellate() {
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     sums[0] += g.volume[i];
     sums[1] += g.void_volume[i];
-    sums[2] += 4.0 / 3.0 * std::numbers::pi * std::pow(g.radius[i], 3);
+    sums[2] += sphere_volume(g.radius[i]);
     sums[4] += 2.0 * g.radius[i];
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
       if (g.face_distance[f] < g.radius[i] + g.radius[g.face_cell[f]])
