@@ -31,8 +31,9 @@ std::pair<std::int64_t, std::int64_t> compaction_budgets(const CompactionParams&
           c.stall_steps > 0 ? c.stall_steps : static_cast<std::int64_t>(std::ceil(50000 * scale))};
 }
 
-CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const DemParams& dem,
-                         const CompactionParams& c) {
+namespace {
+
+void check_compaction_params(const CompactionParams& c) {
   if (!(c.target_porosity > 0.2 && c.target_porosity < 1.0))
     throw InputError("target porosity must be in (0.2, 1)");
   if (!(c.initial_radius_scale > 0.0) || !(c.growth_rate > 0.0) || c.check_interval < 1)
@@ -40,6 +41,79 @@ CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const De
   if (c.protocol == PackingProtocol::loose &&
       (c.jam_checks < 1 || !(c.jam_relax >= 0.0 && c.jam_relax < 1.0)))
     throw InputError("the loose packing protocol needs jam_checks >= 1 and jam_relax in [0, 1)");
+}
+
+/// Phase 1: the radius scale grows from s0 to s_final, frictionless (dense) or frictional
+/// (loose: until jammed, then rep.jammed). Returns the scale reached; `steps` counts on.
+double grow(DemSolver& solver, Particles& p, const CompactionParams& c, double s0, double s_final,
+            std::int64_t max_steps, std::int64_t& steps, CompactionReport& rep) {
+  const bool loose = c.protocol == PackingProtocol::loose;
+  double s = s0;
+  bool paused = false;
+  int paused_checks = 0;     // loose: consecutive paused checks with the overlap held
+  double held_overlap = 0.0; // loose: largest max δ over those checks
+  while (s < s_final && !rep.jammed) {
+    for (int k = 0; k < c.check_interval && s < s_final; ++k) {
+      if (!paused)
+        s = std::min(s_final, s + c.growth_rate * solver.dt());
+      solver.set_radius_scale(s);
+      solver.step(p);
+      ++steps;
+    }
+    const DemStats gs = solver.stats(p);
+    paused = gs.max_overlap > c.overlap_limit;
+    if (loose) {
+      // Jammed: the growth stays paused and the largest overlap does not relax, i.e. a
+      // load-bearing network holds it (a pause that the grains' motion undoes is not counted).
+      if (!paused || gs.max_overlap < (1.0 - c.jam_relax) * held_overlap) {
+        paused_checks = paused ? 1 : 0;
+        held_overlap = gs.max_overlap;
+      } else {
+        ++paused_checks;
+        held_overlap = std::max(held_overlap, gs.max_overlap);
+      }
+      rep.jammed = paused_checks >= c.jam_checks && s < s_final;
+    }
+    if (steps > max_steps)
+      throw RunError("compaction growth did not finish in max_steps");
+  }
+  return s;
+}
+
+/// Phase 2: relaxation with friction until the kinetic energy per grain is below the threshold,
+/// quenching a sample that does not settle. Returns the final statistics; `steps` counts on.
+DemStats relax(DemSolver& solver, Particles& p, const CompactionParams& c, std::int64_t max_steps,
+               std::int64_t stall_steps, std::int64_t& steps, CompactionReport& rep) {
+  DemStats st = solver.stats(p);
+  std::int64_t next_quench = stall_steps;
+  while (st.kinetic_energy_per_grain() >= c.ke_threshold) {
+    if (rep.steps_relax >= next_quench) {
+      // Not settled: stop every grain (local and exact, so rank-independent) and go on.
+      for (std::size_t i = 0; i < p.n_owned; ++i)
+        p.v[i] = p.omega[i] = Vec3{};
+      ++rep.quenches;
+      next_quench += std::max<std::int64_t>(c.check_interval, stall_steps / 5);
+    }
+    solver.run(p, c.check_interval);
+    steps += c.check_interval;
+    rep.steps_relax += c.check_interval;
+    st = solver.stats(p);
+    if (steps > max_steps) {
+      std::ostringstream msg;
+      msg << "compaction relaxation did not reach kinetic energy per grain " << c.ke_threshold
+          << " in " << max_steps << " steps (now " << st.kinetic_energy_per_grain() << ", after "
+          << rep.quenches << " quenches)";
+      throw RunError(msg.str());
+    }
+  }
+  return st;
+}
+
+} // namespace
+
+CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const DemParams& dem,
+                         const CompactionParams& c) {
+  check_compaction_params(c);
   const bool loose = c.protocol == PackingProtocol::loose;
   const TangentialModel relax_tangential = dem.contact.tangential == TangentialModel::none
                                                ? TangentialModel::none
@@ -69,66 +143,15 @@ CompactionReport compact(Particles& p, parallel::Decomposition& decomp, const De
   rep.dt = solver.dt();
   const auto [max_steps, stall_steps] = compaction_budgets(c, solver.stats(p).n_grains);
 
-  // 1. Growth, frictionless (dense) or frictional (loose: until jammed).
-  double s = s0;
   std::int64_t steps = 0;
-  bool paused = false;
-  int paused_checks = 0;     // loose: consecutive paused checks with the overlap held
-  double held_overlap = 0.0; // loose: largest max δ over those checks
-  while (s < s_final && !rep.jammed) {
-    for (int k = 0; k < c.check_interval && s < s_final; ++k) {
-      if (!paused)
-        s = std::min(s_final, s + c.growth_rate * solver.dt());
-      solver.set_radius_scale(s);
-      solver.step(p);
-      ++steps;
-    }
-    const DemStats gs = solver.stats(p);
-    paused = gs.max_overlap > c.overlap_limit;
-    if (loose) {
-      // Jammed: the growth stays paused and the largest overlap does not relax, i.e. a
-      // load-bearing network holds it (a pause that the grains' motion undoes is not counted).
-      if (!paused || gs.max_overlap < (1.0 - c.jam_relax) * held_overlap) {
-        paused_checks = paused ? 1 : 0;
-        held_overlap = gs.max_overlap;
-      } else {
-        ++paused_checks;
-        held_overlap = std::max(held_overlap, gs.max_overlap);
-      }
-      rep.jammed = paused_checks >= c.jam_checks && s < s_final;
-    }
-    if (steps > max_steps)
-      throw RunError("compaction growth did not finish in max_steps");
-  }
+  const double s = grow(solver, p, c, s0, s_final, max_steps, steps, rep);
   rep.steps_growth = steps;
-
-  // 2. Relaxation with friction.
   solver.set_tangential(relax_tangential);
   solver.set_friction(c.friction);
   solver.set_rolling(dem.contact.rolling);
   solver.set_twisting(dem.contact.twisting);
-  DemStats st = solver.stats(p);
-  std::int64_t next_quench = stall_steps;
-  while (st.kinetic_energy_per_grain() >= c.ke_threshold) {
-    if (rep.steps_relax >= next_quench) {
-      // Not settled: stop every grain (local and exact, so rank-independent) and go on.
-      for (std::size_t i = 0; i < p.n_owned; ++i)
-        p.v[i] = p.omega[i] = Vec3{};
-      ++rep.quenches;
-      next_quench += std::max<std::int64_t>(c.check_interval, stall_steps / 5);
-    }
-    solver.run(p, c.check_interval);
-    steps += c.check_interval;
-    rep.steps_relax += c.check_interval;
-    st = solver.stats(p);
-    if (steps > max_steps) {
-      std::ostringstream msg;
-      msg << "compaction relaxation did not reach kinetic energy per grain " << c.ke_threshold
-          << " in " << max_steps << " steps (now " << st.kinetic_energy_per_grain() << ", after "
-          << rep.quenches << " quenches)";
-      throw RunError(msg.str());
-    }
-  }
+  const DemStats st = relax(solver, p, c, max_steps, stall_steps, steps, rep);
+
   // Bake the final scale into the radii.
   const double s_end = rep.jammed ? s : s_final;
   for (std::size_t i = 0; i < p.size(); ++i)

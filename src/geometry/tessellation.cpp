@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <string>
 #include <unordered_map>
@@ -18,6 +19,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/sphere.hpp"
 
 namespace wetpack::geometry {
@@ -53,26 +55,31 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
     petsc[i] = begin + static_cast<PetscInt>(i);
     g.row[i] = petsc[i];
   }
-  AO ao = nullptr;
-  WP_PETSC(AOCreateMemoryScalable(comm, n_owned, app.data(), petsc.data(), &ao));
+  AoHandle ao;
+  WP_PETSC(AOCreateMemoryScalable(comm, n_owned, app.data(), petsc.data(), ao.out()));
   std::vector<PetscInt> ghost_rows;
   for (std::size_t k = g.n_owned; k < g.n_local(); ++k)
     ghost_rows.push_back(static_cast<PetscInt>(g.gid[k]));
   WP_PETSC(AOApplicationToPetsc(ao, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data()));
-  WP_PETSC(AODestroy(&ao));
   for (std::size_t k = g.n_owned; k < g.n_local(); ++k)
     g.row[k] = ghost_rows[k - g.n_owned];
 }
 
-} // namespace
+/// The voro++ container around this rank's subdomain, with every owned and ghost grain put
+/// in: `pos` are the coordinates voro++ sees, `wrapped` the serial ones (for face vectors).
+struct Placed {
+  std::unique_ptr<voro::container_poly> con;
+  std::vector<Vec3> pos, wrapped;
+  double r_max = 0.0; // over all ranks
+};
 
-CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
-                     const Subdomain& extent) {
+Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
+                    const Subdomain& extent) {
   const std::size_t n_owned = grains.n_owned, n_all = grains.size();
-  double r_max = 0.0;
+  Placed out;
   for (std::size_t k = 0; k < n_all; ++k)
-    r_max = std::max(r_max, grains.radius[k]);
-  MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+    out.r_max = std::max(out.r_max, grains.radius[k]);
+  MPI_Allreduce(MPI_IN_PLACE, &out.r_max, 1, MPI_DOUBLE, MPI_MAX, comm);
 
   // Container: periodic along an unsplit x or y, bounded by the halo around the subdomain along
   // a split direction (always z). A ghost along a split x or y arrives at its owner's wrapped
@@ -81,7 +88,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   double lo[3], hi[3];
   bool periodic[3];
   int n_blocks[3];
-  const double block = std::max(2.0 * r_max, 1e-3);
+  const double block = std::max(2.0 * out.r_max, 1e-3);
   for (int d = 0; d < 3; ++d) {
     periodic[d] = !extent.split[d];
     const double margin = 1e-9 * box.length[d];
@@ -89,47 +96,47 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
     hi[d] = periodic[d] ? box.length[d] : extent.hi[d] + extent.halo + margin;
     n_blocks[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / block));
   }
-  voro::container_poly con(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], n_blocks[0], n_blocks[1],
-                           n_blocks[2], periodic[0], periodic[1], false, 8);
-  std::vector<Vec3> pos(n_all), wrapped(n_all);
+  out.con = std::make_unique<voro::container_poly>(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2],
+                                                   n_blocks[0], n_blocks[1], n_blocks[2],
+                                                   periodic[0], periodic[1], false, 8);
+  out.pos.resize(n_all);
+  out.wrapped.resize(n_all);
   for (std::size_t k = 0; k < n_all; ++k) {
     Vec3 p = grains.x[k];
     p.x -= box.length.x * std::floor(p.x / box.length.x);
     p.y -= box.length.y * std::floor(p.y / box.length.y);
     if (k < n_owned)
       p.z -= box.length.z * std::floor(p.z / box.length.z);
-    wrapped[k] = p;
+    out.wrapped[k] = p;
     for (int d = 0; d < 2; ++d)
       if (extent.split[d] && k >= n_owned) {
         const double start = extent.lo[d] - extent.halo;
         p[d] -= box.length[d] * std::floor((p[d] - start) / box.length[d]);
       }
-    pos[k] = p;
-    con.put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
+    out.pos[k] = p;
+    out.con->put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
   }
+  return out;
+}
 
-  CellGraph g;
-  g.n_owned = n_owned;
-  g.gid.assign(grains.id.begin(), grains.id.begin() + static_cast<long>(n_owned));
-  g.radius.assign(grains.radius.begin(), grains.radius.begin() + static_cast<long>(n_owned));
-  g.centre.resize(n_owned);
-  g.volume.resize(n_owned);
-  g.grain_volume.resize(n_owned);
-  g.void_volume.resize(n_owned);
+/// One face of an owned cell as voro++ gives it: the neighbouring grain's index and the area.
+struct Face {
+  int particle;
+  double area;
+};
 
-  std::unordered_map<std::int64_t, int> cell_of_gid; // owned and ghost cells by grain id
-  for (std::size_t i = 0; i < n_owned; ++i)
-    cell_of_gid[grains.id[i]] = static_cast<int>(i);
-
-  struct Face {
-    int particle;
-    double area;
-  };
+/// Computes every owned cell (centre and volume into `g`, faces into the result) and checks
+/// that the halo made it exact; RunError for a grain without a cell, HaloTooThin (with the halo
+/// every cell would have been exact with) for a cell the halo does not cover. Collective.
+std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& grains,
+                                             const Subdomain& extent, Placed& placed,
+                                             CellGraph& g) {
+  const std::size_t n_owned = grains.n_owned;
   std::vector<std::vector<Face>> faces(n_owned);
   std::vector<int> neighbours;
   std::vector<double> areas;
   voro::voronoicell_neighbor cell;
-  voro::c_loop_all loop(con);
+  voro::c_loop_all loop(*placed.con);
   std::string halo_problem, engulfed;
   double needed_halo = 0.0; // the halo every owned cell here would have been exact with
   if (loop.start())
@@ -137,13 +144,14 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       const int k = loop.pid();
       if (k < 0 || static_cast<std::size_t>(k) >= n_owned)
         continue;
-      if (!con.compute_cell(cell, loop)) {
+      if (!placed.con->compute_cell(cell, loop)) {
         engulfed = "grain " + std::to_string(grains.id[k]) +
                    " has an empty radical cell: another grain has the same centre or engulfs it "
                    "(a duplicated grain?)";
         continue;
       }
-      g.centre[k] = pos[k];
+      const Vec3& x = placed.pos[k];
+      g.centre[k] = x;
       g.volume[k] = cell.volume();
       cell.neighbors(neighbours);
       cell.face_areas(areas);
@@ -154,11 +162,11 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       // [-1, 1]^3 is 12), so ρ is half the root.
       const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
       const double r_k = grains.radius[k];
-      const double reach = rho + std::sqrt(rho * rho - r_k * r_k + r_max * r_max);
+      const double reach = rho + std::sqrt(rho * rho - r_k * r_k + placed.r_max * placed.r_max);
       double inner = std::numeric_limits<double>::infinity(); // to the nearest subdomain face
       for (int d = 0; d < 3; ++d)
         if (extent.split[d])
-          inner = std::min({inner, pos[k][d] - extent.lo[d], extent.hi[d] - pos[k][d]});
+          inner = std::min({inner, x[d] - extent.lo[d], extent.hi[d] - x[d]});
       const double room = inner + extent.halo;
       needed_halo = std::max(needed_halo, reach - inner);
       if (reach > room && halo_problem.empty())
@@ -184,8 +192,18 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
     MPI_Allreduce(MPI_IN_PLACE, &needed_halo, 1, MPI_DOUBLE, MPI_MAX, comm);
     throw HaloTooThin("tessellation: " + h + " (raise -tess_halo)", needed_halo);
   }
+  return faces;
+}
 
-  // Faces in CSR form, neighbours mapped to cells, sorted by neighbour grain id.
+/// The faces in CSR form, sorted by neighbour grain id, with the ghost cells they reach
+/// appended to `g`; the grain and void volume of each owned cell. Collective (the check for a
+/// pair meeting through two faces).
+void build_faces(MPI_Comm comm, const GrainView& grains, const Box& box, const Placed& placed,
+                 std::vector<std::vector<Face>>& faces, CellGraph& g) {
+  const std::size_t n_owned = grains.n_owned;
+  std::unordered_map<std::int64_t, int> cell_of_gid; // owned and ghost cells by grain id
+  for (std::size_t i = 0; i < n_owned; ++i)
+    cell_of_gid[grains.id[i]] = static_cast<int>(i);
   g.face_begin.assign(1, 0);
   std::string duplicate;
   for (std::size_t i = 0; i < n_owned; ++i) {
@@ -209,13 +227,13 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
       } else {
         c = it->second;
       }
-      Vec3 d = box.minimum_image(wrapped[p] - wrapped[i], true, true, false);
+      Vec3 d = box.minimum_image(placed.wrapped[p] - placed.wrapped[i], true, true, false);
       const double ell = norm(d);
       g.face_cell.push_back(c);
       g.face_area.push_back(faces[i][f].area);
       g.face_distance.push_back(ell);
       g.face_normal.push_back((1.0 / ell) * d);
-      g.face_cut.push_back(pos[p].z >= box.length.z ? 1 : (pos[p].z < 0.0 ? -1 : 0));
+      g.face_cut.push_back(placed.pos[p].z >= box.length.z ? 1 : (placed.pos[p].z < 0.0 ? -1 : 0));
       caps += radical_cap_volume(grains.radius[i], grains.radius[p], ell);
     }
     g.face_begin.push_back(static_cast<int>(g.face_cell.size()));
@@ -226,8 +244,11 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   if (!all_ok(comm, duplicate.empty()))
     throw RunError("tessellation: " +
                    (duplicate.empty() ? std::string("duplicate face on another rank") : duplicate));
+}
 
-  for (std::size_t i = 0; i < n_owned; ++i) {
+/// The named boundary face sets: owned cells with a face across the top or the bottom z cut.
+void mark_boundaries(CellGraph& g) {
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
     bool top = false, bottom = false;
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
       top = top || g.face_cut[f] > 0;
@@ -240,6 +261,25 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   }
   g.boundary["top"];
   g.boundary["bottom"];
+}
+
+} // namespace
+
+CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
+                     const Subdomain& extent) {
+  const std::size_t n_owned = grains.n_owned;
+  Placed placed = place_grains(comm, grains, box, extent);
+  CellGraph g;
+  g.n_owned = n_owned;
+  g.gid.assign(grains.id.begin(), grains.id.begin() + static_cast<long>(n_owned));
+  g.radius.assign(grains.radius.begin(), grains.radius.begin() + static_cast<long>(n_owned));
+  g.centre.resize(n_owned);
+  g.volume.resize(n_owned);
+  g.grain_volume.resize(n_owned);
+  g.void_volume.resize(n_owned);
+  std::vector<std::vector<Face>> faces = compute_cells(comm, grains, extent, placed, g);
+  build_faces(comm, grains, box, placed, faces, g);
+  mark_boundaries(g);
   number_rows(comm, g);
   return g;
 }

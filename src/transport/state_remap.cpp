@@ -41,11 +41,72 @@ int rendezvous(std::int64_t gid, int size) {
   return static_cast<int>(((gid % size) + size) % size);
 }
 
+using Buffers = std::vector<std::vector<char>>;
+
+/// The records of the grains that leave (header, then the bridges of their own side), each in
+/// the buffer of its id's rendezvous rank.
+Buffers pack_leaving(const TransportState& state, const std::vector<char>& leaving, int size) {
+  std::unordered_map<std::int64_t, std::vector<const DirectedBridge*>> bridges_of;
+  for (const DirectedBridge& b : state.bridges)
+    bridges_of[b.gid_i].push_back(&b);
+  Buffers records(static_cast<std::size_t>(size));
+  for (std::size_t k = 0; k < state.gid.size(); ++k) {
+    if (!leaving[k])
+      continue;
+    const auto it = bridges_of.find(state.gid[k]);
+    const std::size_t nb = it == bridges_of.end() ? 0 : it->second.size();
+    std::vector<char>& out = records[static_cast<std::size_t>(rendezvous(state.gid[k], size))];
+    put(out, GrainHeader{state.gid[k], state.water[k], state.last_change[k],
+                         static_cast<std::int64_t>(nb)});
+    for (std::size_t b = 0; b < nb; ++b)
+      put(out, *it->second[b]);
+  }
+  return records;
+}
+
+/// At the rendezvous: each request (an id, from the rank that now owns the grain) is answered
+/// by the one record of its grain, copied into that rank's buffer. A record held twice, or
+/// asked for by nobody, is a RunError agreed on every rank. Collective.
+Buffers answer_requests(MPI_Comm comm, const Buffers& records_in, const Buffers& requests_in) {
+  const std::size_t size = records_in.size();
+  std::string problem;
+  std::unordered_map<std::int64_t, std::pair<std::size_t, std::size_t>> record_at; // (from, at)
+  for (std::size_t q = 0; q < size; ++q)
+    for (std::size_t at = 0; at < records_in[q].size();) {
+      const std::size_t start = at;
+      const auto h = take<GrainHeader>(records_in[q], at);
+      at += static_cast<std::size_t>(h.n_bridges) * sizeof(DirectedBridge);
+      if (!record_at.emplace(h.gid, std::make_pair(q, start)).second && problem.empty())
+        problem = "state remap: grain " + std::to_string(h.gid) + " has a water state on two ranks";
+    }
+  Buffers answers(size);
+  for (std::size_t q = 0; q < size; ++q)
+    for (std::size_t at = 0; at < requests_in[q].size();) {
+      const auto gid = take<std::int64_t>(requests_in[q], at);
+      const auto it = record_at.find(gid);
+      if (it == record_at.end())
+        continue; // remap_cells names the grain that has no state
+      const std::vector<char>& from = records_in[it->second.first];
+      const std::size_t start = it->second.second;
+      std::size_t end = start;
+      const auto h = take<GrainHeader>(from, end);
+      end += static_cast<std::size_t>(h.n_bridges) * sizeof(DirectedBridge);
+      answers[q].insert(answers[q].end(), from.begin() + static_cast<long>(start),
+                        from.begin() + static_cast<long>(end));
+      record_at.erase(it);
+    }
+  if (!record_at.empty() && problem.empty())
+    problem = "state remap: grain " + std::to_string(record_at.begin()->first) +
+              " of the water state is owned by no rank of the new cell graph";
+  if (const std::string f = collective_failure(comm, problem.empty(), problem); !f.empty())
+    throw RunError(f);
+  return answers;
+}
+
 } // namespace
 
 TransportState owned_state(MPI_Comm comm, TransportState state, const geometry::CellGraph& graph) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
+  int size = 1;
   MPI_Comm_size(comm, &size);
   std::unordered_set<std::int64_t> owned(graph.gid.begin(),
                                          graph.gid.begin() + static_cast<long>(graph.n_owned));
@@ -66,63 +127,15 @@ TransportState owned_state(MPI_Comm comm, TransportState state, const geometry::
     return state;
 
   // Round 1: the records that leave, and the requests for the grains that arrive, to the
-  // rendezvous ranks of their ids.
-  std::unordered_map<std::int64_t, std::vector<const DirectedBridge*>> bridges_of;
-  for (const DirectedBridge& b : state.bridges)
-    bridges_of[b.gid_i].push_back(&b);
-  std::vector<std::vector<char>> records(static_cast<std::size_t>(size)),
-      requests(static_cast<std::size_t>(size));
-  for (std::size_t k = 0; k < state.gid.size(); ++k) {
-    if (!leaving[k])
-      continue;
-    const auto it = bridges_of.find(state.gid[k]);
-    const std::size_t nb = it == bridges_of.end() ? 0 : it->second.size();
-    std::vector<char>& out = records[static_cast<std::size_t>(rendezvous(state.gid[k], size))];
-    put(out, GrainHeader{state.gid[k], state.water[k], state.last_change[k],
-                         static_cast<std::int64_t>(nb)});
-    for (std::size_t b = 0; b < nb; ++b)
-      put(out, *it->second[b]);
-  }
+  // rendezvous ranks of their ids; round 2: the answers to the ranks that asked.
+  Buffers requests(static_cast<std::size_t>(size));
   for (std::int64_t gid : wanted)
     put(requests[static_cast<std::size_t>(rendezvous(gid, size))], gid);
-  const auto records_in = exchange_bytes(comm, records);
-  const auto requests_in = exchange_bytes(comm, requests);
+  const Buffers records_in = exchange_bytes(comm, pack_leaving(state, leaving, size));
+  const Buffers requests_in = exchange_bytes(comm, requests);
+  const Buffers answers_in = exchange_bytes(comm, answer_requests(comm, records_in, requests_in));
 
-  // At the rendezvous: each request is answered by the one record of its grain.
-  std::string problem;
-  std::unordered_map<std::int64_t, std::pair<int, std::size_t>> record_at; // gid -> (from, offset)
-  for (int q = 0; q < size; ++q)
-    for (std::size_t at = 0; at < records_in[q].size();) {
-      const std::size_t start = at;
-      const auto h = take<GrainHeader>(records_in[q], at);
-      at += static_cast<std::size_t>(h.n_bridges) * sizeof(DirectedBridge);
-      if (!record_at.emplace(h.gid, std::make_pair(q, start)).second && problem.empty())
-        problem = "state remap: grain " + std::to_string(h.gid) + " has a water state on two ranks";
-    }
-  std::vector<std::vector<char>> answers(static_cast<std::size_t>(size));
-  for (int q = 0; q < size; ++q)
-    for (std::size_t at = 0; at < requests_in[q].size();) {
-      const auto gid = take<std::int64_t>(requests_in[q], at);
-      const auto it = record_at.find(gid);
-      if (it == record_at.end())
-        continue; // remap_cells names the grain that has no state
-      const std::vector<char>& from = records_in[it->second.first];
-      const std::size_t start = it->second.second;
-      std::size_t end = start;
-      const auto h = take<GrainHeader>(from, end);
-      end += static_cast<std::size_t>(h.n_bridges) * sizeof(DirectedBridge);
-      answers[q].insert(answers[q].end(), from.begin() + static_cast<long>(start),
-                        from.begin() + static_cast<long>(end));
-      record_at.erase(it);
-    }
-  if (!record_at.empty() && problem.empty())
-    problem = "state remap: grain " + std::to_string(record_at.begin()->first) +
-              " of the water state is owned by no rank of the new cell graph";
-  if (const std::string f = collective_failure(comm, problem.empty(), problem); !f.empty())
-    throw RunError(f);
-
-  // Round 2: the answers to the ranks that asked; the grains that stay keep their order.
-  const auto answers_in = exchange_bytes(comm, answers);
+  // The grains that stay keep their order; the arrivals follow.
   TransportState out;
   out.last_dt = state.last_dt;
   for (std::size_t k = 0; k < state.gid.size(); ++k)

@@ -11,6 +11,8 @@
 
 #include "support/flow_helpers.hpp"
 #include "support/test_graphs.hpp"
+#include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 
 using namespace wetpack;
@@ -84,8 +86,8 @@ TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transpor
       f->set_water(V0, true);
       f->set_loading(L);
     }
-    Vec X = nullptr;
-    VecDuplicate(product.water(), &X);
+    VecHandle X; // destroyed on every path, a failed REQUIRE included
+    WP_PETSC(VecDuplicate(product.water(), X.out()));
     std::mt19937_64 rng(41);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     for (int step = 0; step < 4; ++step) {
@@ -107,21 +109,20 @@ TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transpor
       for (auto& v : V)
         v *= 1.0 + 0.01 * u(rng);
       PetscScalar* a = nullptr;
-      VecGetArray(X, &a);
+      WP_PETSC(VecGetArray(X, &a));
       std::copy(V.begin(), V.end(), a);
-      VecRestoreArray(X, &a);
+      WP_PETSC(VecRestoreArray(X, &a));
       product.try_step(2.0);
       product.reject();
       direct.try_step(2.0);
       direct.reject();
       Mat Jp = nullptr, Jd = nullptr;
-      SNESGetJacobian(product.snes(), &Jp, nullptr, nullptr, nullptr);
-      SNESGetJacobian(direct.snes(), &Jd, nullptr, nullptr, nullptr);
+      WP_PETSC(SNESGetJacobian(product.snes(), &Jp, nullptr, nullptr, nullptr));
+      WP_PETSC(SNESGetJacobian(direct.snes(), &Jd, nullptr, nullptr, nullptr));
       product.form_jacobian(X, Jp, Jp);
       direct.form_jacobian(X, Jd, Jd);
       CHECK(differing_entries(Jp, Jd) == 0);
     }
-    VecDestroy(&X);
   }
 }
 

@@ -11,6 +11,8 @@
 #include "support/flow_helpers.hpp"
 #include "support/scoped_options.hpp"
 #include "support/test_graphs.hpp"
+#include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/time_stepper.hpp"
 #include "wetpack/water/stress.hpp"
@@ -211,22 +213,22 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   for (auto& v : V)
     v *= 1.0 + 0.01 * u(rng);
   const std::size_t n = V.size();
-  Vec X, Fp, Fm;
-  VecDuplicate(flow.water(), &X);
-  VecDuplicate(X, &Fp);
-  VecDuplicate(X, &Fm);
+  VecHandle X, Fp, Fm; // destroyed on every path, a failed REQUIRE included
+  WP_PETSC(VecDuplicate(flow.water(), X.out()));
+  WP_PETSC(VecDuplicate(X, Fp.out()));
+  WP_PETSC(VecDuplicate(X, Fm.out()));
   auto set = [&](const std::vector<double>& v) {
-    PetscScalar* a;
-    VecGetArray(X, &a);
+    PetscScalar* a = nullptr;
+    WP_PETSC(VecGetArray(X, &a));
     std::copy(v.begin(), v.end(), a);
-    VecRestoreArray(X, &a);
+    WP_PETSC(VecRestoreArray(X, &a));
   };
   // The step being "solved": dt = 2 from the committed state.
   flow.try_step(2.0);
   flow.reject();
   set(V);
-  Mat J;
-  SNESGetJacobian(flow.snes(), &J, nullptr, nullptr, nullptr);
+  Mat J = nullptr; // the solver's, not ours
+  WP_PETSC(SNESGetJacobian(flow.snes(), &J, nullptr, nullptr, nullptr));
   REQUIRE_NOTHROW(flow.form_jacobian(X, J, J));
   int free_angles = 0, clamped = 0;
   double diff2 = 0.0, norm2 = 0.0;
@@ -240,19 +242,19 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
     flow.form_function(X, Fp);
     set(vm);
     flow.form_function(X, Fm);
-    const PetscScalar *fp, *fm;
-    VecGetArrayRead(Fp, &fp);
-    VecGetArrayRead(Fm, &fm);
+    const PetscScalar *fp = nullptr, *fm = nullptr;
+    WP_PETSC(VecGetArrayRead(Fp, &fp));
+    WP_PETSC(VecGetArrayRead(Fm, &fm));
     for (std::size_t i = 0; i < n; ++i) {
       const double fd = (fp[i] - fm[i]) / (2.0 * step);
       PetscScalar a = 0.0;
       PetscInt row = static_cast<PetscInt>(i), col = static_cast<PetscInt>(k);
-      MatGetValues(J, 1, &row, 1, &col, &a);
+      WP_PETSC(MatGetValues(J, 1, &row, 1, &col, &a));
       diff2 += (a - fd) * (a - fd);
       norm2 += a * a;
     }
-    VecRestoreArrayRead(Fp, &fp);
-    VecRestoreArrayRead(Fm, &fm);
+    WP_PETSC(VecRestoreArrayRead(Fp, &fp));
+    WP_PETSC(VecRestoreArrayRead(Fm, &fm));
   }
   // Angle classes of the committed state (both must be present for the test to mean something).
   const auto& net = flow.bridges();
@@ -265,9 +267,6 @@ TEST_CASE("analytic Jacobian matches central finite differences", "[transport][j
   CHECK(free_angles > 0);
   CHECK(clamped > 0);
   CHECK(std::sqrt(diff2 / norm2) < 1e-6);
-  VecDestroy(&X);
-  VecDestroy(&Fp);
-  VecDestroy(&Fm);
 }
 
 TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree",

@@ -2,6 +2,7 @@
 // Handle of io/), and a log-stage guard that pops its stage on every path, exceptions
 // included. A constructor that builds its PETSc objects into handles cannot leak on a throw.
 #pragma once
+#include <petscao.h>
 #include <petscis.h>
 #include <petscksp.h>
 #include <petscmat.h>
@@ -61,6 +62,7 @@ using SnesHandle = PetscHandle<SNES, SNESDestroy>;
 using KspHandle = PetscHandle<KSP, KSPDestroy>;
 using IsHandle = PetscHandle<IS, ISDestroy>;
 using ScatterHandle = PetscHandle<VecScatter, VecScatterDestroy>;
+using AoHandle = PetscHandle<AO, AODestroy>;
 
 /// A duplicate of `v` (same layout and ghosts), owned.
 inline VecHandle duplicate(Vec v) {
