@@ -251,7 +251,6 @@ void write_checkpoint(H5File& f, const Checkpoint& c) {
   MPI_Comm_rank(f.comm(), &rank);
   const std::vector<double> none;
   f.write_2d(ds::kRecords, rank == 0 ? c.records : none, kRecordColumns);
-  f.write_1d(ds::kTurningTimes, rank == 0 ? c.turning_times : none, "time");
 }
 
 std::string state_geometry_path(const H5File& f, const std::string& path) {
@@ -309,7 +308,6 @@ Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path,
   c.grains = read_grains(comm, f, path, owned);
   c.faces = read_faces(f, owned);
   c.records = f.read_all<double>(ds::kRecords);
-  c.turning_times = f.read_all<double>(ds::kTurningTimes);
   return c;
 }
 

@@ -170,11 +170,8 @@ void check_faces(MPI_Comm comm, H5File& f, const std::string& path,
   require_collective(comm, problem.empty(), problem);
 }
 
-/// The records and turning times; returns the records (checked).
+/// The step records; returns them (checked).
 std::vector<double> check_history(H5File& f, const std::string& path) {
-  for (double t : f.read_all<double>(ds::kTurningTimes))
-    if (!(std::isfinite(t) && t >= 0.0))
-      throw InputError(path + ": " + ds::kTurningTimes + " holds " + format_17g(t));
   const auto rec = f.read_all<double>(ds::kRecords);
   const std::string name = ds::kRecords;
   if (rec.size() % kRecordColumns != 0)

@@ -90,7 +90,6 @@ io::Checkpoint make_checkpoint(MPI_Comm comm, const Sample& sample, transport::F
     c.faces.V_ref.push_back(b.V_ref);
   }
   c.records = flatten(controller.records());
-  c.turning_times = controller.state().turning_times;
   return c;
 }
 
@@ -122,7 +121,6 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   cs.phase = transport::phase_of_sign(h.direction);
   cs.cycle = h.cycle;
   cs.stalled = h.stalled_steps;
-  cs.turning_times = std::move(c.turning_times);
   controller.set_state(cs);
   controller.set_records(unflatten(c.records));
   controller.apply_loading(); // before the predictor: a change of loading drops it

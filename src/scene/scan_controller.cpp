@@ -257,7 +257,6 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     if (sense * (s.saturation - target) >= -tol) {
       // Turning point reached.
       on_turn(records_.back());
-      state_.turning_times.push_back(stepper_.state().time);
       if (wetting && state_.cycle >= 1) {
         // Loop `cycle` (its drainage then this wetting) is complete.
         if (state_.cycle >= params_.cycles) {

@@ -1,4 +1,4 @@
-// State snapshots (checkpoints), schema wetpack-state version 4: the names of every dataset and
+// State snapshots (checkpoints), schema wetpack-state version 5: the names of every dataset and
 // attribute the restart reads, written and read here and nowhere else. A snapshot holds the
 // evolving state only; the sample's static /grains, /cells and /faces are in the run's geometry
 // file (snapshots/geometry_NNNN.h5, one per tessellation, named by the root attribute
@@ -14,14 +14,14 @@
 //   /restart/faces/{i,j,theta,V_ref}       every other active directed face (i > j), e.g. one
 //                                          whose grains lie on two ranks
 //   /restart/records                       step records (kRecordColumns per row), rank 0
-//   /restart/turning_times                 rank 0
 //   root attributes                        stepping, controller, statistics, recorder and the
 //                                          packing's identity (CheckpointHeader)
 //
-// So the directed faces are restored exactly while each bridge is stored once. Version 4 moved
-// the geometry out (and /cells/void_volume with it: the water is checked against the rebuilt
-// cells) and stores each bridge once; version 3 (every directed face in /restart/faces, the
-// geometry in every snapshot) and older snapshots are refused in one line naming the file.
+// So the directed faces are restored exactly while each bridge is stored once. Version 5 dropped
+// /restart/turning_times (written, restored and never read). Version 4 moved the geometry out
+// (and /cells/void_volume with it: the water is checked against the rebuilt cells) and stores
+// each bridge once; version 3 (every directed face in /restart/faces, the geometry in every
+// snapshot). Older snapshots are refused in one line naming the file.
 #pragma once
 #include <mpi.h>
 
@@ -37,7 +37,7 @@ namespace wetpack::io {
 
 /// Schema of the state snapshots (bump on any change of the names or layout below).
 inline constexpr const char* kStateSchemaName = "wetpack-state";
-inline constexpr int kStateSchemaVersion = 4;
+inline constexpr int kStateSchemaVersion = 5;
 
 /// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,
 /// inflow_cumulative, dt, snes_its, ksp_its (as in retention.csv; phase as ±1).
@@ -58,7 +58,6 @@ inline constexpr const char* kFaceJ = "/restart/faces/j";
 inline constexpr const char* kFaceTheta = "/restart/faces/theta";
 inline constexpr const char* kFaceVref = "/restart/faces/V_ref";
 inline constexpr const char* kRecords = "/restart/records";
-inline constexpr const char* kTurningTimes = "/restart/turning_times";
 } // namespace state_dataset
 
 /// Root attribute of a snapshot naming its geometry file, relative to the snapshot's directory
@@ -123,8 +122,7 @@ struct Checkpoint {
   CheckpointHeader header;
   CheckpointGrains grains;
   CheckpointFaces faces;
-  std::vector<double> records;       ///< rows of kRecordColumns (the same on every rank)
-  std::vector<double> turning_times; ///< the same on every rank
+  std::vector<double> records; ///< rows of kRecordColumns (the same on every rank)
 };
 
 /// Writes the restart part of `c` into `file`: /grains/id from c.grains.gid, the bridges (rows
@@ -133,7 +131,7 @@ struct Checkpoint {
 /// one contiguous run (FlowProblem::state does; RunError otherwise). Collective.
 void write_checkpoint(H5File& file, const Checkpoint& c);
 
-/// InputError "PATH: schema wetpack-state version V, expected 4 (...)" unless `file` is a state
+/// InputError "PATH: schema wetpack-state version V, expected 5 (...)" unless `file` is a state
 /// snapshot of this schema version.
 void require_state_schema(H5File& file, const std::string& path);
 

@@ -55,7 +55,6 @@ struct StepRecord {
 struct ControllerState {
   transport::Phase phase = transport::Phase::Wetting;
   int cycle = 0;
-  std::vector<double> turning_times;
   int stalled = 0; ///< successive steps without a change of S_r (the run stops after 200)
 };
 

@@ -68,11 +68,15 @@ CASES = [
     dict(name="state_drainage_in_cycle_0", args=STATE, setup=edited(("attr", "cycle", 0), ("attr", "direction", -1)),
          pattern=r"cycle 0 is the initial wetting, but direction is drainage"),
     dict(name="state_old_schema", args=STATE, setup=edited(("attr", "schema_version", 1)),
-         pattern=r"schema wetpack-state version 1, expected 4 \(a run restarts only from snapshots"),
-    # Version 3 (the geometry in every snapshot, every directed face in /restart/faces) is
-    # refused alike, in one line naming the file.
+         pattern=r"schema wetpack-state version 1, expected 5 \(a run restarts only from snapshots"),
+    # Version 3 (the geometry in every snapshot, every directed face in /restart/faces) and
+    # version 4 (with /restart/turning_times) are refused alike, in one line naming the file.
     dict(name="state_schema_3", args=STATE, setup=edited(("attr", "schema_version", 3)),
-         pattern=r"state\.h5: schema wetpack-state version 3, expected 4 \(a run restarts only from snapshots of "
+         pattern=r"state\.h5: schema wetpack-state version 3, expected 5 \(a run restarts only from snapshots of "
+                 r"this wetpack's schema; continue an older one with the wetpack that wrote it\)",
+         check=no_packing_built),
+    dict(name="state_schema_4", args=STATE, setup=edited(("attr", "schema_version", 4)),
+         pattern=r"state\.h5: schema wetpack-state version 4, expected 5 \(a run restarts only from snapshots of "
                  r"this wetpack's schema; continue an older one with the wetpack that wrote it\)",
          check=no_packing_built),
     dict(name="state_wrong_grain_count", args=["{small}", "-packing_n", "400", "-initial_state", "{tmp}/state.h5"],
