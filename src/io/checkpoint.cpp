@@ -12,6 +12,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/rendezvous.hpp"
 #include "wetpack/io/provenance.hpp"
 
 namespace wetpack::io {
@@ -45,35 +46,44 @@ void write_header(H5File& f, const CheckpointHeader& h) {
   f.write_attribute("/", "recorder_path", h.recorder_path);
 }
 
-/// Reads the per-grain datasets in blocks on every rank and keeps the grains of `owned`.
+/// Each rank reads its share of the per-grain rows; the rendezvous hands every owned grain its
+/// row (O(N/P) read and held per rank).
 CheckpointGrains read_grains(MPI_Comm comm, H5File& f, const std::string& path,
                              std::span<const std::int64_t> owned) {
-  std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t k = 0; k < owned.size(); ++k)
-    index[owned[k]] = k;
+  struct Values {
+    double water, last_change;
+  };
+  std::vector<std::int64_t> keys;
+  std::vector<Values> rows;
+  for_my_rows(comm, f.row_count(ds::kGrainId), [&](std::int64_t b, std::int64_t e) {
+    const auto id = f.read_rows<std::int64_t>(ds::kGrainId, b, e);
+    const auto w = f.read_rows<double>(ds::kWater, b, e);
+    const auto d = f.read_rows<double>(ds::kLastChange, b, e);
+    for (std::size_t k = 0; k < id.size(); ++k) {
+      keys.push_back(id[k]);
+      rows.push_back({w[k], d[k]});
+    }
+  });
+  std::string problem;
+  for (std::int64_t id : keys)
+    if (id < 0 && problem.empty())
+      problem = path + ": " + ds::kGrainId + " holds the negative id " + std::to_string(id);
+  require_collective(comm, problem.empty(), problem);
+  const auto found = rendezvous_fetch<Values>(comm, keys, rows, owned);
   CheckpointGrains g;
   g.gid.assign(owned.begin(), owned.end());
   g.water.assign(owned.size(), -1.0);
   g.last_change.assign(owned.size(), 0.0);
-  std::vector<std::uint8_t> found(owned.size(), 0);
-  const std::int64_t n = f.row_count(ds::kGrainId), block = 1 << 16;
-  for (std::int64_t b = 0; b < n; b += block) {
-    const std::int64_t e = std::min(n, b + block);
-    const auto id = f.read_rows<std::int64_t>(ds::kGrainId, b, e);
-    const auto w = f.read_rows<double>(ds::kWater, b, e);
-    const auto d = f.read_rows<double>(ds::kLastChange, b, e);
-    for (std::size_t k = 0; k < id.size(); ++k)
-      if (auto it = index.find(id[k]); it != index.end()) {
-        g.water[it->second] = w[k];
-        g.last_change[it->second] = d[k];
-        found[it->second] = 1;
-      }
-  }
-  std::string problem;
   for (std::size_t k = 0; k < owned.size() && problem.empty(); ++k)
-    if (!found[k])
-      problem =
-          path + ": the state does not cover grain " + std::to_string(owned[k]) + " of this sample";
+    if (found[k].size() != 1)
+      problem = path +
+                (found[k].empty() ? ": the state does not cover grain "
+                                  : ": the state holds two rows of grain ") +
+                std::to_string(owned[k]) + (found[k].empty() ? " of this sample" : "");
+    else {
+      g.water[k] = found[k][0].water;
+      g.last_change[k] = found[k][0].last_change;
+    }
   require_collective(comm, problem.empty(), problem);
   return g;
 }
@@ -177,43 +187,50 @@ SplitFaces split_faces(const CheckpointFaces& d, std::span<const std::int64_t> o
 }
 
 /// The directed faces whose own grain is in `owned`: from the bridge rows (face i -> j, and
-/// j -> i where the row says so) and the other directed faces.
-CheckpointFaces read_faces(H5File& f, std::span<const std::int64_t> owned) {
-  const std::unordered_set<std::int64_t> mine(owned.begin(), owned.end());
-  CheckpointFaces out;
-  auto keep = [&](std::int64_t i, std::int64_t j, double theta, double V_ref) {
-    out.i.push_back(i);
-    out.j.push_back(j);
-    out.theta.push_back(theta);
-    out.V_ref.push_back(V_ref);
+/// j -> i where the row says so) and the other directed faces. Each rank reads its share of
+/// the rows; the rendezvous hands each owned grain its faces.
+CheckpointFaces read_faces(MPI_Comm comm, H5File& f, std::span<const std::int64_t> owned) {
+  struct Face {
+    std::int64_t j;
+    double theta, V_ref;
   };
-  const std::int64_t block = 1 << 16;
-  const std::int64_t n = f.row_count(ds::kBridgeI);
-  for (std::int64_t b = 0; b < n; b += block) {
-    const std::int64_t e = std::min(n, b + block);
+  std::vector<std::int64_t> keys;
+  std::vector<Face> faces;
+  for_my_rows(comm, f.row_count(ds::kBridgeI), [&](std::int64_t b, std::int64_t e) {
     const auto i = f.read_rows<std::int64_t>(ds::kBridgeI, b, e);
     const auto j = f.read_rows<std::int64_t>(ds::kBridgeJ, b, e);
     const auto th = f.read_rows<double>(ds::kBridgeTheta, b, e);
     const auto vr = f.read_rows<double>(ds::kBridgeV, b, e);
     const auto rev = f.read_rows<std::int32_t>(ds::kBridgeReverse, b, e);
     for (std::size_t k = 0; k < i.size(); ++k) {
-      if (mine.count(i[k]))
-        keep(i[k], j[k], th[k], vr[k]);
-      if (rev[k] != 0 && mine.count(j[k]))
-        keep(j[k], i[k], th[k], vr[k]);
+      keys.push_back(i[k]);
+      faces.push_back({j[k], th[k], vr[k]});
+      if (rev[k] != 0) {
+        keys.push_back(j[k]);
+        faces.push_back({i[k], th[k], vr[k]});
+      }
     }
-  }
-  const std::int64_t m = f.row_count(ds::kFaceI);
-  for (std::int64_t b = 0; b < m; b += block) {
-    const std::int64_t e = std::min(m, b + block);
+  });
+  for_my_rows(comm, f.row_count(ds::kFaceI), [&](std::int64_t b, std::int64_t e) {
     const auto i = f.read_rows<std::int64_t>(ds::kFaceI, b, e);
     const auto j = f.read_rows<std::int64_t>(ds::kFaceJ, b, e);
     const auto th = f.read_rows<double>(ds::kFaceTheta, b, e);
     const auto vr = f.read_rows<double>(ds::kFaceVref, b, e);
-    for (std::size_t k = 0; k < i.size(); ++k)
-      if (mine.count(i[k]))
-        keep(i[k], j[k], th[k], vr[k]);
-  }
+    for (std::size_t k = 0; k < i.size(); ++k) {
+      keys.push_back(i[k]);
+      faces.push_back({j[k], th[k], vr[k]});
+    }
+  });
+  // Faces of grains this sample does not own anywhere are dropped, as before.
+  const auto found = rendezvous_fetch<Face>(comm, keys, faces, owned);
+  CheckpointFaces out;
+  for (std::size_t k = 0; k < owned.size(); ++k)
+    for (const Face& face : found[k]) {
+      out.i.push_back(owned[k]);
+      out.j.push_back(face.j);
+      out.theta.push_back(face.theta);
+      out.V_ref.push_back(face.V_ref);
+    }
   return out;
 }
 
@@ -306,7 +323,7 @@ Checkpoint read_checkpoint(MPI_Comm comm, H5File& f, const std::string& path,
   Checkpoint c;
   c.header = read_checkpoint_header(f);
   c.grains = read_grains(comm, f, path, owned);
-  c.faces = read_faces(f, owned);
+  c.faces = read_faces(comm, f, owned);
   c.records = f.read_all<double>(ds::kRecords);
   return c;
 }

@@ -20,20 +20,6 @@ std::string format_17g(double v) {
   return format_g(v, 17);
 }
 
-/// Calls fn(begin, end) over this rank's share of `n` rows in chunks; every rank makes the
-/// same number of calls (empty ranges at the end), as the collective reads need.
-template <class Fn> void for_my_rows(MPI_Comm comm, std::int64_t n, Fn fn) {
-  int rank = 0, size = 1;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  const auto [lo, hi] = block_rows(n, rank, size);
-  const std::int64_t chunk = 1 << 16, longest = n / size + 1;
-  for (std::int64_t c = 0; c * chunk < longest; ++c) {
-    const std::int64_t b = std::min(hi, lo + c * chunk), e = std::min(hi, b + chunk);
-    fn(b, e);
-  }
-}
-
 /// The first differing "name=value" token of two packing keys, as "name: a (file) vs b".
 std::string key_difference(const std::string& file_key, const std::string& run_key) {
   std::istringstream a(file_key), b(run_key);

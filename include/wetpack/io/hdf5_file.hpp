@@ -42,6 +42,21 @@ struct DatasetShape {
 /// the first `total % size` ranks hold one row more. Pure function, for restart load balance.
 std::pair<std::int64_t, std::int64_t> block_rows(std::int64_t total, int rank, int size);
 
+/// Calls fn(begin, end) over this rank's share (block_rows) of `n` rows in chunks of 2^16;
+/// every rank makes the same number of calls (empty ranges at the end), as the collective
+/// reads need.
+template <class Fn> void for_my_rows(MPI_Comm comm, std::int64_t n, Fn fn) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  const auto [lo, hi] = block_rows(n, rank, size);
+  const std::int64_t chunk = 1 << 16, longest = n / size + 1;
+  for (std::int64_t c = 0; c * chunk < longest; ++c) {
+    const std::int64_t b = std::min(hi, lo + c * chunk), e = std::min(hi, b + chunk);
+    fn(b, e);
+  }
+}
+
 /// RAII handle of an open parallel HDF5 file; move-only. Closing (destructor or close()) is
 /// collective. Errors: InputError for the user's files (missing, not HDF5, missing dataset or
 /// attribute, wrong element class, a corrupt or truncated file), OutputError (a RunError) for
