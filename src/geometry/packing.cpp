@@ -167,74 +167,205 @@ void check_box_size(const Box& box, double mean_diameter, const std::string& wha
                      "); a cell would meet its own periodic image");
 }
 
-std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
-                                            std::int64_t& n_total,
-                                            const std::function<bool(double)>& keep) {
-  std::ifstream in(path);
+namespace {
+
+/// The comment lines, the `# box` line and the `x,y,z,radius` header at the start of a packing
+/// CSV: the box, the byte offset where the data rows begin and the header's line number.
+struct CsvHead {
+  Box box;
+  std::uint64_t data_begin = 0;
+  std::int64_t header_line = 0;
+};
+
+CsvHead read_csv_head(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
   if (!in)
     throw InputError(path + ": cannot open packing file (option -packing_file)");
+  CsvHead h;
+  bool have_box = false;
   std::string line;
-  int lineno = 0;
-  bool have_box = false, have_header = false;
-  std::vector<ImportedGrain> grains;
-  n_total = 0;
   while (std::getline(in, line)) {
-    ++lineno;
+    ++h.header_line;
     if (!line.empty() && line.back() == '\r')
       line.pop_back();
     if (line.empty())
       continue;
-    const std::string where = path + ":" + std::to_string(lineno) + ": ";
+    const std::string where = path + ":" + std::to_string(h.header_line) + ": ";
     if (line[0] == '#') {
       std::istringstream row(line.substr(1));
       std::string word;
       if (row >> word && word == "box") {
-        if (!(row >> box.length.x >> box.length.y >> box.length.z) || box.length.x <= 0 ||
-            box.length.y <= 0 || box.length.z <= 0)
+        if (!(row >> h.box.length.x >> h.box.length.y >> h.box.length.z) || h.box.length.x <= 0 ||
+            h.box.length.y <= 0 || h.box.length.z <= 0)
           throw InputError(where + "expected '# box LX LY LZ' with positive lengths");
         have_box = true;
       }
       continue;
     }
-    if (!have_header) {
-      if (line.rfind("x,y,z,radius", 0) != 0)
-        throw InputError(where + "expected the header 'x,y,z,radius'");
-      if (!have_box)
-        throw InputError(where + "the box line '# box LX LY LZ' must come first");
-      have_header = true;
-      continue;
-    }
-    static const char* column[4] = {"x", "y", "z", "radius"};
-    double v[4];
-    const char* s = line.c_str();
-    char* end = nullptr;
-    for (int k = 0; k < 4; ++k) {
-      v[k] = std::strtod(s, &end);
-      if (end == s || (k < 3 && *end != ','))
-        throw InputError(where + "expected four numbers 'x,y,z,radius'");
-      if (!std::isfinite(v[k]))
-        throw InputError(where + column[k] + " is not a finite number (" +
-                         std::string(s, static_cast<const char*>(end)) + ")");
-      s = end + (k < 3 ? 1 : 0);
-    }
-    while (*s == ' ' || *s == '\t')
-      ++s;
-    if (*s != '\0')
-      throw InputError(where + "expected four numbers 'x,y,z,radius'");
-    if (v[3] <= 0)
-      throw InputError(where + "radius " + std::string(line, line.rfind(',') + 1) +
-                       " is not positive");
-    for (int k = 0; k < 3; ++k)
-      if (v[k] < 0.0 || v[k] > box.length[k])
-        throw InputError(where + "grain outside the box");
-    const Vec3 x = box.wrap({v[0], v[1], v[2]});
-    if (keep(x.z))
-      grains.push_back({n_total, x, v[3], lineno});
-    ++n_total;
+    if (line.rfind("x,y,z,radius", 0) != 0)
+      throw InputError(where + "expected the header 'x,y,z,radius'");
+    if (!have_box)
+      throw InputError(where + "the box line '# box LX LY LZ' must come first");
+    h.data_begin = static_cast<std::uint64_t>(in.tellg());
+    if (in.eof()) // the header was the last line, without a newline
+      h.data_begin = std::filesystem::file_size(path);
+    return h;
   }
-  if (!have_header || n_total == 0)
+  throw InputError(path + ": no grains found");
+}
+
+/// One data row "x,y,z,radius" (its line without the newline): "" and the values, or the
+/// problem (without the "path:line: " prefix).
+std::string parse_csv_row(const char* s, const Box& box, double v[4]) {
+  static const char* column[4] = {"x", "y", "z", "radius"};
+  const char* const row = s;
+  char* end = nullptr;
+  for (int k = 0; k < 4; ++k) {
+    v[k] = std::strtod(s, &end);
+    if (end == s || (k < 3 && *end != ','))
+      return "expected four numbers 'x,y,z,radius'";
+    if (!std::isfinite(v[k]))
+      return std::string(column[k]) + " is not a finite number (" +
+             std::string(s, static_cast<const char*>(end)) + ")";
+    s = end + (k < 3 ? 1 : 0);
+  }
+  while (*s == ' ' || *s == '\t')
+    ++s;
+  if (*s != '\0')
+    return "expected four numbers 'x,y,z,radius'";
+  if (v[3] <= 0) {
+    const std::string text(row);
+    return "radius " + text.substr(text.rfind(',') + 1) + " is not positive";
+  }
+  for (int k = 0; k < 3; ++k)
+    if (v[k] < 0.0 || v[k] > box.length[k])
+      return "grain outside the box";
+  return {};
+}
+
+/// This rank's whole lines of the data bytes [begin, size): those that start in its
+/// 1/P share of the bytes. Returns the text and sets `first` to its offset in the file.
+std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uint64_t size,
+                          int rank, int ranks, std::uint64_t& first) {
+  std::ifstream in(path, std::ios::binary);
+  const std::uint64_t span = size - begin;
+  // A line belongs to the share its first byte lies in; the share of rank r starts at the
+  // first line start at or after its nominal start.
+  auto line_start_at_or_after = [&](std::uint64_t at) -> std::uint64_t {
+    if (at <= begin)
+      return begin;
+    if (at >= size)
+      return size;
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(at - 1));
+    std::string rest;
+    std::getline(in, rest); // up to the end of the line holding byte at - 1
+    if (!in || in.eof())
+      return size;
+    return static_cast<std::uint64_t>(in.tellg());
+  };
+  const auto nominal = [&](int r) {
+    return begin + static_cast<std::uint64_t>(
+                       (static_cast<unsigned __int128>(span) * static_cast<unsigned>(r)) /
+                       static_cast<unsigned>(ranks));
+  };
+  first = line_start_at_or_after(nominal(rank));
+  const std::uint64_t last = line_start_at_or_after(nominal(rank + 1));
+  std::string text(last > first ? last - first : 0, '\0');
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(first));
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  return text;
+}
+
+} // namespace
+
+std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<int(double)>& owner) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  // Every rank reads the head (the same few lines, so the same error) and its share of the
+  // rows; line numbers and grain ids follow from scans of the counts before it.
+  const CsvHead head = read_csv_head(path);
+  box = head.box;
+  std::uint64_t first = 0;
+  const std::string text =
+      read_my_lines(path, head.data_begin, std::filesystem::file_size(path), rank, size, first);
+  std::int64_t counts[2] = {0, 0}, before[2] = {0, 0}; // lines, rows
+  for (char c : text)
+    counts[0] += c == '\n';
+  if (!text.empty() && text.back() != '\n')
+    ++counts[0];
+  struct Row {
+    Vec3 x;
+    double radius;
+    std::int64_t line;
+  };
+  std::vector<Row> rows;
+  std::string problem;
+  {
+    std::int64_t lines_before = 0;
+    MPI_Exscan(&counts[0], &lines_before, 1, MPI_INT64_T, MPI_SUM, comm);
+    std::int64_t lineno = head.header_line + (rank == 0 ? 0 : lines_before);
+    std::string line;
+    for (std::size_t at = 0; at < text.size() && problem.empty();) {
+      std::size_t end = text.find('\n', at);
+      if (end == std::string::npos)
+        end = text.size();
+      line.assign(text, at, end - at);
+      at = end + 1;
+      ++lineno;
+      if (!line.empty() && line.back() == '\r')
+        line.pop_back();
+      if (line.empty() || line[0] == '#')
+        continue;
+      double v[4];
+      if (std::string e = parse_csv_row(line.c_str(), box, v); !e.empty()) {
+        problem = path + ":" + std::to_string(lineno) + ": " + e;
+        break;
+      }
+      rows.push_back({box.wrap({v[0], v[1], v[2]}), v[3], lineno});
+    }
+  }
+  // The first problem in the file is on the lowest rank that has one.
+  if (const std::string e = collective_failure(comm, problem.empty(), problem); !e.empty())
+    throw InputError(e);
+  counts[1] = static_cast<std::int64_t>(rows.size());
+  MPI_Exscan(&counts[1], &before[1], 1, MPI_INT64_T, MPI_SUM, comm);
+  if (rank == 0)
+    before[1] = 0;
+  MPI_Allreduce(&counts[1], &n_total, 1, MPI_INT64_T, MPI_SUM, comm);
+  if (n_total == 0)
     throw InputError(path + ": no grains found");
+  // Each grain to the rank that keeps it, in row (id) order there.
+  std::vector<std::vector<char>> out(static_cast<std::size_t>(size));
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const int q = owner(rows[k].x.z);
+    if (q < 0 || q >= size)
+      continue; // nobody keeps it
+    const ImportedGrain g{before[1] + static_cast<std::int64_t>(k), rows[k].x, rows[k].radius,
+                          rows[k].line};
+    const char* b = reinterpret_cast<const char*>(&g);
+    out[static_cast<std::size_t>(q)].insert(out[static_cast<std::size_t>(q)].end(), b,
+                                            b + sizeof g);
+  }
+  std::vector<ImportedGrain> grains;
+  for (const std::vector<char>& in : exchange_bytes(comm, out)) { // in rank, so in row order
+    const std::size_t n = in.size() / sizeof(ImportedGrain);
+    const std::size_t at = grains.size();
+    grains.resize(at + n);
+    std::memcpy(static_cast<void*>(grains.data() + at), in.data(), n * sizeof(ImportedGrain));
+  }
   return grains;
+}
+
+std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<bool(double)>& keep) {
+  return read_packing_csv(MPI_COMM_SELF, path, box, n_total,
+                          [&](double z) { return keep(z) ? 0 : -1; });
 }
 
 namespace {

@@ -366,8 +366,11 @@ ParsedPacking read_packing_xyzr(const std::string& path, const Vec3& lo, const V
   return out;
 }
 
-ParsedPacking read_packing_file(const std::string& path, const PackingFormatOptions& options,
-                                const KeepGrain& keep) {
+ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
+                                const PackingFormatOptions& options, const GrainOwner& owner) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  const KeepGrain keep = [&](double z, const Box& box) { return owner(z, box) == rank; };
   const std::string fmt =
       options.import_format == "auto" ? detect_packing_format(path) : options.import_format;
   if (fmt == "lammps")
@@ -381,8 +384,8 @@ ParsedPacking read_packing_file(const std::string& path, const PackingFormatOpti
   ParsedPacking out;
   out.format = "csv";
   // read_packing_csv reads the box into out.box before the first grain.
-  out.grains =
-      read_packing_csv(path, out.box, out.n_total, [&](double z) { return keep(z, out.box); });
+  out.grains = read_packing_csv(comm, path, out.box, out.n_total,
+                                [&](double z) { return owner(z, out.box); });
   return out;
 }
 

@@ -480,15 +480,24 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
                                       double overlap_tolerance, double tess_halo,
                                       const parallel::RankGrid& grid) {
   ImportedPacking in;
-  // Every rank parses the file and keeps the grains of its slab (the slabs of the
-  // decomposition are the equal z layers used here); the largest radius then sets the halo.
-  // The format (CSV, LAMMPS dump, x y z r) is given or detected: geometry/packing_import.hpp.
+  // Each rank keeps the grains of its z slab (equal z layers, redistributed to the rank grid
+  // later); the largest radius then sets the halo. A CSV is read in parallel (each rank its
+  // share of the lines), a LAMMPS dump or an x y z r file by every rank whole. The format is
+  // given or detected: geometry/packing_import.hpp.
   int size = 1, rank = 0;
   MPI_Comm_size(comm, &size);
   MPI_Comm_rank(comm, &rank);
+  auto in_slab = [size](double z, const geometry::Box& box, int r) {
+    return z >= box.length.z * r / size && z < box.length.z * (r + 1) / size;
+  };
   geometry::ParsedPacking parsed =
-      geometry::read_packing_file(path, formats, [&](double z, const geometry::Box& box) {
-        return z >= box.length.z * rank / size && z < box.length.z * (rank + 1) / size;
+      geometry::read_packing_file(comm, path, formats, [&](double z, const geometry::Box& box) {
+        int r = std::clamp(static_cast<int>(z / box.length.z * size), 0, size - 1);
+        while (r > 0 && !(z >= box.length.z * r / size))
+          --r;
+        while (r < size - 1 && !(z < box.length.z * (r + 1) / size))
+          ++r;
+        return in_slab(z, box, r) ? r : -1;
       });
   in.box = parsed.box;
   in.n_total = parsed.n_total;

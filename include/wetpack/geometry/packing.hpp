@@ -84,11 +84,19 @@ void validate_imported_packing(MPI_Comm comm, const Box& box,
                                const std::vector<ImportedGrain>& grains, const std::string& path,
                                double overlap_tolerance = kDefaultOverlapTolerance);
 
-/// Reads an `x,y,z,radius` CSV whose first line is `# box LX LY LZ ...`. Every rank parses
-/// the file and keeps only the grains with `keep(z)` true (its slab), so no rank stores all
-/// grains. Errors name the file and line: missing file, malformed row, a value that is not a
-/// finite number, a radius that is not positive, grain outside the box. Each grain keeps its
-/// line number for validate_imported_packing.
+/// Reads an `x,y,z,radius` CSV whose first line is `# box LX LY LZ ...`. Each rank of `comm`
+/// reads the head and the whole lines that start in its 1/P of the data bytes, and sends each
+/// grain to the rank `owner(z)` (none if outside [0, P)); it returns the grains it was sent, in
+/// row order. A grain's id is its row in the file (scans of the counts before it), so no rank
+/// reads or stores O(N) data. Comment lines among the rows
+/// are skipped. Errors name the file and line: missing file, malformed row, a value that is
+/// not a finite number, a radius that is not positive, grain outside the box; the first in
+/// the file is reported, on every rank. Each grain keeps its line number for
+/// validate_imported_packing. Collective on `comm`.
+std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<int(double)>& owner);
+/// The same on one process: the whole file, the grains with `keep(z)` true.
 std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,
                                             std::int64_t& n_total,
                                             const std::function<bool(double)>& keep);

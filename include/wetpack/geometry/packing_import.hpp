@@ -21,6 +21,8 @@ namespace wetpack::geometry {
 
 /// Whether this rank keeps a grain at height z (in [0, box.length.z)) of the file's box.
 using KeepGrain = std::function<bool(double z, const Box& box)>;
+/// The rank that keeps a grain at height z of the packing's box (negative: no rank).
+using GrainOwner = std::function<int(double z, const Box& box)>;
 
 /// How a packing file is read or written.
 struct PackingFormatOptions {
@@ -52,11 +54,14 @@ std::string detect_packing_format(const std::string& path);
 /// lammps, .xyzr/.txt -> xyzr, anything else csv.
 std::string export_format_for(const std::string& path, const std::string& requested);
 
-/// Reads `path` in `options.import_format` (detected when "auto") and keeps the grains with
-/// `keep(z)` true. Grain id: the row in the file (csv, xyzr) or the LAMMPS atom id − 1 (ids
-/// must be 1..N, each once). A LAMMPS dump with several snapshots gives its last one.
-ParsedPacking read_packing_file(const std::string& path, const PackingFormatOptions& options,
-                                const KeepGrain& keep);
+/// Reads `path` in `options.import_format` (detected when "auto"); each rank of `comm` gets the
+/// grains with `owner(z, box)` its rank. Grain id: the row in the file (csv, xyzr) or the LAMMPS
+/// atom id − 1 (ids must be 1..N, each once). A LAMMPS dump with several snapshots gives its last
+/// one. A CSV is read in parallel (each rank its share of the lines: read_packing_csv); a LAMMPS
+/// dump and an x y z r file are parsed whole by every rank of `comm`, each keeping its grains.
+/// Collective.
+ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
+                                const PackingFormatOptions& options, const GrainOwner& owner);
 
 /// LAMMPS text dump (the last snapshot if there are several).
 ParsedPacking read_packing_lammps(const std::string& path, const KeepGrain& keep);

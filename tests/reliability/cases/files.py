@@ -67,6 +67,12 @@ CASES = [
     dict(name="csv_grain_too_large", args=packing("large_grain.csv"),
          pattern=r"large_grain\.csv:11: grain of radius 2\.5 is too large for the box 8 x 8 x 8 "
                  r"\(a diameter may be at most half the smallest side, 4\)"),
+    # Read in parallel (each rank its share of the lines): the first bad row of the file is
+    # reported with its line, whichever rank read it, and a later one on another rank is not.
+    dict(name="csv_bad_rows_spread_np3", args=packing("bad_rows_spread.csv"), ranks=3,
+         pattern=r"bad_rows_spread\.csv:9: expected four numbers 'x,y,z,radius'"),
+    dict(name="csv_late_bad_row_np3", args=packing("late_bad_row.csv"), ranks=3,
+         pattern=r"late_bad_row\.csv:44: radius -1 is not positive"),
     dict(name="csv_nan_coordinate", args=packing("nan_coordinate.csv"),
          pattern=r"nan_coordinate\.csv:4: x is not a finite number \(nan\)"),
     dict(name="csv_inf_radius", args=packing("inf_radius.csv"),
