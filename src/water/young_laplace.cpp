@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <utility>
+#include <vector>
 
 namespace wetpack::water::young_laplace {
 namespace {
@@ -208,6 +209,139 @@ Profile solve_beta(double beta, double d, double theta, double h_guess) {
   p.neck = s.end.y;
   p.V = 2.0 * (s.end.vol - kPi * hc * hc * (3.0 - hc) / 3.0);
   p.F = 2.0 * kPi * p.neck + kPi * p.neck * p.neck * h;
+  return p;
+}
+
+namespace {
+
+struct UnequalShot {
+  double residual = kFail;     // contact-angle mismatch at the second sphere
+  State end{};                 // at the contact line on sphere 2
+  double y0 = 0.0, psi0 = 0.0; // where the profile crosses x = 0
+  double beta2 = 0.0;
+};
+
+// Sphere 1 (radius 1) centred at x = 1 + d/2, sphere 2 (radius rho) at x = −(rho + d/2). From
+// the contact line on sphere 1 (filling angle beta1) the profile runs toward −x until it meets
+// sphere 2; there its inclination must be the mirror image of the contact condition,
+// ψ = −(π/2 − β2 − θ), with sin β2 = y/rho.
+UnequalShot shoot_unequal(double beta1, double d, double theta, double rho, double h) {
+  const double x2 = -(rho + 0.5 * d);
+  const double xc = 1.0 + 0.5 * d - std::cos(beta1);
+  State s{xc, std::sin(beta1), 0.5 * kPi - beta1 - theta, 0.0};
+  const double ds = std::min(xc + 0.5 * d, 0.5 * s.y) / kSteps;
+  auto inside2 = [&](const State& a) { return (a.x - x2) * (a.x - x2) + a.y * a.y - rho * rho; };
+  UnequalShot out;
+  bool crossed = false;
+  double gap_min = std::numeric_limits<double>::infinity(); // to sphere 2, once past x = 0
+  for (int step = 0; step < 120 * kSteps; ++step) {
+    if (crossed && (s.x < x2 || std::cos(s.psi) <= 1e-9) && std::isfinite(gap_min)) {
+      // Missed sphere 2 (passed over it): the residual continues the hit's contact-angle
+      // mismatch through grazing (angle 0) by the miss distance, so that it changes sign
+      // continuously for a glancing meniscus (small θ).
+      out.residual = -theta - gap_min / rho;
+      return out;
+    }
+    if (std::cos(s.psi) <= 1e-9 || !(s.y > 0.0) || !std::isfinite(s.psi)) {
+      out.residual = s.psi > 0.0 ? kFail : -kFail;
+      return out;
+    }
+    State n = rk4(s, h, ds);
+    if (crossed)
+      gap_min = std::min(gap_min, std::sqrt((n.x - x2) * (n.x - x2) + n.y * n.y) - rho);
+    if (!crossed && n.x <= 0.0) {
+      double sig0 = ds * s.x / (s.x - n.x); // linear share of the step to x = 0
+      State at0 = rk4(s, h, sig0);
+      for (int it = 0; it < 4; ++it) { // Newton on the step length (dx/ds = −cos ψ)
+        sig0 += at0.x / std::cos(at0.psi);
+        at0 = rk4(s, h, sig0);
+      }
+      out.y0 = at0.y;
+      out.psi0 = at0.psi;
+      crossed = true;
+    }
+    if (n.x < 0.0 && inside2(n) <= 0.0) {
+      // Partial step onto sphere 2 (Newton on the step length of g = |p − c2|² − rho²).
+      double sig = ds * inside2(s) / (inside2(s) - inside2(n));
+      for (int it = 0; it < 6; ++it) {
+        const State m = rk4(s, h, sig);
+        const State k = rhs(m, h);
+        const double dg = 2.0 * ((m.x - x2) * k.x + m.y * k.y);
+        if (dg == 0.0)
+          break;
+        sig -= inside2(m) / dg;
+      }
+      n = rk4(s, h, sig);
+      if (!crossed) { // d = 0 and the contact at x ≥ 0: no plane between the spheres
+        out.residual = kFail;
+        return out;
+      }
+      out.beta2 = std::asin(std::clamp(n.y / rho, -1.0, 1.0));
+      if (n.x - x2 < 0.0) // beyond the sphere's equator
+        out.beta2 = kPi - out.beta2;
+      out.residual = n.psi + (0.5 * kPi - out.beta2 - theta);
+      out.end = n;
+      return out;
+    }
+    s = n;
+  }
+  return out;
+}
+
+} // namespace
+
+Profile solve_beta_unequal(double beta1, double d, double theta, double rho, double* beta2) {
+  Profile p;
+  p.beta = beta1;
+  if (!(beta1 > 0.0) || beta1 >= 0.5 * kPi || !(rho > 0.0))
+    return p;
+  auto f = [&](double h) { return shoot_unequal(beta1, d, theta, rho, h).residual; };
+  // The equal-sphere suction at the reduced radius as the start of a bracket search.
+  const double r_star = 2.0 * rho / (1.0 + rho);
+  const Profile guess = solve_beta(beta1, d / r_star, theta);
+  const double h0 = guess.ok ? guess.h / r_star : toroidal_h(beta1, d, theta);
+  const double f0 = f(h0);
+  double h = h0;
+  if (std::abs(f0) > 1e-12) {
+    // A bracket around the guess, widening from a small step: two neighbouring samples with
+    // a defined residual of opposite signs (far from the root profiles turn back or pinch,
+    // and the guess itself may be such a profile).
+    std::vector<std::pair<double, double>> valid; // (h, residual), sorted by h
+    if (std::abs(f0) < kFail)
+      valid.push_back({h0, f0});
+    double step = 1e-4 * std::max(1.0, std::abs(h0));
+    bool found = false;
+    double a = 0.0, b = 0.0, fa = 0.0, fb = 0.0;
+    for (int it = 0; it < 80 && !found; ++it, step *= 1.5)
+      for (double sign : {1.0, -1.0}) {
+        const double hk = h0 + sign * step, fk = f(hk);
+        if (!(std::abs(fk) < kFail))
+          continue;
+        const auto at = std::lower_bound(valid.begin(), valid.end(), std::make_pair(hk, fk));
+        const auto k = valid.insert(at, {hk, fk});
+        for (auto nb : {k - (k == valid.begin() ? 0 : 1), k + (k + 1 == valid.end() ? 0 : 1)})
+          if (nb != k && (nb->second > 0.0) != (fk > 0.0)) {
+            a = nb->first, fa = nb->second, b = hk, fb = fk;
+            found = true;
+          }
+        if (found)
+          break;
+      }
+    if (!found)
+      return p;
+    h = brent(f, a, b, fa, fb, 1e-13 * std::max(1.0, std::abs(b)));
+  }
+  const UnequalShot s = shoot_unequal(beta1, d, theta, rho, h);
+  if (std::abs(s.residual) > 1e-7)
+    return p;
+  const double hc1 = 1.0 - std::cos(beta1), hc2 = rho * (1.0 - std::cos(s.beta2));
+  p.ok = true;
+  p.h = h;
+  p.neck = s.y0;
+  p.V = s.end.vol - kPi * hc1 * hc1 * (3.0 - hc1) / 3.0 - kPi * hc2 * hc2 * (3.0 * rho - hc2) / 3.0;
+  p.F = 2.0 * kPi * s.y0 * std::cos(s.psi0) + kPi * s.y0 * s.y0 * h;
+  if (beta2)
+    *beta2 = s.beta2;
   return p;
 }
 

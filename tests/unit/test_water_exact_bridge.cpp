@@ -5,9 +5,11 @@
 // interpolant. The table itself is never rebuilt here (tools/make_bridge_table.cpp does that).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <utility>
 
 #include "wetpack/water/conduction_area.hpp"
 #include "wetpack/water/exact_bridge.hpp"
@@ -100,5 +102,59 @@ TEST_CASE("water: exact bridge derivatives against finite differences", "[water]
         CHECK(a.dA_dV == Approx(2 * kPi * b.neck * b.dneck_dV).epsilon(1e-12));
       }
     }
+  }
+}
+
+TEST_CASE("water: unequal-sphere Young-Laplace bridge: symmetric limit, force balance and the "
+          "Derjaguin reduction's error",
+          "[water][unit]") {
+  // rho = 1: the asymmetric shooting (no mid-plane condition) finds solve_beta's bridge.
+  for (double theta : {5.0 * kDeg, 40.0 * kDeg})
+    for (double d : {0.0, 0.05})
+      for (double beta : {0.15, 0.5}) {
+        const yl::Profile e = yl::solve_beta(beta, d, theta);
+        double beta2 = 0.0;
+        const yl::Profile u = yl::solve_beta_unequal(beta, d, theta, 1.0, &beta2);
+        REQUIRE(e.ok);
+        REQUIRE(u.ok);
+        CHECK(u.V == Approx(e.V).epsilon(1e-8));
+        CHECK(u.F == Approx(e.F).epsilon(1e-8));
+        CHECK(u.h == Approx(e.h).epsilon(1e-7).margin(1e-8));
+        CHECK(beta2 == Approx(beta).epsilon(1e-8));
+      }
+  // Radius ratios of the packings (0.905-1 for radii 0.475-0.525) and below: the force through
+  // the plane between the spheres equals the force at sphere 1's contact line,
+  // 2π sin β1 sin(β1 + θ) + π sin² β1 h (the profile is a true equilibrium), and the
+  // Derjaguin reduction R* = 2 R1 R2 / (R1 + R2) with the equal-sphere law at the same volume
+  // and gap gives the force within 5e-4 at ratio 0.905 (3.6e-4 measured over θ 5-60 deg, gaps
+  // 0-0.1 R1, filling angles 0.1-0.6) and 3e-3 at 0.8 (2.1e-3 measured). Bridges whose
+  // filling angles differ by half (a bridge that has run onto one sphere) are a different
+  // family and not compared.
+  for (const auto& [rho, bound] : {std::pair{0.905, 5e-4}, std::pair{0.8, 3e-3}}) {
+    double worst = 0.0, worst_balance = 0.0;
+    int compared = 0;
+    for (double theta : {5.0 * kDeg, 30.0 * kDeg, 60.0 * kDeg})
+      for (double d : {0.0, 0.05, 0.1})
+        for (double beta : {0.15, 0.3, 0.6}) {
+          double beta2 = 0.0;
+          const yl::Profile u = yl::solve_beta_unequal(beta, d, theta, rho, &beta2);
+          if (!u.ok || std::abs(beta2 / beta - 1.0) > 0.5)
+            continue;
+          const double F_contact = 2.0 * kPi * std::sin(beta) * std::sin(beta + theta) +
+                                   kPi * std::sin(beta) * std::sin(beta) * u.h;
+          worst_balance = std::max(worst_balance, std::abs(F_contact / u.F - 1.0));
+          const double r_star = 2.0 * rho / (1.0 + rho);
+          const yl::Profile e =
+              yl::solve_volume(u.V / (r_star * r_star * r_star), d / r_star, theta);
+          REQUIRE(e.ok);
+          worst = std::max(worst, std::abs(e.F * r_star / u.F - 1.0));
+          ++compared;
+        }
+    INFO("ratio " << rho << ": " << compared << " bridges, worst Derjaguin force error " << worst
+                  << ", force balance " << worst_balance);
+    CHECK(compared >= 24);
+    CHECK(worst_balance < 1e-8);
+    CHECK(worst < bound);
+    CHECK(worst > 1e-3 * bound); // the reduction is not exact: the comparison sees it
   }
 }

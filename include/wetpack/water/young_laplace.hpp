@@ -1,7 +1,8 @@
 // Exact (axisymmetric Young–Laplace) liquid bridge between two equal spheres, by shooting
 // (Lian, Thornton & Adams 1993; Willett et al. 2000). Reduced units: sphere radius R = 1,
 // surface tension γ = 1; a bridge between unequal spheres uses R* = 2 R_i R_j / (R_i + R_j)
-// (Derjaguin reduction, see exact_bridge.hpp).
+// (Derjaguin reduction, see exact_bridge.hpp), whose error solve_beta_unequal (the asymmetric
+// profile, shot from one sphere to the other) measures.
 //
 // Meridian y(x) of the free surface, tangent inclination ψ (y' = tan ψ), reduced suction
 // h = (u_a − u_w) R / γ (constant along the surface):
@@ -33,6 +34,16 @@ struct Profile {
 /// starting from h_guess (NaN: the toroidal estimate).
 Profile solve_beta(double beta, double d, double theta,
                    double h_guess = std::numeric_limits<double>::quiet_NaN());
+
+/// Profile between unequal spheres of radii 1 and rho (reduced by the first radius): filling
+/// angle beta1 on the first, gap d, contact angle θ on both. The meridian is shot from the
+/// first sphere's contact line to the second sphere, where h makes the contact angle θ again
+/// (no mid-plane symmetry). F is the axial force through the plane x = 0 between the spheres,
+/// 2π y₀ cos ψ₀ + π y₀² h; `neck` holds y₀ there (not the narrowest radius when rho < 1);
+/// V excludes both spherical caps. The second filling angle goes to *beta2 if given. For
+/// rho = 1 it is solve_beta's bridge. Used to measure the error of the Derjaguin reduction.
+Profile solve_beta_unequal(double beta1, double d, double theta, double rho,
+                           double* beta2 = nullptr);
 
 /// Stable-branch bridge of volume v at gap d: ok = false above the rupture gap.
 /// beta_fold (optional, > 0): the fold's filling angle at d if known (skips its search).
