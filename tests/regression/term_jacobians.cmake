@@ -44,10 +44,13 @@ term_jacobian(product_fixed_flux -transport_jacobian product -load_delta_p 0.01 
 term_jacobian(product_limiters -transport_jacobian product -transport_limit 1 -transport_limit_link 0.002 -transport_limit_fill 0.45,0.65
               -transport_limit_blend 1e-3 -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3)
 # Exact (tabulated Young–Laplace) bridge law, with its neck as conduction area (issue 13).
-# Measured worst ||J - Jfd||/||J|| = 6.4e-4, not < 1e-5: an inconsistency in the table
-# derivatives not found yet (the unit test of the interpolant's derivatives passes); the case
-# holds that level (check_test_jacobian.py takes the tolerance from its argument).
+# With PETSc's default differencing step (sqrt of machine epsilon) one of the 21 Jacobians
+# differs by 5.9e-4 (the 6.4e-4 reported before), the others by ~1e-7: the mismatch sits in
+# two columns (the cells of one bridge) and falls to 3.3e-4 with a step of 1e-8 and to 1.6e-8
+# with 1e-9, so it is the finite difference's truncation error at a state where the residual
+# curves sharply (the force's square-root fold near rupture), not a wrong derivative. The case
+# differences with -flow_snes_test_err 1e-9 and holds 1e-6 (worst measured 2.2e-8).
 add_test(NAME term_jacobian_exact_law
-  COMMAND sh -c "${WP} ${TJ_ARGS} -bridge_law exact -water_area toroidal -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3 -output_dir ${RD}/term_jacobian_exact_law | ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_test_jacobian.py 1e-3")
+  COMMAND sh -c "${WP} ${TJ_ARGS} -bridge_law exact -water_area toroidal -load_delta_p 0.01 -water_s_rc 0.45 -scan_max_time 3 -flow_snes_test_err 1e-9 -output_dir ${RD}/term_jacobian_exact_law | ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_test_jacobian.py 1e-6")
 set_tests_properties(term_jacobian_exact_law PROPERTIES FIXTURES_REQUIRED packing_250
                      ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 60)
