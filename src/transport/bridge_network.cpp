@@ -18,6 +18,7 @@ void BridgeEval::resize(std::size_t n) {
        {&V, &dV_i, &dV_j, &theta, &dtheta_i, &dtheta_j, &F, &dF_i, &dF_j, &A, &dA_i, &dA_j})
     v->assign(n, 0.0);
   area_fallback.assign(n, 0);
+  derivatives = false;
 }
 
 BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::WaterParams& params)
@@ -32,6 +33,9 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
   R_i_.resize(nf);
   R_j_.resize(nf);
   owner_cell_.resize(nf);
+  soulie_.resize(nf);
+  angle_rate_.resize(nf);
+  can_form_.resize(nf);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
     for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
       const double ri = graph.radius[i], rj = graph.radius[graph.face_cell[f]];
@@ -41,6 +45,12 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
       weight_[f] = water::bridge_weight(ri, rj);
       gap_[f] = graph.face_distance[f] - ri - rj;
       share_[f] = water::bridge_share(ri, rj);
+      soulie_[f] = water::soulie_constants(ri, rj, gap_[f], params.gamma);
+      angle_rate_[f] = water::angle_rate(ri, rj, params.alpha);
+      // forms_bridge's test of the gap alone (without it the pair never forms a bridge).
+      const double gap = gap_[f];
+      can_form_[f] = gap <= 0.0 || (params.formation != water::FormationRule::StrictContact &&
+                                    gap <= params.formation_gap * std::min(ri, rj));
     }
   mirror_.assign(nf, -1);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
@@ -52,6 +62,25 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
         if (graph.face_cell[g] == static_cast<int>(i))
           mirror_[f] = g;
     }
+  index_topology();
+}
+
+void BridgeNetwork::index_topology() {
+  evaluated_.clear();
+  copied_.clear();
+  inactive_.clear();
+  formable_.clear();
+  for (std::size_t f = 0; f < active_.size(); ++f) {
+    const int m = mirror_[f];
+    if (!active_[f]) {
+      inactive_.push_back(static_cast<int>(f));
+      if (can_form_[f])
+        formable_.push_back(static_cast<int>(f));
+    } else if (m >= 0 && m < static_cast<int>(f) && active_[m])
+      copied_.push_back(static_cast<int>(f));
+    else
+      evaluated_.push_back(static_cast<int>(f));
+  }
 }
 
 void BridgeNetwork::form_initial(std::span<const double> V) {
@@ -61,24 +90,31 @@ void BridgeNetwork::form_initial(std::span<const double> V) {
                                      params_.formation_gap, params_.formation_water);
     theta_[f] = params_.theta_min;
   }
+  index_topology();
 }
 
 int BridgeNetwork::update_topology(std::span<const double> V, const BridgeEval& eval) {
+  // Every face once: an active one may rupture, an inactive one may form (each face's test
+  // reads only its own state, so the faces are taken list by list; an inactive face whose gap
+  // rules out forms_bridge is not asked).
   int changed = 0;
-  for (std::size_t f = 0; f < active_.size(); ++f) {
-    const int i = owner_cell_[f], j = graph_->face_cell[f];
-    if (active_[f]) {
+  for (const std::vector<int>* list : {&evaluated_, &copied_})
+    for (const int f : *list)
       if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f], R_i_[f], R_j_[f])) {
         active_[f] = 0;
         ++changed;
       }
-    } else if (water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
-                                   params_.formation_gap, params_.formation_water)) {
+  for (const int f : formable_) {
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    if (water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
+                            params_.formation_gap, params_.formation_water)) {
       active_[f] = 1;
       theta_[f] = params_.theta_min; // a re-formed bridge restarts at θ_min
       ++changed;
     }
   }
+  if (changed > 0)
+    index_topology();
   return changed;
 }
 
@@ -128,10 +164,12 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     const water::AngleDriverIncrement dx =
         water::angle_driver_increment(p.angle_driver, bv.V, V_ref_[f], bv.dV_dVw_i, bv.dV_dVw_j,
                                       V[i] + V[j], V_prev[i] + V_prev[j]);
-    const water::AngleUpdate au = water::update_contact_angle(theta_[f], dx.dX, R_i_[f], R_j_[f],
-                                                              p.alpha, p.theta_min, p.theta_max);
+    const water::AngleUpdate au =
+        water::update_contact_angle_at(theta_[f], dx.dX, angle_rate_[f], p.theta_min, p.theta_max);
     const water::CapillaryForce cf =
-        water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
+        p.law == water::BridgeLaw::Soulie
+            ? water::soulie_force_at<true>(soulie_[f], bv.V, au.theta)
+            : water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, au.theta);
     const water::ForceWaterGradient fg =
         water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
     const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f],
@@ -150,11 +188,61 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * out.dtheta_j[f];
     out.area_fallback[f] = ca.fallback;
   }
+  out.derivatives = true;
+}
+
+void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const double> W,
+                                    std::span<const double> V_prev, BridgeEval& out) const {
+  // evaluate's arithmetic on its values (one definition of each law: the same functions with
+  // their derivative work switched off), over the lists of index_topology.
+  const std::size_t nf = active_.size();
+  if (out.V.size() != nf)
+    out.resize(nf);
+  if (out.derivatives) {
+    for (auto* v : {&out.dV_i, &out.dV_j, &out.dtheta_i, &out.dtheta_j, &out.dF_i, &out.dF_j,
+                    &out.dA_i, &out.dA_j})
+      std::fill(v->begin(), v->end(), 0.0);
+    out.derivatives = false;
+  }
+  const auto& p = params_;
+  const bool soulie = p.law == water::BridgeLaw::Soulie;
+  for (const int f : evaluated_) {
+    const int i = owner_cell_[f], j = graph_->face_cell[f];
+    const water::BridgeVolume bv = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]);
+    const double dX = water::angle_driver_increment(p.angle_driver, bv.V, V_ref_[f], bv.dV_dVw_i,
+                                                    bv.dV_dVw_j, V[i] + V[j], V_prev[i] + V_prev[j])
+                          .dX;
+    const double theta =
+        water::update_contact_angle_at(theta_[f], dX, angle_rate_[f], p.theta_min, p.theta_max)
+            .theta;
+    out.V[f] = bv.V;
+    out.theta[f] = theta;
+    out.F[f] = soulie
+                   ? water::soulie_force_at<false>(soulie_[f], bv.V, theta).F
+                   : water::bridge_force(p.law, R_i_[f], R_j_[f], gap_[f], bv.V, p.gamma, theta).F;
+    const water::ConductionArea ca = water::conduction_area_value(
+        p.area, R_i_[f], R_j_[f], gap_[f], theta, bv.V, graph_->face_area[f]);
+    out.A[f] = ca.A;
+    out.area_fallback[f] = ca.fallback;
+  }
+  for (const int f : copied_) { // the same bridge seen from the other cell (face order)
+    const int m = mirror_[f];
+    out.V[f] = out.V[m];
+    out.theta[f] = out.theta[m];
+    out.F[f] = out.F[m];
+    out.A[f] = out.A[m];
+    out.area_fallback[f] = out.area_fallback[m];
+  }
+  for (const int f : inactive_) {
+    out.V[f] = out.F[f] = out.A[f] = 0.0;
+    out.theta[f] = theta_[f];
+    out.area_fallback[f] = 0;
+  }
 }
 
 void BridgeNetwork::commit(const BridgeEval& eval) {
-  for (std::size_t f = 0; f < active_.size(); ++f)
-    if (active_[f]) {
+  for (const std::vector<int>* list : {&evaluated_, &copied_}) // the active faces
+    for (const int f : *list) {
       theta_[f] = eval.theta[f];
       V_ref_[f] = eval.V[f];
     }
@@ -184,6 +272,7 @@ void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
     active_[f] = it != by_pair.end();
     theta_[f] = active_[f] ? it->second : params_.theta_min;
   }
+  index_topology();
 }
 
 std::vector<DirectedBridge> BridgeNetwork::directed_state() const {
@@ -214,6 +303,8 @@ void BridgeNetwork::restore_directed(std::span<const DirectedBridge> records, bo
     active_[f] = it != by_face.end();
     theta_[f] = active_[f] ? records[it->second].theta : params_.theta_min;
   }
+  if (!references)
+    index_topology();
 }
 
 std::int64_t BridgeNetwork::local_bridge_count() const {

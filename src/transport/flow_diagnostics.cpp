@@ -13,7 +13,8 @@ FlowDiagnostics::FlowDiagnostics(MPI_Comm comm, FlowOperator& op, const WaterSta
 
 FlowEval& FlowDiagnostics::committed() {
   if (!cache_valid_ || cache_revision_ != state_->revision()) {
-    op_->evaluate_suction(state_->base(), state_->water_local(), cache_);
+    op_->evaluate_suction(state_->base(), state_->water_local(), cache_, TestFault::Kind::None,
+                          Derivatives::Without);
     cache_revision_ = state_->revision();
     cache_valid_ = true;
     fluxes_valid_ = false;
@@ -24,7 +25,7 @@ FlowEval& FlowDiagnostics::committed() {
 FlowEval& FlowDiagnostics::committed_with_fluxes() {
   FlowEval& e = committed();
   if (!fluxes_valid_ || fluxes_loading_ != op_->loading_generation()) {
-    op_->evaluate_fluxes(state_->bridges(), e); // under the current loading
+    op_->evaluate_fluxes(state_->bridges(), e, Derivatives::Without); // the current loading
     fluxes_valid_ = true;
     fluxes_loading_ = op_->loading_generation();
   }

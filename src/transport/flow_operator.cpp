@@ -7,7 +7,9 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/water/bridge_rules.hpp"
 #include "wetpack/water/entrapped_air.hpp"
+#include "wetpack/water/suction.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -67,6 +69,7 @@ void FlowEval::resize(const geometry::CellGraph& g) {
   dpsi_face.assign(g.n_faces(), 0.0);
   du.assign(g.n_owned, 0.0);
   flux.assign(g.n_owned, 0.0);
+  derivatives = false;
 }
 
 JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph)
@@ -91,6 +94,12 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
                                graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()),
                           ghosts.data(), psi_.out()));
+  capillary_weight_.assign(graph.n_faces(), 0.0);
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
+      capillary_weight_[f] = water::capillary_weight(
+          graph.volume[i], water::bridge_share(graph.radius[i], graph.radius[graph.face_cell[f]]),
+          graph.face_distance[f]);
   configure_terms();
 }
 
@@ -112,12 +121,16 @@ void FlowOperator::configure_terms() {
 }
 
 void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double> V, FlowEval& out,
-                                    TestFault::Kind fault) {
+                                    TestFault::Kind fault, Derivatives d) {
   if (out.psi.size() != graph_.n_local())
     out.resize(graph_);
+  const bool with = d == Derivatives::With;
   {
     StageGuard stage(stage_bridges_);
-    base.bridges.evaluate(V, base.W, base.V_old, out.bridges);
+    if (with)
+      base.bridges.evaluate(V, base.W, base.V_old, out.bridges);
+    else
+      base.bridges.evaluate_values(V, base.W, base.V_old, out.bridges);
     if (fault == TestFault::Kind::Bridge)
       for (std::size_t i = 0; i < graph_.n_owned; ++i)
         if (graph_.gid[i] == 0)
@@ -128,24 +141,47 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
   const BridgeEval& be = out.bridges;
   PetscScalar* psi = nullptr;
   WP_PETSC(VecGetArray(psi_, &psi));
-  for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-    terms_.clear();
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-      if (base.bridges.active(f))
-        terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f],
-                          be.dF_j[f], static_cast<std::size_t>(f)});
-    dpsi_other_.assign(terms_.size(), 0.0);
-    const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
-    const water::AirPressure air =
-        water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
-    const water::CellSuction cs = water::cell_suction(cw, air, terms_, dpsi_other_);
-    psi[i] = cs.psi;
-    out.dpsi_self[i] = cs.dpsi_dVw_self;
-    out.du[i] = air.du;
-    for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-      out.dpsi_face[f] = 0.0;
-    for (std::size_t b = 0; b < terms_.size(); ++b)
-      out.dpsi_face[terms_[b].other] = dpsi_other_[b];
+  if (with) {
+    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+      terms_.clear();
+      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+        if (base.bridges.active(f))
+          terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f],
+                            be.dF_j[f], static_cast<std::size_t>(f)});
+      dpsi_other_.assign(terms_.size(), 0.0);
+      const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
+      const water::AirPressure air =
+          water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
+      const water::CellSuction cs = water::cell_suction(cw, air, terms_, dpsi_other_);
+      psi[i] = cs.psi;
+      out.dpsi_self[i] = cs.dpsi_dVw_self;
+      out.du[i] = air.du;
+      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+        out.dpsi_face[f] = 0.0;
+      for (std::size_t b = 0; b < terms_.size(); ++b)
+        out.dpsi_face[terms_[b].other] = dpsi_other_[b];
+    }
+    out.derivatives = true;
+  } else {
+    // cell_suction's value: T = Σ weight F over the cell's bridges in face order.
+    if (out.derivatives) {
+      std::fill(out.dpsi_self.begin(), out.dpsi_self.end(), 0.0);
+      std::fill(out.dpsi_face.begin(), out.dpsi_face.end(), 0.0);
+      out.derivatives = false;
+    }
+    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+      double T = 0.0;
+      bool bridged = false;
+      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+        if (base.bridges.active(f)) {
+          T += capillary_weight_[f] * be.F[f];
+          bridged = true;
+        }
+      const double S = V[i] / graph_.void_volume[i];
+      const double du = water::entrapped_air_pressure(S, water_.s_rc, water_.u_a).du;
+      psi[i] = water::cell_suction_value(T, du, S, bridged);
+      out.du[i] = du;
+    }
   }
   WP_PETSC(VecRestoreArray(psi_, &psi));
   ghost_update(psi_);
@@ -154,10 +190,37 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
     out.water.assign(V.begin(), V.end()); // the limiters read the cell water
 }
 
-void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) const {
+void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out,
+                                   Derivatives d) const {
   FaceFluxes& ff = out.faces;
-  ff.reset(graph_.n_faces(), graph_.n_owned);
   const TermState state{graph_, bridges, out.bridges, out.psi, out.water};
+  if (d == Derivatives::Without) {
+    // Q per face alone, and Σ over all the faces of each cell in face order (a face no term
+    // acts on holds +0, which leaves the sum as the full evaluation's sum over its used faces).
+    ff.reset_values(graph_.n_faces(), graph_.n_owned);
+    internal_.add_values(state, ff);
+    switch (loading_.mode) {
+    case Loading::Mode::FixedFlux:
+      fixed_flux_.add_values(state, ff);
+      break;
+    case Loading::Mode::Reservoir:
+      reservoir_.add_values(state, ff);
+      break;
+    case Loading::Mode::Homogeneous:
+      source_.add(graph_, ff);
+      break;
+    case Loading::Mode::Closed:
+      break;
+    }
+    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
+      double q = 0.0;
+      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
+        q += ff.Q[f];
+      out.flux[i] = q + ff.source[i];
+    }
+    return;
+  }
+  ff.reset(graph_.n_faces(), graph_.n_owned);
   internal_.add(state, ff);
   switch (loading_.mode) {
   case Loading::Mode::FixedFlux:

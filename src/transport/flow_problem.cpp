@@ -333,7 +333,8 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   // One bridge, suction and flux evaluation per step: the fluxes at V^n are those of the
   // committed evaluation (the diagnostics' cache, which the last accept() filled with its
   // trial's evaluation when no bridge formed or ruptured), and the new water's evaluation is
-  // bridges and suction only (what the commit and the next step read).
+  // bridges and suction only, values without derivatives (what the commit and the next step
+  // read).
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
@@ -354,7 +355,8 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   // Bridge state (θ^{n+1}, V_br^{n+1}) of the new water, committed by accept().
   {
     StageGuard stage(stage_residual_);
-    op_->evaluate_suction(state_->base(), Xloc_, trial_.eval);
+    op_->evaluate_suction(state_->base(), Xloc_, trial_.eval, TestFault::Kind::None,
+                          Derivatives::Without);
   }
   trial_.water_local = Xloc_;
   trial_.dt = dt;
@@ -364,12 +366,12 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
 }
 
 void FlowProblem::accept() {
-  const int changed = state_->commit(trial_);
+  const bool changed = state_->commit(trial_);
   trial_.ready = false;
   scratch_key_.valid = false;
   // With no bridge formed or ruptured anywhere, the trial's evaluation is the committed
   // state's (same W, V_br^n = V_br and θ^n = θ, so ΔX = 0 and θ stays): no re-evaluation.
-  if (all_ok(comm_, changed == 0))
+  if (!changed)
     diagnostics_->adopt(trial_.eval, trial_.fluxes);
 }
 

@@ -30,10 +30,37 @@ EventScope::~EventScope() {
   PetscLogEventEnd(e_, 0, 0, 0, 0);
 }
 
+namespace {
+PetscLogEvent internal_flux_event() {
+  static const PetscLogEvent e = term_event("WpInternalFlux");
+  return e;
+}
+PetscLogEvent fixed_flux_event() {
+  static const PetscLogEvent e = term_event("WpFixedFlux");
+  return e;
+}
+PetscLogEvent reservoir_event() {
+  static const PetscLogEvent e = term_event("WpReservoir");
+  return e;
+}
+} // namespace
+
 void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
   for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j})
     v->assign(n_faces, 0.0);
   used.assign(n_faces, 0);
+  source.assign(n_owned, 0.0);
+  derivatives = true;
+}
+
+void FaceFluxes::reset_values(std::size_t n_faces, std::size_t n_owned) {
+  if (derivatives || dQ_dA.size() != n_faces) {
+    for (auto* v : {&dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j})
+      v->assign(n_faces, 0.0);
+    used.assign(n_faces, 0);
+    derivatives = false;
+  }
+  Q.assign(n_faces, 0.0);
   source.assign(n_owned, 0.0);
 }
 
@@ -52,9 +79,9 @@ InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const Bound
   }
 }
 
-void InternalFluxTerm::add(const TermState& s, FaceFluxes& out) const {
-  static const PetscLogEvent event = term_event("WpInternalFlux");
-  EventScope scope(event);
+template <bool Derivatives>
+void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
+  EventScope scope(internal_flux_event()); // one event for both instantiations
   const auto& g = s.graph;
   for (std::size_t k = 0; k < face_.size(); ++k) {
     const auto f = static_cast<std::size_t>(face_[k]);
@@ -64,36 +91,54 @@ void InternalFluxTerm::add(const TermState& s, FaceFluxes& out) const {
     const FaceFlux q =
         water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[i], s.psi[j], rho_g_, dz_[k]);
     if (!limits_.on) {
-      out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      if constexpr (Derivatives)
+        out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      else
+        out.Q[f] += q.Q;
       continue;
     }
     const LimitedFlux l =
         limit_interior(limits_, q.Q, s.V[i], g.void_volume[i], s.V[j], g.void_volume[j]);
-    out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    if constexpr (Derivatives)
+      out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    else
+      out.Q[f] += l.Q;
   }
 }
 
-void FixedFluxBoundary::add(const TermState& s, FaceFluxes& out) const {
-  static const PetscLogEvent event = term_event("WpFixedFlux");
-  EventScope scope(event);
+template void InternalFluxTerm::apply<true>(const TermState&, FaceFluxes&) const;
+template void InternalFluxTerm::apply<false>(const TermState&, FaceFluxes&) const;
+
+template <bool Derivatives>
+void FixedFluxBoundary::apply(const TermState& s, FaceFluxes& out) const {
+  EventScope scope(fixed_flux_event()); // one event for both instantiations
   for (const BoundaryFace& b : set_->faces) {
     const auto f = static_cast<std::size_t>(b.face);
     if (!s.bridges.active(f))
       continue;
     const FaceFlux q = fixed_flux(K0_, s.eval.A[f], delta_p_, sign_);
     if (!limits_.on) {
-      out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      if constexpr (Derivatives)
+        out.add(f, q.Q, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+      else
+        out.Q[f] += q.Q;
       continue;
     }
     const LimitedFlux l =
         limit_boundary(limits_, q.Q, sign_ > 0, s.V[b.cell], s.graph.void_volume[b.cell]);
-    out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    if constexpr (Derivatives)
+      out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
+    else
+      out.Q[f] += l.Q;
   }
 }
 
-void ReservoirBoundary::add(const TermState& s, FaceFluxes& out) const {
-  static const PetscLogEvent event = term_event("WpReservoir");
-  EventScope scope(event);
+template void FixedFluxBoundary::apply<true>(const TermState&, FaceFluxes&) const;
+template void FixedFluxBoundary::apply<false>(const TermState&, FaceFluxes&) const;
+
+template <bool Derivatives>
+void ReservoirBoundary::apply(const TermState& s, FaceFluxes& out) const {
+  EventScope scope(reservoir_event()); // one event for both instantiations
   for (const BoundaryFace& b : set_->faces) {
     const auto f = static_cast<std::size_t>(b.face);
     if (!s.bridges.active(f))
@@ -101,9 +146,15 @@ void ReservoirBoundary::add(const TermState& s, FaceFluxes& out) const {
     // The reservoir sits at the cell's height: no gravity head, and ψ_res is held fixed.
     const FaceFlux q =
         water_flux(K0_, s.eval.A[f], s.graph.face_distance[f], s.psi[b.cell], psi_res_, 0.0, 0.0);
-    out.add(f, q.Q, q.dQ_dpsi_i, 0.0, q.dQ_dA);
+    if constexpr (Derivatives)
+      out.add(f, q.Q, q.dQ_dpsi_i, 0.0, q.dQ_dA);
+    else
+      out.Q[f] += q.Q;
   }
 }
+
+template void ReservoirBoundary::apply<true>(const TermState&, FaceFluxes&) const;
+template void ReservoirBoundary::apply<false>(const TermState&, FaceFluxes&) const;
 
 void HomogeneousSource::add(const geometry::CellGraph& graph, FaceFluxes& out) const {
   static const PetscLogEvent event = term_event("WpHomogSource");

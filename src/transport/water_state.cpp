@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/water/capillary_force.hpp"
@@ -22,6 +23,15 @@ WaterState::WaterState(MPI_Comm comm, const geometry::CellGraph& graph,
   last_change_ = duplicate(V_);
   Vloc_.assign(graph.n_local(), 0.0);
   Wloc_.assign(graph.n_local(), 0.0);
+  for (std::size_t i = 0; i < graph.n_owned; ++i)
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
+      const int j = graph.face_cell[f];
+      if (graph.gid[i] > graph.gid[j])
+        continue;
+      const double R2 = std::max(graph.radius[i], graph.radius[j]);
+      counted_faces_.push_back(f);
+      counted_R2_cubed_.push_back(R2 * R2 * R2);
+    }
 }
 
 void WaterState::set_water(std::span<const double> V_owned, bool form) {
@@ -53,22 +63,19 @@ void WaterState::refresh_topology() {
 
 void WaterState::count_bridges(const BridgeEval& eval) {
   // Statistics of the accepted state's bridges, each counted once (lower grain id side).
-  const geometry::CellGraph& g = *graph_;
-  for (std::size_t i = 0; i < g.n_owned; ++i)
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      const int j = g.face_cell[f];
-      if (!bridges_.active(f) || g.gid[i] > g.gid[j])
-        continue;
-      const double R2 = std::max(g.radius[i], g.radius[j]);
-      ++stats_.bridge_steps;
-      if (water::outside_calibration(eval.V[f] / (R2 * R2 * R2), eval.theta[f]))
-        ++stats_.outside_calibration;
-      if (eval.area_fallback[f])
-        ++stats_.area_fallbacks;
-    }
+  for (std::size_t k = 0; k < counted_faces_.size(); ++k) {
+    const int f = counted_faces_[k];
+    if (!bridges_.active(f))
+      continue;
+    ++stats_.bridge_steps;
+    if (water::outside_calibration(eval.V[f] / counted_R2_cubed_[k], eval.theta[f]))
+      ++stats_.outside_calibration;
+    if (eval.area_fallback[f])
+      ++stats_.area_fallbacks;
+  }
 }
 
-int WaterState::commit(const TrialState& trial) {
+bool WaterState::commit(const TrialState& trial) {
   if (!trial.ready)
     throw RunError("WaterState::commit: no solved trial step to commit");
   WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial.water));
@@ -80,8 +87,12 @@ int WaterState::commit(const TrialState& trial) {
   bridges_.commit(trial.eval.bridges);
   local_values(V_, graph_->n_local(), Vloc_);
   const int changed = bridges_.update_topology(Vloc_, trial.eval.bridges);
+  if (all_ok(comm_, changed == 0)) {
+    ++revision_;
+    return false;
+  }
   refresh_topology();
-  return changed;
+  return true;
 }
 
 void WaterState::set_predictor(std::span<const double> change_owned, double last_dt) {

@@ -31,7 +31,44 @@ bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_
   return ruptures(rule, gap, V_br, theta);
 }
 
+namespace {
+
+/// The sign of gap − k cbrt(V) decided without the cube root where gap³ and k³ V lie more than
+/// 1e-9 apart (cbrt is within an ulp of the exact root, so the computed comparison cannot differ
+/// there): +1 when the gap is surely larger, −1 surely smaller, 0 undecided (close, or numbers
+/// near the under- or overflow range, or not finite). k ≥ 1, gap > 0.
+int cube_compare(double gap, double k, double V) {
+  constexpr double kMargin = 1e-9, kTiny = 1e-90, kHuge = 1e90;
+  if (!(gap > kTiny && gap < kHuge && V > kTiny && V < kHuge && k < kHuge))
+    return 0;
+  const double g3 = gap * gap * gap, kV = k * k * k * V;
+  if (g3 > kV * (1.0 + kMargin))
+    return 1;
+  if (g3 < kV * (1.0 - kMargin))
+    return -1;
+  return 0;
+}
+
+} // namespace
+
 bool ruptures(RuptureRule rule, double gap, double V_br, double theta) {
+  // The decision of rupture_distance's comparison, skipping the cube root where its outcome is
+  // certain (the same answer bit for bit; the cube root is most of the commit's cost).
+  if (rule == RuptureRule::Authors) {
+    if (gap >= kAuthorsRuptureCap && !std::isnan(V_br))
+      return true; // min(cbrt V, cap) ≤ cap ≤ gap (a NaN volume never ruptures)
+    if (gap < 0.0)
+      return false; // min(cbrt V, cap) ≥ 0 > gap
+    if (const int s = cube_compare(gap, 1.0, V_br); s != 0)
+      return s > 0;
+  } else if (rule == RuptureRule::Paper) {
+    const double k = 1.0 + 0.5 * theta;
+    if (gap <= 0.0 && k >= 0.0)
+      return false; // k cbrt V ≥ 0 ≥ gap
+    if (k >= 1.0)
+      if (const int s = cube_compare(gap, k, V_br); s != 0)
+        return s > 0;
+  }
   const double d = rupture_distance(rule, V_br, theta);
   return rule == RuptureRule::Authors ? gap >= d : gap > d;
 }
@@ -51,15 +88,6 @@ void sum_bridge_weights(std::span<const BridgeEnds> bridges, std::span<double> W
     W[b.i] += b.w;
     W[b.j] += b.w;
   }
-}
-
-BridgeVolume bridge_volume(double w, double V_w_i, double W_i, double V_w_j, double W_j) {
-  assert(w > 0.0 && W_i >= w * (1.0 - 1e-12) && W_j >= w * (1.0 - 1e-12));
-  BridgeVolume out;
-  out.dV_dVw_i = w / W_i;
-  out.dV_dVw_j = w / W_j;
-  out.V = out.dV_dVw_i * V_w_i + out.dV_dVw_j * V_w_j;
-  return out;
 }
 
 } // namespace wetpack::water

@@ -43,20 +43,25 @@ Dual cos(Dual a) {
   return {std::cos(a.v), -std::sin(a.v) * a.db, -std::sin(a.v) * a.dt};
 }
 
-} // namespace
-
-ConductionArea authors_conduction_area(double V_br, double A_face) {
+template <bool Derivatives> ConductionArea authors_area(double V_br, double A_face) {
   ConductionArea out;
   if (!(V_br > 0.0))
     return out;
   const double a = std::cbrt(V_br * V_br);
   if (a < A_face) {
     out.A = a;
-    out.dA_dV = (2.0 / 3.0) * a / V_br;
+    if constexpr (Derivatives)
+      out.dA_dV = (2.0 / 3.0) * a / V_br;
   } else {
     out.A = A_face;
   }
   return out;
+}
+
+} // namespace
+
+ConductionArea authors_conduction_area(double V_br, double A_face) {
+  return authors_area<true>(V_br, A_face);
 }
 
 ToroidalGeometry toroidal_geometry(double R, double D, double theta, double beta) {
@@ -244,6 +249,15 @@ ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap
     return out;
   }
   return authors_conduction_area(V_br, A_face);
+}
+
+ConductionArea conduction_area_value(AreaRule rule, double R_i, double R_j, double gap,
+                                     double theta, double V_br, double A_face) {
+  if (rule == AreaRule::Authors)
+    return authors_area<false>(V_br, A_face);
+  ConductionArea out = conduction_area(rule, R_i, R_j, gap, theta, V_br, A_face);
+  out.dA_dV = out.dA_dtheta = out.authors_weight = 0.0;
+  return out;
 }
 
 } // namespace wetpack::water

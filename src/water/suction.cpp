@@ -24,25 +24,33 @@ CellSuction cell_suction(const CellWater& cell, const AirPressure& air,
   const double S = cell.V_w / cell.V_void;
   CellSuction out;
   if (!(S > 0.0)) {
-    if (!bridges.empty())
-      out.psi = std::numeric_limits<double>::infinity();
+    out.psi = cell_suction_value(0.0, air.du, S, !bridges.empty());
     return out;
   }
   // Capillary term T = (1/(3 V_cell)) Σ s F ℓ and its water derivatives.
-  const double scale = 1.0 / (3.0 * cell.V_cell);
   double T = 0.0, dT_dself = 0.0;
   for (std::size_t b = 0; b < bridges.size(); ++b) {
     const BridgeTerm& t = bridges[b];
-    const double weight = scale * t.share * t.ell;
+    const double weight = capillary_weight(cell.V_cell, t.share, t.ell);
     T += weight * t.F;
     dT_dself += weight * t.dF_dVw_self;
     dpsi_dVw_other[b] = weight * t.dF_dVw_other / S;
   }
   const double dS_dVw = 1.0 / cell.V_void;
   const double numerator = T - air.du;
-  out.psi = numerator / S;
+  out.psi = cell_suction_value(T, air.du, S, !bridges.empty());
   out.dpsi_dVw_self = (dT_dself - air.ddu_dS * dS_dVw) / S - numerator / (S * S) * dS_dVw;
   return out;
+}
+
+double capillary_weight(double V_cell, double share, double ell) {
+  return 1.0 / (3.0 * V_cell) * share * ell;
+}
+
+double cell_suction_value(double T, double du, double S, bool bridged) {
+  if (!(S > 0.0))
+    return bridged ? std::numeric_limits<double>::infinity() : 0.0;
+  return (T - du) / S;
 }
 
 CellSuction cell_suction(const CellWater& cell, double S_rc, double u_a,

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/water_params.hpp"
 
 namespace wetpack::transport {
@@ -22,6 +23,9 @@ struct BridgeEval {
   std::vector<double> F, dF_i, dF_j;             ///< Soulié force (total derivatives)
   std::vector<double> A, dA_i, dA_j;             ///< conduction area
   std::vector<std::uint8_t> area_fallback;       ///< toroidal rule fell back to the authors'
+  /// The derivative fields hold the evaluation's derivatives (BridgeNetwork::evaluate); false
+  /// after a values-only evaluation (evaluate_values), which leaves them 0.
+  bool derivatives = false;
   void resize(std::size_t n_faces);
 };
 
@@ -61,6 +65,13 @@ public:
   void evaluate(std::span<const double> V_local, std::span<const double> W_local,
                 std::span<const double> V_prev_local, BridgeEval& out) const;
 
+  /// The values alone (V, θ, F, A and the area fallback of every face, the same numbers bit for
+  /// bit as evaluate) without their derivatives, which are left 0 (out.derivatives = false):
+  /// what an explicit step and the diagnostics need. It runs over the active bridges listed
+  /// once per topology, with the per-pair constants of the laws computed once per graph.
+  void evaluate_values(std::span<const double> V_local, std::span<const double> W_local,
+                       std::span<const double> V_prev_local, BridgeEval& out) const;
+
   /// Commits θ^{n+1} and resets V_br^n to the current volumes (after an accepted step).
   void commit(const BridgeEval& eval);
 
@@ -94,6 +105,15 @@ private:
   /// The face j→i of face i→j when both cells are owned here (−1 otherwise): a pair is
   /// evaluated once, on its lower face, and copied to its mirror with i and j swapped.
   std::vector<int> mirror_;
+  // Per-face constants of the laws (graph_'s faces; computed once in the constructor).
+  std::vector<water::SoulieConstants> soulie_;
+  std::vector<double> angle_rate_;     ///< α / R_eff³
+  std::vector<std::uint8_t> can_form_; ///< the gap allows forms_bridge (the water decides)
+  // The topology listed for evaluate_values (index_topology after every change of active_):
+  // the faces evaluated, the faces copied from their mirror (in face order), the inactive, and
+  // the inactive ones whose gap lets them form.
+  std::vector<int> evaluated_, copied_, inactive_, formable_;
+  void index_topology();
 };
 
 } // namespace wetpack::transport

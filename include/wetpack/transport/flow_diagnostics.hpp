@@ -38,8 +38,8 @@ public:
   /// Totals of the state's bridge statistics over all ranks (collective).
   BridgeStatistics bridge_statistics() const;
 
-  /// The evaluation of the committed state (suction and bridges), recomputed after a change
-  /// (collective then).
+  /// The evaluation of the committed state (suction and bridges; values only, derivative
+  /// fields 0 unless adopted from a trial), recomputed after a change (collective then).
   FlowEval& committed();
   /// committed() with the flux terms of the current loading evaluated (once per state and
   /// loading; collective when recomputed).

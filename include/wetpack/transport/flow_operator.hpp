@@ -29,6 +29,11 @@
 
 namespace wetpack::transport {
 
+/// Whether an evaluation computes the derivatives the Jacobian needs (With) or the values alone
+/// (Without: bridges, ψ, Δu, fluxes — the same numbers bit for bit — for an explicit step and
+/// the diagnostics; the derivative fields are then 0).
+enum class Derivatives : bool { Without, With };
+
 /// What a trial evaluation is measured against: the committed state of the step. Not owned.
 struct StepBase {
   const BridgeNetwork& bridges;  ///< topology, θ^n, V_br^n
@@ -46,6 +51,8 @@ struct FlowEval {
   FaceFluxes faces;              ///< the flux terms' per-face results
   std::vector<double> flux;      ///< Σ Q + B per owned cell
   std::vector<double> water;     ///< V_w of owned and ghost cells (kept only with the limiters on)
+  /// dpsi_self, dpsi_face hold ∂ψ (false after a values-only evaluation: then they are 0).
+  bool derivatives = false;
   void resize(const geometry::CellGraph& graph);
 };
 
@@ -71,11 +78,17 @@ public:
   std::uint64_t loading_generation() const { return loading_generation_; }
 
   /// Bridges and suction at water V (owned + ghost) from `base` into `out` (ψ ghosts
-  /// exchanged: collective). `fault` poisons the bridge forces of grain 0 (tests).
+  /// exchanged: collective). `fault` poisons the bridge forces of grain 0 (tests). Without
+  /// derivatives only the values are computed (BridgeNetwork::evaluate_values; ψ from the
+  /// capillary weights of the faces, computed once per graph).
   void evaluate_suction(const StepBase& base, std::span<const double> V, FlowEval& out,
-                        TestFault::Kind fault = TestFault::Kind::None);
+                        TestFault::Kind fault = TestFault::Kind::None,
+                        Derivatives d = Derivatives::With);
   /// The flux terms of the current loading at out's suction and bridges: out.faces, out.flux.
-  void evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out) const;
+  /// Without derivatives only out.faces.Q, out.faces.source and out.flux are computed (the
+  /// same numbers; the other per-face fields are 0).
+  void evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out,
+                       Derivatives d = Derivatives::With) const;
   /// evaluate_suction then evaluate_fluxes.
   void evaluate(const StepBase& base, std::span<const double> V, FlowEval& out,
                 TestFault::Kind fault = TestFault::Kind::None) {
@@ -128,6 +141,7 @@ private:
   HomogeneousSource source_;
   double void_total_ = 0.0, cell_total_ = 0.0;
   VecHandle psi_;                        ///< ghosted ψ (the exchange of an evaluation)
+  std::vector<double> capillary_weight_; ///< s ℓ / (3 V_cell) per face (water::capillary_weight)
   std::vector<water::BridgeTerm> terms_; ///< per-cell workspace of evaluate_suction
   std::vector<double> dpsi_other_;
   mutable FactorRow row_; ///< workspace of assemble_factors

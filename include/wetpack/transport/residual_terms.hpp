@@ -52,8 +52,13 @@ struct FaceFluxes {
   std::vector<double> dQ_dV_i, dQ_dV_j;
   std::vector<std::uint8_t> used; ///< a term acted on the face
   std::vector<double> source;     ///< B_i of sources, per owned cell
+  /// The derivative fields and `used` are filled (reset and add); false after reset_values.
+  bool derivatives = false;
   /// Zeroes everything for `n_faces` faces and `n_owned` cells.
   void reset(std::size_t n_faces, std::size_t n_owned);
+  /// Zeroes Q and source for a values-only evaluation (the terms' add_values): the derivative
+  /// fields and `used` are left 0 (zeroed once when they held derivatives).
+  void reset_values(std::size_t n_faces, std::size_t n_owned);
   /// Adds a face flux (from water_flux.hpp) to face f.
   void add(std::size_t f, double Q, double dpsi_i, double dpsi_j, double dA) {
     this->Q[f] += Q;
@@ -85,9 +90,12 @@ public:
   /// With limits.on, the capdem limiters (flux_limits.hpp) act on every face.
   InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
                    double rho_g, const FluxLimits& limits = {});
-  void add(const TermState& s, FaceFluxes& out) const;
+  void add(const TermState& s, FaceFluxes& out) const { apply<true>(s, out); }
+  /// The fluxes alone: out.Q[f] += Q (the same numbers as add; no derivative, no `used`).
+  void add_values(const TermState& s, FaceFluxes& out) const { apply<false>(s, out); }
 
 private:
+  template <bool Derivatives> void apply(const TermState& s, FaceFluxes& out) const;
   double K0_ = 0.0, rho_g_ = 0.0;
   FluxLimits limits_;
   std::vector<int> face_, cell_; ///< interior faces and their owned cells
@@ -108,9 +116,12 @@ public:
                     const FluxLimits& limits = {})
       : set_(&set), K0_(K0), delta_p_(delta_p), sign_(sense == Sense::Inflow ? +1 : -1),
         limits_(limits) {}
-  void add(const TermState& s, FaceFluxes& out) const;
+  void add(const TermState& s, FaceFluxes& out) const { apply<true>(s, out); }
+  /// The fluxes alone: out.Q[f] += Q (the same numbers as add; no derivative, no `used`).
+  void add_values(const TermState& s, FaceFluxes& out) const { apply<false>(s, out); }
 
 private:
+  template <bool Derivatives> void apply(const TermState& s, FaceFluxes& out) const;
   const BoundaryFaceSet* set_ = nullptr; // not owned
   double K0_ = 0.0, delta_p_ = 0.0;
   int sign_ = +1; ///< the flux law's sign of `sense`
@@ -125,9 +136,12 @@ public:
   /// Not owned: set.
   ReservoirBoundary(const BoundaryFaceSet& set, double K0, double psi_reservoir)
       : set_(&set), K0_(K0), psi_res_(psi_reservoir) {}
-  void add(const TermState& s, FaceFluxes& out) const;
+  void add(const TermState& s, FaceFluxes& out) const { apply<true>(s, out); }
+  /// The fluxes alone: out.Q[f] += Q (the same numbers as add; no derivative, no `used`).
+  void add_values(const TermState& s, FaceFluxes& out) const { apply<false>(s, out); }
 
 private:
+  template <bool Derivatives> void apply(const TermState& s, FaceFluxes& out) const;
   const BoundaryFaceSet* set_ = nullptr; // not owned
   double K0_ = 0.0, psi_res_ = 0.0;
 };

@@ -51,9 +51,11 @@ public:
   void set_water(std::span<const double> V_owned, bool form);
   /// Commits a trial: predictor memory, statistics, water, inflow, θ^{n+1} and V_br^{n+1},
   /// rupture and formation, then W and V_br^n of the new topology. Throws RunError when the
-  /// trial is not ready. Returns the number of this rank's faces whose bridge formed or
-  /// ruptured.
-  int commit(const TrialState& trial);
+  /// trial is not ready. Returns whether a bridge formed or ruptured on some rank (collective).
+  /// When none did, W stays and V_br^n is V_br^{n+1} as committed (the rebuild would give the
+  /// same numbers: the trial's V_br was computed from this water with this W), so neither is
+  /// recomputed.
+  bool commit(const TrialState& trial);
 
   /// The base a trial of the next step is evaluated against.
   StepBase base() const { return {bridges_, Wloc_, Vloc_}; }
@@ -96,6 +98,10 @@ private:
   double inflow_cumulative_ = 0.0;
   BridgeStatistics stats_;
   std::uint64_t revision_ = 0;
+  /// The faces count_bridges counts (active ones of them: each bridge once, on the side of the
+  /// lower grain id) and their max(R_i, R_j)³; computed once per graph.
+  std::vector<int> counted_faces_;
+  std::vector<double> counted_R2_cubed_;
 };
 
 } // namespace wetpack::transport

@@ -13,6 +13,7 @@
 // Note: a pair formed by the gap rule may already satisfy a rupture test (e.g. a small V_br at
 // δ close to 0.2 min R); the caller decides in which order the two tests are applied.
 #pragma once
+#include <cassert>
 #include <cstddef>
 #include <span>
 
@@ -82,7 +83,15 @@ struct BridgeVolume {
 
 /// Bridge volume from the cells' water. Precondition: W_i ≥ w > 0 and W_j ≥ w > 0 (the
 /// bridge itself is part of both weight sums), which holds whenever W comes from
-/// sum_bridge_weights over a list containing this bridge.
-BridgeVolume bridge_volume(double w, double V_w_i, double W_i, double V_w_j, double W_j);
+/// sum_bridge_weights over a list containing this bridge. (Inline: it runs once per bridge and
+/// evaluation.)
+inline BridgeVolume bridge_volume(double w, double V_w_i, double W_i, double V_w_j, double W_j) {
+  assert(w > 0.0 && W_i >= w * (1.0 - 1e-12) && W_j >= w * (1.0 - 1e-12));
+  BridgeVolume out;
+  out.dV_dVw_i = w / W_i;
+  out.dV_dVw_j = w / W_j;
+  out.V = out.dV_dVw_i * V_w_i + out.dV_dVw_j * V_w_j;
+  return out;
+}
 
 } // namespace wetpack::water

@@ -30,6 +30,22 @@ struct CapillaryForce {
   double dF_dgap = 0.0;   ///< ∂F/∂gap; 0 for gap < 0 (overlap: D is clamped to 0)
 };
 
+/// The per-pair constants of the law (they change only when the grains move, so a caller that
+/// evaluates a fixed pair many times computes them once): R2 = max(R_i, R_j), R2³,
+/// D = max(gap, 0), the prefactor π γ √(R_i R_j), and the gap itself.
+struct SoulieConstants {
+  double R2 = 0.0, R2_cubed = 0.0, D = 0.0, gap = 0.0, prefactor = 0.0;
+};
+SoulieConstants soulie_constants(double R_i, double R_j, double gap, double gamma);
+
+/// The Soulié force at (V_br, θ) from the pair's constants: with the derivatives
+/// (`Derivatives` = true, what soulie_force returns) or the force alone (false: the other
+/// fields stay 0, and F is the same number bit for bit). One definition of the law for both.
+template <bool Derivatives>
+CapillaryForce soulie_force_at(const SoulieConstants& k, double V_br, double theta);
+extern template CapillaryForce soulie_force_at<true>(const SoulieConstants&, double, double);
+extern template CapillaryForce soulie_force_at<false>(const SoulieConstants&, double, double);
+
 /// Reduced bridge volume v = V_br / max(R_i, R_j)³, *without* the floor.
 double reduced_volume(double V_br, double R_i, double R_j);
 

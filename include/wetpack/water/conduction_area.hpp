@@ -82,4 +82,10 @@ ConductionArea toroidal_conduction_area(double R_i, double R_j, double gap, doub
 ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap, double theta,
                                double V_br, double A_face);
 
+/// The area alone (A and `fallback`; the derivatives and authors_weight stay 0): the same A
+/// bit for bit as conduction_area, without the derivative work of the authors' rule (the
+/// other rules are evaluated whole and their derivatives dropped).
+ConductionArea conduction_area_value(AreaRule rule, double R_i, double R_j, double gap,
+                                     double theta, double V_br, double A_face);
+
 } // namespace wetpack::water

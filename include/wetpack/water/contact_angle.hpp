@@ -6,6 +6,7 @@
 // ΔX = V_br^{n+1} − V_br^n (paper driver, default) or Δ(V_w,i + V_w,j) (authors' driver,
 // about n ≈ 9 times stronger, n = bridges per cell). θ in radians, α dimensionless.
 #pragma once
+#include <algorithm>
 
 namespace wetpack::water {
 
@@ -33,6 +34,33 @@ struct AngleUpdate {
 AngleUpdate update_contact_angle(double theta_n, double dX, double R_i, double R_j, double alpha,
                                  double theta_min, double theta_max);
 
+/// The pair's rate α / R_eff³ of eq. (3) (a constant of the pair: computed once per pair by a
+/// caller that updates the same pair many times).
+double angle_rate(double R_i, double R_j, double alpha);
+/// update_contact_angle with the pair's rate given (update_contact_angle is this with
+/// angle_rate(R_i, R_j, α); the same numbers bit for bit).
+inline AngleUpdate update_contact_angle_at(double theta_n, double dX, double rate, double theta_min,
+                                           double theta_max) {
+  const double start = std::clamp(theta_n, theta_min, theta_max);
+  const double trial = start + rate * dX;
+  AngleUpdate out;
+  // At exactly θ_min (e.g. dX = 0 from a bridge resting at θ_min) the right derivative is
+  // returned: every driver increases with the water (∂ΔX/∂V_w > 0), so this is the derivative
+  // a forward difference sees, and the one a wetting Newton step needs. A fixed angle
+  // (θ_min = θ_max) never moves.
+  if (theta_min == theta_max) {
+    out.theta = theta_min;
+  } else if (trial < theta_min) {
+    out.theta = theta_min;
+  } else if (trial >= theta_max) {
+    out.theta = theta_max;
+  } else {
+    out.theta = trial;
+    out.dtheta_dX = rate;
+  }
+  return out;
+}
+
 /// Driver increment ΔX and its derivatives with respect to the two cells' water.
 struct AngleDriverIncrement {
   double dX = 0.0;
@@ -43,8 +71,13 @@ struct AngleDriverIncrement {
 /// ΔX for the chosen driver. For Bridge: ΔX = V_br^{n+1} − V_br^n with ∂ΔX/∂V_w,i =
 /// dVbr_dVw_i (from bridge_volume); for Pair: ΔX = (V_w,i+V_w,j)^{n+1} − (V_w,i+V_w,j)^n with
 /// unit derivatives. V_br^n must be rebuilt with the current topology (MODEL.md §2).
-AngleDriverIncrement angle_driver_increment(AngleDriver driver, double V_br_new, double V_br_old,
-                                            double dVbr_dVw_i, double dVbr_dVw_j,
-                                            double pair_water_new, double pair_water_old);
+inline AngleDriverIncrement angle_driver_increment(AngleDriver driver, double V_br_new,
+                                                   double V_br_old, double dVbr_dVw_i,
+                                                   double dVbr_dVw_j, double pair_water_new,
+                                                   double pair_water_old) {
+  if (driver == AngleDriver::Pair)
+    return {pair_water_new - pair_water_old, 1.0, 1.0};
+  return {V_br_new - V_br_old, dVbr_dVw_i, dVbr_dVw_j};
+}
 
 } // namespace wetpack::water

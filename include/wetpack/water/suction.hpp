@@ -70,6 +70,16 @@ struct CellSuction {
 CellSuction cell_suction(const CellWater& cell, const AirPressure& air,
                          std::span<const BridgeTerm> bridges, std::span<double> dpsi_dVw_other);
 
+/// The weight of bridge b in cell i's capillary term T = Σ_b weight_b F_b:
+/// weight_b = s_bi ℓ_b / (3 V_cell,i) (a constant of the face, computed once per graph by a
+/// caller that evaluates the same cell many times; cell_suction uses the same expression).
+double capillary_weight(double V_cell, double share, double ell);
+
+/// ψ_i alone from the capillary term T (Σ_b weight_b F_b in the cell's bridge order), the air
+/// pressure Δu_i and S_i, as cell_suction computes it (the same number bit for bit).
+/// `bridged`: the cell has a bridge (a dry bridged cell has ψ = +infinity).
+double cell_suction_value(double T, double du, double S, bool bridged);
+
 /// Same, computing Δu_i from eq. (4) with S_rc and u_a.
 CellSuction cell_suction(const CellWater& cell, double S_rc, double u_a,
                          std::span<const BridgeTerm> bridges, std::span<double> dpsi_dVw_other);
