@@ -70,6 +70,19 @@ void BridgeNetwork::index_topology() {
   copied_.clear();
   inactive_.clear();
   formable_.clear();
+  active_faces_.clear();
+  counted_.clear();
+  active_begin_.assign(graph_->n_owned + 1, 0);
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    active_begin_[i] = static_cast<int>(active_faces_.size());
+    for (int f = graph_->face_begin[i]; f < graph_->face_begin[i + 1]; ++f)
+      if (active_[f]) {
+        active_faces_.push_back(f);
+        if (graph_->gid[i] <= graph_->gid[graph_->face_cell[f]])
+          counted_.push_back(f);
+      }
+  }
+  active_begin_[graph_->n_owned] = static_cast<int>(active_faces_.size());
   for (std::size_t f = 0; f < active_.size(); ++f) {
     const int m = mirror_[f];
     if (!active_[f]) {
@@ -98,12 +111,11 @@ int BridgeNetwork::update_topology(std::span<const double> V, const BridgeEval& 
   // reads only its own state, so the faces are taken list by list; an inactive face whose gap
   // rules out forms_bridge is not asked).
   int changed = 0;
-  for (const std::vector<int>* list : {&evaluated_, &copied_})
-    for (const int f : *list)
-      if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f], R_i_[f], R_j_[f])) {
-        active_[f] = 0;
-        ++changed;
-      }
+  for (const int f : active_faces_)
+    if (water::ruptures(params_.rupture, gap_[f], eval.V[f], eval.theta[f], R_i_[f], R_j_[f])) {
+      active_[f] = 0;
+      ++changed;
+    }
   for (const int f : formable_) {
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     if (water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
@@ -241,11 +253,10 @@ void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const d
 }
 
 void BridgeNetwork::commit(const BridgeEval& eval) {
-  for (const std::vector<int>* list : {&evaluated_, &copied_}) // the active faces
-    for (const int f : *list) {
-      theta_[f] = eval.theta[f];
-      V_ref_[f] = eval.V[f];
-    }
+  for (const int f : active_faces_) {
+    theta_[f] = eval.theta[f];
+    V_ref_[f] = eval.V[f];
+  }
 }
 
 void BridgeNetwork::rebase(std::span<const double> V, std::span<const double> W) {

@@ -71,14 +71,13 @@ SampleState FlowDiagnostics::sample_state() {
     const double Si = V[i] / g.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      if (!net.active(f))
-        continue;
-      sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
-      if (g.gid[i] < g.gid[g.face_cell[f]])
-        ++bridges;
-    }
   }
+  // Σ s F ℓ over the active faces in face order (cell by cell), the bridges counted once.
+  for (const int f : net.active_faces())
+    sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
+  for (const int f : net.counted_faces())
+    if (g.gid[net.owner(f)] != g.gid[g.face_cell[f]]) // counted_faces holds gid_i <= gid_j
+      ++bridges;
   MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &bridges, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);

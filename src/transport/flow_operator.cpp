@@ -169,14 +169,15 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
       std::fill(out.dpsi_face.begin(), out.dpsi_face.end(), 0.0);
       out.derivatives = false;
     }
+    const std::span<const int> active = base.bridges.active_faces();
     for (std::size_t i = 0; i < graph_.n_owned; ++i) {
       double T = 0.0;
-      bool bridged = false;
-      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-        if (base.bridges.active(f)) {
-          T += capillary_weight_[f] * be.F[f];
-          bridged = true;
-        }
+      const int k0 = base.bridges.active_begin(i), k1 = base.bridges.active_begin(i + 1);
+      for (int k = k0; k < k1; ++k) {
+        const int f = active[k];
+        T += capillary_weight_[f] * be.F[f];
+      }
+      const bool bridged = k1 > k0;
       const double S = V[i] / graph_.void_volume[i];
       const double du = water::entrapped_air_pressure(S, water_.s_rc, water_.u_a).du;
       psi[i] = water::cell_suction_value(T, du, S, bridged);

@@ -73,7 +73,9 @@ InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const Bound
               static_cast<int>(i));
   cell_.reserve(face_.size());
   dz_.reserve(face_.size());
+  interior_index_.assign(graph.n_faces(), -1);
   for (const int f : face_) {
+    interior_index_[f] = static_cast<int>(cell_.size());
     cell_.push_back(owner[static_cast<std::size_t>(f)]);
     dz_.push_back(-graph.face_distance[f] * graph.face_normal[f].z);
   }
@@ -83,10 +85,24 @@ template <bool Derivatives>
 void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
   EventScope scope(internal_flux_event()); // one event for both instantiations
   const auto& g = s.graph;
-  for (std::size_t k = 0; k < face_.size(); ++k) {
-    const auto f = static_cast<std::size_t>(face_[k]);
-    if (!s.bridges.active(f))
-      continue;
+  // Each face's flux is its own (Q[f] = 0 + Q), so the faces may be taken in any order: the
+  // interior faces checked for a bridge, or (values alone) the active faces checked for being
+  // interior.
+  const std::size_t n = Derivatives ? face_.size() : s.bridges.active_faces().size();
+  for (std::size_t m = 0; m < n; ++m) {
+    std::size_t f = 0;
+    int k = 0;
+    if constexpr (Derivatives) {
+      k = static_cast<int>(m);
+      f = static_cast<std::size_t>(face_[m]);
+      if (!s.bridges.active(f))
+        continue;
+    } else {
+      f = static_cast<std::size_t>(s.bridges.active_faces()[m]);
+      k = interior_index_[f];
+      if (k < 0)
+        continue;
+    }
     const int i = cell_[k], j = g.face_cell[f];
     const FaceFlux q =
         water_flux(K0_, s.eval.A[f], g.face_distance[f], s.psi[i], s.psi[j], rho_g_, dz_[k]);

@@ -23,15 +23,6 @@ WaterState::WaterState(MPI_Comm comm, const geometry::CellGraph& graph,
   last_change_ = duplicate(V_);
   Vloc_.assign(graph.n_local(), 0.0);
   Wloc_.assign(graph.n_local(), 0.0);
-  for (std::size_t i = 0; i < graph.n_owned; ++i)
-    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
-      const int j = graph.face_cell[f];
-      if (graph.gid[i] > graph.gid[j])
-        continue;
-      const double R2 = std::max(graph.radius[i], graph.radius[j]);
-      counted_faces_.push_back(f);
-      counted_R2_cubed_.push_back(R2 * R2 * R2);
-    }
 }
 
 void WaterState::set_water(std::span<const double> V_owned, bool form) {
@@ -63,12 +54,9 @@ void WaterState::refresh_topology() {
 
 void WaterState::count_bridges(const BridgeEval& eval) {
   // Statistics of the accepted state's bridges, each counted once (lower grain id side).
-  for (std::size_t k = 0; k < counted_faces_.size(); ++k) {
-    const int f = counted_faces_[k];
-    if (!bridges_.active(f))
-      continue;
+  for (const int f : bridges_.counted_faces()) {
     ++stats_.bridge_steps;
-    if (water::outside_calibration(eval.V[f] / counted_R2_cubed_[k], eval.theta[f]))
+    if (water::outside_calibration(eval.V[f] / bridges_.reduced_volume_scale(f), eval.theta[f]))
       ++stats_.outside_calibration;
     if (eval.area_fallback[f])
       ++stats_.area_fallbacks;

@@ -43,25 +43,10 @@ Dual cos(Dual a) {
   return {std::cos(a.v), -std::sin(a.v) * a.db, -std::sin(a.v) * a.dt};
 }
 
-template <bool Derivatives> ConductionArea authors_area(double V_br, double A_face) {
-  ConductionArea out;
-  if (!(V_br > 0.0))
-    return out;
-  const double a = std::cbrt(V_br * V_br);
-  if (a < A_face) {
-    out.A = a;
-    if constexpr (Derivatives)
-      out.dA_dV = (2.0 / 3.0) * a / V_br;
-  } else {
-    out.A = A_face;
-  }
-  return out;
-}
-
 } // namespace
 
 ConductionArea authors_conduction_area(double V_br, double A_face) {
-  return authors_area<true>(V_br, A_face);
+  return detail::authors_area<true>(V_br, A_face);
 }
 
 ToroidalGeometry toroidal_geometry(double R, double D, double theta, double beta) {
@@ -216,7 +201,7 @@ ConductionArea toroidal_conduction_area(double R_i, double R_j, double gap, doub
   const double dAt_dV = dA_drho2 * g.drho2_dbeta / g.dV_dbeta;
   const double dAt_dt = dA_drho2 * (g.drho2_dtheta - g.drho2_dbeta * g.dV_dtheta / g.dV_dbeta);
   // The authors' rule without its face cap inside the blend; the cap applies to the result.
-  const double Aa = std::cbrt(V_br * V_br), dAa_dV = (2.0 / 3.0) * Aa / V_br;
+  const double Aa = cube_root(V_br * V_br), dAa_dV = (2.0 / 3.0) * Aa / V_br;
   ConductionArea out;
   out.authors_weight = w;
   out.fallback = w > 0.0;
@@ -251,10 +236,8 @@ ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap
   return authors_conduction_area(V_br, A_face);
 }
 
-ConductionArea conduction_area_value(AreaRule rule, double R_i, double R_j, double gap,
-                                     double theta, double V_br, double A_face) {
-  if (rule == AreaRule::Authors)
-    return authors_area<false>(V_br, A_face);
+ConductionArea detail::other_area_value(AreaRule rule, double R_i, double R_j, double gap,
+                                        double theta, double V_br, double A_face) {
   ConductionArea out = conduction_area(rule, R_i, R_j, gap, theta, V_br, A_face);
   out.dA_dV = out.dA_dtheta = out.authors_weight = 0.0;
   return out;

@@ -184,3 +184,74 @@ TEST_CASE("reused evaluations are bit for bit fresh ones", "[transport][verifica
     CHECK(bad == 0);
   }
 }
+
+TEST_CASE("values-only evaluations are the full evaluations bit for bit",
+          "[transport][verification]") {
+  // What the explicit step and the diagnostics evaluate (Derivatives::Without: bridges over the
+  // per-topology lists, ψ from the per-face weights, fluxes without their derivatives) against
+  // the evaluation the Jacobian uses, at a perturbed water state, for every loading and for the
+  // rule variants the scenes use; the derivative fields of the values-only evaluation are 0.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 43, box);
+  std::size_t bad = 0, zero_bad = 0, bridged = 0;
+  for (int variant = 0; variant < 4; ++variant) {
+    water::WaterParams wp;
+    transport::TransportParams tp;
+    if (variant == 1) { // the capdem choices
+      wp.angle_driver = water::AngleDriver::Pair;
+      wp.rupture = water::RuptureRule::Authors;
+      wp.s_rc = 0.95;
+      tp.limits.on = true;
+    } else if (variant == 2) {
+      wp.area = water::AreaRule::Toroidal;
+    } else if (variant == 3) {
+      wp.theta_min = wp.theta_max; // a fixed angle
+    }
+    transport::WaterState st(MPI_COMM_SELF, g, wp);
+    st.set_water(test::random_saturation_water(g, 0.05, 0.97, 5 + variant), true);
+    std::mt19937_64 rng(variant);
+    std::uniform_real_distribution<double> u(0.98, 1.02);
+    std::vector<double> V(st.water_local().begin(), st.water_local().end());
+    for (double& v : V)
+      v *= u(rng);
+    for (const std::string loading : {"fixed_flux", "reservoir", "homogeneous", "closed"}) {
+      INFO("variant " << variant << " loading " << loading);
+      transport::FlowOperator op(MPI_COMM_SELF, g, wp, tp);
+      transport::Loading L = loading_of(loading);
+      if (loading == "closed")
+        L.mode = transport::Loading::Mode::Closed;
+      op.set_loading(L);
+      transport::FlowEval full, alone;
+      op.evaluate(st.base(), V, full);
+      // The values-only buffer first holds a full evaluation elsewhere (its derivative fields
+      // must be cleared, not left over).
+      op.evaluate(st.base(), st.water_local(), alone);
+      op.evaluate_suction(st.base(), V, alone, TestFault::Kind::None,
+                          transport::Derivatives::Without);
+      op.evaluate_fluxes(st.base().bridges, alone, transport::Derivatives::Without);
+      const auto &a = full.bridges, &b = alone.bridges;
+      for (std::size_t f = 0; f < g.n_faces(); ++f) {
+        bad += same_bits(a.V[f], b.V[f]) && same_bits(a.theta[f], b.theta[f]) &&
+                       same_bits(a.F[f], b.F[f]) && same_bits(a.A[f], b.A[f]) &&
+                       a.area_fallback[f] == b.area_fallback[f]
+                   ? 0
+                   : 1;
+        zero_bad += b.dF_i[f] == 0.0 && b.dA_j[f] == 0.0 && b.dtheta_i[f] == 0.0 &&
+                            alone.dpsi_face[f] == 0.0 && alone.faces.dQ_dpsi_i[f] == 0.0
+                        ? 0
+                        : 1;
+        bridged += st.bridges().active(f) ? 1 : 0;
+      }
+      for (std::size_t i = 0; i < g.n_owned; ++i)
+        bad += same_bits(full.psi[i], alone.psi[i]) && same_bits(full.du[i], alone.du[i]) &&
+                       same_bits(full.flux[i], alone.flux[i])
+                   ? 0
+                   : 1;
+      CHECK_FALSE(b.derivatives);
+      CHECK(a.derivatives);
+    }
+  }
+  CHECK(bridged > 0);
+  CHECK(bad == 0);
+  CHECK(zero_bad == 0);
+}

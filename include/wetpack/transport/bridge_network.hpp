@@ -96,6 +96,19 @@ public:
   /// Bridges counted once (on the face whose own grain has the lower id).
   std::int64_t local_bridge_count() const;
 
+  /// The active faces in ascending order (cell by cell, in each cell's face order), listed
+  /// once per topology; those of owned cell i are active_faces()[active_begin(i)] up to
+  /// active_faces()[active_begin(i + 1)] (exclusive).
+  std::span<const int> active_faces() const { return active_faces_; }
+  int active_begin(std::size_t i) const { return active_begin_[i]; }
+  /// The active faces the statistics count, each bridge once: its own grain id ≤ the other's
+  /// (ascending).
+  std::span<const int> counted_faces() const { return counted_; }
+  /// max(R_i, R_j)³ of face f (the scale of the reduced volume v = V_br / R2³).
+  double reduced_volume_scale(std::size_t f) const { return soulie_[f].R2_cubed; }
+  /// The owned cell of face f.
+  int owner(std::size_t f) const { return owner_cell_[f]; }
+
 private:
   const geometry::CellGraph* graph_ = nullptr; // not owned
   water::WaterParams params_;
@@ -113,6 +126,7 @@ private:
   // the faces evaluated, the faces copied from their mirror (in face order), the inactive, and
   // the inactive ones whose gap lets them form.
   std::vector<int> evaluated_, copied_, inactive_, formable_;
+  std::vector<int> active_faces_, active_begin_, counted_;
   void index_topology();
 };
 

@@ -98,8 +98,9 @@ private:
   template <bool Derivatives> void apply(const TermState& s, FaceFluxes& out) const;
   double K0_ = 0.0, rho_g_ = 0.0;
   FluxLimits limits_;
-  std::vector<int> face_, cell_; ///< interior faces and their owned cells
-  std::vector<double> dz_;       ///< z_i − z_j = −ℓ n_z per interior face
+  std::vector<int> face_, cell_;    ///< interior faces and their owned cells
+  std::vector<double> dz_;          ///< z_i − z_j = −ℓ n_z per interior face
+  std::vector<int> interior_index_; ///< per face of an owned cell: its index in face_, or −1
 };
 
 /// Whether a boundary term feeds its cells or empties them.

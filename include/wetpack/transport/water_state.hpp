@@ -98,10 +98,6 @@ private:
   double inflow_cumulative_ = 0.0;
   BridgeStatistics stats_;
   std::uint64_t revision_ = 0;
-  /// The faces count_bridges counts (active ones of them: each bridge once, on the side of the
-  /// lower grain id) and their max(R_i, R_j)³; computed once per graph.
-  std::vector<int> counted_faces_;
-  std::vector<double> counted_R2_cubed_;
 };
 
 } // namespace wetpack::transport

@@ -14,6 +14,7 @@
 // δ close to 0.2 min R); the caller decides in which order the two tests are applied.
 #pragma once
 #include <cassert>
+#include <cmath>
 #include <cstddef>
 #include <span>
 
@@ -51,12 +52,56 @@ bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double
 /// Rupture distance of a bridge of volume V_br (≥ 0) and contact angle θ [rad].
 double rupture_distance(RuptureRule rule, double V_br, double theta);
 
+namespace detail {
+/// The sign of gap − k cbrt(V) decided without the cube root where gap³ and k³ V lie more than
+/// 1e-9 apart (cbrt is within an ulp of the exact root, so the computed comparison cannot differ
+/// there): +1 when the gap is surely larger, −1 surely smaller, 0 undecided (close, or numbers
+/// near the under- or overflow range, or not finite). k ≥ 1, gap > 0.
+inline int cube_compare(double gap, double k, double V) {
+  constexpr double kMargin = 1e-9, kTiny = 1e-90, kHuge = 1e90;
+  if (!(gap > kTiny && gap < kHuge && V > kTiny && V < kHuge && k < kHuge))
+    return 0;
+  const double g3 = gap * gap * gap, kV = k * k * k * V;
+  if (g3 > kV * (1.0 + kMargin))
+    return 1;
+  if (g3 < kV * (1.0 - kMargin))
+    return -1;
+  return 0;
+}
+bool ruptures_exact(double gap, double V_br, double theta, double R_i, double R_j);
+} // namespace detail
+
 /// True when the bridge breaks: δ > D_rupt (paper, exact) or δ ≥ D_rupt (authors).
 /// Precondition for RuptureRule::Exact: use the overload with the radii.
-bool ruptures(RuptureRule rule, double gap, double V_br, double theta);
+/// The decision of rupture_distance's comparison, without the cube root where its outcome is
+/// certain (the same answer bit for bit; inline: it runs on every bridge of every commit).
+inline bool ruptures(RuptureRule rule, double gap, double V_br, double theta) {
+  if (rule == RuptureRule::Authors) {
+    if (gap >= kAuthorsRuptureCap && !std::isnan(V_br))
+      return true; // min(cbrt V, cap) ≤ cap ≤ gap (a NaN volume never ruptures)
+    if (gap < 0.0)
+      return false; // min(cbrt V, cap) ≥ 0 > gap
+    if (const int s = detail::cube_compare(gap, 1.0, V_br); s != 0)
+      return s > 0;
+  } else if (rule == RuptureRule::Paper) {
+    const double k = 1.0 + 0.5 * theta;
+    if (gap <= 0.0 && k >= 0.0)
+      return false; // k cbrt V ≥ 0 ≥ gap
+    if (k >= 1.0)
+      if (const int s = detail::cube_compare(gap, k, V_br); s != 0)
+        return s > 0;
+  }
+  const double d = rupture_distance(rule, V_br, theta);
+  return rule == RuptureRule::Authors ? gap >= d : gap > d;
+}
 
 /// As above; the exact rule needs the grain radii (Derjaguin radius of the table).
-bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_i, double R_j);
+inline bool ruptures(RuptureRule rule, double gap, double V_br, double theta, double R_i,
+                     double R_j) {
+  if (rule == RuptureRule::Exact)
+    return detail::ruptures_exact(gap, V_br, theta, R_i, R_j);
+  return ruptures(rule, gap, V_br, theta);
+}
 
 /// Bridge weight w_ij = R_i R_j (R_i + R_j) [length³].
 double bridge_weight(double R_i, double R_j);

@@ -23,6 +23,7 @@
 //
 // Grain positions are frozen during a hydraulic step, so no derivative in the gap is given.
 #pragma once
+#include "wetpack/water/cube_root.hpp"
 
 namespace wetpack::water {
 
@@ -82,10 +83,36 @@ ConductionArea toroidal_conduction_area(double R_i, double R_j, double gap, doub
 ConductionArea conduction_area(AreaRule rule, double R_i, double R_j, double gap, double theta,
                                double V_br, double A_face);
 
+namespace detail {
+/// The authors' rule with (authors_conduction_area) or without its derivative.
+template <bool Derivatives> ConductionArea authors_area(double V_br, double A_face) {
+  ConductionArea out;
+  if (!(V_br > 0.0))
+    return out;
+  const double a = cube_root(V_br * V_br);
+  if (a < A_face) {
+    out.A = a;
+    if constexpr (Derivatives)
+      out.dA_dV = (2.0 / 3.0) * a / V_br;
+  } else {
+    out.A = A_face;
+  }
+  return out;
+}
+/// conduction_area of the other rules with the derivatives dropped.
+ConductionArea other_area_value(AreaRule rule, double R_i, double R_j, double gap, double theta,
+                                double V_br, double A_face);
+} // namespace detail
+
 /// The area alone (A and `fallback`; the derivatives and authors_weight stay 0): the same A
 /// bit for bit as conduction_area, without the derivative work of the authors' rule (the
-/// other rules are evaluated whole and their derivatives dropped).
-ConductionArea conduction_area_value(AreaRule rule, double R_i, double R_j, double gap,
-                                     double theta, double V_br, double A_face);
+/// other rules are evaluated whole and their derivatives dropped). Inline: it runs once per
+/// bridge and explicit step.
+inline ConductionArea conduction_area_value(AreaRule rule, double R_i, double R_j, double gap,
+                                            double theta, double V_br, double A_face) {
+  if (rule == AreaRule::Authors)
+    return detail::authors_area<false>(V_br, A_face);
+  return detail::other_area_value(rule, R_i, R_j, gap, theta, V_br, A_face);
+}
 
 } // namespace wetpack::water
