@@ -140,6 +140,11 @@ def main():
     for case in args.cases.split(","):
         opts, _ = wb.case_options("a" if case == "explicit" else case, args.tiny)
         opts = opts + wb.QUIET + ["-packing_cache_dir", cache]
+        # Both sides must read the packing from the cache: a freshly generated packing and its
+        # cached copy differ at round-off, so a first run that generates it would not be
+        # comparable bit for bit. A run of no time puts it there first.
+        wb.run_wetpack(args.build, opts + ["-scan_max_time", "0"],
+                       os.path.join(work, "%s-warm-cache" % case))
         if case == "explicit":
             t1, t2 = (0.3, 0.6) if args.tiny else (3, 6)
             runs = {}
