@@ -13,7 +13,8 @@ FlowDiagnostics::FlowDiagnostics(MPI_Comm comm, FlowOperator& op, const WaterSta
 
 FlowEval& FlowDiagnostics::committed() {
   if (!cache_valid_ || cache_revision_ != state_->revision()) {
-    op_->evaluate_suction(state_->base(), state_->water_local(), cache_);
+    op_->evaluate_suction(state_->base(), state_->water_local(), cache_, TestFault::Kind::None,
+                          Derivatives::Without);
     cache_revision_ = state_->revision();
     cache_valid_ = true;
     fluxes_valid_ = false;
@@ -24,7 +25,7 @@ FlowEval& FlowDiagnostics::committed() {
 FlowEval& FlowDiagnostics::committed_with_fluxes() {
   FlowEval& e = committed();
   if (!fluxes_valid_ || fluxes_loading_ != op_->loading_generation()) {
-    op_->evaluate_fluxes(state_->bridges(), e); // under the current loading
+    op_->evaluate_fluxes(state_->bridges(), e, Derivatives::Without); // the current loading
     fluxes_valid_ = true;
     fluxes_loading_ = op_->loading_generation();
   }
@@ -70,14 +71,13 @@ SampleState FlowDiagnostics::sample_state() {
     const double Si = V[i] / g.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      if (!net.active(f))
-        continue;
-      sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
-      if (g.gid[i] < g.gid[g.face_cell[f]])
-        ++bridges;
-    }
   }
+  // Σ s F ℓ over the active faces in face order (cell by cell), the bridges counted once.
+  for (const int f : net.active_faces())
+    sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
+  for (const int f : net.counted_faces())
+    if (g.gid[net.owner(f)] != g.gid[g.face_cell[f]]) // counted_faces holds gid_i <= gid_j
+      ++bridges;
   MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &bridges, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);

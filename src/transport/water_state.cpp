@@ -4,6 +4,7 @@
 
 #include <algorithm>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/water/capillary_force.hpp"
@@ -53,22 +54,16 @@ void WaterState::refresh_topology() {
 
 void WaterState::count_bridges(const BridgeEval& eval) {
   // Statistics of the accepted state's bridges, each counted once (lower grain id side).
-  const geometry::CellGraph& g = *graph_;
-  for (std::size_t i = 0; i < g.n_owned; ++i)
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      const int j = g.face_cell[f];
-      if (!bridges_.active(f) || g.gid[i] > g.gid[j])
-        continue;
-      const double R2 = std::max(g.radius[i], g.radius[j]);
-      ++stats_.bridge_steps;
-      if (water::outside_calibration(eval.V[f] / (R2 * R2 * R2), eval.theta[f]))
-        ++stats_.outside_calibration;
-      if (eval.area_fallback[f])
-        ++stats_.area_fallbacks;
-    }
+  for (const int f : bridges_.counted_faces()) {
+    ++stats_.bridge_steps;
+    if (water::outside_calibration(eval.V[f] / bridges_.reduced_volume_scale(f), eval.theta[f]))
+      ++stats_.outside_calibration;
+    if (eval.area_fallback[f])
+      ++stats_.area_fallbacks;
+  }
 }
 
-int WaterState::commit(const TrialState& trial) {
+bool WaterState::commit(const TrialState& trial) {
   if (!trial.ready)
     throw RunError("WaterState::commit: no solved trial step to commit");
   WP_PETSC(VecWAXPY(last_change_, -1.0, V_, trial.water));
@@ -80,8 +75,12 @@ int WaterState::commit(const TrialState& trial) {
   bridges_.commit(trial.eval.bridges);
   local_values(V_, graph_->n_local(), Vloc_);
   const int changed = bridges_.update_topology(Vloc_, trial.eval.bridges);
+  if (all_ok(comm_, changed == 0)) {
+    ++revision_;
+    return false;
+  }
   refresh_topology();
-  return changed;
+  return true;
 }
 
 void WaterState::set_predictor(std::span<const double> change_owned, double last_dt) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "wetpack/geometry/cell_graph.hpp"
+#include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/water_params.hpp"
 
 namespace wetpack::transport {
@@ -22,6 +23,9 @@ struct BridgeEval {
   std::vector<double> F, dF_i, dF_j;             ///< Soulié force (total derivatives)
   std::vector<double> A, dA_i, dA_j;             ///< conduction area
   std::vector<std::uint8_t> area_fallback;       ///< toroidal rule fell back to the authors'
+  /// The derivative fields hold the evaluation's derivatives (BridgeNetwork::evaluate); false
+  /// after a values-only evaluation (evaluate_values), which leaves them 0.
+  bool derivatives = false;
   void resize(std::size_t n_faces);
 };
 
@@ -61,6 +65,13 @@ public:
   void evaluate(std::span<const double> V_local, std::span<const double> W_local,
                 std::span<const double> V_prev_local, BridgeEval& out) const;
 
+  /// The values alone (V, θ, F, A and the area fallback of every face, the same numbers bit for
+  /// bit as evaluate) without their derivatives, which are left 0 (out.derivatives = false):
+  /// what an explicit step and the diagnostics need. It runs over the active bridges listed
+  /// once per topology, with the per-pair constants of the laws computed once per graph.
+  void evaluate_values(std::span<const double> V_local, std::span<const double> W_local,
+                       std::span<const double> V_prev_local, BridgeEval& out) const;
+
   /// Commits θ^{n+1} and resets V_br^n to the current volumes (after an accepted step).
   void commit(const BridgeEval& eval);
 
@@ -85,6 +96,19 @@ public:
   /// Bridges counted once (on the face whose own grain has the lower id).
   std::int64_t local_bridge_count() const;
 
+  /// The active faces in ascending order (cell by cell, in each cell's face order), listed
+  /// once per topology; those of owned cell i are active_faces()[active_begin(i)] up to
+  /// active_faces()[active_begin(i + 1)] (exclusive).
+  std::span<const int> active_faces() const { return active_faces_; }
+  int active_begin(std::size_t i) const { return active_begin_[i]; }
+  /// The active faces the statistics count, each bridge once: its own grain id ≤ the other's
+  /// (ascending).
+  std::span<const int> counted_faces() const { return counted_; }
+  /// max(R_i, R_j)³ of face f (the scale of the reduced volume v = V_br / R2³).
+  double reduced_volume_scale(std::size_t f) const { return soulie_[f].R2_cubed; }
+  /// The owned cell of face f.
+  int owner(std::size_t f) const { return owner_cell_[f]; }
+
 private:
   const geometry::CellGraph* graph_ = nullptr; // not owned
   water::WaterParams params_;
@@ -94,6 +118,16 @@ private:
   /// The face j→i of face i→j when both cells are owned here (−1 otherwise): a pair is
   /// evaluated once, on its lower face, and copied to its mirror with i and j swapped.
   std::vector<int> mirror_;
+  // Per-face constants of the laws (graph_'s faces; computed once in the constructor).
+  std::vector<water::SoulieConstants> soulie_;
+  std::vector<double> angle_rate_;     ///< α / R_eff³
+  std::vector<std::uint8_t> can_form_; ///< the gap allows forms_bridge (the water decides)
+  // The topology listed for evaluate_values (index_topology after every change of active_):
+  // the faces evaluated, the faces copied from their mirror (in face order), the inactive, and
+  // the inactive ones whose gap lets them form.
+  std::vector<int> evaluated_, copied_, inactive_, formable_;
+  std::vector<int> active_faces_, active_begin_, counted_;
+  void index_topology();
 };
 
 } // namespace wetpack::transport
