@@ -5,7 +5,6 @@
 #include <cassert>
 #include <cmath>
 
-#include "wetpack/water/cube_root.hpp"
 #include "wetpack/water/exact_bridge.hpp"
 
 namespace wetpack::water {
@@ -20,7 +19,7 @@ bool forms_bridge(FormationRule rule, double gap, double R_i, double R_j, double
 }
 
 double rupture_distance(RuptureRule rule, double V_br, double theta) {
-  const double cube_root = water::cube_root(std::max(V_br, 0.0));
+  const double cube_root = std::cbrt(std::max(V_br, 0.0));
   if (rule == RuptureRule::Authors)
     return std::min(cube_root, kAuthorsRuptureCap);
   return (1.0 + 0.5 * theta) * cube_root;

@@ -201,7 +201,7 @@ ConductionArea toroidal_conduction_area(double R_i, double R_j, double gap, doub
   const double dAt_dV = dA_drho2 * g.drho2_dbeta / g.dV_dbeta;
   const double dAt_dt = dA_drho2 * (g.drho2_dtheta - g.drho2_dbeta * g.dV_dtheta / g.dV_dbeta);
   // The authors' rule without its face cap inside the blend; the cap applies to the result.
-  const double Aa = cube_root(V_br * V_br), dAa_dV = (2.0 / 3.0) * Aa / V_br;
+  const double Aa = std::cbrt(V_br * V_br), dAa_dV = (2.0 / 3.0) * Aa / V_br;
   ConductionArea out;
   out.authors_weight = w;
   out.fallback = w > 0.0;

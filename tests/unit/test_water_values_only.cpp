@@ -1,6 +1,6 @@
 // The values-only forms of the grain-scale laws give the full laws' numbers bit for bit (issue 10,
 // item 5: the explicit step evaluates the laws without their derivatives, and must not change a
-// number): the cube root against the C library's, the rupture decision against the comparison
+// number): the rupture decision against the comparison
 // with rupture_distance, Soulié's force, the conduction areas and the cell suction against the
 // evaluations with derivatives.
 #include <catch2/catch.hpp>
@@ -16,7 +16,6 @@
 #include "wetpack/water/capillary_force.hpp"
 #include "wetpack/water/conduction_area.hpp"
 #include "wetpack/water/contact_angle.hpp"
-#include "wetpack/water/cube_root.hpp"
 #include "wetpack/water/suction.hpp"
 
 using namespace wetpack::water;
@@ -28,38 +27,6 @@ bool same_bits(double a, double b) {
 }
 
 } // namespace
-
-TEST_CASE("water: cube_root is std::cbrt bit for bit", "[water][unit]") {
-  // Every binade of the normal range (random mantissas, both signs), a dense sweep of the range
-  // the laws use (bridge volumes and their squares, 1e-12 .. 10), and the special values.
-  std::mt19937_64 rng(2026);
-  std::size_t bad = 0, n = 0;
-  auto check = [&](double x) {
-    ++n;
-    if (!same_bits(cube_root(x), std::cbrt(x)))
-      ++bad;
-  };
-  for (int e = -1022; e <= 1023; ++e)
-    for (int k = 0; k < 200; ++k) {
-      const std::uint64_t mant = rng() & 0x000fffffffffffffULL;
-      const std::uint64_t bits = (static_cast<std::uint64_t>(e + 1023) << 52) | mant;
-      double x = 0.0;
-      std::memcpy(&x, &bits, sizeof x);
-      check(x);
-      check(-x);
-    }
-  std::uniform_real_distribution<double> lg(std::log(1e-12), std::log(10.0));
-  for (int k = 0; k < 400000; ++k)
-    check(std::exp(lg(rng)));
-  for (double x :
-       {0.0, -0.0, 1.0, -1.0, 8.0, 27.0, 0.125, 1e-310, -1e-310, std::numeric_limits<double>::min(),
-        std::numeric_limits<double>::max(), std::numeric_limits<double>::denorm_min(),
-        std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()})
-    check(x);
-  CHECK(std::isnan(cube_root(std::numeric_limits<double>::quiet_NaN())));
-  INFO(bad << " of " << n << " values differ from std::cbrt");
-  CHECK(bad == 0);
-}
 
 TEST_CASE("water: the rupture test decides as the comparison with rupture_distance",
           "[water][unit]") {

@@ -23,7 +23,7 @@
 //
 // Grain positions are frozen during a hydraulic step, so no derivative in the gap is given.
 #pragma once
-#include "wetpack/water/cube_root.hpp"
+#include <cmath>
 
 namespace wetpack::water {
 
@@ -89,7 +89,7 @@ template <bool Derivatives> ConductionArea authors_area(double V_br, double A_fa
   ConductionArea out;
   if (!(V_br > 0.0))
     return out;
-  const double a = cube_root(V_br * V_br);
+  const double a = std::cbrt(V_br * V_br);
   if (a < A_face) {
     out.A = a;
     if constexpr (Derivatives)
