@@ -58,6 +58,8 @@ void DemSolver::setup(Particles& p, bool evaluate) {
   MPI_Allreduce(&local[0], &global[0], 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
   MPI_Allreduce(&local[1], &global[1], 1, MPI_DOUBLE, MPI_MIN, decomp_.comm());
   r_max_ = global[0];
+  total_mass_ =
+      parallel::reproducible_sum(decomp_.comm(), std::span<const double>(p.mass.data(), p.n_owned));
   if (params_.dt == 0.0 && dt_ == 0.0)
     dt_ = global[1];
   springs_in_list_ = false; // p comes from outside: its springs are the history
@@ -277,6 +279,8 @@ void DemSolver::step(Particles& p) {
     decomp_.refresh_ghosts(p);
   compute_forces(p);
   kick(p);
+  if (zero_momentum_)
+    remove_mean_velocity(p);
   ++n_steps_;
 }
 
@@ -499,6 +503,16 @@ void DemSolver::add_extra_forces_and_damping(Particles& p) {
       p.force[i] += force_add_[i];
   }
 
+  if (track_unbalanced_) {
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double r = p.radius[i] * radius_scale_;
+      worst = std::max({worst, std::sqrt(dot(p.force[i], p.force[i])),
+                        std::sqrt(dot(p.torque[i], p.torque[i])) / r});
+    }
+    max_unbalanced_ = worst;
+  }
+
   if (params_.global_damping > 0.0) {
     const double g = params_.global_damping;
     auto damp_vec = [g](Vec3& f, const Vec3& v) {
@@ -521,6 +535,43 @@ double DemSolver::kinetic_energy(const Particles& p) const {
                0.2 * p.mass[i] * r * r * dot(p.omega[i], p.omega[i]);
   }
   return parallel::reproducible_sum(decomp_.comm(), terms);
+}
+
+double DemSolver::unbalanced_force_ratio(const Particles& p) const {
+  if (!track_unbalanced_ || max_unbalanced_ < 0.0)
+    throw RunError("DEM: the unbalanced force was not tracked at the last force evaluation");
+  const std::size_t n = p.n_owned;
+  const double e_star = model_.pair_modulus;
+  const bool listed = list_.n_owned() == n;
+  std::vector<double> normal(n, 0.0);
+  long long contacts = 0;
+  for (std::size_t i = 0; listed && i < n; ++i)
+    for_each_contact(
+        p, i, [&](std::size_t, std::uint32_t, const Vec3&, double ri, double rj, double r2) {
+          normal[i] +=
+              hertz_normal(e_star, reduced_radius(ri, rj), (ri + rj) - std::sqrt(r2)).force;
+          ++contacts;
+        });
+  double worst = 0.0;
+  long long global_contacts = 0;
+  MPI_Allreduce(&max_unbalanced_, &worst, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  MPI_Allreduce(&contacts, &global_contacts, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
+  const double total = parallel::reproducible_sum(decomp_.comm(), normal);
+  if (global_contacts == 0 || !(total > 0.0))
+    return worst > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
+  return worst / (total / static_cast<double>(global_contacts));
+}
+
+void DemSolver::remove_mean_velocity(Particles& p) const {
+  const std::size_t n = p.n_owned;
+  std::vector<double> terms(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int c = 0; c < 3; ++c)
+      terms[3 * i + c] = p.mass[i] * p.v[i][c];
+  const std::vector<double> momentum = parallel::reproducible_sums(decomp_.comm(), terms, 3);
+  const Vec3 mean{momentum[0] / total_mass_, momentum[1] / total_mass_, momentum[2] / total_mass_};
+  for (std::size_t i = 0; i < n; ++i)
+    p.v[i] -= mean;
 }
 
 DemStats DemSolver::stats(const Particles& p) const {

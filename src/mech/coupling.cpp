@@ -112,8 +112,12 @@ MechCoupling::MechCoupling(dem::Particles& grains, parallel::Decomposition& deco
                            const MechParams& mech, const water::WaterParams& water)
     : grains_(grains), decomp_(decomp), mech_(mech), water_(water), solver_(box, decomp, dem),
       law_(bridge_bond_law(water)), box_(box) {
-  solver_.set_global_damping(mech.mode == MechMode::Quasistatic ? mech.global_damping
-                                                                : dem.global_damping);
+  const bool quasistatic = mech.mode == MechMode::Quasistatic;
+  solver_.set_global_damping(quasistatic ? mech.global_damping : dem.global_damping);
+  // A relaxation to rest: no rigid drift of the periodic sample (Cundall's damping does not
+  // conserve momentum), and the force balance of every evaluation recorded for the rest test.
+  solver_.set_zero_momentum(quasistatic);
+  solver_.set_track_unbalanced(quasistatic);
   // The flow's cells are the owned grains until the next tessellation: no grain changes rank
   // in between, so when the sample is re-tessellated does not depend on the rank grid.
   solver_.set_keep_owners(true);
@@ -152,8 +156,11 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
     r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
     if (servoed)
       r.stress_error = servo(p_air);
+    // At rest: slow, in force balance (checked only once slow: the ratio costs a contact
+    // loop) and, with a servo, at the target stress.
     if (r.kinetic_energy_per_grain < mech_.ke_threshold &&
-        !(std::abs(r.stress_error) > mech_.stress_tolerance)) {
+        !(std::abs(r.stress_error) > mech_.stress_tolerance) &&
+        (r.unbalanced = solver_.unbalanced_force_ratio(grains_)) <= mech_.force_tolerance) {
       r.at_rest = true;
       break;
     }

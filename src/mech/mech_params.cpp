@@ -46,6 +46,11 @@ MechParams read_mech_params(OptionReader& opts) {
   p.check_every =
       opts.integer("mech_check_every", d.check_every,
                    "quasistatic: DEM steps between kinetic-energy checks", IntRange{1, 1000000});
+  p.force_tolerance = opts.real(
+      "mech_force_tol", d.force_tolerance, "",
+      "quasistatic: rest also needs the largest unbalanced force (|F|, |T|/R) of a grain below "
+      "this times the mean contact force",
+      Range::positive());
   p.retess_fraction = opts.real("mech_retess_fraction", d.retess_fraction, "",
                                 "re-tessellate once a grain moved this fraction of the mean radius",
                                 Range::positive());

@@ -12,6 +12,7 @@
 #include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/io/checkpoint.hpp"
 #include "wetpack/mech/overfill.hpp"
+#include "wetpack/mech/owner_rows.hpp"
 
 namespace wetpack::scene {
 
@@ -61,11 +62,15 @@ void MechanicsRun::mark_start() {
 void MechanicsRun::settle(transport::FlowProblem& flow) {
   if (mech_.mode == mech::MechMode::Frozen || resumed_)
     return; // dynamic runs start from the same settled state as quasistatic ones
-  // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges.
+  // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges,
+  // until one ends at rest under the bridges of the current tessellation: a re-tessellation
+  // rebinds the bridges to new cells (V_br rebased), so their forces change and the grains
+  // are no longer at rest. (Bridges between grains that the settling brought together form
+  // only at the topology check of the first accepted hydraulic step: README.)
   for (int k = 0; k < 10; ++k) {
     const mech::RelaxResult r = relax_and_retessellate(flow);
     settle_substeps_ += r.substeps;
-    if (r.at_rest)
+    if (r.at_rest && !r.retessellated)
       break;
   }
   last_substeps_ = 0;
@@ -98,6 +103,7 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     coupling_->start();
     ++retessellations_;
     redistribute_overfill(flow);
+    r.retessellated = true;
   }
   // Largest displacement since the run began (the grains' wrapped positions, minimum image),
   // of all grains and of the load-bearing ones (the rattlers are free to be pulled far).
@@ -171,23 +177,77 @@ namespace {
 
 namespace md = io::mech_dataset;
 
-/// Index of every grain id of a whole-file /grains/id.
-std::unordered_map<std::int64_t, std::size_t> id_index(const std::vector<std::int64_t>& ids) {
-  std::unordered_map<std::int64_t, std::size_t> index;
-  index.reserve(ids.size());
-  for (std::size_t k = 0; k < ids.size(); ++k)
-    index[ids[k]] = k;
-  return index;
+// Rows of the restart tables as they travel from the rank that read them to the grain's owner.
+struct GrainRow {
+  std::int64_t id;
+  Vec3 x, v, omega, start;
+  std::int32_t skeleton;
+};
+struct PositionRow {
+  std::int64_t id;
+  Vec3 x;
+};
+struct SpringRow {
+  std::int64_t i, j;
+  Vec3 xi;
+};
+struct RollRow {
+  std::int64_t i, j;
+  Vec3 theta;
+  double twist;
+};
+
+/// This rank's block of a table of `n` rows (mech/owner_rows.hpp).
+mech::RowBlock block_of(MPI_Comm comm, std::int64_t n) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  return mech::row_block(n, rank, size);
 }
 
-/// The row of grain `gid` in the file, or an InputError naming the file (agreed on by the
-/// caller's collective check).
-std::size_t row_of(const std::unordered_map<std::int64_t, std::size_t>& index, std::int64_t gid,
-                   const std::string& path) {
-  const auto it = index.find(gid);
-  if (it == index.end())
-    throw InputError(path + ": the snapshot does not hold grain " + std::to_string(gid));
-  return it->second;
+/// `rows` (this rank's block, in file order) sent to the owners of their key grain (`key`),
+/// among the ids `owned` of every rank; rows of grains nobody owns are dropped. Collective.
+template <class Row, class Key>
+std::vector<Row> to_owners(MPI_Comm comm, std::span<const std::int64_t> owned,
+                           const std::vector<Row>& rows, Key key) {
+  std::vector<std::int64_t> ids(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    ids[k] = key(rows[k]);
+  const std::vector<int> owner = mech::owners_of(comm, owned, ids);
+  return mech::send_rows<Row>(comm, owner, std::span<const Row>(rows));
+}
+
+/// The grains' positions of a geometry file (/grains/id, /grains/position), each row read by
+/// one rank and sent to the owner of its grain among `owned`. Collective.
+std::vector<PositionRow> positions_to_owners(MPI_Comm comm, const io::H5File& gf,
+                                             std::span<const std::int64_t> owned) {
+  const mech::RowBlock b = block_of(comm, gf.row_count(io::state_dataset::kGrainId));
+  const std::vector<std::int64_t> id =
+      gf.read_rows<std::int64_t>(io::state_dataset::kGrainId, b.begin, b.end);
+  const std::vector<Vec3> x = gf.read_vec3_rows("/grains/position", b.begin, b.end);
+  std::vector<PositionRow> rows(id.size());
+  for (std::size_t k = 0; k < id.size(); ++k)
+    rows[k] = {id[k], x[k]};
+  return to_owners(comm, owned, rows, [](const PositionRow& r) { return r.id; });
+}
+
+/// Local index of every owned grain of `p` by id.
+std::unordered_map<std::int64_t, std::size_t> owned_index(const dem::Particles& p) {
+  std::unordered_map<std::int64_t, std::size_t> local;
+  local.reserve(p.n_owned);
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    local[p.id[i]] = i;
+  return local;
+}
+
+/// "" when every owned grain was found, else the InputError text naming `path` and the first
+/// missing grain.
+std::string missing_grain(const dem::Particles& p, const std::vector<std::uint8_t>& found,
+                          const std::string& path) {
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    if (!found[i])
+      return path + ": the snapshot does not hold grain " + std::to_string(p.id[i]);
+  return {};
 }
 
 } // namespace
@@ -199,21 +259,21 @@ void MechanicsRun::restore_tessellation_positions(MPI_Comm comm, const std::stri
     throw InputError(path + ": holds no coupled-mechanics state (" + md::kPosition +
                      "): it comes from a frozen run; continue it with -mech_mode frozen");
   // The cells' positions are the geometry file's (one per tessellation, named by the snapshot).
+  // Each rank reads a block of the file's rows and sends them to the grains' owners: O(N/P).
   const std::string geometry = io::state_geometry_path(f, path);
   const io::H5File gf = io::H5File::open_read(comm, geometry);
-  const std::vector<std::int64_t> ids = gf.read_all<std::int64_t>(io::state_dataset::kGrainId);
-  const std::vector<Vec3> x =
-      gf.read_vec3_rows("/grains/position", 0, gf.row_count("/grains/position"));
-  const auto index = id_index(ids);
   dem::Particles& p = sample.grains_for_motion();
   p.clear_ghosts();
-  std::string problem;
-  for (std::size_t i = 0; i < p.n_owned && problem.empty(); ++i)
-    try {
-      p.x[i] = x[row_of(index, p.id[i], geometry)];
-    } catch (const InputError& e) {
-      problem = e.what();
-    }
+  const std::vector<PositionRow> rows =
+      positions_to_owners(comm, gf, std::span<const std::int64_t>(p.id.data(), p.n_owned));
+  const auto local = owned_index(p);
+  std::vector<std::uint8_t> found(p.n_owned, 0);
+  for (const PositionRow& r : rows) {
+    const std::size_t i = local.at(r.id);
+    p.x[i] = r.x;
+    found[i] = 1;
+  }
+  const std::string problem = missing_grain(p, found, geometry);
   require_collective(comm, problem.empty(), problem);
   geometry::Box box;
   box.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
@@ -291,51 +351,87 @@ void MechanicsRun::write_restart(io::H5File& f) {
 void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem& flow) {
   if (mech_.mode == mech::MechMode::Frozen)
     return;
+  // Every table is read in one block per rank and its rows sent to the owners of their
+  // grains (mech/owner_rows.hpp): O(N/P) rows per rank, whatever the rank count of the run
+  // that wrote it.
   io::H5File f = io::H5File::open_read(comm_, path);
-  const std::vector<std::int64_t> ids = f.read_all<std::int64_t>(io::state_dataset::kGrainId);
-  const auto index = id_index(ids);
-  const auto all_vec3 = [&](const char* d) { return f.read_vec3_rows(d, 0, f.row_count(d)); };
-  const std::vector<Vec3> x = all_vec3(md::kPosition), v = all_vec3(md::kVelocity),
-                          w = all_vec3(md::kOmega), start = all_vec3(md::kRunStart);
-  // The positions of the last tessellation are the snapshot's geometry file's (own row order).
-  const std::string geometry = io::state_geometry_path(f, path);
-  const io::H5File gf = io::H5File::open_read(comm_, geometry);
-  const auto tess_index = id_index(gf.read_all<std::int64_t>(io::state_dataset::kGrainId));
-  const std::vector<Vec3> tess =
-      gf.read_vec3_rows("/grains/position", 0, gf.row_count("/grains/position"));
-  const std::vector<std::int32_t> skel = f.read_all<std::int32_t>(md::kSkeleton);
-  const std::vector<std::int64_t> si = f.read_all<std::int64_t>(md::kSpringI),
-                                  sj = f.read_all<std::int64_t>(md::kSpringJ),
-                                  ri = f.read_all<std::int64_t>(md::kRollI),
-                                  rj = f.read_all<std::int64_t>(md::kRollJ);
-  const std::vector<Vec3> xi = all_vec3(md::kSpring), theta = all_vec3(md::kRollTheta);
-  const std::vector<double> twist = f.read_all<double>(md::kRollTwist);
   dem::Particles& p = sample_.grains_for_motion();
   coupling_->drop_ghosts();
-  std::unordered_map<std::int64_t, std::size_t> local;
-  for (std::size_t i = 0; i < p.n_owned; ++i)
-    local[p.id[i]] = i;
+  const std::span<const std::int64_t> owned(p.id.data(), p.n_owned);
+  const auto local = owned_index(p);
+  std::vector<GrainRow> grains;
+  {
+    const mech::RowBlock b = block_of(comm_, f.row_count(io::state_dataset::kGrainId));
+    const std::vector<std::int64_t> id =
+        f.read_rows<std::int64_t>(io::state_dataset::kGrainId, b.begin, b.end);
+    const std::vector<Vec3> x = f.read_vec3_rows(md::kPosition, b.begin, b.end),
+                            v = f.read_vec3_rows(md::kVelocity, b.begin, b.end),
+                            w = f.read_vec3_rows(md::kOmega, b.begin, b.end),
+                            start = f.read_vec3_rows(md::kRunStart, b.begin, b.end);
+    const std::vector<std::int32_t> skel = f.read_rows<std::int32_t>(md::kSkeleton, b.begin, b.end);
+    std::vector<GrainRow> rows(id.size());
+    for (std::size_t k = 0; k < id.size(); ++k)
+      rows[k] = {id[k], x[k], v[k], w[k], start[k], skel[k]};
+    grains = to_owners(comm_, owned, rows, [](const GrainRow& r) { return r.id; });
+  }
+  // The positions of the last tessellation are the snapshot's geometry file's (own row order).
+  const std::string geometry = io::state_geometry_path(f, path);
+  const std::vector<PositionRow> tess =
+      positions_to_owners(comm_, io::H5File::open_read(comm_, geometry), owned);
+  std::vector<SpringRow> springs;
+  {
+    const mech::RowBlock b = block_of(comm_, f.row_count(md::kSpringI));
+    const std::vector<std::int64_t> i = f.read_rows<std::int64_t>(md::kSpringI, b.begin, b.end),
+                                    j = f.read_rows<std::int64_t>(md::kSpringJ, b.begin, b.end);
+    const std::vector<Vec3> xi = f.read_vec3_rows(md::kSpring, b.begin, b.end);
+    std::vector<SpringRow> rows(i.size());
+    for (std::size_t k = 0; k < i.size(); ++k)
+      rows[k] = {i[k], j[k], xi[k]};
+    springs = to_owners(comm_, owned, rows, [](const SpringRow& r) { return r.i; });
+  }
+  std::vector<RollRow> rolls;
+  {
+    const mech::RowBlock b = block_of(comm_, f.row_count(md::kRollI));
+    const std::vector<std::int64_t> i = f.read_rows<std::int64_t>(md::kRollI, b.begin, b.end),
+                                    j = f.read_rows<std::int64_t>(md::kRollJ, b.begin, b.end);
+    const std::vector<Vec3> theta = f.read_vec3_rows(md::kRollTheta, b.begin, b.end);
+    const std::vector<double> twist = f.read_rows<double>(md::kRollTwist, b.begin, b.end);
+    std::vector<RollRow> rows(i.size());
+    for (std::size_t k = 0; k < i.size(); ++k)
+      rows[k] = {i[k], j[k], theta[k], twist[k]};
+    rolls = to_owners(comm_, owned, rows, [](const RollRow& r) { return r.i; });
+  }
   std::unordered_map<std::int64_t, Vec3> reference;
   x_run_start_.clear();
   skeleton_.clear();
+  std::vector<std::uint8_t> found(p.n_owned, 0), found_tess(p.n_owned, 0);
   for (std::size_t i = 0; i < p.n_owned; ++i) {
-    const std::size_t k = row_of(index, p.id[i], path);
-    p.x[i] = x[k];
-    p.v[i] = v[k];
-    p.omega[i] = w[k];
     p.springs[i].clear();
     p.rolls[i].clear();
-    reference[p.id[i]] = tess[row_of(tess_index, p.id[i], geometry)];
-    x_run_start_[p.id[i]] = start[k];
-    if (skel[k])
-      skeleton_.insert(p.id[i]);
   }
-  for (std::size_t k = 0; k < si.size(); ++k)
-    if (const auto it = local.find(si[k]); it != local.end())
-      p.springs[it->second].push_back({sj[k], xi[k]});
-  for (std::size_t k = 0; k < ri.size(); ++k)
-    if (const auto it = local.find(ri[k]); it != local.end())
-      p.rolls[it->second].push_back({rj[k], theta[k], twist[k]});
+  for (const GrainRow& r : grains) {
+    const std::size_t i = local.at(r.id);
+    p.x[i] = r.x;
+    p.v[i] = r.v;
+    p.omega[i] = r.omega;
+    x_run_start_[r.id] = r.start;
+    if (r.skeleton)
+      skeleton_.insert(r.id);
+    found[i] = 1;
+  }
+  for (const PositionRow& r : tess) {
+    reference[r.id] = r.x;
+    found_tess[local.at(r.id)] = 1;
+  }
+  std::string problem = missing_grain(p, found, path);
+  if (problem.empty())
+    problem = missing_grain(p, found_tess, geometry);
+  require_collective(comm_, problem.empty(), problem);
+  // Rows arrive in file order, which lists each grain's histories sorted by the other id.
+  for (const SpringRow& r : springs)
+    p.springs[local.at(r.i)].push_back({r.j, r.xi});
+  for (const RollRow& r : rolls)
+    p.rolls[local.at(r.i)].push_back({r.j, r.theta, r.twist});
   const auto get = [&](const char* name) { return f.read_double_attribute(md::kGroup, name); };
   const auto get_int = [&](const char* name) { return f.read_int_attribute(md::kGroup, name); };
   box_start_.length = {get("box0_x"), get("box0_y"), get("box0_z")};

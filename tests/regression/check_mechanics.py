@@ -16,13 +16,17 @@
     check_mechanics.py restart RUN RESTARTED_RUN
         a coupled run continued from one of RUN's snapshots: every row of the continuation,
         every column, equal (as text, i.e. bit for bit) to RUN's row of the same time.
-    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL
+    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE]
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
-        the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d.
+        the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d;
+        with --positions also every grain's DEM position (/mech/position of the last snapshot,
+        matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe).
 Prints what it compared; exits 1 on a failure."""
 import csv
+import glob
 import math
 import os
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "src", "plot"))
@@ -33,6 +37,28 @@ def rows(run):
     with open(os.path.join(run, "retention.csv")) as f:
         return [{k: (v if k == "phase" else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(l for l in f if not l.startswith("#"))]
+
+
+def last_positions(helper, run):
+    """{grain id: (x, y, z)} of the run's last snapshot and its box lengths."""
+    path = sorted(glob.glob(os.path.join(run, "snapshots", "state_*.h5")))[-1]
+    out = subprocess.run([helper, "--values", path, "/grains/id", "/mech/position"],
+                         capture_output=True, text=True, timeout=120, check=True).stdout
+    vals = {}
+    for line in out.splitlines():
+        name, text = line.split("\t")
+        vals[name] = text.split()
+    ids = [int(float(v)) for v in vals["/grains/id"]]
+    x = [float(v) for v in vals["/mech/position"]]
+    listing = subprocess.run([helper, "--list", path], capture_output=True, text=True,
+                             timeout=120, check=True).stdout
+    attrs = {}
+    for line in listing.splitlines():
+        parts = line.split("\t")
+        if len(parts) > 3 and parts[1] == "/" and parts[2] == "attributes":
+            attrs = dict(kv.split("=", 1) for kv in parts[3].split())
+    box = [float(attrs["box_" + c]) for c in "xyz"]
+    return {g: x[3 * k:3 * k + 3] for k, g in enumerate(ids)}, box
 
 
 def identities(table, failures):
@@ -132,6 +158,23 @@ def main(argv):
               f"relative, max_displacement {d_x:.3g} d")
         if d_t > 1e-9 or d_psi > psi_tol or d_p > 10 * psi_tol or d_x > pos_tol:
             failures.append("the rank counts disagree beyond the tolerances")
+        if "--positions" in argv:
+            helper = argv[argv.index("--positions") + 1]
+            xa, box = last_positions(helper, argv[2])
+            xb, _ = last_positions(helper, argv[3])
+            if set(xa) != set(xb):
+                failures.append("the last snapshots hold different grains")
+            worst, grain = 0.0, None
+            for g in xa:
+                d = [xa[g][c] - xb[g][c] for c in range(3)]
+                d = [v - box[c] * round(v / box[c]) for c, v in enumerate(d)]
+                dist = math.sqrt(sum(v * v for v in d))
+                if dist > worst:
+                    worst, grain = dist, g
+            print(f"positions of the last snapshot: {len(xa)} grains, largest difference {worst:.3g} d "
+                  f"(grain {grain})")
+            if worst > pos_tol:
+                failures.append(f"grain {grain} differs by {worst:.3g} d")
     else:
         failures.append("unknown mode " + mode)
     for f in failures:

@@ -2,11 +2,13 @@
 #   mech_frozen_check        the frozen boundary run of ranks_np1: no DEM step, eq. 6 = eq. 7
 #   mech_quasistatic_*       the same run with the grains relaxing after every step: its loop
 #                            within 1 % of the frozen one, the skeleton barely moving
-#   mech_ranks_np1|np2       fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1 and
-#                            2 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-6
-#                            relative (measured 3e-10 and 2e-6 -> bound 1e-5 below), the largest
-#                            displacement within 1e-4 d (measured 3e-5 d; the issue's 1e-8 d is
-#                            not met: README "Coupled mechanics", Known limitations)
+#   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
+#                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
+#                            relative (measured at 2/3 ranks 2e-11/8e-11 and 1.1e-8/1.1e-8),
+#                            the largest displacement and every grain's position in the last
+#                            snapshot within 5e-6 d (measured 2.7e-7/9.8e-7 d and 5.2e-8/8.2e-9
+#                            d; 2.8e-5 d with the kinetic-energy rest test alone; the issue's
+#                            1e-8 d is not met: README "Coupled mechanics", Known limitations)
 add_test(NAME mech_frozen_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py frozen ${RD}/ranks_np1)
 set_tests_properties(mech_frozen_check PROPERTIES FIXTURES_REQUIRED ranks_np1)
 add_test(NAME mech_quasistatic_run
@@ -26,8 +28,10 @@ foreach(np 1 2)
                        ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np})
 endforeach()
 add_test(NAME mech_ranks_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np2 1e-6 1e-4)
-set_tests_properties(mech_ranks_compare PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np2")
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np2 1e-6 5e-6
+          --positions $<TARGET_FILE:wetpack_h5_describe>)
+set_tests_properties(mech_ranks_compare PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np2"
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
 # The same at 3 ranks.
 add_test(NAME mech_ranks_np3
   COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 3 ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
@@ -36,8 +40,10 @@ add_test(NAME mech_ranks_np3
 set_tests_properties(mech_ranks_np3 PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_ranks_np3
                      ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 3)
 add_test(NAME mech_ranks_compare_np3
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np3 1e-6 1e-4)
-set_tests_properties(mech_ranks_compare_np3 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np3")
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np3 1e-6 5e-6
+          --positions $<TARGET_FILE:wetpack_h5_describe>)
+set_tests_properties(mech_ranks_compare_np3 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np3"
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
 
 # A stress-controlled box (isotropic servo) on a short wetting, 0.5 to 0.55: p_net held at the
 # target on every step at rest, the box swelling, strain and porosity tied.
@@ -89,6 +95,19 @@ set_tests_properties(mech_restart_continue PROPERTIES FIXTURES_REQUIRED mech_ran
 add_test(NAME mech_restart_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_ranks_np1 ${RD}/mech_restart_b)
 set_tests_properties(mech_restart_check PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_restart_b")
+# The same at 2 ranks (mech_ranks_np2's second snapshot): each rank reads one block of every
+# /mech table and of the geometry file's positions and sends the rows to the grains' owners
+# (mech/owner_rows.hpp), so the continuation must still repeat the 2-rank run bit for bit.
+add_test(NAME mech_restart_continue_np2
+  COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 2 ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
+          -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
+          -mech_mode quasistatic -output_snapshot_every 10
+          -initial_state ${RD}/mech_ranks_np2/snapshots/state_0001.h5 -output_dir ${RD}/mech_restart_np2)
+set_tests_properties(mech_restart_continue_np2 PROPERTIES FIXTURES_REQUIRED mech_ranks_np2
+                     FIXTURES_SETUP mech_restart_np2 ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 2)
+add_test(NAME mech_restart_check_np2
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_ranks_np2 ${RD}/mech_restart_np2)
+set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np2;mech_restart_np2")
 
 # The coupled mechanics on a rank grid split along x (the 3-D decomposition): a wide 400-grain
 # sample (8.7 x 8.7 x 4.4 diameters) at 1 rank and at 2 ranks cut 2x1x1. The DEM keeps its

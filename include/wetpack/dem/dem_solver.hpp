@@ -118,6 +118,21 @@ public:
   /// Σ ½ m v² + ½ I ω² of all grains alone (reproducible, collective): stats() without the
   /// contact loop, for frequent rest checks.
   double kinetic_energy(const Particles& p) const;
+  /// Force balance of the last force evaluation (collective, reproducible across rank
+  /// counts): the largest unbalanced load of an owned grain, max_i max(|F_i|, |T_i| / R_i),
+  /// with F, T the resultant force and torque before Cundall's global damping, over the mean
+  /// Hertz normal force of the touching pairs at the current positions. YADE's unbalanced-force
+  /// ratio with the largest grain in place of the mean one (LAMMPS' max-norm force tolerance,
+  /// made dimensionless). Needs set_track_unbalanced(true) before that evaluation (RunError
+  /// otherwise). Without any contact: 0 when nothing is unbalanced, +inf otherwise.
+  double unbalanced_force_ratio(const Particles& p) const;
+  /// Record the largest unbalanced load at every force evaluation (unbalanced_force_ratio).
+  void set_track_unbalanced(bool on) { track_unbalanced_ = on; }
+  /// With `on`, every step ends by removing the mass-weighted mean velocity of all grains
+  /// (reproducible sum): the rigid translation of a periodic sample, which nothing resists and
+  /// which Cundall's global damping (not momentum-conserving) feeds. For relaxations to rest;
+  /// a dynamic run conserves momentum by itself. Collective.
+  void set_zero_momentum(bool on) { zero_momentum_ = on; }
   /// Writes the per-entry spring history back into p.springs (sorted by other id). step()
   /// alone leaves p.springs stale; run(), setup() and every rebuild keep it current.
   void store_springs(Particles& p) const;
@@ -205,10 +220,14 @@ private:
   Vec3 moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
                    std::size_t n_touch);           // pass 3 of compute_forces for grain i
   void add_extra_forces_and_damping(Particles& p); // tail of compute_forces
+  void remove_mean_velocity(Particles& p) const;   // zero_momentum_: after a step
 
   geometry::Box box_;
   parallel::Decomposition& decomp_; // not owned
   bool keep_owners_ = false;
+  bool track_unbalanced_ = false, zero_momentum_ = false;
+  double max_unbalanced_ = -1.0; ///< local max(|F|, |T|/R) before damping (−1: not tracked)
+  double total_mass_ = 0.0;      ///< of all grains (setup) [mass]
   DemParams params_;
   ContactModel model_;
   NeighborList list_;

@@ -43,7 +43,10 @@ struct RelaxResult {
   bool at_rest = false;                  ///< below the threshold before max_substeps
   bool owners_changed = false; ///< a grain changed rank (none should: DemSolver keeps owners)
   bool box_changed = false;    ///< the servo moved the box
+  bool retessellated = false;  ///< the scene re-tessellated after it (bridges rebuilt)
   double stress_error = 0.0;   ///< servoed stress − target at the end [stress]
+  /// Largest unbalanced force over the mean contact force at the last rest test (−1: none ran)
+  double unbalanced = -1.0;
 };
 
 /// Mean stresses of a state, compression positive (README "Stresses").
@@ -68,8 +71,11 @@ public:
   /// (velocities zeroed). Collective.
   void start();
   /// Bonds from `flow`'s committed bridges, then, from rest (velocities zeroed: hydraulic and
-  /// DEM times are unrelated in this mode), DEM steps until the kinetic energy per grain
-  /// is below the threshold (checked every check_every steps) or max_substeps. Collective.
+  /// DEM times are unrelated in this mode; the mean velocity removed after every DEM step),
+  /// DEM steps until, at a check (every check_every steps), the kinetic energy per grain is
+  /// below the threshold and the largest unbalanced force is at most force_tolerance times
+  /// the mean contact force (DemSolver::unbalanced_force_ratio; and, with a servo, the stress
+  /// within its tolerance), or max_substeps. Collective.
   RelaxResult relax(transport::FlowProblem& flow);
   /// Dynamic mode: bonds from `flow`'s committed bridges, then DEM steps (velocities kept, no
   /// rest test) until the DEM clock has caught up with the hydraulic clock advanced by

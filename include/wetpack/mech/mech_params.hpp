@@ -32,10 +32,12 @@ struct MechParams {
   double ke_threshold = 1e-12;      ///< rest: kinetic energy per grain below this [energy]
   std::int64_t max_substeps = 5000; ///< DEM steps per hydraulic step at most (counted)
   std::int64_t check_every = 25;    ///< DEM steps between kinetic-energy checks
-  double retess_fraction = 0.05;    ///< re-tessellate beyond this × mean radius of motion [-]
-  bool friction_capillary = true;   ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
-  double global_damping = 0.3;      ///< Cundall damping of the relaxation [-]
-  double fill_margin = 0.01;        ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
+  /// rest: largest unbalanced force of a grain ≤ this × mean contact force [-]
+  double force_tolerance = 1e-3;
+  double retess_fraction = 0.05;  ///< re-tessellate beyond this × mean radius of motion [-]
+  bool friction_capillary = true; ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
+  double global_damping = 0.3;    ///< Cundall damping of the relaxation [-]
+  double fill_margin = 0.01;      ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
   BoxControl box = BoxControl::Fixed;
   StressPath path = StressPath::Isotropic;
   double stress_target = 0.0;     ///< net stress to hold, compression positive [stress]
