@@ -128,20 +128,27 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
 void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
   transport::TransportState s = flow.state();
   const geometry::CellGraph& g = flow.graph();
-  const mech::OverfillResult r = mech::redistribute_overfill(
-      g.face_begin, g.face_cell, s.water, std::span<const double>(g.void_volume.data(), g.n_owned),
-      mech_.fill_margin);
+  const std::span<const double> voids(g.void_volume.data(), g.n_owned);
+  const mech::OverfillResult r =
+      mech::redistribute_overfill(g.face_begin, g.face_cell, s.water, voids, mech_.fill_margin);
   long long cells = r.cells;
   double amounts[2] = {r.moved, r.left};
   MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, amounts, 2, MPI_DOUBLE, MPI_SUM, comm_);
   if (cells == 0)
     return;
+  if (amounts[1] > 0.0) { // what the same rank could not hold goes to neighbours elsewhere
+    const mech::OverfillResult across = mech::redistribute_overfill_across(
+        comm_, g.face_begin, g.face_cell, g.gid, s.water, voids, mech_.fill_margin);
+    double more[2] = {across.moved, across.left};
+    MPI_Allreduce(MPI_IN_PLACE, more, 2, MPI_DOUBLE, MPI_SUM, comm_);
+    amounts[0] += more[0];
+    amounts[1] = more[1];
+  }
   if (amounts[1] > 0.0)
     throw RunError("coupled mechanics: after a re-tessellation " + std::to_string(cells) +
                    " cells hold more water than their void allows (-mech_fill_margin) and " +
-                   std::to_string(amounts[1]) +
-                   " of it has no room in their neighbours on the same rank");
+                   std::to_string(amounts[1]) + " of it has no room in their neighbours");
   flow.restore_state(s); // bridges and angles kept, V_br^n rebuilt with the moved water
   overfilled_cells_ += cells;
   overfill_moved_ += amounts[0];

@@ -4,7 +4,9 @@
 // touching grains: exactly 1, with or without damping acting); the zero-momentum option
 // removes the rigid drift that Cundall's damping gives a periodic sample (which drifts without
 // it); rows read in one block per rank reach the owners of their grain ids
-// (mech/owner_rows.hpp), each rank receiving exactly its grains' rows, in file order.
+// (mech/owner_rows.hpp), each rank receiving exactly its grains' rows, in file order; the
+// excess water of an overfilled cell reaches its neighbour on another rank (mech/overfill.hpp),
+// conserved, no cell pushed over its cap, the rest reported.
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
@@ -14,6 +16,7 @@
 
 #include "wetpack/dem/dem_solver.hpp"
 #include "wetpack/dem/insertion.hpp"
+#include "wetpack/mech/overfill.hpp"
 #include "wetpack/mech/owner_rows.hpp"
 
 using namespace wetpack;
@@ -144,5 +147,45 @@ TEST_CASE("Rows read in blocks reach the owners of their grain ids, in file orde
   for (std::size_t k = 0; k < mine.size(); ++k) {
     CHECK(mine[k].id == expected_order[k]);
     CHECK(mine[k].value == 10.0 * static_cast<double>(mine[k].id) + 0.5);
+  }
+}
+
+TEST_CASE("Overfilled cells give their excess to neighbours on other ranks", "[mpi][mech]") {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  // A ring over the ranks: rank r owns cells A = 2r (void 1) and B = 2r + 1 (void 2); A's only
+  // face is the B of rank r + 1, B's the A of rank r - 1 (one rank: its own B and A).
+  const int next = (rank + 1) % size, prev = (rank + size - 1) % size;
+  std::vector<std::int64_t> gid = {2 * rank, 2 * rank + 1};
+  std::vector<int> begin = {0, 1, 2}, cell;
+  if (size == 1) {
+    cell = {1, 0};
+  } else {
+    gid.push_back(2 * next + 1);
+    gid.push_back(2 * prev);
+    cell = {2, 3};
+  }
+  const std::vector<double> voids = {1.0, 2.0};
+  const double margin = 0.01;
+  for (const double b_water : {0.5, 1.78}) { // room 1.48 (takes all), 0.2 (takes part)
+    std::vector<double> V = {1.3, b_water};
+    double before = V[0] + V[1];
+    MPI_Allreduce(MPI_IN_PLACE, &before, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    const mech::OverfillResult local = mech::redistribute_overfill(begin, cell, V, voids, margin);
+    const mech::OverfillResult across =
+        mech::redistribute_overfill_across(MPI_COMM_WORLD, begin, cell, gid, V, voids, margin);
+    double after = V[0] + V[1];
+    MPI_Allreduce(MPI_IN_PLACE, &after, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    INFO("ranks " << size << ", B water " << b_water);
+    CHECK(std::abs(after - before) <= 1e-15 * before);
+    const double room = 0.99 * 2.0 - b_water, moved = std::min(0.31, room);
+    CHECK(local.moved + across.moved == Approx(moved).epsilon(1e-14));
+    CHECK(V[0] == Approx(1.3 - moved).epsilon(1e-14));
+    CHECK(V[1] == Approx(b_water + moved).epsilon(1e-14));
+    CHECK(V[1] <= 0.99 * 2.0 * (1.0 + 1e-15));
+    CHECK(across.left == Approx(0.31 - moved).margin(1e-14));
+    if (size > 1)
+      CHECK(local.moved == 0.0); // a neighbour on another rank took nothing in the first pass
   }
 }

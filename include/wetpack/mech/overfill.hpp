@@ -1,10 +1,14 @@
 // Water of a cell whose void shrank below it (grains moved, the cell was re-tessellated):
 // the excess over (1 − margin) V_void moves to the cell's face neighbours in proportion to
 // their free void (1 − margin) V_void,j − V_w,j, in one pass, conserving water (issue
-// "coupled mechanics", item 2). Pure function on the owned cells of one rank: a neighbour on
-// another rank (a ghost) takes nothing, and what the owned neighbours cannot hold stays
-// (reported, so the caller can stop with a message).
+// "coupled mechanics", item 2). redistribute_overfill is a pure function on the owned cells of
+// one rank: a neighbour on another rank (a ghost) takes nothing there, and what the owned
+// neighbours cannot hold stays (reported). redistribute_overfill_across then offers that rest
+// to the neighbours on other ranks (collective); what no neighbour can hold is reported, so
+// the caller can stop with a message.
 #pragma once
+#include <mpi.h>
+
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -25,5 +29,18 @@ struct OverfillResult {
 OverfillResult redistribute_overfill(std::span<const int> face_begin,
                                      std::span<const int> face_cell, std::span<double> V,
                                      std::span<const double> void_volume, double margin);
+
+/// The second pass, after redistribute_overfill on every rank: the excess still above the cap
+/// of each owned cell moves to its ghost neighbours (cells of other ranks; `gid` holds the
+/// grain id of every local cell, owned then ghost) in proportion to their free void, which each
+/// owner reports after its own first pass. An owner asked for more than its free void by
+/// several cells accepts the same fraction of every request, so no cell is pushed over its
+/// cap; each sender removes exactly what was accepted (water conserved). Returns this rank's
+/// moved (sent) water and what stays above the caps (`cells` counts the owned cells that
+/// sent). Collective.
+OverfillResult redistribute_overfill_across(MPI_Comm comm, std::span<const int> face_begin,
+                                            std::span<const int> face_cell,
+                                            std::span<const std::int64_t> gid, std::span<double> V,
+                                            std::span<const double> void_volume, double margin);
 
 } // namespace wetpack::mech
