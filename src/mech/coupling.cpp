@@ -114,10 +114,8 @@ MechCoupling::MechCoupling(dem::Particles& grains, parallel::Decomposition& deco
       law_(bridge_bond_law(water)), box_(box) {
   const bool quasistatic = mech.mode == MechMode::Quasistatic;
   solver_.set_global_damping(quasistatic ? mech.global_damping : dem.global_damping);
-  // A relaxation to rest: no rigid drift of the periodic sample (Cundall's damping does not
-  // conserve momentum), and the force balance of every evaluation recorded for the rest test.
-  solver_.set_zero_momentum(quasistatic);
-  solver_.set_track_unbalanced(quasistatic);
+  // The force balance of every evaluation is recorded for the rest test of relax().
+  solver_.set_track_unbalanced(true);
   // The flow's cells are the owned grains until the next tessellation: no grain changes rank
   // in between, so when the sample is re-tessellated does not depend on the rank grid.
   solver_.set_keep_owners(true);
@@ -140,13 +138,12 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
   RelaxResult r;
   const std::vector<std::int64_t> owners_before = owned_ids();
   at_rest(); // a sequence of equilibria: no velocity is carried from one to the next
+  // No rigid drift of the periodic sample while it relaxes (Cundall's damping does not conserve
+  // momentum); a dynamic run's own steps (advance) keep their momentum as it is.
+  solver_.set_zero_momentum(true);
   set_bridge_bonds(flow);
   const bool servoed = mech_.box == BoxControl::Stress;
-  double p_air = 0.0;
-  if (servoed) {
-    const transport::SampleState s = flow.sample_state();
-    p_air = s.sum_du_V != 0.0 ? -s.sum_du_V / s.cell_volume : 0.0;
-  }
+  const double p_air = servoed ? held_air_pressure(flow) : 0.0;
   const geometry::Box box_before = box_;
   for (;;) {
     const std::int64_t n = std::min(mech_.check_every, mech_.max_substeps - r.substeps);
@@ -167,6 +164,7 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
     if (r.substeps >= mech_.max_substeps)
       break;
   }
+  solver_.set_zero_momentum(false);
   solver_.store_springs(grains_);
   r.owners_changed = owners_changed(owners_before);
   r.box_changed = box_.length.x != box_before.length.x || box_.length.y != box_before.length.y ||
@@ -179,8 +177,8 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
 
 void MechCoupling::resume(transport::FlowProblem& flow,
                           const std::unordered_map<std::int64_t, Vec3>& reference, double clock_lag,
-                          std::int64_t relaxations, std::int64_t substeps,
-                          std::int64_t not_at_rest) {
+                          std::int64_t relaxations, std::int64_t substeps, std::int64_t not_at_rest,
+                          std::int64_t servo_phase) {
   solver_.setup(grains_, false); // the histories as stored, not advanced once more
   set_bridge_bonds(flow, false);
   long long n = static_cast<long long>(grains_.n_owned);
@@ -191,6 +189,7 @@ void MechCoupling::resume(transport::FlowProblem& flow,
   relaxations_ = relaxations;
   total_substeps_ = substeps;
   not_at_rest_ = not_at_rest;
+  servo_phase_ = servo_phase;
   started_ = true;
 }
 
@@ -208,16 +207,33 @@ RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration)
   clock_lag_ += duration;
   const double dt = solver_.dt();
   const auto n = static_cast<std::int64_t>(std::floor(clock_lag_ / dt));
-  for (std::int64_t k = 0; k < n; ++k)
+  // A stress-controlled box: the servo acts every check_every DEM steps of the DEM clock (the
+  // count carries over from one hydraulic step to the next), on the held water's air pressure.
+  const bool servoed = mech_.box == BoxControl::Stress;
+  const double p_air = servoed ? held_air_pressure(flow) : 0.0;
+  const geometry::Box box_before = box_;
+  for (std::int64_t k = 0; k < n; ++k) {
     solver_.step(grains_);
+    if (servoed && ++servo_phase_ >= mech_.check_every) {
+      servo_phase_ = 0;
+      r.stress_error = servo(p_air);
+    }
+  }
   clock_lag_ -= static_cast<double>(n) * dt;
   solver_.store_springs(grains_);
   r.substeps = n;
   r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
   r.owners_changed = owners_changed(owners_before);
+  r.box_changed = box_.length.x != box_before.length.x || box_.length.y != box_before.length.y ||
+                  box_.length.z != box_before.length.z;
   total_substeps_ += n;
   ++relaxations_;
   return r;
+}
+
+double MechCoupling::held_air_pressure(transport::FlowProblem& flow) const {
+  const transport::SampleState s = flow.sample_state();
+  return s.sum_du_V != 0.0 ? -s.sum_du_V / s.cell_volume : 0.0;
 }
 
 double MechCoupling::max_displacement() const {

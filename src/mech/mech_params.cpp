@@ -92,9 +92,9 @@ MechParams read_mech_params(OptionReader& opts) {
     if (opts.was_set(name) && p.box == BoxControl::Fixed)
       throw InputError(std::string("option -") + name +
                        " needs -mech_box stress (the box is fixed)");
-  if (p.box == BoxControl::Stress && p.mode != MechMode::Quasistatic)
-    throw InputError("option -mech_box stress needs -mech_mode quasistatic (" +
-                     std::string(to_string(p.mode)) + " grains do not follow a servo here)");
+  if (p.box == BoxControl::Stress && p.mode == MechMode::Frozen)
+    throw InputError("option -mech_box stress needs moving grains (-mech_mode quasistatic or "
+                     "dynamic; frozen grains do not follow a servo)");
 
   return p;
 }

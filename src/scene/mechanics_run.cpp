@@ -353,6 +353,7 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put_int("settle_substeps", settle_substeps_);
   put_int("overfilled_cells", overfilled_cells_);
   put_int("last_substeps", last_substeps_);
+  put_int("servo_phase", coupling_->servo_phase());
 }
 
 void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem& flow) {
@@ -452,8 +453,11 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
   last_substeps_ = get_int("last_substeps");
   {
     StageGuard stage(log_stage("DEM"));
+    // servo_phase: absent in snapshots written before the dynamic servo (0 then).
+    const std::int64_t servo_phase =
+        f.has_attribute(md::kGroup, "servo_phase") ? get_int("servo_phase") : 0;
     coupling_->resume(flow, reference, get("clock_lag"), get_int("relaxations"),
-                      get_int("substeps"), get_int("not_at_rest"));
+                      get_int("substeps"), get_int("not_at_rest"), servo_phase);
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }

@@ -8,9 +8,11 @@
         the same identities; every step after the first relaxed (dem_steps > 0); the loop error
         against the frozen run <= LOOP_TOL; the load-bearing grains (>= 4 contacts at the
         start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded).
-    check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS [--zz]
+    check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS [--zz] [--min-steps N] [--like RUN2 TOL2]
         a stress-controlled box: on every row after the first whose relaxation ended before
-        MAX_SUBSTEPS, p_net (isotropic; with --zz sigma_zz_net, oedometric) within TOL of TARGET; the box moved (porosity changed);
+        MAX_SUBSTEPS (and, with --min-steps, ran at least N DEM steps: a dynamic run's servo acts
+        every -mech_check_every steps), p_net (isotropic; with --zz sigma_zz_net, oedometric)
+        within TOL of TARGET; with --like, the last porosity within TOL2 of RUN2's; the box moved (porosity changed);
         volumetric strain and porosity tied by a constant solid volume,
         1 - V/V0 = 1 - (1 - n0)/(1 - n), to 1e-12. Prints the porosity change along each phase.
     check_mechanics.py restart RUN RESTARTED_RUN
@@ -109,7 +111,15 @@ def main(argv):
             failures.append("p_eff never changed: the grains did not respond")
     elif mode == "stress":
         target, tol, cap = float(argv[3]), float(argv[4]), float(argv[5])
-        held = [r for r in a[1:] if r["dem_steps"] < cap]
+        min_steps = float(argv[argv.index("--min-steps") + 1]) if "--min-steps" in argv else 0
+        held = [r for r in a[1:] if min_steps <= r["dem_steps"] < cap]
+        if "--like" in argv:
+            other = rows(argv[argv.index("--like") + 1])
+            like_tol = float(argv[argv.index("--like") + 2])
+            d_n = abs(a[-1]["porosity"] - other[-1]["porosity"])
+            print(f"last porosity {a[-1]['porosity']:.6f} against {other[-1]['porosity']:.6f}: {d_n:.3g}")
+            if not d_n <= like_tol:
+                failures.append(f"last porosity {d_n:.3g} from the other run's")
         column = "sigma_zz_net" if "--zz" in argv else "p_net"
         worst = max(abs(r[column] - target) for r in held)
         n0 = a[0]["porosity"]

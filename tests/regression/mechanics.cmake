@@ -55,6 +55,19 @@ set_tests_properties(mech_stress_run PROPERTIES FIXTURES_REQUIRED packing FIXTUR
 add_test(NAME mech_stress_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/mech_stress 0.02 1e-4 5000)
 set_tests_properties(mech_stress_check PROPERTIES FIXTURES_REQUIRED mech_stress)
+# The same servo in dynamic mode (every -mech_check_every DEM steps of the DEM clock): on every
+# step long enough for the servo to have acted (>= 100 DEM steps) p_net within 2e-4 of the
+# target (measured 1.04e-4; the first short steps, 4-30 DEM steps, are off by up to 6e-4), and
+# the last porosity within 1e-4 of the quasistatic run's (measured 2.7e-6).
+add_test(NAME mech_stress_dynamic_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
+          -mech_box stress -mech_stress_target 0.02 -output_dir ${RD}/mech_stress_dynamic)
+set_tests_properties(mech_stress_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_stress_dynamic
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_stress_dynamic_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/mech_stress_dynamic 0.02 2e-4 1e12
+          --min-steps 100 --like ${RD}/mech_stress 1e-4)
+set_tests_properties(mech_stress_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_stress_dynamic;mech_stress")
 
 # The drying and collapse scenes, reduced (500 grains); slow (30-60 s each): ctest -L slow.
 foreach(scene drying collapse)

@@ -79,7 +79,8 @@ public:
   RelaxResult relax(transport::FlowProblem& flow);
   /// Dynamic mode: bonds from `flow`'s committed bridges, then DEM steps (velocities kept, no
   /// rest test) until the DEM clock has caught up with the hydraulic clock advanced by
-  /// `duration` [time] (whole DEM steps: the remainder carries over). Collective.
+  /// `duration` [time] (whole DEM steps: the remainder carries over). With a stress-controlled
+  /// box the servo acts every check_every DEM steps (counted across calls). Collective.
   RelaxResult advance(transport::FlowProblem& flow, double duration);
   /// Largest displacement of a grain since start() [length] (collective, exact max).
   double max_displacement() const;
@@ -95,8 +96,10 @@ public:
   /// are not: their histories would advance).
   void resume(transport::FlowProblem& flow, const std::unordered_map<std::int64_t, Vec3>& reference,
               double clock_lag, std::int64_t relaxations, std::int64_t substeps,
-              std::int64_t not_at_rest);
+              std::int64_t not_at_rest, std::int64_t servo_phase);
   double clock_lag() const { return clock_lag_; }
+  /// DEM steps since the last servo update of a dynamic run (restart).
+  std::int64_t servo_phase() const { return servo_phase_; }
   /// Drops the DEM's ghosts from the grains (before a tessellation or a snapshot).
   void drop_ghosts();
 
@@ -116,6 +119,8 @@ private:
   /// Stress-controlled box: one servo update from the current net stress (air pressure
   /// `p_air` of the held water); returns the stress error it acted on. Collective.
   double servo(double p_air);
+  /// −Σ Δu V_cell / V of `flow`'s committed state (0 while no cell holds excess air).
+  double held_air_pressure(transport::FlowProblem& flow) const;
   dem::Particles& grains_;
   parallel::Decomposition& decomp_;
   MechParams mech_;
@@ -123,8 +128,9 @@ private:
   dem::DemSolver solver_;
   dem::BondLaw law_;
   bool started_ = false;
-  std::int64_t n_global_ = 1; ///< grains on all ranks
-  double clock_lag_ = 0.0;    ///< hydraulic time the DEM has still to cover (dynamic) [time]
+  std::int64_t n_global_ = 1;    ///< grains on all ranks
+  double clock_lag_ = 0.0;       ///< hydraulic time the DEM has still to cover (dynamic) [time]
+  std::int64_t servo_phase_ = 0; ///< DEM steps since the last servo update (dynamic)
   /// Bonds from the committed bridges (owned grains must be the graph's owned cells).
   void set_bridge_bonds(transport::FlowProblem& flow, bool evaluate = true);
   std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
