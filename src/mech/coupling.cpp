@@ -155,9 +155,13 @@ RelaxResult MechCoupling::relax(transport::FlowProblem& flow) {
       r.stress_error = servo(p_air);
     // At rest: slow, in force balance (checked only once slow: the ratio costs a contact
     // loop) and, with a servo, at the target stress.
-    if (r.kinetic_energy_per_grain < mech_.ke_threshold &&
-        !(std::abs(r.stress_error) > mech_.stress_tolerance) &&
-        (r.unbalanced = solver_.unbalanced_force_ratio(grains_)) <= mech_.force_tolerance) {
+    bool rest = r.kinetic_energy_per_grain < mech_.ke_threshold &&
+                !(std::abs(r.stress_error) > mech_.stress_tolerance);
+    if (rest) {
+      r.unbalanced = solver_.unbalanced_force_ratio(grains_);
+      rest = r.unbalanced <= mech_.force_tolerance;
+    }
+    if (rest) {
       r.at_rest = true;
       break;
     }
