@@ -131,6 +131,7 @@ void MechCoupling::start() {
   x_start_.clear();
   for (std::size_t i = 0; i < grains_.n_owned; ++i)
     x_start_[grains_.id[i]] = grains_.x[i];
+  tess_box_ = box_;
   started_ = true;
 }
 

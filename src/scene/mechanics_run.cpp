@@ -282,12 +282,24 @@ void MechanicsRun::restore_tessellation_positions(MPI_Comm comm, const std::stri
   }
   const std::string problem = missing_grain(p, found, geometry);
   require_collective(comm, problem.empty(), problem);
-  geometry::Box box;
+  // The cells were tessellated in the box of that tessellation; a servo may have changed the
+  // box since (snapshots before it was stored: the current box).
+  geometry::Box box, tess;
   box.length = {f.read_double_attribute("/", "box_x"), f.read_double_attribute("/", "box_y"),
                 f.read_double_attribute("/", "box_z")};
-  sample.decomposition().set_box(box);
-  sample.set_box(box);
+  tess = box;
+  if (f.has_attribute(md::kGroup, "tess_box_x"))
+    tess.length = {f.read_double_attribute(md::kGroup, "tess_box_x"),
+                   f.read_double_attribute(md::kGroup, "tess_box_y"),
+                   f.read_double_attribute(md::kGroup, "tess_box_z")};
+  sample.decomposition().set_box(tess);
+  sample.set_box(tess);
   sample.tessellate();
+  if (tess.length.x != box.length.x || tess.length.y != box.length.y ||
+      tess.length.z != box.length.z) {
+    sample.decomposition().set_box(box);
+    sample.set_box(box);
+  }
 }
 
 void MechanicsRun::write_restart(io::H5File& f) {
@@ -341,6 +353,9 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put("box0_x", box_start_.length.x);
   put("box0_y", box_start_.length.y);
   put("box0_z", box_start_.length.z);
+  put("tess_box_x", coupling_->tessellation_box().length.x);
+  put("tess_box_y", coupling_->tessellation_box().length.y);
+  put("tess_box_z", coupling_->tessellation_box().length.z);
   put("max_displacement", max_displacement_);
   put("max_displacement_skeleton", max_displacement_skeleton_);
   put("settle_displacement", settle_displacement_);
@@ -458,6 +473,10 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
         f.has_attribute(md::kGroup, "servo_phase") ? get_int("servo_phase") : 0;
     coupling_->resume(flow, reference, get("clock_lag"), get_int("relaxations"),
                       get_int("substeps"), get_int("not_at_rest"), servo_phase);
+    coupling_->set_tessellation_box(sample_.box()); // as read by restore_tessellation_positions
+    if (f.has_attribute(md::kGroup, "tess_box_x"))
+      coupling_->set_tessellation_box(
+          geometry::Box{{get("tess_box_x"), get("tess_box_y"), get("tess_box_z")}});
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }

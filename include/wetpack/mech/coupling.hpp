@@ -106,6 +106,10 @@ public:
   const dem::DemSolver& solver() const { return solver_; }
   /// The current box (changed by the servo of a stress-controlled box).
   const geometry::Box& box() const { return box_; }
+  /// The box at the last start() (the last tessellation): the cells' box, which a restart
+  /// tessellates in before it takes the current box.
+  const geometry::Box& tessellation_box() const { return tess_box_; }
+  void set_tessellation_box(const geometry::Box& box) { tess_box_ = box; }
   const MechParams& params() const { return mech_; }
   std::int64_t total_substeps() const { return total_substeps_; }
   std::int64_t relaxations() const { return relaxations_; }
@@ -135,6 +139,7 @@ private:
   void set_bridge_bonds(transport::FlowProblem& flow, bool evaluate = true);
   std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
   geometry::Box box_;
+  geometry::Box tess_box_; ///< box_ at the last start()
   std::int64_t total_substeps_ = 0, relaxations_ = 0, not_at_rest_ = 0;
 };
 
