@@ -43,7 +43,10 @@ struct RelaxResult {
   bool at_rest = false;                  ///< below the threshold before max_substeps
   bool owners_changed = false; ///< a grain changed rank (none should: DemSolver keeps owners)
   bool box_changed = false;    ///< the servo moved the box
+  bool retessellated = false;  ///< the scene re-tessellated after it (bridges rebuilt)
   double stress_error = 0.0;   ///< servoed stress − target at the end [stress]
+  /// Largest unbalanced force over the mean contact force at the last rest test (−1: none ran)
+  double unbalanced = -1.0;
 };
 
 /// Mean stresses of a state, compression positive (README "Stresses").
@@ -68,12 +71,16 @@ public:
   /// (velocities zeroed). Collective.
   void start();
   /// Bonds from `flow`'s committed bridges, then, from rest (velocities zeroed: hydraulic and
-  /// DEM times are unrelated in this mode), DEM steps until the kinetic energy per grain
-  /// is below the threshold (checked every check_every steps) or max_substeps. Collective.
+  /// DEM times are unrelated in this mode; the mean velocity removed after every DEM step),
+  /// DEM steps until, at a check (every check_every steps), the kinetic energy per grain is
+  /// below the threshold and the largest unbalanced force is at most force_tolerance times
+  /// the mean contact force (DemSolver::unbalanced_force_ratio; and, with a servo, the stress
+  /// within its tolerance), or max_substeps. Collective.
   RelaxResult relax(transport::FlowProblem& flow);
   /// Dynamic mode: bonds from `flow`'s committed bridges, then DEM steps (velocities kept, no
   /// rest test) until the DEM clock has caught up with the hydraulic clock advanced by
-  /// `duration` [time] (whole DEM steps: the remainder carries over). Collective.
+  /// `duration` [time] (whole DEM steps: the remainder carries over). With a stress-controlled
+  /// box the servo acts every check_every DEM steps (counted across calls). Collective.
   RelaxResult advance(transport::FlowProblem& flow, double duration);
   /// Largest displacement of a grain since start() [length] (collective, exact max).
   double max_displacement() const;
@@ -89,14 +96,20 @@ public:
   /// are not: their histories would advance).
   void resume(transport::FlowProblem& flow, const std::unordered_map<std::int64_t, Vec3>& reference,
               double clock_lag, std::int64_t relaxations, std::int64_t substeps,
-              std::int64_t not_at_rest);
+              std::int64_t not_at_rest, std::int64_t servo_phase);
   double clock_lag() const { return clock_lag_; }
+  /// DEM steps since the last servo update of a dynamic run (restart).
+  std::int64_t servo_phase() const { return servo_phase_; }
   /// Drops the DEM's ghosts from the grains (before a tessellation or a snapshot).
   void drop_ghosts();
 
   const dem::DemSolver& solver() const { return solver_; }
   /// The current box (changed by the servo of a stress-controlled box).
   const geometry::Box& box() const { return box_; }
+  /// The box at the last start() (the last tessellation): the cells' box, which a restart
+  /// tessellates in before it takes the current box.
+  const geometry::Box& tessellation_box() const { return tess_box_; }
+  void set_tessellation_box(const geometry::Box& box) { tess_box_ = box; }
   const MechParams& params() const { return mech_; }
   std::int64_t total_substeps() const { return total_substeps_; }
   std::int64_t relaxations() const { return relaxations_; }
@@ -110,6 +123,8 @@ private:
   /// Stress-controlled box: one servo update from the current net stress (air pressure
   /// `p_air` of the held water); returns the stress error it acted on. Collective.
   double servo(double p_air);
+  /// −Σ Δu V_cell / V of `flow`'s committed state (0 while no cell holds excess air).
+  double held_air_pressure(transport::FlowProblem& flow) const;
   dem::Particles& grains_;
   parallel::Decomposition& decomp_;
   MechParams mech_;
@@ -117,12 +132,14 @@ private:
   dem::DemSolver solver_;
   dem::BondLaw law_;
   bool started_ = false;
-  std::int64_t n_global_ = 1; ///< grains on all ranks
-  double clock_lag_ = 0.0;    ///< hydraulic time the DEM has still to cover (dynamic) [time]
+  std::int64_t n_global_ = 1;    ///< grains on all ranks
+  double clock_lag_ = 0.0;       ///< hydraulic time the DEM has still to cover (dynamic) [time]
+  std::int64_t servo_phase_ = 0; ///< DEM steps since the last servo update (dynamic)
   /// Bonds from the committed bridges (owned grains must be the graph's owned cells).
   void set_bridge_bonds(transport::FlowProblem& flow, bool evaluate = true);
   std::unordered_map<std::int64_t, Vec3> x_start_; ///< owned positions at start()
   geometry::Box box_;
+  geometry::Box tess_box_; ///< box_ at the last start()
   std::int64_t total_substeps_ = 0, relaxations_ = 0, not_at_rest_ = 0;
 };
 
