@@ -136,8 +136,12 @@ set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_r
 # The coupled mechanics on a rank grid split along x (the 3-D decomposition): a wide 400-grain
 # sample (8.7 x 8.7 x 4.4 diameters) at 1 rank and at 2 ranks cut 2x1x1. The DEM keeps its
 # owners between tessellations (DemSolver::set_keep_owners), so both runs re-tessellate at the
-# same steps: psi_bar within 1e-6 of its range, p_eff within 1e-5 relative and positions within
-# 1e-8 d (the issue's target; measured 1.8e-10, 1.0e-6 and 1.1e-12 d).
+# same steps: psi_bar within 1e-6 of its range, p_eff within 1e-5 relative. With the energy-only
+# rest test positions agreed to 1.1e-12 d; with the force-balance rest test the relaxations stop
+# at different checks (9725 against 9700 DEM steps: the hydraulic states differ at rounding, as
+# on the column) and the largest displacement differs by 6.8e-7 d on the merged main (9.4e-16 d
+# on the mechanics branch alone, by luck of which grain is largest), so the bound is 5e-6 d as
+# on the column, and every grain's final position is compared too. The issue's 1e-8 d is not met.
 set(WIDE -packing_n 400 -packing_aspect 2,2,1 -packing_cache_dir ${RD}/packings -quiet -overwrite)
 add_test(NAME mech_grid_packing COMMAND ${WP} -run dry ${WIDE} -output_dir ${RD}/mech_grid_dry)
 set_tests_properties(mech_grid_packing PROPERTIES FIXTURES_SETUP mech_grid_packing
@@ -158,7 +162,8 @@ foreach(np 1 2)
                        PROCESSORS ${np})
 endforeach()
 add_test(NAME mech_grid_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 1e-8)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 5e-6
+          --positions $<TARGET_FILE:wetpack_h5_describe>)
 set_tests_properties(mech_grid_compare PROPERTIES FIXTURES_REQUIRED "mech_grid_np1;mech_grid_np2")
 
 # Snapshots of a re-tessellating coupled run (issue 11, item 3; -mech_retess_fraction 1e-5

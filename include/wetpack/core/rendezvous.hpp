@@ -13,6 +13,7 @@
 #include <string>
 #include <type_traits>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "wetpack/core/collective.hpp"
@@ -26,9 +27,10 @@ struct RendezvousReport {
   std::int64_t unclaimed_key = -1;
 };
 
-/// For each key of `wanted` (each key asked for by at most one rank), every record offered for
-/// it by any rank, in the order of the offering ranks and then of their offers. `keys[k]` is
-/// the key of `offers[k]`. T is trivially copyable. Collective.
+/// For each key of `wanted`, every record offered for it by any rank, in the order of the
+/// offering ranks and then of their offers. A key may be asked for by several ranks (or twice
+/// by one): each ask gets all its records. `keys[k]` is the key of `offers[k]`. T is trivially
+/// copyable. Collective.
 template <class T>
 std::vector<std::vector<T>>
 rendezvous_fetch(MPI_Comm comm, std::span<const std::int64_t> keys, std::span<const T> offers,
@@ -64,6 +66,7 @@ rendezvous_fetch(MPI_Comm comm, std::span<const std::int64_t> keys, std::span<co
       where[key].push_back((q << 40) | at);
     }
   std::vector<std::vector<char>> answers(static_cast<std::size_t>(size));
+  std::unordered_set<std::int64_t> claimed;
   for (std::size_t q = 0; q < asked.size(); ++q)
     for (std::size_t at = 0; at < asked[q].size(); at += sizeof(std::int64_t)) {
       std::int64_t key;
@@ -76,14 +79,15 @@ rendezvous_fetch(MPI_Comm comm, std::span<const std::int64_t> keys, std::span<co
       for (std::size_t w : it->second)
         put(answers[q], at_home[w >> 40].data() + (w & ((std::size_t{1} << 40) - 1)) + sizeof key,
             sizeof(T));
-      where.erase(it);
+      claimed.insert(key);
     }
   if (report) {
     std::int64_t mine = 0, key_max = -1;
-    for (const auto& [key, list] : where) {
-      mine += static_cast<std::int64_t>(list.size());
-      key_max = std::max(key_max, key);
-    }
+    for (const auto& [key, list] : where)
+      if (!claimed.count(key)) {
+        mine += static_cast<std::int64_t>(list.size());
+        key_max = std::max(key_max, key);
+      }
     MPI_Allreduce(&mine, &report->unclaimed, 1, MPI_INT64_T, MPI_SUM, comm);
     MPI_Allreduce(&key_max, &report->unclaimed_key, 1, MPI_INT64_T, MPI_MAX, comm);
   }

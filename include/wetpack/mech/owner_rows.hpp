@@ -1,9 +1,9 @@
 // Rows of a file table keyed by grain id, read in one contiguous block per rank and sent to the
 // ranks that own those grains, so that a restart holds O(N/P) rows per rank instead of the
 // whole table (the coupled-mechanics part of a snapshot, /mech, and the positions of its
-// geometry file). The owner of an id is found through a directory distributed by id mod P:
-// every rank registers its owned ids there, and the reader of a row asks the directory rank
-// of the row's id. Three all-to-all exchanges, each of O(N/P) entries per rank.
+// geometry file). The owner of an id is found through the rendezvous by id mod P
+// (core/rendezvous.hpp): every rank registers its owned ids there, and the reader of a row
+// asks for the row's id. All-to-all exchanges of O(N/P) entries per rank.
 #pragma once
 #include <mpi.h>
 
@@ -12,6 +12,8 @@
 #include <span>
 #include <type_traits>
 #include <vector>
+
+#include "wetpack/core/collective.hpp"
 
 namespace wetpack::mech {
 
@@ -35,28 +37,20 @@ std::vector<Row> send_rows(MPI_Comm comm, std::span<const int> dest, std::span<c
   static_assert(std::is_trivially_copyable_v<Row>);
   int size = 1;
   MPI_Comm_size(comm, &size);
-  std::vector<int> send_count(size, 0), send_displ(size, 0), recv_count(size, 0),
-      recv_displ(size, 0);
-  for (const int d : dest)
-    if (d >= 0)
-      send_count[d] += static_cast<int>(sizeof(Row));
-  for (int q = 1; q < size; ++q)
-    send_displ[q] = send_displ[q - 1] + send_count[q - 1];
-  std::vector<char> send(static_cast<std::size_t>(send_displ[size - 1] + send_count[size - 1]));
-  std::vector<int> fill = send_displ;
+  std::vector<std::vector<char>> out(static_cast<std::size_t>(size));
   for (std::size_t k = 0; k < rows.size(); ++k)
     if (dest[k] >= 0) {
-      std::memcpy(send.data() + fill[dest[k]], &rows[k], sizeof(Row));
-      fill[dest[k]] += static_cast<int>(sizeof(Row));
+      const char* b = reinterpret_cast<const char*>(&rows[k]);
+      out[static_cast<std::size_t>(dest[k])].insert(out[static_cast<std::size_t>(dest[k])].end(), b,
+                                                    b + sizeof(Row));
     }
-  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm);
-  for (int q = 1; q < size; ++q)
-    recv_displ[q] = recv_displ[q - 1] + recv_count[q - 1];
-  const std::size_t bytes = static_cast<std::size_t>(recv_displ[size - 1] + recv_count[size - 1]);
-  std::vector<Row> out(bytes / sizeof(Row));
-  MPI_Alltoallv(send.data(), send_count.data(), send_displ.data(), MPI_BYTE, out.data(),
-                recv_count.data(), recv_displ.data(), MPI_BYTE, comm);
-  return out;
+  std::vector<Row> got;
+  for (const std::vector<char>& in : exchange_bytes(comm, out)) { // in the senders' rank order
+    const std::size_t at = got.size(), n = in.size() / sizeof(Row);
+    got.resize(at + n);
+    std::memcpy(static_cast<void*>(got.data() + at), in.data(), n * sizeof(Row));
+  }
+  return got;
 }
 
 } // namespace wetpack::mech
