@@ -195,40 +195,26 @@ void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out,
                                    Derivatives d) const {
   FaceFluxes& ff = out.faces;
   const TermState state{graph_, bridges, out.bridges, out.psi, out.water};
-  if (d == Derivatives::Without) {
-    // Q per face alone, and Σ over all the faces of each cell in face order (a face no term
-    // acts on holds +0, which leaves the sum as the full evaluation's sum over its used faces).
+  const bool values_only = d == Derivatives::Without;
+  // The interior term, then the loading's own term (the homogeneous source has no derivative
+  // part), with or without the per-face derivatives.
+  auto add = [&](const auto& term) {
+    if (values_only)
+      term.add_values(state, ff);
+    else
+      term.add(state, ff);
+  };
+  if (values_only)
     ff.reset_values(graph_.n_faces(), graph_.n_owned);
-    internal_.add_values(state, ff);
-    switch (loading_.mode) {
-    case Loading::Mode::FixedFlux:
-      fixed_flux_.add_values(state, ff);
-      break;
-    case Loading::Mode::Reservoir:
-      reservoir_.add_values(state, ff);
-      break;
-    case Loading::Mode::Homogeneous:
-      source_.add(graph_, ff);
-      break;
-    case Loading::Mode::Closed:
-      break;
-    }
-    for (std::size_t i = 0; i < graph_.n_owned; ++i) {
-      double q = 0.0;
-      for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-        q += ff.Q[f];
-      out.flux[i] = q + ff.source[i];
-    }
-    return;
-  }
-  ff.reset(graph_.n_faces(), graph_.n_owned);
-  internal_.add(state, ff);
+  else
+    ff.reset(graph_.n_faces(), graph_.n_owned);
+  add(internal_);
   switch (loading_.mode) {
   case Loading::Mode::FixedFlux:
-    fixed_flux_.add(state, ff);
+    add(fixed_flux_);
     break;
   case Loading::Mode::Reservoir:
-    reservoir_.add(state, ff);
+    add(reservoir_);
     break;
   case Loading::Mode::Homogeneous:
     source_.add(graph_, ff);
@@ -237,11 +223,13 @@ void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out,
     break;
   }
   // Σ over the faces of each cell in face order, then the source (the order of the sums is
-  // the one of the former single loop, so results are bit for bit those of before).
+  // the one of the former single loop, so results are bit for bit those of before). Values
+  // only: every face (one no term acts on holds +0, which leaves the sum as the full
+  // evaluation's over its used faces, without reading the `used` flags).
   for (std::size_t i = 0; i < graph_.n_owned; ++i) {
     double q = 0.0;
     for (int f = graph_.face_begin[i]; f < graph_.face_begin[i + 1]; ++f)
-      if (ff.used[f])
+      if (values_only || ff.used[f])
         q += ff.Q[f];
     out.flux[i] = q + ff.source[i];
   }
