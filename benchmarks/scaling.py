@@ -117,7 +117,9 @@ def plot(rows, path):
         xs = [r["grains"] for r in one if isinstance(r.get(key), float) and r[key] > 0]
         ys = [r[key] for r in one if isinstance(r.get(key), float) and r[key] > 0]
         if xs:
-            ax[0].loglog(xs, ys, "o-", label="%s, slope %.2f" % (label, slope(one, key)))
+            k = slope(one, key)
+            fit = "slope %.2f" % k if math.isfinite(k) else "no fit (too few nonzero times)"
+            ax[0].loglog(xs, ys, "o-", label="%s, %s" % (label, fit))
     ax[0].set_xlabel("grains N")
     ax[0].set_ylabel("seconds (one rank)")
     ax[0].set_title("cost against N (fixed-step homogeneous loading)")
