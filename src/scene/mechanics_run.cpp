@@ -10,6 +10,7 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/core/rendezvous.hpp"
 #include "wetpack/core/sphere.hpp"
 #include "wetpack/io/checkpoint.hpp"
 #include "wetpack/mech/overfill.hpp"
@@ -205,7 +206,7 @@ struct RollRow {
   double twist;
 };
 
-/// This rank's block of a table of `n` rows (mech/owner_rows.hpp).
+/// This rank's block of a table of `n` rows (mech::row_block).
 mech::RowBlock block_of(MPI_Comm comm, std::int64_t n) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
@@ -213,16 +214,20 @@ mech::RowBlock block_of(MPI_Comm comm, std::int64_t n) {
   return mech::row_block(n, rank, size);
 }
 
-/// `rows` (this rank's block, in file order) sent to the owners of their key grain (`key`),
-/// among the ids `owned` of every rank; rows of grains nobody owns are dropped. Collective.
+/// `rows` (this rank's block, in file order) delivered to the owners of their key grain
+/// (`key`) among the ids `owned` of every rank, through the rendezvous by id: each owned
+/// grain's rows in file order; rows of grains nobody owns are dropped. Collective.
 template <class Row, class Key>
 std::vector<Row> to_owners(MPI_Comm comm, std::span<const std::int64_t> owned,
                            const std::vector<Row>& rows, Key key) {
   std::vector<std::int64_t> ids(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k)
     ids[k] = key(rows[k]);
-  const std::vector<int> owner = mech::owners_of(comm, owned, ids);
-  return mech::send_rows<Row>(comm, owner, std::span<const Row>(rows));
+  std::vector<Row> out;
+  for (const std::vector<Row>& of_grain :
+       rendezvous_fetch<Row>(comm, ids, std::span<const Row>(rows), owned))
+    out.insert(out.end(), of_grain.begin(), of_grain.end());
+  return out;
 }
 
 /// The grains' positions of a geometry file (/grains/id, /grains/position), each row read by
@@ -376,7 +381,7 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
   if (mech_.mode == mech::MechMode::Frozen)
     return;
   // Every table is read in one block per rank and its rows sent to the owners of their
-  // grains (mech/owner_rows.hpp): O(N/P) rows per rank, whatever the rank count of the run
+  // grains (core/rendezvous.hpp): O(N/P) rows per rank, whatever the rank count of the run
   // that wrote it.
   io::H5File f = io::H5File::open_read(comm_, path);
   dem::Particles& p = sample_.grains_for_motion();
