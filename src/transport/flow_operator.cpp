@@ -12,10 +12,7 @@
 #include "wetpack/water/suction.hpp"
 
 namespace wetpack::transport {
-namespace {
 
-/// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and
-/// filled with structural zeros so products and colourings see the whole pattern.
 MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
   const PetscInt n = static_cast<PetscInt>(g.n_owned);
   const PetscInt lo = g.row_begin, hi = g.row_begin + n;
@@ -45,7 +42,6 @@ MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
   return A;
 }
 
-} // namespace
 
 void ghost_update(Vec v) {
   WP_PETSC(VecGhostUpdateBegin(v, INSERT_VALUES, SCATTER_FORWARD));

@@ -56,6 +56,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
   if (params_.jacobian != "product" && ranks == 1)
     direct_ = std::make_unique<DirectJacobian>(graph, J_);
+  if (params_.pc_matrix == "faces")
+    P_ = face_graph_matrix(comm_, graph);
   X_ = duplicate(state_->water());
   F_ = duplicate(state_->water());
   lower_ = duplicate(state_->water());
@@ -82,6 +84,7 @@ void FlowProblem::release() {
   F_ = VecHandle{};
   X_ = VecHandle{};
   direct_.reset();
+  P_ = MatHandle{};
   J_ = MatHandle{};
   factors_.reset();
   diagnostics_.reset();
@@ -106,6 +109,7 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
   s.upper = upper_;
   s.precheck = [this](Vec X, Vec Y) { return precheck(X, Y); };
   s.pc_reuse = params_.pc_reuse;
+  s.preconditioning = P_.get();
   return s;
 }
 

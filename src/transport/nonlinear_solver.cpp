@@ -3,19 +3,63 @@
 
 #include <algorithm>
 #include <utility>
+#include <vector>
 
 #include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
 
+void restrict_to_pattern(Mat J, Mat P) {
+  // Both are assembled AIJ matrices with the same row layout; P's pattern is read first (rows
+  // of an assembled matrix), then every entry of P is overwritten with J's.
+  PetscInt lo = 0, hi = 0;
+  WP_PETSC(MatGetOwnershipRange(P, &lo, &hi));
+  std::vector<std::size_t> ptr(1, 0);
+  std::vector<PetscInt> cols;
+  for (PetscInt r = lo; r < hi; ++r) {
+    PetscInt n = 0;
+    const PetscInt* c = nullptr;
+    WP_PETSC(MatGetRow(P, r, &n, &c, nullptr));
+    cols.insert(cols.end(), c, c + n);
+    WP_PETSC(MatRestoreRow(P, r, &n, &c, nullptr));
+    ptr.push_back(cols.size());
+  }
+  std::vector<PetscScalar> vals(cols.size(), 0.0);
+  for (PetscInt r = lo; r < hi; ++r) {
+    const std::size_t b = ptr[static_cast<std::size_t>(r - lo)],
+                      e = ptr[static_cast<std::size_t>(r - lo) + 1];
+    PetscInt nj = 0;
+    const PetscInt* cj = nullptr;
+    const PetscScalar* vj = nullptr;
+    WP_PETSC(MatGetRow(J, r, &nj, &cj, &vj));
+    std::size_t k = b;
+    for (PetscInt q = 0; q < nj; ++q) { // both rows' columns are sorted
+      while (k < e && cols[k] < cj[q])
+        ++k;
+      if (k < e && cols[k] == cj[q])
+        vals[k] = vj[q];
+    }
+    WP_PETSC(MatRestoreRow(J, r, &nj, &cj, &vj));
+  }
+  for (PetscInt r = lo; r < hi; ++r) {
+    const std::size_t b = ptr[static_cast<std::size_t>(r - lo)],
+                      e = ptr[static_cast<std::size_t>(r - lo) + 1];
+    WP_PETSC(MatSetValues(P, 1, &r, static_cast<PetscInt>(e - b), cols.data() + b,
+                          vals.data() + b, INSERT_VALUES));
+  }
+  WP_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+}
+
 NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual, Jacobian jacobian,
                                  Setup setup)
     : residual_(std::move(residual)), jacobian_(std::move(jacobian)),
-      precheck_(std::move(setup.precheck)), pc_reuse_(setup.pc_reuse) {
+      precheck_(std::move(setup.precheck)), pc_reuse_(setup.pc_reuse), J_(J),
+      P_(setup.preconditioning) {
   WP_PETSC(SNESCreate(comm, snes_.out()));
   WP_PETSC(SNESSetOptionsPrefix(snes_, setup.prefix.c_str()));
   WP_PETSC(SNESSetFunction(snes_, f, function_cb, this));
-  WP_PETSC(SNESSetJacobian(snes_, J, J, jacobian_cb, this));
+  WP_PETSC(SNESSetJacobian(snes_, J, P_ ? P_ : J, jacobian_cb, this));
   if (setup.vi)
     WP_PETSC(SNESSetType(snes_, SNESVINEWTONRSLS));
   SNESLineSearch ls = nullptr;
@@ -59,13 +103,20 @@ PetscErrorCode NonlinearSolver::function_cb(SNES, Vec x, Vec f, void* ctx) {
 PetscErrorCode NonlinearSolver::jacobian_cb(SNES, Vec x, Mat A, Mat P, void* ctx) {
   auto* self = static_cast<NonlinearSolver*>(ctx);
   return self->guarded("Jacobian", [&] {
-    self->jacobian_(x, A, P);
-    if (self->pc_reuse_ > 0.0)
-      self->decide_pc_reuse();
+    // The decision reads the last linear solve only, so it can precede the new Jacobian.
+    const bool rebuild = self->pc_reuse_ > 0.0 ? self->decide_pc_reuse() : true;
+    if (!self->P_) {
+      self->jacobian_(x, A, P);
+      return;
+    }
+    // J is assembled as without the sparser matrix (A is J, or the matrix-free operator).
+    self->jacobian_(x, A, self->J_);
+    if (rebuild)
+      restrict_to_pattern(self->J_, P);
   });
 }
 
-void NonlinearSolver::decide_pc_reuse() {
+bool NonlinearSolver::decide_pc_reuse() {
   // SNESComputeJacobian reads the lag after this callback: -2 rebuilds the preconditioner once
   // (then the lag is -1), -1 keeps it (KSPSetReusePreconditioner). The Krylov iterations and
   // reason are those of the last linear solve (the same on every rank, so is the decision).
@@ -88,6 +139,7 @@ void NonlinearSolver::decide_pc_reuse() {
     pc_rebuild_ = false;
     pc_measure_ = true;
   }
+  return rebuild;
 }
 
 PetscErrorCode NonlinearSolver::precheck_cb(SNESLineSearch, Vec x, Vec y, PetscBool* changed,

@@ -103,6 +103,19 @@ void probe_flow_solver_options(MPI_Comm comm, const TransportParams& params) {
                 "reuse policy of -transport_pc_reuse " +
                 format_g(params.pc_reuse) + " decides when the preconditioner is rebuilt)";
   }
+  if (problem.empty() && params.pc_matrix == "faces") {
+    // Finite-difference Jacobians fill the preconditioning matrix from its own pattern: on the
+    // face graph alone they would fold J's other entries into it.
+    for (const char* fd : {"-snes_fd_color", "-snes_fd"}) {
+      PetscBool set = PETSC_FALSE;
+      WP_PETSC(PetscOptionsHasName(nullptr, "flow_", fd, &set));
+      if (set && problem.empty())
+        problem = std::string("option -flow_") + (fd + 1) +
+                  ": needs -transport_pc_matrix full (a finite-difference Jacobian is computed "
+                  "into the preconditioning matrix, which -transport_pc_matrix faces restricts "
+                  "to the face graph)";
+    }
+  }
   require_collective(comm, problem.empty(), problem);
 }
 

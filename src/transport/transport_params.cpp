@@ -89,6 +89,10 @@ TransportParams read_transport_params(OptionReader& opts) {
       "one after its set-up (0: rebuilt every Newton iteration, or as "
       "-flow_snes_lag_preconditioner says)",
       Range::non_negative());
+  p.pc_matrix = opts.choice(
+      "transport_pc_matrix", d.pc_matrix, {"full", "faces"},
+      "matrix the preconditioner is built on: J (full), or J's entries on the face graph alone "
+      "(faces: its neighbours-of-neighbours entries left out)");
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");

@@ -56,6 +56,10 @@ struct FlowEval {
   void resize(const geometry::CellGraph& graph);
 };
 
+/// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and
+/// filled with structural zeros so products and colourings see the whole pattern.
+MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g);
+
 /// The factors G, D, H of the product-form Jacobian on the face graph (exact preallocation).
 struct JacobianFactors {
   MatHandle G, D, H;

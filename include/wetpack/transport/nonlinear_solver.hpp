@@ -24,6 +24,11 @@ namespace wetpack::transport {
 /// and one residual evaluation per iteration instead of about two; README "A cheap step").
 inline constexpr const char* default_line_search = SNESLINESEARCHBT;
 
+/// Overwrites every entry of the assembled AIJ matrix P with J's entry at the same place (0
+/// where J has none); J's entries outside P's pattern are left out. The same row layout.
+/// Collective (assembles P).
+void restrict_to_pattern(Mat J, Mat P);
+
 /// An exception thrown inside a solver callback, rethrown after SNESSolve. what(): "<callback>
 /// callback of the flow solver: <the original message>".
 struct SolverCallbackError : std::runtime_error {
@@ -48,6 +53,10 @@ public:
     /// later iterations until the last linear solve needed more than this many times the
     /// Krylov iterations of the first solve after the last rebuild, or failed.
     double pc_reuse = 0.0;
+    /// A matrix on a sparser pattern than J, within J's (nullptr: J preconditions itself).
+    /// The preconditioner is then built on J's entries within that pattern (the others left
+    /// out), copied from J whenever the preconditioner is rebuilt. Not owned.
+    Mat preconditioning = nullptr;
   };
 
   /// Builds the SNES on `f` (residual layout) and `J` (the Jacobian and preconditioning
@@ -82,8 +91,9 @@ private:
   template <class Body> PetscErrorCode guarded(const char* callback, Body&& body) noexcept;
   /// Rethrows the stored exception, if any, as a SolverCallbackError.
   void rethrow_pending();
-  /// After the Jacobian: rebuild the preconditioner or keep it (see Setup::pc_reuse).
-  void decide_pc_reuse();
+  /// Before the Jacobian: whether the preconditioner is rebuilt with it (see Setup::pc_reuse;
+  /// sets SNES's lag accordingly).
+  bool decide_pc_reuse();
 
   Residual residual_;
   Jacobian jacobian_;
@@ -92,6 +102,8 @@ private:
   std::string pending_callback_;
   bool is_vi_ = false;
   double pc_reuse_ = 0.0;
+  Mat J_ = nullptr;         ///< the Jacobian (not owned)
+  Mat P_ = nullptr;         ///< the sparser preconditioning matrix, or nullptr (not owned)
   bool pc_rebuild_ = true;    ///< the next Jacobian rebuilds the preconditioner
   bool pc_measure_ = false;   ///< the next Jacobian records the fresh preconditioner's iterations
   PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild

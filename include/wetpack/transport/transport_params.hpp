@@ -39,6 +39,9 @@ struct TransportParams {
   /// when the last linear solve needed more than this many times the Krylov iterations of the
   /// first one after the last rebuild (or failed); 0: rebuilt as PETSc's lag options say.
   double pc_reuse = 2.0;
+  /// The matrix the preconditioner is built on: "full" (J itself) or "faces" (J's entries on
+  /// the face graph, 15 instead of 71 per row: its neighbours-of-neighbours left out).
+  std::string pc_matrix = "full";
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
