@@ -280,19 +280,18 @@ std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uin
 
 } // namespace
 
-std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& path, Box& box,
-                                            std::int64_t& n_total,
-                                            const std::function<int(double)>& owner) {
+std::vector<ImportedGrain> read_rows_parallel(MPI_Comm comm, const std::string& path,
+                                              std::uint64_t data_begin, std::int64_t header_lines,
+                                              const RowParser& parse, std::int64_t& n_total,
+                                              const std::function<int(double)>& owner) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
-  // Every rank reads the head (the same few lines, so the same error) and its share of the
-  // rows; line numbers and grain ids follow from scans of the counts before it.
-  const CsvHead head = read_csv_head(path);
-  box = head.box;
+  // Each rank reads its share of the rows; line numbers and grain ids follow from scans of the
+  // counts before it.
   std::uint64_t first = 0;
   const std::string text =
-      read_my_lines(path, head.data_begin, std::filesystem::file_size(path), rank, size, first);
+      read_my_lines(path, data_begin, std::filesystem::file_size(path), rank, size, first);
   std::int64_t counts[2] = {0, 0}, before[2] = {0, 0}; // lines, rows
   for (char c : text)
     counts[0] += c == '\n';
@@ -308,7 +307,7 @@ std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& pa
   {
     std::int64_t lines_before = 0;
     MPI_Exscan(&counts[0], &lines_before, 1, MPI_INT64_T, MPI_SUM, comm);
-    std::int64_t lineno = head.header_line + (rank == 0 ? 0 : lines_before);
+    std::int64_t lineno = header_lines + (rank == 0 ? 0 : lines_before);
     std::string line;
     for (std::size_t at = 0; at < text.size() && problem.empty();) {
       std::size_t end = text.find('\n', at);
@@ -319,14 +318,16 @@ std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& pa
       ++lineno;
       if (!line.empty() && line.back() == '\r')
         line.pop_back();
-      if (line.empty() || line[0] == '#')
-        continue;
-      double v[4];
-      if (std::string e = parse_csv_row(line.c_str(), box, v); !e.empty()) {
+      Row row{};
+      bool skip = false;
+      if (std::string e = parse(line, skip, row.x, row.radius); !e.empty()) {
         problem = path + ":" + std::to_string(lineno) + ": " + e;
         break;
       }
-      rows.push_back({box.wrap({v[0], v[1], v[2]}), v[3], lineno});
+      if (skip)
+        continue;
+      row.line = lineno;
+      rows.push_back(row);
     }
   }
   // The first problem in the file is on the lowest rank that has one.
@@ -359,6 +360,26 @@ std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& pa
     std::memcpy(static_cast<void*>(grains.data() + at), in.data(), n * sizeof(ImportedGrain));
   }
   return grains;
+}
+
+std::vector<ImportedGrain> read_packing_csv(MPI_Comm comm, const std::string& path, Box& box,
+                                            std::int64_t& n_total,
+                                            const std::function<int(double)>& owner) {
+  // Every rank reads the head (the same few lines, so the same error), then its rows.
+  const CsvHead head = read_csv_head(path);
+  box = head.box;
+  const RowParser row = [&box](const std::string& line, bool& skip, Vec3& x, double& radius) {
+    skip = line.empty() || line[0] == '#';
+    if (skip)
+      return std::string();
+    double v[4];
+    if (std::string e = parse_csv_row(line.c_str(), box, v); !e.empty())
+      return e;
+    x = box.wrap({v[0], v[1], v[2]});
+    radius = v[3];
+    return std::string();
+  };
+  return read_rows_parallel(comm, path, head.data_begin, head.header_line, row, n_total, owner);
 }
 
 std::vector<ImportedGrain> read_packing_csv(const std::string& path, Box& box,

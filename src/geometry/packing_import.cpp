@@ -328,42 +328,42 @@ ParsedPacking read_packing_lammps(const std::string& path, const KeepGrain& keep
   return r.out;
 }
 
-ParsedPacking read_packing_xyzr(const std::string& path, const Vec3& lo, const Vec3& hi,
-                                const KeepGrain& keep) {
-  std::ifstream in(path);
-  if (!in)
+ParsedPacking read_packing_xyzr(MPI_Comm comm, const std::string& path, const Vec3& lo,
+                                const Vec3& hi, const GrainOwner& owner) {
+  if (!std::ifstream(path))
     throw InputError(path + ": cannot open packing file (option -packing_file)");
   ParsedPacking out;
   out.format = "xyzr";
   out.box.length = hi - lo;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
+  const Box& box = out.box;
+  const RowParser row = [&](const std::string& line, bool& skip, Vec3& x, double& radius) {
     const auto w = split_words(line);
-    if (w.empty() || w[0][0] == '#')
-      continue;
-    const std::string where = at(path, lineno);
+    skip = w.empty() || w[0][0] == '#';
+    if (skip)
+      return std::string();
     double v[4];
     if (w.size() != 4 || !parse_real(w[0], v[0]) || !parse_real(w[1], v[1]) ||
         !parse_real(w[2], v[2]) || !parse_real(w[3], v[3]))
-      throw InputError(where + "expected four numbers 'x y z r'");
+      return std::string("expected four numbers 'x y z r'");
     if (!(v[3] > 0))
-      throw InputError(where + "radius must be positive");
-    Vec3 x{v[0], v[1], v[2]};
+      return std::string("radius must be positive");
+    x = Vec3{v[0], v[1], v[2]};
     for (int k = 0; k < 3; ++k)
       if (x[k] < lo[k] || x[k] > hi[k])
-        throw InputError(where + "grain outside the box given by -packing_box");
-    x = out.box.wrap(x - lo);
-    if (keep(x.z, out.box)) {
-      out.grains.push_back({out.n_total, x, v[3]});
-      out.line.push_back(lineno);
-    }
-    ++out.n_total;
-  }
-  if (out.n_total == 0)
-    throw InputError(path + ": no grains found");
+        return std::string("grain outside the box given by -packing_box");
+    x = box.wrap(x - lo);
+    radius = v[3];
+    return std::string();
+  };
+  out.grains = read_rows_parallel(comm, path, 0, 0, row, out.n_total,
+                                  [&](double z) { return owner(z, box); });
   return out;
+}
+
+ParsedPacking read_packing_xyzr(const std::string& path, const Vec3& lo, const Vec3& hi,
+                                const KeepGrain& keep) {
+  return read_packing_xyzr(MPI_COMM_SELF, path, lo, hi,
+                           [&](double z, const Box& box) { return keep(z, box) ? 0 : -1; });
 }
 
 ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
@@ -379,7 +379,8 @@ ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
     if (!options.box_bounds)
       throw InputError(path +
                        ": an x y z r packing has no box; give it with -packing_box LX,LY,LZ");
-    return read_packing_xyzr(path, options.box_bounds->first, options.box_bounds->second, keep);
+    return read_packing_xyzr(comm, path, options.box_bounds->first, options.box_bounds->second,
+                             owner);
   }
   ParsedPacking out;
   out.format = "csv";

@@ -84,6 +84,24 @@ void validate_imported_packing(MPI_Comm comm, const Box& box,
                                const std::vector<ImportedGrain>& grains, const std::string& path,
                                double overlap_tolerance = kDefaultOverlapTolerance);
 
+/// One line of a packing file's rows (newline and a trailing '\r' removed) into a grain's
+/// centre (wrapped into the box) and radius, or `skip` set (a blank or comment line): "" or the
+/// problem, without the "path:line: " prefix.
+using RowParser =
+    std::function<std::string(const std::string& line, bool& skip, Vec3& x, double& radius)>;
+
+/// The rows of `path` from byte `data_begin` on (after `header_lines` lines), read in parallel:
+/// each rank of `comm` parses the whole lines that start in its 1/P of those bytes with
+/// `parse`, and sends each grain to the rank `owner(z)` (none if outside [0, P)); it returns
+/// the grains it was sent, in row order. A grain's id is its row among the grain rows, its line
+/// the file's line (scans of the counts before it), so no rank reads or stores O(N) data. The
+/// first problem in the file is thrown on every rank (InputError naming the file and line).
+/// Collective on `comm`.
+std::vector<ImportedGrain> read_rows_parallel(MPI_Comm comm, const std::string& path,
+                                              std::uint64_t data_begin, std::int64_t header_lines,
+                                              const RowParser& parse, std::int64_t& n_total,
+                                              const std::function<int(double)>& owner);
+
 /// Reads an `x,y,z,radius` CSV whose first line is `# box LX LY LZ ...`. Each rank of `comm`
 /// reads the head and the whole lines that start in its 1/P of the data bytes, and sends each
 /// grain to the rank `owner(z)` (none if outside [0, P)); it returns the grains it was sent, in

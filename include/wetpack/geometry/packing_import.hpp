@@ -57,8 +57,9 @@ std::string export_format_for(const std::string& path, const std::string& reques
 /// Reads `path` in `options.import_format` (detected when "auto"); each rank of `comm` gets the
 /// grains with `owner(z, box)` its rank. Grain id: the row in the file (csv, xyzr) or the LAMMPS
 /// atom id − 1 (ids must be 1..N, each once). A LAMMPS dump with several snapshots gives its last
-/// one. A CSV is read in parallel (each rank its share of the lines: read_packing_csv); a LAMMPS
-/// dump and an x y z r file are parsed whole by every rank of `comm`, each keeping its grains.
+/// one. A CSV and an x y z r file are read in parallel (each rank its share of the lines:
+/// read_rows_parallel); a LAMMPS dump is parsed whole by every rank of `comm`, each keeping its
+/// grains.
 /// Collective.
 ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
                                 const PackingFormatOptions& options, const GrainOwner& owner);
@@ -66,7 +67,12 @@ ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
 /// LAMMPS text dump (the last snapshot if there are several).
 ParsedPacking read_packing_lammps(const std::string& path, const KeepGrain& keep);
 
-/// Plain `x y z r` rows in the box [lo, hi) (shifted to the origin).
+/// Plain `x y z r` rows in the box [lo, hi) (shifted to the origin), read in parallel: each
+/// rank of `comm` parses its share of the lines and gets the grains with `owner(z, box)` its
+/// rank (read_rows_parallel; ids are rows, blank and `#` lines skipped). Collective.
+ParsedPacking read_packing_xyzr(MPI_Comm comm, const std::string& path, const Vec3& lo,
+                                const Vec3& hi, const GrainOwner& owner);
+/// The same on one process: the grains with `keep(z, box)` true.
 ParsedPacking read_packing_xyzr(const std::string& path, const Vec3& lo, const Vec3& hi,
                                 const KeepGrain& keep);
 

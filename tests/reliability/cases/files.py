@@ -73,6 +73,11 @@ CASES = [
          pattern=r"bad_rows_spread\.csv:9: expected four numbers 'x,y,z,radius'"),
     dict(name="csv_late_bad_row_np3", args=packing("late_bad_row.csv"), ranks=3,
          pattern=r"late_bad_row\.csv:44: radius -1 is not positive"),
+    # The same for x y z r files (read_rows_parallel serves both).
+    dict(name="xyzr_bad_rows_spread_np3", args=packing("bad_rows_spread.xyzr") + ["-packing_box", "8,8,24"], ranks=3,
+         pattern=r"bad_rows_spread\.xyzr:9: expected four numbers 'x y z r'"),
+    dict(name="xyzr_late_bad_row_np3", args=packing("late_bad_row.xyzr") + ["-packing_box", "8,8,24"], ranks=3,
+         pattern=r"late_bad_row\.xyzr:44: radius must be positive"),
     dict(name="csv_nan_coordinate", args=packing("nan_coordinate.csv"),
          pattern=r"nan_coordinate\.csv:4: x is not a finite number \(nan\)"),
     dict(name="csv_inf_radius", args=packing("inf_radius.csv"),
