@@ -42,6 +42,7 @@ VARIANTS = {
     "lag_jac2": ["-flow_snes_lag_jacobian", "2"],
     "ew": ["-flow_snes_ksp_ew"],
     "ls_cp": ["-flow_snes_linesearch_type", "cp"],
+    "pc_faces": ["-transport_pc_matrix", "faces"],  # ILU(0) of J's face-graph entries alone
 }
 DEFAULT = "default"
 SETTINGS_B = [(0.05, 200.0), (0.02, 50.0), (0.1, 1000.0)]        # default first (0.02/50 before issue 10)
