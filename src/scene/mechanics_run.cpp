@@ -67,17 +67,30 @@ void MechanicsRun::settle(transport::FlowProblem& flow) {
   // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges,
   // until one ends at rest under the bridges of the current tessellation: a re-tessellation
   // rebinds the bridges to new cells (V_br rebased), so their forces change and the grains
-  // are no longer at rest. (Bridges between grains that the settling brought together form
-  // only at the topology check of the first accepted hydraulic step: README.)
+  // are no longer at rest. After a re-tessellation the initial bridges are formed anew on the
+  // new cells (the state before any hydraulic step: the same water, θ_min), so pairs that the
+  // settling brought together get their bridge now, not at the first hydraulic step.
   for (int k = 0; k < 10; ++k) {
     const mech::RelaxResult r = relax_and_retessellate(flow);
     settle_substeps_ += r.substeps;
     if (r.at_rest && !r.retessellated)
       break;
+    if (r.retessellated)
+      form_initial_bridges(flow);
   }
   last_substeps_ = 0;
   settle_displacement_ = max_displacement_;
   mark_start();
+}
+
+void MechanicsRun::form_initial_bridges(transport::FlowProblem& flow) {
+  const PetscScalar* a = nullptr;
+  PetscInt n = 0;
+  WP_PETSC(VecGetLocalSize(flow.water(), &n));
+  WP_PETSC(VecGetArrayRead(flow.water(), &a));
+  const std::vector<double> V(a, a + n);
+  WP_PETSC(VecRestoreArrayRead(flow.water(), &a));
+  flow.set_water(V, true);
 }
 
 void MechanicsRun::after_accept(transport::FlowProblem& flow, double dt) {

@@ -34,6 +34,9 @@ public:
   /// first record, and measures displacements from there (the packing's own settling is not
   /// counted as a response to the water). Frozen: nothing. Collective.
   void settle(transport::FlowProblem& flow);
+  /// The initial bridges formed anew on the current cells with the committed water (θ_min):
+  /// after a re-tessellation of the settling, before any hydraulic step.
+  void form_initial_bridges(transport::FlowProblem& flow);
   /// After an accepted step of length `dt` (ScanController accept hook): quasistatic relaxes,
   /// dynamic advances the DEM by dt. Collective.
   void after_accept(transport::FlowProblem& flow, double dt);
