@@ -243,6 +243,8 @@ std::string parse_csv_row(const char* s, const Box& box, double v[4]) {
   return {};
 }
 
+} // namespace
+
 /// This rank's whole lines of the data bytes [begin, size): those that start in its
 /// 1/P share of the bytes. Returns the text and sets `first` to its offset in the file.
 std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uint64_t size,
@@ -278,7 +280,6 @@ std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uin
   return text;
 }
 
-} // namespace
 
 std::vector<ImportedGrain> read_rows_parallel(MPI_Comm comm, const std::string& path,
                                               std::uint64_t data_begin, std::int64_t header_lines,

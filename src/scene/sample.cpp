@@ -481,9 +481,8 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
                                       const parallel::RankGrid& grid) {
   ImportedPacking in;
   // Each rank keeps the grains of its z slab (equal z layers, redistributed to the rank grid
-  // later); the largest radius then sets the halo. A CSV is read in parallel (each rank its
-  // share of the lines), a LAMMPS dump or an x y z r file by every rank whole. The format is
-  // given or detected: geometry/packing_import.hpp.
+  // later); the largest radius then sets the halo. Every format is read in parallel (each rank
+  // its share of the lines). The format is given or detected: geometry/packing_import.hpp.
   int size = 1, rank = 0;
   MPI_Comm_size(comm, &size);
   MPI_Comm_rank(comm, &rank);
@@ -502,8 +501,6 @@ ImportedPacking read_imported_packing(MPI_Comm comm, const std::string& path,
   in.box = parsed.box;
   in.n_total = parsed.n_total;
   in.mine = std::move(parsed.grains);
-  for (std::size_t k = 0; k < in.mine.size() && k < parsed.line.size(); ++k)
-    in.mine[k].line = parsed.line[k];
   geometry::validate_imported_packing(comm, in.box, in.mine, path, overlap_tolerance);
   for (const auto& g : in.mine) {
     in.radius_max = std::max(in.radius_max, g.radius);

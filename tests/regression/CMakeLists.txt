@@ -210,8 +210,8 @@ add_test(NAME packing_loose
 set_tests_properties(packing_loose PROPERTIES FIXTURES_REQUIRED packing PROCESSORS 2
                      ENVIRONMENT "${WETPACK_MPI_ENV}" PASS_REGULAR_EXPRESSION "1 passed, 0 failed")
 
-# Packing files read in parallel: a CSV and an x y z r file imported at 1, 2 and 3 ranks export
-# the same CSV byte for byte (check_import_ranks.py).
+# Packing files read in parallel: a CSV, an x y z r file and a LAMMPS dump imported at 1, 2 and
+# 3 ranks export the same CSV byte for byte (check_import_ranks.py).
 add_test(NAME packing_import_ranks
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_import_ranks.py ${WP} ${RD}/packings ${RD}/import_ranks
           ${WETPACK_MPIEXEC})

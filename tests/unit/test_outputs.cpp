@@ -162,7 +162,8 @@ TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses
   CHECK(p.grains[0].x.z == 9.5);
   CHECK(p.grains[1].x.x == 1.0);
   CHECK(p.grains[1].x.z == 0.25);
-  CHECK(p.line == std::vector<int>{12, 13});
+  CHECK(p.grains[0].line == 12);
+  CHECK(p.grains[1].line == 13);
   const std::string nobox = write_temp("nobox.dump", head + atoms);
   CHECK_THAT(input_error([&] { geometry::read_packing_lammps(nobox, keep_all); }),
              Catch::Contains(nobox + ":7:") && Catch::Contains("BOX BOUNDS"));
@@ -186,7 +187,8 @@ TEST_CASE("outputs: x y z r import uses the given box and names bad lines", "[ou
   REQUIRE(p.grains.size() == 2);
   CHECK(p.grains[0].x.x == 3.0);
   CHECK(p.grains[1].x.x == 1.0);
-  CHECK(p.line == std::vector<int>{2, 4});
+  CHECK(p.grains[0].line == 2);
+  CHECK(p.grains[1].line == 4);
   CHECK_THAT(input_error([&] {
                geometry::read_packing_xyzr(path, {0, 0, 0}, {2, 4, 4}, keep_all);
              }),

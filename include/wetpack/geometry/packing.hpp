@@ -84,6 +84,12 @@ void validate_imported_packing(MPI_Comm comm, const Box& box,
                                const std::vector<ImportedGrain>& grains, const std::string& path,
                                double overlap_tolerance = kDefaultOverlapTolerance);
 
+/// This rank's whole lines of the bytes [begin, size) of `path`: those that start in its 1/P
+/// share of the bytes (a line belongs to the share its first byte lies in). Returns the text and
+/// sets `first` to its offset in the file.
+std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uint64_t size,
+                          int rank, int ranks, std::uint64_t& first);
+
 /// One line of a packing file's rows (newline and a trailing '\r' removed) into a grain's
 /// centre (wrapped into the box) and radius, or `skip` set (a blank or comment line): "" or the
 /// problem, without the "path:line: " prefix.

@@ -41,8 +41,7 @@ PackingFormatOptions read_packing_format_options(OptionReader& opts,
 struct ParsedPacking {
   Box box;                           ///< lengths, lower corner at the origin
   std::int64_t n_total = 0;          ///< grains in the file
-  std::vector<ImportedGrain> grains; ///< kept grains (positions shifted and wrapped into box)
-  std::vector<int> line;             ///< file line of each kept grain (for validation messages)
+  std::vector<ImportedGrain> grains; ///< kept grains (shifted and wrapped into box; file line)
   std::string format;                ///< csv | lammps | xyzr as read
 };
 
@@ -57,14 +56,21 @@ std::string export_format_for(const std::string& path, const std::string& reques
 /// Reads `path` in `options.import_format` (detected when "auto"); each rank of `comm` gets the
 /// grains with `owner(z, box)` its rank. Grain id: the row in the file (csv, xyzr) or the LAMMPS
 /// atom id − 1 (ids must be 1..N, each once). A LAMMPS dump with several snapshots gives its last
-/// one. A CSV and an x y z r file are read in parallel (each rank its share of the lines:
-/// read_rows_parallel); a LAMMPS dump is parsed whole by every rank of `comm`, each keeping its
-/// grains.
+/// one. Every format is read in parallel, each rank its share of the lines (CSV and x y z r:
+/// read_rows_parallel; LAMMPS: read_packing_lammps).
 /// Collective.
 ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
                                 const PackingFormatOptions& options, const GrainOwner& owner);
 
-/// LAMMPS text dump (the last snapshot if there are several).
+/// LAMMPS text dump (the last snapshot if there are several), read in parallel: each rank of
+/// `comm` reads the lines that start in its 1/P of the bytes; the `ITEM:` lines (a few per
+/// snapshot) go to every rank, which parses every header from the file; each rank parses its
+/// atom rows, atom ids meet on rank id mod P to be checked once each, and each grain of the
+/// last snapshot goes to the rank `owner(z, box)` (in file order there). The first problem in
+/// the file is thrown on every rank. Collective.
+ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path,
+                                  const GrainOwner& owner);
+/// The same on one process: the grains with `keep(z, box)` true.
 ParsedPacking read_packing_lammps(const std::string& path, const KeepGrain& keep);
 
 /// Plain `x y z r` rows in the box [lo, hi) (shifted to the origin), read in parallel: each

@@ -78,6 +78,14 @@ CASES = [
          pattern=r"bad_rows_spread\.xyzr:9: expected four numbers 'x y z r'"),
     dict(name="xyzr_late_bad_row_np3", args=packing("late_bad_row.xyzr") + ["-packing_box", "8,8,24"], ranks=3,
          pattern=r"late_bad_row\.xyzr:44: radius must be positive"),
+    # LAMMPS dumps: each rank parses its share of the lines; ids meet on rank id mod P; the
+    # first problem of the file wins.
+    dict(name="lammps_late_bad_row_np3", args=packing("lammps_late_bad_row.dump"), ranks=3,
+         pattern=r"lammps_late_bad_row\.dump:54: radius must be positive"),
+    dict(name="lammps_dup_id_np3", args=packing("lammps_dup_id.dump"), ranks=3,
+         pattern=r"lammps_dup_id\.dump:56: atom ids must be 1\.\.48, each once"),
+    dict(name="lammps_short_snapshot_np3", args=packing("lammps_short_snapshot.dump"), ranks=3,
+         pattern=r"lammps_short_snapshot\.dump:57: the snapshot lists 47 atoms, not 48"),
     dict(name="csv_nan_coordinate", args=packing("nan_coordinate.csv"),
          pattern=r"nan_coordinate\.csv:4: x is not a finite number \(nan\)"),
     dict(name="csv_inf_radius", args=packing("inf_radius.csv"),
