@@ -280,7 +280,6 @@ std::string read_my_lines(const std::string& path, std::uint64_t begin, std::uin
   return text;
 }
 
-
 std::vector<ImportedGrain> read_rows_parallel(MPI_Comm comm, const std::string& path,
                                               std::uint64_t data_begin, std::int64_t header_lines,
                                               const RowParser& parse, std::int64_t& n_total,

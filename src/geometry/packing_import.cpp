@@ -8,11 +8,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <limits>
-#include <tuple>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <tuple>
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
@@ -253,8 +253,7 @@ struct ItemLine {
 
 } // namespace
 
-ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path,
-                                  const GrainOwner& owner) {
+ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const GrainOwner& owner) {
   if (!std::ifstream(path))
     throw InputError(path + ": cannot open packing file (option -packing_file)");
   int rank = 0, size = 1;
@@ -402,7 +401,8 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path,
       }
     }
     bool have_item = false;
-    for (std::size_t k = 0; k < starts.size() && problem.line == std::numeric_limits<std::int64_t>::max(); ++k) {
+    for (std::size_t k = 0;
+         k < starts.size() && problem.line == std::numeric_limits<std::int64_t>::max(); ++k) {
       const std::int64_t l = before + static_cast<std::int64_t>(k) + 1;
       while (item < owned.size() && owned[item].first <= l) {
         have_item = true;
@@ -482,8 +482,7 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path,
   }
   // 6. Each snapshot lists its number of atoms: checked where the next one starts (or at the
   // end of the file).
-  MPI_Allreduce(MPI_IN_PLACE, rows_of.data(), static_cast<int>(n_snap), MPI_INT64_T, MPI_SUM,
-                comm);
+  MPI_Allreduce(MPI_IN_PLACE, rows_of.data(), static_cast<int>(n_snap), MPI_INT64_T, MPI_SUM, comm);
   for (std::size_t k = 0; k + 1 < n_snap; ++k)
     if (snaps[k].n_atoms >= 0 && rows_of[k] != snaps[k].n_atoms)
       problem.note(snaps[k + 1].timestep_line,

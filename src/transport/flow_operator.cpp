@@ -42,7 +42,6 @@ MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
   return A;
 }
 
-
 void ghost_update(Vec v) {
   WP_PETSC(VecGhostUpdateBegin(v, INSERT_VALUES, SCATTER_FORWARD));
   WP_PETSC(VecGhostUpdateEnd(v, INSERT_VALUES, SCATTER_FORWARD));

@@ -44,8 +44,8 @@ void restrict_to_pattern(Mat J, Mat P) {
   for (PetscInt r = lo; r < hi; ++r) {
     const std::size_t b = ptr[static_cast<std::size_t>(r - lo)],
                       e = ptr[static_cast<std::size_t>(r - lo) + 1];
-    WP_PETSC(MatSetValues(P, 1, &r, static_cast<PetscInt>(e - b), cols.data() + b,
-                          vals.data() + b, INSERT_VALUES));
+    WP_PETSC(MatSetValues(P, 1, &r, static_cast<PetscInt>(e - b), cols.data() + b, vals.data() + b,
+                          INSERT_VALUES));
   }
   WP_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   WP_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));

@@ -68,8 +68,7 @@ ParsedPacking read_packing_file(MPI_Comm comm, const std::string& path,
 /// atom rows, atom ids meet on rank id mod P to be checked once each, and each grain of the
 /// last snapshot goes to the rank `owner(z, box)` (in file order there). The first problem in
 /// the file is thrown on every rank. Collective.
-ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path,
-                                  const GrainOwner& owner);
+ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const GrainOwner& owner);
 /// The same on one process: the grains with `keep(z, box)` true.
 ParsedPacking read_packing_lammps(const std::string& path, const KeepGrain& keep);
 

@@ -102,8 +102,8 @@ private:
   std::string pending_callback_;
   bool is_vi_ = false;
   double pc_reuse_ = 0.0;
-  Mat J_ = nullptr;         ///< the Jacobian (not owned)
-  Mat P_ = nullptr;         ///< the sparser preconditioning matrix, or nullptr (not owned)
+  Mat J_ = nullptr;           ///< the Jacobian (not owned)
+  Mat P_ = nullptr;           ///< the sparser preconditioning matrix, or nullptr (not owned)
   bool pc_rebuild_ = true;    ///< the next Jacobian rebuilds the preconditioner
   bool pc_measure_ = false;   ///< the next Jacobian records the fresh preconditioner's iterations
   PetscInt pc_fresh_its_ = 0; ///< Krylov iterations of the first solve after the last rebuild
