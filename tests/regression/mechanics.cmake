@@ -1,12 +1,14 @@
 # Coupled mechanics (README "Coupled mechanics"), reduced 500-grain runs:
 #   mech_frozen_check        the frozen boundary run of ranks_np1: no DEM step, eq. 6 = eq. 7
 #   mech_quasistatic_*       the same run with the grains relaxing after every step: its loop
-#                            within 1 % of the frozen one, the skeleton barely moving
+#                            within 0.05 % of the frozen one (measured 0.022 %; 0.11 % before
+#                            the settling formed the initial bridges anew), the skeleton
+#                            barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
 #                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
-#                            relative (measured at 2/3 ranks 2e-11/8e-11 and 1.1e-8/1.1e-8),
+#                            relative (measured at 2/3 ranks 6e-11/1e-10 and 2.4e-8/3.1e-8),
 #                            the largest displacement and every grain's position in the last
-#                            snapshot within 5e-6 d (measured 2.7e-7/9.8e-7 d and 5.2e-8/8.2e-9
+#                            snapshot within 5e-6 d (measured 4.6e-8/2.3e-8 d and 9.2e-8/9.4e-8
 #                            d; 2.8e-5 d with the kinetic-energy rest test alone; the issue's
 #                            1e-8 d is not met: README "Coupled mechanics", Known limitations)
 add_test(NAME mech_frozen_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py frozen ${RD}/ranks_np1)
@@ -17,7 +19,7 @@ add_test(NAME mech_quasistatic_run
 set_tests_properties(mech_quasistatic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_quasistatic
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_quasistatic_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/ranks_np1 0.01 2e-3)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/ranks_np1 5e-4 2e-3)
 set_tests_properties(mech_quasistatic_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic;ranks_np1")
 foreach(np 1 2)
   add_test(NAME mech_ranks_np${np}
@@ -96,15 +98,15 @@ add_test(NAME scene_collapse_check
 set_tests_properties(scene_collapse_check PROPERTIES FIXTURES_REQUIRED scene_collapse LABELS slow)
 
 # The dynamic mode (the DEM follows the hydraulic clock) on the same loop as
-# mech_quasistatic_run: within 1 % of the frozen loop (measured 0.16 %; 0.05 % from the
-# quasistatic one). About 20 s of CPU: slow.
+# mech_quasistatic_run: within 0.1 % of the frozen loop (measured 0.061 %; 0.154 % before the
+# settling formed the initial bridges anew). About 20 s of CPU: slow.
 add_test(NAME mech_dynamic_run
   COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
           -mech_mode dynamic -output_dir ${RD}/mech_dynamic)
 set_tests_properties(mech_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_dynamic
                      LABELS slow ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
 add_test(NAME mech_dynamic_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/ranks_np1 0.01 2e-3)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/ranks_np1 1e-3 2e-3)
 set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;ranks_np1" LABELS slow)
 
 # Restart of a coupled run: mech_ranks_np1 (a snapshot every 10 steps) continued from its
