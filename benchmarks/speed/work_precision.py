@@ -240,11 +240,14 @@ def plot(rows, path, case, which):
               and r["loop_error"] > 0]
     emin = min(finite) if finite else 1e-4
     markers = "os^vD<>phX*P"
+    # One colour per method (the default cycle has 10, the chart up to 15 methods).
+    colours = plt.get_cmap("tab20").colors
     for k, m in enumerate(methods):
         pts = sorted((r["loop_error"], r[key]) for r in rows if r["method"] == m and r["status"] == 0
                      and isinstance(r["loop_error"], float) and math.isfinite(r["loop_error"]))
         if pts:
             ax.plot([max(p[0], 1e-7) * 100 for p in pts], [p[1] for p in pts], marker=markers[k % len(markers)],
+                    color=colours[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20],
                     ls="-" if m == rows[0]["method"] else "--", lw=2.2 if "default" in m else 1.0, label=m)
         fails = [r for r in rows if r["method"] == m and r["status"] != 0]
         for r in fails:
