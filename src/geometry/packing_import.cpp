@@ -401,9 +401,10 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
       }
     }
     bool have_item = false;
-    for (std::size_t k = 0;
-         k < starts.size() && problem.line == std::numeric_limits<std::int64_t>::max(); ++k) {
+    for (std::size_t k = 0; k < starts.size(); ++k) {
       const std::int64_t l = before + static_cast<std::int64_t>(k) + 1;
+      if (l >= problem.line)
+        break; // only a problem before the first one found (a header's) can come first
       while (item < owned.size() && owned[item].first <= l) {
         have_item = true;
         snap = snap_of[item];

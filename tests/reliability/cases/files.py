@@ -86,6 +86,8 @@ CASES = [
          pattern=r"lammps_dup_id\.dump:56: atom ids must be 1\.\.48, each once"),
     dict(name="lammps_short_snapshot_np3", args=packing("lammps_short_snapshot.dump"), ranks=3,
          pattern=r"lammps_short_snapshot\.dump:57: the snapshot lists 47 atoms, not 48"),
+    dict(name="lammps_row_before_bad_header_np3", args=packing("lammps_row_before_bad_header.dump"), ranks=3,
+         pattern=r"lammps_row_before_bad_header\.dump:12: expected a number in column 5"),
     dict(name="csv_nan_coordinate", args=packing("nan_coordinate.csv"),
          pattern=r"nan_coordinate\.csv:4: x is not a finite number \(nan\)"),
     dict(name="csv_inf_radius", args=packing("inf_radius.csv"),
