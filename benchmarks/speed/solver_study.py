@@ -23,6 +23,8 @@ SOLVERS = {
     "lu_petsc": ["-flow_ksp_type", "preonly", "-flow_pc_type", "lu"],
     "lu_mumps": ["-flow_ksp_type", "preonly", "-flow_pc_type", "lu", "-flow_pc_factor_mat_solver_type", "mumps"],
     "gamg_reuse": ["-flow_pc_type", "gamg", "-flow_pc_gamg_reuse_interpolation", "true"],
+    # unsmoothed aggregation: smoothed aggregation (PETSc's default) stalls on this J
+    "gamg_plain": ["-flow_pc_type", "gamg", "-flow_pc_gamg_agg_nsmooths", "0"],
     "hypre": ["-flow_pc_type", "hypre", "-flow_pc_hypre_type", "boomeramg"],
     "asm": ["-flow_pc_type", "asm"],
 }
@@ -56,7 +58,7 @@ def main():
     ap.add_argument("--sizes", default="2500,20000")
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--dt", type=float, default=10.0)
-    ap.add_argument("--solvers", default=None, help="comma list (default all)")
+    ap.add_argument("--solvers", default=None, help="comma list (default all; ilu = the default)")
     ap.add_argument("--replot", action="store_true", help="only add the CPU estimates to the CSV and plot it")
     args = ap.parse_args()
     if args.replot:
@@ -75,6 +77,11 @@ def main():
     sizes = [300] if args.tiny else [int(x) for x in args.sizes.split(",")]
     steps = 5 if args.tiny else args.steps
     solvers = args.solvers.split(",") if args.solvers else list(SOLVERS)
+    # "ilu" names the default: the full name is long to type.
+    solvers = [next(k for k in SOLVERS if k.startswith("ilu")) if v == "ilu" else v for v in solvers]
+    for v in solvers:
+        if v not in SOLVERS:
+            raise SystemExit("unknown solver %r; known: ilu, %s" % (v, ", ".join(list(SOLVERS)[1:])))
     if args.tiny:
         solvers = [solvers[0], "lu_petsc"]
     rows = []

@@ -35,6 +35,8 @@ VARIANTS = {
     "lu_petsc": ["-flow_ksp_type", "preonly", "-flow_pc_type", "lu"],
     "lu_mumps": ["-flow_ksp_type", "preonly", "-flow_pc_type", "lu", "-flow_pc_factor_mat_solver_type", "mumps"],
     "gamg_reuse": ["-flow_pc_type", "gamg", "-flow_pc_gamg_reuse_interpolation", "true"],
+    # unsmoothed aggregation: smoothed aggregation (PETSc's default) stalls on the default scene
+    "gamg_plain": ["-flow_pc_type", "gamg", "-flow_pc_gamg_agg_nsmooths", "0"],
     "hypre": ["-flow_pc_type", "hypre", "-flow_pc_hypre_type", "boomeramg"],
     "asm": ["-flow_pc_type", "asm"],
     "pc_rebuild": ["-transport_pc_reuse", "0"],
