@@ -318,6 +318,7 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
   {
     std::ifstream in(path, std::ios::binary);
     std::int64_t consumed = 0;
+    int lineno = 0; // the line being parsed: the item's or one of its value lines
     try {
       for (const ItemLine& it : items) {
         if (it.line <= consumed)
@@ -326,7 +327,7 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
         in.seekg(static_cast<std::streamoff>(it.offset));
         std::string line;
         std::getline(in, line);
-        int lineno = static_cast<int>(it.line);
+        lineno = static_cast<int>(it.line);
         const auto w = split_words(line);
         const std::string where = at(path, lineno);
         std::string next;
@@ -367,13 +368,9 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
         owned.push_back({it.line, static_cast<std::int64_t>(lineno)});
       }
     } catch (const InputError& e) {
-      // The header's line: the item's (or its value's) line is in the message; the item
-      // line bounds it from below, which is all the ordering needs (no row lies between).
+      // Every header problem is at the line being parsed (the message names it).
+      const std::int64_t l = lineno;
       const std::string what = e.what();
-      const std::size_t colon = what.find(':', path.size());
-      std::int64_t l = std::numeric_limits<std::int64_t>::max() - 1;
-      if (what.compare(0, path.size(), path) == 0 && colon == path.size())
-        l = std::strtoll(what.c_str() + path.size() + 1, nullptr, 10);
       problem.note(l, what);
       owned.push_back({std::numeric_limits<std::int64_t>::max(), 0}); // nothing after it
     }
