@@ -33,10 +33,10 @@ if(MPI_TEST_SOURCES)
     set_tests_properties(mpi_np${np} PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
       PROCESSORS ${np} TIMEOUT 600)
   endforeach()
-  # Four ranks (oversubscribed on a 2-core machine): the rank-grid and halo cases only.
+  # Four ranks (oversubscribed on a 2-core machine): the rank-grid, halo and insertion cases.
   add_test(NAME mpi_grid_np4
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 4 ${MPIEXEC_PREFLAGS}
-            $<TARGET_FILE:wetpack_mpi_tests> ${MPIEXEC_POSTFLAGS} "[grid],[halo]")
+            $<TARGET_FILE:wetpack_mpi_tests> ${MPIEXEC_POSTFLAGS} "[grid],[halo],[insertion]")
   set_tests_properties(mpi_grid_np4 PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
     PROCESSORS 2 TIMEOUT 600)
 endif()

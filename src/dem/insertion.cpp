@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <numbers>
 #include <numeric>
 #include <sstream>
@@ -72,10 +74,16 @@ public:
   /// This rank's grains in global (cell, round) order, ids by a scan over ranks.
   void collect(Particles& out) const;
   double radius_scale() const { return s0_; }
+  /// The most radius-queue items (sorted block plus released) any rank held at once.
+  std::int64_t queue_items_max() const;
+  std::int64_t released() const { return released_total_; }
+  std::int64_t front_max() const { return front_max_; }
 
 private:
   double draw_radius(std::uint64_t h) const;
   void draw_queue();
+  /// The rank whose block [t_q, t_{q+1}) holds position `pos` of S.
+  int block_owner(std::int64_t pos) const;
   /// visit(l, iy, ix) for each of this rank's cells of the colour, in global cell order.
   template <class Visit> void for_each_cell_of_colour(int colour, Visit&& visit);
   /// Empty cells of the colour take the next queue items (slots scrambled).
@@ -121,12 +129,33 @@ private:
   std::vector<std::vector<Grain>> cells_;
   std::vector<int> peers_;                    // owners of the layers next to mine
   std::vector<std::vector<int>> peer_layers_; // layers of mine each peer holds as halo
-  std::vector<double> queue_;                 // the N radii, largest first
-  std::int64_t head_ = 0;                     // next queue item
-  std::vector<double> pending_;               // per owned cell: radius waiting (0: none)
+  // The radius queue, distributed: the N radii sorted largest first (S) are cut into the
+  // ranks' blocks of positions [t_q, t_{q+1}), t_q = floor(q N / P); grains released from
+  // their cells go to the front (F) as segments held by the ranks that released them. The
+  // queue is F followed by S[s_next_, N).
+  struct Segment {
+    int rank;           // holder
+    std::int64_t count; // items
+    std::size_t offset; // first item in the holder's front_store_ (meaningful on the holder)
+  };
+  std::int64_t block_begin(int q) const {
+    return static_cast<std::int64_t>(
+        (static_cast<unsigned __int128>(prm_.n_grains) * static_cast<unsigned>(q)) /
+        static_cast<unsigned>(size_));
+  }
+  std::int64_t remaining() const { return front_size_ + (prm_.n_grains - s_next_); }
+  std::vector<double> block_;       // S[block_begin(rank_), block_begin(rank_ + 1))
+  std::int64_t s_next_ = 0;         // next unused position of S
+  std::vector<Segment> front_;      // F, front first
+  std::vector<double> front_store_; // this rank's items of F
+  std::int64_t front_size_ = 0;
+  std::int64_t queue_items_max_ = 0; // most queue items this rank held at once
+  std::vector<double> pending_;      // per owned cell: radius waiting (0: none)
   std::vector<int> tries_;
   std::vector<Grain> fresh_; // accepted in the current phase
   std::vector<double> released_;
+  std::int64_t released_total_ = 0;
+  std::int64_t front_max_ = 0; // the longest front of the queue (global)
 };
 
 Inserter::Inserter(const InsertionParams& prm, const parallel::Decomposition& decomp)
@@ -200,32 +229,160 @@ double Inserter::draw_radius(std::uint64_t h) const {
   const double a = prm_.radius_min, b = prm_.radius_max;
   if (!prm_.radius_sampler)
     return a + (b - a) * unit(h);
-  const double r = prm_.radius_sampler(h);
-  if (!(r >= a && r <= b)) {
+  return prm_.radius_sampler(h); // checked against [a, b] by draw_queue
+}
+
+int Inserter::block_owner(std::int64_t pos) const {
+  int lo = 0, hi = size_ - 1; // the last q with block_begin(q) <= pos
+  while (lo < hi) {
+    const int mid = lo + (hi - lo + 1) / 2;
+    if (block_begin(mid) <= pos)
+      lo = mid;
+    else
+      hi = mid - 1;
+  }
+  return lo;
+}
+
+namespace {
+
+/// Bit pattern of a double; for non-negative values it orders as the values do.
+std::uint64_t bits_of(double x) {
+  std::uint64_t u = 0;
+  std::memcpy(&u, &x, sizeof u);
+  return u;
+}
+double from_bits(std::uint64_t u) {
+  double x = 0;
+  std::memcpy(&x, &u, sizeof x);
+  return x;
+}
+/// In `v` sorted largest first: the number of items > x, and of items >= x.
+std::int64_t count_above(const std::vector<double>& v, double x) {
+  return std::lower_bound(v.begin(), v.end(), x, std::greater<>()) - v.begin();
+}
+std::int64_t count_at_least(const std::vector<double>& v, double x) {
+  return std::upper_bound(v.begin(), v.end(), x, std::greater<>()) - v.begin();
+}
+
+} // namespace
+
+void Inserter::draw_queue() {
+  // The N radii, drawn once from hashes of (seed, j) and sorted largest first. Cells without a
+  // pending grain take the next items of the queue; a rejected grain stays pending in its cell
+  // and retries a new position in the next round. All N drawn radii are placed, so the packing
+  // holds exactly the drawn sample (no thinning of the large grains by rejections), and large
+  // grains go first, while there is room for them.
+  //
+  // Distributed: rank q draws the radii j of its block [t_q, t_{q+1}) and holds the sorted
+  // sequence S at the same positions. Only the values matter (equal radii are
+  // interchangeable), so S is fixed by the multiset of the draws: the values at the block ends
+  // come from a bisection on the bit patterns against global counts, the values strictly
+  // between a block's two end values go to its rank, and the copies of the end values are
+  // made there from the global counts. O(N / P + P) per rank.
+  const std::int64_t n = prm_.n_grains;
+  const std::int64_t j_lo = block_begin(rank_), j_hi = block_begin(rank_ + 1);
+  const double a = prm_.radius_min, b = prm_.radius_max;
+  std::vector<double> mine(static_cast<std::size_t>(j_hi - j_lo));
+  std::int64_t bad_j = n;
+  for (std::int64_t j = j_lo; j < j_hi; ++j) {
+    const double r = draw_radius(radius_hash(prm_.seed, j));
+    if (!(r >= a && r <= b) && bad_j == n)
+      bad_j = j;
+    mine[static_cast<std::size_t>(j - j_lo)] = r;
+  }
+  std::int64_t first_bad = n;
+  MPI_Allreduce(&bad_j, &first_bad, 1, MPI_INT64_T, MPI_MIN, comm_);
+  if (first_bad < n) { // the first bad draw in j order, as a serial draw meets it
+    const int holder = block_owner(first_bad);
+    double r = holder == rank_ ? mine[static_cast<std::size_t>(first_bad - j_lo)] : 0.0;
+    MPI_Bcast(&r, 1, MPI_DOUBLE, holder, comm_);
     std::ostringstream msg;
     msg << "random insertion: the radius sampler returned " << r << " outside [" << a << ", " << b
         << "]";
     throw RunError(msg.str());
   }
-  return r;
-}
+  std::sort(mine.begin(), mine.end(), std::greater<>());
 
-void Inserter::draw_queue() {
-  // The N radii, drawn once from hashes of (seed, j) and sorted largest first (ties by j):
-  // every rank holds the same queue (N doubles). Cells without a pending grain take the next
-  // items of the queue; a rejected grain stays pending in its cell and retries a new position
-  // in the next round. All N drawn radii are placed, so the packing holds exactly the drawn
-  // sample (no thinning of the large grains by rejections), and large grains go first, while
-  // there is room for them.
-  queue_.resize(static_cast<std::size_t>(prm_.n_grains));
-  std::vector<std::pair<double, std::int64_t>> drawn(queue_.size());
-  for (std::int64_t j = 0; j < prm_.n_grains; ++j)
-    drawn[static_cast<std::size_t>(j)] = {draw_radius(radius_hash(prm_.seed, j)), j};
-  std::sort(drawn.begin(), drawn.end(), [](const auto& x, const auto& y) {
-    return x.first > y.first || (x.first == y.first && x.second < y.second);
-  });
-  for (std::size_t j = 0; j < queue_.size(); ++j)
-    queue_[j] = drawn[j].first;
+  // The values at the first and last position of every non-empty block: the smallest v with
+  // #{r > v} <= position, by bisection on the bit patterns in [a, b].
+  std::vector<std::int64_t> target; // positions 2q, 2q + 1: first and last of block q
+  for (int q = 0; q < size_; ++q) {
+    const std::int64_t t0 = block_begin(q), t1 = block_begin(q + 1);
+    target.push_back(t0 < t1 ? t0 : -1);
+    target.push_back(t0 < t1 ? t1 - 1 : -1);
+  }
+  const std::size_t n_target = target.size();
+  std::vector<std::uint64_t> lo(n_target, bits_of(a)), hi(n_target, bits_of(b));
+  std::vector<std::int64_t> local(n_target), global(n_target);
+  for (;;) {
+    bool open = false;
+    for (std::size_t i = 0; i < n_target; ++i) {
+      const std::uint64_t mid = lo[i] + (hi[i] - lo[i]) / 2;
+      local[i] = target[i] >= 0 && lo[i] < hi[i] ? count_above(mine, from_bits(mid)) : 0;
+      open = open || (target[i] >= 0 && lo[i] < hi[i]);
+    }
+    if (!open) // the same on every rank: lo and hi follow the global counts
+      break;
+    MPI_Allreduce(local.data(), global.data(), static_cast<int>(n_target), MPI_INT64_T, MPI_SUM,
+                  comm_);
+    for (std::size_t i = 0; i < n_target; ++i)
+      if (target[i] >= 0 && lo[i] < hi[i]) {
+        const std::uint64_t mid = lo[i] + (hi[i] - lo[i]) / 2;
+        if (global[i] <= target[i])
+          hi[i] = mid;
+        else
+          lo[i] = mid + 1;
+      }
+  }
+  std::vector<double> end_value(n_target);
+  std::vector<std::int64_t> counts(2 * n_target), sums(2 * n_target);
+  for (std::size_t i = 0; i < n_target; ++i) {
+    end_value[i] = from_bits(lo[i]);
+    counts[2 * i] = count_above(mine, end_value[i]);
+    counts[2 * i + 1] = count_at_least(mine, end_value[i]);
+  }
+  MPI_Allreduce(counts.data(), sums.data(), static_cast<int>(2 * n_target), MPI_INT64_T, MPI_SUM,
+                comm_);
+
+  // Values strictly between block q's end values go to rank q.
+  std::vector<int> n_send(size_, 0), n_recv(size_, 0), s_displ(size_, 0), r_displ(size_, 0);
+  std::vector<double> send;
+  for (int q = 0; q < size_; ++q) {
+    s_displ[q] = static_cast<int>(send.size());
+    if (target[2 * q] < 0)
+      continue;
+    const double top = end_value[2 * q], bottom = end_value[2 * q + 1];
+    const std::int64_t from = count_at_least(mine, top), to = count_above(mine, bottom);
+    for (std::int64_t k = from; k < to; ++k)
+      send.push_back(mine[static_cast<std::size_t>(k)]);
+    n_send[q] = static_cast<int>(send.size()) - s_displ[q];
+  }
+  MPI_Alltoall(n_send.data(), 1, MPI_INT, n_recv.data(), 1, MPI_INT, comm_);
+  for (int q = 1; q < size_; ++q)
+    r_displ[q] = r_displ[q - 1] + n_recv[q - 1];
+  std::vector<double> inner(static_cast<std::size_t>(r_displ[size_ - 1] + n_recv[size_ - 1]));
+  MPI_Alltoallv(send.data(), n_send.data(), s_displ.data(), MPI_DOUBLE, inner.data(), n_recv.data(),
+                r_displ.data(), MPI_DOUBLE, comm_);
+  mine = {};
+  send = {};
+  std::sort(inner.begin(), inner.end(), std::greater<>());
+
+  block_.clear();
+  if (j_lo < j_hi) {
+    const std::size_t i0 = 2 * static_cast<std::size_t>(rank_), i1 = i0 + 1;
+    const double top = end_value[i0], bottom = end_value[i1];
+    const std::int64_t size = j_hi - j_lo;
+    // copies of the top value in my block: from j_lo to the end of its run (or of the block)
+    const std::int64_t n_top = top == bottom ? size : sums[2 * i0 + 1] - j_lo;
+    const std::int64_t n_bottom = top == bottom ? 0 : j_hi - sums[2 * i1];
+    block_.assign(static_cast<std::size_t>(n_top), top);
+    block_.insert(block_.end(), inner.begin(), inner.end());
+    block_.insert(block_.end(), static_cast<std::size_t>(n_bottom), bottom);
+    if (static_cast<std::int64_t>(block_.size()) != size)
+      throw RunError("random insertion: internal error in the distributed sort of the radii");
+  }
+  queue_items_max_ = static_cast<std::int64_t>(block_.size());
 }
 
 template <class Visit> void Inserter::for_each_cell_of_colour(int colour, Visit&& visit) {
@@ -239,20 +396,47 @@ template <class Visit> void Inserter::for_each_cell_of_colour(int colour, Visit&
   }
 }
 
+namespace {
+
+/// The inverse of a modulo m (gcd(a, m) = 1, m >= 1), by the extended Euclid algorithm.
+std::int64_t inverse_mod(std::int64_t a, std::int64_t m) {
+  std::int64_t r0 = m, r1 = a % m, s0 = 0, s1 = 1;
+  while (r1 != 0) {
+    const std::int64_t q = r0 / r1;
+    std::int64_t t = r0 - q * r1;
+    r0 = r1;
+    r1 = t;
+    t = s0 - q * s1;
+    s0 = s1;
+    s1 = t;
+  }
+  return ((s0 % m) + m) % m;
+}
+
+} // namespace
+
 void Inserter::take_from_queue(int round, int colour) {
   // Cells of this colour that take a new grain: a global slot by an exclusive scan in cell
-  // order, scrambled by s -> (m_a s + m_b) mod m so that the queue's size order does not map
-  // onto position.
-  std::int64_t n_take = 0;
-  if (head_ < prm_.n_grains)
-    for_each_cell_of_colour(
-        colour, [&](int l, int iy, int ix) { n_take += pending_[own_cell(l, iy, ix)] == 0.0; });
+  // order, scrambled by s -> k = (m_a s + m_b) mod m so that the queue's size order does not
+  // map onto position; slot s takes queue item k when k < n_new. The holders of the queue
+  // items send each to the rank of its slot (s from k by the inverse map).
+  const std::int64_t left = remaining();
+  std::vector<std::size_t> taking; // own cells that take a grain, in global cell order
+  if (left > 0)
+    for_each_cell_of_colour(colour, [&](int l, int iy, int ix) {
+      const std::size_t c = own_cell(l, iy, ix);
+      if (pending_[c] == 0.0)
+        taking.push_back(c);
+    });
+  std::int64_t n_take = static_cast<std::int64_t>(taking.size());
   std::int64_t slot = 0, m = 0;
   MPI_Exscan(&n_take, &slot, 1, MPI_INT64_T, MPI_SUM, comm_);
   if (rank_ == 0)
     slot = 0;
   MPI_Allreduce(&n_take, &m, 1, MPI_INT64_T, MPI_SUM, comm_);
-  const std::int64_t n_new = std::min<std::int64_t>(m, prm_.n_grains - head_);
+  const std::int64_t n_new = std::min<std::int64_t>(m, left);
+  if (n_new == 0) // the same on every rank
+    return;
   std::int64_t m_a = 1, m_b = 0;
   if (m > 1) {
     m_a = static_cast<std::int64_t>(0.6180339887498949 * static_cast<double>(m)) | 1;
@@ -262,20 +446,75 @@ void Inserter::take_from_queue(int round, int colour) {
         splitmix64(prm_.seed ^ splitmix64(static_cast<std::uint64_t>(round * 8 + colour))) %
         static_cast<std::uint64_t>(m));
   }
-  if (head_ < prm_.n_grains)
-    for_each_cell_of_colour(colour, [&](int l, int iy, int ix) {
-      double& r_pending = pending_[own_cell(l, iy, ix)];
-      if (r_pending != 0.0)
-        return;
-      const std::int64_t k = static_cast<std::int64_t>(
-          (static_cast<unsigned __int128>(m_a) * static_cast<std::uint64_t>(slot) +
-           static_cast<std::uint64_t>(m_b)) %
-          static_cast<std::uint64_t>(m));
-      ++slot;
-      if (k < n_new)
-        r_pending = queue_[static_cast<std::size_t>(head_ + k)];
-    });
-  head_ += n_new;
+  const std::int64_t a_inv = inverse_mod(m_a, m);
+  std::vector<std::int64_t> first_slot(static_cast<std::size_t>(size_));
+  MPI_Allgather(&slot, 1, MPI_INT64_T, first_slot.data(), 1, MPI_INT64_T, comm_);
+
+  struct Item {
+    std::int64_t slot;
+    double radius;
+  };
+  std::vector<std::vector<Item>> out(static_cast<std::size_t>(size_));
+  auto send = [&](std::int64_t k, double r) {
+    const std::int64_t s = static_cast<std::int64_t>(
+        (static_cast<unsigned __int128>(a_inv) * static_cast<std::uint64_t>((k - m_b + m) % m)) %
+        static_cast<std::uint64_t>(m));
+    const int q = static_cast<int>(std::upper_bound(first_slot.begin(), first_slot.end(), s) -
+                                   first_slot.begin()) -
+                  1;
+    out[static_cast<std::size_t>(q)].push_back({s, r});
+  };
+  // Items 0 .. n_new - 1 of the queue F ++ S[s_next_, N) that this rank holds.
+  std::int64_t k0 = 0;
+  for (const Segment& seg : front_) {
+    if (k0 >= n_new)
+      break;
+    if (seg.rank == rank_)
+      for (std::int64_t i = 0; i < seg.count && k0 + i < n_new; ++i)
+        send(k0 + i, front_store_[seg.offset + static_cast<std::size_t>(i)]);
+    k0 += seg.count;
+  }
+  const std::int64_t b0 = block_begin(rank_), b1 = block_begin(rank_ + 1);
+  const std::int64_t to_s = s_next_ + std::max<std::int64_t>(0, n_new - front_size_);
+  for (std::int64_t pos = std::max(s_next_, b0); pos < std::min(to_s, b1); ++pos)
+    send(front_size_ + (pos - s_next_), block_[static_cast<std::size_t>(pos - b0)]);
+
+  std::vector<int> n_send(size_), n_recv(size_), s_displ(size_, 0), r_displ(size_, 0);
+  std::vector<Item> flat;
+  for (int q = 0; q < size_; ++q) {
+    s_displ[q] = static_cast<int>(flat.size() * sizeof(Item));
+    flat.insert(flat.end(), out[q].begin(), out[q].end());
+    n_send[q] = static_cast<int>(out[q].size() * sizeof(Item));
+  }
+  MPI_Alltoall(n_send.data(), 1, MPI_INT, n_recv.data(), 1, MPI_INT, comm_);
+  for (int q = 1; q < size_; ++q)
+    r_displ[q] = r_displ[q - 1] + n_recv[q - 1];
+  std::vector<Item> got(static_cast<std::size_t>(r_displ[size_ - 1] + n_recv[size_ - 1]) /
+                        sizeof(Item));
+  MPI_Alltoallv(flat.data(), n_send.data(), s_displ.data(), MPI_BYTE, got.data(), n_recv.data(),
+                r_displ.data(), MPI_BYTE, comm_);
+  for (const Item& it : got)
+    pending_[taking[static_cast<std::size_t>(it.slot - slot)]] = it.radius;
+
+  // Pop the n_new items off the front of the queue.
+  std::int64_t from_front = std::min(front_size_, n_new);
+  front_size_ -= from_front;
+  s_next_ += n_new - from_front;
+  std::size_t used = 0;
+  while (from_front > 0) {
+    Segment& seg = front_[used];
+    const std::int64_t take = std::min(seg.count, from_front);
+    seg.count -= take;
+    seg.offset += static_cast<std::size_t>(take);
+    from_front -= take;
+    if (seg.count == 0)
+      ++used;
+  }
+  front_.erase(front_.begin(), front_.begin() + static_cast<std::ptrdiff_t>(used));
+  if (front_size_ == 0) {
+    front_.clear();
+    front_store_.clear();
+  }
 }
 
 void Inserter::try_positions(int round, int colour) {
@@ -371,22 +610,36 @@ void Inserter::share_accepted() {
 
 std::int64_t Inserter::return_released() {
   // Global count (exact integer sum). Grains released from cells where they did not fit go
-  // back to the front of the queue, in global cell order (the same on every rank).
+  // back to the front of the queue in global cell order: one segment per releasing rank, in
+  // rank order, each held by its rank.
   std::int64_t counts[2] = {static_cast<std::int64_t>(fresh_.size()),
                             static_cast<std::int64_t>(released_.size())};
   std::int64_t sums[2] = {0, 0};
   MPI_Allreduce(counts, sums, 2, MPI_INT64_T, MPI_SUM, comm_);
   if (sums[1] > 0) {
-    std::vector<int> n_released_by_rank(size_), displ(size_);
-    const int n_rel = static_cast<int>(released_.size());
-    MPI_Allgather(&n_rel, 1, MPI_INT, n_released_by_rank.data(), 1, MPI_INT, comm_);
+    std::vector<std::int64_t> n_by_rank(static_cast<std::size_t>(size_));
+    MPI_Allgather(&counts[1], 1, MPI_INT64_T, n_by_rank.data(), 1, MPI_INT64_T, comm_);
+    std::vector<Segment> segs;
     for (int q = 0; q < size_; ++q)
-      displ[q] = q == 0 ? 0 : displ[q - 1] + n_released_by_rank[q - 1];
-    head_ -= sums[1]; // those grains were taken from the queue before: room at its front
-    MPI_Allgatherv(released_.data(), n_rel, MPI_DOUBLE, queue_.data() + head_,
-                   n_released_by_rank.data(), displ.data(), MPI_DOUBLE, comm_);
+      if (n_by_rank[static_cast<std::size_t>(q)] > 0)
+        segs.push_back({q, n_by_rank[static_cast<std::size_t>(q)],
+                        q == rank_ ? front_store_.size() : std::size_t{0}});
+    front_store_.insert(front_store_.end(), released_.begin(), released_.end());
+    segs.insert(segs.end(), front_.begin(), front_.end());
+    front_ = std::move(segs);
+    front_size_ += sums[1];
+    front_max_ = std::max(front_max_, front_size_);
+    released_total_ += sums[1];
+    queue_items_max_ =
+        std::max(queue_items_max_, static_cast<std::int64_t>(block_.size() + front_store_.size()));
   }
   return sums[0];
+}
+
+std::int64_t Inserter::queue_items_max() const {
+  std::int64_t most = 0;
+  MPI_Allreduce(&queue_items_max_, &most, 1, MPI_INT64_T, MPI_MAX, comm_);
+  return most;
 }
 
 int Inserter::run() {
@@ -437,7 +690,8 @@ InsertionResult random_insertion(const InsertionParams& prm, const parallel::Dec
   const int rounds = inserter.run();
   inserter.collect(out);
   decomp.redistribute(out); // layers to the decomposition's subdomains
-  return {inserter.radius_scale(), rounds};
+  return {inserter.radius_scale(), rounds, inserter.queue_items_max(), inserter.released(),
+          inserter.front_max()};
 }
 
 } // namespace wetpack::dem

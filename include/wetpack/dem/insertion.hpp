@@ -5,8 +5,11 @@
 // nx × ny × nz cells of side ≥ the largest inserted diameter, with every n even so that cells
 // of one colour (ix mod 2, iy mod 2, iz mod 2) are never neighbours, also across the periodic
 // faces. The N radii are drawn first, from a counter-based hash of (seed, j) for j < N, and
-// queued largest first (every rank holds the queue, N doubles). In round r and colour c every
-// cell of colour c without a pending grain takes the next queue item (slots by a scan in
+// queued largest first; the queue is distributed: each rank draws and holds about N/P of it
+// (a distributed sort, fixed by the values alone since equal radii are interchangeable), and
+// released grains go back to its front held by the ranks that released them, so no rank holds
+// O(N) of it and the items taken go from their holders to the cells' ranks. In round r and colour c
+// every cell of colour c without a pending grain takes the next queue item (slots by a scan in
 // global cell order, scrambled so that size does not follow position), and every cell with a
 // pending grain draws a uniform position in the cell from a hash of (seed, r, cell); the
 // grain is accepted when it overlaps no grain accepted earlier in its 27 neighbour cells,
@@ -47,8 +50,11 @@ struct InsertionParams {
 };
 
 struct InsertionResult {
-  double radius_scale = 1.0; ///< s0: grains do not overlap with radii s0 R [-]
-  int rounds = 0;            ///< rounds used
+  double radius_scale = 1.0;        ///< s0: grains do not overlap with radii s0 R [-]
+  int rounds = 0;                   ///< rounds used
+  std::int64_t queue_items_max = 0; ///< most radius-queue items any rank held at once [-]
+  std::int64_t released = 0;        ///< grains sent back to the queue after failed tries [-]
+  std::int64_t front_max = 0;       ///< most released grains waiting at the queue's front [-]
 };
 
 /// E[R^power] of the radius distribution of `params`: exact for the uniform default, else the
