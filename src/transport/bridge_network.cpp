@@ -13,12 +13,31 @@
 
 namespace wetpack::transport {
 
-void BridgeEval::resize(std::size_t n) {
-  for (auto* v :
-       {&V, &dV_i, &dV_j, &theta, &dtheta_i, &dtheta_j, &F, &dF_i, &dF_j, &A, &dA_i, &dA_j})
+void BridgeEval::resize(std::size_t n, bool with_derivatives) {
+  for (auto* v : {&V, &theta, &F, &A})
     v->assign(n, 0.0);
   area_fallback.assign(n, 0);
+  if (with_derivatives)
+    for (auto* v : {&dV_i, &dV_j, &dtheta_i, &dtheta_j, &dF_i, &dF_j, &dA_i, &dA_j})
+      v->assign(n, 0.0);
+  else
+    drop_derivatives();
   derivatives = false;
+}
+
+void BridgeEval::drop_derivatives() {
+  for (auto* v : {&dV_i, &dV_j, &dtheta_i, &dtheta_j, &dF_i, &dF_j, &dA_i, &dA_j})
+    std::vector<double>().swap(*v);
+  derivatives = false;
+}
+
+void BridgeEval::assign_values(const BridgeEval& e) {
+  V = e.V;
+  theta = e.theta;
+  F = e.F;
+  A = e.A;
+  area_fallback = e.area_fallback;
+  drop_derivatives();
 }
 
 BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::WaterParams& params)
@@ -143,7 +162,7 @@ void BridgeNetwork::weight_sums(std::span<double> W) const {
 void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> W,
                              std::span<const double> V_prev, BridgeEval& out) const {
   const std::size_t nf = active_.size();
-  if (out.V.size() != nf)
+  if (out.V.size() != nf || out.dV_i.size() != nf)
     out.resize(nf);
   const auto& p = params_;
   for (std::size_t f = 0; f < nf; ++f) {
@@ -209,13 +228,9 @@ void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const d
   // their derivative work switched off), over the lists of index_topology.
   const std::size_t nf = active_.size();
   if (out.V.size() != nf)
-    out.resize(nf);
-  if (out.derivatives) {
-    for (auto* v : {&out.dV_i, &out.dV_j, &out.dtheta_i, &out.dtheta_j, &out.dF_i, &out.dF_j,
-                    &out.dA_i, &out.dA_j})
-      std::fill(v->begin(), v->end(), 0.0);
-    out.derivatives = false;
-  }
+    out.resize(nf, false);
+  if (!out.dV_i.empty())
+    out.drop_derivatives();
   const auto& p = params_;
   const bool soulie = p.law == water::BridgeLaw::Soulie;
   for (const int f : evaluated_) {

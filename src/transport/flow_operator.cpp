@@ -57,13 +57,31 @@ void local_values(Vec v, std::size_t n_local, std::vector<double>& out) {
   WP_PETSC(VecGhostRestoreLocalForm(v, &local));
 }
 
-void FlowEval::resize(const geometry::CellGraph& g) {
-  bridges.resize(g.n_faces());
+void FlowEval::resize(const geometry::CellGraph& g, Derivatives d) {
+  const bool with = d == Derivatives::With;
+  bridges.resize(g.n_faces(), with);
   psi.assign(g.n_local(), 0.0);
-  dpsi_self.assign(g.n_owned, 0.0);
-  dpsi_face.assign(g.n_faces(), 0.0);
+  if (with) {
+    dpsi_self.assign(g.n_owned, 0.0);
+    dpsi_face.assign(g.n_faces(), 0.0);
+  } else {
+    std::vector<double>().swap(dpsi_self);
+    std::vector<double>().swap(dpsi_face);
+  }
   du.assign(g.n_owned, 0.0);
   flux.assign(g.n_owned, 0.0);
+  derivatives = false;
+}
+
+void FlowEval::assign_values(const FlowEval& e) {
+  bridges.assign_values(e.bridges);
+  psi = e.psi;
+  std::vector<double>().swap(dpsi_self);
+  std::vector<double>().swap(dpsi_face);
+  du = e.du;
+  faces.assign_values(e.faces);
+  flux = e.flux;
+  water = e.water;
   derivatives = false;
 }
 
@@ -117,9 +135,9 @@ void FlowOperator::configure_terms() {
 
 void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double> V, FlowEval& out,
                                     TestFault::Kind fault, Derivatives d) {
-  if (out.psi.size() != graph_.n_local())
-    out.resize(graph_);
   const bool with = d == Derivatives::With;
+  if (out.psi.size() != graph_.n_local() || (with && out.dpsi_face.size() != graph_.n_faces()))
+    out.resize(graph_, d);
   {
     StageGuard stage(stage_bridges_);
     if (with)
@@ -159,11 +177,11 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
     out.derivatives = true;
   } else {
     // cell_suction's value: T = Σ weight F over the cell's bridges in face order.
-    if (out.derivatives) {
-      std::fill(out.dpsi_self.begin(), out.dpsi_self.end(), 0.0);
-      std::fill(out.dpsi_face.begin(), out.dpsi_face.end(), 0.0);
-      out.derivatives = false;
+    if (!out.dpsi_face.empty() || !out.dpsi_self.empty()) {
+      std::vector<double>().swap(out.dpsi_self);
+      std::vector<double>().swap(out.dpsi_face);
     }
+    out.derivatives = false;
     const std::span<const int> active = base.bridges.active_faces();
     for (std::size_t i = 0; i < graph_.n_owned; ++i) {
       double T = 0.0;

@@ -69,7 +69,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   trial_.water = duplicate(state_->water());
   scratch_ = FlowEval{};
   scratch_.resize(graph);
-  trial_.eval.resize(graph);
+  trial_.eval.resize(graph, Derivatives::Without); // values only: what a commit keeps
   Xloc_.clear();
   scratch_key_ = ScratchKey{};
 }
@@ -267,10 +267,13 @@ void FlowProblem::predict(double dt) {
 bool FlowProblem::evaluate_trial() {
   // The trial's own evaluation (bridge state θ^{n+1}, V_br^{n+1} and the boundary inflow of
   // the solved water), into the trial. When the solver last evaluated exactly this water
-  // against this state (the usual case), that evaluation is the same numbers and moves over
-  // from the scratch; otherwise the water is evaluated afresh.
+  // against this state (the usual case), that evaluation is the same numbers and its values
+  // are copied from the scratch; otherwise the water is evaluated afresh. The trial (and the
+  // diagnostics' committed evaluation it becomes) keeps the values alone: its derivatives
+  // are never read, and without them a committed evaluation takes about a third of the
+  // scratch's memory per face.
   residual(trial_.water, F_, scratch_, false);
-  std::swap(trial_.eval, scratch_);
+  trial_.eval.assign_values(scratch_);
   scratch_key_.valid = false;
   trial_.water_local = Xloc_;
   const bool physical = all_ok(comm_, in_domain(trial_.water_local));

@@ -53,15 +53,26 @@ void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
   derivatives = true;
 }
 
+namespace {
+void drop_face_derivatives(FaceFluxes& ff) {
+  for (auto* v : {&ff.dQ_dpsi_i, &ff.dQ_dpsi_j, &ff.dQ_dA, &ff.dQ_dV_i, &ff.dQ_dV_j})
+    std::vector<double>().swap(*v);
+  std::vector<std::uint8_t>().swap(ff.used);
+  ff.derivatives = false;
+}
+} // namespace
+
 void FaceFluxes::reset_values(std::size_t n_faces, std::size_t n_owned) {
-  if (derivatives || dQ_dA.size() != n_faces) {
-    for (auto* v : {&dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j})
-      v->assign(n_faces, 0.0);
-    used.assign(n_faces, 0);
-    derivatives = false;
-  }
+  if (derivatives || !dQ_dA.empty() || !used.empty())
+    drop_face_derivatives(*this);
   Q.assign(n_faces, 0.0);
   source.assign(n_owned, 0.0);
+}
+
+void FaceFluxes::assign_values(const FaceFluxes& f) {
+  Q = f.Q;
+  source = f.source;
+  drop_face_derivatives(*this);
 }
 
 InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces,

@@ -237,12 +237,14 @@ TEST_CASE("values-only evaluations are the full evaluations bit for bit",
                        a.area_fallback[f] == b.area_fallback[f]
                    ? 0
                    : 1;
-        zero_bad += b.dF_i[f] == 0.0 && b.dA_j[f] == 0.0 && b.dtheta_i[f] == 0.0 &&
-                            alone.dpsi_face[f] == 0.0 && alone.faces.dQ_dpsi_i[f] == 0.0
-                        ? 0
-                        : 1;
         bridged += st.bridges().active(f) ? 1 : 0;
       }
+      // A values-only evaluation holds no derivative storage (emptied, not left over).
+      zero_bad += b.dF_i.empty() && b.dA_j.empty() && b.dtheta_i.empty() && b.dV_j.empty() &&
+                          alone.dpsi_face.empty() && alone.dpsi_self.empty() &&
+                          alone.faces.dQ_dpsi_i.empty() && alone.faces.used.empty()
+                      ? 0
+                      : 1;
       for (std::size_t i = 0; i < g.n_owned; ++i)
         bad += same_bits(full.psi[i], alone.psi[i]) && same_bits(full.du[i], alone.du[i]) &&
                        same_bits(full.flux[i], alone.flux[i])
@@ -250,6 +252,20 @@ TEST_CASE("values-only evaluations are the full evaluations bit for bit",
                    : 1;
       CHECK_FALSE(b.derivatives);
       CHECK(a.derivatives);
+      // The committed state's copy (FlowEval::assign_values) holds the same values and no
+      // derivatives; the values-only buffer evaluated with derivatives again gets them back.
+      transport::FlowEval kept;
+      kept.assign_values(full);
+      CHECK(kept.bridges.F == full.bridges.F);
+      CHECK(kept.flux == full.flux);
+      CHECK(kept.faces.Q == full.faces.Q);
+      CHECK(kept.bridges.dF_i.empty());
+      CHECK(kept.faces.dQ_dA.empty());
+      op.evaluate(st.base(), V, alone);
+      CHECK(alone.bridges.dF_i == full.bridges.dF_i);
+      CHECK(alone.bridges.dA_j == full.bridges.dA_j);
+      CHECK(alone.dpsi_face == full.dpsi_face);
+      CHECK(alone.faces.dQ_dpsi_i == full.faces.dQ_dpsi_i);
     }
   }
   CHECK(bridged > 0);

@@ -24,9 +24,15 @@ struct BridgeEval {
   std::vector<double> A, dA_i, dA_j;             ///< conduction area
   std::vector<std::uint8_t> area_fallback;       ///< toroidal rule fell back to the authors'
   /// The derivative fields hold the evaluation's derivatives (BridgeNetwork::evaluate); false
-  /// after a values-only evaluation (evaluate_values), which leaves them 0.
+  /// after a values-only evaluation (evaluate_values), which leaves them empty.
   bool derivatives = false;
-  void resize(std::size_t n_faces);
+  /// Zeroes the values for `n_faces` faces, and the derivative fields too when
+  /// `with_derivatives`; otherwise they are emptied (a values-only evaluation's storage).
+  void resize(std::size_t n_faces, bool with_derivatives = true);
+  /// Drops the derivative fields (emptied, their memory freed; derivatives = false).
+  void drop_derivatives();
+  /// The values of `e` (V, θ, F, A, the area fallback), without its derivatives.
+  void assign_values(const BridgeEval& e);
 };
 
 /// One bridge's history for checkpoints and re-tessellation: the pair (lower id first).
@@ -66,7 +72,8 @@ public:
                 std::span<const double> V_prev_local, BridgeEval& out) const;
 
   /// The values alone (V, θ, F, A and the area fallback of every face, the same numbers bit for
-  /// bit as evaluate) without their derivatives, which are left 0 (out.derivatives = false):
+  /// bit as evaluate) without their derivatives, whose fields are emptied (out.derivatives =
+  /// false; a values-only evaluation holds no memory for them):
   /// what an explicit step and the diagnostics need. It runs over the active bridges listed
   /// once per topology, with the per-pair constants of the laws computed once per graph.
   void evaluate_values(std::span<const double> V_local, std::span<const double> W_local,

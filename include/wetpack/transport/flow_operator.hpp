@@ -51,9 +51,14 @@ struct FlowEval {
   FaceFluxes faces;              ///< the flux terms' per-face results
   std::vector<double> flux;      ///< Σ Q + B per owned cell
   std::vector<double> water;     ///< V_w of owned and ghost cells (kept only with the limiters on)
-  /// dpsi_self, dpsi_face hold ∂ψ (false after a values-only evaluation: then they are 0).
+  /// dpsi_self, dpsi_face hold ∂ψ (false after a values-only evaluation: then they, and the
+  /// derivative fields of `bridges` and `faces`, are empty).
   bool derivatives = false;
-  void resize(const geometry::CellGraph& graph);
+  /// Sized for `graph`, zeroed; the derivative fields only With (else emptied).
+  void resize(const geometry::CellGraph& graph, Derivatives d = Derivatives::With);
+  /// The values of `e` (bridges, ψ, Δu, fluxes, water), without its derivatives: what a
+  /// committed state keeps (a values-only evaluation's storage).
+  void assign_values(const FlowEval& e);
 };
 
 /// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and

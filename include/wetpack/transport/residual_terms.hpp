@@ -57,8 +57,10 @@ struct FaceFluxes {
   /// Zeroes everything for `n_faces` faces and `n_owned` cells.
   void reset(std::size_t n_faces, std::size_t n_owned);
   /// Zeroes Q and source for a values-only evaluation (the terms' add_values): the derivative
-  /// fields and `used` are left 0 (zeroed once when they held derivatives).
+  /// fields and `used` are emptied (their memory freed).
   void reset_values(std::size_t n_faces, std::size_t n_owned);
+  /// Q and source of `f`, without the derivative fields and `used` (emptied).
+  void assign_values(const FaceFluxes& f);
   /// Adds a face flux (from water_flux.hpp) to face f.
   void add(std::size_t f, double Q, double dpsi_i, double dpsi_j, double dA) {
     this->Q[f] += Q;
