@@ -18,7 +18,7 @@ void BridgeEval::resize(std::size_t n, bool with_derivatives) {
     v->assign(n, 0.0);
   area_fallback.assign(n, 0);
   if (with_derivatives)
-    for (auto* v : {&dV_i, &dV_j, &dtheta_i, &dtheta_j, &dF_i, &dF_j, &dA_i, &dA_j})
+    for (auto* v : {&dF_i, &dF_j, &dA_i, &dA_j})
       v->assign(n, 0.0);
   else
     drop_derivatives();
@@ -26,7 +26,7 @@ void BridgeEval::resize(std::size_t n, bool with_derivatives) {
 }
 
 void BridgeEval::drop_derivatives() {
-  for (auto* v : {&dV_i, &dV_j, &dtheta_i, &dtheta_j, &dF_i, &dF_j, &dA_i, &dA_j})
+  for (auto* v : {&dF_i, &dF_j, &dA_i, &dA_j})
     std::vector<double>().swap(*v);
   derivatives = false;
 }
@@ -162,13 +162,13 @@ void BridgeNetwork::weight_sums(std::span<double> W) const {
 void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> W,
                              std::span<const double> V_prev, BridgeEval& out) const {
   const std::size_t nf = active_.size();
-  if (out.V.size() != nf || out.dV_i.size() != nf)
+  if (out.V.size() != nf || out.dF_i.size() != nf)
     out.resize(nf);
   const auto& p = params_;
   for (std::size_t f = 0; f < nf; ++f) {
     if (!active_[f]) {
-      out.V[f] = out.dV_i[f] = out.dV_j[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
-      out.A[f] = out.dA_i[f] = out.dA_j[f] = out.dtheta_i[f] = out.dtheta_j[f] = 0.0;
+      out.V[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
+      out.A[f] = out.dA_i[f] = out.dA_j[f] = 0.0;
       out.theta[f] = theta_[f];
       out.area_fallback[f] = 0;
       continue;
@@ -178,10 +178,10 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
       const int m = mirror_[f];
       using Field = std::vector<double> BridgeEval::*;
       static constexpr Field triples[][3] = {
-          {&BridgeEval::V, &BridgeEval::dV_i, &BridgeEval::dV_j},
-          {&BridgeEval::theta, &BridgeEval::dtheta_i, &BridgeEval::dtheta_j},
           {&BridgeEval::F, &BridgeEval::dF_i, &BridgeEval::dF_j},
           {&BridgeEval::A, &BridgeEval::dA_i, &BridgeEval::dA_j}};
+      out.V[f] = out.V[m];
+      out.theta[f] = out.theta[m];
       for (const auto& t : triples) {
         (out.*t[0])[f] = (out.*t[0])[m];
         (out.*t[1])[f] = (out.*t[2])[m];
@@ -205,18 +205,15 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
         water::bridge_force_water_gradient(cf, bv, au, p.angle_driver);
     const water::ConductionArea ca = water::conduction_area(p.area, R_i_[f], R_j_[f], gap_[f],
                                                             au.theta, bv.V, graph_->face_area[f]);
+    const double dtheta_i = au.dtheta_dX * dx.dX_dVw_i, dtheta_j = au.dtheta_dX * dx.dX_dVw_j;
     out.V[f] = bv.V;
-    out.dV_i[f] = bv.dV_dVw_i;
-    out.dV_j[f] = bv.dV_dVw_j;
     out.theta[f] = au.theta;
-    out.dtheta_i[f] = au.dtheta_dX * dx.dX_dVw_i;
-    out.dtheta_j[f] = au.dtheta_dX * dx.dX_dVw_j;
     out.F[f] = cf.F;
     out.dF_i[f] = fg.dF_dVw_i;
     out.dF_j[f] = fg.dF_dVw_j;
     out.A[f] = ca.A;
-    out.dA_i[f] = ca.dA_dV * bv.dV_dVw_i + ca.dA_dtheta * out.dtheta_i[f];
-    out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * out.dtheta_j[f];
+    out.dA_i[f] = ca.dA_dV * bv.dV_dVw_i + ca.dA_dtheta * dtheta_i;
+    out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * dtheta_j;
     out.area_fallback[f] = ca.fallback;
   }
   out.derivatives = true;
@@ -229,7 +226,7 @@ void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const d
   const std::size_t nf = active_.size();
   if (out.V.size() != nf)
     out.resize(nf, false);
-  if (!out.dV_i.empty())
+  if (!out.dF_i.empty() || !out.dA_i.empty())
     out.drop_derivatives();
   const auto& p = params_;
   const bool soulie = p.law == water::BridgeLaw::Soulie;

@@ -220,7 +220,7 @@ void FlowOperator::evaluate_fluxes(const BridgeNetwork& bridges, FlowEval& out,
   if (values_only)
     ff.reset_values(graph_.n_faces(), graph_.n_owned);
   else
-    ff.reset(graph_.n_faces(), graph_.n_owned);
+    ff.reset(graph_.n_faces(), graph_.n_owned, params_.limits.on);
   add(internal_);
   switch (loading_.mode) {
   case Loading::Mode::FixedFlux:

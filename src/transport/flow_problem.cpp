@@ -54,8 +54,13 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   MPI_Comm_size(comm_, &ranks);
   if (params_.jacobian == "direct" && ranks > 1)
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
-  if (params_.jacobian != "product" && ranks == 1)
+  if (params_.jacobian != "product" && ranks == 1) {
     direct_ = std::make_unique<DirectJacobian>(graph, J_);
+    // The direct assembly writes J's values itself: G, D, H and the product's own data were
+    // needed for J's pattern only (about 0.5 kB per grain).
+    WP_PETSC(MatProductClear(J_));
+    factors_.reset();
+  }
   if (params_.pc_matrix == "faces")
     P_ = face_graph_matrix(comm_, graph);
   X_ = duplicate(state_->water());

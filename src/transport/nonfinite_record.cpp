@@ -15,8 +15,7 @@ namespace {
 constexpr std::size_t kListed = 8; // cells and bridges named per rank (and in the line)
 
 bool finite_bridge(const BridgeEval& be, std::size_t f) {
-  for (const auto* v : {&be.V, &be.theta, &be.F, &be.A, &be.dV_i, &be.dV_j, &be.dF_i, &be.dF_j,
-                        &be.dA_i, &be.dA_j, &be.dtheta_i, &be.dtheta_j})
+  for (const auto* v : {&be.V, &be.theta, &be.F, &be.A, &be.dF_i, &be.dF_j, &be.dA_i, &be.dA_j})
     if (f < v->size() && !std::isfinite((*v)[f]))
       return false;
   return true;

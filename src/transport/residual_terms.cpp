@@ -45,9 +45,14 @@ PetscLogEvent reservoir_event() {
 }
 } // namespace
 
-void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned) {
-  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA, &dQ_dV_i, &dQ_dV_j})
+void FaceFluxes::reset(std::size_t n_faces, std::size_t n_owned, bool limited) {
+  for (auto* v : {&Q, &dQ_dpsi_i, &dQ_dpsi_j, &dQ_dA})
     v->assign(n_faces, 0.0);
+  for (auto* v : {&dQ_dV_i, &dQ_dV_j})
+    if (limited)
+      v->assign(n_faces, 0.0);
+    else
+      std::vector<double>().swap(*v);
   used.assign(n_faces, 0);
   source.assign(n_owned, 0.0);
   derivatives = true;

@@ -240,7 +240,7 @@ TEST_CASE("values-only evaluations are the full evaluations bit for bit",
         bridged += st.bridges().active(f) ? 1 : 0;
       }
       // A values-only evaluation holds no derivative storage (emptied, not left over).
-      zero_bad += b.dF_i.empty() && b.dA_j.empty() && b.dtheta_i.empty() && b.dV_j.empty() &&
+      zero_bad += b.dF_i.empty() && b.dF_j.empty() && b.dA_i.empty() && b.dA_j.empty() &&
                           alone.dpsi_face.empty() && alone.dpsi_self.empty() &&
                           alone.faces.dQ_dpsi_i.empty() && alone.faces.used.empty()
                       ? 0

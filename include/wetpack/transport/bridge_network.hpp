@@ -16,13 +16,15 @@
 namespace wetpack::transport {
 
 /// Per-face bridge quantities at one trial water state, with the derivatives with respect to
-/// the water of the face's own cell (i) and of its neighbour (j).
+/// the water of the face's own cell (i) and of its neighbour (j) that the Jacobian reads: of
+/// the force (suction) and of the conduction area (flux). The volume's and the angle's own
+/// derivatives enter those and are not kept (they took 4 of 12 doubles per face).
 struct BridgeEval {
-  std::vector<double> V, dV_i, dV_j;             ///< bridge volume
-  std::vector<double> theta, dtheta_i, dtheta_j; ///< θ^{n+1} [rad]
-  std::vector<double> F, dF_i, dF_j;             ///< Soulié force (total derivatives)
-  std::vector<double> A, dA_i, dA_j;             ///< conduction area
-  std::vector<std::uint8_t> area_fallback;       ///< toroidal rule fell back to the authors'
+  std::vector<double> V;                   ///< bridge volume
+  std::vector<double> theta;               ///< θ^{n+1} [rad]
+  std::vector<double> F, dF_i, dF_j;       ///< Soulié force (total derivatives)
+  std::vector<double> A, dA_i, dA_j;       ///< conduction area (total derivatives)
+  std::vector<std::uint8_t> area_fallback; ///< toroidal rule fell back to the authors'
   /// The derivative fields hold the evaluation's derivatives (BridgeNetwork::evaluate); false
   /// after a values-only evaluation (evaluate_values), which leaves them empty.
   bool derivatives = false;

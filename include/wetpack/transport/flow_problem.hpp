@@ -194,9 +194,9 @@ private:
   std::unique_ptr<FlowOperator> op_;
   std::unique_ptr<WaterState> state_;
   std::unique_ptr<FlowDiagnostics> diagnostics_;
-  std::unique_ptr<JacobianFactors> factors_;
-  std::unique_ptr<DirectJacobian> direct_; ///< set when J is assembled directly (one rank)
-  MatHandle J_;                            ///< the product-form Jacobian (solver's matrix)
+  std::unique_ptr<JacobianFactors> factors_; ///< G, D, H of the product form (empty with direct_)
+  std::unique_ptr<DirectJacobian> direct_;   ///< set when J is assembled directly (one rank)
+  MatHandle J_;                              ///< the product-form Jacobian (solver's matrix)
   MatHandle P_; ///< the face-graph preconditioning matrix (-transport_pc_matrix faces*) or empty
   VecHandle X_, F_, lower_, upper_; ///< ghosted work copy of the solver's x; residual; VI bounds
   std::vector<double> Xloc_;        ///< owned + ghost values of X_

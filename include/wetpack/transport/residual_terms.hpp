@@ -48,14 +48,15 @@ struct TermState {
 /// Per-face contributions of all flux terms at one state, and the per-cell sources.
 struct FaceFluxes {
   std::vector<double> Q, dQ_dpsi_i, dQ_dpsi_j, dQ_dA; ///< per face of an owned cell
-  /// Direct dependence on the cell waters (flux limiters only; zero otherwise).
+  /// Direct dependence on the cell waters (flux limiters only; empty otherwise).
   std::vector<double> dQ_dV_i, dQ_dV_j;
   std::vector<std::uint8_t> used; ///< a term acted on the face
   std::vector<double> source;     ///< B_i of sources, per owned cell
   /// The derivative fields and `used` are filled (reset and add); false after reset_values.
   bool derivatives = false;
-  /// Zeroes everything for `n_faces` faces and `n_owned` cells.
-  void reset(std::size_t n_faces, std::size_t n_owned);
+  /// Zeroes everything for `n_faces` faces and `n_owned` cells; dQ_dV_i, dQ_dV_j only when
+  /// `limited` (the flux limiters are on), else they are emptied.
+  void reset(std::size_t n_faces, std::size_t n_owned, bool limited = true);
   /// Zeroes Q and source for a values-only evaluation (the terms' add_values): the derivative
   /// fields and `used` are emptied (their memory freed).
   void reset_values(std::size_t n_faces, std::size_t n_owned);
