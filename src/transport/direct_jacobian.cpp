@@ -62,27 +62,35 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_
     throw RunError("DirectJacobian: J is not a one-rank AIJ matrix of the graph's size");
   nnz_ = ia[nrows];
   prod_ptr_.assign(n + 1, 0);
+  row_start_.assign(n, 0);
   diag_pos_.assign(n, -1);
   h_pos_.assign(fcell_.size(), -1);
+  bool found = true;
   for (std::size_t i = 0; i < n; ++i) {
     const PetscInt r = graph.row[i], b = ia[r], e = ia[r + 1];
+    if (e - b > 65536)
+      throw RunError("DirectJacobian: a row of J has more than 65536 entries (use "
+                     "-transport_jacobian product)");
+    row_start_[i] = b;
     diag_pos_[i] = find_column(ja, b, e, r);
     for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
       const int j = fcell_[static_cast<std::size_t>(p)];
       h_pos_[static_cast<std::size_t>(p)] = find_column(ja, b, e, graph.row[j]);
-      for (int q = fptr_[j]; q < fptr_[j + 1]; ++q)
-        prod_pos_.push_back(find_column(ja, b, e, graph.row[fcell_[static_cast<std::size_t>(q)]]));
+      for (int q = fptr_[j]; q < fptr_[j + 1]; ++q) {
+        const int pos = find_column(ja, b, e, graph.row[fcell_[static_cast<std::size_t>(q)]]);
+        found = found && pos >= 0;
+        prod_off_.push_back(static_cast<std::uint16_t>(pos - b));
+      }
     }
-    prod_ptr_[i + 1] = static_cast<int>(prod_pos_.size());
+    prod_ptr_[i + 1] = prod_off_.size();
   }
   WP_PETSC(MatRestoreRowIJ(J, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done));
   const auto missing = [](int p) { return p < 0; };
-  if (std::any_of(prod_pos_.begin(), prod_pos_.end(), missing) ||
-      std::any_of(h_pos_.begin(), h_pos_.end(), missing) ||
+  if (!found || std::any_of(h_pos_.begin(), h_pos_.end(), missing) ||
       std::any_of(diag_pos_.begin(), diag_pos_.end(), missing))
     throw RunError("DirectJacobian: J lacks an entry of the pattern of G·D + H + I");
-  // Grown by push_back: up to twice their size (prod_pos_ is ~225 entries per row).
-  prod_pos_.shrink_to_fit();
+  // Grown by push_back: up to twice their size (prod_off_ is ~225 entries per row).
+  prod_off_.shrink_to_fit();
   insert_.shrink_to_fit();
   fcell_.shrink_to_fit();
 }
@@ -112,12 +120,13 @@ void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridg
   std::fill(a, a + nnz_, 0.0);
   // G·D: for each entry (i,j) of G in ascending column order, G_ij times D's row j.
   for (std::size_t i = 0; i < n; ++i) {
-    const int* pos = prod_pos_.data() + prod_ptr_[i];
+    const std::uint16_t* off = prod_off_.data() + prod_ptr_[i];
+    PetscScalar* row = a + row_start_[i];
     for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
       const double gij = gv_[static_cast<std::size_t>(p)];
       const int j = fcell_[static_cast<std::size_t>(p)];
       for (int q = fptr_[j]; q < fptr_[j + 1]; ++q)
-        a[*pos++] += gij * dv_[static_cast<std::size_t>(q)];
+        row[*off++] += gij * dv_[static_cast<std::size_t>(q)];
     }
   }
   const double s = -dt;

@@ -15,6 +15,7 @@
 #include <petscmat.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "wetpack/core/test_fault.hpp"
@@ -43,10 +44,15 @@ private:
   std::vector<int> insert_ptr_;
   std::vector<double> gv_, dv_, hv_; ///< values of G, D, H on the face-graph pattern
   // In J's value array: every product term in the summation order, every H entry, diagonals.
-  std::vector<int> prod_pos_, prod_ptr_; ///< per row i: for each G entry (i,j), D's row j
-  std::vector<int> h_pos_;               ///< per face-graph entry
-  std::vector<int> diag_pos_;            ///< per row
-  PetscInt nnz_ = 0;                     ///< nonzeros of J
+  /// Per row i: for each G entry (i,j) and each entry of D's row j, the product term's entry
+  /// in J's row i, as an offset from the row's first entry (row_start_[i]); 16 bits, as no
+  /// row of J has 65536 entries (~225 terms per row: half the memory of absolute positions).
+  std::vector<std::uint16_t> prod_off_;
+  std::vector<std::size_t> prod_ptr_;
+  std::vector<PetscInt> row_start_; ///< per row: its first entry in J's value array
+  std::vector<int> h_pos_;          ///< per face-graph entry
+  std::vector<int> diag_pos_;       ///< per row
+  PetscInt nnz_ = 0;                ///< nonzeros of J
   FlowOperator::FactorRow row_;
 };
 
