@@ -101,7 +101,8 @@ def classify(r, run_dir, method):
         out["failed_solves"] = len(m) or ""
     # Line-search steps shorter than the full step (cp and bt monitors print the lambda used).
     lams = [float(x) for x in re.findall(r"(?:lambda|step)\s*=\s*([0-9.eE+-]+)", log)]
-    out["ls_damped_steps"] = sum(1 for x in lams if x < 0.9) if lams else ""
+    # (bt prints a lambda only for a damped step, "Using full step" otherwise: no lambda is 0 damped)
+    out["ls_damped_steps"] = sum(1 for x in lams if x < 0.9) if (lams or "Line search:" in log) else ""
     if "explicit scheme left" in log:
         out["outcome"] = "left 0<S<1"
     elif "the water solve failed" in log or (r["status"] != 0 and method != "explicit"):
@@ -264,8 +265,10 @@ def plot(rows, path):
         g = [r.get("gershgorin_dt") for r in rows if r["sample"] == sname and isinstance(r.get("gershgorin_dt"), float)]
         if g:
             ax.axvline(min(g), color="tab:red", ls=":", lw=1)
-            ax.text(min(g), -0.45, " Gershgorin estimate (smallest)", color="tab:red", fontsize=7, va="bottom")
+            ax.text(min(g), 0.01, "Gershgorin estimate at start: dt < %.3g " % min(g), color="tab:red",
+                    fontsize=7, va="bottom", ha="right", transform=ax.get_xaxis_transform())
         ax.set_xscale("log")
+        ax.set_ylim(-0.6, len(drivings) - 0.4)  # each driving's row centred on its label
         ax.set_yticks(range(len(drivings)))
         ax.set_yticklabels(ylab, fontsize=7)
         ax.set_xlabel("time step (circles: explicit, triangles: implicit fixed; squares at right: adaptive)")

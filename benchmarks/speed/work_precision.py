@@ -95,6 +95,12 @@ def row_of(case, method, r, ref, window, **kw):
            "extrapolated": 0, "run_dir": r["dir"]}
     row["loop_error"] = wb.loop_error(r["dir"], ref, window) if r["status"] == 0 and wb.finished(ref) else math.nan
     if r["status"] != 0:
+        if not s:  # a run stopped by an error writes no summary.json: steps and end time from retention.csv
+            ret = os.path.join(r["dir"], "retention.csv")
+            recs = wb.read_csv(ret) if os.path.isfile(ret) else []
+            if len(recs) > 1:
+                row["steps"] = len(recs) - 1
+                row["t_end"] = float(recs[-1]["time"])
         last = [l for l in r["log"].splitlines() if l.startswith("wetpack: error")]
         row["note"] = (last[-1][:160] if last else "status %d" % r["status"]).replace(",", ";")
     row.update(kw)
@@ -230,6 +236,23 @@ def main():
     plot(rows, os.path.join(args.work if args.tiny else args.results, name + ".png"), case, args.time)
 
 
+def label_short_log_axes(ax):
+    """A log axis spanning two decades or less gets plain labels at 1, 2, 3 and 5 x 10^k (the
+    default labels only the powers of ten, which leaves such an axis with one or two labels)."""
+    from matplotlib.ticker import FuncFormatter
+
+    def tick(v, _pos):
+        if v <= 0:
+            return ""
+        m = v / 10 ** math.floor(math.log10(v) + 1e-9)
+        return "%g" % v if any(abs(m - k) < 1e-6 for k in (1, 2, 3, 5)) else ""
+
+    for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        if min(lim) > 0 and math.log10(max(lim) / min(lim)) <= 2:
+            axis.set_major_formatter(FuncFormatter(tick))
+            axis.set_minor_formatter(FuncFormatter(tick))
+
+
 def plot(rows, path, case, which):
     plt = wb.plt()
     key = "cpu_s" if which == "cpu" else "wall_s"
@@ -271,6 +294,7 @@ def plot(rows, path, case, which):
         wb.CASE_TITLES[case], min(loads), max(loads), ",".join(map(str, reps))), fontsize=9)
     ax.legend(fontsize=6.5, loc="upper right")
     ax.grid(True, which="both", alpha=0.3)
+    label_short_log_axes(ax)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     print("wrote %s" % path)
