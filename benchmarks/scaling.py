@@ -128,6 +128,11 @@ def plot(rows, path):
     xs = [r["grains"] for r in one]
     ax[1].semilogx(xs, [r.get("bytes_per_grain", math.nan) / 1e3 for r in one], "o-",
                    label="peak RSS per grain")
+    marg = [(r["grains"], r["marginal_bytes_per_grain"] / 1e3) for r in one
+            if isinstance(r.get("marginal_bytes_per_grain"), float)]
+    if marg:
+        ax[1].semilogx([m[0] for m in marg], [m[1] for m in marg], "^--",
+                       label="peak RSS per added grain (from the next smaller size)")
     ax[1].semilogx(xs, [r.get("us_per_cell_newton", math.nan) for r in one], "s-",
                    label="µs per cell per Newton iteration")
     ax[1].axhline(9.0, color="grey", ls="--", lw=0.8, label="target 9 kB per grain")
@@ -151,6 +156,9 @@ def main():
     ap.add_argument("--results", default=wpbench.RESULTS)
     ap.add_argument("--cache", default=None, help="packing cache (default OUT/packings)")
     ap.add_argument("--tiny", action="store_true")
+    ap.add_argument("--merge", default=None,
+                    help="comma list of earlier scaling.csv files: their rows of (grains, ranks) "
+                         "not run now are kept (first file wins), e.g. a 1.28M run made alone")
     a = ap.parse_args()
     base = 300 if a.tiny else 2500
     sizes = [300, 600] if a.tiny else [int(s) for s in a.sizes.split(",")]
@@ -175,6 +183,23 @@ def main():
                                   wpbench.fmt(r.get("us_per_cell_newton")),
                                   wpbench.fmt(r.get("bytes_per_grain"))), flush=True)
             rows.append(r)
+    for path in (a.merge.split(",") if a.merge else []):
+        have = {(r.get("grains"), r["ranks"]) for r in rows}
+        for r in wpbench.check_csv(path, COLUMNS, min_rows=1):
+            row = {}
+            for k in COLUMNS:
+                v = r.get(k, "")
+                try:
+                    row[k] = int(v) if k in ("grains", "ranks", "status", "steps", "newton",
+                                             "krylov") else float(v)
+                except ValueError:
+                    row[k] = v if v != "" else None
+            if (row["grains"], row["ranks"]) not in have:
+                row["marginal_bytes_per_grain"] = None
+                rows.append(row)
+                have.add((row["grains"], row["ranks"]))
+        print("merged rows of %s" % path)
+    rows.sort(key=lambda r: (r.get("grains") or 0, r["ranks"]))
     # Memory per added grain (the fixed part of a process, PETSc, MPI and HDF5, cancels).
     one = sorted([r for r in rows if r["ranks"] == 1 and r.get("bytes_per_grain")],
                  key=lambda r: r["grains"])
