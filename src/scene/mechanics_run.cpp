@@ -119,6 +119,8 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     ++retessellations_;
     redistribute_overfill(flow);
     r.retessellated = true;
+  } else {
+    move_faces_with_grains(flow);
   }
   // Largest displacement since the run began (the grains' wrapped positions, minimum image),
   // of all grains and of the load-bearing ones (the rattlers are free to be pulled far).
@@ -138,6 +140,35 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
   max_displacement_ = std::max(max_displacement_, global[0]);
   max_displacement_skeleton_ = std::max(max_displacement_skeleton_, global[1]);
   return r;
+}
+
+void MechanicsRun::move_faces_with_grains(transport::FlowProblem& flow) {
+  const dem::Particles& p = sample_.grains();
+  std::unordered_map<std::int64_t, std::size_t> at; // owned first, then the DEM's ghosts
+  at.reserve(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k)
+    at.emplace(p.id[k], k);
+  geometry::CellGraph& g = sample_.graph_for_motion();
+  const geometry::Box& box = coupling_->box();
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    const auto a = at.find(g.gid[i]);
+    if (a == at.end())
+      continue;
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      const std::int64_t gj = g.gid[static_cast<std::size_t>(g.face_cell[f])];
+      const auto b = gj == g.gid[i] ? at.end() : at.find(gj);
+      if (b == at.end()) // beyond the DEM's halo (no bridge reaches it), or its own image
+        continue;
+      const Vec3 d = box.minimum_image(p.x[b->second] - p.x[a->second]);
+      const double len = std::sqrt(dot(d, d));
+      g.face_distance[f] = len;
+      g.face_normal[f] = (1.0 / len) * d;
+    }
+  }
+  // Ghost cells' faces are not read by the transport (only the owned cells' faces).
+  long long changed = flow.refresh_face_geometry();
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  moved_bridge_changes_ += changed;
 }
 
 void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
@@ -499,6 +530,7 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }
+  move_faces_with_grains(flow); // the faces where the grains were when the snapshot was written
   resumed_ = true;
 }
 
@@ -525,7 +557,7 @@ void MechanicsRun::annotate(StepRecord& r, const transport::SampleState& s) {
 }
 
 std::string MechanicsRun::summary() const {
-  char line[512];
+  char line[640];
   if (mech_.mode == mech::MechMode::Frozen)
     std::snprintf(line, sizeof line,
                   "mechanics: frozen (no DEM step; contact stress computed once)");
@@ -534,7 +566,8 @@ std::string MechanicsRun::summary() const {
                   "mechanics: %s, %lld relaxations, %lld DEM steps, %lld stopped at "
                   "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
                   "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
-                  "%lld overfilled cells gave %.3g of water to their neighbours",
+                  "%lld overfilled cells gave %.3g of water to their neighbours; %lld bridges "
+                  "ruptured or formed as the grains moved between tessellations",
                   std::string(mech::to_string(mech_.mode)).c_str(),
                   static_cast<long long>(coupling_->relaxations()),
                   static_cast<long long>(coupling_->total_substeps()),
@@ -544,7 +577,8 @@ std::string MechanicsRun::summary() const {
                   settle_displacement_ / sample_.summary().mean_diameter,
                   max_displacement_ / sample_.summary().mean_diameter,
                   max_displacement_skeleton_ / sample_.summary().mean_diameter,
-                  static_cast<long long>(overfilled_cells_), overfill_moved_);
+                  static_cast<long long>(overfilled_cells_), overfill_moved_,
+                  static_cast<long long>(moved_bridge_changes_));
   return line;
 }
 

@@ -62,14 +62,9 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
       R_i_[f] = ri;
       R_j_[f] = rj;
       weight_[f] = water::bridge_weight(ri, rj);
-      gap_[f] = graph.face_distance[f] - ri - rj;
       share_[f] = water::bridge_share(ri, rj);
-      soulie_[f] = water::soulie_constants(ri, rj, gap_[f], params.gamma);
       angle_rate_[f] = water::angle_rate(ri, rj, params.alpha);
-      // forms_bridge's test of the gap alone (without it the pair never forms a bridge).
-      const double gap = gap_[f];
-      can_form_[f] = gap <= 0.0 || (params.formation != water::FormationRule::StrictContact &&
-                                    gap <= params.formation_gap * std::min(ri, rj));
+      set_gap(static_cast<std::size_t>(f));
     }
   mirror_.assign(nf, -1);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
@@ -81,6 +76,22 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
         if (graph.face_cell[g] == static_cast<int>(i))
           mirror_[f] = g;
     }
+  index_topology();
+}
+
+void BridgeNetwork::set_gap(std::size_t f) {
+  const double ri = R_i_[f], rj = R_j_[f];
+  gap_[f] = graph_->face_distance[f] - ri - rj;
+  soulie_[f] = water::soulie_constants(ri, rj, gap_[f], params_.gamma);
+  // forms_bridge's test of the gap alone (without it the pair never forms a bridge).
+  const double gap = gap_[f];
+  can_form_[f] = gap <= 0.0 || (params_.formation != water::FormationRule::StrictContact &&
+                                gap <= params_.formation_gap * std::min(ri, rj));
+}
+
+void BridgeNetwork::refresh_geometry() {
+  for (std::size_t f = 0; f < gap_.size(); ++f)
+    set_gap(f);
   index_topology();
 }
 

@@ -107,13 +107,23 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
                                graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()),
                           ghosts.data(), psi_.out()));
+  set_capillary_weights();
+  configure_terms();
+}
+
+void FlowOperator::set_capillary_weights() {
+  const geometry::CellGraph& graph = graph_;
   capillary_weight_.assign(graph.n_faces(), 0.0);
   for (std::size_t i = 0; i < graph.n_owned; ++i)
     for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
       capillary_weight_[f] = water::capillary_weight(
           graph.volume[i], water::bridge_share(graph.radius[i], graph.radius[graph.face_cell[f]]),
           graph.face_distance[f]);
-  configure_terms();
+}
+
+void FlowOperator::refresh_geometry() {
+  set_capillary_weights();
+  internal_.refresh_geometry(graph_);
 }
 
 void FlowOperator::set_loading(const Loading& loading) {

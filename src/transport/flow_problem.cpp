@@ -377,6 +377,16 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   return res;
 }
 
+int FlowProblem::refresh_face_geometry() {
+  op_->refresh_geometry();
+  state_->refresh_geometry();
+  scratch_key_.valid = false;
+  // The committed state's evaluation at the new gaps (the diagnostics' cache, values only).
+  const int changed = state_->update_topology(diagnostics_->committed().bridges);
+  scratch_key_.valid = false;
+  return changed;
+}
+
 void FlowProblem::accept() {
   const bool changed = state_->commit(trial_);
   trial_.ready = false;

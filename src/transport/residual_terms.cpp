@@ -97,6 +97,13 @@ InternalFluxTerm::InternalFluxTerm(const geometry::CellGraph& graph, const Bound
   }
 }
 
+void InternalFluxTerm::refresh_geometry(const geometry::CellGraph& graph) {
+  for (std::size_t k = 0; k < face_.size(); ++k) {
+    const int f = face_[k];
+    dz_[k] = -graph.face_distance[f] * graph.face_normal[f].z;
+  }
+}
+
 template <bool Derivatives>
 void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
   EventScope scope(internal_flux_event()); // one event for both instantiations

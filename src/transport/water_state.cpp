@@ -83,6 +83,18 @@ bool WaterState::commit(const TrialState& trial) {
   return true;
 }
 
+void WaterState::refresh_geometry() {
+  bridges_.refresh_geometry();
+  ++revision_;
+}
+
+int WaterState::update_topology(const BridgeEval& eval) {
+  const int changed = bridges_.update_topology(Vloc_, eval);
+  if (!all_ok(comm_, changed == 0))
+    refresh_topology();
+  return changed;
+}
+
 void WaterState::set_predictor(std::span<const double> change_owned, double last_dt) {
   PetscScalar* d = nullptr;
   WP_PETSC(VecGetArray(last_change_, &d));

@@ -142,8 +142,13 @@ set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_r
 # rest test positions agreed to 1.1e-12 d; with the force-balance rest test the relaxations stop
 # at different checks (9725 against 9700 DEM steps: the hydraulic states differ at rounding, as
 # on the column) and the largest displacement differs by 6.8e-7 d on the merged main (9.4e-16 d
-# on the mechanics branch alone, by luck of which grain is largest), so the bound is 5e-6 d as
-# on the column, and every grain's final position is compared too. The issue's 1e-8 d is not met.
+# on the mechanics branch alone, by luck of which grain is largest), so the bound was 5e-6 d as
+# on the column, and every grain's final position is compared too. Since the transport's face
+# distances follow the grains between tessellations (MechanicsRun::move_faces_with_grains),
+# those position differences (4e-7 d after the settling, measured face by face) reach the
+# bridge forces and psi: psi_bar then differs by 2.5e-7 of its range (1.1e-10 before) and the
+# largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound is 1e-5 d here. The issue's
+# 1e-8 d is not met.
 set(WIDE -packing_n 400 -packing_aspect 2,2,1 -packing_cache_dir ${RD}/packings -quiet -overwrite)
 add_test(NAME mech_grid_packing COMMAND ${WP} -run dry ${WIDE} -output_dir ${RD}/mech_grid_dry)
 set_tests_properties(mech_grid_packing PROPERTIES FIXTURES_SETUP mech_grid_packing
@@ -164,7 +169,7 @@ foreach(np 1 2)
                        PROCESSORS ${np})
 endforeach()
 add_test(NAME mech_grid_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 5e-6
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 1e-5
           --positions $<TARGET_FILE:wetpack_h5_describe>)
 set_tests_properties(mech_grid_compare PROPERTIES FIXTURES_REQUIRED "mech_grid_np1;mech_grid_np2")
 

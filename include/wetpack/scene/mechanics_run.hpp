@@ -65,6 +65,12 @@ private:
   /// Relaxes, then re-tessellates and rebinds `flow` when a grain moved far or changed rank.
   /// dt < 0: a quasistatic relaxation; dt ≥ 0: a dynamic advance by dt.
   mech::RelaxResult relax_and_retessellate(transport::FlowProblem& flow, double dt = -1.0);
+  /// Between tessellations: the graph's face distances and normals from the grains' current
+  /// positions (owned and DEM ghosts, by grain id; minimum image in the current box), then
+  /// the transport's per-face constants and the bridges' rupture and formation by the new
+  /// gaps (FlowProblem::refresh_face_geometry). Cells, volumes and face areas stay those of
+  /// the last tessellation. Collective.
+  void move_faces_with_grains(transport::FlowProblem& flow);
   /// After a rebind: moves the water of cells above (1 − margin) of their void to their
   /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
   void redistribute_overfill(transport::FlowProblem& flow);
@@ -86,9 +92,10 @@ private:
   double max_displacement_skeleton_ = 0.0; ///< the same over the load-bearing grains
   std::int64_t last_substeps_ = 0, retessellations_ = 0;
   std::int64_t settle_substeps_ = 0;
-  std::int64_t overfilled_cells_ = 0; ///< cells whose excess water moved (re-tessellations)
-  double overfill_moved_ = 0.0;       ///< water moved so [length³]
-  double settle_displacement_ = 0.0;  ///< largest displacement of the settling [length]
+  std::int64_t overfilled_cells_ = 0;     ///< cells whose excess water moved (re-tessellations)
+  std::int64_t moved_bridge_changes_ = 0; ///< bridges ruptured or formed by the gaps' motion
+  double overfill_moved_ = 0.0;           ///< water moved so [length³]
+  double settle_displacement_ = 0.0;      ///< largest displacement of the settling [length]
   std::unordered_map<std::int64_t, Vec3> x_run_start_;
   std::unordered_set<std::int64_t> skeleton_; ///< grains with ≥ 4 contacts at the start
   bool resumed_ = false;                      ///< restarted: no settling

@@ -106,8 +106,14 @@ public:
 
   const geometry::Box& box() const { return box_; }
   /// The current cell graph. tessellate() makes a new one and never changes this one, so a
-  /// holder of graph_ptr() (FlowProblem) keeps a valid graph until it is rebound.
+  /// holder of graph_ptr() (FlowProblem) keeps a valid graph until it is rebound. Only its
+  /// face distances and normals change, through graph_for_motion() (the coupled mechanics
+  /// moves them with the grains between tessellations).
   const geometry::CellGraph& graph() const { return *graph_; }
+  /// The current graph, for the coupled mechanics to set its face distances and normals from
+  /// the grains' current positions (FlowProblem::refresh_face_geometry afterwards); nothing
+  /// else of it may change.
+  geometry::CellGraph& graph_for_motion() { return *graph_; }
   std::shared_ptr<const geometry::CellGraph> graph_ptr() const { return graph_; }
   const dem::Particles& grains() const { return grains_; }
   /// The grains for the coupled mechanics, which moves them; tessellate() afterwards before
@@ -149,7 +155,7 @@ private:
   geometry::Box box_;
   std::unique_ptr<parallel::Decomposition> decomp_;
   dem::Particles grains_; ///< owned grains (+ ghosts while tessellating)
-  std::shared_ptr<const geometry::CellGraph> graph_;
+  std::shared_ptr<geometry::CellGraph> graph_;
   SampleSummary summary_;
 };
 

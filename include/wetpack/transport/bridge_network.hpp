@@ -81,6 +81,11 @@ public:
   void evaluate_values(std::span<const double> V_local, std::span<const double> W_local,
                        std::span<const double> V_prev_local, BridgeEval& out) const;
 
+  /// The graph's face distances changed (the coupled mechanics moves them with the grains
+  /// between tessellations): the gaps and the per-pair constants of the laws that depend on
+  /// them are computed again, and the list of formable faces. Bridges, angles and V_br^n stay.
+  void refresh_geometry();
+
   /// Commits θ^{n+1} and resets V_br^n to the current volumes (after an accepted step).
   void commit(const BridgeEval& eval);
 
@@ -121,6 +126,8 @@ public:
 private:
   const geometry::CellGraph* graph_ = nullptr; // not owned
   water::WaterParams params_;
+  /// gap_, soulie_ and can_form_ of face f from the graph's distance.
+  void set_gap(std::size_t f);
   std::vector<std::uint8_t> active_;
   std::vector<double> theta_, V_ref_, weight_, gap_, share_, R_i_, R_j_;
   std::vector<int> owner_cell_; ///< owned cell of each face

@@ -80,6 +80,11 @@ public:
   FlowOperator(const FlowOperator&) = delete;
   FlowOperator& operator=(const FlowOperator&) = delete;
 
+  /// The graph's face distances and normals changed (grains moved between tessellations):
+  /// the per-face constants that depend on them (capillary weights, the interior term's
+  /// height differences) are computed again.
+  void refresh_geometry();
+
   /// Rebuilds the boundary and source terms for `loading`.
   void set_loading(const Loading& loading);
   const Loading& loading() const { return loading_; }
@@ -136,6 +141,7 @@ public:
 
 private:
   void configure_terms();
+  void set_capillary_weights();
 
   MPI_Comm comm_;
   const geometry::CellGraph& graph_; // not owned

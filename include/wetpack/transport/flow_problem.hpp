@@ -59,6 +59,13 @@ public:
   /// Sets the owned water volumes directly (restart, tests) and forms bridges if `form`.
   void set_water(std::span<const double> V_owned, bool form) { state_->set_water(V_owned, form); }
 
+  /// After the coupled mechanics moved the graph's face distances and normals with the grains
+  /// (between tessellations; cells, volumes and face areas stay): the operator's and the
+  /// bridges' per-face constants follow, and bridges rupture or form by the new gaps at the
+  /// committed water (as at an accepted step). Returns the bridge faces changed on this rank.
+  /// Collective.
+  int refresh_face_geometry();
+
   /// The committed state by grain id (water, predictor, committed bridges): what a new
   /// tessellation or a checkpoint must carry over (transport/state_remap.hpp).
   TransportState state() const;

@@ -93,6 +93,8 @@ public:
   /// With limits.on, the capdem limiters (flux_limits.hpp) act on every face.
   InternalFluxTerm(const geometry::CellGraph& graph, const BoundaryFaces& faces, double K0,
                    double rho_g, const FluxLimits& limits = {});
+  /// The height differences z_i − z_j again from the graph's (moved) distances and normals.
+  void refresh_geometry(const geometry::CellGraph& graph);
   void add(const TermState& s, FaceFluxes& out) const { apply<true>(s, out); }
   /// The fluxes alone: out.Q[f] += Q (the same numbers as add; no derivative, no `used`).
   void add_values(const TermState& s, FaceFluxes& out) const { apply<false>(s, out); }

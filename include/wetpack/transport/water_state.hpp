@@ -81,6 +81,15 @@ public:
   const BridgeStatistics& statistics() const { return stats_; }
   void set_statistics(const BridgeStatistics& s) { stats_ = s; }
 
+  /// The graph's face distances changed (grains moved between tessellations): the bridges'
+  /// gaps and gap-dependent constants follow (BridgeNetwork::refresh_geometry). Collective
+  /// only through the caller's next evaluation.
+  void refresh_geometry();
+  /// Rupture and formation by the current gaps at the committed water, `eval` the committed
+  /// state's evaluation (values) at those gaps; a change rebuilds W and V_br^n as after an
+  /// accepted step's. Returns the faces changed on this rank. Collective.
+  int update_topology(const BridgeEval& eval);
+
   /// Changes whenever the committed water or bridges may have changed (diagnostics' caches).
   std::uint64_t revision() const { return revision_; }
 
