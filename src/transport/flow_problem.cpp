@@ -60,6 +60,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     // needed for J's pattern only (about 0.5 kB per grain).
     WP_PETSC(MatProductClear(J_));
     factors_.reset();
+  } else {
+    factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
   }
   if (params_.pc_matrix == "faces")
     P_ = face_graph_matrix(comm_, graph);
@@ -89,6 +91,7 @@ void FlowProblem::release() {
   F_ = VecHandle{};
   X_ = VecHandle{};
   direct_.reset();
+  factor_assembly_.reset();
   P_ = MatHandle{};
   J_ = MatHandle{};
   factors_.reset();
@@ -216,8 +219,7 @@ void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
   if (direct_) {
     direct_->assemble(*op_, state_->bridges(), scratch_, dt_, J_, nonfinite_, fault_);
   } else {
-    op_->assemble_factors(state_->bridges(), scratch_, *factors_, nonfinite_, fault_);
-    FlowOperator::form_jacobian(*factors_, dt_, J_);
+    factor_assembly_->assemble(state_->bridges(), scratch_, dt_, *factors_, J_, nonfinite_, fault_);
   }
   if (A != P) {
     WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));

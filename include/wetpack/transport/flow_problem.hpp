@@ -28,6 +28,7 @@
 #include "wetpack/core/test_fault.hpp"
 #include "wetpack/geometry/cell_graph.hpp"
 #include "wetpack/transport/direct_jacobian.hpp"
+#include "wetpack/transport/factor_assembly.hpp"
 #include "wetpack/transport/flow_diagnostics.hpp"
 #include "wetpack/transport/flow_operator.hpp"
 #include "wetpack/transport/loading.hpp"
@@ -203,7 +204,8 @@ private:
   std::unique_ptr<FlowDiagnostics> diagnostics_;
   std::unique_ptr<JacobianFactors> factors_; ///< G, D, H of the product form (empty with direct_)
   std::unique_ptr<DirectJacobian> direct_;   ///< set when J is assembled directly (one rank)
-  MatHandle J_;                              ///< the product-form Jacobian (solver's matrix)
+  std::unique_ptr<FactorAssembly> factor_assembly_; ///< else: the product form's assembly
+  MatHandle J_;                                     ///< the product-form Jacobian (solver's matrix)
   MatHandle P_; ///< the face-graph preconditioning matrix (-transport_pc_matrix faces*) or empty
   VecHandle X_, F_, lower_, upper_; ///< ghosted work copy of the solver's x; residual; VI bounds
   std::vector<double> Xloc_;        ///< owned + ghost values of X_

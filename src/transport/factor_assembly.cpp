@@ -1,0 +1,212 @@
+// The product-form factors and J written into their value arrays (see factor_assembly.hpp).
+#include "wetpack/transport/factor_assembly.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
+
+namespace wetpack::transport {
+namespace {
+
+/// The diagonal and off-diagonal blocks of an AIJ matrix (SeqAIJ: itself and none).
+struct Blocks {
+  Mat A = nullptr, B = nullptr;
+  const PetscInt* garray = nullptr;
+  PetscInt rstart = 0, cstart = 0, cend = 0;
+};
+
+Blocks blocks(Mat M) {
+  Blocks b;
+  PetscBool mpi = PETSC_FALSE;
+  WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATMPIAIJ, &mpi));
+  if (mpi) {
+    WP_PETSC(MatMPIAIJGetSeqAIJ(M, &b.A, &b.B, &b.garray));
+  } else {
+    PetscBool seq = PETSC_FALSE;
+    WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATSEQAIJ, &seq));
+    if (!seq)
+      throw RunError("FactorAssembly: the factors must be AIJ matrices");
+    b.A = M;
+  }
+  PetscInt rend = 0;
+  WP_PETSC(MatGetOwnershipRange(M, &b.rstart, &rend));
+  WP_PETSC(MatGetOwnershipRangeColumn(M, &b.cstart, &b.cend));
+  return b;
+}
+
+/// CSR arrays of a SeqAIJ block.
+struct Csr {
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscInt n = 0;
+};
+
+Csr csr_of(Mat M) {
+  Csr c;
+  PetscBool done = PETSC_FALSE;
+  WP_PETSC(MatGetRowIJ(M, 0, PETSC_FALSE, PETSC_FALSE, &c.n, &c.ia, &c.ja, &done));
+  if (!done)
+    throw RunError("FactorAssembly: cannot read an AIJ block's pattern");
+  return c;
+}
+
+void restore(Mat M, Csr& c) {
+  PetscBool done = PETSC_FALSE;
+  WP_PETSC(MatRestoreRowIJ(M, 0, PETSC_FALSE, PETSC_FALSE, &c.n, &c.ia, &c.ja, &done));
+}
+
+/// Position of local column `c` in row r of `csr` (−1 if absent).
+std::int64_t in_row(const Csr& csr, PetscInt r, PetscInt c) {
+  const PetscInt* b = csr.ja + csr.ia[r];
+  const PetscInt* e = csr.ja + csr.ia[r + 1];
+  const PetscInt* p = std::lower_bound(b, e, c);
+  return (p != e && *p == c) ? static_cast<std::int64_t>(p - csr.ja) : -1;
+}
+
+/// Position of global column `col` in local row r of the matrix with blocks `b` (A: ≥ 0,
+/// B: −1 − position); throws when absent.
+std::int64_t position(const Blocks& b, const Csr& a, const Csr& o, PetscInt nB, PetscInt r,
+                      PetscInt col) {
+  if (col >= b.cstart && col < b.cend) {
+    const std::int64_t p = in_row(a, r, col - b.cstart);
+    if (p >= 0)
+      return p;
+  } else if (b.B) {
+    const PetscInt* g = std::lower_bound(b.garray, b.garray + nB, col);
+    if (g != b.garray + nB && *g == col) {
+      const std::int64_t p = in_row(o, r, static_cast<PetscInt>(g - b.garray));
+      if (p >= 0)
+        return -1 - p;
+    }
+  }
+  throw RunError("FactorAssembly: an entry is missing from a matrix's pattern");
+}
+
+PetscInt block_columns(Mat B) {
+  PetscInt m = 0, n = 0;
+  if (B)
+    WP_PETSC(MatGetLocalSize(B, &m, &n));
+  return n;
+}
+
+} // namespace
+
+FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f, Mat J) : op_(op) {
+  const geometry::CellGraph& g = op.graph();
+  // G, D and H share one pattern (face_graph_matrix): the positions of G serve all three.
+  const Blocks bg = blocks(f.G);
+  Csr ga = csr_of(bg.A), go;
+  if (bg.B)
+    go = csr_of(bg.B);
+  const PetscInt nBg = block_columns(bg.B);
+  nnz_A_ = ga.ia[ga.n];
+  nnz_B_ = bg.B ? go.ia[go.n] : 0;
+  insert_ptr_.assign(g.n_owned + 1, 0);
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    const PetscInt r = g.row[i] - bg.rstart;
+    insert_.push_back(position(bg, ga, go, nBg, r, g.row[i]));
+    for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k)
+      insert_.push_back(position(bg, ga, go, nBg, r, g.row[g.face_cell[k]]));
+    insert_ptr_[i + 1] = insert_.size();
+  }
+  // H's values (its A and B blocks, in array order) and their places in J.
+  const Blocks bj = blocks(J);
+  Csr ja = csr_of(bj.A), jo;
+  if (bj.B)
+    jo = csr_of(bj.B);
+  const PetscInt nBj = block_columns(bj.B);
+  for (PetscInt r = 0; r < ga.n; ++r) {
+    for (PetscInt p = ga.ia[r]; p < ga.ia[r + 1]; ++p)
+      h_in_j_A_.push_back(position(bj, ja, jo, nBj, r, bg.cstart + ga.ja[p]));
+    if (bg.B)
+      for (PetscInt p = go.ia[r]; p < go.ia[r + 1]; ++p)
+        h_in_j_B_.push_back(position(bj, ja, jo, nBj, r, bg.garray[go.ja[p]]));
+  }
+  restore(bg.A, ga);
+  if (bg.B)
+    restore(bg.B, go);
+  restore(bj.A, ja);
+  if (bj.B)
+    restore(bj.B, jo);
+}
+
+void FactorAssembly::assemble(const BridgeNetwork& bridges, const FlowEval& e, double dt,
+                              JacobianFactors& f, Mat J, NonfiniteRecord& record,
+                              TestFault::Kind fault) {
+  const geometry::CellGraph& g = op_.graph();
+  Mat mats[3] = {f.G.get(), f.D.get(), f.H.get()};
+  Blocks b[3];
+  PetscScalar *va[3] = {nullptr, nullptr, nullptr}, *vb[3] = {nullptr, nullptr, nullptr};
+  for (int m = 0; m < 3; ++m) {
+    b[m] = blocks(mats[m]);
+    WP_PETSC(MatSeqAIJGetArray(b[m].A, &va[m]));
+    if (b[m].B)
+      WP_PETSC(MatSeqAIJGetArray(b[m].B, &vb[m]));
+  }
+  // MatZeroEntries, then each row's entries added in row.cols order (MatSetValues' ADD).
+  for (int m = 0; m < 3; ++m) {
+    std::fill(va[m], va[m] + nnz_A_, 0.0);
+    if (vb[m])
+      std::fill(vb[m], vb[m] + nnz_B_, 0.0);
+  }
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    if (!op_.factor_row(bridges, e, i, row_, fault))
+      record.note("Jacobian", i, g, bridges, e.bridges);
+    const Pos* pos = insert_.data() + insert_ptr_[i];
+    const std::size_t n = row_.cols.size();
+    const PetscScalar* v[3] = {row_.g.data(), row_.d.data(), row_.h.data()};
+    for (std::size_t k = 0; k < n; ++k) {
+      const Pos p = pos[k];
+      for (int m = 0; m < 3; ++m) {
+        if (p >= 0)
+          va[m][p] += v[m][k];
+        else
+          vb[m][-1 - p] += v[m][k];
+      }
+    }
+  }
+  for (int m = 0; m < 3; ++m) {
+    WP_PETSC(MatSeqAIJRestoreArray(b[m].A, &va[m]));
+    if (b[m].B)
+      WP_PETSC(MatSeqAIJRestoreArray(b[m].B, &vb[m]));
+  }
+  // J = G·D, scaled by −Δt, plus −Δt H (MatAXPY's a·H_rc added to J_rc), plus the diagonal.
+  WP_PETSC(MatMatMult(f.G, f.D, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J));
+  WP_PETSC(MatScale(J, -dt));
+  {
+    const Blocks bj = blocks(J);
+    const Blocks bh = blocks(f.H);
+    PetscScalar *ja = nullptr, *jb = nullptr;
+    const PetscScalar *ha = nullptr, *hb = nullptr;
+    WP_PETSC(MatSeqAIJGetArray(bj.A, &ja));
+    if (bj.B)
+      WP_PETSC(MatSeqAIJGetArray(bj.B, &jb));
+    WP_PETSC(MatSeqAIJGetArrayRead(bh.A, &ha));
+    if (bh.B)
+      WP_PETSC(MatSeqAIJGetArrayRead(bh.B, &hb));
+    const double a = -dt;
+    auto add = [&](Pos p, double hv) {
+      const double v = a * hv;
+      if (p >= 0)
+        ja[p] += v;
+      else
+        jb[-1 - p] += v;
+    };
+    for (std::size_t k = 0; k < h_in_j_A_.size(); ++k)
+      add(h_in_j_A_[k], ha[k]);
+    for (std::size_t k = 0; k < h_in_j_B_.size(); ++k)
+      add(h_in_j_B_[k], hb[k]);
+    WP_PETSC(MatSeqAIJRestoreArrayRead(bh.A, &ha));
+    if (bh.B)
+      WP_PETSC(MatSeqAIJRestoreArrayRead(bh.B, &hb));
+    WP_PETSC(MatSeqAIJRestoreArray(bj.A, &ja));
+    if (bj.B)
+      WP_PETSC(MatSeqAIJRestoreArray(bj.B, &jb));
+  }
+  // MatShift also marks J as changed (its object state), which the preconditioner checks;
+  // G, D and H are read only by MatMatMult, which takes their arrays as they are.
+  WP_PETSC(MatShift(J, StorageTerm::diagonal));
+}
+
+} // namespace wetpack::transport
