@@ -10,6 +10,7 @@
 #include <sstream>
 #include <vector>
 
+#include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/hash.hpp"
 #include "wetpack/core/sphere.hpp"
@@ -379,9 +380,10 @@ void Inserter::draw_queue() {
     block_.assign(static_cast<std::size_t>(n_top), top);
     block_.insert(block_.end(), inner.begin(), inner.end());
     block_.insert(block_.end(), static_cast<std::size_t>(n_bottom), bottom);
-    if (static_cast<std::int64_t>(block_.size()) != size)
-      throw RunError("random insertion: internal error in the distributed sort of the radii");
   }
+  // Every rank's block holds exactly its positions (else the sort is wrong: stop everywhere).
+  if (!all_ok(comm_, static_cast<std::int64_t>(block_.size()) == j_hi - j_lo))
+    throw RunError("random insertion: internal error in the distributed sort of the radii");
   queue_items_max_ = static_cast<std::int64_t>(block_.size());
 }
 
