@@ -66,11 +66,12 @@ struct SampleOptions {
 /// estimated memory (kBytesPerGrain) exceeds the memory available on a node.
 SampleOptions read_sample_options(OptionReader& opts);
 
-/// Peak resident memory of a scan run per grain [bytes]: the slope between 2500 grains
-/// (69 632 kB) and 20 000 grains (208 556 kB), one rank, measured with /usr/bin/time -v on
-/// `wetpack -packing_n N -scan_max_time 30` (README, memory estimate). Generating the packing
-/// alone (-run dry) needs about a third of it.
-inline constexpr double kBytesPerGrain = 8130.0;
+/// Peak resident memory of a scan run per grain [bytes]: the peak per added grain of the
+/// scaling study (benchmarks/scaling.py, one rank, 11.6–11.8 kB from 20 000 to 1.28M grains;
+/// the 1.28M-grain loop peaked at 15.1 GB, this estimate gives 15.0 GB). It was 8130 from
+/// untiled 2500- and 20 000-grain runs of an older build, which underestimated large runs.
+/// Generating the packing alone (-run dry) needs about a fifth of it.
+inline constexpr double kBytesPerGrain = 11700.0;
 /// The fixed part of that fit: memory of one rank before its grains (PETSc, MPI, HDF5) [bytes].
 inline constexpr double kBytesPerRank = 51.0e6;
 
