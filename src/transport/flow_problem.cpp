@@ -382,7 +382,6 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
 int FlowProblem::refresh_face_geometry() {
   op_->refresh_geometry();
   state_->refresh_geometry();
-  scratch_key_.valid = false;
   // The committed state's evaluation at the new gaps (the diagnostics' cache, values only).
   const int changed = state_->update_topology(diagnostics_->committed().bridges);
   scratch_key_.valid = false;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "support/grain_gather.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/hash.hpp"
 #include "wetpack/dem/insertion.hpp"
@@ -32,16 +33,7 @@ std::vector<Placed> gather(MPI_Comm comm, const Particles& p) {
   std::vector<Placed> mine;
   for (std::size_t i = 0; i < p.n_owned; ++i)
     mine.push_back({p.id[i], p.x[i], p.radius[i]});
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(mine.size() * sizeof(Placed));
-  std::vector<int> counts(size), displs(size, 0);
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  for (int k = 1; k < size; ++k)
-    displs[k] = displs[k - 1] + counts[k - 1];
-  std::vector<Placed> all((displs[size - 1] + counts[size - 1]) / sizeof(Placed));
-  MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
-                 comm);
+  std::vector<Placed> all = test::allgather_records(comm, mine);
   std::sort(all.begin(), all.end(), [](const Placed& a, const Placed& b) { return a.id < b.id; });
   return all;
 }

@@ -16,20 +16,26 @@ struct GrainState {
   Vec3 x, v, omega;
 };
 
-inline std::vector<GrainState> gather_grains(MPI_Comm comm, const dem::Particles& p) {
-  std::vector<GrainState> mine;
-  for (std::size_t i = 0; i < p.n_owned; ++i)
-    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
+/// Every rank's records (trivially copyable), concatenated in rank order, on every rank.
+template <class T> std::vector<T> allgather_records(MPI_Comm comm, const std::vector<T>& mine) {
   int size = 1;
   MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(mine.size() * sizeof(GrainState));
+  int n = static_cast<int>(mine.size() * sizeof(T));
   std::vector<int> counts(size), displs(size, 0);
   MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   for (int k = 1; k < size; ++k)
     displs[k] = displs[k - 1] + counts[k - 1];
-  std::vector<GrainState> all((displs[size - 1] + counts[size - 1]) / sizeof(GrainState));
+  std::vector<T> all((displs[size - 1] + counts[size - 1]) / sizeof(T));
   MPI_Allgatherv(mine.data(), n, MPI_BYTE, all.data(), counts.data(), displs.data(), MPI_BYTE,
                  comm);
+  return all;
+}
+
+inline std::vector<GrainState> gather_grains(MPI_Comm comm, const dem::Particles& p) {
+  std::vector<GrainState> mine;
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    mine.push_back({p.id[i], p.x[i], p.v[i], p.omega[i]});
+  std::vector<GrainState> all = allgather_records(comm, mine);
   std::sort(all.begin(), all.end(),
             [](const GrainState& a, const GrainState& b) { return a.id < b.id; });
   return all;

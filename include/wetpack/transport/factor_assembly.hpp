@@ -5,9 +5,9 @@
 // and the assemblies: the position of every inserted entry of G, D, H in its row's diagonal
 // (A) or off-diagonal (B) block, and of every entry of H in J, is found once per graph.
 //
-// On two ranks the MatSetValues insertions and MatAXPY (PETSc 3.18 adds H row by row through
-// MatSetValues for MPIAIJ and a subset pattern) took 2.8 of the Jacobian stage's 3.9 s at 160k
-// grains, more than the whole one-rank Jacobian (README "Scaling").
+// On two ranks at 160k grains the Jacobian stage took 3.9 s with MatSetValues and MatAXPY
+// (1.0 s of it MatAXPY: PETSc 3.18 adds H row by row through MatSetValues for MPIAIJ and a
+// subset pattern), more than the whole one-rank Jacobian; 1.9 s with this (README "Scaling").
 #pragma once
 #include <petscmat.h>
 
