@@ -215,10 +215,13 @@ def code_text(p, si, porosity, name):
         "wetting:  ALPHA %.6e  M %.6f  LIQUID_RESIDUAL_SATURATION %.6f"
         % (si["alpha_w_per_Pa"], m_w, p["S_res"]),
         "",
-        "[HYDRUS (van Genuchten-Mualem with hysteresis, Kool & Parker; length unit cm)]",
-        "thr = %.6f  ths = %.6f  Alfa = %.6e 1/cm  n = %.6f  ThM = %.6f  ThA = %.6f  AlfaW = %.6e 1/cm"
+        "[HYDRUS (Water Flow Parameters, van Genuchten-Mualem with hysteresis; length unit cm)]",
+        "# the names of HYDRUS's Water Flow Parameters dialog: Qr Qs Alpha n Ks l, and for the",
+        "# hysteretic model QsW AlphaW KsW of the main wetting branch (one n for both branches)",
+        "Qr = %.6f  Qs = %.6f  Alpha = %.6e 1/cm  n = %.6f  QsW = %.6f  AlphaW = %.6e 1/cm"
         % (porosity * p["S_res"], porosity * p["S_max"], cm(si["alpha_d_per_m"]), p["n_d"],
-           porosity * p["S_max"], porosity * p["S_max"], cm(si["alpha_w_per_m"])),
+           porosity * p["S_max"], cm(si["alpha_w_per_m"])),
+        "# Ks, KsW and l are conductivity parameters: not identified by a retention loop",
     ]
     if not p["shared_n"]:
         lines.append("# HYDRUS shares n between the branches: use --shared-n (n_w = %.4f here)" % p["n_w"])

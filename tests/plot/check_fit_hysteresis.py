@@ -63,7 +63,7 @@ def main():
         if tag == "bounded" and "S_res_correlation" not in p:
             fails.append("bounded: no S_res correlation reported")
         txt = open(os.path.join(work, "out_" + tag, "hysteresis_fit.txt")).read()
-        for name in ("alpha_d", "alpha_w", "n_d", "n_w", "S_l_min", "S_gr_max", "ALPHA", "LIQUID_RESIDUAL_SATURATION", "AlfaW"):
+        for name in ("alpha_d", "alpha_w", "n_d", "n_w", "S_l_min", "S_gr_max", "ALPHA", "LIQUID_RESIDUAL_SATURATION", "QsW", "AlphaW"):
             if name not in txt:
                 fails.append("%s: %s missing from the parameter file" % (tag, name))
     # Shared n, scene layout with a 0.4-0.6 window predicted.
