@@ -19,8 +19,8 @@
 namespace wetpack::scene {
 namespace {
 
-const char* const kStages[] = {"DEM",      "Tessellate", "Bridges", "Residual",
-                               "Jacobian", "Solve",      "Output"};
+const char* const kStages[] = {"DEM",      "Tessellate", "Setup", "Bridges",
+                               "Residual", "Jacobian",   "Solve", "Output"};
 constexpr double kStageSr[] = {0.3, 0.5, 0.7};
 
 /// Seconds PETSc has accumulated in the stage called `name` (0 if never registered).

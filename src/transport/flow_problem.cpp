@@ -11,6 +11,8 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/transport/residual_terms.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -44,24 +46,39 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   // Everything that depends on the graph, in the order of the former member initialisers
   // (operator, state, diagnostics, factors, matrices, vectors, solver last); the committed
   // state, the loading, inflow and statistics are the caller's (rebind restores them).
+  // Its cost (J's pattern by the symbolic product, the direct assembly's positions, the
+  // bridge network's constants, first-touch allocation) is the log stage "Setup".
+  StageGuard stage(log_stage("Setup"));
+  static const PetscLogEvent ev_operator = term_event("WpSetupOperator");
+  static const PetscLogEvent ev_pattern = term_event("WpSetupPattern");
+  static const PetscLogEvent ev_assembly = term_event("WpSetupAssembly");
   graph_ = &graph;
-  op_ = std::make_unique<FlowOperator>(comm_, graph, water_, params_);
-  state_ = std::make_unique<WaterState>(comm_, graph, water_);
-  diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
-  factors_ = std::make_unique<JacobianFactors>(comm_, graph);
-  J_ = product_matrix(*factors_);
+  {
+    EventScope e(ev_operator);
+    op_ = std::make_unique<FlowOperator>(comm_, graph, water_, params_);
+    state_ = std::make_unique<WaterState>(comm_, graph, water_);
+    diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
+  }
+  {
+    EventScope e(ev_pattern);
+    factors_ = std::make_unique<JacobianFactors>(comm_, graph);
+    J_ = product_matrix(*factors_);
+  }
   int ranks = 1;
   MPI_Comm_size(comm_, &ranks);
   if (params_.jacobian == "direct" && ranks > 1)
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
-  if (params_.jacobian != "product" && ranks == 1) {
-    direct_ = std::make_unique<DirectJacobian>(graph, J_);
-    // The direct assembly writes J's values itself: G, D, H and the product's own data were
-    // needed for J's pattern only (about 0.5 kB per grain).
-    WP_PETSC(MatProductClear(J_));
-    factors_.reset();
-  } else {
-    factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
+  {
+    EventScope e(ev_assembly); // the positions J's values are written to, either way
+    if (params_.jacobian != "product" && ranks == 1) {
+      direct_ = std::make_unique<DirectJacobian>(graph, J_);
+      // The direct assembly writes J's values itself: G, D, H and the product's own data were
+      // needed for J's pattern only (about 0.5 kB per grain).
+      WP_PETSC(MatProductClear(J_));
+      factors_.reset();
+    } else {
+      factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
+    }
   }
   if (params_.pc_matrix == "faces")
     P_ = face_graph_matrix(comm_, graph);
