@@ -8,16 +8,6 @@
 #include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
-namespace {
-
-/// Position of column c in the sorted columns [b, e) of a CSR row (−1 if absent).
-int find_column(const PetscInt* cols, PetscInt b, PetscInt e, PetscInt c) {
-  const PetscInt* p = std::lower_bound(cols + b, cols + e, c);
-  return (p != cols + e && *p == c) ? static_cast<int>(p - cols) : -1;
-}
-
-} // namespace
-
 DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_(graph) {
   const std::size_t n = graph.n_owned;
   if (graph.n_local() != n)
@@ -66,31 +56,49 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_
   diag_pos_.assign(n, -1);
   h_pos_.assign(fcell_.size(), -1);
   bool found = true;
+  // Offset within J's row of each column of the current row (−1 elsewhere): a dense map
+  // set and cleared per row, instead of ~225 binary searches per row (the same offsets).
+  std::vector<int> offset_of(n, -1);
+  std::size_t terms = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
+      const auto j = static_cast<std::size_t>(fcell_[static_cast<std::size_t>(p)]);
+      terms += static_cast<std::size_t>(fptr_[j + 1] - fptr_[j]);
+    }
+  prod_off_.reserve(terms);
   for (std::size_t i = 0; i < n; ++i) {
     const PetscInt r = graph.row[i], b = ia[r], e = ia[r + 1];
     if (e - b > 65536)
       throw RunError("DirectJacobian: a row of J has more than 65536 entries (use "
                      "-transport_jacobian product)");
     row_start_[i] = b;
-    diag_pos_[i] = find_column(ja, b, e, r);
+    for (PetscInt k = b; k < e; ++k)
+      offset_of[static_cast<std::size_t>(ja[k])] = static_cast<int>(k - b);
+    const auto position = [&](PetscInt c) {
+      const int o = offset_of[static_cast<std::size_t>(c)];
+      return o < 0 ? -1 : static_cast<int>(b) + o;
+    };
+    diag_pos_[i] = position(r);
     for (int p = fptr_[i]; p < fptr_[i + 1]; ++p) {
       const int j = fcell_[static_cast<std::size_t>(p)];
-      h_pos_[static_cast<std::size_t>(p)] = find_column(ja, b, e, graph.row[j]);
+      h_pos_[static_cast<std::size_t>(p)] = position(graph.row[j]);
       for (int q = fptr_[j]; q < fptr_[j + 1]; ++q) {
-        const int pos = find_column(ja, b, e, graph.row[fcell_[static_cast<std::size_t>(q)]]);
-        found = found && pos >= 0;
-        prod_off_.push_back(static_cast<std::uint16_t>(pos - b));
+        const int o =
+            offset_of[static_cast<std::size_t>(graph.row[fcell_[static_cast<std::size_t>(q)]])];
+        found = found && o >= 0;
+        prod_off_.push_back(static_cast<std::uint16_t>(o));
       }
     }
     prod_ptr_[i + 1] = prod_off_.size();
+    for (PetscInt k = b; k < e; ++k)
+      offset_of[static_cast<std::size_t>(ja[k])] = -1;
   }
   WP_PETSC(MatRestoreRowIJ(J, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done));
   const auto missing = [](int p) { return p < 0; };
   if (!found || std::any_of(h_pos_.begin(), h_pos_.end(), missing) ||
       std::any_of(diag_pos_.begin(), diag_pos_.end(), missing))
     throw RunError("DirectJacobian: J lacks an entry of the pattern of G·D + H + I");
-  // Grown by push_back: up to twice their size (prod_off_ is ~225 entries per row).
-  prod_off_.shrink_to_fit();
+  // Grown by push_back: up to twice their size (prod_off_ is reserved exactly).
   insert_.shrink_to_fit();
   fcell_.shrink_to_fit();
 }
