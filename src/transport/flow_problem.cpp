@@ -23,6 +23,49 @@ MatHandle product_matrix(const JacobianFactors& f) {
   return J;
 }
 
+/// J's pattern on one rank without the factors: the pattern of G·D for G and D on the face
+/// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
+/// two faces of i. Columns sorted, zero values, assembled.
+MatHandle two_hop_matrix(const geometry::CellGraph& g) {
+  const std::size_t n = g.n_owned;
+  std::vector<int> cell_of_row(n, -1);
+  for (std::size_t i = 0; i < n; ++i)
+    cell_of_row[static_cast<std::size_t>(g.row[i])] = static_cast<int>(i);
+  std::vector<PetscInt> ia(n + 1, 0), ja, cols;
+  std::vector<char> seen(n, 0);
+  const auto add = [&](int cell) {
+    const PetscInt c = g.row[static_cast<std::size_t>(cell)];
+    if (!seen[static_cast<std::size_t>(c)]) {
+      seen[static_cast<std::size_t>(c)] = 1;
+      cols.push_back(c);
+    }
+  };
+  for (std::size_t r = 0; r < n; ++r) {
+    const int i = cell_of_row[r];
+    cols.clear();
+    const auto hop = [&](int j) {
+      add(j);
+      for (int f = g.face_begin[j]; f < g.face_begin[j + 1]; ++f)
+        add(g.face_cell[f]);
+    };
+    hop(i);
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+      hop(g.face_cell[f]);
+    std::sort(cols.begin(), cols.end());
+    for (const PetscInt c : cols)
+      seen[static_cast<std::size_t>(c)] = 0;
+    ja.insert(ja.end(), cols.begin(), cols.end());
+    ia[r + 1] = static_cast<PetscInt>(ja.size());
+  }
+  MatHandle J;
+  const auto m = static_cast<PetscInt>(n);
+  WP_PETSC(MatCreate(PETSC_COMM_SELF, J.out()));
+  WP_PETSC(MatSetSizes(J, m, m, m, m));
+  WP_PETSC(MatSetType(J, MATSEQAIJ));
+  WP_PETSC(MatSeqAIJSetPreallocationCSR(J, ia.data(), ja.data(), nullptr));
+  return J;
+}
+
 } // namespace
 
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
@@ -59,23 +102,27 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     state_ = std::make_unique<WaterState>(comm_, graph, water_);
     diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
   }
-  {
-    EventScope e(ev_pattern);
-    factors_ = std::make_unique<JacobianFactors>(comm_, graph);
-    J_ = product_matrix(*factors_);
-  }
   int ranks = 1;
   MPI_Comm_size(comm_, &ranks);
   if (params_.jacobian == "direct" && ranks > 1)
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
+  const bool direct = params_.jacobian != "product" && ranks == 1;
+  {
+    EventScope e(ev_pattern);
+    if (direct) {
+      // The direct assembly writes J's values itself and needs no factor matrices: J's pattern
+      // is made from the graph (the same as MatMatMult's, checked by the direct-assembly
+      // test), without G, D, H and the product's own data.
+      J_ = two_hop_matrix(graph);
+    } else {
+      factors_ = std::make_unique<JacobianFactors>(comm_, graph);
+      J_ = product_matrix(*factors_);
+    }
+  }
   {
     EventScope e(ev_assembly); // the positions J's values are written to, either way
-    if (params_.jacobian != "product" && ranks == 1) {
+    if (direct) {
       direct_ = std::make_unique<DirectJacobian>(graph, J_);
-      // The direct assembly writes J's values itself: G, D, H and the product's own data were
-      // needed for J's pattern only (about 0.5 kB per grain).
-      WP_PETSC(MatProductClear(J_));
-      factors_.reset();
     } else {
       factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
     }
