@@ -40,6 +40,8 @@ dem::BondLaw bridge_bond_law(const water::WaterParams& wp) {
     k.c[4] = R2;
     k.c[5] = (-0.148 * ln_v - 0.96) * theta * theta - 0.0082 * ln_v + 0.48;
     k.c[6] = 0.0018 * ln_v + 0.078;
+    if (wp.force_at_contact)
+      k.c[3] = 0.0; // -bridge_force_gap contact: the force at D = 0 at every gap (same bits)
     return k;
   };
   const bool exact = wp.law == water::BridgeLaw::Exact;

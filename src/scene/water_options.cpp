@@ -42,6 +42,10 @@ WaterParams read_water_params(OptionReader& opts) {
       "bridge_law", "soulie", {"soulie", "exact"},
       "capillary force: Soulie's fit (paper) or the tabulated exact Young-Laplace bridge"));
   const bool exact = p.law == water::BridgeLaw::Exact;
+  p.force_at_contact =
+      opts.choice("bridge_force_gap", "gap", {"gap", "contact"},
+                  "gap D of Soulie's force: the bridge's gap (paper) or 0 for every bridge "
+                  "(the authors' code)") == "contact";
   p.rupture = parse_rupture_rule(opts.choice(
       "bridge_rupture", exact ? "exact" : "paper", {"paper", "authors", "exact"},
       "rupture: (1+theta/2) V^(1/3), authors' min(V^(1/3),0.5), or the exact table's gap "

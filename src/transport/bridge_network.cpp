@@ -83,6 +83,8 @@ void BridgeNetwork::set_gap(std::size_t f) {
   const double ri = R_i_[f], rj = R_j_[f];
   gap_[f] = graph_->face_distance[f] - ri - rj;
   soulie_[f] = water::soulie_constants(ri, rj, gap_[f], params_.gamma);
+  if (params_.force_at_contact)
+    soulie_[f].D = 0.0; // the authors' code: every bridge at its contact force
   // forms_bridge's test of the gap alone (without it the pair never forms a bridge).
   const double gap = gap_[f];
   can_form_[f] = gap <= 0.0 || (params_.formation != water::FormationRule::StrictContact &&

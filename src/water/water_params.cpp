@@ -52,6 +52,8 @@ void validate(const WaterParams& p) {
   require_finite(p.formation_water, "-bridge_formation_water");
   require(p.formation_water >= 0.0,
           "-bridge_formation_water (" + format_g(p.formation_water) + ") must be >= 0");
+  require(!(p.force_at_contact && p.law == BridgeLaw::Exact),
+          "-bridge_force_gap contact applies to Soulie's law only (not with -bridge_law exact)");
 }
 
 bool should_warn_angles(const WaterParams& p) {

@@ -302,3 +302,47 @@ TEST_CASE("2500-cell sample: per-cell and sample suction and stresses agree",
   CHECK(lhs == Approx(box.volume() * s.saturation * s.psi).epsilon(1e-12));
   CHECK(trace == Approx(-3.0 * s.saturation * s.psi).epsilon(1e-12));
 }
+
+TEST_CASE("force at contact (the authors' code): every bridge carries Soulie's force at zero gap",
+          "[transport][verification]") {
+  // The authors' code zeroes the gap before Soulié's force reads it; with the option every
+  // bridge's committed force is soulie_force at D = 0 bit for bit, and with the default it is
+  // the gap's force, smaller wherever the gap is positive (a = -1.1 v^-0.53 < 0). Fails
+  // without the option's one line in BridgeNetwork::set_gap.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 11, box);
+  for (const bool contact : {false, true}) {
+    INFO("force_at_contact " << contact);
+    water::WaterParams wp;
+    wp.force_at_contact = contact;
+    transport::TransportParams tp;
+    FlowProblem flow(MPI_COMM_SELF, g, wp, tp);
+    flow.set_water(test::random_saturation_water(g, 0.3, 0.7, 5), true);
+    const transport::BridgeEval& e = flow.committed_bridges();
+    const transport::BridgeNetwork& net = flow.bridges();
+    std::size_t separated = 0, wrong = 0, weaker = 0;
+    for (const int f : net.active_faces()) {
+      const auto fu = static_cast<std::size_t>(f);
+      const double ri = g.radius[static_cast<std::size_t>(net.owner(fu))];
+      const double rj = g.radius[static_cast<std::size_t>(g.face_cell[fu])];
+      const double at_gap =
+          water::soulie_force(ri, rj, net.gap(fu), e.V[fu], wp.gamma, e.theta[fu]).F;
+      const double at_zero = water::soulie_force(ri, rj, 0.0, e.V[fu], wp.gamma, e.theta[fu]).F;
+      if (net.gap(fu) > 1e-3) {
+        ++separated;
+        weaker += at_gap < at_zero ? 1 : 0;
+      }
+      // A mirrored face carries its pair's force, whose gap may differ in the last bit
+      // ((ℓ − R_i) − R_j against (ℓ − R_j) − R_i): the gap's force to 1e-12.
+      wrong +=
+          (contact ? e.F[fu] == at_zero : std::abs(e.F[fu] - at_gap) <= 1e-12 * at_gap) ? 0 : 1;
+    }
+    CHECK(separated > 50);
+    CHECK(weaker == separated);
+    CHECK(wrong == 0);
+  }
+  water::WaterParams exact;
+  exact.force_at_contact = true;
+  exact.law = water::BridgeLaw::Exact;
+  CHECK_THROWS_WITH(water::validate(exact), Catch::Contains("-bridge_force_gap"));
+}

@@ -41,6 +41,9 @@ struct WaterParams {
   AreaRule area = AreaRule::Authors;                   ///< [-water_area authors|toroidal]
   AngleDriver angle_driver = AngleDriver::Bridge;      ///< [-water_angle_driver bridge|pair]
   BridgeLaw law = BridgeLaw::Soulie;                   ///< [-bridge_law soulie|exact]
+  /// Soulié's force at D = 0 for every bridge whatever its gap, as the authors' code evaluates
+  /// it (its gap variable is zeroed before the force reads it) [-bridge_force_gap contact]
+  bool force_at_contact = false;
 };
 
 /// Throws wetpack::InputError with a one-line message naming the option when a value is
