@@ -22,7 +22,8 @@ def last_loop(path):
     rec = le.read_records(path)
     for c in sorted({r[0] for r in rec}, reverse=True):
         loop = le.extract_loop(rec, c)
-        if c > 0 and le.complete(loop):
+        # Closed: the wetting branch climbs back to where the drainage started.
+        if c > 0 and le.complete(loop) and max(loop[1][0]) >= max(loop[-1][0]) - 1e-3:
             return loop
     return None
 
@@ -50,9 +51,18 @@ def main(argv):
         subs = sorted(e for e in os.listdir(d) if e.startswith("w") and os.path.isfile(os.path.join(d, e, "retention.csv")))
         for k, e in enumerate(subs):
             loop = last_loop(os.path.join(d, e))
-            if loop is None:
-                continue
             col = "C%d" % k
+            if loop is None:
+                # A run that did not close a loop (it stopped or stalled): its records as they
+                # are, dotted, and where they end.
+                rec = le.read_records(os.path.join(d, e))
+                if not rec:
+                    continue
+                ax.plot([r[2] for r in rec], [r[3] for r in rec], ":", color=col, lw=1.3,
+                        label="%s %s (no closed loop)" % (e, law))
+                print("| %s | %s | %s | no closed loop: records end at S_r %.4f, psi_bar %.3f, "
+                      "cycle %d | | |" % (sc, e, law, rec[-1][2], rec[-1][3], rec[-1][0]))
+                continue
             ls = "-" if law == "soulie" else "--"
             for br in (-1, 1):
                 S, P = loop[br]
