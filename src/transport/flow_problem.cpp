@@ -25,44 +25,56 @@ MatHandle product_matrix(const JacobianFactors& f) {
 
 /// J's pattern on one rank without the factors: the pattern of G·D for G and D on the face
 /// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
-/// two faces of i. Columns sorted, zero values, assembled.
+/// two faces of i. Two passes over the graph (the row lengths for the preallocation, then the
+/// rows), so no copy of the pattern is held beside the matrix. Zero values, assembled.
 MatHandle two_hop_matrix(const geometry::CellGraph& g) {
   const std::size_t n = g.n_owned;
   std::vector<int> cell_of_row(n, -1);
   for (std::size_t i = 0; i < n; ++i)
     cell_of_row[static_cast<std::size_t>(g.row[i])] = static_cast<int>(i);
-  std::vector<PetscInt> ia(n + 1, 0), ja, cols;
+  std::vector<PetscInt> cols;
   std::vector<char> seen(n, 0);
-  const auto add = [&](int cell) {
-    const PetscInt c = g.row[static_cast<std::size_t>(cell)];
-    if (!seen[static_cast<std::size_t>(c)]) {
-      seen[static_cast<std::size_t>(c)] = 1;
-      cols.push_back(c);
-    }
-  };
-  for (std::size_t r = 0; r < n; ++r) {
-    const int i = cell_of_row[r];
+  const auto row_columns = [&](std::size_t r) {
     cols.clear();
+    const auto add = [&](int cell) {
+      const PetscInt c = g.row[static_cast<std::size_t>(cell)];
+      if (!seen[static_cast<std::size_t>(c)]) {
+        seen[static_cast<std::size_t>(c)] = 1;
+        cols.push_back(c);
+      }
+    };
     const auto hop = [&](int j) {
       add(j);
       for (int f = g.face_begin[j]; f < g.face_begin[j + 1]; ++f)
         add(g.face_cell[f]);
     };
+    const int i = cell_of_row[r];
     hop(i);
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
       hop(g.face_cell[f]);
-    std::sort(cols.begin(), cols.end());
     for (const PetscInt c : cols)
       seen[static_cast<std::size_t>(c)] = 0;
-    ja.insert(ja.end(), cols.begin(), cols.end());
-    ia[r + 1] = static_cast<PetscInt>(ja.size());
+  };
+  std::vector<PetscInt> nnz(n);
+  for (std::size_t r = 0; r < n; ++r) {
+    row_columns(r);
+    nnz[r] = static_cast<PetscInt>(cols.size());
   }
   MatHandle J;
   const auto m = static_cast<PetscInt>(n);
-  WP_PETSC(MatCreate(PETSC_COMM_SELF, J.out()));
-  WP_PETSC(MatSetSizes(J, m, m, m, m));
-  WP_PETSC(MatSetType(J, MATSEQAIJ));
-  WP_PETSC(MatSeqAIJSetPreallocationCSR(J, ia.data(), ja.data(), nullptr));
+  WP_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, m, m, 0, nnz.data(), J.out()));
+  WP_PETSC(MatSetOption(J, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+  std::vector<PetscScalar> zeros;
+  for (std::size_t r = 0; r < n; ++r) {
+    row_columns(r);
+    std::sort(cols.begin(), cols.end());
+    zeros.assign(cols.size(), 0.0);
+    const auto row = static_cast<PetscInt>(r);
+    WP_PETSC(MatSetValues(J, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(),
+                          INSERT_VALUES));
+  }
+  WP_PETSC(MatAssemblyBegin(J, MAT_FINAL_ASSEMBLY));
+  WP_PETSC(MatAssemblyEnd(J, MAT_FINAL_ASSEMBLY));
   return J;
 }
 
