@@ -4,11 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
+#include <tuple>
+#include <vector>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/petsc_error.hpp"
 #include "wetpack/water/bridge_rules.hpp"
 #include "wetpack/water/capillary_force.hpp"
+#include "wetpack/water/entrapped_air.hpp"
 #include "wetpack/water/exact_bridge.hpp"
 
 namespace wetpack::mech {
@@ -93,6 +98,46 @@ double bonds_from_bridges(transport::FlowProblem& flow, dem::Particles& p,
     });
   }
   return reach;
+}
+
+std::vector<Vec3> face_air_forces(transport::FlowProblem& flow, const water::WaterParams& wp) {
+  const geometry::CellGraph& g = flow.graph();
+  // Δu of every local cell (owned and ghost) from the committed, ghosted water.
+  std::vector<double> du(g.n_local(), 0.0);
+  Vec local = nullptr;
+  WP_PETSC(VecGhostGetLocalForm(flow.water(), &local));
+  const PetscScalar* w = nullptr;
+  WP_PETSC(VecGetArrayRead(local, &w));
+  for (std::size_t c = 0; c < g.n_local(); ++c)
+    du[c] = water::entrapped_air_pressure(w[c] / g.void_volume[c], wp.s_rc, wp.u_a).du;
+  WP_PETSC(VecRestoreArrayRead(local, &w));
+  WP_PETSC(VecGhostRestoreLocalForm(flow.water(), &local));
+  std::vector<Vec3> out(g.n_owned);
+  std::vector<int> faces;
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    faces.clear();
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
+      faces.push_back(f);
+    // The neighbours' id order (a periodic image pair: then its normal) makes the sum the
+    // same on any rank grid.
+    std::sort(faces.begin(), faces.end(), [&](int a, int b) {
+      const std::int64_t ga = g.gid[static_cast<std::size_t>(g.face_cell[a])];
+      const std::int64_t gb = g.gid[static_cast<std::size_t>(g.face_cell[b])];
+      if (ga != gb)
+        return ga < gb;
+      const Vec3 &na = g.face_normal[a], &nb = g.face_normal[b];
+      return std::tie(na.x, na.y, na.z) < std::tie(nb.x, nb.y, nb.z);
+    });
+    Vec3 F{};
+    for (const int f : faces) {
+      const auto fu = static_cast<std::size_t>(f);
+      const double p = 0.5 * (du[i] + du[static_cast<std::size_t>(g.face_cell[fu])]);
+      if (p != 0.0)
+        F -= (p * g.face_area[fu]) * g.face_normal[fu];
+    }
+    out[i] = F;
+  }
+  return out;
 }
 
 std::array<double, 2> mean_and_deviator(const std::array<double, 9>& sum, double volume) {
@@ -204,6 +249,18 @@ void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow, bool evaluate)
   grains_.clear_ghosts();
   double reach = bonds_from_bridges(flow, grains_, water_);
   MPI_Allreduce(MPI_IN_PLACE, &reach, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
+  solver_.extra_forces.clear();
+  if (mech_.air_force) {
+    // Held with the water until the next call; the owned grains are the graph's owned cells
+    // in order (bonds_from_bridges checked it) and stay so until the next re-tessellation.
+    auto air = std::make_shared<const std::vector<Vec3>>(face_air_forces(flow, water_));
+    solver_.extra_forces.push_back(
+        {"face-based air force", [air](const dem::Particles& p, std::vector<Vec3>& add) {
+           const std::size_t n = std::min(p.n_owned, air->size());
+           for (std::size_t i = 0; i < n; ++i)
+             add[i] += (*air)[i];
+         }});
+  }
   solver_.set_bonds(grains_, law_, reach, mech_.friction_capillary, evaluate);
 }
 

@@ -58,6 +58,10 @@ MechParams read_mech_params(OptionReader& opts) {
       opts.flag("dem_friction_capillary", d.friction_capillary,
                 "the bridge force adds to the normal force of the Coulomb limit (YADE, Scholtes "
                 "et al.); the authors' code leaves it off");
+  p.air_force = opts.choice("mech_air_force", "none", {"none", "faces"},
+                            "none: the entrapped air acts through sigma_air only (MODEL.md); "
+                            "faces: each Voronoi face pushes its two grains apart by "
+                            "(du_i + du_j)/2 A_ij (after the authors' code)") == "faces";
   p.global_damping = opts.real("mech_damping", d.global_damping, "",
                                "Cundall global damping of the quasistatic relaxation, in [0, 1)",
                                Range{0.0, 1.0, false, true});

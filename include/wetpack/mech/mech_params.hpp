@@ -36,8 +36,11 @@ struct MechParams {
   double force_tolerance = 1e-3;
   double retess_fraction = 0.05;  ///< re-tessellate beyond this × mean radius of motion [-]
   bool friction_capillary = true; ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
-  double global_damping = 0.3;    ///< Cundall damping of the relaxation [-]
-  double fill_margin = 0.01;      ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
+  /// Face-based air force (-mech_air_force faces; the authors' code has one, README): each face
+  /// (i,j) of the last tessellation pushes grain i away from j by ½(Δu_i + Δu_j) A_ij.
+  bool air_force = false;
+  double global_damping = 0.3; ///< Cundall damping of the relaxation [-]
+  double fill_margin = 0.01;   ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
   BoxControl box = BoxControl::Fixed;
   StressPath path = StressPath::Isotropic;
   double stress_target = 0.0;     ///< net stress to hold, compression positive [stress]
