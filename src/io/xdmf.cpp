@@ -96,7 +96,8 @@ void grid(std::ostringstream& xml, const XdmfSnapshot& s, const std::string& ind
     xml << indent << "  </Topology>\n";
   }
   xml << indent << "  <Geometry GeometryType=\"XYZ\">\n";
-  data_item(xml, geometry, s.position_dataset, n + " 3", false, 8, indent + "    ");
+  data_item(xml, s.position_reference.empty() ? geometry : s.position_reference, s.position_dataset,
+            n + " 3", false, 8, indent + "    ");
   xml << indent << "  </Geometry>\n";
   for (const XdmfAttribute& a : s.attributes) {
     xml << indent << "  <Attribute Name=\"" << xml_escape(a.name) << "\" AttributeType=\""

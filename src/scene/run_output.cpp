@@ -436,6 +436,9 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   if (f.exists("/cells/sigma_eff_mean"))
     fields.push_back("/cells/sigma_eff_mean");
   const auto state = io::describe_snapshot(f, name, "", fields, st.time);
+  // Moving grains (coupled mechanics): the DEM's current positions of this state, not the
+  // cells' of the last tessellation, are what ParaView draws.
+  const bool current_positions = f.exists(io::mech_dataset::kPosition);
   f.commit();
   const double seconds = wall_now() - t0, cpu = cpu_now() - c0;
   // The arrays ParaView shows, in the order of earlier versions (the static ones from the
@@ -446,7 +449,11 @@ std::string RunRecorder::snapshot(const std::string& tag) {
     for (const io::XdmfAttribute& a : d->attributes)
       if (a.name == "sigma_eff_mean" && order.back() != a.name)
         order.push_back(a.name);
-  const auto snap = io::with_geometry(state, geometry_xdmf_, order);
+  auto snap = io::with_geometry(state, geometry_xdmf_, order);
+  if (current_positions) {
+    snap.position_dataset = io::mech_dataset::kPosition;
+    snap.position_reference = state.h5_reference;
+  }
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
   if (rank_ == 0)

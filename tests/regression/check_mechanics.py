@@ -7,7 +7,8 @@
     check_mechanics.py quasistatic RUN FROZEN_RUN LOOP_TOL SKELETON_TOL
         the same identities; every step after the first relaxed (dem_steps > 0); the loop error
         against the frozen run <= LOOP_TOL; the load-bearing grains (>= 4 contacts at the
-        start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded).
+        start) moved less than SKELETON_TOL mean diameters; p_eff moved (the grains responded);
+        every state .xmf draws the grains at its file's /mech/position (the DEM's positions).
     check_mechanics.py stress RUN TARGET TOL MAX_SUBSTEPS [--zz] [--min-steps N] [--like RUN2 TOL2]
         a stress-controlled box: on every row after the first whose relaxation ended before
         MAX_SUBSTEPS (and, with --min-steps, ran at least N DEM steps: a dynamic run's servo acts
@@ -109,6 +110,14 @@ def main(argv):
             failures.append(f"{idle} accepted steps without a DEM relaxation")
         if not p_range > 0:
             failures.append("p_eff never changed: the grains did not respond")
+        # ParaView draws the grains where the DEM put them: every state .xmf of a coupled run
+        # takes its positions from its own file's /mech/position.
+        xmfs = sorted(glob.glob(os.path.join(argv[2], "snapshots", "state_*.xmf")))
+        stale = [x for x in xmfs
+                 if os.path.basename(x)[:-4] + ".h5:/mech/position<" not in open(x).read()]
+        print(f"snapshots: {len(xmfs)} state .xmf, {len(stale)} not on the DEM's positions")
+        if not xmfs or stale:
+            failures.append(f"state snapshots not drawn at the DEM's positions: {stale or 'none written'}")
     elif mode == "stress":
         target, tol, cap = float(argv[3]), float(argv[4]), float(argv[5])
         min_steps = float(argv[argv.index("--min-steps") + 1]) if "--min-steps" in argv else 0

@@ -65,6 +65,15 @@ TEST_CASE("io: a state snapshot drawn on a separate geometry file references bot
   CHECK(text.find(">state_0007.h5:/grains/id<") != std::string::npos);
   CHECK(text.find("state_0007.h5:/grains/position") == std::string::npos);
   CHECK(text.find(":/cells/volume<") < text.find(":/cells/S<")); // the order given
+  // Moving grains: the positions from the state file (the DEM's current ones), the
+  // connectivity still from the geometry file.
+  XdmfSnapshot moved = s;
+  moved.position_dataset = "/mech/position";
+  moved.position_reference = state.h5_reference;
+  const std::string moved_text = xdmf_snapshot_text(moved);
+  CHECK(moved_text.find(">state_0007.h5:/mech/position<") != std::string::npos);
+  CHECK(moved_text.find(">geometry_0001.h5:/grains/vertex<") != std::string::npos);
+  CHECK(moved_text.find("/grains/position") == std::string::npos);
   CHECK_THROWS_AS(with_geometry(state, geometry, {"radius", "psi"}), wetpack::InputError);
   geometry.n_points = 6;
   CHECK_THROWS_AS(with_geometry(state, geometry, {"radius"}), wetpack::InputError);

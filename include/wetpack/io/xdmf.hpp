@@ -45,6 +45,9 @@ struct XdmfSnapshot {
   /// HDF5 file of the positions and the connectivity; empty: h5_reference. Snapshots of a run
   /// share one geometry file per tessellation (see with_geometry).
   std::string geometry_reference;
+  /// HDF5 file of the positions alone when they are not the geometry file's (a coupled run's
+  /// state file holds the grains' current positions); empty: as geometry_reference.
+  std::string position_reference;
 };
 
 /// The snapshot `state` drawn on the grains of `geometry` (described from the geometry file):
