@@ -3,12 +3,16 @@
 preconditioner set-up for ILU, LU, GAMG, hypre and ASM at 2.5k and 20k grains.
 
     /usr/bin/python3 benchmarks/speed/solver_study.py [--sizes 2500,20000] [--steps 20] [--dt 10] [--tiny]
+        [--tiled] [--merge] [--solvers ilu,gamg_reuse,...]
 
 Every run is the default scene's sample and loading (boundary driving, theta 5-60) from
 S = 0.5, at a fixed step (-dt_adapt 0 -dt_initial DT) for STEPS steps, so each solver does the
 same steps. From -log_view: PCSetUp (set-up, summed over stages), KSPSolve and SNESSolve;
 from summary.json: steps, Newton and GMRES iterations, transport stages. The 20k packing is
-made once (about 150 s idle) and cached in --cache (-packing_cache_dir).
+made once (about 150 s idle) and cached in --cache (-packing_cache_dir). With --tiled every
+size above 2500 is the 2500-grain packing tiled k x k x k (-packing_tile; the size must be
+2500 k^3, e.g. 160000 = 2500 x 4^3), as in the scaling study. --merge keeps the rows of the
+CSV for the (grains, solver) pairs not run now.
 CSV/PNG: benchmarks/results/solver_study.*
 """
 import os
@@ -60,6 +64,8 @@ def main():
     ap.add_argument("--dt", type=float, default=10.0)
     ap.add_argument("--solvers", default=None, help="comma list (default all; ilu = the default)")
     ap.add_argument("--replot", action="store_true", help="only add the CPU estimates to the CSV and plot it")
+    ap.add_argument("--tiled", action="store_true", help="sizes above 2500: the 2500-grain packing tiled k^3")
+    ap.add_argument("--merge", action="store_true", help="keep the CSV's rows of pairs not run now")
     args = ap.parse_args()
     if args.replot:
         out = os.path.join(args.results, "solver_study.csv")
@@ -87,7 +93,13 @@ def main():
     rows = []
     for n in sizes:
         for name in solvers:
-            opts = ["-packing_n", str(n), "-packing_cache_dir", cache, "-dt_adapt", "0", "-dt_initial", repr(args.dt),
+            sample = ["-packing_n", str(n)]
+            if args.tiled and n > 2500:
+                k = round((n / 2500.0) ** (1.0 / 3.0))
+                if 2500 * k ** 3 != n:
+                    raise SystemExit("--tiled: %d is not 2500 k^3" % n)
+                sample = ["-packing_n", "2500", "-packing_tile", "%d,%d,%d" % (k, k, k)]
+            opts = sample + ["-packing_cache_dir", cache, "-dt_adapt", "0", "-dt_initial", repr(args.dt),
                     "-dt_max", repr(max(args.dt, 50.0)), "-scan_max_time", repr(args.dt * (steps - 0.5)),
                     "-log_view"] + wb.QUIET + SOLVERS[name]
             if args.tiny:
@@ -123,6 +135,19 @@ def main():
             rows.append(row)
     name = "solver_study_tiny" if args.tiny else "solver_study"
     out = os.path.join(args.work if args.tiny else args.results, name + ".csv")
+    if args.merge and not args.tiny and os.path.exists(out):
+        done = {(r["grains"], r["solver"]) for r in rows}
+        kept = []
+        for r in wb.read_csv(out):
+            if (int(r["grains"]), r["solver"]) in done:
+                continue
+            for k in COLUMNS:
+                if k not in ("solver", "note") and r.get(k, "") != "":
+                    r[k] = float(r[k])
+            r["status"], r["grains"] = int(r["status"]), int(r["grains"])
+            kept.append(r)
+        rows = sorted(kept + rows, key=lambda r: (r["grains"], list(SOLVERS).index(r["solver"])
+                                                  if r["solver"] in SOLVERS else 99))
     wb.write_csv(out, rows, COLUMNS)
     got = wb.check_csv(out, COLUMNS, len(rows))
     if args.tiny:
