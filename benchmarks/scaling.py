@@ -75,7 +75,7 @@ def run_one(build, base, tiles, ranks, steps, dt, cache, out):
         rss_max = summary["peak_memory_bytes"]["max_rank"]
         row["peak_rss_mb"] = rss_max / 2**20
     if summary:
-        row.update(steps=summary.get("steps"), newton=summary.get("newton_iterations"),
+        row.update(steps=summary.get("accepted_steps", summary.get("steps")), newton=summary.get("newton_iterations"),
                    krylov=summary.get("krylov_iterations"),
                    transport_s=wpbench.transport_seconds(summary))
         n, it = row.get("grains", 0), row["newton"] or 0

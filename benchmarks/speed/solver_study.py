@@ -114,7 +114,7 @@ def main():
                     break
             r = best
             s = r["summary"] or {}
-            st = s.get("steps") or 0
+            st = s.get("accepted_steps") or s.get("steps") or 0  # accepted_steps since 24 Dec
             newton = s.get("newton_iterations") or 0
             tr = wb.transport_seconds(s)
             row = {"grains": n, "solver": name, "status": r["status"], "steps": st,

@@ -176,9 +176,11 @@ double psi_on_branch(const std::vector<double>& S, const std::vector<double>& ps
 }
 
 std::string run_summary_json(const std::vector<StepRecord>& records, const RunSummaryInfo& info) {
-  long long newton = 0, krylov = 0;
-  for (const auto& r : records)
+  long long newton = 0, krylov = 0, accepted = 0;
+  for (const auto& r : records) {
     newton += r.snes_its, krylov += r.ksp_its;
+    accepted += r.dt > 0.0 ? 1 : 0; // the first row is the state the run started from
+  }
   std::ostringstream o;
   o << "{\n  \"schema\": \"wetpack-run-summary\",\n  \"version\": 1,\n  \"wetpack_version\": "
     << json_string(WETPACK_VERSION) << ",\n  \"git_commit\": " << json_string(WETPACK_GIT_COMMIT)
@@ -187,8 +189,8 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
     << ", \"porosity\": " << json_number(info.porosity)
     << ", \"mean_diameter\": " << json_number(info.mean_diameter)
     << "},\n  \"loop\": " << loop_json(records) << ",\n  \"steps\": " << records.size()
-    << ",\n  \"newton_iterations\": " << newton << ",\n  \"krylov_iterations\": " << krylov
-    << ",\n  \"failed_solves\": " << info.failed_solves;
+    << ",\n  \"accepted_steps\": " << accepted << ",\n  \"newton_iterations\": " << newton
+    << ",\n  \"krylov_iterations\": " << krylov << ",\n  \"failed_solves\": " << info.failed_solves;
   if (!records.empty())
     o << ",\n  \"final\": {\"time\": " << json_number(records.back().time)
       << ", \"Sr\": " << json_number(records.back().Sr)

@@ -51,7 +51,7 @@ def check_loop(la, rows, summary, failures):
 def check_counts(run, summary, failures):
     with open(os.path.join(run, "retention.csv"), newline="") as fh:
         table = list(csv.DictReader(fh))
-    want = {"steps": len(table), "newton_iterations": sum(int(r["snes_its"]) for r in table),
+    want = {"steps": len(table), "accepted_steps": sum(1 for r in table if float(r["dt"]) > 0), "newton_iterations": sum(int(r["snes_its"]) for r in table),
             "krylov_iterations": sum(int(r["ksp_its"]) for r in table)}
     for key, value in want.items():
         if summary[key] != value:

@@ -61,6 +61,7 @@ std::vector<scene::StepRecord> synthetic_scan() {
     x.Sr = S;
     x.psi_bar = psi;
     x.time = static_cast<double>(r.size());
+    x.dt = r.empty() ? 0.0 : 1.0; // the first record is the starting state
     x.snes_its = 3;
     x.ksp_its = 10;
     r.push_back(x);
@@ -137,6 +138,11 @@ TEST_CASE("outputs: summary loop numbers of a loop known in closed form", "[outp
   info.stage_seconds = {{"Solve", 1.5}, {"DEM", 0.0}};
   const std::string json = scene::run_summary_json(records, info);
   CHECK(json.find("\"steps\": " + std::to_string(records.size())) != std::string::npos);
+  std::size_t accepted = 0;
+  for (const auto& r : records)
+    accepted += r.dt > 0.0 ? 1 : 0;
+  CHECK(accepted + 1 == records.size()); // the records' first row is the starting state
+  CHECK(json.find("\"accepted_steps\": " + std::to_string(accepted)) != std::string::npos);
   CHECK(json.find("\"newton_iterations\": " + std::to_string(3 * records.size())) !=
         std::string::npos);
   CHECK(json.find("\"scan_cycles\": \"1\"") != std::string::npos);
