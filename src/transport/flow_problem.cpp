@@ -27,7 +27,7 @@ MatHandle product_matrix(const JacobianFactors& f) {
 /// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
 /// two faces of i. Two passes over the graph (the row lengths for the preallocation, then the
 /// rows), so no copy of the pattern is held beside the matrix. Zero values, assembled.
-MatHandle two_hop_matrix(const geometry::CellGraph& g) {
+MatHandle two_hop_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
   const std::size_t n = g.n_owned;
   std::vector<int> cell_of_row(n, -1);
   for (std::size_t i = 0; i < n; ++i)
@@ -62,7 +62,7 @@ MatHandle two_hop_matrix(const geometry::CellGraph& g) {
   }
   MatHandle J;
   const auto m = static_cast<PetscInt>(n);
-  WP_PETSC(MatCreateSeqAIJ(PETSC_COMM_SELF, m, m, 0, nnz.data(), J.out()));
+  WP_PETSC(MatCreateSeqAIJ(comm, m, m, 0, nnz.data(), J.out())); // comm: one rank
   WP_PETSC(MatSetOption(J, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
   std::vector<PetscScalar> zeros;
   for (std::size_t r = 0; r < n; ++r) {
@@ -125,7 +125,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
       // The direct assembly writes J's values itself and needs no factor matrices: J's pattern
       // is made from the graph (the same as MatMatMult's, checked by the direct-assembly
       // test), without G, D, H and the product's own data.
-      J_ = two_hop_matrix(graph);
+      J_ = two_hop_matrix(comm_, graph);
     } else {
       factors_ = std::make_unique<JacobianFactors>(comm_, graph);
       J_ = product_matrix(*factors_);
