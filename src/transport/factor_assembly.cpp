@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
@@ -35,6 +36,42 @@ Blocks blocks(Mat M) {
   WP_PETSC(MatGetOwnershipRangeColumn(M, &b.cstart, &b.cend));
   return b;
 }
+
+/// The value arrays of a matrix's diagonal and off-diagonal blocks, held for this object's
+/// lifetime (MatSeqAIJGetArray[Read] in the constructor, the matching restore in the
+/// destructor); b is null without an off-diagonal block.
+template <bool Write> class BlockValues {
+public:
+  using Ptr = std::conditional_t<Write, PetscScalar*, const PetscScalar*>;
+  explicit BlockValues(Mat M) : blk_(blocks(M)) {
+    get(blk_.A, &a);
+    if (blk_.B)
+      get(blk_.B, &b);
+  }
+  ~BlockValues() {
+    put(blk_.A, &a);
+    if (blk_.B)
+      put(blk_.B, &b);
+  }
+  BlockValues(const BlockValues&) = delete;
+  BlockValues& operator=(const BlockValues&) = delete;
+  Ptr a = nullptr, b = nullptr;
+
+private:
+  static void get(Mat M, Ptr* v) {
+    if constexpr (Write)
+      WP_PETSC(MatSeqAIJGetArray(M, v));
+    else
+      WP_PETSC(MatSeqAIJGetArrayRead(M, v));
+  }
+  static void put(Mat M, Ptr* v) { // no throw from a destructor
+    if constexpr (Write)
+      MatSeqAIJRestoreArray(M, v);
+    else
+      MatSeqAIJRestoreArrayRead(M, v);
+  }
+  Blocks blk_;
+};
 
 /// CSR arrays of a SeqAIJ block.
 struct Csr {
@@ -135,74 +172,51 @@ void FactorAssembly::assemble(const BridgeNetwork& bridges, const FlowEval& e, d
                               JacobianFactors& f, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const geometry::CellGraph& g = op_.graph();
-  Mat mats[3] = {f.G.get(), f.D.get(), f.H.get()};
-  Blocks b[3];
-  PetscScalar *va[3] = {nullptr, nullptr, nullptr}, *vb[3] = {nullptr, nullptr, nullptr};
-  for (int m = 0; m < 3; ++m) {
-    b[m] = blocks(mats[m]);
-    WP_PETSC(MatSeqAIJGetArray(b[m].A, &va[m]));
-    if (b[m].B)
-      WP_PETSC(MatSeqAIJGetArray(b[m].B, &vb[m]));
-  }
-  // MatZeroEntries, then each row's entries added in row.cols order (MatSetValues' ADD).
-  for (int m = 0; m < 3; ++m) {
-    std::fill(va[m], va[m] + nnz_A_, 0.0);
-    if (vb[m])
-      std::fill(vb[m], vb[m] + nnz_B_, 0.0);
-  }
-  for (std::size_t i = 0; i < g.n_owned; ++i) {
-    if (!op_.factor_row(bridges, e, i, row_, fault))
-      record.note("Jacobian", i, g, bridges, e.bridges);
-    const Pos* pos = insert_.data() + insert_ptr_[i];
-    const std::size_t n = row_.cols.size();
-    const PetscScalar* v[3] = {row_.g.data(), row_.d.data(), row_.h.data()};
-    for (std::size_t k = 0; k < n; ++k) {
-      const Pos p = pos[k];
-      for (int m = 0; m < 3; ++m) {
-        if (p >= 0)
-          va[m][p] += v[m][k];
-        else
-          vb[m][-1 - p] += v[m][k];
+  {
+    BlockValues<true> vg(f.G), vd(f.D), vh(f.H);
+    PetscScalar* va[3] = {vg.a, vd.a, vh.a};
+    PetscScalar* vb[3] = {vg.b, vd.b, vh.b};
+    // MatZeroEntries, then each row's entries added in row.cols order (MatSetValues' ADD).
+    for (int m = 0; m < 3; ++m) {
+      std::fill(va[m], va[m] + nnz_A_, 0.0);
+      if (vb[m])
+        std::fill(vb[m], vb[m] + nnz_B_, 0.0);
+    }
+    for (std::size_t i = 0; i < g.n_owned; ++i) {
+      if (!op_.factor_row(bridges, e, i, row_, fault))
+        record.note("Jacobian", i, g, bridges, e.bridges);
+      const Pos* pos = insert_.data() + insert_ptr_[i];
+      const std::size_t n = row_.cols.size();
+      const PetscScalar* v[3] = {row_.g.data(), row_.d.data(), row_.h.data()};
+      for (std::size_t k = 0; k < n; ++k) {
+        const Pos p = pos[k];
+        for (int m = 0; m < 3; ++m) {
+          if (p >= 0)
+            va[m][p] += v[m][k];
+          else
+            vb[m][-1 - p] += v[m][k];
+        }
       }
     }
-  }
-  for (int m = 0; m < 3; ++m) {
-    WP_PETSC(MatSeqAIJRestoreArray(b[m].A, &va[m]));
-    if (b[m].B)
-      WP_PETSC(MatSeqAIJRestoreArray(b[m].B, &vb[m]));
-  }
+  } // the arrays are restored before MatMatMult reads G and D
   // J = G·D, scaled by −Δt, plus −Δt H (MatAXPY's a·H_rc added to J_rc), plus the diagonal.
   WP_PETSC(MatMatMult(f.G, f.D, MAT_REUSE_MATRIX, PETSC_DEFAULT, &J));
   WP_PETSC(MatScale(J, -dt));
   {
-    const Blocks bj = blocks(J);
-    const Blocks bh = blocks(f.H);
-    PetscScalar *ja = nullptr, *jb = nullptr;
-    const PetscScalar *ha = nullptr, *hb = nullptr;
-    WP_PETSC(MatSeqAIJGetArray(bj.A, &ja));
-    if (bj.B)
-      WP_PETSC(MatSeqAIJGetArray(bj.B, &jb));
-    WP_PETSC(MatSeqAIJGetArrayRead(bh.A, &ha));
-    if (bh.B)
-      WP_PETSC(MatSeqAIJGetArrayRead(bh.B, &hb));
+    BlockValues<true> vj(J);
+    const BlockValues<false> vh(f.H);
     const double a = -dt;
     auto add = [&](Pos p, double hv) {
       const double v = a * hv;
       if (p >= 0)
-        ja[p] += v;
+        vj.a[p] += v;
       else
-        jb[-1 - p] += v;
+        vj.b[-1 - p] += v;
     };
     for (std::size_t k = 0; k < h_in_j_A_.size(); ++k)
-      add(h_in_j_A_[k], ha[k]);
+      add(h_in_j_A_[k], vh.a[k]);
     for (std::size_t k = 0; k < h_in_j_B_.size(); ++k)
-      add(h_in_j_B_[k], hb[k]);
-    WP_PETSC(MatSeqAIJRestoreArrayRead(bh.A, &ha));
-    if (bh.B)
-      WP_PETSC(MatSeqAIJRestoreArrayRead(bh.B, &hb));
-    WP_PETSC(MatSeqAIJRestoreArray(bj.A, &ja));
-    if (bj.B)
-      WP_PETSC(MatSeqAIJRestoreArray(bj.B, &jb));
+      add(h_in_j_B_[k], vh.b[k]);
   }
   // MatShift also marks J as changed (its object state), which the preconditioner checks;
   // G, D and H are read only by MatMatMult, which takes their arrays as they are.
