@@ -356,6 +356,7 @@ Sample::Sample(MPI_Comm comm, const SampleOptions& options) : comm_(comm), optio
       generate(options);
     }
     summary_.origin = "generated";
+    adopt_as_cached();
     if (options.cache)
       save_cache(cache_path);
   }
@@ -549,6 +550,27 @@ bool Sample::load_cache_or_warn(const std::string& path) {
                 e.what());
     return false;
   }
+}
+
+void Sample::adopt_as_cached() {
+  // What load_cache makes of this packing's file: ids, positions and radii alone (no contact
+  // springs, rolls or forces of the protocol), the owned grains sorted by id, the halo from
+  // the largest radius. A run on a packing just made then equals, bit for bit, a run on its
+  // cached copy (before, the springs entered the frozen packing's contact stress: q_eff of the
+  // default scene 1.5 % apart, and the grains' order the sums' last bits).
+  dem::Particles p;
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < grains_.n_owned; ++i) {
+    p.push_back(grains_.id[i], grains_.x[i], {}, {}, grains_.radius[i],
+                sphere_volume(grains_.radius[i]));
+    r_max = std::max(r_max, grains_.radius[i]);
+  }
+  p.n_owned = p.size();
+  MPI_Allreduce(MPI_IN_PLACE, &r_max, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  decomp_ = std::make_unique<parallel::Decomposition>(comm_, box_, options_.tess_halo * 2.0 * r_max,
+                                                      options_.grid);
+  grains_ = std::move(p);
+  decomp_->redistribute(grains_);
 }
 
 bool Sample::load_cache(const std::string& path) {

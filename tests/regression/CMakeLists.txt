@@ -227,3 +227,9 @@ add_test(NAME warning_soulie_not_exact
           -scan_max_time 2 -output_plots 0 -output_dir ${RD}/warning_exact)
 set_tests_properties(warning_soulie_not_exact PROPERTIES FIXTURES_REQUIRED packing
   ENVIRONMENT "${WETPACK_MPI_ENV}" FAIL_REGULAR_EXPRESSION "Soulie's force was fitted")
+
+# A run on a packing just made equals, bit for bit, a run on its cached copy (the made packing
+# is what the cache file holds: no protocol springs, grains in id order).
+add_test(NAME packing_fresh_equals_cached
+  COMMAND sh -c "rm -rf '${RD}/fresh_cache' '${RD}/fresh_a' '${RD}/fresh_b' && for r in fresh_a fresh_b; do '$<TARGET_FILE:wetpack>' -packing_n 300 -packing_aspect 1,1,2 -packing_cache_dir '${RD}/fresh_cache' -quiet -overwrite -scan_s_min 0.45 -scan_s_max 0.55 -scan_max_time 40 -output_plots 0 -output_dir '${RD}/'$r || exit 1; done && grep -q '(generated)' '${RD}/fresh_a/run.log' && grep -q '(cache)' '${RD}/fresh_b/run.log' && cmp '${RD}/fresh_a/retention.csv' '${RD}/fresh_b/retention.csv'")
+set_tests_properties(packing_fresh_equals_cached PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 120)

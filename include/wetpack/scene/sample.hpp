@@ -145,6 +145,8 @@ private:
   void generate(const SampleOptions& o);
   void import_csv(const std::string& path);
   bool load_cache(const std::string& path);
+  /// Makes the packing just generated what load_cache would read from its file. Collective.
+  void adopt_as_cached();
   bool load_cache_or_warn(const std::string& path); ///< a corrupt cache file is a miss
   void save_cache(const std::string& path) const;
   void tile(const SampleOptions& o); ///< -packing_tile (and -packing_tile_relax)
