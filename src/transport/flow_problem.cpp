@@ -145,9 +145,37 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   F_ = duplicate(state_->water());
   lower_ = duplicate(state_->water());
   upper_ = duplicate(state_->water());
+  map_ = PrimaryMap{water_.s_rc};
+  // The VI bounds are on the water volume: with them the volume is the unknown (the option
+  // reader refuses -transport_unknown air with -transport_bounds vi).
+  air_unknown_ = params_.primary == "air" && params_.bounds == BoundStrategy::PreCheck;
+  if (air_unknown_) {
+    Y_ = duplicate(state_->water());
+    Y0_ = duplicate(state_->water());
+    Vy_ = duplicate(state_->water());
+    slope_ = duplicate(state_->water());
+  }
   solver_ = std::make_unique<NonlinearSolver>(
-      comm_, F_, J_, [this](Vec X, Vec F) { residual(X, F, scratch_, true); },
-      [this](Vec X, Mat A, Mat P) { form_jacobian(X, A, P); }, solver_setup());
+      comm_, F_, J_, [this](Vec X, Vec F) { residual(water_of(X), F, scratch_, true); },
+      [this](Vec X, Mat A, Mat P) {
+        form_jacobian(water_of(X), A, P);
+        if (!air_unknown_)
+          return;
+        // J_y = J_V diag(dV/dy): each column scaled by its cell's slope.
+        const PetscScalar* y = nullptr;
+        PetscScalar* d = nullptr;
+        WP_PETSC(VecGetArrayRead(X, &y));
+        WP_PETSC(VecGetArray(slope_, &d));
+        for (std::size_t i = 0; i < graph_->n_owned; ++i)
+          d[i] = map_.slope(y[i], graph_->void_volume[i]);
+        WP_PETSC(VecRestoreArray(slope_, &d));
+        WP_PETSC(VecRestoreArrayRead(X, &y));
+        WP_PETSC(MatDiagonalScale(J_, nullptr, slope_));
+      },
+      solver_setup());
+  if (air_unknown_ && solver_->is_vi())
+    throw InputError("option -flow_snes_type: a VI solver bounds the water volume; use "
+                     "-transport_unknown volume with it");
   trial_ = TrialState{};
   trial_.water = duplicate(state_->water());
   scratch_ = FlowEval{};
@@ -157,10 +185,46 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   scratch_key_ = ScratchKey{};
 }
 
+Vec FlowProblem::water_of(Vec X) {
+  if (!air_unknown_)
+    return X;
+  // A cell still at its starting unknown has exactly its starting water: the round trip
+  // V -> y -> V is exact only to rounding, and the bridges' angle rule has a kink at the
+  // committed volume (growing or shrinking), which a rounded start would put on its other side.
+  const PetscScalar *y = nullptr, *y0 = nullptr, *v0 = nullptr;
+  PetscScalar* v = nullptr;
+  WP_PETSC(VecGetArrayRead(X, &y));
+  WP_PETSC(VecGetArrayRead(Y0_, &y0));
+  WP_PETSC(VecGetArrayRead(trial_.water, &v0));
+  WP_PETSC(VecGetArray(Vy_, &v));
+  for (std::size_t i = 0; i < graph_->n_owned; ++i)
+    v[i] = y[i] == y0[i] ? v0[i] : map_.to_water(y[i], graph_->void_volume[i]);
+  WP_PETSC(VecRestoreArray(Vy_, &v));
+  WP_PETSC(VecRestoreArrayRead(trial_.water, &v0));
+  WP_PETSC(VecRestoreArrayRead(Y0_, &y0));
+  WP_PETSC(VecRestoreArrayRead(X, &y));
+  return Vy_;
+}
+
+void FlowProblem::water_to_unknown(Vec V, Vec Y) const {
+  const PetscScalar* v = nullptr;
+  PetscScalar* y = nullptr;
+  WP_PETSC(VecGetArrayRead(V, &v));
+  WP_PETSC(VecGetArray(Y, &y));
+  for (std::size_t i = 0; i < graph_->n_owned; ++i)
+    y[i] = map_.to_unknown(v[i], graph_->void_volume[i]);
+  WP_PETSC(VecRestoreArray(Y, &y));
+  WP_PETSC(VecRestoreArrayRead(V, &v));
+}
+
 void FlowProblem::release() {
   // The reverse order of bind(): the solver before the matrices and vectors it was built on,
   // the diagnostics before the operator and state they refer to.
   solver_.reset();
+  slope_ = VecHandle{};
+  Vy_ = VecHandle{};
+  Y0_ = VecHandle{};
+  Y_ = VecHandle{};
   trial_ = TrialState{};
   upper_ = VecHandle{};
   lower_ = VecHandle{};
@@ -313,6 +377,10 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   double scale = 1.0;
   const double tau = params_.fraction_to_boundary;
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    // With the air unknown every finite unknown stands for S < 1: only the way to S = 0 is
+    // bounded (an update that raises the unknown, −Y > 0, is not truncated).
+    if (air_unknown_ && y[i] < 0.0)
+      continue;
     const double step = -y[i], room = step < 0 ? x[i] : graph_->void_volume[i] - x[i];
     if (step != 0.0 && std::abs(step) > tau * room)
       scale = std::min(scale, tau * room / std::abs(step));
@@ -391,7 +459,15 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   NonlinearSolver::Outcome out;
   {
     StageGuard stage(stage_solve_);
-    out = solver_->solve(trial_.water);
+    if (air_unknown_) {
+      // The start (the predicted water in trial_.water) stays there during the solve.
+      water_to_unknown(trial_.water, Y0_);
+      WP_PETSC(VecCopy(Y0_, Y_));
+      out = solver_->solve(Y_);
+      WP_PETSC(VecCopy(water_of(Y_), trial_.water));
+    } else {
+      out = solver_->solve(trial_.water);
+    }
   }
   res.snes_iterations = out.iterations;
   res.ksp_iterations = out.linear_iterations;

@@ -3,8 +3,13 @@
 
 #include <cmath>
 
+#include <petscsys.h>
+
+#include <string>
+
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/format.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
 
@@ -93,6 +98,18 @@ TransportParams read_transport_params(OptionReader& opts) {
       "transport_pc_matrix", d.pc_matrix, {"full", "faces"},
       "matrix the preconditioner is built on: J (full), or J's entries on the face graph alone "
       "(faces: its neighbours-of-neighbours entries left out)");
+  // The VI bounds are on the water volume, so with them (-transport_bounds vi, or a VI type
+  // chosen by -flow_snes_type) the volume is the default unknown.
+  char snes_type[64] = "";
+  PetscBool type_set = PETSC_FALSE;
+  WP_PETSC(PetscOptionsGetString(nullptr, "flow_", "-snes_type", snes_type, sizeof snes_type,
+                                 &type_set));
+  const bool vi_type = type_set && std::string(snes_type).rfind("vinewton", 0) == 0;
+  const bool vi = p.bounds == BoundStrategy::VI || vi_type;
+  p.primary = opts.choice(
+      "transport_unknown", vi ? "volume" : d.primary, {"volume", "air"},
+      "unknown of the implicit solve per cell: the water volume, or above S_rc a variable "
+      "linear in the entrapped-air pressure (air; volume with -transport_bounds vi)");
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");
@@ -120,6 +137,11 @@ TransportParams read_transport_params(OptionReader& opts) {
   if (p.pc_reuse > 0.0 && p.pc_reuse < 1.0)
     throw InputError("option -transport_pc_reuse " + format_g(p.pc_reuse) +
                      ": must be 0 (off) or at least 1");
+  if (p.primary == "air" && vi)
+    throw InputError(std::string("option -transport_unknown air: not with ") +
+                     (vi_type ? "-flow_snes_type " + std::string(snes_type)
+                              : std::string("-transport_bounds vi")) +
+                     " (the VI bounds are on the water volume; use -transport_unknown volume)");
   if (p.max_retries < 0)
     throw InputError("option -dt_max_retries must be non-negative");
   return p;

@@ -34,6 +34,7 @@
 #include "wetpack/transport/loading.hpp"
 #include "wetpack/transport/nonfinite_record.hpp"
 #include "wetpack/transport/nonlinear_solver.hpp"
+#include "wetpack/transport/primary_variable.hpp"
 #include "wetpack/transport/state_remap.hpp"
 #include "wetpack/transport/transport_params.hpp"
 #include "wetpack/transport/water_state.hpp"
@@ -208,8 +209,16 @@ private:
   MatHandle J_;                                     ///< the product-form Jacobian (solver's matrix)
   MatHandle P_; ///< the face-graph preconditioning matrix (-transport_pc_matrix faces*) or empty
   VecHandle X_, F_, lower_, upper_; ///< ghosted work copy of the solver's x; residual; VI bounds
-  std::vector<double> Xloc_;        ///< owned + ghost values of X_
-  FlowEval scratch_;                ///< evaluations of the solver callbacks (never committed)
+  /// With -transport_unknown air: the solver's unknown, its start, the water it stands for,
+  /// and dV/dy.
+  VecHandle Y_, Y0_, Vy_, slope_;
+  PrimaryMap map_;
+  bool air_unknown_ = false;
+  /// The water the solver's x stands for (x itself with the volume unknown; else Vy_).
+  Vec water_of(Vec X);
+  void water_to_unknown(Vec V, Vec Y) const;
+  std::vector<double> Xloc_; ///< owned + ghost values of X_
+  FlowEval scratch_;         ///< evaluations of the solver callbacks (never committed)
   /// What scratch_ was evaluated at (evaluate_scratch): the water (owned + ghost), the
   /// committed state's revision, the loading generation and the fault.
   struct ScratchKey {

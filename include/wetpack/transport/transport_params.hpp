@@ -42,6 +42,9 @@ struct TransportParams {
   /// The matrix the preconditioner is built on: "full" (J itself) or "faces" (J's entries on
   /// the face graph, 15 instead of 71 per row: its neighbours-of-neighbours left out).
   std::string pc_matrix = "full";
+  /// The implicit solve's unknown per cell: "volume" (V) or "air" (above S_rc a variable
+  /// linear in the entrapped-air pressure; primary_variable.hpp).
+  std::string primary = "air";
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
