@@ -448,6 +448,7 @@ void FlowProblem::trial_balance(StepResult& res, const FlowEval& e, bool explici
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
   trial_.inflow = dt_ * inflow;
   res.boundary_in = trial_.inflow;
+  res.sample_dS = trial_.inflow / op_->void_total();
   res.max_dS = max_dS;
 }
 

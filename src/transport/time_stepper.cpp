@@ -2,6 +2,7 @@
 #include "wetpack/transport/time_stepper.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "wetpack/core/error.hpp"
@@ -76,6 +77,12 @@ void TimeStepper::accept(const Trial& t) {
   }
   // Aim at the target |ΔS|: grow at most 2×, shrink after hard or retried steps.
   double factor = t.result.max_dS > 0 ? params_.target_dS / t.result.max_dS : 2.0;
+  // and at most the target |ΔS_r| of the sample: under boundary driving the cells at the
+  // boundary decide max |ΔS_i| while S_r moves slowly; under homogeneous loading both move
+  // together and this limit decides (README "The step control").
+  const double dSr = std::abs(t.result.sample_dS);
+  if (params_.target_dSr > 0.0 && dSr > 0.0)
+    factor = std::min(factor, params_.target_dSr / dSr);
   factor = std::clamp(factor, 0.25, 2.0);
   if (t.result.snes_iterations > params_.hard_iterations)
     factor = std::min(factor, 0.7);

@@ -98,6 +98,7 @@ public:
     std::string reason;
     double max_dS = 0.0;      ///< max |ΔS_i| of the step
     double boundary_in = 0.0; ///< water that entered through boundaries/sources in the step
+    double sample_dS = 0.0;   ///< the sample's ΔS_r of the step (boundary_in / Σ V_void)
   };
   /// Tries one step of length dt from the committed state; on success the new water and its
   /// own evaluation are held as the trial state until accept() or reject().

@@ -24,8 +24,10 @@ struct TransportParams {
       0.9; ///< pre-check: the update covers at most this share of the way to a bound
   double dt_initial = 0.1;
   double dt_min = 1e-8;
-  double dt_max = 200.0;
-  double target_dS = 0.05; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
+  double dt_max = 500.0;
+  double target_dS = 0.1; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
+  /// and at most this |ΔS_r| of the sample per step (0: no such limit)
+  double target_dSr = 0.03;
   int hard_iterations = 8; ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;   ///< initial Newton guess by extrapolating the last step
