@@ -38,7 +38,7 @@ import wpbench as wb  # noqa: E402
 
 COLUMNS = ["case", "side", "commit", "status", "steps", "newton", "krylov", "cpu_s", "wall_s",
            "transport_s", "bridges_s", "residual_s", "jacobian_s", "solve_s", "ms_per_step",
-           "cpu_ms_per_step", "Ir_per_step", "identical_to_base", "load_avg"]
+           "cpu_ms_per_step", "Ir_per_step", "identical_to_base", "loop_error_pct", "load_avg"]
 STAGES = ("Bridges", "Residual", "Jacobian", "Solve")
 
 
@@ -140,9 +140,9 @@ def main():
     for case in args.cases.split(","):
         opts, _ = wb.case_options("a" if case == "explicit" else case, args.tiny)
         opts = opts + wb.QUIET + ["-packing_cache_dir", cache]
-        # Both sides must read the packing from the cache: a freshly generated packing and its
-        # cached copy differ at round-off, so a first run that generates it would not be
-        # comparable bit for bit. A run of no time puts it there first.
+        # Both sides read the packing from the cache (a base build older than 24 Dec made a
+        # fresh packing that differed from its cached copy at round-off). A run of no time
+        # puts it there first.
         wb.run_wetpack(args.build, opts + ["-scan_max_time", "0"],
                        os.path.join(work, "%s-warm-cache" % case))
         if case == "explicit":
@@ -162,10 +162,15 @@ def main():
             same = identical(runs["base", t2]["dir"], runs["new", t2]["dir"])
         else:
             runs = {}
+            ref = wb.reference_dir(args.work, case, args.tiny)
             for side, build, extra in sides:
                 d = os.path.join(work, "%s-%s" % (case, side))
                 runs[side] = best_run(build, opts + extra, d, args.repeats)
                 rows.append(row_of(case, side, runs[side]))
+                # Against the case's reference (references.py), when there is one.
+                if os.path.isdir(ref) and runs[side]["status"] == 0:
+                    rows[-1]["loop_error_pct"] = 100.0 * wb.loop_error(
+                        runs[side]["dir"], ref, wb.case_options(case, args.tiny)[1])
             same = identical(runs["base"]["dir"], runs["new"]["dir"])
         for r in rows:
             if r["case"] == case:
