@@ -233,7 +233,11 @@ def plot(rows, path):
             ax.text(x, bottom, "%.1f s%s" % (bottom, extra), ha="center", va="bottom", fontsize=8)
         ax.set_xticks(range(len(rs)))
         ax.set_xticklabels([r["side"] for r in rs], fontsize=8)
-        ax.set_title("%s (identical: %s)" % (case, rs[0].get("identical_to_base", "")), fontsize=9)
+        title = "%s (identical: %s)" % (case, rs[0].get("identical_to_base", ""))
+        errs = [r.get("loop_error_pct", "") for r in rs]
+        if all(e not in ("", None) for e in errs):  # against the case's reference
+            title += "\nloop error " + " / ".join("%.3g %%" % float(e) for e in errs)
+        ax.set_title(title, fontsize=9)
         ax.set_ylabel("transport stages, wall [s] (min of repeats)")
         top = max(sum(float(r[k.lower() + "_s"] or 0.0) for k in STAGES) for r in rs)
         ax.set_ylim(0.0, 1.45 * top if top > 0 else 1.0)
