@@ -47,7 +47,9 @@ VARIANTS = {
     "pc_faces": ["-transport_pc_matrix", "faces"],  # ILU(0) of J's face-graph entries alone
 }
 DEFAULT = "default"
-SETTINGS_B = [(0.05, 200.0), (0.02, 50.0), (0.1, 1000.0)]        # default first (0.02/50 before issue 10)
+# Default first (with the default -dt_target_dSr 0.03 since 24 Dec; 0.05/200 without it on
+# 23 Dec, 0.02/50 before issue 10).
+SETTINGS_B = [(0.1, 500.0), (0.05, 200.0), (0.02, 50.0)]
 SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 1000.0)]
 EXPLICIT_DT_A = [0.002, 0.005, 0.01, 0.02]
 COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", "loop_error",
