@@ -3,8 +3,13 @@
 
 #include <cmath>
 
+#include <petscsys.h>
+
+#include <string>
+
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/format.hpp"
+#include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
 
@@ -63,6 +68,9 @@ TransportParams read_transport_params(OptionReader& opts) {
       opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
   p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());
   p.dt_max = opts.real("dt_max", d.dt_max, "time", "largest time step", Range::positive());
+  p.target_dSr =
+      opts.real("dt_target_dSr", d.target_dSr, "",
+                "largest |dS_r| of the sample per step (0: no limit)", Range::non_negative());
   p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step",
                           Range::open_unit());
   p.hard_iterations = static_cast<int>(
@@ -93,6 +101,18 @@ TransportParams read_transport_params(OptionReader& opts) {
       "transport_pc_matrix", d.pc_matrix, {"full", "faces"},
       "matrix the preconditioner is built on: J (full), or J's entries on the face graph alone "
       "(faces: its neighbours-of-neighbours entries left out)");
+  // The VI bounds are on the water volume, so with them (-transport_bounds vi, or a VI type
+  // chosen by -flow_snes_type) the volume is the default unknown.
+  char snes_type[64] = "";
+  PetscBool type_set = PETSC_FALSE;
+  WP_PETSC(PetscOptionsGetString(nullptr, "flow_", "-snes_type", snes_type, sizeof snes_type,
+                                 &type_set));
+  const bool vi_type = type_set && std::string(snes_type).rfind("vinewton", 0) == 0;
+  const bool vi = p.bounds == BoundStrategy::VI || vi_type;
+  p.primary = opts.choice(
+      "transport_unknown", vi ? "volume" : d.primary, {"volume", "air"},
+      "unknown of the implicit solve per cell: the water volume, or above S_rc a variable "
+      "linear in the entrapped-air pressure (air; volume with -transport_bounds vi)");
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");
@@ -111,6 +131,8 @@ TransportParams read_transport_params(OptionReader& opts) {
                      format_g(p.dt_max) + "]");
   if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
     throw InputError("option -dt_target_dS must lie in (0, 1)");
+  if (!(p.target_dSr < 1.0))
+    throw InputError("option -dt_target_dSr " + format_g(p.target_dSr) + ": must lie in [0, 1)");
   if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))
     throw InputError("option -transport_bound_margin must lie in (0, 0.1)");
   if (!(p.fraction_to_boundary > 0.0 && p.fraction_to_boundary < 1.0))
@@ -120,6 +142,11 @@ TransportParams read_transport_params(OptionReader& opts) {
   if (p.pc_reuse > 0.0 && p.pc_reuse < 1.0)
     throw InputError("option -transport_pc_reuse " + format_g(p.pc_reuse) +
                      ": must be 0 (off) or at least 1");
+  if (p.primary == "air" && vi)
+    throw InputError(std::string("option -transport_unknown air: not with ") +
+                     (vi_type ? "-flow_snes_type " + std::string(snes_type)
+                              : std::string("-transport_bounds vi")) +
+                     " (the VI bounds are on the water volume; use -transport_unknown volume)");
   if (p.max_retries < 0)
     throw InputError("option -dt_max_retries must be non-negative");
   return p;
