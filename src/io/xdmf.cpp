@@ -129,7 +129,7 @@ XdmfSnapshot describe_snapshot(const H5File& file, const std::string& h5_ref,
                                const std::vector<std::string>& attribute_datasets,
                                std::optional<double> time) {
   std::int64_t n = -1;
-  XdmfSnapshot s{h5_ref, 0, position_dataset, {}, time, {}, 8, {}};
+  XdmfSnapshot s{h5_ref, 0, position_dataset, {}, time, {}, 8, {}, {}};
   if (!position_dataset.empty()) {
     const DatasetShape pos = file.shape(position_dataset);
     if (pos.ndims != 2 || pos.cols != 3 || pos.is_integer)
