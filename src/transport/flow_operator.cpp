@@ -107,6 +107,19 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
                                graph.row.end());
   WP_PETSC(VecCreateGhost(comm, n, PETSC_DECIDE, static_cast<PetscInt>(ghosts.size()),
                           ghosts.data(), psi_.out()));
+  if (params.limits.on) {
+    // The limiters read S_j = V_j / V_void,j of ghost cells too; the graph holds the void
+    // volumes of owned cells only (before 24 Dec a ghost's was read out of range: the
+    // capdem limiters were wrong on more than one rank). One exchange, through ψ's vector.
+    PetscScalar* p = nullptr;
+    WP_PETSC(VecGetArray(psi_, &p));
+    std::copy(graph.void_volume.begin(), graph.void_volume.begin() + static_cast<long>(n), p);
+    WP_PETSC(VecRestoreArray(psi_, &p));
+    ghost_update(psi_);
+    std::vector<double> v;
+    local_values(psi_, graph.n_local(), v);
+    internal_.set_void_volumes(std::move(v));
+  }
   set_capillary_weights();
   configure_terms();
 }

@@ -136,8 +136,7 @@ void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
         out.Q[f] += q.Q;
       continue;
     }
-    const LimitedFlux l =
-        limit_interior(limits_, q.Q, s.V[i], g.void_volume[i], s.V[j], g.void_volume[j]);
+    const LimitedFlux l = limit_interior(limits_, q.Q, s.V[i], void_[i], s.V[j], void_[j]);
     if constexpr (Derivatives)
       out.add_limited(f, l, q.dQ_dpsi_i, q.dQ_dpsi_j, q.dQ_dA);
     else

@@ -54,6 +54,32 @@ foreach(np 1 2 3)
   set_tests_properties(ranks_np${np} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP ranks_np${np}
                        ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np} TIMEOUT 600)
 endforeach()
+# The capdem flux limiters across ranks: fixed steps, explicit and implicit, 1e-8 of ψ̄. The
+# limiters read the void volume of the cell on the other side of each face; before 24 Dec a
+# ghost's was read out of range (the graph holds owned cells' only) and 2 ranks failed.
+foreach(sch explicit implicit)
+  if(sch STREQUAL "explicit")
+    set(SCH_ARGS -transport_scheme explicit -dt_initial 0.01 -dt_max 0.01 -scan_max_time 0.2)
+  else()
+    set(SCH_ARGS -dt_adapt 0 -dt_initial 0.5 -scan_max_time 10)
+  endif()
+  foreach(np 1 2 3)
+    add_test(NAME capdem_limits_${sch}_np${np}
+      COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} -options_file ${CMAKE_SOURCE_DIR}/inputs/capdem.opts
+              -scene_run 1 -packing_file ${RD}/dry_packing.csv -quiet -overwrite ${SCH_ARGS} -output_plots 0
+              -output_dir ${RD}/capdem_limits_${sch}_np${np})
+    set_tests_properties(capdem_limits_${sch}_np${np} PROPERTIES FIXTURES_REQUIRED packing
+                         FIXTURES_SETUP capdem_limits_${sch}_np${np} ENVIRONMENT "${WETPACK_MPI_ENV}"
+                         PROCESSORS ${np} TIMEOUT 120)
+  endforeach()
+  foreach(np 2 3)
+    add_test(NAME capdem_limits_${sch}_compare_np${np}
+      COMMAND ${PY} ${CHECK} ${RD}/capdem_limits_${sch}_np${np} 0.4 0.6 --compare ${RD}/capdem_limits_${sch}_np1 1e-8)
+    set_tests_properties(capdem_limits_${sch}_compare_np${np} PROPERTIES
+                         FIXTURES_REQUIRED "capdem_limits_${sch}_np1;capdem_limits_${sch}_np${np}")
+  endforeach()
+endforeach()
+
 foreach(np 2 3)
   add_test(NAME ranks_compare_np${np}
     COMMAND ${PY} ${CHECK} ${RD}/ranks_np${np} 0.4 0.6 --compare ${RD}/ranks_np1 0.02)

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "wetpack/geometry/cell_graph.hpp"
@@ -95,6 +96,9 @@ public:
                    double rho_g, const FluxLimits& limits = {});
   /// The height differences z_i − z_j again from the graph's (moved) distances and normals.
   void refresh_geometry(const geometry::CellGraph& graph);
+  /// The void volumes of owned and ghost cells (the graph holds the owned ones only), which
+  /// the limiters read on both sides of a face. Needed with limits.on.
+  void set_void_volumes(std::vector<double> v) { void_ = std::move(v); }
   void add(const TermState& s, FaceFluxes& out) const { apply<true>(s, out); }
   /// The fluxes alone: out.Q[f] += Q (the same numbers as add; no derivative, no `used`).
   void add_values(const TermState& s, FaceFluxes& out) const { apply<false>(s, out); }
@@ -106,6 +110,7 @@ private:
   std::vector<int> face_, cell_;    ///< interior faces and their owned cells
   std::vector<double> dz_;          ///< z_i − z_j = −ℓ n_z per interior face
   std::vector<int> interior_index_; ///< per face of an owned cell: its index in face_, or −1
+  std::vector<double> void_;        ///< V_void of owned and ghost cells (limiters only)
 };
 
 /// Whether a boundary term feeds its cells or empties them.
