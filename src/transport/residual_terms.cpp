@@ -125,6 +125,16 @@ void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
       k = interior_index_[f];
       if (k < 0)
         continue;
+      // Q_ji = −Q_ij bit for bit (water_flux and limit_interior are odd in the swap of the
+      // two sides, and a bridge's area is evaluated once for both faces): a face whose mirror
+      // came earlier in the active list takes its flux negated instead of computing it again.
+      // Q of an interior face is this term's alone (0 + Q).
+      const int mf = s.bridges.mirror(f);
+      if (mf >= 0 && static_cast<std::size_t>(mf) < f &&
+          s.bridges.active(static_cast<std::size_t>(mf))) {
+        out.Q[f] += -out.Q[static_cast<std::size_t>(mf)];
+        continue;
+      }
     }
     const int i = cell_[k], j = g.face_cell[f];
     const FaceFlux q =

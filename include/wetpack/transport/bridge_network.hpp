@@ -114,6 +114,8 @@ public:
   /// once per topology; those of owned cell i are active_faces()[active_begin(i)] up to
   /// active_faces()[active_begin(i + 1)] (exclusive).
   std::span<const int> active_faces() const { return active_faces_; }
+  /// The face j→i of face f = i→j when both cells are owned here, else −1.
+  int mirror(std::size_t f) const { return mirror_[f]; }
   int active_begin(std::size_t i) const { return active_begin_[i]; }
   /// The active faces the statistics count, each bridge once: its own grain id ≤ the other's
   /// (ascending).
