@@ -51,11 +51,15 @@ CapillaryForce soulie_force_at(const SoulieConstants& k, double V_br, double the
   const double v = floored ? kMinReducedVolume : v_raw;
   const double ln_v = std::log(v);
 
-  const double a = -1.1 * std::pow(v, -0.53);
+  // a enters through a D / R2 alone, and dF/dgap for a gap ≥ 0. Where neither needs it (D = 0:
+  // grains in contact, or every bridge with -bridge_force_gap contact) the pow is skipped;
+  // a finite a times D = 0 adds ±0 to b, so e is the same number bit for bit.
+  const bool need_a = D != 0.0 || (Derivatives && k.gap >= 0.0);
+  const double a = need_a ? -1.1 * std::pow(v, -0.53) : 0.0;
   const double b_theta = -0.148 * ln_v - 0.96; // coefficient of θ²
   const double b = b_theta * theta * theta - 0.0082 * ln_v + 0.48;
   const double c = 0.0018 * ln_v + 0.078;
-  const double e = std::exp(a * D / R2 + b);
+  const double e = std::exp(need_a ? a * D / R2 + b : b);
 
   CapillaryForce out;
   out.F = prefactor * (c + e);
