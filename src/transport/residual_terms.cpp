@@ -125,15 +125,20 @@ void InternalFluxTerm::apply(const TermState& s, FaceFluxes& out) const {
       k = interior_index_[f];
       if (k < 0)
         continue;
-      // Q_ji = −Q_ij bit for bit (water_flux and limit_interior are odd in the swap of the
-      // two sides, and a bridge's area is evaluated once for both faces): a face whose mirror
-      // came earlier in the active list takes its flux negated instead of computing it again.
-      // Q of an interior face is this term's alone (0 + Q).
+      // Q_ji = −Q_ij bit for bit when the two faces' ℓ agree and their Δz are opposite bit
+      // for bit (water_flux and limit_interior are odd in the swap of the two sides, and a
+      // bridge's area is evaluated once for both faces): a face whose mirror came earlier in
+      // the active list then takes its flux negated instead of computing it again. Q of an
+      // interior face is this term's alone (0 + Q).
       const int mf = s.bridges.mirror(f);
-      if (mf >= 0 && static_cast<std::size_t>(mf) < f &&
-          s.bridges.active(static_cast<std::size_t>(mf))) {
-        out.Q[f] += -out.Q[static_cast<std::size_t>(mf)];
-        continue;
+      if (mf >= 0 && static_cast<std::size_t>(mf) < f) {
+        const auto m = static_cast<std::size_t>(mf);
+        const int km = interior_index_[m];
+        if (km >= 0 && s.bridges.active(m) && g.face_distance[m] == g.face_distance[f] &&
+            dz_[static_cast<std::size_t>(km)] == -dz_[static_cast<std::size_t>(k)]) {
+          out.Q[f] += -out.Q[m];
+          continue;
+        }
       }
     }
     const int i = cell_[k], j = g.face_cell[f];
