@@ -23,6 +23,20 @@ MatHandle product_matrix(const JacobianFactors& f) {
   return J;
 }
 
+/// out[i] = f(i, in[i]) over the owned entries of two vectors of the same layout.
+template <class F> void map_owned(Vec in, Vec out, F&& f) {
+  PetscInt n = 0;
+  WP_PETSC(VecGetLocalSize(in, &n));
+  const PetscScalar* a = nullptr;
+  PetscScalar* b = nullptr;
+  WP_PETSC(VecGetArrayRead(in, &a));
+  WP_PETSC(VecGetArray(out, &b));
+  for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i)
+    b[i] = f(i, a[i]);
+  WP_PETSC(VecRestoreArray(out, &b));
+  WP_PETSC(VecRestoreArrayRead(in, &a));
+}
+
 /// J's pattern on one rank without the factors: the pattern of G·D for G and D on the face
 /// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
 /// two faces of i. Two passes over the graph (the row lengths for the preallocation, then the
@@ -162,14 +176,9 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
         if (!air_unknown_)
           return;
         // J_y = J_V diag(dV/dy): each column scaled by its cell's slope.
-        const PetscScalar* y = nullptr;
-        PetscScalar* d = nullptr;
-        WP_PETSC(VecGetArrayRead(X, &y));
-        WP_PETSC(VecGetArray(slope_, &d));
-        for (std::size_t i = 0; i < graph_->n_owned; ++i)
-          d[i] = map_.slope(y[i], graph_->void_volume[i]);
-        WP_PETSC(VecRestoreArray(slope_, &d));
-        WP_PETSC(VecRestoreArrayRead(X, &y));
+        map_owned(X, slope_, [this](std::size_t i, double y) {
+          return map_.slope(y, graph_->void_volume[i]);
+        });
         WP_PETSC(MatDiagonalScale(J_, nullptr, slope_));
       },
       solver_setup());
@@ -207,14 +216,8 @@ Vec FlowProblem::water_of(Vec X) {
 }
 
 void FlowProblem::water_to_unknown(Vec V, Vec Y) const {
-  const PetscScalar* v = nullptr;
-  PetscScalar* y = nullptr;
-  WP_PETSC(VecGetArrayRead(V, &v));
-  WP_PETSC(VecGetArray(Y, &y));
-  for (std::size_t i = 0; i < graph_->n_owned; ++i)
-    y[i] = map_.to_unknown(v[i], graph_->void_volume[i]);
-  WP_PETSC(VecRestoreArray(Y, &y));
-  WP_PETSC(VecRestoreArrayRead(V, &v));
+  map_owned(V, Y,
+            [this](std::size_t i, double v) { return map_.to_unknown(v, graph_->void_volume[i]); });
 }
 
 void FlowProblem::release() {
