@@ -45,6 +45,9 @@ VARIANTS = {
     "ew": ["-flow_snes_ksp_ew"],
     "ls_cp": ["-flow_snes_linesearch_type", "cp"],
     "pc_faces": ["-transport_pc_matrix", "faces"],  # ILU(0) of J's face-graph entries alone
+    # 24 Dec: the unknown and the sample step limit, one at a time
+    "volume": ["-transport_unknown", "volume"],  # the water volume as the unknown everywhere
+    "no_dSr": ["-dt_target_dSr", "0"],  # the cell limit alone
 }
 DEFAULT = "default"
 # Default first (with the default -dt_target_dSr 0.03 since 24 Dec; 0.05/200 without it on
