@@ -79,7 +79,8 @@ void TimeStepper::accept(const Trial& t) {
   double factor = t.result.max_dS > 0 ? params_.target_dS / t.result.max_dS : 2.0;
   // and at most the target |ΔS_r| of the sample: under boundary driving the cells at the
   // boundary decide max |ΔS_i| while S_r moves slowly; under homogeneous loading both move
-  // together and this limit decides (README "The step control").
+  // together and this limit decides (README "The 10 s target: the air unknown and a sample step
+  // limit").
   const double dSr = std::abs(t.result.sample_dS);
   if (params_.target_dSr > 0.0 && dSr > 0.0)
     factor = std::min(factor, params_.target_dSr / dSr);

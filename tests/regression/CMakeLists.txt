@@ -54,6 +54,17 @@ foreach(np 1 2 3)
   set_tests_properties(ranks_np${np} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP ranks_np${np}
                        ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np} TIMEOUT 600)
 endforeach()
+# The sample step limit: under homogeneous loading every step after the first few sits at
+# -dt_target_dSr (the cell limit and -dt_max set far out of the way); fails without the limit.
+add_test(NAME step_limit_sample COMMAND ${WP} ${SMALL} -load_mode homogeneous -scan_s_min 0.3
+         -scan_s_max 0.7 -scan_cycles 1 -dt_target_dS 0.5 -dt_max 10000 -dt_target_dSr 0.01
+         -output_plots 0 -output_dir ${RD}/step_limit_sample)
+set_tests_properties(step_limit_sample PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP step_limit_sample
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME step_limit_sample_check
+         COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_step_limit.py ${RD}/step_limit_sample 0.01)
+set_tests_properties(step_limit_sample_check PROPERTIES FIXTURES_REQUIRED step_limit_sample)
+
 # The capdem flux limiters across ranks: fixed steps, explicit and implicit, 1e-8 of ψ̄. The
 # limiters read the void volume of the cell on the other side of each face; before 24 Dec a
 # ghost's was read out of range (the graph holds owned cells' only) and 2 ranks failed.

@@ -1,4 +1,4 @@
-// The implicit solve's unknown per cell (README "The air variable"). With "volume" the SNES
+// The implicit solve's unknown per cell (README "The unknown"). With "volume" the SNES
 // solves for the water volume V itself. With "air" a cell above the air-entrapment saturation
 // S_rc is solved for a variable linear in its entrapped-air pressure (eq. 4,
 // Δu = u_a (S − S_rc)/(1 − S)) instead: the barrier 1/(1 − S) that makes Newton crawl in the

@@ -85,6 +85,8 @@ CASES = [
     dict(name="dt_zero", args=["{small}", "-dt_initial", "0"], pattern=r"-dt_initial 0: must be > 0"),
     dict(name="dt_range", args=["{small}", "-dt_min", "1", "-dt_max", "0.1"], pattern=r"-dt_max"),
     dict(name="target_ds", args=["{small}", "-dt_target_dS", "1.5"], pattern=r"-dt_target_dS 1.5: must be in \(0, 1\)"),
+    dict(name="target_dsr", args=["{small}", "-dt_target_dSr", "1.5"], pattern=r"option -dt_target_dSr 1.5: must lie in \[0, 1\)"),
+    dict(name="target_dsr_negative", args=["{small}", "-dt_target_dSr", "-0.1"], pattern=r"-dt_target_dSr -0.1: must be >= 0"),
     dict(name="pc_reuse_below_one", args=["{small}", "-transport_pc_reuse", "0.5"],
          pattern=r"option -transport_pc_reuse 0.5: must be 0 \(off\) or at least 1"),
     dict(name="pc_reuse_negative", args=["{small}", "-transport_pc_reuse", "-1"], pattern=r"-transport_pc_reuse -1: must be >= 0"),
