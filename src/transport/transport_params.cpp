@@ -68,9 +68,9 @@ TransportParams read_transport_params(OptionReader& opts) {
       opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
   p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());
   p.dt_max = opts.real("dt_max", d.dt_max, "time", "largest time step", Range::positive());
-  p.target_dSr =
-      opts.real("dt_target_dSr", d.target_dSr, "",
-                "largest |dS_r| of the sample per step (0: no limit)", Range::non_negative());
+  p.target_dSr = opts.real("dt_target_dSr", d.target_dSr, "",
+                           "largest |dS_r| of the sample per step (0: no limit)",
+                           Range{0.0, 1.0, false, true});
   p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step",
                           Range::open_unit());
   p.hard_iterations = static_cast<int>(
@@ -131,8 +131,6 @@ TransportParams read_transport_params(OptionReader& opts) {
                      format_g(p.dt_max) + "]");
   if (!(p.target_dS > 0.0 && p.target_dS < 1.0))
     throw InputError("option -dt_target_dS must lie in (0, 1)");
-  if (!(p.target_dSr < 1.0))
-    throw InputError("option -dt_target_dSr " + format_g(p.target_dSr) + ": must lie in [0, 1)");
   if (!(p.bound_margin > 0.0 && p.bound_margin < 0.1))
     throw InputError("option -transport_bound_margin must lie in (0, 0.1)");
   if (!(p.fraction_to_boundary > 0.0 && p.fraction_to_boundary < 1.0))
