@@ -182,6 +182,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
         WP_PETSC(MatDiagonalScale(J_, nullptr, slope_));
       },
       solver_setup());
+  // The option reader already gives a VI -flow_snes_type the volume unknown; this catches a
+  // FlowProblem built from parameters that did not go through it.
   if (air_unknown_ && solver_->is_vi())
     throw InputError("option -flow_snes_type: a VI solver bounds the water volume; use "
                      "-transport_unknown volume with it");
