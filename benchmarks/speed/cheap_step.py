@@ -3,7 +3,7 @@
 (--base) and with this build, side by side, and a check that their retention curves are the
 same bit for bit (the step got cheaper, not different).
 
-    /usr/bin/python3 benchmarks/speed/cheap_step.py --base BASE_BUILD [--cases explicit,a,bnd]
+    /usr/bin/python3 benchmarks/speed/cheap_step.py --base BASE_BUILD [--cases explicit,limits,a,bnd]
         [--repeats 3] [--callgrind] [--tiny]
 
 Cases (wpbench.case_options):
@@ -12,7 +12,11 @@ Cases (wpbench.case_options):
             two runs' CPU times over the difference of their steps (set-up cancels out), and
             the transport stages' time per step of the longer run;
   a         case a, implicit, defaults (window 0.4-0.6, one loop);
-  bnd       the default scene (fig3b 0.1-0.9, two loops).
+  bnd       the default scene (fig3b 0.1-0.9, two loops);
+  limits    the issue's own probe: inputs/capdem.opts (the authors' limiters on) on its
+            0.4-0.6 window (-scene_run 1), forward Euler at dt = 0.003 for 3 and 6 time units,
+            as `explicit`, on ../shared/data/column2500.csv (a packing the build makes and
+            exports when it is absent, or with --tiny).
 Per run: CPU time of the whole run (wait4), the PETSc stages Bridges, Residual, Jacobian and
 Solve (summary.json), steps, Newton and Krylov iterations, load average. The minimum over
 --repeats is kept. --callgrind adds load-independent instruction counts per step (valgrind
@@ -45,6 +49,22 @@ STAGES = ("Bridges", "Residual", "Jacobian", "Solve")
 def explicit_options(base_opts, t):
     return base_opts + ["-transport_scheme", "explicit", "-dt_initial", "0.003", "-dt_max",
                         "0.003", "-scan_max_time", str(t)]
+
+
+def limits_options(args, work):
+    """inputs/capdem.opts on its 0.4-0.6 window, on the authors' packing or (absent, or
+    --tiny) on a packing this build makes and exports first."""
+    packing = None if args.tiny else wb.authors_packing()
+    if packing is None:
+        packing = os.path.join(work, "limits-packing.csv")
+        if not os.path.isfile(packing):
+            size = wb.TINY_SAMPLE if args.tiny else []
+            r = wb.run_wetpack(args.build, size + wb.QUIET + ["-scan_max_time", "0",
+                               "-packing_export", packing], os.path.join(work, "limits-export"))
+            if r["status"] != 0 or not os.path.isfile(packing):
+                sys.exit("cheap_step.py: could not export a packing (%s)" % r["log"].strip())
+    return ["-options_file", os.path.join(wb.REPO, "inputs", "capdem.opts"), "-scene_run", "1",
+            "-packing_file", packing]
 
 
 def best_run(build, args, out_dir, repeats):
@@ -121,7 +141,7 @@ def main():
     ap = wb.common_argparser(__doc__)
     ap.add_argument("--base", default=None,
                     help="build directory of the old main (default: this build, i.e. a self-check)")
-    ap.add_argument("--cases", default="explicit,a,bnd")
+    ap.add_argument("--cases", default="explicit,limits,a,bnd")
     ap.add_argument("--callgrind", action="store_true")
     ap.add_argument("--merge", action="store_true", help="keep rows of other cases in the CSV")
     ap.add_argument("--plot_only", action="store_true", help="redraw the PNG from the CSV")
@@ -138,14 +158,17 @@ def main():
         sides = [("base", args.build, ["-transport_jacobian", "product"]), ("new", args.build, [])]
     rows = []
     for case in args.cases.split(","):
-        opts, _ = wb.case_options("a" if case == "explicit" else case, args.tiny)
+        if case == "limits":
+            opts = limits_options(args, work)
+        else:
+            opts, _ = wb.case_options("a" if case == "explicit" else case, args.tiny)
         opts = opts + wb.QUIET + ["-packing_cache_dir", cache]
         # Both sides read the packing from the cache (a base build older than 24 Dec made a
         # fresh packing that differed from its cached copy at round-off). A run of no time
         # puts it there first.
         wb.run_wetpack(args.build, opts + ["-scan_max_time", "0"],
                        os.path.join(work, "%s-warm-cache" % case))
-        if case == "explicit":
+        if case in ("explicit", "limits"):
             t1, t2 = (0.3, 0.6) if args.tiny else (3, 6)
             runs = {}
             for side, build, extra in sides:
@@ -176,7 +199,7 @@ def main():
             if r["case"] == case:
                 r["identical_to_base"] = "yes" if same else "NO"
         if args.callgrind and not args.tiny:
-            cg_opts = explicit_options(opts, 0.3) if case == "explicit" else opts + [
+            cg_opts = explicit_options(opts, 0.3) if case in ("explicit", "limits") else opts + [
                 "-scan_max_time", "20"]
             for side, build, extra in sides:
                 ir, steps = callgrind_ir(build, cg_opts + extra,

@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <vector>
 
 #include "wetpack/transport/flux_limits.hpp"
 
@@ -105,4 +106,53 @@ TEST_CASE("flux limits: derivatives of limited fluxes match centred finite diffe
       CHECK(l.dQ_dq == Approx((Q(q + hq, V) - Q(q - hq, V)) / (2 * hq)).epsilon(1e-5).margin(1e-9));
       CHECK(l.dQ_dV_i == Approx((Q(q, V + h) - Q(q, V - h)) / (2 * h)).epsilon(1e-5).margin(1e-9));
     }
+}
+
+namespace {
+// The blended interior flux as limit_interior computed it before its shortcut for flat switches
+// (kept here as the reference the shortcut must reproduce bit for bit).
+LimitedFlux blended_interior(const FluxLimits& L, double q, double V_i, double Vvoid_i, double V_j,
+                             double Vvoid_j) {
+  const Limited c = link_cap(q, L.link_cap);
+  const Limited fi = fill_switch(V_i / Vvoid_i, L.fill_begin, L.fill_end);
+  const Limited fj = fill_switch(V_j / Vvoid_j, L.fill_begin, L.fill_end);
+  const Limited a = receiver_weight(c.v, L.blend);
+  const bool into_i = c.v >= 0.0;
+  const double m = into_i ? a.v * fi.v + (1.0 - a.v) * fj.v : a.v * fj.v + (1.0 - a.v) * fi.v;
+  const double w_i = into_i ? a.v : 1.0 - a.v;
+  const double dg_dc = m + c.v * a.d * (fi.v - fj.v);
+  return {c.v * m, dg_dc * c.d, c.v * w_i * fi.d / Vvoid_i, c.v * (1.0 - w_i) * fj.d / Vvoid_j};
+}
+
+bool same_bits(double a, double b) {
+  return std::signbit(a) == std::signbit(b) && (a == b || (std::isnan(a) && std::isnan(b)));
+}
+} // namespace
+
+TEST_CASE("flux limits: the flat-switch shortcut is the blended flux bit for bit, signed zeros "
+          "included") {
+  const FluxLimits L = limits();
+  const double Vv_i = 0.31, Vv_j = 0.27;
+  // Fluxes across the blend band (|q| ~ ε), beyond tanh's saturation and across the link cap;
+  // cells both below S_0 (switches 1), both above S_1 (switches 0), and mixed (no shortcut).
+  std::vector<double> qs = {0.0, -0.0, 1e-300, -1e-300};
+  for (double x = 1e-9; x < 1.0; x *= 1.37) {
+    qs.push_back(x);
+    qs.push_back(-x);
+  }
+  int flat = 0, compared = 0;
+  for (double q : qs)
+    for (double Si : {0.0, 0.2, 0.7, 0.99, 0.992, 0.995, 0.999})
+      for (double Sj : {0.0, 0.4, 0.98999, 0.99, 0.9999, 1.0}) {
+        const LimitedFlux got = limit_interior(L, q, Si * Vv_i, Vv_i, Sj * Vv_j, Vv_j);
+        const LimitedFlux ref = blended_interior(L, q, Si * Vv_i, Vv_i, Sj * Vv_j, Vv_j);
+        const bool ok = same_bits(got.Q, ref.Q) && same_bits(got.dQ_dq, ref.dQ_dq) &&
+                        same_bits(got.dQ_dV_i, ref.dQ_dV_i) && same_bits(got.dQ_dV_j, ref.dQ_dV_j);
+        if (!ok)
+          FAIL("q " << q << " S_i " << Si << " S_j " << Sj);
+        ++compared;
+        flat += (Si <= 0.99 && Sj <= 0.99) || (Si >= 0.995 && Sj >= 0.995);
+      }
+  CHECK(compared > 1000);
+  CHECK(flat > compared / 3); // the shortcut was taken on a good part of them
 }

@@ -90,6 +90,12 @@ inline LimitedFlux limit_interior(const FluxLimits& L, double q, double V_i, dou
   const Limited c = link_cap(q, L.link_cap);
   const Limited fi = fill_switch(V_i / Vvoid_i, L.fill_begin, L.fill_end);
   const Limited fj = fill_switch(V_j / Vvoid_j, L.fill_begin, L.fill_end);
+  // Both switches flat at 1 (or both at 0), as in every cell below S_0: the blend is that
+  // value whatever the weight (a·1 + (1 − a)·1 is 1 exactly, 1 − a being exact for a in
+  // [1/2, 1]), and the V derivatives are the signed zeros c·w·(±0) gives for any weight
+  // w ≥ 0, so the tanh is skipped and the result is the one below bit for bit.
+  if (fi.v == fj.v && fi.d == 0.0 && fj.d == 0.0 && (fi.v == 1.0 || fi.v == 0.0))
+    return {c.v * fi.v, fi.v * c.d, c.v * fi.d / Vvoid_i, c.v * fj.d / Vvoid_j};
   const Limited a = receiver_weight(c.v, L.blend);
   // m = a f(receiver) + (1 − a) f(giver): the same expression on both sides of the face, so
   // Q_ji = −Q_ij bit for bit.
