@@ -178,31 +178,10 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
   if (out.V.size() != nf || out.dF_i.size() != nf)
     out.resize(nf);
   const auto& p = params_;
-  for (std::size_t f = 0; f < nf; ++f) {
-    if (!active_[f]) {
-      out.V[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
-      out.A[f] = out.dA_i[f] = out.dA_j[f] = 0.0;
-      out.theta[f] = theta_[f];
-      out.area_fallback[f] = 0;
-      continue;
-    }
-    if (mirror_[f] >= 0 && mirror_[f] < static_cast<int>(f) && active_[mirror_[f]]) {
-      // Already evaluated from the other cell: the same bridge with i and j swapped.
-      const int m = mirror_[f];
-      using Field = std::vector<double> BridgeEval::*;
-      static constexpr Field triples[][3] = {
-          {&BridgeEval::F, &BridgeEval::dF_i, &BridgeEval::dF_j},
-          {&BridgeEval::A, &BridgeEval::dA_i, &BridgeEval::dA_j}};
-      out.V[f] = out.V[m];
-      out.theta[f] = out.theta[m];
-      for (const auto& t : triples) {
-        (out.*t[0])[f] = (out.*t[0])[m];
-        (out.*t[1])[f] = (out.*t[2])[m];
-        (out.*t[2])[f] = (out.*t[1])[m];
-      }
-      out.area_fallback[f] = out.area_fallback[m];
-      continue;
-    }
+  // Over the lists of index_topology, as evaluate_values: each face's result reads only its
+  // own inputs, and a copied face's mirror (an earlier face) is on the evaluated list, so the
+  // numbers are those of one pass over the faces in order.
+  for (const int f : evaluated_) {
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     const water::BridgeVolume bv = water::bridge_volume(weight_[f], V[i], W[i], V[j], W[j]);
     const water::AngleDriverIncrement dx =
@@ -228,6 +207,24 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     out.dA_i[f] = ca.dA_dV * bv.dV_dVw_i + ca.dA_dtheta * dtheta_i;
     out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * dtheta_j;
     out.area_fallback[f] = ca.fallback;
+  }
+  for (const int f : copied_) { // the same bridge seen from the other cell: i and j swapped
+    const int m = mirror_[f];
+    out.V[f] = out.V[m];
+    out.theta[f] = out.theta[m];
+    out.F[f] = out.F[m];
+    out.dF_i[f] = out.dF_j[m];
+    out.dF_j[f] = out.dF_i[m];
+    out.A[f] = out.A[m];
+    out.dA_i[f] = out.dA_j[m];
+    out.dA_j[f] = out.dA_i[m];
+    out.area_fallback[f] = out.area_fallback[m];
+  }
+  for (const int f : inactive_) {
+    out.V[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
+    out.A[f] = out.dA_i[f] = out.dA_j[f] = 0.0;
+    out.theta[f] = theta_[f];
+    out.area_fallback[f] = 0;
   }
   out.derivatives = true;
 }
