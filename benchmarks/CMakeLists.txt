@@ -12,7 +12,8 @@ add_test(NAME bench_packing COMMAND $<TARGET_FILE:wetpack> -run dry -packing_n 3
          -packing_cache_dir ${BENCH_TINY}/packings -quiet -overwrite -output_dir ${BENCH_TINY}/dry)
 set_tests_properties(bench_packing PROPERTIES FIXTURES_SETUP bench_packing LABELS bench
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-foreach(script references work_precision stability_map solver_study dt_convergence cheap_step scenes_vs_base)
+foreach(script references work_precision stability_map solver_study dt_convergence cheap_step scenes_vs_base
+               twenty_k)
   set(extra)
   if(script STREQUAL "work_precision")
     set(extra --case hom)

@@ -223,6 +223,10 @@ AppConfig read_config(OptionReader& opts) {
   c.runs = scene_runs(opts, c.scan, c.water);
   c.materials = read_material_options(opts);
   c.mech = mech::read_mech_params(opts);
+  // Moving grains change the gaps, and re-tessellations carry bridges onto new faces, so a
+  // face may come to hold a bridge: J then keeps every face.
+  if (c.transport.jacobian_pattern == "auto")
+    c.transport.jacobian_pattern = c.moving() ? "all" : "formable";
   c.out = read_output_params(opts, "out/" + c.scene);
   return c;
 }

@@ -3,12 +3,15 @@
 
 #include <algorithm>
 #include <numeric>
+#include <string>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 
 namespace wetpack::transport {
-DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_(graph) {
+DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J,
+                               const std::vector<std::uint8_t>& keep)
+    : graph_(graph) {
   const std::size_t n = graph.n_owned;
   if (graph.n_local() != n)
     throw RunError("DirectJacobian: needs one rank (the graph has ghost cells)");
@@ -23,26 +26,40 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J) : graph_
   // The face-graph pattern, rows in local cell order, columns sorted by global row.
   fptr_.assign(n + 1, 0);
   insert_ptr_.assign(n + 1, 0);
-  std::vector<PetscInt> cols;
+  std::vector<PetscInt> cols, sorted;
+  std::vector<char> kept;
   for (std::size_t i = 0; i < n; ++i) {
     cols.assign(1, graph.row[i]);
-    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f)
+    kept.assign(1, 1);
+    for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
       cols.push_back(graph.row[graph.face_cell[f]]);
-    std::vector<PetscInt> sorted = cols;
+      kept.push_back(keep.empty() || keep[static_cast<std::size_t>(f)] ? 1 : 0);
+      if (!kept.back())
+        left_out_.push_back(f);
+    }
+    sorted.clear();
+    for (std::size_t k = 0; k < cols.size(); ++k)
+      if (kept[k])
+        sorted.push_back(cols[k]);
     std::sort(sorted.begin(), sorted.end());
     sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
-    for (const PetscInt c : cols)
+    // A left-out face's column still goes to its cell's entry when another face to the same
+    // cell is kept (a zero added changes no sum); otherwise to the slot past the pattern.
+    for (const PetscInt c : cols) {
+      const auto at = std::lower_bound(sorted.begin(), sorted.end(), c);
       insert_.push_back(
-          fptr_[i] +
-          static_cast<int>(std::lower_bound(sorted.begin(), sorted.end(), c) - sorted.begin()));
+          at != sorted.end() && *at == c ? fptr_[i] + static_cast<int>(at - sorted.begin()) : -1);
+    }
     for (const PetscInt c : sorted)
       fcell_.push_back(cell_of_row[static_cast<std::size_t>(c)]);
     fptr_[i + 1] = static_cast<int>(fcell_.size());
     insert_ptr_[i + 1] = static_cast<int>(insert_.size());
   }
-  gv_.assign(fcell_.size(), 0.0);
-  dv_.assign(fcell_.size(), 0.0);
-  hv_.assign(fcell_.size(), 0.0);
+  const int past = static_cast<int>(fcell_.size());
+  std::replace(insert_.begin(), insert_.end(), -1, past);
+  gv_.assign(fcell_.size() + 1, 0.0);
+  dv_.assign(fcell_.size() + 1, 0.0);
+  hv_.assign(fcell_.size() + 1, 0.0);
   // J's pattern (rows and columns are global rows here).
   PetscInt nrows = 0;
   const PetscInt *ia = nullptr, *ja = nullptr;
@@ -107,6 +124,13 @@ void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridg
                               const FlowEval& e, double dt, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const std::size_t n = graph_.n_owned;
+  for (const int f : left_out_)
+    if (bridges.active(static_cast<std::size_t>(f)))
+      throw RunError("a bridge on a face whose gap rules out forming one (grain " +
+                     std::to_string(graph_.gid[static_cast<std::size_t>(
+                         bridges.graph().face_cell[static_cast<std::size_t>(f)])]) +
+                     "), outside the Jacobian's pattern: rerun with "
+                     "-transport_jacobian_pattern all");
   // The factors on the face-graph pattern, added in assemble_factors' order from zero.
   std::fill(gv_.begin(), gv_.end(), 0.0);
   std::fill(dv_.begin(), dv_.end(), 0.0);

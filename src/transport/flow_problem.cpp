@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <utility>
+#include <vector>
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
@@ -39,9 +41,11 @@ template <class F> void map_owned(Vec in, Vec out, F&& f) {
 
 /// J's pattern on one rank without the factors: the pattern of G·D for G and D on the face
 /// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
-/// two faces of i. Two passes over the graph (the row lengths for the preallocation, then the
-/// rows), so no copy of the pattern is held beside the matrix. Zero values, assembled.
-MatHandle two_hop_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
+/// two faces of i, through the faces `keep` holds (every face when it is empty). Two passes
+/// over the graph (the row lengths for the preallocation, then the rows), so no copy of the
+/// pattern is held beside the matrix. Zero values, assembled.
+MatHandle two_hop_matrix(MPI_Comm comm, const geometry::CellGraph& g,
+                         const std::vector<std::uint8_t>& keep) {
   const std::size_t n = g.n_owned;
   std::vector<int> cell_of_row(n, -1);
   for (std::size_t i = 0; i < n; ++i)
@@ -57,15 +61,18 @@ MatHandle two_hop_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
         cols.push_back(c);
       }
     };
+    const auto kept = [&](int f) { return keep.empty() || keep[static_cast<std::size_t>(f)]; };
     const auto hop = [&](int j) {
       add(j);
       for (int f = g.face_begin[j]; f < g.face_begin[j + 1]; ++f)
-        add(g.face_cell[f]);
+        if (kept(f))
+          add(g.face_cell[f]);
     };
     const int i = cell_of_row[r];
     hop(i);
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-      hop(g.face_cell[f]);
+      if (kept(f))
+        hop(g.face_cell[f]);
     for (const PetscInt c : cols)
       seen[static_cast<std::size_t>(c)] = 0;
   };
@@ -133,13 +140,21 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   if (params_.jacobian == "direct" && ranks > 1)
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
   const bool direct = params_.jacobian != "product" && ranks == 1;
+  std::vector<std::uint8_t> keep; // J's faces (empty: all)
   {
     EventScope e(ev_pattern);
     if (direct) {
       // The direct assembly writes J's values itself and needs no factor matrices: J's pattern
       // is made from the graph (the same as MatMatMult's, checked by the direct-assembly
       // test), without G, D, H and the product's own data.
-      J_ = two_hop_matrix(comm_, graph);
+      // With frozen grains a face whose gap rules out a bridge never holds one, so its entries
+      // of G, D and H are zero whatever the water: J's pattern leaves them out (formable).
+      if (params_.jacobian_pattern == "formable") {
+        keep.assign(graph.n_faces(), 0);
+        for (std::size_t f = 0; f < graph.n_faces(); ++f)
+          keep[f] = state_->bridges().can_form(f) ? 1 : 0;
+      }
+      J_ = two_hop_matrix(comm_, graph, keep);
     } else {
       factors_ = std::make_unique<JacobianFactors>(comm_, graph);
       J_ = product_matrix(*factors_);
@@ -148,7 +163,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   {
     EventScope e(ev_assembly); // the positions J's values are written to, either way
     if (direct) {
-      direct_ = std::make_unique<DirectJacobian>(graph, J_);
+      direct_ = std::make_unique<DirectJacobian>(graph, J_, keep);
     } else {
       factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
     }

@@ -90,6 +90,11 @@ TransportParams read_transport_params(OptionReader& opts) {
       opts.choice("transport_jacobian", d.jacobian, {"auto", "product", "direct"},
                   "assembly of the Jacobian: matrices G, D, H and their product, or "
                   "directly into J (one rank; the same numbers); auto: direct on one rank");
+  p.jacobian_pattern = opts.choice(
+      "transport_jacobian_pattern", "auto", {"auto", "formable", "all"},
+      "pattern of J with the direct assembly: the faces whose gap allows a bridge (formable; "
+      "the other faces' entries stay zero while the grains are frozen), every face (all), or "
+      "auto: formable with frozen grains, all with moving ones");
   p.pc_reuse = opts.real(
       "transport_pc_reuse", d.pc_reuse, "",
       "reuse the preconditioner across the Newton iterations of a step (built at its first) "

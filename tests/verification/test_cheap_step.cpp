@@ -77,6 +77,7 @@ TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transpor
     transport::TransportParams tp_product = tp, tp_direct = tp;
     tp_product.jacobian = "product";
     tp_direct.jacobian = "direct";
+    tp_direct.jacobian_pattern = "all"; // the product's pattern (formable: the case below)
     FlowProblem product(MPI_COMM_SELF, g, wp, tp_product), direct(MPI_COMM_SELF, g, wp, tp_direct);
     REQUIRE_FALSE(product.direct_jacobian());
     REQUIRE(direct.direct_jacobian());
@@ -123,6 +124,79 @@ TEST_CASE("direct Jacobian assembly is bit for bit the product form", "[transpor
       direct.form_jacobian(X, Jd, Jd);
       CHECK(differing_entries(Jp, Jd) == 0);
     }
+  }
+}
+
+TEST_CASE("the formable pattern leaves out only J's zeros: the faces no bridge can reach",
+          "[transport][jacobian]") {
+  // A jittered cubic lattice: its 6 face neighbours are 0.06 apart (a bridge may form), the
+  // small faces to edge and corner neighbours 0.5 apart (none can). J on the formable pattern
+  // must hold J's values on every face pattern, bit for bit, and what it leaves out must be 0.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 31, box);
+  water::WaterParams wp;
+  wp.s_rc = 0.9;
+  for (const std::string load : {"fixed_flux", "homogeneous", "limiters"}) {
+    INFO("loading " << load);
+    transport::TransportParams tp;
+    tp.rho_g = 1e-3;
+    tp.limits.on = load == "limiters";
+    tp.jacobian = "direct";
+    transport::TransportParams tp_all = tp, tp_formable = tp;
+    tp_all.jacobian_pattern = "all";
+    tp_formable.jacobian_pattern = "formable";
+    FlowProblem all(MPI_COMM_SELF, g, wp, tp_all), formable(MPI_COMM_SELF, g, wp, tp_formable);
+    const auto V0 = test::random_saturation_water(g, 0.3, 0.95, 37);
+    for (FlowProblem* f : {&all, &formable}) {
+      f->set_water(V0, true);
+      f->set_loading(loading_of(load == "limiters" ? "fixed_flux" : load));
+    }
+    // The same step with either pattern (the preconditioners differ: solver tolerance).
+    const auto ra = all.try_step(1.0), rf = formable.try_step(1.0);
+    REQUIRE(ra.converged);
+    REQUIRE(rf.converged);
+    const auto Va = test::owned_water(all), Vf = test::owned_water(formable);
+    for (std::size_t i = 0; i < Va.size(); ++i)
+      CHECK(Vf[i] == Approx(Va[i]).epsilon(1e-9));
+    all.reject();
+    formable.reject();
+    Mat Ja = nullptr, Jf = nullptr;
+    WP_PETSC(SNESGetJacobian(all.snes(), &Ja, nullptr, nullptr, nullptr));
+    WP_PETSC(SNESGetJacobian(formable.snes(), &Jf, nullptr, nullptr, nullptr));
+    VecHandle X;
+    WP_PETSC(VecDuplicate(all.water(), X.out()));
+    WP_PETSC(VecCopy(all.water(), X));
+    all.form_jacobian(X, Ja, Ja);
+    formable.form_jacobian(X, Jf, Jf);
+    PetscInt n = 0;
+    MatGetLocalSize(Ja, &n, nullptr);
+    std::size_t kept = 0, dropped = 0, bad = 0, dropped_nonzero = 0, nonzero_kept = 0;
+    for (PetscInt r = 0; r < n; ++r) {
+      PetscInt na = 0, nf = 0;
+      const PetscInt *ca = nullptr, *cf = nullptr;
+      const PetscScalar *va = nullptr, *vf = nullptr;
+      MatGetRow(Ja, r, &na, &ca, &va);
+      MatGetRow(Jf, r, &nf, &cf, &vf);
+      PetscInt k = 0;
+      for (PetscInt q = 0; q < na; ++q) {
+        if (k < nf && cf[k] == ca[q]) {
+          ++kept;
+          nonzero_kept += va[q] != 0.0;
+          bad += va[q] == vf[k] ? 0 : 1; // signed zeros may differ
+          ++k;
+        } else {
+          ++dropped;
+          dropped_nonzero += va[q] != 0.0;
+        }
+      }
+      bad += k == nf ? 0 : 1; // every formable column is one of J's
+      MatRestoreRow(Jf, r, &nf, &cf, &vf);
+      MatRestoreRow(Ja, r, &na, &ca, &va);
+    }
+    CHECK(bad == 0);
+    CHECK(dropped_nonzero == 0);
+    CHECK(dropped > kept / 4); // the lattice's edge and corner faces: a real reduction
+    CHECK(nonzero_kept > static_cast<std::size_t>(n)); // and J is not trivially diagonal
   }
 }
 

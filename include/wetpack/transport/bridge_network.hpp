@@ -104,6 +104,9 @@ public:
   const geometry::CellGraph& graph() const { return *graph_; }
   const water::WaterParams& params() const { return params_; }
   bool active(std::size_t f) const { return active_[f] != 0; }
+  /// Whether face f's gap allows forms_bridge (at the current gaps): a face without it can hold
+  /// a bridge only if one was restored or carried over onto it.
+  bool can_form(std::size_t f) const { return can_form_[f] != 0; }
   double gap(std::size_t f) const { return gap_[f]; }
   double share(std::size_t f) const { return share_[f]; }
   double committed_theta(std::size_t f) const { return theta_[f]; }

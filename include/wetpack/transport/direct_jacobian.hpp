@@ -28,8 +28,12 @@ namespace wetpack::transport {
 class DirectJacobian {
 public:
   /// The positions for `graph` (one rank: no ghost cells) in J, a SeqAIJ matrix with the
-  /// pattern of the product G·D on the face graph (what FlowProblem's J has). Not owned: graph.
-  DirectJacobian(const geometry::CellGraph& graph, Mat J);
+  /// pattern of the product G·D on the face graph (what FlowProblem's J has) through the faces
+  /// `keep` holds (all when it is empty). A face left out must never hold a bridge: its G, D
+  /// and H entries are then zero, and assemble() refuses a state where one does. Not owned:
+  /// graph.
+  DirectJacobian(const geometry::CellGraph& graph, Mat J,
+                 const std::vector<std::uint8_t>& keep = {});
 
   /// J = I − Δt (G·D + H) at evaluation `e` (with fluxes) into J's values. Non-finite rows
   /// are noted in `record` and left in; `fault` poisons grain 0's row of D (tests).
@@ -40,7 +44,10 @@ private:
   const geometry::CellGraph& graph_; // not owned
   // The face-graph pattern of G, D and H: per row sorted unique columns (local cells).
   std::vector<int> fptr_, fcell_;
-  std::vector<int> insert_; ///< per row and inserted column (1 + degree): its entry in fcell_
+  /// per row and inserted column (1 + degree): its entry in fcell_, or fcell_.size() (a slot
+  /// past the pattern that takes a left-out face's zeros)
+  std::vector<int> insert_;
+  std::vector<int> left_out_; ///< faces outside the pattern (checked to hold no bridge)
   std::vector<int> insert_ptr_;
   std::vector<double> gv_, dv_, hv_; ///< values of G, D, H on the face-graph pattern
   // In J's value array: every product term in the summation order, every H entry, diagonals.

@@ -37,6 +37,12 @@ struct TransportParams {
   /// Assembly of J = I − Δt (G·D + H): "product" (matrices G, D, H and MatMatMult), "direct"
   /// (into J's values, one rank only; bit for bit the product's), "auto" (direct on one rank).
   std::string jacobian = "auto";
+  /// J's pattern with the direct assembly: "formable" (the faces whose gap allows a bridge,
+  /// fixed while the grains are frozen: the other faces' entries are zero whatever the water)
+  /// or "all" (every face: what moving grains need, as their gaps change and bridges are
+  /// carried onto new faces). The option's default "auto" is resolved by the application:
+  /// formable with frozen grains, all with moving ones.
+  std::string jacobian_pattern = "all";
   /// Preconditioner reuse across the Newton iterations of a step (built at its first): rebuilt
   /// when the last linear solve needed more than this many times the Krylov iterations of the
   /// first one after the last rebuild (or failed); 0: rebuilt as PETSc's lag options say.
