@@ -239,9 +239,16 @@ void check_outputs(MPI_Comm comm, const AppConfig& c, const OptionReader& opts) 
   if (c.several())
     for (const auto& r : c.runs)
       check_output_dir(comm, c.out.dir + "/" + r.label, c.out.overwrite, inputs);
-  if (!c.initial_state.empty())
-    check_state_file(comm, c.initial_state,
-                     state_expectation(c.sample, c.runs, c.out.dir, opts.resolved()));
+  if (c.initial_state.empty())
+    return;
+  StateExpectation e = state_expectation(c.sample, c.runs, c.out.dir, opts.resolved());
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  // The direct assembly (one rank) with J's formable pattern: the file's bridges must lie on
+  // faces this run can form them on.
+  if (ranks == 1 && c.transport.jacobian != "product" && c.transport.jacobian_pattern == "formable")
+    e.formable_gap = c.water.formation_gap;
+  check_state_file(comm, c.initial_state, e);
 }
 
 /// Step 4b: the output directory of the scene and those of its runs.

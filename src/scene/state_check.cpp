@@ -7,6 +7,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -16,6 +17,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/geometry/packing.hpp"
 #include "wetpack/io/checkpoint.hpp"
 
@@ -96,6 +98,18 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
                      " of this run; copy it elsewhere or choose another -output_dir");
   io::H5File f = io::H5File::open_read(comm, path);
   io::validate_checkpoint(comm, f, path, {e.packing_key, e.n_grains, e.theta_min, e.theta_max});
+  if (!e.options.empty() && e.formable_gap >= 0.0) {
+    const auto file = option_map(f.read_string_attribute("/", "options"));
+    const auto it = file.find("bridge_formation_gap");
+    char* end = nullptr;
+    const double there = it == file.end() ? e.formable_gap : std::strtod(it->second.c_str(), &end);
+    if (!(there <= e.formable_gap))
+      throw InputError("option -transport_jacobian_pattern formable: " + path +
+                       " was made with -bridge_formation_gap " + it->second + " (" +
+                       format_g(e.formable_gap) +
+                       " here), so its bridges may sit on faces this run cannot form one on; use "
+                       "-transport_jacobian_pattern all");
+  }
   if (!e.options.empty()) {
     const std::string diff = differing_options(f.read_string_attribute("/", "options"), e.options);
     if (!diff.empty())

@@ -120,6 +120,13 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J,
   fcell_.shrink_to_fit();
 }
 
+std::size_t DirectJacobian::bridges_outside(const BridgeNetwork& bridges) const {
+  std::size_t n = 0;
+  for (const int f : left_out_)
+    n += bridges.active(static_cast<std::size_t>(f)) ? 1 : 0;
+  return n;
+}
+
 void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridges,
                               const FlowEval& e, double dt, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {

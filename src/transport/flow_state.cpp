@@ -2,8 +2,10 @@
 // tessellation (rebind). The remap rules are in state_remap.hpp (MODEL.md §2). The committed
 // state itself lives in the WaterState; a rebind builds a new operator, state, diagnostics and
 // solver on the new graph (bind) and fills the new WaterState from the old one by grain id.
+#include <string>
 #include <utility>
 
+#include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 
@@ -33,6 +35,17 @@ void FlowProblem::restore_state(const TransportState& state, bool keep_reference
   if (keep_references)
     state_->bridges_for_restore().restore_directed(bridges, true);
   set_predictor(cells.last_change, s.last_dt);
+  // J's formable pattern holds the faces this run could form a bridge on; a restored bridge
+  // elsewhere (a state written with a larger -bridge_formation_gap) is a bad combination of
+  // inputs, refused before any step (one rank: the direct assembly's).
+  if (direct_) {
+    const std::size_t outside = direct_->bridges_outside(state_->bridges());
+    if (outside > 0)
+      throw InputError("option -transport_jacobian_pattern formable: restored bridges sit on " +
+                       std::to_string(outside) +
+                       " faces whose gap rules out forming one with this run's "
+                       "-bridge_formation_gap; use -transport_jacobian_pattern all");
+  }
 }
 
 namespace {

@@ -22,6 +22,9 @@ struct StateExpectation {
   double theta_min = 0.0, theta_max = 0.0; ///< [rad] range over all runs of the scene
   std::string output_dir; ///< the run's output directory (the file must not lie in it)
   std::string options;    ///< this run's resolved options ("-name value" lines), or ""
+  /// With J's formable pattern, this run's -bridge_formation_gap (a file made with a larger
+  /// one may hold bridges outside the pattern: refused); < 0 otherwise.
+  double formable_gap = -1.0;
 };
 
 /// The options whose values differ between two resolved-option texts ("-name value" lines),

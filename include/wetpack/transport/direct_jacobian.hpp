@@ -40,6 +40,10 @@ public:
   void assemble(const FlowOperator& op, const BridgeNetwork& bridges, const FlowEval& e, double dt,
                 Mat J, NonfiniteRecord& record, TestFault::Kind fault = TestFault::Kind::None);
 
+  /// Active bridges on faces outside the pattern (0 in any state reached by forming bridges
+  /// on the graph it was made for; assemble() refuses a state where it is not).
+  std::size_t bridges_outside(const BridgeNetwork& bridges) const;
+
 private:
   const geometry::CellGraph& graph_; // not owned
   // The face-graph pattern of G, D and H: per row sorted unique columns (local cells).

@@ -95,6 +95,8 @@ CASES = [
          pattern=r"option -transport_pc_matrix: unknown value 'diag' \(choose full\|faces\)"),
     dict(name="pc_matrix_faces_fd_color", args=["{small}", "-transport_pc_matrix", "faces", "-flow_snes_fd_color"],
          pattern=r"option -flow_snes_fd_color: needs -transport_pc_matrix full"),
+    dict(name="jacobian_pattern_unknown", args=["{small}", "-transport_jacobian_pattern", "faces"],
+         pattern=r"option -transport_jacobian_pattern: unknown value 'faces' \(choose auto\|formable\|all\)"),
     dict(name="unknown_unknown", args=["{small}", "-transport_unknown", "pressure"],
          pattern=r"option -transport_unknown: unknown value 'pressure' \(choose volume\|air\)"),
     dict(name="unknown_air_vi", args=["{small}", "-transport_unknown", "air", "-transport_bounds", "vi"],

@@ -61,6 +61,13 @@ CASES = [
          pattern=r"/restart/last_change of grain \d+ = nan is out of range"),
     dict(name="state_records_disagree", args=STATE, setup=edited(("attr", "time", "1.5")),
          pattern=r"/restart/records does not end at the state's time"),
+    # Bridges on faces this run could not form them on (its formation gap is smaller than the
+    # writer's): J's formable pattern would miss them; refused before any step.
+    dict(name="state_bridges_outside_pattern", args=STATE + ["-bridge_formation_gap", "0.01"],
+         setup=edited(), pattern=r"option -transport_jacobian_pattern formable: .*state\.h5 was made with "
+                                 r"-bridge_formation_gap 0\.2 \(0\.01 here\), so its bridges may sit on faces "
+                                 r"this run cannot form one on; use -transport_jacobian_pattern all",
+         check=no_packing_built),
     dict(name="state_bad_direction", args=STATE, setup=edited(("attr", "direction", 0)),
          pattern=r"attribute direction = 0 must be 1 \(wetting\) or -1 \(drainage\)"),
     dict(name="state_bad_cycle", args=STATE, setup=edited(("attr", "cycle", -1)),
