@@ -67,6 +67,15 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
   WP_PETSC(SNESGetLineSearch(snes_, &ls));
   WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
   WP_PETSC(SNESSetFromOptions(snes_));
+  // A direct solve (-flow_ksp_type preonly: one application of the factors) always reports
+  // one iteration, so the reuse policy would keep the first factors for the whole step: the
+  // chord method instead of Newton. Its factors are rebuilt at every Newton iteration.
+  KSP ksp = nullptr;
+  PetscBool preonly = PETSC_FALSE;
+  WP_PETSC(SNESGetKSP(snes_, &ksp));
+  WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(ksp), KSPPREONLY, &preonly));
+  if (preonly == PETSC_TRUE)
+    pc_reuse_ = 0.0;
   PetscBool vi = PETSC_FALSE;
   WP_PETSC(PetscObjectTypeCompareAny(reinterpret_cast<PetscObject>(snes_.get()), &vi,
                                      SNESVINEWTONRSLS, SNESVINEWTONSSLS, ""));

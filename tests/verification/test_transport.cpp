@@ -117,6 +117,43 @@ TEST_CASE("closed sample keeps its water to 1e-12 over 100 large steps",
   CHECK(s.bridges > 0);
 }
 
+TEST_CASE("a direct solve (preonly LU) is Newton's method: its factors are rebuilt every "
+          "iteration whatever -transport_pc_reuse says",
+          "[transport][verification]") {
+  // With the reuse policy a direct solve would keep the first factors for the whole step
+  // (it always reports one iteration): the chord method, linear convergence, more iterations.
+  test::ScopedOptions o{{"-flow_ksp_type", "preonly"}, {"-flow_pc_type", "lu"}};
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 6, 7, box);
+  water::WaterParams wp;
+  transport::TransportParams reuse, rebuild;
+  reuse.pc_reuse = 2.0;
+  rebuild.pc_reuse = 0.0;
+  FlowProblem a(MPI_COMM_SELF, g, wp, reuse), b(MPI_COMM_SELF, g, wp, rebuild);
+  transport::Loading L;
+  L.mode = transport::Loading::Mode::FixedFlux;
+  const auto V0 = test::random_saturation_water(g, 0.3, 0.8, 5);
+  for (FlowProblem* f : {&a, &b}) {
+    f->set_water(V0, true);
+    f->set_loading(L);
+  }
+  int newton = 0;
+  for (int k = 0; k < 5; ++k) {
+    const auto ra = a.try_step(2.0), rb = b.try_step(2.0);
+    INFO("step " << k << ": " << ra.reason << " / " << rb.reason);
+    REQUIRE(ra.converged);
+    REQUIRE(rb.converged);
+    CHECK(ra.snes_iterations == rb.snes_iterations);
+    newton += ra.snes_iterations;
+    a.accept();
+    b.accept();
+  }
+  const auto Va = owned_water(a), Vb = owned_water(b);
+  for (std::size_t i = 0; i < Va.size(); ++i)
+    CHECK(Va[i] == Vb[i]); // the same Newton iterates, bit for bit
+  CHECK(newton >= 5 * 2);  // each step took a real Newton solve (not a no-op)
+}
+
 TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at small dt",
           "[transport][verification]") {
   test::ScopedOptions o{
