@@ -113,7 +113,14 @@ def row_of(case, method, r, ref, window, **kw):
 
 
 def row_key(r):
-    return (r["method"], str(r.get("dt_target_dS", "")), str(r.get("dt_max", "")), str(r.get("dt_explicit", "")))
+    """(method, step control): numbers compared by value, so a row read back from the CSV
+    (500.0) replaces the new run's (500) instead of standing beside it."""
+    def num(v):
+        try:
+            return "%g" % float(v)
+        except (TypeError, ValueError):
+            return str(v)
+    return (r["method"],) + tuple(num(r.get(k, "")) for k in ("dt_target_dS", "dt_max", "dt_explicit"))
 
 
 def typed(r):
