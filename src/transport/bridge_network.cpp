@@ -208,25 +208,32 @@ void BridgeNetwork::evaluate(std::span<const double> V, std::span<const double> 
     out.dA_j[f] = ca.dA_dV * bv.dV_dVw_j + ca.dA_dtheta * dtheta_j;
     out.area_fallback[f] = ca.fallback;
   }
+  copy_mirrors_and_clear_inactive(out, true);
+  out.derivatives = true;
+}
+
+void BridgeNetwork::copy_mirrors_and_clear_inactive(BridgeEval& out, bool derivatives) const {
   for (const int f : copied_) { // the same bridge seen from the other cell: i and j swapped
     const int m = mirror_[f];
     out.V[f] = out.V[m];
     out.theta[f] = out.theta[m];
     out.F[f] = out.F[m];
-    out.dF_i[f] = out.dF_j[m];
-    out.dF_j[f] = out.dF_i[m];
     out.A[f] = out.A[m];
-    out.dA_i[f] = out.dA_j[m];
-    out.dA_j[f] = out.dA_i[m];
     out.area_fallback[f] = out.area_fallback[m];
+    if (derivatives) {
+      out.dF_i[f] = out.dF_j[m];
+      out.dF_j[f] = out.dF_i[m];
+      out.dA_i[f] = out.dA_j[m];
+      out.dA_j[f] = out.dA_i[m];
+    }
   }
   for (const int f : inactive_) {
-    out.V[f] = out.F[f] = out.dF_i[f] = out.dF_j[f] = 0.0;
-    out.A[f] = out.dA_i[f] = out.dA_j[f] = 0.0;
+    out.V[f] = out.F[f] = out.A[f] = 0.0;
     out.theta[f] = theta_[f];
     out.area_fallback[f] = 0;
+    if (derivatives)
+      out.dF_i[f] = out.dF_j[f] = out.dA_i[f] = out.dA_j[f] = 0.0;
   }
-  out.derivatives = true;
 }
 
 void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const double> W,
@@ -259,19 +266,7 @@ void BridgeNetwork::evaluate_values(std::span<const double> V, std::span<const d
     out.A[f] = ca.A;
     out.area_fallback[f] = ca.fallback;
   }
-  for (const int f : copied_) { // the same bridge seen from the other cell (face order)
-    const int m = mirror_[f];
-    out.V[f] = out.V[m];
-    out.theta[f] = out.theta[m];
-    out.F[f] = out.F[m];
-    out.A[f] = out.A[m];
-    out.area_fallback[f] = out.area_fallback[m];
-  }
-  for (const int f : inactive_) {
-    out.V[f] = out.F[f] = out.A[f] = 0.0;
-    out.theta[f] = theta_[f];
-    out.area_fallback[f] = 0;
-  }
+  copy_mirrors_and_clear_inactive(out, false);
 }
 
 void BridgeNetwork::commit(const BridgeEval& eval) {

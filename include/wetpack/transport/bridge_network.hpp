@@ -131,6 +131,9 @@ public:
 private:
   const geometry::CellGraph* graph_ = nullptr; // not owned
   water::WaterParams params_;
+  /// The evaluation's copied faces from their mirrors (i and j swapped) and its inactive faces
+  /// zeroed; the derivative fields too when `derivatives`.
+  void copy_mirrors_and_clear_inactive(BridgeEval& out, bool derivatives) const;
   /// gap_, soulie_ and can_form_ of face f from the graph's distance.
   void set_gap(std::size_t f);
   std::vector<std::uint8_t> active_;
