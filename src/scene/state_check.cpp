@@ -101,8 +101,8 @@ void check_state_file(MPI_Comm comm, const std::string& path, const StateExpecta
   if (!e.options.empty() && e.formable_gap >= 0.0) {
     const auto file = option_map(f.read_string_attribute("/", "options"));
     const auto it = file.find("bridge_formation_gap");
-    char* end = nullptr;
-    const double there = it == file.end() ? e.formable_gap : std::strtod(it->second.c_str(), &end);
+    const double there =
+        it == file.end() ? e.formable_gap : std::strtod(it->second.c_str(), nullptr);
     if (!(there <= e.formable_gap))
       throw InputError("option -transport_jacobian_pattern formable: " + path +
                        " was made with -bridge_formation_gap " + it->second + " (" +

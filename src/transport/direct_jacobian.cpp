@@ -131,13 +131,10 @@ void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridg
                               const FlowEval& e, double dt, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const std::size_t n = graph_.n_owned;
-  for (const int f : left_out_)
-    if (bridges.active(static_cast<std::size_t>(f)))
-      throw RunError("a bridge on a face whose gap rules out forming one (grain " +
-                     std::to_string(graph_.gid[static_cast<std::size_t>(
-                         bridges.graph().face_cell[static_cast<std::size_t>(f)])]) +
-                     "), outside the Jacobian's pattern: rerun with "
-                     "-transport_jacobian_pattern all");
+  if (const std::size_t outside = bridges_outside(bridges); outside > 0)
+    throw RunError(std::to_string(outside) +
+                   " faces hold a bridge although their gap rules out forming one, outside the "
+                   "Jacobian's pattern: rerun with -transport_jacobian_pattern all");
   // The factors on the face-graph pattern, added in assemble_factors' order from zero.
   std::fill(gv_.begin(), gv_.end(), 0.0);
   std::fill(dv_.begin(), dv_.end(), 0.0);
