@@ -24,8 +24,8 @@ Solve (summary.json), steps, Newton and Krylov iterations, load average. The min
 FlowDiagnostics::sample_state; 100 explicit steps, the implicit steps of the first 20 time
 units, about 8).
 --tiny (ctest): 300 grains, the explicit and implicit tiny runs with --base = this build and
--transport_jacobian product against the direct assembly on every face
-(-transport_jacobian_pattern all); checks the CSV and that the retention curves are identical.
+-transport_jacobian product against the default (direct) assembly, both on J's default pattern;
+checks the CSV and that the retention curves are identical.
 CSV/PNG: benchmarks/results/cheap_step.* (the commit column is what the build's summary.json
 names: the commit the build was configured at, "unknown" for a build outside git).
 """
@@ -155,9 +155,8 @@ def main():
     work = os.path.join(args.work, "tiny" if args.tiny else "full", "cheap_step")
     sides = [("base", base_build, []), ("new", args.build, [])]
     if args.tiny:  # no old build in ctest: the product form against the default assembly
-        # (the direct assembly on every face, as the product's pattern: bit for bit the same)
-        sides = [("base", args.build, ["-transport_jacobian", "product"]),
-                 ("new", args.build, ["-transport_jacobian_pattern", "all"])]
+        # (both on J's default pattern: the direct assembly is bit for bit the product's)
+        sides = [("base", args.build, ["-transport_jacobian", "product"]), ("new", args.build, [])]
     rows = []
     for case in args.cases.split(","):
         if case == "limits":

@@ -242,11 +242,8 @@ void check_outputs(MPI_Comm comm, const AppConfig& c, const OptionReader& opts) 
   if (c.initial_state.empty())
     return;
   StateExpectation e = state_expectation(c.sample, c.runs, c.out.dir, opts.resolved());
-  int ranks = 1;
-  MPI_Comm_size(comm, &ranks);
-  // The direct assembly (one rank) with J's formable pattern: the file's bridges must lie on
-  // faces this run can form them on.
-  if (ranks == 1 && c.transport.jacobian != "product" && c.transport.jacobian_pattern == "formable")
+  // J's formable pattern: the file's bridges must lie on faces this run can form them on.
+  if (c.transport.jacobian_pattern == "formable")
     e.formable_gap = c.water.formation_gap;
   check_state_file(comm, c.initial_state, e);
 }

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
+#include <string>
 #include <type_traits>
 
 #include "wetpack/core/error.hpp"
@@ -102,9 +104,9 @@ std::int64_t in_row(const Csr& csr, PetscInt r, PetscInt c) {
 }
 
 /// Position of global column `col` in local row r of the matrix with blocks `b` (A: ≥ 0,
-/// B: −1 − position); throws when absent.
-std::int64_t position(const Blocks& b, const Csr& a, const Csr& o, PetscInt nB, PetscInt r,
-                      PetscInt col) {
+/// B: −1 − position), or `absent`.
+std::int64_t find_position(const Blocks& b, const Csr& a, const Csr& o, PetscInt nB, PetscInt r,
+                           PetscInt col, std::int64_t absent) {
   if (col >= b.cstart && col < b.cend) {
     const std::int64_t p = in_row(a, r, col - b.cstart);
     if (p >= 0)
@@ -117,6 +119,16 @@ std::int64_t position(const Blocks& b, const Csr& a, const Csr& o, PetscInt nB, 
         return -1 - p;
     }
   }
+  return absent;
+}
+
+/// find_position, throwing when the entry is absent.
+std::int64_t position(const Blocks& b, const Csr& a, const Csr& o, PetscInt nB, PetscInt r,
+                      PetscInt col) {
+  constexpr std::int64_t absent = std::numeric_limits<std::int64_t>::min();
+  const std::int64_t p = find_position(b, a, o, nB, r, col, absent);
+  if (p != absent)
+    return p;
   throw RunError("FactorAssembly: an entry is missing from a matrix's pattern");
 }
 
@@ -129,7 +141,9 @@ PetscInt block_columns(Mat B) {
 
 } // namespace
 
-FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f, Mat J) : op_(op) {
+FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f, Mat J,
+                               const std::vector<std::uint8_t>* keep)
+    : masked_(keep != nullptr), op_(op) {
   const geometry::CellGraph& g = op.graph();
   // G, D and H share one pattern (face_graph_matrix): the positions of G serve all three.
   const Blocks bg = blocks(f.G);
@@ -143,8 +157,16 @@ FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f,
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     const PetscInt r = g.row[i] - bg.rstart;
     insert_.push_back(position(bg, ga, go, nBg, r, g.row[i]));
-    for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k)
-      insert_.push_back(position(bg, ga, go, nBg, r, g.row[g.face_cell[k]]));
+    for (int k = g.face_begin[i]; k < g.face_begin[i + 1]; ++k) {
+      if (!keep || (*keep)[static_cast<std::size_t>(k)]) {
+        insert_.push_back(position(bg, ga, go, nBg, r, g.row[g.face_cell[k]]));
+        continue;
+      }
+      // A left-out face: its zeros go to its cell's entry when another face kept it, else
+      // nowhere (a zero left out of a sum changes no sum).
+      left_out_.push_back(k);
+      insert_.push_back(find_position(bg, ga, go, nBg, r, g.row[g.face_cell[k]], kSkip));
+    }
     insert_ptr_[i + 1] = insert_.size();
   }
   // H's values (its A and B blocks, in array order) and their places in J.
@@ -168,10 +190,27 @@ FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f,
     restore(bj.B, jo);
 }
 
+std::size_t FactorAssembly::bridges_outside(const BridgeNetwork& bridges) const {
+  std::size_t n = 0;
+  for (const int f : left_out_)
+    n += bridges.active(static_cast<std::size_t>(f)) ? 1 : 0;
+  return n;
+}
+
 void FactorAssembly::assemble(const BridgeNetwork& bridges, const FlowEval& e, double dt,
                               JacobianFactors& f, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const geometry::CellGraph& g = op_.graph();
+  if (masked_) {
+    // Collective (every rank assembles its rows): all ranks refuse together.
+    long outside = static_cast<long>(bridges_outside(bridges));
+    MPI_Allreduce(MPI_IN_PLACE, &outside, 1, MPI_LONG, MPI_SUM,
+                  PetscObjectComm(reinterpret_cast<PetscObject>(J)));
+    if (outside > 0)
+      throw RunError(std::to_string(outside) +
+                     " faces hold a bridge although their gap rules out forming one, outside the "
+                     "Jacobian's pattern: rerun with -transport_jacobian_pattern all");
+  }
   {
     BlockValues<true> vg(f.G), vd(f.D), vh(f.H);
     PetscScalar* va[3] = {vg.a, vd.a, vh.a};
@@ -190,6 +229,8 @@ void FactorAssembly::assemble(const BridgeNetwork& bridges, const FlowEval& e, d
       const PetscScalar* v[3] = {row_.g.data(), row_.d.data(), row_.h.data()};
       for (std::size_t k = 0; k < n; ++k) {
         const Pos p = pos[k];
+        if (p == kSkip)
+          continue;
         for (int m = 0; m < 3; ++m) {
           if (p >= 0)
             va[m][p] += v[m][k];

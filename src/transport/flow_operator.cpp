@@ -13,12 +13,16 @@
 
 namespace wetpack::transport {
 
-MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
+MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g,
+                            const std::vector<std::uint8_t>& keep) {
   const PetscInt n = static_cast<PetscInt>(g.n_owned);
   const PetscInt lo = g.row_begin, hi = g.row_begin + n;
+  const auto kept = [&](int f) { return keep.empty() || keep[static_cast<std::size_t>(f)]; };
   std::vector<PetscInt> d_nnz(g.n_owned, 1), o_nnz(g.n_owned, 0);
   for (std::size_t i = 0; i < g.n_owned; ++i)
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      if (!kept(f))
+        continue;
       const PetscInt c = g.row[g.face_cell[f]];
       (c >= lo && c < hi ? d_nnz[i] : o_nnz[i]) += 1;
     }
@@ -32,7 +36,8 @@ MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g) {
     const PetscInt r = g.row[i];
     cols.assign(1, r);
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-      cols.push_back(g.row[g.face_cell[f]]);
+      if (kept(f))
+        cols.push_back(g.row[g.face_cell[f]]);
     zeros.assign(cols.size(), 0.0);
     WP_PETSC(MatSetValues(A, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(),
                           INSERT_VALUES));
@@ -85,9 +90,10 @@ void FlowEval::assign_values(const FlowEval& e) {
   derivatives = false;
 }
 
-JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph)
-    : G(face_graph_matrix(comm, graph)), D(face_graph_matrix(comm, graph)),
-      H(face_graph_matrix(comm, graph)) {}
+JacobianFactors::JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph,
+                                 const std::vector<std::uint8_t>& keep)
+    : G(face_graph_matrix(comm, graph, keep)), D(face_graph_matrix(comm, graph, keep)),
+      H(face_graph_matrix(comm, graph, keep)) {}
 
 FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
                            const water::WaterParams& water, const TransportParams& params)

@@ -140,23 +140,25 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   if (params_.jacobian == "direct" && ranks > 1)
     throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
   const bool direct = params_.jacobian != "product" && ranks == 1;
-  std::vector<std::uint8_t> keep; // J's faces (empty: all)
+  // With frozen grains a face whose gap rules out a bridge never holds one, so its entries of
+  // G, D and H are zero whatever the water: J's pattern leaves them out (formable), in either
+  // assembly.
+  const bool formable = params_.jacobian_pattern == "formable";
+  std::vector<std::uint8_t> keep; // J's faces (with formable)
+  if (formable) {
+    keep.assign(graph.n_faces(), 0);
+    for (std::size_t f = 0; f < graph.n_faces(); ++f)
+      keep[f] = state_->bridges().can_form(f) ? 1 : 0;
+  }
   {
     EventScope e(ev_pattern);
     if (direct) {
       // The direct assembly writes J's values itself and needs no factor matrices: J's pattern
       // is made from the graph (the same as MatMatMult's, checked by the direct-assembly
       // test), without G, D, H and the product's own data.
-      // With frozen grains a face whose gap rules out a bridge never holds one, so its entries
-      // of G, D and H are zero whatever the water: J's pattern leaves them out (formable).
-      if (params_.jacobian_pattern == "formable") {
-        keep.assign(graph.n_faces(), 0);
-        for (std::size_t f = 0; f < graph.n_faces(); ++f)
-          keep[f] = state_->bridges().can_form(f) ? 1 : 0;
-      }
       J_ = two_hop_matrix(comm_, graph, keep);
     } else {
-      factors_ = std::make_unique<JacobianFactors>(comm_, graph);
+      factors_ = std::make_unique<JacobianFactors>(comm_, graph, keep);
       J_ = product_matrix(*factors_);
     }
   }
@@ -165,7 +167,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     if (direct) {
       direct_ = std::make_unique<DirectJacobian>(graph, J_, keep);
     } else {
-      factor_assembly_ = std::make_unique<FactorAssembly>(*op_, *factors_, J_);
+      factor_assembly_ =
+          std::make_unique<FactorAssembly>(*op_, *factors_, J_, formable ? &keep : nullptr);
     }
   }
   if (params_.pc_matrix == "faces")

@@ -37,9 +37,13 @@ void FlowProblem::restore_state(const TransportState& state, bool keep_reference
   set_predictor(cells.last_change, s.last_dt);
   // J's formable pattern holds the faces this run could form a bridge on; a restored bridge
   // elsewhere (a state written with a larger -bridge_formation_gap) is a bad combination of
-  // inputs, refused before any step (one rank: the direct assembly's).
-  if (direct_) {
-    const std::size_t outside = direct_->bridges_outside(state_->bridges());
+  // inputs, refused before any step (on every rank).
+  if (params_.jacobian_pattern == "formable") {
+    long outside =
+        static_cast<long>(direct_            ? direct_->bridges_outside(state_->bridges())
+                          : factor_assembly_ ? factor_assembly_->bridges_outside(state_->bridges())
+                                             : 0);
+    MPI_Allreduce(MPI_IN_PLACE, &outside, 1, MPI_LONG, MPI_SUM, comm_);
     if (outside > 0)
       throw InputError("option -transport_jacobian_pattern formable: restored bridges sit on " +
                        std::to_string(outside) +

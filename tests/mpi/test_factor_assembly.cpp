@@ -4,6 +4,8 @@
 // water states in a row (the second overwrites the first), with and without gravity.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -12,6 +14,7 @@
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/transport/factor_assembly.hpp"
 #include "wetpack/transport/flow_operator.hpp"
+#include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/water_state.hpp"
 
 using namespace wetpack;
@@ -86,4 +89,75 @@ TEST_CASE("factor assembly: G, D, H and J bit for bit those of MatSetValues and 
       CHECK(norm > 1.0);
     }
   }
+}
+
+TEST_CASE("factor assembly: the formable pattern leaves out only J's zeros on every rank",
+          "[mpi][factor_assembly]") {
+  // The product form on the faces a bridge can reach (-transport_jacobian_pattern formable):
+  // J holds J's entries of the full pattern bit for bit, what it leaves out is 0, and the same
+  // steps land on the same water to the Newton tolerance.
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  const geometry::Box box = test::lattice_box();
+  water::WaterParams wp;
+  transport::TransportParams tp;
+  tp.rho_g = 1e-3;
+  tp.jacobian = "product";
+  transport::TransportParams tp_all = tp, tp_formable = tp;
+  tp_all.jacobian_pattern = "all";
+  tp_formable.jacobian_pattern = "formable";
+  const auto g = test::tessellate_lattice(comm, box, 0.1);
+  transport::FlowProblem all(comm, g, wp, tp_all), formable(comm, g, wp, tp_formable);
+  test::start(all, *g);
+  test::start(formable, *g);
+  // J of both at the same state: the same committed state (no step accepted yet), at its water.
+  REQUIRE(all.try_step(2.0).converged);
+  all.reject();
+  REQUIRE(formable.try_step(2.0).converged);
+  formable.reject();
+  Mat Ja = nullptr, Jf = nullptr;
+  WP_PETSC(SNESGetJacobian(all.snes(), &Ja, nullptr, nullptr, nullptr));
+  WP_PETSC(SNESGetJacobian(formable.snes(), &Jf, nullptr, nullptr, nullptr));
+  all.form_jacobian(all.water(), Ja, Ja);
+  formable.form_jacobian(all.water(), Jf, Jf);
+  long counts[4] = {0, 0, 0, 0}; // wrong, kept, dropped, dropped nonzero
+  PetscInt r0 = 0, r1 = 0;
+  WP_PETSC(MatGetOwnershipRange(Ja, &r0, &r1));
+  for (PetscInt r = r0; r < r1; ++r) {
+    PetscInt na = 0, nf = 0;
+    const PetscInt *ca = nullptr, *cf = nullptr;
+    const PetscScalar *va = nullptr, *vf = nullptr;
+    WP_PETSC(MatGetRow(Ja, r, &na, &ca, &va));
+    WP_PETSC(MatGetRow(Jf, r, &nf, &cf, &vf));
+    PetscInt k = 0;
+    for (PetscInt q = 0; q < na; ++q) {
+      if (k < nf && cf[k] == ca[q]) {
+        counts[0] += va[q] == vf[k] ? 0 : 1;
+        ++counts[1];
+        ++k;
+      } else {
+        ++counts[2];
+        counts[3] += va[q] != 0.0 ? 1 : 0;
+      }
+    }
+    counts[0] += k == nf ? 0 : 1;
+    WP_PETSC(MatRestoreRow(Jf, r, &nf, &cf, &vf));
+    WP_PETSC(MatRestoreRow(Ja, r, &na, &ca, &va));
+  }
+  MPI_Allreduce(MPI_IN_PLACE, counts, 4, MPI_LONG, MPI_SUM, comm);
+  CHECK(counts[0] == 0);
+  CHECK(counts[3] == 0);
+  CHECK(counts[2] > counts[1] / 10); // a real reduction
+  for (int k = 0; k < 3; ++k) {
+    const auto ra = all.try_step(2.0), rf = formable.try_step(2.0);
+    REQUIRE(ra.converged);
+    REQUIRE(rf.converged);
+    all.accept();
+    formable.accept();
+  }
+  const auto Va = test::owned_water(all), Vf = test::owned_water(formable);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < Va.size(); ++i)
+    worst = std::max(worst, std::abs(Vf[i] - Va[i]) / Va[i]);
+  MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, comm);
+  CHECK(worst < 1e-9);
 }

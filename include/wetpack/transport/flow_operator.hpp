@@ -61,15 +61,19 @@ struct FlowEval {
   void assign_values(const FlowEval& e);
 };
 
-/// A matrix on the face graph (row i: i and its face neighbours), preallocated exactly and
-/// filled with structural zeros so products and colourings see the whole pattern.
-MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g);
+/// A matrix on the face graph (row i: i and its face neighbours through the faces `keep` holds,
+/// every face when it is empty), preallocated exactly and filled with structural zeros so
+/// products and colourings see the whole pattern.
+MatHandle face_graph_matrix(MPI_Comm comm, const geometry::CellGraph& g,
+                            const std::vector<std::uint8_t>& keep = {});
 
 /// The factors G, D, H of the product-form Jacobian on the face graph (exact preallocation).
 struct JacobianFactors {
   MatHandle G, D, H;
-  /// Three matrices with the face-graph pattern of `graph`, filled with structural zeros.
-  JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph);
+  /// Three matrices with the face-graph pattern of `graph` (through the faces `keep` holds),
+  /// filled with structural zeros.
+  JacobianFactors(MPI_Comm comm, const geometry::CellGraph& graph,
+                  const std::vector<std::uint8_t>& keep = {});
 };
 
 class FlowOperator {
