@@ -92,7 +92,7 @@ TransportParams read_transport_params(OptionReader& opts) {
                   "directly into J (one rank; the same numbers); auto: direct on one rank");
   p.jacobian_pattern = opts.choice(
       "transport_jacobian_pattern", "auto", {"auto", "formable", "all"},
-      "pattern of J with the direct assembly: the faces whose gap allows a bridge (formable; "
+      "pattern of J: the faces whose gap allows a bridge (formable; "
       "the other faces' entries stay zero while the grains are frozen), every face (all), or "
       "auto: formable with frozen grains, all with moving ones");
   p.pc_reuse = opts.real(

@@ -37,7 +37,7 @@ struct TransportParams {
   /// Assembly of J = I − Δt (G·D + H): "product" (matrices G, D, H and MatMatMult), "direct"
   /// (into J's values, one rank only; bit for bit the product's), "auto" (direct on one rank).
   std::string jacobian = "auto";
-  /// J's pattern with the direct assembly: "formable" (the faces whose gap allows a bridge,
+  /// J's pattern (either assembly): "formable" (the faces whose gap allows a bridge,
   /// fixed while the grains are frozen: the other faces' entries are zero whatever the water)
   /// or "all" (every face: what moving grains need, as their gaps change and bridges are
   /// carried onto new faces). The option's default "auto" is resolved by the application:
