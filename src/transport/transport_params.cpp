@@ -100,7 +100,8 @@ TransportParams read_transport_params(OptionReader& opts) {
       "reuse the preconditioner across the Newton iterations of a step (built at its first) "
       "until a linear solve needs more than this many times the Krylov iterations of the first "
       "one after its set-up (0: rebuilt every Newton iteration, or as "
-      "-flow_snes_lag_preconditioner says)",
+      "-flow_snes_lag_preconditioner says; a direct solve, -flow_ksp_type preonly, is rebuilt "
+      "every Newton iteration)",
       Range::non_negative());
   p.pc_matrix = opts.choice(
       "transport_pc_matrix", d.pc_matrix, {"full", "faces"},
