@@ -273,6 +273,8 @@ def plot(rows, path, case, which):
     for r in rows:
         if r["method"] not in methods:
             methods.append(r["method"])
+    # The default first (solid, thick, first in the legend), whatever order the merge left.
+    methods.sort(key=lambda m: m != DEFAULT)
     finite = [r["loop_error"] for r in rows if isinstance(r["loop_error"], float) and math.isfinite(r["loop_error"])
               and r["loop_error"] > 0]
     emin = min(finite) if finite else 1e-4
@@ -285,7 +287,7 @@ def plot(rows, path, case, which):
         if pts:
             ax.plot([max(p[0], 1e-7) * 100 for p in pts], [p[1] for p in pts], marker=markers[k % len(markers)],
                     color=colours[(2 * k) % 20 if k < 10 else (2 * k + 1) % 20],
-                    ls="-" if m == rows[0]["method"] else "--", lw=2.2 if "default" in m else 1.0, label=m)
+                    ls="-" if m == methods[0] else "--", lw=2.2 if "default" in m else 1.0, label=m)
         fails = [r for r in rows if r["method"] == m and r["status"] != 0]
         for r in fails:
             ax.annotate("%s dt %s: failed at t = %.3g" % (m, r.get("dt_explicit") or r.get("dt_max"), float(r.get("t_end") or 0)),
