@@ -34,8 +34,6 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J,
     for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
       cols.push_back(graph.row[graph.face_cell[f]]);
       kept.push_back(keep.empty() || keep[static_cast<std::size_t>(f)] ? 1 : 0);
-      if (!kept.back())
-        left_out_.push_back(f);
     }
     sorted.clear();
     for (std::size_t k = 0; k < cols.size(); ++k)
@@ -120,21 +118,10 @@ DirectJacobian::DirectJacobian(const geometry::CellGraph& graph, Mat J,
   fcell_.shrink_to_fit();
 }
 
-std::size_t DirectJacobian::bridges_outside(const BridgeNetwork& bridges) const {
-  std::size_t n = 0;
-  for (const int f : left_out_)
-    n += bridges.active(static_cast<std::size_t>(f)) ? 1 : 0;
-  return n;
-}
-
 void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridges,
                               const FlowEval& e, double dt, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const std::size_t n = graph_.n_owned;
-  if (const std::size_t outside = bridges_outside(bridges); outside > 0)
-    throw RunError(std::to_string(outside) +
-                   " faces hold a bridge although their gap rules out forming one, outside the "
-                   "Jacobian's pattern: rerun with -transport_jacobian_pattern all");
   // The factors on the face-graph pattern, added in assemble_factors' order from zero.
   std::fill(gv_.begin(), gv_.end(), 0.0);
   std::fill(dv_.begin(), dv_.end(), 0.0);

@@ -143,7 +143,7 @@ PetscInt block_columns(Mat B) {
 
 FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f, Mat J,
                                const std::vector<std::uint8_t>* keep)
-    : masked_(keep != nullptr), op_(op) {
+    : op_(op) {
   const geometry::CellGraph& g = op.graph();
   // G, D and H share one pattern (face_graph_matrix): the positions of G serve all three.
   const Blocks bg = blocks(f.G);
@@ -164,7 +164,6 @@ FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f,
       }
       // A left-out face: its zeros go to its cell's entry when another face kept it, else
       // nowhere (a zero left out of a sum changes no sum).
-      left_out_.push_back(k);
       insert_.push_back(find_position(bg, ga, go, nBg, r, g.row[g.face_cell[k]], kSkip));
     }
     insert_ptr_[i + 1] = insert_.size();
@@ -190,27 +189,10 @@ FactorAssembly::FactorAssembly(const FlowOperator& op, const JacobianFactors& f,
     restore(bj.B, jo);
 }
 
-std::size_t FactorAssembly::bridges_outside(const BridgeNetwork& bridges) const {
-  std::size_t n = 0;
-  for (const int f : left_out_)
-    n += bridges.active(static_cast<std::size_t>(f)) ? 1 : 0;
-  return n;
-}
-
 void FactorAssembly::assemble(const BridgeNetwork& bridges, const FlowEval& e, double dt,
                               JacobianFactors& f, Mat J, NonfiniteRecord& record,
                               TestFault::Kind fault) {
   const geometry::CellGraph& g = op_.graph();
-  if (masked_) {
-    // Collective (every rank assembles its rows): all ranks refuse together.
-    long outside = static_cast<long>(bridges_outside(bridges));
-    MPI_Allreduce(MPI_IN_PLACE, &outside, 1, MPI_LONG, MPI_SUM,
-                  PetscObjectComm(reinterpret_cast<PetscObject>(J)));
-    if (outside > 0)
-      throw RunError(std::to_string(outside) +
-                     " faces hold a bridge although their gap rules out forming one, outside the "
-                     "Jacobian's pattern: rerun with -transport_jacobian_pattern all");
-  }
   {
     BlockValues<true> vg(f.G), vd(f.D), vh(f.H);
     PetscScalar* va[3] = {vg.a, vd.a, vh.a};

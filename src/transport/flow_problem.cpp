@@ -144,7 +144,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   // G, D and H are zero whatever the water: J's pattern leaves them out (formable), in either
   // assembly.
   const bool formable = params_.jacobian_pattern == "formable";
-  std::vector<std::uint8_t> keep; // J's faces (with formable)
+  std::vector<std::uint8_t>& keep = pattern_faces_; // J's faces (with formable)
+  keep.clear();
   if (formable) {
     keep.assign(graph.n_faces(), 0);
     for (std::size_t f = 0; f < graph.n_faces(); ++f)
@@ -561,7 +562,23 @@ int FlowProblem::refresh_face_geometry() {
   // The committed state's evaluation at the new gaps (the diagnostics' cache, values only).
   const int changed = state_->update_topology(diagnostics_->committed().bridges);
   scratch_key_.valid = false;
+  // Moved grains may bring a bridge onto a face J's formable pattern left out (the pattern is
+  // the tessellation's; `auto` keeps every face for moving grains).
+  if (const long outside = bridges_outside_pattern(); outside > 0)
+    throw InputError("option -transport_jacobian_pattern formable: " + std::to_string(outside) +
+                     " faces hold a bridge after the grains moved, outside the Jacobian's "
+                     "pattern; use -transport_jacobian_pattern all with moving grains");
   return changed;
+}
+
+long FlowProblem::bridges_outside_pattern() const {
+  long outside = 0;
+  if (params_.jacobian_pattern != "formable")
+    return 0; // every face (the same answer on every rank: no reduction)
+  for (std::size_t f = 0; f < pattern_faces_.size(); ++f)
+    outside += !pattern_faces_[f] && state_->bridges().active(f) ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &outside, 1, MPI_LONG, MPI_SUM, comm_);
+  return outside;
 }
 
 void FlowProblem::accept() {

@@ -35,21 +35,13 @@ void FlowProblem::restore_state(const TransportState& state, bool keep_reference
   if (keep_references)
     state_->bridges_for_restore().restore_directed(bridges, true);
   set_predictor(cells.last_change, s.last_dt);
-  // J's formable pattern holds the faces this run could form a bridge on; a restored bridge
-  // elsewhere (a state written with a larger -bridge_formation_gap) is a bad combination of
-  // inputs, refused before any step (on every rank).
-  if (params_.jacobian_pattern == "formable") {
-    long outside =
-        static_cast<long>(direct_            ? direct_->bridges_outside(state_->bridges())
-                          : factor_assembly_ ? factor_assembly_->bridges_outside(state_->bridges())
-                                             : 0);
-    MPI_Allreduce(MPI_IN_PLACE, &outside, 1, MPI_LONG, MPI_SUM, comm_);
-    if (outside > 0)
-      throw InputError("option -transport_jacobian_pattern formable: restored bridges sit on " +
-                       std::to_string(outside) +
-                       " faces whose gap rules out forming one with this run's "
-                       "-bridge_formation_gap; use -transport_jacobian_pattern all");
-  }
+  // A restored bridge outside J's formable pattern (a state written with a larger
+  // -bridge_formation_gap) is a bad combination of inputs, refused before any step.
+  if (const long outside = bridges_outside_pattern(); outside > 0)
+    throw InputError("option -transport_jacobian_pattern formable: restored bridges sit on " +
+                     std::to_string(outside) +
+                     " faces whose gap rules out forming one with this run's "
+                     "-bridge_formation_gap; use -transport_jacobian_pattern all");
 }
 
 namespace {

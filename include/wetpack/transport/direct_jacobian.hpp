@@ -29,9 +29,9 @@ class DirectJacobian {
 public:
   /// The positions for `graph` (one rank: no ghost cells) in J, a SeqAIJ matrix with the
   /// pattern of the product G·D on the face graph (what FlowProblem's J has) through the faces
-  /// `keep` holds (all when it is empty). A face left out must never hold a bridge: its G, D
-  /// and H entries are then zero, and assemble() refuses a state where one does. Not owned:
-  /// graph.
+  /// `keep` holds (all when it is empty). A face left out must never hold a bridge (its G, D
+  /// and H entries are then zero; FlowProblem checks it where bridges can appear outside the
+  /// pattern). Not owned: graph.
   DirectJacobian(const geometry::CellGraph& graph, Mat J,
                  const std::vector<std::uint8_t>& keep = {});
 
@@ -40,10 +40,6 @@ public:
   void assemble(const FlowOperator& op, const BridgeNetwork& bridges, const FlowEval& e, double dt,
                 Mat J, NonfiniteRecord& record, TestFault::Kind fault = TestFault::Kind::None);
 
-  /// Active bridges on faces outside the pattern (0 in any state reached by forming bridges
-  /// on the graph it was made for; assemble() refuses a state where it is not).
-  std::size_t bridges_outside(const BridgeNetwork& bridges) const;
-
 private:
   const geometry::CellGraph& graph_; // not owned
   // The face-graph pattern of G, D and H: per row sorted unique columns (local cells).
@@ -51,7 +47,6 @@ private:
   /// per row and inserted column (1 + degree): its entry in fcell_, or fcell_.size() (a slot
   /// past the pattern that takes a left-out face's zeros)
   std::vector<int> insert_;
-  std::vector<int> left_out_; ///< faces outside the pattern (checked to hold no bridge)
   std::vector<int> insert_ptr_;
   std::vector<double> gv_, dv_, hv_; ///< values of G, D, H on the face-graph pattern
   // In J's value array: every product term in the summation order, every H entry, diagonals.

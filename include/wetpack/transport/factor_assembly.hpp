@@ -26,12 +26,10 @@ public:
   /// Positions for `f` (three matrices of the face-graph pattern of `graph`, through the faces
   /// `*keep` holds: all without it) and for the product matrix J = G·D (its pattern as
   /// MatMatMult made it). A face left out must never hold a bridge (its entries are then
-  /// zero); assemble() then checks, collectively, that none does. Not owned: graph, op.
+  /// zero; FlowProblem checks it where bridges can appear outside the pattern). Not owned:
+  /// graph, op.
   FactorAssembly(const FlowOperator& op, const JacobianFactors& f, Mat J,
                  const std::vector<std::uint8_t>* keep = nullptr);
-
-  /// Active bridges on this rank's faces outside the pattern (not reduced over ranks).
-  std::size_t bridges_outside(const BridgeNetwork& bridges) const;
 
   /// G, D, H at evaluation `e` (assemble_factors' numbers), then J = I − Δt (G·D + H).
   void assemble(const BridgeNetwork& bridges, const FlowEval& e, double dt, JacobianFactors& f,
@@ -43,8 +41,6 @@ private:
   using Pos = std::int64_t;
   /// The place of a left-out face's entry when its column is not in the pattern: skipped.
   static constexpr Pos kSkip = std::numeric_limits<Pos>::min();
-  std::vector<int> left_out_; ///< faces outside the pattern (checked to hold no bridge)
-  bool masked_ = false;       ///< made with a `keep` (on every rank alike)
   static Pos find(Mat Ad, Mat Ao, const PetscInt* garray, PetscInt cstart, PetscInt cend,
                   PetscInt local_row, PetscInt col);
   const FlowOperator& op_;

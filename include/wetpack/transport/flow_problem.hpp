@@ -205,7 +205,13 @@ private:
   std::unique_ptr<WaterState> state_;
   std::unique_ptr<FlowDiagnostics> diagnostics_;
   std::unique_ptr<JacobianFactors> factors_; ///< G, D, H of the product form (empty with direct_)
-  std::unique_ptr<DirectJacobian> direct_;   ///< set when J is assembled directly (one rank)
+  /// With -transport_jacobian_pattern formable: per face, whether J's pattern holds it (the
+  /// faces whose gap allowed a bridge at bind); empty otherwise.
+  std::vector<std::uint8_t> pattern_faces_;
+  /// Active bridges on faces outside J's pattern, over all ranks (collective; 0 without the
+  /// formable pattern).
+  long bridges_outside_pattern() const;
+  std::unique_ptr<DirectJacobian> direct_;          ///< set when J is assembled directly (one rank)
   std::unique_ptr<FactorAssembly> factor_assembly_; ///< else: the product form's assembly
   MatHandle J_;                                     ///< the product-form Jacobian (solver's matrix)
   MatHandle P_; ///< the face-graph preconditioning matrix (-transport_pc_matrix faces*) or empty
