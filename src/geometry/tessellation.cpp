@@ -205,6 +205,17 @@ void build_faces(MPI_Comm comm, const GrainView& grains, const Box& box, const P
   for (std::size_t i = 0; i < n_owned; ++i)
     cell_of_gid[grains.id[i]] = static_cast<int>(i);
   g.face_begin.assign(1, 0);
+  g.face_begin.reserve(n_owned + 1);
+  // The face arrays are sized once (grown by push_back they held up to twice their faces for
+  // the whole run: 0.6 kB per grain).
+  std::size_t n_faces = 0;
+  for (std::size_t i = 0; i < n_owned; ++i)
+    n_faces += faces[i].size();
+  g.face_cell.reserve(n_faces);
+  g.face_area.reserve(n_faces);
+  g.face_distance.reserve(n_faces);
+  g.face_normal.reserve(n_faces);
+  g.face_cut.reserve(n_faces);
   std::string duplicate;
   for (std::size_t i = 0; i < n_owned; ++i) {
     std::sort(faces[i].begin(), faces[i].end(), [&](const Face& a, const Face& b) {

@@ -40,6 +40,7 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
     box_start_ = sample.box();
     coupling_->drop_ghosts();
     coupling_.reset();
+    p.shrink_to_fit(); // the DEM ghosts' room (up to the owned grains again) is freed too
     return;
   }
   mark_start();

@@ -83,6 +83,12 @@ io::Checkpoint make_checkpoint(MPI_Comm comm, const Sample& sample, transport::F
   c.header = header_of(comm, sample, flow, stepper, controller, counters);
   transport::TransportState s = flow.state();
   c.grains = {std::move(s.gid), std::move(s.water), std::move(s.last_change)};
+  // Sized once: a snapshot's transient arrays set the run's peak memory when they grow by
+  // doubling.
+  c.faces.i.reserve(s.bridges.size());
+  c.faces.j.reserve(s.bridges.size());
+  c.faces.theta.reserve(s.bridges.size());
+  c.faces.V_ref.reserve(s.bridges.size());
   for (const auto& b : s.bridges) {
     c.faces.i.push_back(b.gid_i);
     c.faces.j.push_back(b.gid_j);

@@ -664,6 +664,7 @@ void Sample::tessellate() {
     summary_.tess_halo = halo;
     summary_.rank_grid = decomp_->grid().str();
     grains_.clear_ghosts();
+    grains_.shrink_to_fit(); // the ghosts' room is not needed until the next tessellation
   }
   summary_.seconds_tessellation = seconds_since(t0);
   graph_ = std::move(graph);

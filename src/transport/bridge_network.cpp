@@ -305,6 +305,7 @@ void BridgeNetwork::restore(std::span<const BridgeRecord> records) {
 
 std::vector<DirectedBridge> BridgeNetwork::directed_state() const {
   std::vector<DirectedBridge> out;
+  out.reserve(active_faces_.size());
   for (std::size_t f = 0; f < active_.size(); ++f)
     if (active_[f])
       out.push_back(

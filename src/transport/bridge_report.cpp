@@ -16,6 +16,13 @@ BridgeReport bridge_report(FlowProblem& flow) {
   r.sigma_air.resize(9 * n);
   r.sigma_cap_mean.resize(n);
   r.sigma_air_mean.resize(n);
+  // Sized once (each bridge once, as counted_faces lists them): grown by doubling, the report
+  // of a snapshot set the run's peak memory.
+  const std::size_t n_bridges = net.counted_faces().size();
+  for (auto* v : {&r.gap, &r.V, &r.theta, &r.F, &r.A})
+    v->reserve(n_bridges);
+  r.i.reserve(n_bridges);
+  r.j.reserve(n_bridges);
   std::vector<water::StressBridge> sb;
   for (std::size_t c = 0; c < n; ++c) {
     sb.clear();

@@ -59,6 +59,22 @@ struct Particles final : parallel::GrainRecords {
   /// Drops all ghost entries (keeps owned ones and their history).
   void clear_ghosts() { resize(n_owned); }
 
+  /// Frees every per-grain array's spare capacity (ghosts appended for a tessellation, or a
+  /// tiling's growth by push_back, leave up to twice the owned grains allocated).
+  void shrink_to_fit() {
+    id.shrink_to_fit();
+    x.shrink_to_fit();
+    v.shrink_to_fit();
+    omega.shrink_to_fit();
+    force.shrink_to_fit();
+    torque.shrink_to_fit();
+    radius.shrink_to_fit();
+    mass.shrink_to_fit();
+    springs.shrink_to_fit();
+    bonds.shrink_to_fit();
+    rolls.shrink_to_fit();
+  }
+
   /// Resizes every per-grain array to n entries (new entries default-initialised).
   void resize(std::size_t n) {
     id.resize(n);
