@@ -289,30 +289,35 @@ void RunRecorder::on_turn(const StepRecord& r) {
 void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
   char label[96];
   std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.phase), r.cycle, S_stage);
-  const transport::BridgeReport rep = transport::bridge_report(flow_);
-  const auto& g = flow_.graph();
-  // Each rank writes its own rows into the shared file (nothing gathered on one rank).
-  const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
-  const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
-  if (rank_ == 0) {
-    io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
-    io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
+  flow_.release_scratch(); // its room holds the stage's report and rows
+  {
+    // The report and the rows are freed before the snapshot below makes its own report: both
+    // alive at once set the run's peak memory.
+    const transport::BridgeReport rep = transport::bridge_report(flow_);
+    const auto& g = flow_.graph();
+    // Each rank writes its own rows into the shared file (nothing gathered on one rank).
+    const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
+    const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
+    if (rank_ == 0) {
+      io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
+      io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
+    }
+    std::string rows;
+    char line[160];
+    for (std::size_t b = 0; b < rep.i.size(); ++b) {
+      std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]),
+                    rep.V[b], rep.F[b]);
+      rows += line;
+    }
+    io::write_rank_blocks(comm_, bridges, "theta_deg,V,F\n", rows);
+    rows.clear();
+    for (std::size_t i = 0; i < g.n_owned; ++i) {
+      std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i],
+                    rep.psi[i], rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
+      rows += line;
+    }
+    io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
   }
-  std::string rows;
-  char line[160];
-  for (std::size_t b = 0; b < rep.i.size(); ++b) {
-    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b],
-                  rep.F[b]);
-    rows += line;
-  }
-  io::write_rank_blocks(comm_, bridges, "theta_deg,V,F\n", rows);
-  rows.clear();
-  for (std::size_t i = 0; i < g.n_owned; ++i) {
-    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i],
-                  rep.psi[i], rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
-    rows += line;
-  }
-  io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
   if (stage_index_)
     stage_index_->write_row({std::string(label), std::string(phase_name(r.phase)),
                              std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});
@@ -380,6 +385,7 @@ void RunRecorder::write_geometry_if_new() {
 
 std::string RunRecorder::snapshot(const std::string& tag) {
   StageGuard stage(log_stage("Output"));
+  flow_.release_scratch(); // its room holds this snapshot's report and checkpoint
   write_geometry_if_new();
   char name[64];
   std::snprintf(name, sizeof name, "state_%04d.h5", n_snapshots_++);

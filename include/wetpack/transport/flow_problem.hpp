@@ -114,6 +114,15 @@ public:
   /// (changes no state: its Jacobian goes to a matrix of its own).
   double explicit_stability_limit();
 
+  /// Frees the solver callbacks' evaluation (values and derivatives, about 1.4 kB per grain)
+  /// until the next residual sizes it again. Between steps it holds nothing the next step
+  /// reads (its key is invalid after every trial), so outputs call this first: their
+  /// transient arrays then fit in its room instead of adding to the run's peak memory.
+  void release_scratch() {
+    scratch_ = FlowEval{};
+    scratch_key_ = ScratchKey{};
+  }
+
   /// Read-only views of the committed state.
   FlowDiagnostics& diagnostics() { return *diagnostics_; }
   SampleState sample_state() { return diagnostics_->sample_state(); }
