@@ -30,6 +30,7 @@ void write_header(H5File& f, const CheckpointHeader& h) {
   f.write_attribute("/", "stalled_steps", h.stalled_steps);
   f.write_attribute("/", "inflow_cumulative", h.inflow_cumulative);
   f.write_attribute("/", "predictor_dt", h.predictor_dt);
+  f.write_attribute("/", "load_rate_volume", h.load_rate_volume);
   f.write_attribute("/", "n_grains", h.n_grains);
   f.write_attribute("/", "packing_key", h.packing_key);
   f.write_attribute("/", "packing_origin", h.packing_origin);
@@ -302,6 +303,8 @@ CheckpointHeader read_checkpoint_header(H5File& f) {
   h.stalled_steps = static_cast<int>(integer("stalled_steps"));
   h.inflow_cumulative = real("inflow_cumulative");
   h.predictor_dt = real("predictor_dt");
+  if (f.has_attribute("/", "load_rate_volume")) // absent before it was stored: recomputed
+    h.load_rate_volume = real("load_rate_volume");
   h.n_grains = integer("n_grains");
   h.packing_key = f.read_string_attribute("/", "packing_key");
   h.packing_origin = f.read_string_attribute("/", "packing_origin");

@@ -70,6 +70,8 @@ void check_scalars(H5File& f, const std::string& path) {
   real("predictor_dt", [](double v) { return std::isfinite(v) && v >= 0.0; });
   real("inflow_cumulative", [](double v) { return std::isfinite(v); });
   real("recorder_path", [](double v) { return std::isfinite(v) && v >= 0.0; });
+  if (f.has_attribute("/", "load_rate_volume")) // absent in snapshots written before it
+    real("load_rate_volume", [](double v) { return std::isfinite(v) && v >= 0.0; });
   for (const char* c :
        {"steps", "failures", "stalled_steps", "recorder_steps", "recorder_snapshots",
         "stat_bridge_steps", "stat_outside_calibration", "stat_area_fallbacks"})

@@ -418,6 +418,7 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put_int("retessellations", retessellations_);
   put_int("settle_substeps", settle_substeps_);
   put_int("overfilled_cells", overfilled_cells_);
+  put_int("moved_bridge_changes", moved_bridge_changes_);
   put_int("last_substeps", last_substeps_);
   put_int("servo_phase", coupling_->servo_phase());
 }
@@ -516,6 +517,9 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
   retessellations_ = get_int("retessellations");
   settle_substeps_ = get_int("settle_substeps");
   overfilled_cells_ = get_int("overfilled_cells");
+  // Absent in snapshots written before it was kept (a continuation then counts from 0).
+  moved_bridge_changes_ =
+      f.has_attribute(md::kGroup, "moved_bridge_changes") ? get_int("moved_bridge_changes") : 0;
   last_substeps_ = get_int("last_substeps");
   {
     StageGuard stage(log_stage("DEM"));

@@ -51,6 +51,7 @@ io::CheckpointHeader header_of(MPI_Comm comm, const Sample& sample, transport::F
   h.direction = transport::sign(cs.phase);
   h.cycle = cs.cycle;
   h.stalled_steps = cs.stalled;
+  h.load_rate_volume = cs.rate_volume;
   h.inflow_cumulative = flow.inflow_cumulative();
   h.predictor_dt = flow.predictor_dt();
   h.n_grains = flow.graph().n_global;
@@ -127,6 +128,7 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   cs.phase = transport::phase_of_sign(h.direction);
   cs.cycle = h.cycle;
   cs.stalled = h.stalled_steps;
+  cs.rate_volume = h.load_rate_volume;
   controller.set_state(cs);
   controller.set_records(unflatten(c.records));
   controller.apply_loading(); // before the predictor: a change of loading drops it

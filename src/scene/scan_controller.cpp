@@ -171,8 +171,9 @@ void ScanController::apply_loading() {
     L.psi_reservoir = state_.phase == transport::Phase::Wetting ? params_.psi_wet : params_.psi_dry;
   } else {
     L.mode = transport::Loading::Mode::Homogeneous;
-    const auto s = flow_.sample_state();
-    L.rate = params_.rate * s.void_volume;
+    if (!(state_.rate_volume > 0.0))
+      state_.rate_volume = params_.rate * flow_.sample_state().void_volume;
+    L.rate = state_.rate_volume;
   }
   flow_.set_loading(L);
   state_now_valid_ = false; // the boundary rate depends on the loading
@@ -281,6 +282,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
       auto st = stepper_.state();
       st.dt = std::min(st.dt, params_.dt_after_turn);
       stepper_.set_state(st);
+      state_.rate_volume = 0.0; // the new branch's rate, from the void volume now
       apply_loading();
       continue;
     }

@@ -163,6 +163,17 @@ def main(argv):
                   + (f", first {diff[0]}" if diff else ""))
             if diff or len(pairs) < 5 or len(ra) - start[0] != len(rb):
                 failures.append("the continued coupled run is not the uninterrupted one")
+        # The run's mechanics summary (relaxations, DEM steps, re-tessellations, settling,
+        # displacements, overfilled cells, bridges changed by motion) carries on from the
+        # snapshot: the continuation ends with the uninterrupted run's line.
+        lines = []
+        for d in (argv[2], argv[3]):
+            with open(os.path.join(d, "run.log")) as f:
+                lines.append([l.strip() for l in f if l.startswith("# mechanics:")])
+        print(f"restart: mechanics summary {'equal' if lines[0] == lines[1] else 'differs'}: "
+              f"{lines[1][-1] if lines[1] else '(none)'}")
+        if not lines[0] or lines[0] != lines[1]:
+            failures.append("the continuation's mechanics summary is not the uninterrupted run's")
     elif mode == "ranks":
         b = rows(argv[3])
         psi_tol, pos_tol = float(argv[4]), float(argv[5])

@@ -96,6 +96,19 @@ set_tests_properties(scene_drying_check PROPERTIES FIXTURES_REQUIRED scene_dryin
 add_test(NAME scene_collapse_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/scene_collapse 0.02 1e-3 5000 --zz)
 set_tests_properties(scene_collapse_check PROPERTIES FIXTURES_REQUIRED scene_collapse LABELS slow)
+# The collapse scene continued from its S_r 0.5 stage snapshot: every column and the mechanics
+# summary (bridges ruptured or formed by the motion included: 4 in the whole run) as in the
+# uninterrupted run. Slow (about 15 s).
+add_test(NAME scene_collapse_restart
+  COMMAND ${WP} -options_file ${CMAKE_SOURCE_DIR}/inputs/collapse.opts ${SMALL} -mech_stress_tol 1e-3
+          -mech_ke_threshold 1e-11 -initial_state ${RD}/scene_collapse/snapshots/state_0001.h5
+          -output_dir ${RD}/scene_collapse_b)
+set_tests_properties(scene_collapse_restart PROPERTIES FIXTURES_REQUIRED scene_collapse
+  FIXTURES_SETUP scene_collapse_b LABELS slow ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 900)
+add_test(NAME scene_collapse_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/scene_collapse ${RD}/scene_collapse_b)
+set_tests_properties(scene_collapse_restart_check PROPERTIES
+  FIXTURES_REQUIRED "scene_collapse;scene_collapse_b" LABELS slow)
 
 # The dynamic mode (the DEM follows the hydraulic clock) on the same loop as
 # mech_quasistatic_run: within 0.1 % of the frozen loop (measured 0.061 %; 0.154 % before the

@@ -103,6 +103,9 @@ struct CheckpointHeader {
   std::int64_t stat_bridge_steps = 0, stat_outside_calibration = 0, stat_area_fallbacks = 0;
   std::int64_t recorder_steps = 0, recorder_snapshots = 0;
   double recorder_path = 0.0;
+  /// Homogeneous loading: the branch's source [volume/time] (ControllerState::rate_volume; 0
+  /// in snapshots written before it was stored, and for other loadings).
+  double load_rate_volume = 0.0;
 };
 
 /// Per-grain restart values of this rank (owned grains, in the order of /grains/id).

@@ -56,6 +56,11 @@ struct ControllerState {
   transport::Phase phase = transport::Phase::Wetting;
   int cycle = 0;
   int stalled = 0; ///< successive steps without a change of S_r (the run stops after 200)
+  /// Homogeneous loading: the branch's source [volume/time], -load_rate times the sample's void
+  /// volume when the branch began (0: not set yet; the next apply_loading sets it). Moving
+  /// grains change the void volume; the branch keeps its rate, and a restart takes it from the
+  /// snapshot instead of the void volume it starts with.
+  double rate_volume = 0.0;
 };
 
 /// A wetting and a drainage branch, each as (S_r, ψ̄) points in the order they were visited.

@@ -52,6 +52,8 @@ CASES = [
          pattern=r"attribute time = nan is out of range", check=no_packing_built),
     dict(name="state_negative_dt", args=STATE, setup=edited(("attr", "dt", "-0.5")),
          pattern=r"attribute dt = -0\.5 is out of range"),
+    dict(name="state_negative_load_rate", args=STATE, setup=edited(("attr", "load_rate_volume", "-1")),
+         pattern=r"attribute load_rate_volume = -1 is out of range"),
     dict(name="state_angle_out_of_range", args=STATE, setup=edited(("data", "/bridges/theta", 0, "2.5")),
          pattern=r"contact angle of bridge \d+-\d+ = 2\.5 rad lies outside this run's \[0\.087\d*, 1\.047\d*\]"),
     # Each bridge is stored once; the flag restoring its reverse face must be 0 or 1.
