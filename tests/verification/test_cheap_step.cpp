@@ -346,3 +346,68 @@ TEST_CASE("values-only evaluations are the full evaluations bit for bit",
   CHECK(bad == 0);
   CHECK(zero_bad == 0);
 }
+
+TEST_CASE("a released scratch evaluation changes no step: outputs may free it between steps",
+          "[transport][verification]") {
+  // The outputs free the solver callbacks' evaluation before a snapshot (release_scratch), so
+  // that their transient arrays fit in its room. The next residual sizes it again: a problem
+  // that releases it after every accepted step follows the one that keeps it bit for bit,
+  // implicit and explicit, with and without the authors' limiters (their water field lives in
+  // the scratch), through steps with bridge ruptures and formations.
+  geometry::Box box;
+  auto g = test::lattice_graph(4, 4, 5, 43, box);
+  for (const bool limits : {false, true}) {
+    for (const std::string scheme : {"implicit", "explicit"}) {
+      INFO("scheme " << scheme << " limiters " << limits);
+      water::WaterParams wp;
+      transport::TransportParams tp;
+      tp.scheme = scheme;
+      if (limits) {
+        wp.angle_driver = water::AngleDriver::Pair;
+        wp.rupture = water::RuptureRule::Authors;
+        wp.s_rc = 0.95;
+        tp.limits.on = true;
+      }
+      FlowProblem keep(MPI_COMM_SELF, g, wp, tp), release(MPI_COMM_SELF, g, wp, tp);
+      const auto V0 = test::random_saturation_water(g, 0.02, 0.3, 47);
+      transport::Loading L = loading_of("homogeneous");
+      L.rate = 0.002;
+      for (FlowProblem* f : {&keep, &release}) {
+        f->set_water(V0, true);
+        f->set_loading(L);
+      }
+      const double dt = scheme == "implicit" ? 1.0 : 0.05;
+      const int steps = scheme == "implicit" ? 20 : 400;
+      long long bridges_first = -1, bridges_last = -1;
+      std::size_t bad = 0;
+      for (int k = 0; k < steps; ++k) {
+        for (FlowProblem* f : {&keep, &release}) {
+          const auto r = scheme == "implicit" ? f->try_step(dt) : f->try_explicit_step(dt);
+          REQUIRE(r.converged);
+          f->accept();
+        }
+        release.release_scratch();
+        const auto a = keep.sample_state(), b = release.sample_state();
+        for (const auto& [x, y] : {std::pair{a.water, b.water},
+                                   {a.psi, b.psi},
+                                   {a.sum_F_ell, b.sum_F_ell},
+                                   {a.boundary_rate, b.boundary_rate}})
+          bad += same_bits(x, y) ? 0 : 1;
+        bad += a.bridges == b.bridges ? 0 : 1;
+        std::vector<double> S1, p1, u1, S2, p2, u2;
+        keep.cell_fields(S1, p1, u1);
+        release.cell_fields(S2, p2, u2);
+        for (std::size_t i = 0; i < S1.size(); ++i)
+          bad += (same_bits(S1[i], S2[i]) && same_bits(p1[i], p2[i]) && same_bits(u1[i], u2[i]))
+                     ? 0
+                     : 1;
+        if (bridges_first < 0)
+          bridges_first = a.bridges;
+        bridges_last = a.bridges;
+      }
+      INFO("bridges " << bridges_first << " -> " << bridges_last);
+      CHECK(bridges_first != bridges_last); // the run went through topology changes
+      CHECK(bad == 0);
+    }
+  }
+}
