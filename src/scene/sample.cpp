@@ -97,7 +97,7 @@ void check_memory(MPI_Comm comm, std::int64_t n_grains) {
     std::snprintf(
         line, sizeof line,
         "option -packing_n %lld: the run needs about %s on this node (%.0f bytes per grain, "
-        "measured, on %d of %d ranks) but only %s is available; use at most about %.3g "
+        "estimated, on %d of %d ranks) but only %s is available; use at most about %.3g "
         "grains here, or more nodes",
         static_cast<long long>(n_grains), gigabytes(need).c_str(), kBytesPerGrain, here, size,
         gigabytes(have).c_str(), std::floor(fit));

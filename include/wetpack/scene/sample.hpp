@@ -66,12 +66,14 @@ struct SampleOptions {
 /// estimated memory (kBytesPerGrain) exceeds the memory available on a node.
 SampleOptions read_sample_options(OptionReader& opts);
 
-/// Peak resident memory of a scan run per grain [bytes]: the peak per added grain of the
-/// scaling study (benchmarks/scaling.py, one rank, 11.6–11.8 kB from 20 000 to 1.28M grains;
-/// the 1.28M-grain loop peaked at 15.1 GB, this estimate gives 15.0 GB). It was 8130 from
-/// untiled 2500- and 20 000-grain runs of an older build, which underestimated large runs.
-/// Generating the packing alone (-run dry) needs about a fifth of it.
-inline constexpr double kBytesPerGrain = 11700.0;
+/// Peak resident memory of a scan run per grain [bytes], with a margin: the scaling study
+/// (benchmarks/scaling.py, 24 Dec) measures 8.2 kB per added grain on one rank (the 1.28M-grain
+/// run 10.06 GB, its full 0.1–0.9 loop 10.7 GB: this estimate gives 12.8 GB) and 8.7–9.4 kB per
+/// grain in all on two ranks; runs with moving grains keep J's full pattern (71 instead of 41
+/// entries per row in J and its factor, about 0.7 kB more). It was 11 700 before the
+/// eleventh session's memory work and 8130 from untiled runs of an older build, which
+/// underestimated large runs. Generating the packing alone (-run dry) needs about a quarter.
+inline constexpr double kBytesPerGrain = 10000.0;
 /// The fixed part of that fit: memory of one rank before its grains (PETSc, MPI, HDF5) [bytes].
 inline constexpr double kBytesPerRank = 51.0e6;
 

@@ -116,5 +116,5 @@ CASES = [
          allow_new=["out", "out/*", "out/*/*"], pattern=r"/dev/full: cannot write: " + SPACE),
     # A sample far beyond this machine's memory is refused at once with the estimate.
     dict(name="memory_estimate", args=["-packing_n", "100000000", "-quiet", "-output_dir", "{tmp}/out"],
-         pattern=r"option -packing_n 100000000: the run needs about 1170\.\d GB .*11700 bytes per grain.* available"),
+         pattern=r"option -packing_n 100000000: the run needs about 1000\.\d GB .*10000 bytes per grain.* available"),
 ]
