@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstring>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -60,6 +61,62 @@ transport::Loading loading_of(const std::string& name) {
     L.phase = transport::Phase::Drainage;
   }
   return L;
+}
+
+/// Two problems stepped side by side from the same water under homogeneous drainage (rate
+/// 0.002; implicit Δt 1 for 20 steps, explicit Δt 0.05 for 400); `between` runs on the second
+/// after every accepted step. `bad` counts the values of the committed states (sample numbers,
+/// cell fields, every face's bridge) that differ in any bit.
+struct PairRun {
+  std::size_t bad = 0;
+  long long bridges_first = -1, bridges_last = -1;
+};
+PairRun step_pair(const geometry::CellGraph& g, const water::WaterParams& wp,
+                  const transport::TransportParams& tp,
+                  const std::function<void(FlowProblem&)>& between) {
+  FlowProblem one(MPI_COMM_SELF, g, wp, tp), two(MPI_COMM_SELF, g, wp, tp);
+  const auto V0 = test::random_saturation_water(g, 0.02, 0.3, 47);
+  transport::Loading L = loading_of("homogeneous");
+  L.rate = 0.002;
+  for (FlowProblem* f : {&one, &two}) {
+    f->set_water(V0, true);
+    f->set_loading(L);
+  }
+  const bool implicit = tp.scheme == "implicit";
+  const double dt = implicit ? 1.0 : 0.05;
+  const int steps = implicit ? 20 : 400;
+  PairRun run;
+  for (int k = 0; k < steps; ++k) {
+    for (FlowProblem* f : {&one, &two}) {
+      const auto r = implicit ? f->try_step(dt) : f->try_explicit_step(dt);
+      REQUIRE(r.converged);
+      f->accept();
+    }
+    between(two);
+    const auto a = one.sample_state(), b = two.sample_state();
+    for (const auto& [x, y] : {std::pair{a.water, b.water},
+                               {a.psi, b.psi},
+                               {a.sum_F_ell, b.sum_F_ell},
+                               {a.boundary_rate, b.boundary_rate}})
+      run.bad += same_bits(x, y) ? 0 : 1;
+    run.bad += a.bridges == b.bridges ? 0 : 1;
+    std::vector<double> S1, p1, u1, S2, p2, u2;
+    one.cell_fields(S1, p1, u1);
+    two.cell_fields(S2, p2, u2);
+    for (std::size_t i = 0; i < S1.size(); ++i)
+      run.bad +=
+          (same_bits(S1[i], S2[i]) && same_bits(p1[i], p2[i]) && same_bits(u1[i], u2[i])) ? 0 : 1;
+    const auto &e1 = one.committed_bridges(), &e2 = two.committed_bridges();
+    for (std::size_t f = 0; f < g.n_faces(); ++f)
+      run.bad += (same_bits(e1.V[f], e2.V[f]) && same_bits(e1.theta[f], e2.theta[f]) &&
+                  same_bits(e1.F[f], e2.F[f]) && same_bits(e1.A[f], e2.A[f]))
+                     ? 0
+                     : 1;
+    if (run.bridges_first < 0)
+      run.bridges_first = a.bridges;
+    run.bridges_last = a.bridges;
+  }
+  return run;
 }
 
 } // namespace
@@ -212,51 +269,11 @@ TEST_CASE("reused evaluations are bit for bit fresh ones", "[transport][verifica
     INFO("scheme " << scheme);
     transport::TransportParams tp;
     tp.scheme = scheme;
-    FlowProblem reuse(MPI_COMM_SELF, g, wp, tp), fresh(MPI_COMM_SELF, g, wp, tp);
-    const auto V0 = test::random_saturation_water(g, 0.02, 0.3, 47);
-    transport::Loading L = loading_of("homogeneous");
-    L.rate = 0.002;
-    for (FlowProblem* f : {&reuse, &fresh}) {
-      f->set_water(V0, true);
-      f->set_loading(L);
-    }
-    const double dt = scheme == "implicit" ? 1.0 : 0.05;
-    const int steps = scheme == "implicit" ? 20 : 400;
-    long long bridges_first = -1, bridges_last = -1;
-    std::size_t bad = 0;
-    for (int k = 0; k < steps; ++k) {
-      for (FlowProblem* f : {&reuse, &fresh}) {
-        const auto r = scheme == "implicit" ? f->try_step(dt) : f->try_explicit_step(dt);
-        REQUIRE(r.converged);
-        f->accept();
-      }
-      fresh.bridges_for_restore(); // a new revision: nothing cached survives
-      const auto a = reuse.sample_state(), b = fresh.sample_state();
-      for (const auto& [x, y] : {std::pair{a.water, b.water},
-                                 {a.psi, b.psi},
-                                 {a.sum_F_ell, b.sum_F_ell},
-                                 {a.boundary_rate, b.boundary_rate}})
-        bad += same_bits(x, y) ? 0 : 1;
-      bad += a.bridges == b.bridges ? 0 : 1;
-      std::vector<double> S1, p1, u1, S2, p2, u2;
-      reuse.cell_fields(S1, p1, u1);
-      fresh.cell_fields(S2, p2, u2);
-      for (std::size_t i = 0; i < S1.size(); ++i)
-        bad +=
-            (same_bits(S1[i], S2[i]) && same_bits(p1[i], p2[i]) && same_bits(u1[i], u2[i])) ? 0 : 1;
-      const auto &e1 = reuse.committed_bridges(), &e2 = fresh.committed_bridges();
-      for (std::size_t f = 0; f < g.n_faces(); ++f)
-        bad += (same_bits(e1.V[f], e2.V[f]) && same_bits(e1.theta[f], e2.theta[f]) &&
-                same_bits(e1.F[f], e2.F[f]) && same_bits(e1.A[f], e2.A[f]))
-                   ? 0
-                   : 1;
-      if (bridges_first < 0)
-        bridges_first = a.bridges;
-      bridges_last = a.bridges;
-    }
-    INFO("bridges " << bridges_first << " -> " << bridges_last);
-    CHECK(bridges_first != bridges_last); // the run went through topology changes
-    CHECK(bad == 0);
+    // A new revision: nothing cached survives.
+    const PairRun run = step_pair(g, wp, tp, [](FlowProblem& f) { f.bridges_for_restore(); });
+    INFO("bridges " << run.bridges_first << " -> " << run.bridges_last);
+    CHECK(run.bridges_first != run.bridges_last); // the run went through topology changes
+    CHECK(run.bad == 0);
   }
 }
 
@@ -368,46 +385,10 @@ TEST_CASE("a released scratch evaluation changes no step: outputs may free it be
         wp.s_rc = 0.95;
         tp.limits.on = true;
       }
-      FlowProblem keep(MPI_COMM_SELF, g, wp, tp), release(MPI_COMM_SELF, g, wp, tp);
-      const auto V0 = test::random_saturation_water(g, 0.02, 0.3, 47);
-      transport::Loading L = loading_of("homogeneous");
-      L.rate = 0.002;
-      for (FlowProblem* f : {&keep, &release}) {
-        f->set_water(V0, true);
-        f->set_loading(L);
-      }
-      const double dt = scheme == "implicit" ? 1.0 : 0.05;
-      const int steps = scheme == "implicit" ? 20 : 400;
-      long long bridges_first = -1, bridges_last = -1;
-      std::size_t bad = 0;
-      for (int k = 0; k < steps; ++k) {
-        for (FlowProblem* f : {&keep, &release}) {
-          const auto r = scheme == "implicit" ? f->try_step(dt) : f->try_explicit_step(dt);
-          REQUIRE(r.converged);
-          f->accept();
-        }
-        release.release_scratch();
-        const auto a = keep.sample_state(), b = release.sample_state();
-        for (const auto& [x, y] : {std::pair{a.water, b.water},
-                                   {a.psi, b.psi},
-                                   {a.sum_F_ell, b.sum_F_ell},
-                                   {a.boundary_rate, b.boundary_rate}})
-          bad += same_bits(x, y) ? 0 : 1;
-        bad += a.bridges == b.bridges ? 0 : 1;
-        std::vector<double> S1, p1, u1, S2, p2, u2;
-        keep.cell_fields(S1, p1, u1);
-        release.cell_fields(S2, p2, u2);
-        for (std::size_t i = 0; i < S1.size(); ++i)
-          bad += (same_bits(S1[i], S2[i]) && same_bits(p1[i], p2[i]) && same_bits(u1[i], u2[i]))
-                     ? 0
-                     : 1;
-        if (bridges_first < 0)
-          bridges_first = a.bridges;
-        bridges_last = a.bridges;
-      }
-      INFO("bridges " << bridges_first << " -> " << bridges_last);
-      CHECK(bridges_first != bridges_last); // the run went through topology changes
-      CHECK(bad == 0);
+      const PairRun run = step_pair(g, wp, tp, [](FlowProblem& f) { f.release_scratch(); });
+      INFO("bridges " << run.bridges_first << " -> " << run.bridges_last);
+      CHECK(run.bridges_first != run.bridges_last); // the run went through topology changes
+      CHECK(run.bad == 0);
     }
   }
 }
