@@ -4,7 +4,8 @@
 // compacted packing run for a fixed number of steps with friction, tangential springs and
 // global damping (the relaxation's settings; its cost per step does not depend on the small
 // residual velocities). Also prints a checksum of the compacted state (bits of x, v, ω, r
-// in id order) so that two builds can be compared for bit-identical packings.
+// in id order) so that two builds can be compared for bit-identical packings, and one of the
+// state after the dense phase.
 // Usage: dem_throughput [N=2500] [seed=1] [dense_steps=4000]. Box 10 x 5 x Lz with Lz from N
 // (MODEL.md §1 shape, widened in y for large N).
 #include <mpi.h>
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count();
     const double cpu_dense = static_cast<double>(std::clock() - c3) / CLOCKS_PER_SEC;
     const DemStats ds = solver.stats(p);
+    const unsigned long long dense_checksum = state_checksum(MPI_COMM_WORLD, p);
     if (rank == 0) {
       std::printf("grains %ld ranks %d box %.3f x %.3f x %.3f seed %lu\n", n, size, box.length.x,
                   box.length.y, box.length.z, seed);
@@ -133,6 +135,7 @@ int main(int argc, char** argv) {
           dense_steps, ds.coordination, t_dense, cpu_dense);
       std::printf("dense throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * dense_steps / t_dense / size, n * dense_steps / cpu_dense / size);
+      std::printf("dense checksum %016llx\n", dense_checksum);
     }
   } catch (const std::exception& e) {
     if (rank == 0)

@@ -4,7 +4,8 @@
 # of N dense Hertz spheres (default 2500; more sizes via N_LIST) on one core, then the dense
 # frictional phase alone (DENSE_STEPS steps, default 4000). Prints particle-steps per second
 # (wall and CPU; the CPU figure is the one to quote on a shared machine) and a checksum of the
-# compacted packing. Target ≥ 1e7 in the dense frictional phase.
+# compacted packing and of the state after the dense phase. Target ≥ 1e7 in the dense
+# frictional phase.
 # With a second build directory (BASE, e.g. a build of the previous revision) both are built
 # (each against the headers of its own source tree, the benchmark source of this one) and
 # run alternately in the same invocation, so before/after share the machine's load, and
@@ -35,7 +36,7 @@ compile "$build" "$build/dem_throughput"
 [ -z "$base" ] || compile "$base" "$base/dem_throughput"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 csv=$out/dem_throughput.csv
-echo "build,grains,steps,protocol_wall,protocol_cpu,dense_wall,dense_cpu,checksum,load1" > "$csv"
+echo "build,grains,steps,protocol_wall,protocol_cpu,dense_wall,dense_cpu,checksum,dense_checksum,load1" > "$csv"
 run() {  # label exe n
   log=$(mpiexec -n 1 "$2" "$3" 1 "${DENSE_STEPS:-4000}")
   echo "$log" | sed "s/^/[$1] /"
@@ -45,7 +46,8 @@ run() {  # label exe n
     /^throughput/ { pw = $2; pc = $7; gsub(/[()]/, "", pc) }
     /^checksum/ { cs = $2 }
     /^dense throughput/ { dw = $3; dc = $8 }
-    END { printf "%s,%d,%d,%s,%s,%s,%s,%s,%s\n", b, n, steps, pw, pc, dw, dc, cs, load }' >> "$csv"
+    /^dense checksum/ { dcs = $3 }
+    END { printf "%s,%d,%d,%s,%s,%s,%s,%s,%s,%s\n", b, n, steps, pw, pc, dw, dc, cs, dcs, load }' >> "$csv"
 }
 for n in ${N_LIST:-2500}; do
   [ -z "$base" ] || run base "$base/dem_throughput" "$n"

@@ -1,6 +1,8 @@
 // Explicit DEM of dry spheres: velocity Verlet for translation and rotation (solid spheres,
-// I = 2/5 m R²), contact forces from contact_law.hpp (newton off: every owner evaluates its
-// own side of each pair), optional Cundall global damping and gravity, and a hook through
+// I = 2/5 m R²), contact forces from contact_law.hpp (every owner sums its own side of each
+// pair in neighbour-id order; a pair of two grains owned by one rank without a periodic image
+// is evaluated once and its mirror entry written negated, bit-identical to evaluating both
+// sides: see compute_forces), optional Cundall global damping and gravity, and a hook through
 // which later models (capillary bridges, air pressure) add forces.
 //
 // Step n → n+1:  v += dt/2 F/m,  ω += dt/2 T/I,  x += dt v,  (rebuild | refresh ghosts),
@@ -167,6 +169,22 @@ public:
   const NeighborList& neighbor_list() const { return list_; }
   std::int64_t n_rebuilds() const { return n_rebuilds_; }
   std::int64_t n_steps() const { return n_steps_; }
+  /// Pair-once evaluation of owned pairs without a periodic image (default on; see
+  /// compute_forces). Off, every side evaluates its own entry; the results are bit-identical
+  /// (verification test `pair-once contact evaluation …`).
+  void set_pair_once(bool on) { pair_once_ = on; }
+  /// Counts since construction: contacts summed (entries in contact), contacts evaluated, and
+  /// mirror entries that evolved their own spring (a pair's two springs differed).
+  struct ContactCounts {
+    std::int64_t touching = 0, evaluated = 0, own_mirror_springs = 0;
+  };
+  const ContactCounts& contact_counts() const { return counts_; }
+  /// Contacts evaluated side by side in the force loop: 1 (scalar), 2 (SSE2) or 4 (AVX2,
+  /// where the CPU has it); the default is the widest available. Every width gives the same
+  /// bits (verification test `pair-once contact evaluation …`).
+  static int max_vector_width();
+  void set_vector_width(int width); ///< clamped to [1, max_vector_width()]
+  int vector_width() const { return vector_width_; }
 
   /// Uses the bonds held in p.bonds (they migrate with their grain) with `law`. `range`
   /// [length] is the largest gap at which a bond can still pull (the ghost halo grows by it);
@@ -212,15 +230,40 @@ public:
 private:
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
-  void kick(Particles& p) const;             // half-step velocity update from F, T
-  void load_springs(const Particles& p);     // p.springs → per-entry arrays after a build
-  void resolve_bonds(const Particles& p);    // bonds → partner entries after a build
-  void bond_forces_into(const Particles& p); // bond pass of compute_forces
-  bool size_moment_history();                // rolling/twisting history sized to the list
+  void kick(Particles& p, bool drift = false) const; // v, ω half step from F, T (then x)
+  void load_springs(const Particles& p);             // p.springs → per-entry arrays after a build
+  void resolve_bonds(const Particles& p);            // bonds → partner entries after a build
+  void find_mirrors(const Particles& p);             // mirror_ after a build
+  /// Scratch of compute_forces' passes 2 and 3: one block of contacts to evaluate, in L1.
+  struct ContactBlock {
+    static constexpr std::size_t size = 64;
+    const std::uint32_t* work = nullptr; ///< its entries (a slice of work_)
+    std::size_t n = 0;                   ///< how many (≤ size)
+    alignas(32) double r2[size], sum_r[size], r_star[size], m_star[size];         ///< 2a
+    alignas(32) double f_n[size], stiffness[size], inv_dist[size], damping[size]; ///< 2b
+    Vec3 d[size]; ///< x_j + image − x_i (2a)
+  };
+  std::size_t contact_tests(const Particles& p, const std::int32_t* mirror); // pass 1
+  void evaluate_contacts(const Particles& p, std::size_t n_work, const std::int32_t* mirror,
+                         const double* cap);                     // passes 2, 3
+  void sum_contacts(Particles& p, bool moments, bool damp_here); // pass 4
+  void normal_x1(ContactBlock& b, std::size_t c) const;          // pass 2b
+  std::size_t normal_x2(ContactBlock& b, std::size_t c) const;   // pass 2b, SSE2
+  std::size_t normal_x4(ContactBlock& b) const;                  // pass 2b, AVX2
+  void contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
+                  const double* cap, const Particles& p); // pass 3, one contact
+  void springs_x2(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
+                  const Particles& p); // pass 3, two contacts (SSE2)
+  void springs_x4(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
+                  const Particles& p); // pass 3, four contacts (AVX2)
+  void mirror_spring(std::size_t m, const Vec3& nrm, const Vec3& v_rel, double v_n, double k_t,
+                     double f_el, double rj); // a mirror's own spring
+  void bond_forces_into(const Particles& p);  // bond pass of compute_forces
+  bool size_moment_history();                 // rolling/twisting history sized to the list
   Vec3 moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
-                   std::size_t n_touch);           // pass 3 of compute_forces for grain i
-  void add_extra_forces_and_damping(Particles& p); // tail of compute_forces
-  void remove_mean_velocity(Particles& p) const;   // zero_momentum_: after a step
+                   std::size_t n_touch); // pass 3 of compute_forces for grain i
+  void add_extra_forces_and_damping(Particles& p, bool damped); // tail of compute_forces
+  void remove_mean_velocity(Particles& p) const;                // zero_momentum_: after a step
 
   geometry::Box box_;
   parallel::Decomposition& decomp_; // not owned
@@ -232,18 +275,34 @@ private:
   ContactModel model_;
   NeighborList list_;
   double dt_ = 0.0;
+  int vector_width_ = 1; ///< contacts side by side in the force loop (1, 2 or 4)
   double radius_scale_ = 1.0;
   double r_max_ = 0.0; ///< global largest stored radius [length]
   bool frozen_ = false;
   std::int64_t n_rebuilds_ = 0, n_steps_ = 0;
   // Per list entry, valid from one rebuild to the next.
-  std::vector<Vec3> spring_;             ///< tangential spring of entry k [length]
-  std::vector<std::uint8_t> has_spring_; ///< entry k was in contact at the last evaluation
-  std::vector<double> m_star_;           ///< reduced mass of entry k [mass]
-  std::vector<double> r_star_;           ///< reduced radius of entry k at r_star_scale_ [length]
-  double r_star_scale_ = -1.0;           ///< radius scale r_star_ was computed at
-  bool springs_in_list_ = false;         ///< per-entry springs are newer than p.springs
-  std::vector<std::uint32_t> touching_;  ///< scratch: entries of one grain in contact
+  std::vector<Vec3> spring_;               ///< tangential spring of entry k [length]
+  std::vector<std::uint8_t> has_spring_;   ///< entry k was in contact at the last evaluation
+  std::vector<double> m_star_;             ///< reduced mass of entry k [mass]
+  std::vector<double> r_star_;             ///< reduced radius of entry k at r_star_scale_ [length]
+  double r_star_scale_ = -1.0;             ///< radius scale r_star_ was computed at
+  bool springs_in_list_ = false;           ///< per-entry springs are newer than p.springs
+  std::vector<std::uint32_t> touching_;    ///< scratch: entries in contact, grain by grain
+  std::vector<std::size_t> touch_off_;     ///< scratch: grain i's in touching_[off[i], off[i+1])
+  std::vector<std::uint32_t> work_;        ///< scratch: entries this rank evaluates
+  std::vector<std::uint32_t> entry_owner_; ///< owned grain of entry k (this build)
+  std::vector<std::uint32_t> rel_touch_;   ///< scratch: one grain's touching entries, relative
+  std::vector<Vec3> work_d_;         ///< scratch: x_j + image − x_i of each evaluated contact
+  std::vector<double> work_sq_;      ///< scratch: pass 2's five arrays over the evaluated contacts
+  std::vector<std::int32_t> mirror_; ///< entry of the same owned pair seen from j (−1: none)
+  std::vector<std::uint32_t> evaluated_;   ///< entries evaluated here with pair-once (build)
+  std::vector<std::uint8_t> evaluates_;    ///< per entry: evaluated here with pair-once (build)
+  std::vector<std::uint32_t> mirror_slot_; ///< per entry: its mirror, or n_pairs (build)
+  std::vector<std::uint8_t> inside_;       ///< scratch: per entry (+ spare): in contact
+  std::vector<Vec3> entry_f_, entry_t_, entry_q_; ///< per entry: F_n n, F_t, torque (last eval)
+  bool pair_once_ = true;                         ///< evaluate mirrored pairs once
+  ContactCounts counts_;
+  ContactBlock block_;
   std::vector<Vec3> force_add_;
   // Bonds (set_bonds) of p.bonds, resolved at every rebuild.
   BondLaw bond_law_;
