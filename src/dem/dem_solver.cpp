@@ -317,23 +317,32 @@ void DemSolver::store_springs(Particles& p) const {
   }
 }
 
-void DemSolver::kick(Particles& p, bool drift) const {
+void DemSolver::kick(Particles& p, bool drift) {
   const double h = 0.5 * dt_;
+  // h/m and h/(0.4 m r r) per grain: computed by the step's first kick, reused by its second
+  // when no rebuild has reordered the grains in between (dt, radii and masses do not change
+  // within a step).
+  const bool reuse = !drift && kick_rebuilds_ == n_rebuilds_ && kick_q_.size() == 2 * p.n_owned;
+  if (!reuse)
+    kick_q_.resize(2 * p.n_owned);
+  double* __restrict q = kick_q_.data();
   for (std::size_t i = 0; i < p.n_owned; ++i) {
-    const double r = p.radius[i] * radius_scale_;
-#if defined(__SSE2__)
-    // h/m and h/(0.4 m r r) in one division (each lane the scalar quotient)
-    alignas(16) double q[2];
-    _mm_store_pd(q, _mm_div_pd(_mm_set1_pd(h), _mm_set_pd(0.4 * p.mass[i] * r * r, p.mass[i])));
-    p.v[i] += q[0] * p.force[i];
-    p.omega[i] += q[1] * p.torque[i];
+    if (!reuse) {
+      const double r = p.radius[i] * radius_scale_;
+#if defined(__SSE2__) // both quotients in one division (each lane the scalar quotient)
+      _mm_storeu_pd(q + 2 * i,
+                    _mm_div_pd(_mm_set1_pd(h), _mm_set_pd(0.4 * p.mass[i] * r * r, p.mass[i])));
 #else
-    p.v[i] += (h / p.mass[i]) * p.force[i];
-    p.omega[i] += (h / (0.4 * p.mass[i] * r * r)) * p.torque[i];
+      q[2 * i] = h / p.mass[i];
+      q[2 * i + 1] = h / (0.4 * p.mass[i] * r * r);
 #endif
+    }
+    p.v[i] += q[2 * i] * p.force[i];
+    p.omega[i] += q[2 * i + 1] * p.torque[i];
     if (drift)
       p.x[i] += dt_ * p.v[i];
   }
+  kick_rebuilds_ = drift ? n_rebuilds_ : -1; // valid for the second kick of this step only
 }
 
 void DemSolver::step(Particles& p) {
@@ -395,10 +404,11 @@ void DemSolver::compute_forces(Particles& p) {
   // own evaluation) and the moment pass (per-side histories) keep both sides.
   const bool once = pair_once_ && !cap && !moments && mirror_.size() == list_.n_pairs();
   const std::int32_t* mirror = once ? mirror_.data() : nullptr;
-  entry_f_.resize(list_.n_pairs());
+  // One entry more than the list: the summing pass reads each entry as four doubles.
+  entry_f_.resize(list_.n_pairs() + 1);
   if (spring) {
-    entry_t_.resize(list_.n_pairs());
-    entry_q_.resize(list_.n_pairs());
+    entry_t_.resize(list_.n_pairs() + 1);
+    entry_q_.resize(list_.n_pairs() + 1);
   }
   const std::size_t n_work = contact_tests(p, mirror);
   evaluate_contacts(p, n_work, mirror, cap);
@@ -637,8 +647,13 @@ void DemSolver::sum_contacts(Particles& p, bool moments, bool damp_here) {
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     Vec3 f{}, t{};
     const std::size_t c_begin = touch_off_[i], c_end = touch_off_[i + 1];
+#if defined(WETPACK_DEM_AVX2)
+    if (spring && vector_width_ >= 4) {
+      sum_springs_x4(touch + c_begin, c_end - c_begin, f, t);
+    } else
+#endif
 #if defined(__SSE2__)
-    if (spring) { // x and y in one register, z alone: the same sums component by component
+        if (spring) { // x and y in one register, z alone: the same sums component by component
       __m128d fxy = _mm_setzero_pd(), txy = _mm_setzero_pd();
       double fz = 0.0, tz = 0.0;
       for (std::size_t c = c_begin; c < c_end; ++c) {
@@ -971,10 +986,20 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
   }
   std::uint8_t* has = has_spring_.data();
   Vec3* hist = spring_.data();
+  // odd: is_negation(hist[m], hist[k]) for the four lanes at once (bitwise, as integers).
+  const Vec3 none{};
+  const V4 xm = load4(m[0] >= 0 ? hist[m[0]] : none, m[1] >= 0 ? hist[m[1]] : none,
+                      m[2] >= 0 ? hist[m[2]] : none, m[3] >= 0 ? hist[m[3]] : none);
+  const V4 xk_neg = negate4(load4(hist[k[0]], hist[k[1]], hist[k[2]], hist[k[3]]));
+  const __m256i eq = _mm256_and_si256(
+      _mm256_and_si256(
+          _mm256_cmpeq_epi64(_mm256_castpd_si256(xm.x), _mm256_castpd_si256(xk_neg.x)),
+          _mm256_cmpeq_epi64(_mm256_castpd_si256(xm.y), _mm256_castpd_si256(xk_neg.y))),
+      _mm256_cmpeq_epi64(_mm256_castpd_si256(xm.z), _mm256_castpd_si256(xk_neg.z)));
+  const int negated = _mm256_movemask_pd(_mm256_castsi256_pd(eq));
   bool odd[4];
   for (int l = 0; l < 4; ++l)
-    odd[l] =
-        m[l] >= 0 && has[m[l]] == has[k[l]] && (!has[k[l]] || is_negation(hist[m[l]], hist[k[l]]));
+    odd[l] = m[l] >= 0 && has[m[l]] == has[k[l]] && (!has[k[l]] || ((negated >> l) & 1));
   const __m256d k_t =
       _mm256_mul_pd(_mm256_set1_pd(model_.params.kt_over_kn), _mm256_loadu_pd(stiffv + c));
   const V4 xi = load4(hist[k[0]], hist[k[1]], hist[k[2]], hist[k[3]]);
@@ -1045,6 +1070,22 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
                     Vec3{b_vx[l], b_vy[l], b_vz[l]}, b_vn[l], b_kt[l], b_fel[l], b_rj[l]);
     }
   }
+}
+// sum_contacts' sums of one grain with x, y, z (and the next entry's x, ignored) in one
+// register: the same operations component by component.
+void DemSolver::sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& f, Vec3& t) const {
+  __m256d fv = _mm256_setzero_pd(), tv = _mm256_setzero_pd();
+  const Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
+  for (std::size_t c = 0; c < n; ++c) {
+    const std::size_t k = touch[c];
+    fv = _mm256_add_pd(_mm256_sub_pd(fv, _mm256_loadu_pd(&EF[k].x)), _mm256_loadu_pd(&ET[k].x));
+    tv = _mm256_add_pd(tv, _mm256_loadu_pd(&EQ[k].x));
+  }
+  alignas(32) double a[4], b[4];
+  _mm256_store_pd(a, fv);
+  _mm256_store_pd(b, tv);
+  f = {a[0], a[1], a[2]};
+  t = {b[0], b[1], b[2]};
 }
 #pragma GCC pop_options
 #endif

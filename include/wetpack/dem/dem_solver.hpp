@@ -230,10 +230,10 @@ public:
 private:
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
-  void kick(Particles& p, bool drift = false) const; // v, ω half step from F, T (then x)
-  void load_springs(const Particles& p);             // p.springs → per-entry arrays after a build
-  void resolve_bonds(const Particles& p);            // bonds → partner entries after a build
-  void find_mirrors(const Particles& p);             // mirror_ after a build
+  void kick(Particles& p, bool drift = false); // v, ω half step from F, T (then x)
+  void load_springs(const Particles& p);       // p.springs → per-entry arrays after a build
+  void resolve_bonds(const Particles& p);      // bonds → partner entries after a build
+  void find_mirrors(const Particles& p);       // mirror_ after a build
   /// Scratch of compute_forces' passes 2 and 3: one block of contacts to evaluate, in L1.
   struct ContactBlock {
     static constexpr std::size_t size = 64;
@@ -256,6 +256,8 @@ private:
                   const Particles& p); // pass 3, two contacts (SSE2)
   void springs_x4(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                   const Particles& p); // pass 3, four contacts (AVX2)
+  void sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& f,
+                      Vec3& t) const; // pass 4's sums of one grain (AVX2)
   void mirror_spring(std::size_t m, const Vec3& nrm, const Vec3& v_rel, double v_n, double k_t,
                      double f_el, double rj); // a mirror's own spring
   void bond_forces_into(const Particles& p);  // bond pass of compute_forces
@@ -303,6 +305,8 @@ private:
   bool pair_once_ = true;                         ///< evaluate mirrored pairs once
   ContactCounts counts_;
   ContactBlock block_;
+  std::vector<double> kick_q_;      ///< per grain: h/m, h/I of this step's first kick
+  std::int64_t kick_rebuilds_ = -1; ///< n_rebuilds_ when kick_q_ was made (−1: stale)
   std::vector<Vec3> force_add_;
   // Bonds (set_bonds) of p.bonds, resolved at every rebuild.
   BondLaw bond_law_;
