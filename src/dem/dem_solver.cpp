@@ -373,7 +373,7 @@ void DemSolver::run(Particles& p, std::int64_t n) {
 // The force loop. Every owned grain sums its contacts in its list (neighbour-id) order with
 // the expressions of contact_law.hpp in their order, so the forces are bit for bit those of
 // the plain loop "each grain evaluates each of its contacts" (and so the same on any number
-// of ranks). What makes it fast (24 Dec: 5.3e6 -> 9.0e6 particle-steps/s in the dense phase,
+// of ranks). What makes it fast (24 Dec: 5.2e6 -> 9.2e6 particle-steps/s in the dense phase,
 // benchmarks/dem_throughput.sh; same checksum):
 // - no per-step allocation or merge (springs per list entry), reduced masses and radii once
 //   per build, the diagnostics left to stats();
@@ -1152,7 +1152,7 @@ bool DemSolver::size_moment_history() {
   return moments;
 }
 
-// Pass 3 of the force loop for owned grain i: the rolling and twisting springs over pass 1's
+// The moment pass of sum_contacts for owned grain i: the rolling and twisting springs over pass 1's
 // touching entries (`touch`, offsets from the grain's first entry), in list order; an entry
 // out of contact loses its history. Returns the moment on grain i.
 Vec3 DemSolver::moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,

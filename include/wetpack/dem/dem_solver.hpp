@@ -233,7 +233,7 @@ private:
   void kick(Particles& p, bool drift = false); // v, ω half step from F, T (then x)
   void load_springs(const Particles& p);       // p.springs → per-entry arrays after a build
   void resolve_bonds(const Particles& p);      // bonds → partner entries after a build
-  void find_mirrors(const Particles& p);       // mirror_ after a build
+  void find_mirrors(const Particles& p); // mirrors, owners, the evaluated entries after a build
   /// Scratch of compute_forces' passes 2 and 3: one block of contacts to evaluate, in L1.
   struct ContactBlock {
     static constexpr std::size_t size = 64;
@@ -263,7 +263,7 @@ private:
   void bond_forces_into(const Particles& p);  // bond pass of compute_forces
   bool size_moment_history();                 // rolling/twisting history sized to the list
   Vec3 moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
-                   std::size_t n_touch); // pass 3 of compute_forces for grain i
+                   std::size_t n_touch); // rolling/twisting moments of grain i (sum_contacts)
   void add_extra_forces_and_damping(Particles& p, bool damped); // tail of compute_forces
   void remove_mean_velocity(Particles& p) const;                // zero_momentum_: after a step
 
@@ -294,13 +294,11 @@ private:
   std::vector<std::uint32_t> work_;        ///< scratch: entries this rank evaluates
   std::vector<std::uint32_t> entry_owner_; ///< owned grain of entry k (this build)
   std::vector<std::uint32_t> rel_touch_;   ///< scratch: one grain's touching entries, relative
-  std::vector<Vec3> work_d_;         ///< scratch: x_j + image − x_i of each evaluated contact
-  std::vector<double> work_sq_;      ///< scratch: pass 2's five arrays over the evaluated contacts
-  std::vector<std::int32_t> mirror_; ///< entry of the same owned pair seen from j (−1: none)
-  std::vector<std::uint32_t> evaluated_;   ///< entries evaluated here with pair-once (build)
-  std::vector<std::uint8_t> evaluates_;    ///< per entry: evaluated here with pair-once (build)
-  std::vector<std::uint32_t> mirror_slot_; ///< per entry: its mirror, or n_pairs (build)
-  std::vector<std::uint8_t> inside_;       ///< scratch: per entry (+ spare): in contact
+  std::vector<std::int32_t> mirror_;     ///< entry of the same owned pair seen from j (−1: none)
+  std::vector<std::uint32_t> evaluated_; ///< entries evaluated here with pair-once (build)
+  std::vector<std::uint8_t> evaluates_;  ///< per entry: evaluated here with pair-once (build)
+  std::vector<std::uint32_t> mirror_slot_;        ///< per entry: its mirror, or n_pairs (build)
+  std::vector<std::uint8_t> inside_;              ///< scratch: per entry (+ spare): in contact
   std::vector<Vec3> entry_f_, entry_t_, entry_q_; ///< per entry: F_n n, F_t, torque (last eval)
   bool pair_once_ = true;                         ///< evaluate mirrored pairs once
   ContactCounts counts_;
