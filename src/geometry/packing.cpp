@@ -357,7 +357,8 @@ std::vector<ImportedGrain> read_rows_parallel(MPI_Comm comm, const std::string& 
     const std::size_t n = in.size() / sizeof(ImportedGrain);
     const std::size_t at = grains.size();
     grains.resize(at + n);
-    std::memcpy(static_cast<void*>(grains.data() + at), in.data(), n * sizeof(ImportedGrain));
+    if (n > 0) // memcpy wants non-null pointers, even for no bytes
+      std::memcpy(static_cast<void*>(grains.data() + at), in.data(), n * sizeof(ImportedGrain));
   }
   return grains;
 }

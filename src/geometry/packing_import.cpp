@@ -466,7 +466,8 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
     for (const std::vector<char>& in : exchange_bytes(comm, id_out)) {
       const std::size_t at0 = recs.size(), n = in.size() / sizeof(IdRecord);
       recs.resize(at0 + n);
-      std::memcpy(static_cast<void*>(recs.data() + at0), in.data(), n * sizeof(IdRecord));
+      if (n > 0) // memcpy wants non-null pointers, even for no bytes
+        std::memcpy(static_cast<void*>(recs.data() + at0), in.data(), n * sizeof(IdRecord));
     }
     std::sort(recs.begin(), recs.end(), [](const IdRecord& a, const IdRecord& b) {
       return std::tie(a.snap, a.id, a.line) < std::tie(b.snap, b.id, b.line);
@@ -513,7 +514,9 @@ ParsedPacking read_packing_lammps(MPI_Comm comm, const std::string& path, const 
   for (const std::vector<char>& in : exchange_bytes(comm, to)) {
     const std::size_t at0 = out.grains.size(), n = in.size() / sizeof(ImportedGrain);
     out.grains.resize(at0 + n);
-    std::memcpy(static_cast<void*>(out.grains.data() + at0), in.data(), n * sizeof(ImportedGrain));
+    if (n > 0) // memcpy wants non-null pointers, even for no bytes
+      std::memcpy(static_cast<void*>(out.grains.data() + at0), in.data(),
+                  n * sizeof(ImportedGrain));
   }
   return out;
 }
