@@ -62,6 +62,18 @@ unsigned long long state_checksum(MPI_Comm comm, const Particles& p) {
     }
   return h;
 }
+/// The force loop's pair-once counts, where the solver has them (a base build of an older
+/// revision, compiled from this source by dem_throughput.sh, does not).
+template <class Solver> void print_contact_counts(const Solver& solver) {
+  if constexpr (requires { solver.contact_counts(); }) {
+    const auto& cc = solver.contact_counts();
+    std::printf("dense pair-once: %lld of %lld touching entries evaluated (%.1f %%, rank 0), "
+                "%lld mirrors with their own spring, vector width %d\n",
+                static_cast<long long>(cc.evaluated), static_cast<long long>(cc.touching),
+                cc.touching > 0 ? 100.0 * cc.evaluated / cc.touching : 0.0,
+                static_cast<long long>(cc.own_mirror_springs), solver.vector_width());
+  }
+}
 } // namespace
 
 int main(int argc, char** argv) {
@@ -136,6 +148,7 @@ int main(int argc, char** argv) {
       std::printf("dense throughput %.3e particle-steps/s per rank (wall), %.3e (cpu)\n",
                   n * dense_steps / t_dense / size, n * dense_steps / cpu_dense / size);
       std::printf("dense checksum %016llx\n", dense_checksum);
+      print_contact_counts(solver);
     }
   } catch (const std::exception& e) {
     if (rank == 0)

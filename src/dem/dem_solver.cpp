@@ -591,7 +591,7 @@ std::size_t DemSolver::normal_x2(ContactBlock& b, std::size_t c) const {
 void DemSolver::contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                            const double* cap, const Particles& p) {
   const double s = radius_scale_, dt = dt_;
-  const bool damp = model_.params.damping == DampingModel::viscous && model_.alpha > 0.0;
+  const bool damp = tsuji_damped();
   const bool spring = model_.params.tangential == TangentialModel::spring;
   const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
   std::uint8_t* has = has_spring_.data();
@@ -751,8 +751,11 @@ inline V2 select2(__m128d mask, const V2& a, const V2& b) {
   return {select(mask, a.x, b.x), select(mask, a.y, b.y), select(mask, a.z, b.z)};
 }
 inline __m128d lanes(bool a, bool b) { // all-ones where true
-  const __m128d ones = _mm_castsi128_pd(_mm_set1_epi32(-1));
-  return _mm_and_pd(ones, _mm_castsi128_pd(_mm_set_epi64x(b ? -1 : 0, a ? -1 : 0)));
+  return _mm_castsi128_pd(_mm_set_epi64x(b ? -1 : 0, a ? -1 : 0));
+}
+inline V2 negate2(const V2& a) {
+  const __m128d sign = _mm_set1_pd(-0.0);
+  return {_mm_xor_pd(a.x, sign), _mm_xor_pd(a.y, sign), _mm_xor_pd(a.z, sign)};
 }
 } // namespace
 
@@ -766,7 +769,7 @@ void DemSolver::springs_x2(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* owner = entry_owner_.data();
   const Vec3* dv = b.d;
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
-  const bool damp = model_.params.damping == DampingModel::viscous && model_.alpha > 0.0;
+  const bool damp = tsuji_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
   const double s = radius_scale_;
   const std::uint32_t k0 = wk[c], k1 = wk[c + 1];
@@ -786,11 +789,8 @@ void DemSolver::springs_x2(const ContactBlock& b, std::size_t c, const std::int3
   store2(fc, EF[k0], EF[k1]);
   const std::int32_t m0 = mirror ? mirror[k0] : -1, m1 = mirror ? mirror[k1] : -1;
   Vec3 tmp0, tmp1;
-  if (m0 >= 0 || m1 >= 0) {
-    const __m128d sign = _mm_set1_pd(-0.0);
-    const V2 ng{_mm_xor_pd(fc.x, sign), _mm_xor_pd(fc.y, sign), _mm_xor_pd(fc.z, sign)};
-    store2(ng, m0 >= 0 ? EF[m0] : tmp0, m1 >= 0 ? EF[m1] : tmp1);
-  }
+  if (m0 >= 0 || m1 >= 0)
+    store2(negate2(fc), m0 >= 0 ? EF[m0] : tmp0, m1 >= 0 ? EF[m1] : tmp1);
   std::uint8_t* has = has_spring_.data();
   Vec3* hist = spring_.data();
   const bool odd0 = m0 >= 0 && has[m0] == has[k0] && (!has[k0] || is_negation(hist[m0], hist[k0]));
@@ -829,13 +829,10 @@ void DemSolver::springs_x2(const ContactBlock& b, std::size_t c, const std::int3
   if (m0 < 0 && m1 < 0)
     return;
   const V2 q_j = cross2(scale2(nrm, rj), f);
-  const __m128d sign = _mm_set1_pd(-0.0);
-  const V2 neg_f{_mm_xor_pd(f.x, sign), _mm_xor_pd(f.y, sign), _mm_xor_pd(f.z, sign)};
-  const V2 neg_xi{_mm_xor_pd(xi_t.x, sign), _mm_xor_pd(xi_t.y, sign), _mm_xor_pd(xi_t.z, sign)};
   Vec3 a0, a1, b0, b1, c0, c1;
-  store2(neg_f, a0, a1);
+  store2(negate2(f), a0, a1);
   store2(q_j, b0, b1);
-  store2(neg_xi, c0, c1);
+  store2(negate2(xi_t), c0, c1);
   auto lane = [&](int l, std::int32_t m, bool odd, const Vec3& nf, const Vec3& q, const Vec3& nx) {
     if (odd) {
       ET[m] = nf;
@@ -949,7 +946,7 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* owner = entry_owner_.data();
   const Vec3* dv = b.d;
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
-  const bool damp = model_.params.damping == DampingModel::viscous && model_.alpha > 0.0;
+  const bool damp = tsuji_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
   const double s = radius_scale_;
   std::uint32_t k[4], i[4], j[4];
@@ -990,7 +987,8 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
   const Vec3 none{};
   const V4 xm = load4(m[0] >= 0 ? hist[m[0]] : none, m[1] >= 0 ? hist[m[1]] : none,
                       m[2] >= 0 ? hist[m[2]] : none, m[3] >= 0 ? hist[m[3]] : none);
-  const V4 xk_neg = negate4(load4(hist[k[0]], hist[k[1]], hist[k[2]], hist[k[3]]));
+  const V4 xi = load4(hist[k[0]], hist[k[1]], hist[k[2]], hist[k[3]]); // also rotated below
+  const V4 xk_neg = negate4(xi);
   const __m256i eq = _mm256_and_si256(
       _mm256_and_si256(
           _mm256_cmpeq_epi64(_mm256_castpd_si256(xm.x), _mm256_castpd_si256(xk_neg.x)),
@@ -1002,7 +1000,6 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
     odd[l] = m[l] >= 0 && has[m[l]] == has[k[l]] && (!has[k[l]] || ((negated >> l) & 1));
   const __m256d k_t =
       _mm256_mul_pd(_mm256_set1_pd(model_.params.kt_over_kn), _mm256_loadu_pd(stiffv + c));
-  const V4 xi = load4(hist[k[0]], hist[k[1]], hist[k[2]], hist[k[3]]);
   const __m256d zero = _mm256_setzero_pd();
   const V4 zero3{zero, zero, zero};
   const __m256d len2 = dot4(xi, xi);

@@ -258,6 +258,9 @@ private:
                   const Particles& p); // pass 3, four contacts (AVX2)
   void sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& f,
                       Vec3& t) const; // pass 4's sums of one grain (AVX2)
+  bool tsuji_damped() const {         // the contacts carry Tsuji's viscous damping
+    return model_.params.damping == DampingModel::viscous && model_.alpha > 0.0;
+  }
   void mirror_spring(std::size_t m, const Vec3& nrm, const Vec3& v_rel, double v_n, double k_t,
                      double f_el, double rj); // a mirror's own spring
   void bond_forces_into(const Particles& p);  // bond pass of compute_forces
