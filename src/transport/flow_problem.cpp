@@ -39,66 +39,6 @@ template <class F> void map_owned(Vec in, Vec out, F&& f) {
   WP_PETSC(VecRestoreArrayRead(in, &a));
 }
 
-/// J's pattern on one rank without the factors: the pattern of G·D for G and D on the face
-/// graph with its diagonal (MatMatMult's symbolic product), i.e. row i holds every cell within
-/// two faces of i, through the faces `keep` holds (every face when it is empty). Two passes
-/// over the graph (the row lengths for the preallocation, then the rows), so no copy of the
-/// pattern is held beside the matrix. Zero values, assembled.
-MatHandle two_hop_matrix(MPI_Comm comm, const geometry::CellGraph& g,
-                         const std::vector<std::uint8_t>& keep) {
-  const std::size_t n = g.n_owned;
-  std::vector<int> cell_of_row(n, -1);
-  for (std::size_t i = 0; i < n; ++i)
-    cell_of_row[static_cast<std::size_t>(g.row[i])] = static_cast<int>(i);
-  std::vector<PetscInt> cols;
-  std::vector<char> seen(n, 0);
-  const auto row_columns = [&](std::size_t r) {
-    cols.clear();
-    const auto add = [&](int cell) {
-      const PetscInt c = g.row[static_cast<std::size_t>(cell)];
-      if (!seen[static_cast<std::size_t>(c)]) {
-        seen[static_cast<std::size_t>(c)] = 1;
-        cols.push_back(c);
-      }
-    };
-    const auto kept = [&](int f) { return keep.empty() || keep[static_cast<std::size_t>(f)]; };
-    const auto hop = [&](int j) {
-      add(j);
-      for (int f = g.face_begin[j]; f < g.face_begin[j + 1]; ++f)
-        if (kept(f))
-          add(g.face_cell[f]);
-    };
-    const int i = cell_of_row[r];
-    hop(i);
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
-      if (kept(f))
-        hop(g.face_cell[f]);
-    for (const PetscInt c : cols)
-      seen[static_cast<std::size_t>(c)] = 0;
-  };
-  std::vector<PetscInt> nnz(n);
-  for (std::size_t r = 0; r < n; ++r) {
-    row_columns(r);
-    nnz[r] = static_cast<PetscInt>(cols.size());
-  }
-  MatHandle J;
-  const auto m = static_cast<PetscInt>(n);
-  WP_PETSC(MatCreateSeqAIJ(comm, m, m, 0, nnz.data(), J.out())); // comm: one rank
-  WP_PETSC(MatSetOption(J, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
-  std::vector<PetscScalar> zeros;
-  for (std::size_t r = 0; r < n; ++r) {
-    row_columns(r);
-    std::sort(cols.begin(), cols.end());
-    zeros.assign(cols.size(), 0.0);
-    const auto row = static_cast<PetscInt>(r);
-    WP_PETSC(MatSetValues(J, 1, &row, static_cast<PetscInt>(cols.size()), cols.data(), zeros.data(),
-                          INSERT_VALUES));
-  }
-  WP_PETSC(MatAssemblyBegin(J, MAT_FINAL_ASSEMBLY));
-  WP_PETSC(MatAssemblyEnd(J, MAT_FINAL_ASSEMBLY));
-  return J;
-}
-
 } // namespace
 
 FlowProblem::FlowProblem(MPI_Comm comm, const geometry::CellGraph& graph,
@@ -135,11 +75,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     state_ = std::make_unique<WaterState>(comm_, graph, water_);
     diagnostics_ = std::make_unique<FlowDiagnostics>(comm_, *op_, *state_);
   }
-  int ranks = 1;
-  MPI_Comm_size(comm_, &ranks);
-  if (params_.jacobian == "direct" && ranks > 1)
-    throw InputError("option -transport_jacobian direct needs one rank (use product or auto)");
-  const bool direct = params_.jacobian != "product" && ranks == 1;
+  const bool direct = params_.jacobian != "product";
   // With frozen grains a face whose gap rules out a bridge never holds one, so its entries of
   // G, D and H are zero whatever the water: J's pattern leaves them out (formable), in either
   // assembly.
@@ -155,9 +91,10 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     EventScope e(ev_pattern);
     if (direct) {
       // The direct assembly writes J's values itself and needs no factor matrices: J's pattern
-      // is made from the graph (the same as MatMatMult's, checked by the direct-assembly
-      // test), without G, D, H and the product's own data.
-      J_ = two_hop_matrix(comm_, graph, keep);
+      // is made from the graph and the ghost cells' rows of D (the same as MatMatMult's,
+      // checked by the direct-assembly tests), without G, D, H and the product's own data.
+      direct_ = std::make_unique<DirectJacobian>(comm_, graph, keep);
+      J_ = direct_->matrix();
     } else {
       factors_ = std::make_unique<JacobianFactors>(comm_, graph, keep);
       J_ = product_matrix(*factors_);
@@ -166,7 +103,7 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   {
     EventScope e(ev_assembly); // the positions J's values are written to, either way
     if (direct) {
-      direct_ = std::make_unique<DirectJacobian>(graph, J_, keep);
+      direct_->locate(J_);
     } else {
       factor_assembly_ =
           std::make_unique<FactorAssembly>(*op_, *factors_, J_, formable ? &keep : nullptr);

@@ -89,7 +89,7 @@ TransportParams read_transport_params(OptionReader& opts) {
   p.jacobian =
       opts.choice("transport_jacobian", d.jacobian, {"auto", "product", "direct"},
                   "assembly of the Jacobian: matrices G, D, H and their product, or "
-                  "directly into J (one rank; the same numbers); auto: direct on one rank");
+                  "directly into J (any rank count; one rank: the same numbers); auto: direct");
   p.jacobian_pattern = opts.choice(
       "transport_jacobian_pattern", "auto", {"auto", "formable", "all"},
       "pattern of J: the faces whose gap allows a bridge (formable; "

@@ -1,7 +1,9 @@
 // The product-form factors written straight into their value arrays (FactorAssembly; 1, 2, 3
 // ranks) are bit for bit those of MatSetValues (FlowOperator::assemble_factors) and J bit for
 // bit that of MatMatMult + MatScale + MatAXPY + MatShift (FlowOperator::form_jacobian), at two
-// water states in a row (the second overwrites the first), with and without gravity.
+// water states in a row (the second overwrites the first), with and without gravity; and the
+// direct assembly on every rank (DirectJacobian: the ghost rows of D from their owners) against
+// the product form.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -12,6 +14,7 @@
 #include "support/flow_helpers.hpp"
 #include "support/slab_lattice.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/transport/direct_jacobian.hpp"
 #include "wetpack/transport/factor_assembly.hpp"
 #include "wetpack/transport/flow_operator.hpp"
 #include "wetpack/transport/flow_problem.hpp"
@@ -158,6 +161,177 @@ TEST_CASE("factor assembly: the formable pattern leaves out only J's zeros on ev
   double worst = 0.0;
   for (std::size_t i = 0; i < Va.size(); ++i)
     worst = std::max(worst, std::abs(Vf[i] - Va[i]) / Va[i]);
+  MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, comm);
+  CHECK(worst < 1e-9);
+}
+
+namespace {
+
+/// Compares M with the reference R row by row: the same columns, and the largest difference
+/// of a value relative to its row's largest magnitude; `bitwise` counts values that differ in
+/// any bit. Collective (the results are reduced over the ranks).
+struct RowComparison {
+  long column_mismatches = 0, differing_values = 0;
+  double worst = 0.0;
+};
+
+RowComparison compare_rows(Mat R, Mat M, MPI_Comm comm) {
+  RowComparison out;
+  PetscInt r0 = 0, r1 = 0;
+  WP_PETSC(MatGetOwnershipRange(R, &r0, &r1));
+  for (PetscInt r = r0; r < r1; ++r) {
+    PetscInt nr = 0, nm = 0;
+    const PetscInt *cr = nullptr, *cm = nullptr;
+    const PetscScalar *vr = nullptr, *vm = nullptr;
+    WP_PETSC(MatGetRow(R, r, &nr, &cr, &vr));
+    WP_PETSC(MatGetRow(M, r, &nm, &cm, &vm));
+    if (nr != nm || !std::equal(cr, cr + nr, cm)) {
+      ++out.column_mismatches;
+    } else {
+      double scale = 0.0;
+      for (PetscInt k = 0; k < nr; ++k)
+        scale = std::max(scale, std::abs(vr[k]));
+      for (PetscInt k = 0; k < nr; ++k) {
+        out.differing_values += std::memcmp(&vr[k], &vm[k], sizeof(PetscScalar)) != 0 ? 1 : 0;
+        out.worst = std::max(out.worst, std::abs(vr[k] - vm[k]) / scale);
+      }
+    }
+    WP_PETSC(MatRestoreRow(M, r, &nm, &cm, &vm));
+    WP_PETSC(MatRestoreRow(R, r, &nr, &cr, &vr));
+  }
+  long counts[2] = {out.column_mismatches, out.differing_values};
+  MPI_Allreduce(MPI_IN_PLACE, counts, 2, MPI_LONG, MPI_SUM, comm);
+  MPI_Allreduce(MPI_IN_PLACE, &out.worst, 1, MPI_DOUBLE, MPI_MAX, comm);
+  out.column_mismatches = counts[0];
+  out.differing_values = counts[1];
+  return out;
+}
+
+int comm_size(MPI_Comm comm) {
+  int size = 1;
+  MPI_Comm_size(comm, &size);
+  return size;
+}
+
+} // namespace
+
+TEST_CASE("direct assembly on every rank: J is the product form's, to rounding across ranks",
+          "[mpi][factor_assembly]") {
+  // The ghost cells' rows of D come from their owners through a star forest: J has the
+  // product's pattern and its values to rounding (several ranks sum G_ij D_jk in another
+  // order than MatMatMult's MPIAIJ product), bit for bit on one rank.
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  const geometry::Box box = test::lattice_box();
+  for (const double rho_g : {0.0, 1e-3}) {
+    water::WaterParams wp;
+    transport::TransportParams tp;
+    tp.rho_g = rho_g;
+    const auto g = test::tessellate_lattice(comm, box, 0.1);
+    long ghosts = static_cast<long>(g->n_local() - g->n_owned);
+    MPI_Allreduce(MPI_IN_PLACE, &ghosts, 1, MPI_LONG, MPI_SUM, comm);
+    CHECK((comm_size(comm) == 1 ? ghosts == 0 : ghosts > 0));
+    transport::FlowOperator op(comm, *g, wp, tp);
+    transport::Loading L;
+    L.mode = transport::Loading::Mode::FixedFlux;
+    op.set_loading(L);
+    transport::WaterState st(comm, *g, wp);
+    transport::JacobianFactors f(comm, *g);
+    MatHandle J_ref;
+    WP_PETSC(MatMatMult(f.G, f.D, MAT_INITIAL_MATRIX, PETSC_DEFAULT, J_ref.out()));
+    transport::DirectJacobian direct(comm, *g);
+    MatHandle J = direct.matrix();
+    direct.locate(J);
+    KspHandle ksp;
+    WP_PETSC(KSPCreate(comm, ksp.out()));
+    WP_PETSC(KSPSetType(ksp, KSPPREONLY));
+    PC pc = nullptr;
+    WP_PETSC(KSPGetPC(ksp, &pc));
+    WP_PETSC(PCSetType(pc, PCJACOBI));
+    VecHandle b, x, d;
+    WP_PETSC(MatCreateVecs(J, x.out(), b.out()));
+    WP_PETSC(VecDuplicate(b, d.out()));
+    WP_PETSC(VecSet(b, 1.0));
+    transport::NonfiniteRecord record;
+    for (unsigned seed : {5u, 6u}) {
+      INFO("rho_g " << rho_g << ", water seed " << seed << ", ranks " << comm_size(comm));
+      st.set_water(test::random_saturation_water(*g, 0.2, 0.95, seed), true);
+      transport::FlowEval e;
+      op.evaluate(st.base(), st.water_local(), e);
+      const double dt = 3.0;
+      op.assemble_factors(st.bridges(), e, f, record);
+      transport::FlowOperator::form_jacobian(f, dt, J_ref);
+      direct.assemble(op, st.bridges(), e, dt, J, record);
+      // A preconditioner set up on the first values sees the second (J's state is marked):
+      // Jacobi's x = b / diag(J) at the values of this seed.
+      WP_PETSC(KSPSetOperators(ksp, J, J));
+      WP_PETSC(KSPSolve(ksp, b, x));
+      WP_PETSC(MatGetDiagonal(J, d));
+      WP_PETSC(VecPointwiseDivide(d, b, d));
+      WP_PETSC(VecAXPY(d, -1.0, x));
+      PetscReal stale = 0.0;
+      WP_PETSC(VecNorm(d, NORM_INFINITY, &stale));
+      CHECK(stale == 0.0);
+      const RowComparison c = compare_rows(J_ref, J, comm);
+      CHECK(c.column_mismatches == 0);
+      CHECK(c.worst < 1e-14);
+      if (comm_size(comm) == 1)
+        CHECK(c.differing_values == 0);
+      PetscReal norm = 0.0;
+      WP_PETSC(MatNorm(J, NORM_FROBENIUS, &norm));
+      CHECK(norm > 1.0);
+    }
+  }
+}
+
+TEST_CASE("direct assembly on every rank: the formable pattern and the steps of the product form",
+          "[mpi][factor_assembly]") {
+  // Through FlowProblem, with J's formable pattern (the ghost rows of D on their owners' kept
+  // faces): the same pattern as the product form's, its values to rounding, and three steps to
+  // the same water within the Newton tolerance.
+  const MPI_Comm comm = PETSC_COMM_WORLD;
+  const geometry::Box box = test::lattice_box();
+  water::WaterParams wp;
+  transport::TransportParams tp;
+  tp.rho_g = 1e-3;
+  tp.jacobian_pattern = "formable";
+  transport::TransportParams tp_product = tp, tp_direct = tp;
+  tp_product.jacobian = "product";
+  tp_direct.jacobian = "direct";
+  const auto g = test::tessellate_lattice(comm, box, 0.1);
+  transport::FlowProblem product(comm, g, wp, tp_product), direct(comm, g, wp, tp_direct);
+  REQUIRE_FALSE(product.direct_jacobian());
+  REQUIRE(direct.direct_jacobian());
+  test::start(product, *g);
+  test::start(direct, *g);
+  REQUIRE(product.try_step(2.0).converged);
+  product.reject();
+  REQUIRE(direct.try_step(2.0).converged);
+  direct.reject();
+  Mat Jp = nullptr, Jd = nullptr;
+  WP_PETSC(SNESGetJacobian(product.snes(), &Jp, nullptr, nullptr, nullptr));
+  WP_PETSC(SNESGetJacobian(direct.snes(), &Jd, nullptr, nullptr, nullptr));
+  product.form_jacobian(product.water(), Jp, Jp);
+  direct.form_jacobian(product.water(), Jd, Jd);
+  const RowComparison c = compare_rows(Jp, Jd, comm);
+  CHECK(c.column_mismatches == 0);
+  CHECK(c.worst < 1e-14);
+  PetscInt nnz_all = 0;
+  {
+    MatInfo info;
+    WP_PETSC(MatGetInfo(Jd, MAT_GLOBAL_SUM, &info));
+    nnz_all = static_cast<PetscInt>(info.nz_used);
+  }
+  CHECK(nnz_all > 0);
+  for (int k = 0; k < 3; ++k) {
+    REQUIRE(product.try_step(2.0).converged);
+    REQUIRE(direct.try_step(2.0).converged);
+    product.accept();
+    direct.accept();
+  }
+  const auto Vp = test::owned_water(product), Vd = test::owned_water(direct);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < Vp.size(); ++i)
+    worst = std::max(worst, std::abs(Vd[i] - Vp[i]) / Vp[i]);
   MPI_Allreduce(MPI_IN_PLACE, &worst, 1, MPI_DOUBLE, MPI_MAX, comm);
   CHECK(worst < 1e-9);
 }

@@ -161,7 +161,12 @@ set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_r
 # those position differences (4e-7 d after the settling, measured face by face) reach the
 # bridge forces and psi: psi_bar then differs by 2.5e-7 of its range (1.1e-10 before) and the
 # largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound is 1e-5 d here. The issue's
-# 1e-8 d is not met.
+# 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
+# relaxations: at the default tolerances grain 236 differs by 2.5e-6 d with the product-form
+# Jacobian on 2 ranks and by 1.17e-5 d with the direct assembly (24 Dec; J equal to rounding,
+# another rounding of the Newton iterates); with -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
+# by 8.3e-7 and 7.1e-7 d. So both runs solve to these tolerances (+0.05 s each), and what is
+# compared is the rank count, not where a Newton iteration happened to stop.
 set(WIDE -packing_n 400 -packing_aspect 2,2,1 -packing_cache_dir ${RD}/packings -quiet -overwrite)
 add_test(NAME mech_grid_packing COMMAND ${WP} -run dry ${WIDE} -output_dir ${RD}/mech_grid_dry)
 set_tests_properties(mech_grid_packing PROPERTIES FIXTURES_SETUP mech_grid_packing
@@ -176,6 +181,7 @@ foreach(np 1 2)
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${WIDE} -load_mode homogeneous
             -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2
             -dt_min 2 -dt_max 2 -scan_max_time 20 -output_plots 0 -mech_mode quasistatic
+            -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
             -decomp_grid ${grid} -output_dir ${RD}/mech_grid_np${np})
   set_tests_properties(mech_grid_np${np} PROPERTIES FIXTURES_REQUIRED mech_grid_packing
                        FIXTURES_SETUP mech_grid_np${np} ENVIRONMENT "${WETPACK_MPI_ENV}"

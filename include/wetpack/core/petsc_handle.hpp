@@ -6,6 +6,7 @@
 #include <petscis.h>
 #include <petscksp.h>
 #include <petscmat.h>
+#include <petscsf.h>
 #include <petscsnes.h>
 #include <petscvec.h>
 
@@ -63,6 +64,7 @@ using KspHandle = PetscHandle<KSP, KSPDestroy>;
 using IsHandle = PetscHandle<IS, ISDestroy>;
 using ScatterHandle = PetscHandle<VecScatter, VecScatterDestroy>;
 using AoHandle = PetscHandle<AO, AODestroy>;
+using SfHandle = PetscHandle<PetscSF, PetscSFDestroy>;
 
 /// A duplicate of `v` (same layout and ghosts), owned.
 inline VecHandle duplicate(Vec v) {

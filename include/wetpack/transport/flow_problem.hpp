@@ -220,7 +220,7 @@ private:
   /// Active bridges on faces outside J's pattern, over all ranks (collective; 0 without the
   /// formable pattern).
   long bridges_outside_pattern() const;
-  std::unique_ptr<DirectJacobian> direct_;          ///< set when J is assembled directly (one rank)
+  std::unique_ptr<DirectJacobian> direct_;          ///< set when J is assembled directly
   std::unique_ptr<FactorAssembly> factor_assembly_; ///< else: the product form's assembly
   MatHandle J_;                                     ///< the product-form Jacobian (solver's matrix)
   MatHandle P_; ///< the face-graph preconditioning matrix (-transport_pc_matrix faces*) or empty

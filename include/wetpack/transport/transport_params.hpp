@@ -35,7 +35,8 @@ struct TransportParams {
       true; ///< false: every step is dt_initial (shortened only to land on a turning point)
   FluxLimits limits; ///< the authors' limiters as smooth flux limiters (capdem scene)
   /// Assembly of J = I − Δt (G·D + H): "product" (matrices G, D, H and MatMatMult), "direct"
-  /// (into J's values, one rank only; bit for bit the product's), "auto" (direct on one rank).
+  /// (into J's values, any rank count; on one rank bit for bit the product's, on several equal
+  /// to rounding), "auto" (direct).
   std::string jacobian = "auto";
   /// J's pattern (either assembly): "formable" (the faces whose gap allows a bridge,
   /// fixed while the grains are frozen: the other faces' entries are zero whatever the water)
