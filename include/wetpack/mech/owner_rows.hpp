@@ -47,6 +47,8 @@ std::vector<Row> send_rows(MPI_Comm comm, std::span<const int> dest, std::span<c
   std::vector<Row> got;
   for (const std::vector<char>& in : exchange_bytes(comm, out)) { // in the senders' rank order
     const std::size_t at = got.size(), n = in.size() / sizeof(Row);
+    if (n == 0)
+      continue; // no memcpy with null pointers (an empty exchange)
     got.resize(at + n);
     std::memcpy(static_cast<void*>(got.data() + at), in.data(), n * sizeof(Row));
   }
