@@ -8,30 +8,13 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/transport/aij_blocks.hpp"
 
 namespace wetpack::transport {
 namespace {
 
-/// The diagonal and off-diagonal blocks of an AIJ matrix (SeqAIJ: itself and none).
-struct Blocks {
-  Mat A = nullptr, B = nullptr;
-  const PetscInt* garray = nullptr;
-};
-
-Blocks blocks(Mat M) {
-  Blocks b;
-  PetscBool mpi = PETSC_FALSE;
-  WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATMPIAIJ, &mpi));
-  if (mpi) {
-    WP_PETSC(MatMPIAIJGetSeqAIJ(M, &b.A, &b.B, &b.garray));
-    return b;
-  }
-  PetscBool seq = PETSC_FALSE;
-  WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATSEQAIJ, &seq));
-  if (!seq)
-    throw RunError("DirectJacobian: J must be an AIJ matrix");
-  b.A = M;
-  return b;
+AijBlocks blocks(Mat M) {
+  return aij_blocks(M, "DirectJacobian");
 }
 
 /// A SeqAIJ block's CSR arrays, restored when it goes out of scope.
@@ -247,7 +230,7 @@ MatHandle DirectJacobian::matrix() const {
 
 void DirectJacobian::locate(Mat J) {
   const std::size_t n = graph_.n_owned, n_codes = n + ext_cols_.size();
-  const Blocks blk = blocks(J);
+  const AijBlocks blk = blocks(J);
   const BlockPattern A(blk.A);
   if (A.n != static_cast<PetscInt>(n))
     throw RunError("DirectJacobian: J's rows are not the graph's owned cells");
@@ -346,7 +329,7 @@ void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridg
   // The ghost cells' rows of D, from their owners' values.
   if (ghost_rows_)
     bcast(ghost_rows_, MPIU_SCALAR, dv_.data(), dv_.data() + dptr_[n]);
-  const Blocks blk = blocks(J);
+  const AijBlocks blk = blocks(J);
   PetscScalar *a = nullptr, *b = nullptr;
   WP_PETSC(MatSeqAIJGetArray(blk.A, &a));
   if (blk.B)

@@ -9,34 +9,15 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/transport/aij_blocks.hpp"
 
 namespace wetpack::transport {
 namespace {
 
-/// The diagonal and off-diagonal blocks of an AIJ matrix (SeqAIJ: itself and none).
-struct Blocks {
-  Mat A = nullptr, B = nullptr;
-  const PetscInt* garray = nullptr;
-  PetscInt rstart = 0, cstart = 0, cend = 0;
-};
+using Blocks = AijBlocks;
 
 Blocks blocks(Mat M) {
-  Blocks b;
-  PetscBool mpi = PETSC_FALSE;
-  WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATMPIAIJ, &mpi));
-  if (mpi) {
-    WP_PETSC(MatMPIAIJGetSeqAIJ(M, &b.A, &b.B, &b.garray));
-  } else {
-    PetscBool seq = PETSC_FALSE;
-    WP_PETSC(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(M), MATSEQAIJ, &seq));
-    if (!seq)
-      throw RunError("FactorAssembly: the factors must be AIJ matrices");
-    b.A = M;
-  }
-  PetscInt rend = 0;
-  WP_PETSC(MatGetOwnershipRange(M, &b.rstart, &rend));
-  WP_PETSC(MatGetOwnershipRangeColumn(M, &b.cstart, &b.cend));
-  return b;
+  return aij_blocks(M, "FactorAssembly");
 }
 
 /// The value arrays of a matrix's diagonal and off-diagonal blocks, held for this object's
