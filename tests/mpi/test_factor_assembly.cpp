@@ -90,7 +90,6 @@ bool same_bits(Mat A, Mat B) {
          (va.empty() || std::memcmp(va.data(), vb.data(), va.size() * sizeof(PetscScalar)) == 0);
 }
 
-
 /// Compares M with the reference R row by row: the same columns, and the largest difference
 /// of a value relative to its row's largest magnitude; `bitwise` counts values that differ in
 /// any bit. Collective (the results are reduced over the ranks).
