@@ -8,7 +8,8 @@
 #endif
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #include <immintrin.h>
-#define WETPACK_DEM_AVX2 1 // four lanes where the CPU has AVX2 (run-time choice)
+#define WETPACK_DEM_AVX2 1   // four lanes where the CPU has AVX2 (run-time choice)
+#define WETPACK_DEM_AVX512 1 // the normal part eight wide where it has AVX-512F (run time)
 #endif
 #include <cmath>
 #include <limits>
@@ -97,7 +98,9 @@ DemSolver::DemSolver(const geometry::Box& box, parallel::Decomposition& decomp,
 
 int DemSolver::max_vector_width() {
 #if defined(WETPACK_DEM_AVX2)
-  static const int width = __builtin_cpu_supports("avx2") ? 4 : 2;
+  static const int width = __builtin_cpu_supports("avx512f") ? 8
+                           : __builtin_cpu_supports("avx2")  ? 4
+                                                             : 2;
   return width;
 #elif defined(__SSE2__)
   return 2;
@@ -521,9 +524,13 @@ void DemSolver::evaluate_contacts(const Particles& p, std::size_t n_work,
       b.m_star[c] = m_star_[k];
     }
     std::size_t c = 0; // 2b
+#if defined(WETPACK_DEM_AVX512)
+    if (vector_width_ >= 8)
+      c = normal_x8(b);
+#endif
 #if defined(WETPACK_DEM_AVX2)
     if (vector_width_ >= 4)
-      c = normal_x4(b);
+      c = normal_x4(b, c);
 #endif
 #if defined(__SSE2__)
     if (vector_width_ >= 2)
@@ -910,8 +917,8 @@ inline __m256d gather4(const double* v, const std::uint32_t* idx) {
 }
 } // namespace
 
-// normal_x1 for groups of four contacts from the first; returns the first not done.
-std::size_t DemSolver::normal_x4(ContactBlock& b) const {
+// normal_x1 for groups of four contacts from contact c; returns the first not done.
+std::size_t DemSolver::normal_x4(ContactBlock& b, std::size_t c) const {
   const double c_force = (4.0 / 3.0) * model_.pair_modulus, c_stiff = 2.0 * model_.pair_modulus;
   const double alpha = model_.alpha;
   const std::size_t nb_c = b.n;
@@ -921,7 +928,6 @@ std::size_t DemSolver::normal_x4(ContactBlock& b) const {
   const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
   const __m256d cf = _mm256_set1_pd(c_force), cs = _mm256_set1_pd(c_stiff);
   const __m256d al = _mm256_set1_pd(alpha);
-  std::size_t c = 0;
   for (; c + 3 < nb_c; c += 4) {
     const __m256d dist = _mm256_sqrt_pd(_mm256_loadu_pd(r2v + c));
     const __m256d delta = _mm256_sub_pd(_mm256_loadu_pd(sumv + c), dist);
@@ -1084,6 +1090,59 @@ void DemSolver::sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& 
   f = {a[0], a[1], a[2]};
   t = {b[0], b[1], b[2]};
 }
+#pragma GCC pop_options
+#endif
+
+#if defined(WETPACK_DEM_AVX512)
+// Eight lanes with AVX-512F for the normal part (pass 2b; chosen at run time when the CPU has
+// it: vector_width_ 8), normal_x4's operations in their order. AVX-512F has fused multiply-adds,
+// so contraction is switched off for this part: each lane is again the scalar arithmetic. The
+// spring pass stays four lanes wide at width 8: an eight-lane springs_x8 (the same bits) ran
+// the dense phase at 7.6e6 particle-steps/s against 9.4e6 (24 Dec), as did springs_x4 compiled
+// with AVX-512VL's 32 registers; normal_x8 gains 3–4 %.
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+#pragma GCC optimize("fp-contract=off")
+// GCC 12's _mm512_sqrt_pd passes _mm512_undefined_pd() as its unused pass-through operand,
+// which -Wuninitialized reports (a false positive in the compiler's own header).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace {
+inline __m512d select8(__mmask8 mask, __m512d a, __m512d b) { // mask ? a : b
+  return _mm512_mask_blend_pd(mask, b, a);
+}
+} // namespace
+
+// normal_x4 for groups of eight contacts from the first; returns the first not done.
+std::size_t DemSolver::normal_x8(ContactBlock& b) const {
+  const double c_force = (4.0 / 3.0) * model_.pair_modulus, c_stiff = 2.0 * model_.pair_modulus;
+  const std::size_t nb_c = b.n;
+  double *r2v = b.r2, *sumv = b.sum_r, *msv = b.m_star, *fnv = b.f_n, *stiffv = b.stiffness;
+  double *invv = b.inv_dist, *dampv = b.damping;
+  const double* rsv = b.r_star;
+  const __m512d one = _mm512_set1_pd(1.0), zero = _mm512_setzero_pd();
+  const __m512d cf = _mm512_set1_pd(c_force), cs = _mm512_set1_pd(c_stiff);
+  const __m512d al = _mm512_set1_pd(model_.alpha);
+  std::size_t c = 0;
+  for (; c + 7 < nb_c; c += 8) {
+    const __m512d dist = _mm512_sqrt_pd(_mm512_loadu_pd(r2v + c));
+    const __m512d delta = _mm512_sub_pd(_mm512_loadu_pd(sumv + c), dist);
+    const __m512d a = _mm512_sqrt_pd(_mm512_mul_pd(_mm512_loadu_pd(rsv + c), delta));
+    const __m512d fn = _mm512_mul_pd(_mm512_mul_pd(cf, a), delta);
+    const __mmask8 positive = _mm512_cmp_pd_mask(delta, zero, _CMP_GT_OQ);
+    const __m512d safe = select8(positive, delta, one);
+    const __m512d q = _mm512_div_pd(_mm512_mul_pd(_mm512_loadu_pd(msv + c), fn), safe);
+    _mm512_storeu_pd(fnv + c, fn);
+    _mm512_storeu_pd(stiffv + c, _mm512_mul_pd(cs, a));
+    _mm512_storeu_pd(invv + c, _mm512_div_pd(one, dist));
+    _mm512_storeu_pd(dampv + c,
+                     _mm512_maskz_mov_pd(positive, _mm512_mul_pd(al, _mm512_sqrt_pd(q))));
+  }
+  return c;
+}
+
+#pragma GCC diagnostic pop
 #pragma GCC pop_options
 #endif
 

@@ -6,7 +6,8 @@
 // ghosts, rebuilds that wrap grains across the box (a pair seen through an image until then
 // carries two slightly different springs, which the mirror must keep evolving on its own),
 // and with the moment laws (which keep both sides) switched on; at every vector width the
-// force loop has here (scalar, SSE2, AVX2), whose lanes must each be the scalar arithmetic.
+// force loop has here (scalar, SSE2, AVX2, and AVX-512F for the normal part), whose lanes
+// must each be the scalar arithmetic.
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
@@ -43,7 +44,7 @@ TEST_CASE("pair-once contact evaluation is bit-identical to evaluating both side
           "[dem][verification]") {
   // The reference: both sides, one contact at a time (the plain scalar loop). Against it:
   // pair-once at the widest vector width here, and (below) at every narrower one.
-  const int width = GENERATE(1, 2, 4);
+  const int width = GENERATE(1, 2, 4, 8);
   if (width > DemSolver::max_vector_width())
     return; // this CPU (or build) has no such width
   const geometry::Box box{{5.0, 4.0, 10.0}};

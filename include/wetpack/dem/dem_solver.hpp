@@ -179,9 +179,10 @@ public:
     std::int64_t touching = 0, evaluated = 0, own_mirror_springs = 0;
   };
   const ContactCounts& contact_counts() const { return counts_; }
-  /// Contacts evaluated side by side in the force loop: 1 (scalar), 2 (SSE2) or 4 (AVX2,
-  /// where the CPU has it); the default is the widest available. Every width gives the same
-  /// bits (verification test `pair-once contact evaluation …`).
+  /// Contacts evaluated side by side in the force loop: 1 (scalar), 2 (SSE2), 4 (AVX2) or 8
+  /// (AVX-512F: the normal part eight wide, the springs four; where the CPU has them); the
+  /// default is the widest available. Every width gives the
+  /// same bits (verification test `pair-once contact evaluation …`).
   static int max_vector_width();
   void set_vector_width(int width); ///< clamped to [1, max_vector_width()]
   int vector_width() const { return vector_width_; }
@@ -249,7 +250,8 @@ private:
   void sum_contacts(Particles& p, bool moments, bool damp_here); // pass 4
   void normal_x1(ContactBlock& b, std::size_t c) const;          // pass 2b
   std::size_t normal_x2(ContactBlock& b, std::size_t c) const;   // pass 2b, SSE2
-  std::size_t normal_x4(ContactBlock& b) const;                  // pass 2b, AVX2
+  std::size_t normal_x4(ContactBlock& b, std::size_t c) const;   // pass 2b, AVX2
+  std::size_t normal_x8(ContactBlock& b) const;                  // pass 2b, AVX-512F
   void contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                   const double* cap, const Particles& p); // pass 3, one contact
   void springs_x2(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
@@ -280,7 +282,7 @@ private:
   ContactModel model_;
   NeighborList list_;
   double dt_ = 0.0;
-  int vector_width_ = 1; ///< contacts side by side in the force loop (1, 2 or 4)
+  int vector_width_ = 1; ///< contacts side by side in the force loop (1, 2, 4 or 8)
   double radius_scale_ = 1.0;
   double r_max_ = 0.0; ///< global largest stored radius [length]
   bool frozen_ = false;
