@@ -517,7 +517,11 @@ void DemSolver::evaluate_contacts(const Particles& p, std::size_t n_work,
       const std::uint32_t k = b.work[c], i = owner[k], j = nb[k];
       const Vec3 d = (X[j] + img[k]) - X[i];
       const double ri = R[i] * s, rj = R[j] * s;
-      b.d[c] = d;
+      b.dx[c] = d.x;
+      b.dy[c] = d.y;
+      b.dz[c] = d.z;
+      b.ri[c] = ri;
+      b.rj[c] = rj;
       b.r2[c] = dot(d, d);
       b.sum_r[c] = ri + rj;
       b.r_star[c] = cached_r_star ? r_star_[k] : reduced_radius(ri, rj);
@@ -597,15 +601,15 @@ std::size_t DemSolver::normal_x2(ContactBlock& b, std::size_t c) const {
 // F_t and the torque (and its mirror's).
 void DemSolver::contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                            const double* cap, const Particles& p) {
-  const double s = radius_scale_, dt = dt_;
+  const double dt = dt_;
   const bool damp = tsuji_damped();
   const bool spring = model_.params.tangential == TangentialModel::spring;
   const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
   std::uint8_t* has = has_spring_.data();
   Vec3* hist = spring_.data();
   const std::uint32_t k = b.work[c], i = entry_owner_[k], j = list_.neighbor(k);
-  const double ri = p.radius[i] * s, rj = p.radius[j] * s;
-  const Vec3 nrm = b.inv_dist[c] * b.d[c]; // from i to j
+  const double ri = b.ri[c], rj = b.rj[c]; // p.radius * s
+  const Vec3 nrm = b.inv_dist[c] * b.d(c); // from i to j
   const Vec3 v_rel = (p.v[i] - p.v[j]) + cross(ri * p.omega[i] + rj * p.omega[j], nrm);
   const double v_n = dot(v_rel, nrm); // dδ/dt
   double f_n = b.f_n[c];
@@ -774,16 +778,14 @@ void DemSolver::springs_x2(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* wk = b.work;
   const std::uint32_t* nb = list_.neighbors();
   const std::uint32_t* owner = entry_owner_.data();
-  const Vec3* dv = b.d;
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
   const bool damp = tsuji_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
-  const double s = radius_scale_;
   const std::uint32_t k0 = wk[c], k1 = wk[c + 1];
   const std::uint32_t i0 = owner[k0], i1 = owner[k1], j0 = nb[k0], j1 = nb[k1];
-  const __m128d ri = _mm_set_pd(p.radius[i1] * s, p.radius[i0] * s);
-  const __m128d rj = _mm_set_pd(p.radius[j1] * s, p.radius[j0] * s);
-  const V2 nrm = scale2(load2(dv[c], dv[c + 1]), _mm_loadu_pd(invv + c));
+  const __m128d ri = _mm_loadu_pd(b.ri + c), rj = _mm_loadu_pd(b.rj + c); // p.radius * s
+  const V2 nrm = scale2(V2{_mm_loadu_pd(b.dx + c), _mm_loadu_pd(b.dy + c), _mm_loadu_pd(b.dz + c)},
+                        _mm_loadu_pd(invv + c));
   const V2 w = add2(scale2(load2(p.omega[i0], p.omega[i1]), ri),
                     scale2(load2(p.omega[j0], p.omega[j1]), rj));
   const V2 v_rel = add2(sub2(load2(p.v[i0], p.v[i1]), load2(p.v[j0], p.v[j1])), cross2(w, nrm));
@@ -912,9 +914,6 @@ inline V4 negate4(const V4& a) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   return {_mm256_xor_pd(a.x, sign), _mm256_xor_pd(a.y, sign), _mm256_xor_pd(a.z, sign)};
 }
-inline __m256d gather4(const double* v, const std::uint32_t* idx) {
-  return _mm256_set_pd(v[idx[3]], v[idx[2]], v[idx[1]], v[idx[0]]);
-}
 } // namespace
 
 // normal_x1 for groups of four contacts from contact c; returns the first not done.
@@ -950,11 +949,9 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* wk = b.work;
   const std::uint32_t* nb = list_.neighbors();
   const std::uint32_t* owner = entry_owner_.data();
-  const Vec3* dv = b.d;
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
   const bool damp = tsuji_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
-  const double s = radius_scale_;
   std::uint32_t k[4], i[4], j[4];
   std::int32_t m[4];
   for (int l = 0; l < 4; ++l) {
@@ -963,10 +960,10 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
     j[l] = nb[k[l]];
     m[l] = mirror ? mirror[k[l]] : -1;
   }
-  const __m256d scale = _mm256_set1_pd(s);
-  const __m256d ri = _mm256_mul_pd(gather4(p.radius.data(), i), scale);
-  const __m256d rj = _mm256_mul_pd(gather4(p.radius.data(), j), scale);
-  const V4 nrm = scale4(load4(dv[c], dv[c + 1], dv[c + 2], dv[c + 3]), _mm256_loadu_pd(invv + c));
+  const __m256d ri = _mm256_loadu_pd(b.ri + c), rj = _mm256_loadu_pd(b.rj + c); // radius * s
+  const V4 nrm =
+      scale4(V4{_mm256_loadu_pd(b.dx + c), _mm256_loadu_pd(b.dy + c), _mm256_loadu_pd(b.dz + c)},
+             _mm256_loadu_pd(invv + c));
   const V4 w = add4(scale4(load4(p.omega[i[0]], p.omega[i[1]], p.omega[i[2]], p.omega[i[3]]), ri),
                     scale4(load4(p.omega[j[0]], p.omega[j[1]], p.omega[j[2]], p.omega[j[3]]), rj));
   const V4 v_rel = add4(sub4(load4(p.v[i[0]], p.v[i[1]], p.v[i[2]], p.v[i[3]]),

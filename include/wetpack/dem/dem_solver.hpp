@@ -242,7 +242,9 @@ private:
     std::size_t n = 0;                   ///< how many (≤ size)
     alignas(32) double r2[size], sum_r[size], r_star[size], m_star[size];         ///< 2a
     alignas(32) double f_n[size], stiffness[size], inv_dist[size], damping[size]; ///< 2b
-    Vec3 d[size]; ///< x_j + image − x_i (2a)
+    /// 2a: d = x_j + image − x_i by components, and the scaled radii s R_i, s R_j
+    alignas(32) double dx[size], dy[size], dz[size], ri[size], rj[size];
+    Vec3 d(std::size_t c) const { return {dx[c], dy[c], dz[c]}; }
   };
   std::size_t contact_tests(const Particles& p, const std::int32_t* mirror); // pass 1
   void evaluate_contacts(const Particles& p, std::size_t n_work, const std::int32_t* mirror,
