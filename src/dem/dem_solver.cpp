@@ -320,6 +320,18 @@ void DemSolver::store_springs(Particles& p) const {
   }
 }
 
+// h/m and h/(0.4 m r r) of grain i into q[2i], q[2i + 1].
+void DemSolver::kick_factors(const Particles& p, std::size_t i, double h, double* q) const {
+  const double r = p.radius[i] * radius_scale_;
+#if defined(__SSE2__) // both quotients in one division (each lane the scalar quotient)
+  _mm_storeu_pd(q + 2 * i,
+                _mm_div_pd(_mm_set1_pd(h), _mm_set_pd(0.4 * p.mass[i] * r * r, p.mass[i])));
+#else
+  q[2 * i] = h / p.mass[i];
+  q[2 * i + 1] = h / (0.4 * p.mass[i] * r * r);
+#endif
+}
+
 void DemSolver::kick(Particles& p, bool drift) {
   const double h = 0.5 * dt_;
   // h/m and h/(0.4 m r r) per grain: computed by the step's first kick, reused by its second
@@ -329,17 +341,18 @@ void DemSolver::kick(Particles& p, bool drift) {
   if (!reuse)
     kick_q_.resize(2 * p.n_owned);
   double* __restrict q = kick_q_.data();
-  for (std::size_t i = 0; i < p.n_owned; ++i) {
-    if (!reuse) {
-      const double r = p.radius[i] * radius_scale_;
-#if defined(__SSE2__) // both quotients in one division (each lane the scalar quotient)
-      _mm_storeu_pd(q + 2 * i,
-                    _mm_div_pd(_mm_set1_pd(h), _mm_set_pd(0.4 * p.mass[i] * r * r, p.mass[i])));
-#else
-      q[2 * i] = h / p.mass[i];
-      q[2 * i + 1] = h / (0.4 * p.mass[i] * r * r);
+  std::size_t first = 0; // the grains before it kicked eight at a time
+#if defined(WETPACK_DEM_AVX512)
+  if (vector_width_ >= 8) {
+    if (!reuse)
+      for (std::size_t i = 0; i < p.n_owned; ++i)
+        kick_factors(p, i, h, q);
+    first = kick_x8(p, q, drift);
+  }
 #endif
-    }
+  for (std::size_t i = first; i < p.n_owned; ++i) {
+    if (!reuse && first == 0)
+      kick_factors(p, i, h, q);
     p.v[i] += q[2 * i] * p.force[i];
     p.omega[i] += q[2 * i + 1] * p.torque[i];
     if (drift)
@@ -460,17 +473,22 @@ std::size_t DemSolver::contact_tests(const Particles& p, const std::int32_t* mir
     }
     // 1b: per grain, in list order
     const std::uint8_t* __restrict ev = evaluates_.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t k = off[i]; k < off[i + 1]; ++k) {
-        const std::uint8_t inside = in[k];
-        touch[n_touch] = static_cast<std::uint32_t>(k);
-        work[n_work] = static_cast<std::uint32_t>(k);
-        n_touch += inside;
-        n_work += inside & ev[k];
-        has[k] &= inside;
+#if defined(WETPACK_DEM_AVX512)
+    if (vector_width_ >= 8)
+      touch_lists_x16(n, n_touch, n_work);
+    else
+#endif
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t k = off[i]; k < off[i + 1]; ++k) {
+          const std::uint8_t inside = in[k];
+          touch[n_touch] = static_cast<std::uint32_t>(k);
+          work[n_work] = static_cast<std::uint32_t>(k);
+          n_touch += inside;
+          n_work += inside & ev[k];
+          has[k] &= inside;
+        }
+        touch_off_[i + 1] = n_touch;
       }
-      touch_off_[i + 1] = n_touch;
-    }
   } else {
     for (std::size_t i = 0; i < n; ++i) {
       const Vec3 xi = X[i];
@@ -1110,6 +1128,96 @@ inline __m512d select8(__mmask8 mask, __m512d a, __m512d b) { // mask ? a : b
   return _mm512_mask_blend_pd(mask, b, a);
 }
 } // namespace
+
+// The kick (and drift) of kick() for grains 0, 8, 16, … eight at a time over the flat x, y, z
+// arrays: each component v + (h/m) F, ω + (h/I) T, x + Δt v as the Vec3 operators compute it.
+// Returns the first grain not done.
+std::size_t DemSolver::kick_x8(Particles& p, const double* q, bool drift) {
+  const std::size_t n = p.n_owned;
+  double* v = &p.v.data()->x;
+  double* w = &p.omega.data()->x;
+  double* x = &p.x.data()->x;
+  const double* f = &p.force.data()->x;
+  const double* t = &p.torque.data()->x;
+  // Lane l of the p-th of three registers over 24 components holds grain (8p + l) / 3, whose
+  // factors are q[2 g] (translation) and q[2 g + 1] (rotation) among the 16 of the 8 grains.
+  const __m512i gv[3] = {_mm512_set_epi64(4, 4, 2, 2, 2, 0, 0, 0),
+                         _mm512_set_epi64(10, 8, 8, 8, 6, 6, 6, 4),
+                         _mm512_set_epi64(14, 14, 14, 12, 12, 12, 10, 10)};
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512d dt = _mm512_set1_pd(dt_);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const __m512d q_lo = _mm512_loadu_pd(q + 2 * i), q_hi = _mm512_loadu_pd(q + 2 * i + 8);
+    for (int part = 0; part < 3; ++part) {
+      const std::size_t o = 3 * i + 8 * static_cast<std::size_t>(part);
+      const __m512d qv = _mm512_permutex2var_pd(q_lo, gv[part], q_hi);
+      const __m512d qw = _mm512_permutex2var_pd(q_lo, _mm512_add_epi64(gv[part], one), q_hi);
+      const __m512d vv =
+          _mm512_add_pd(_mm512_loadu_pd(v + o), _mm512_mul_pd(qv, _mm512_loadu_pd(f + o)));
+      _mm512_storeu_pd(v + o, vv);
+      _mm512_storeu_pd(
+          w + o, _mm512_add_pd(_mm512_loadu_pd(w + o), _mm512_mul_pd(qw, _mm512_loadu_pd(t + o))));
+      if (drift)
+        _mm512_storeu_pd(x + o, _mm512_add_pd(_mm512_loadu_pd(x + o), _mm512_mul_pd(dt, vv)));
+    }
+  }
+  return i;
+}
+
+// Pass 1b sixteen entries at a time: the touching entries and those evaluated here compressed
+// into their lists (in list order, as the per-grain loop writes them), has &= inside, then
+// each grain's end in the touching list. The same lists and flags, integers only.
+void DemSolver::touch_lists_x16(std::size_t n, std::size_t& n_touch, std::size_t& n_work) {
+  const std::size_t* off = list_.offsets();
+  const std::uint8_t* in = inside_.data();
+  const std::uint8_t* ev = evaluates_.data();
+  std::uint8_t* has = has_spring_.data();
+  std::uint32_t* touch = touching_.data();
+  std::uint32_t* work = work_.data();
+  const std::size_t begin = off[0], end = off[n];
+  // Per chunk of 16 entries: the touching entries before it and its touching mask, so that
+  // each grain's end in the touching list comes without a search.
+  const std::size_t chunks = (end - begin) / 16 + 1;
+  chunk_before_.resize(chunks);
+  chunk_mask_.resize(chunks);
+  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  std::size_t k = begin, ch = 0;
+  for (; k + 16 <= end; k += 16, ++ch) {
+    const __m128i in16 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(in + k));
+    const __m128i ev16 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(ev + k));
+    __m128i* const h = reinterpret_cast<__m128i*>(has + k);
+    _mm_storeu_si128(h, _mm_and_si128(_mm_loadu_si128(h), in16));
+    const __m512i t32 = _mm512_cvtepu8_epi32(in16);
+    const __m512i w32 = _mm512_cvtepu8_epi32(_mm_and_si128(in16, ev16));
+    const __mmask16 t = _mm512_test_epi32_mask(t32, t32);
+    const __mmask16 w = _mm512_test_epi32_mask(w32, w32);
+    const __m512i idx = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(k)), lane);
+    _mm512_mask_compressstoreu_epi32(touch + n_touch, t, idx);
+    _mm512_mask_compressstoreu_epi32(work + n_work, w, idx);
+    chunk_before_[ch] = static_cast<std::uint32_t>(n_touch);
+    chunk_mask_[ch] = t;
+    n_touch += static_cast<std::size_t>(__builtin_popcount(t));
+    n_work += static_cast<std::size_t>(__builtin_popcount(w));
+  }
+  chunk_before_[ch] = static_cast<std::uint32_t>(n_touch); // the last, partial chunk
+  unsigned tail = 0;
+  for (; k < end; ++k) {
+    const std::uint8_t inside = in[k];
+    touch[n_touch] = static_cast<std::uint32_t>(k);
+    work[n_work] = static_cast<std::uint32_t>(k);
+    tail |= static_cast<unsigned>(inside) << (k - begin - 16 * ch);
+    n_touch += inside;
+    n_work += inside & ev[k];
+    has[k] &= inside;
+  }
+  chunk_mask_[ch] = static_cast<std::uint16_t>(tail);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t e = off[i + 1] - begin, c = e / 16;
+    const unsigned below = chunk_mask_[c] & ((1u << (e % 16)) - 1u);
+    touch_off_[i + 1] = chunk_before_[c] + static_cast<std::size_t>(__builtin_popcount(below));
+  }
+}
 
 // normal_x4 for groups of eight contacts from the first; returns the first not done.
 std::size_t DemSolver::normal_x8(ContactBlock& b) const {

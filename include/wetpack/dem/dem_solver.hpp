@@ -232,9 +232,11 @@ private:
   void rebuild(Particles& p);
   void compute_forces(Particles& p);
   void kick(Particles& p, bool drift = false); // v, ω half step from F, T (then x)
-  void load_springs(const Particles& p);       // p.springs → per-entry arrays after a build
-  void resolve_bonds(const Particles& p);      // bonds → partner entries after a build
-  void find_mirrors(const Particles& p); // mirrors, owners, the evaluated entries after a build
+  void kick_factors(const Particles& p, std::size_t i, double h, double* q) const;
+  std::size_t kick_x8(Particles& p, const double* q, bool drift); // AVX-512F
+  void load_springs(const Particles& p);  // p.springs → per-entry arrays after a build
+  void resolve_bonds(const Particles& p); // bonds → partner entries after a build
+  void find_mirrors(const Particles& p);  // mirrors, owners, the evaluated entries after a build
   /// Scratch of compute_forces' passes 2 and 3: one block of contacts to evaluate, in L1.
   struct ContactBlock {
     static constexpr std::size_t size = 64;
@@ -254,6 +256,7 @@ private:
   std::size_t normal_x2(ContactBlock& b, std::size_t c) const;   // pass 2b, SSE2
   std::size_t normal_x4(ContactBlock& b, std::size_t c) const;   // pass 2b, AVX2
   std::size_t normal_x8(ContactBlock& b) const;                  // pass 2b, AVX-512F
+  void touch_lists_x16(std::size_t n, std::size_t& n_touch, std::size_t& n_work); // 1b, AVX-512F
   void contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                   const double* cap, const Particles& p); // pass 3, one contact
   void springs_x2(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
@@ -290,15 +293,17 @@ private:
   bool frozen_ = false;
   std::int64_t n_rebuilds_ = 0, n_steps_ = 0;
   // Per list entry, valid from one rebuild to the next.
-  std::vector<Vec3> spring_;               ///< tangential spring of entry k [length]
-  std::vector<std::uint8_t> has_spring_;   ///< entry k was in contact at the last evaluation
-  std::vector<double> m_star_;             ///< reduced mass of entry k [mass]
-  std::vector<double> r_star_;             ///< reduced radius of entry k at r_star_scale_ [length]
-  double r_star_scale_ = -1.0;             ///< radius scale r_star_ was computed at
-  bool springs_in_list_ = false;           ///< per-entry springs are newer than p.springs
-  std::vector<std::uint32_t> touching_;    ///< scratch: entries in contact, grain by grain
-  std::vector<std::size_t> touch_off_;     ///< scratch: grain i's in touching_[off[i], off[i+1])
-  std::vector<std::uint32_t> work_;        ///< scratch: entries this rank evaluates
+  std::vector<Vec3> spring_;                ///< tangential spring of entry k [length]
+  std::vector<std::uint8_t> has_spring_;    ///< entry k was in contact at the last evaluation
+  std::vector<double> m_star_;              ///< reduced mass of entry k [mass]
+  std::vector<double> r_star_;              ///< reduced radius of entry k at r_star_scale_ [length]
+  double r_star_scale_ = -1.0;              ///< radius scale r_star_ was computed at
+  bool springs_in_list_ = false;            ///< per-entry springs are newer than p.springs
+  std::vector<std::uint32_t> touching_;     ///< scratch: entries in contact, grain by grain
+  std::vector<std::size_t> touch_off_;      ///< scratch: grain i's in touching_[off[i], off[i+1])
+  std::vector<std::uint32_t> work_;         ///< scratch: entries this rank evaluates
+  std::vector<std::uint32_t> chunk_before_; ///< scratch of touch_lists_x16: per 16 entries
+  std::vector<std::uint16_t> chunk_mask_;
   std::vector<std::uint32_t> entry_owner_; ///< owned grain of entry k (this build)
   std::vector<std::uint32_t> rel_touch_;   ///< scratch: one grain's touching entries, relative
   std::vector<std::int32_t> mirror_;     ///< entry of the same owned pair seen from j (−1: none)
