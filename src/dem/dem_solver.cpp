@@ -366,7 +366,7 @@ void DemSolver::step(Particles& p) {
     return;
   kick(p, true); // and drift: x += dt v with the new v
   // Exact reduction (max): the rebuild decision is the same on any number of ranks.
-  double local = list_.max_displacement(p), global = 0.0;
+  double local = list_.max_displacement(p, vector_width_ >= 8), global = 0.0;
   MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, decomp_.comm());
   const double growth = 2.0 * r_max_ * std::max(0.0, radius_scale_ - list_.radius_scale());
   if (2.0 * global + growth > params_.skin || radius_scale_ < list_.radius_scale())

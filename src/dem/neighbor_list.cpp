@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#include <immintrin.h>
+#endif
 
 #include "wetpack/core/error.hpp"
 
@@ -93,9 +96,70 @@ void NeighborList::build(const Particles& p, const geometry::Box& box, double sk
 }
 
 double NeighborList::max_displacement(const Particles& p) const {
+  return max_displacement(p, false);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+#pragma GCC optimize("fp-contract=off")
+// GCC 12's AVX-512 intrinsics pass an undefined pass-through operand, which -Wuninitialized
+// reports (a false positive in the compiler's own header).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace {
+/// The largest |x_i − x0_i|² of grains [0, n) eight at a time (the components of eight grains
+/// are three registers; two-source permutes gather each component), and the first grain not
+/// done. maxpd(v, m) keeps m where v is NaN, as std::max(m, v) does.
+std::size_t max_displacement2_x8(const double* x, const double* x0, std::size_t n, double& m2) {
+  const __m512i ix = _mm512_set_epi64(21, 18, 15, 12, 9, 6, 3, 0);
+  const __m512i one = _mm512_set1_epi64(1), two = _mm512_set1_epi64(2);
+  __m512d m = _mm512_set1_pd(m2);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const double* a = x + 3 * i;
+    const double* b = x0 + 3 * i;
+    __m512d d[3];
+    for (int part = 0; part < 3; ++part)
+      d[part] = _mm512_sub_pd(_mm512_loadu_pd(a + 8 * part), _mm512_loadu_pd(b + 8 * part));
+    // Component c of grain l sits at 3l + c of the 24: in d[0..2] by index / 8.
+    const auto component = [&](__m512i idx) {
+      // indices 0–15 from d[0], d[1]; 16–23 from d[2] (mask the lanes whose index ≥ 16)
+      const __m512d lo = _mm512_permutex2var_pd(d[0], idx, d[1]);
+      const __m512d hi =
+          _mm512_permutex2var_pd(d[2], _mm512_sub_epi64(idx, _mm512_set1_epi64(16)), d[2]);
+      const __mmask8 upper = _mm512_cmpge_epi64_mask(idx, _mm512_set1_epi64(16));
+      return _mm512_mask_blend_pd(upper, lo, hi);
+    };
+    const __m512d dx = component(ix), dy = component(_mm512_add_epi64(ix, one)),
+                  dz = component(_mm512_add_epi64(ix, two));
+    const __m512d v = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                    _mm512_mul_pd(dz, dz));
+    m = _mm512_max_pd(v, m);
+  }
+  alignas(64) double lanes[8];
+  _mm512_store_pd(lanes, m);
+  for (const double l : lanes)
+    m2 = std::max(m2, l);
+  return i;
+}
+} // namespace
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+#endif
+
+double NeighborList::max_displacement(const Particles& p, bool wide) const {
   double m2 = 0.0;
   const std::size_t n = std::min(p.n_owned, x_at_build_.size());
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t first = 0;
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+  if (wide)
+    first = max_displacement2_x8(&p.x.data()->x, &x_at_build_.data()->x, n, m2);
+#else
+  (void)wide;
+#endif
+  for (std::size_t i = first; i < n; ++i) {
     const Vec3 d = p.x[i] - x_at_build_[i];
     m2 = std::max(m2, dot(d, d));
   }

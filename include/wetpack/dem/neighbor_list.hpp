@@ -59,6 +59,9 @@ public:
 
   /// Largest displacement of an owned grain since the last build [length] (local, no MPI).
   double max_displacement(const Particles& p) const;
+  /// The same with eight grains at a time where the CPU has AVX-512F (`wide`; the same
+  /// number: each |d|² as dot() computes it, and a maximum does not depend on the order).
+  double max_displacement(const Particles& p, bool wide) const;
   double skin() const { return skin_; }
   double radius_scale() const { return radius_scale_; }
 
