@@ -63,7 +63,16 @@ void bcast(PetscSF sf, MPI_Datatype unit, const void* root, void* leaf) {
 DirectJacobian::DirectJacobian(MPI_Comm comm, const geometry::CellGraph& graph,
                                const std::vector<std::uint8_t>& keep)
     : comm_(comm), graph_(graph) {
-  const std::size_t n = graph.n_owned, nl = graph.n_local();
+  face_pattern(keep);
+  std::vector<PetscInt> own_cols(fcell_.size());
+  for (std::size_t q = 0; q < own_cols.size(); ++q)
+    own_cols[q] = graph.row[static_cast<std::size_t>(fcell_[q])];
+  column_codes(own_cols, ghost_rows(own_cols));
+}
+
+void DirectJacobian::face_pattern(const std::vector<std::uint8_t>& keep) {
+  const geometry::CellGraph& graph = graph_;
+  const std::size_t n = graph.n_owned;
   // The face-graph pattern, rows in local cell order, columns sorted by global row.
   dptr_.assign(n + 1, 0);
   insert_ptr_.assign(n + 1, 0);
@@ -98,13 +107,17 @@ DirectJacobian::DirectJacobian(MPI_Comm comm, const geometry::CellGraph& graph,
     dptr_[i + 1] = static_cast<int>(fcell_.size());
     insert_ptr_[i + 1] = static_cast<int>(insert_.size());
   }
+}
+
+std::vector<PetscInt> DirectJacobian::ghost_rows(const std::vector<PetscInt>& own_cols) {
+  const geometry::CellGraph& graph = graph_;
+  const MPI_Comm comm = comm_;
+  const std::size_t n = graph.n_owned, nl = graph.n_local();
+  std::vector<PetscInt> ghost_cols;
   // The ghost cells' rows of D: their start and length in the owner's fcell_, through a star
   // forest over the rows; then one leaf per entry, which brings the columns now and the
   // values at every Jacobian.
   const std::size_t F = fcell_.size(), ng = nl - n;
-  std::vector<PetscInt> own_cols(F), ghost_cols;
-  for (std::size_t q = 0; q < F; ++q)
-    own_cols[q] = graph.row[static_cast<std::size_t>(fcell_[q])];
   dptr_.resize(nl + 1, static_cast<int>(F));
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
@@ -146,9 +159,15 @@ DirectJacobian::DirectJacobian(MPI_Comm comm, const geometry::CellGraph& graph,
     ghost_cols.resize(entries.size());
     bcast(ghost_rows_, MPIU_INT, own_cols.data(), ghost_cols.data());
   }
+  return ghost_cols;
+}
+
+void DirectJacobian::column_codes(const std::vector<PetscInt>& own_cols,
+                                  const std::vector<PetscInt>& ghost_cols) {
+  const std::size_t n = graph_.n_owned, F = own_cols.size();
   // Each D entry's J column as a code: owned cells first, then the other columns in order.
-  const std::size_t total = static_cast<std::size_t>(dptr_[nl]);
-  const PetscInt lo = graph.row_begin, hi = lo + static_cast<PetscInt>(n);
+  const std::size_t total = static_cast<std::size_t>(dptr_.back());
+  const PetscInt lo = graph_.row_begin, hi = lo + static_cast<PetscInt>(n);
   const auto column = [&](std::size_t q) { return q < F ? own_cols[q] : ghost_cols[q - F]; };
   for (std::size_t q = 0; q < total; ++q)
     if (const PetscInt c = column(q); c < lo || c >= hi)

@@ -53,6 +53,12 @@ public:
                 Mat J, NonfiniteRecord& record, TestFault::Kind fault = TestFault::Kind::None);
 
 private:
+  // The constructor's steps: the owned rows' face-graph pattern (fcell_, dptr_, insert_), the
+  // ghost cells' rows of D from their owners (dptr_'s ghost part, ghost_rows_; returns their
+  // global columns), each D entry's column code and the value arrays.
+  void face_pattern(const std::vector<std::uint8_t>& keep);
+  std::vector<PetscInt> ghost_rows(const std::vector<PetscInt>& own_cols);
+  void column_codes(const std::vector<PetscInt>& own_cols, const std::vector<PetscInt>& ghost_cols);
   MPI_Comm comm_;
   const geometry::CellGraph& graph_; // not owned
   // The face-graph pattern of G, D and H on the owned rows: per row sorted unique columns
