@@ -1109,17 +1109,20 @@ void DemSolver::sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& 
 #endif
 
 #if defined(WETPACK_DEM_AVX512)
-// Eight lanes with AVX-512F for the normal part (pass 2b; chosen at run time when the CPU has
-// it: vector_width_ 8), normal_x4's operations in their order. AVX-512F has fused multiply-adds,
-// so contraction is switched off for this part: each lane is again the scalar arithmetic. The
-// spring pass stays four lanes wide at width 8: an eight-lane springs_x8 (the same bits) ran
-// the dense phase at 7.6e6 particle-steps/s against 9.4e6 (24 Dec), as did springs_x4 compiled
-// with AVX-512VL's 32 registers; normal_x8 gains 3–4 %.
+// AVX-512F (chosen at run time when the CPU has it: vector_width_ 8) for the flat passes: the
+// normal part eight contacts at a time (normal_x4's operations in their order), the kick and
+// drift eight grains at a time, pass 1b sixteen entries at a time. AVX-512F has fused
+// multiply-adds, so contraction is switched off here: each lane is again the scalar
+// arithmetic. The spring pass stays four lanes wide at width 8: an eight-lane springs_x8 (the
+// same bits) ran the dense phase at 7.6e6 particle-steps/s against 9.4e6 (24 Dec), as did
+// springs_x4 compiled with AVX-512VL's 32 registers. Together with the rebuild check's
+// eight-wide largest displacement (NeighborList) these took the dense phase from 9.2e6 to
+// 1.02–1.03e7 (README "Benchmarks").
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #pragma GCC optimize("fp-contract=off")
-// GCC 12's _mm512_sqrt_pd passes _mm512_undefined_pd() as its unused pass-through operand,
-// which -Wuninitialized reports (a false positive in the compiler's own header).
+// GCC 12's AVX-512 intrinsics (_mm512_sqrt_pd, …) pass _mm512_undefined_pd() as an unused
+// pass-through operand, which -Wuninitialized reports (a false positive in its own header).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
