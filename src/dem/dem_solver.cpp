@@ -13,6 +13,7 @@
 #endif
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <unordered_map>
 
 #include "wetpack/core/error.hpp"
@@ -1132,16 +1133,19 @@ inline __m512d select8(__mmask8 mask, __m512d a, __m512d b) { // mask ? a : b
 }
 } // namespace
 
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && std::is_standard_layout_v<Vec3>);
+
 // The kick (and drift) of kick() for grains 0, 8, 16, … eight at a time over the flat x, y, z
 // arrays: each component v + (h/m) F, ω + (h/I) T, x + Δt v as the Vec3 operators compute it.
 // Returns the first grain not done.
 std::size_t DemSolver::kick_x8(Particles& p, const double* q, bool drift) {
   const std::size_t n = p.n_owned;
-  double* v = &p.v.data()->x;
-  double* w = &p.omega.data()->x;
-  double* x = &p.x.data()->x;
-  const double* f = &p.force.data()->x;
-  const double* t = &p.torque.data()->x;
+  // Vec3 is three doubles, x first (no member access through a null pointer when empty).
+  double* v = reinterpret_cast<double*>(p.v.data());
+  double* w = reinterpret_cast<double*>(p.omega.data());
+  double* x = reinterpret_cast<double*>(p.x.data());
+  const double* f = reinterpret_cast<const double*>(p.force.data());
+  const double* t = reinterpret_cast<const double*>(p.torque.data());
   // Lane l of the p-th of three registers over 24 components holds grain (8p + l) / 3, whose
   // factors are q[2 g] (translation) and q[2 g + 1] (rotation) among the 16 of the 8 grains.
   const __m512i gv[3] = {_mm512_set_epi64(4, 4, 2, 2, 2, 0, 0, 0),

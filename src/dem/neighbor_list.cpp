@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #include <immintrin.h>
 #endif
@@ -109,6 +110,8 @@ double NeighborList::max_displacement(const Particles& p) const {
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 namespace {
+static_assert(sizeof(Vec3) == 3 * sizeof(double) && std::is_standard_layout_v<Vec3>);
+
 /// The largest |x_i − x0_i|² of grains [0, n) eight at a time (the components of eight grains
 /// are three registers; two-source permutes gather each component), and the first grain not
 /// done. maxpd(v, m) keeps m where v is NaN, as std::max(m, v) does.
@@ -155,7 +158,8 @@ double NeighborList::max_displacement(const Particles& p, bool wide) const {
   std::size_t first = 0;
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
   if (wide)
-    first = max_displacement2_x8(&p.x.data()->x, &x_at_build_.data()->x, n, m2);
+    first = max_displacement2_x8(reinterpret_cast<const double*>(p.x.data()),
+                                 reinterpret_cast<const double*>(x_at_build_.data()), n, m2);
 #else
   (void)wide;
 #endif
