@@ -342,17 +342,19 @@ void DemSolver::kick(Particles& p, bool drift) {
   if (!reuse)
     kick_q_.resize(2 * p.n_owned);
   double* __restrict q = kick_q_.data();
+  bool factors_ready = reuse;
   std::size_t first = 0; // the grains before it kicked eight at a time
 #if defined(WETPACK_DEM_AVX512)
   if (vector_width_ >= 8) {
-    if (!reuse)
+    if (!factors_ready)
       for (std::size_t i = 0; i < p.n_owned; ++i)
         kick_factors(p, i, h, q);
+    factors_ready = true;
     first = kick_x8(p, q, drift);
   }
 #endif
   for (std::size_t i = first; i < p.n_owned; ++i) {
-    if (!reuse && first == 0)
+    if (!factors_ready)
       kick_factors(p, i, h, q);
     p.v[i] += q[2 * i] * p.force[i];
     p.omega[i] += q[2 * i + 1] * p.torque[i];
