@@ -8,8 +8,11 @@
 #endif
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #include <immintrin.h>
-#define WETPACK_DEM_AVX2 1   // four lanes where the CPU has AVX2 (run-time choice)
-#define WETPACK_DEM_AVX512 1 // the normal part eight wide where it has AVX-512F (run time)
+#define WETPACK_DEM_AVX2 1 // four lanes where the CPU has AVX2 (run-time choice)
+#endif
+#include "wetpack/core/avx512_section.hpp"
+#if defined(WETPACK_AVX512_SECTIONS)
+#define WETPACK_DEM_AVX512 1 // the flat passes eight or sixteen wide with AVX-512F (run time)
 #endif
 #include <cmath>
 #include <limits>
@@ -1121,14 +1124,7 @@ void DemSolver::sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& 
 // springs_x4 compiled with AVX-512VL's 32 registers. Together with the rebuild check's
 // eight-wide largest displacement (NeighborList) these took the dense phase from 9.2e6 to
 // 1.02–1.03e7 (README "Benchmarks").
-#pragma GCC push_options
-#pragma GCC target("avx512f")
-#pragma GCC optimize("fp-contract=off")
-// GCC 12's AVX-512 intrinsics (_mm512_sqrt_pd, …) pass _mm512_undefined_pd() as an unused
-// pass-through operand, which -Wuninitialized reports (a false positive in its own header).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+WETPACK_AVX512_BEGIN
 namespace {
 inline __m512d select8(__mmask8 mask, __m512d a, __m512d b) { // mask ? a : b
   return _mm512_mask_blend_pd(mask, b, a);
@@ -1256,8 +1252,7 @@ std::size_t DemSolver::normal_x8(ContactBlock& b) const {
   return c;
 }
 
-#pragma GCC diagnostic pop
-#pragma GCC pop_options
+WETPACK_AVX512_END
 #endif
 
 // For each entry k of owned grain i whose partner j is owned and seen without an image: the

@@ -1,13 +1,11 @@
 // Linked-cell construction of the per-grain, id-sorted Verlet list.
 #include "wetpack/dem/neighbor_list.hpp"
 
+#include "wetpack/core/avx512_section.hpp"
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <type_traits>
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#include <immintrin.h>
-#endif
 
 #include "wetpack/core/error.hpp"
 
@@ -100,15 +98,8 @@ double NeighborList::max_displacement(const Particles& p) const {
   return max_displacement(p, false);
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#pragma GCC push_options
-#pragma GCC target("avx512f")
-#pragma GCC optimize("fp-contract=off")
-// GCC 12's AVX-512 intrinsics pass an undefined pass-through operand, which -Wuninitialized
-// reports (a false positive in the compiler's own header).
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#if defined(WETPACK_AVX512_SECTIONS)
+WETPACK_AVX512_BEGIN
 namespace {
 static_assert(sizeof(Vec3) == 3 * sizeof(double) && std::is_standard_layout_v<Vec3>);
 
@@ -148,15 +139,14 @@ std::size_t max_displacement2_x8(const double* x, const double* x0, std::size_t 
   return i;
 }
 } // namespace
-#pragma GCC diagnostic pop
-#pragma GCC pop_options
+WETPACK_AVX512_END
 #endif
 
 double NeighborList::max_displacement(const Particles& p, bool wide) const {
   double m2 = 0.0;
   const std::size_t n = std::min(p.n_owned, x_at_build_.size());
   std::size_t first = 0;
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#if defined(WETPACK_AVX512_SECTIONS)
   if (wide)
     first = max_displacement2_x8(reinterpret_cast<const double*>(p.x.data()),
                                  reinterpret_cast<const double*>(x_at_build_.data()), n, m2);
