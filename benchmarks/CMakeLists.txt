@@ -71,51 +71,41 @@ set_tests_properties(bench_rve_study PROPERTIES FIXTURES_REQUIRED bench_packing 
                      ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 
 # The shell benchmarks' tiny modes (issue 11): each script on a few hundred grains, writing its
-# CSV to a scratch directory, then check_bench_csv.py on its columns and values.
+# CSV to a scratch directory (NAME_run), then check_bench_csv.py on its columns and values
+# (NAME, the arguments after ENV).
 set(BENCH_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-set(CHECK_CSV /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bench_csv.py)
+function(bench_script name script env)
+  add_test(NAME ${name}_run
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/${script} $<TARGET_FILE_DIR:wetpack>)
+  set_tests_properties(${name}_run PROPERTIES FIXTURES_SETUP ${name} LABELS bench TIMEOUT 120
+                       ENVIRONMENT "${BENCH_ENV};${env}")
+  add_test(NAME ${name} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_bench_csv.py
+                                ${ARGN})
+  set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED ${name} LABELS bench)
+endfunction()
 # DEM throughput (README "Benchmarks"): 300 grains, 200 dense steps; compiles the benchmark
 # program against this build's libraries as the script always does.
-add_test(NAME bench_dem_throughput_run
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/dem_throughput.sh $<TARGET_FILE_DIR:wetpack>)
-set_tests_properties(bench_dem_throughput_run PROPERTIES FIXTURES_SETUP bench_dem LABELS bench
-                     TIMEOUT 120
-                     ENVIRONMENT "${BENCH_ENV};N_LIST=300;DENSE_STEPS=200;RESULTS_DIR=${BENCH_TINY}/dem")
-add_test(NAME bench_dem_throughput
-         COMMAND ${CHECK_CSV} ${BENCH_TINY}/dem/dem_throughput.csv
-                 --columns build,grains,steps,protocol_cpu,dense_cpu,checksum,dense_checksum --rows 1
-                 --positive steps,protocol_cpu,dense_cpu --hex checksum,dense_checksum --equal grains=300)
-set_tests_properties(bench_dem_throughput PROPERTIES FIXTURES_REQUIRED bench_dem LABELS bench)
+bench_script(bench_dem_throughput dem_throughput.sh
+             "N_LIST=300;DENSE_STEPS=200;RESULTS_DIR=${BENCH_TINY}/dem"
+             ${BENCH_TINY}/dem/dem_throughput.csv
+             --columns build,grains,steps,protocol_cpu,dense_cpu,checksum,dense_checksum --rows 1
+             --positive steps,protocol_cpu,dense_cpu --hex checksum,dense_checksum --equal grains=300)
 # Packings over seeds: two 300-grain seeds, both settle at porosity 0.37.
-add_test(NAME bench_packing_seeds_run
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packing_seeds.sh $<TARGET_FILE_DIR:wetpack>)
-set_tests_properties(bench_packing_seeds_run PROPERTIES FIXTURES_SETUP bench_seeds LABELS bench
-                     TIMEOUT 120
-                     ENVIRONMENT "${BENCH_ENV};N_LIST=300;SEEDS=1 2;RESULTS_DIR=${BENCH_TINY}/seeds")
-add_test(NAME bench_packing_seeds
-         COMMAND ${CHECK_CSV} ${BENCH_TINY}/seeds/packing_seeds.csv
-                 --columns grains,seed,status,dem_steps,porosity,coordination --rows 2
-                 --positive dem_steps,coordination --equal status=ok --range porosity=0.367:0.373)
-set_tests_properties(bench_packing_seeds PROPERTIES FIXTURES_REQUIRED bench_seeds LABELS bench)
+bench_script(bench_packing_seeds packing_seeds.sh
+             "N_LIST=300;SEEDS=1 2;RESULTS_DIR=${BENCH_TINY}/seeds"
+             ${BENCH_TINY}/seeds/packing_seeds.csv
+             --columns grains,seed,status,dem_steps,porosity,coordination --rows 2
+             --positive dem_steps,coordination --equal status=ok --range porosity=0.367:0.373)
 # Structure factor of tiled packings: 300 grains tiled 2x1x1, relaxed from one radius scale;
 # the exact copies' S is twice the untiled one's (a closed form), the relaxed one near an
 # independent packing's.
-add_test(NAME bench_tile_structure_run
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tile_structure.sh $<TARGET_FILE_DIR:wetpack>)
-set_tests_properties(bench_tile_structure_run PROPERTIES FIXTURES_SETUP bench_tiles LABELS bench
-                     TIMEOUT 120
-                     ENVIRONMENT "${BENCH_ENV};N=300;TILES=2,1,1;RELAX_LIST=0.9;RESULTS_DIR=${BENCH_TINY}/tiles")
-add_test(NAME bench_tile_structure
-         COMMAND ${CHECK_CSV} ${BENCH_TINY}/tiles/tile_structure.csv
-                 --columns packing,grains,mean_S,n_k --rows 4 --positive mean_S,n_k --tile-ratio 2)
-set_tests_properties(bench_tile_structure PROPERTIES FIXTURES_REQUIRED bench_tiles LABELS bench)
+bench_script(bench_tile_structure tile_structure.sh
+             "N=300;TILES=2,1,1;RELAX_LIST=0.9;RESULTS_DIR=${BENCH_TINY}/tiles"
+             ${BENCH_TINY}/tiles/tile_structure.csv
+             --columns packing,grains,mean_S,n_k --rows 4 --positive mean_S,n_k --tile-ratio 2)
 # Tessellation throughput: 540 grains on one rank, 1280 on two.
-add_test(NAME bench_tessellation_run
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/tessellation_bench.sh $<TARGET_FILE_DIR:wetpack>)
-set_tests_properties(bench_tessellation_run PROPERTIES FIXTURES_SETUP bench_tess LABELS bench
-                     TIMEOUT 120 PROCESSORS 2
-                     ENVIRONMENT "${BENCH_ENV};TESS_RUNS=1 3 1/2 4 1;TESS_OUT=${BENCH_TINY}/tess.out")
-add_test(NAME bench_tessellation
-         COMMAND ${CHECK_CSV} ${BENCH_TINY}/tess.csv --columns grains,ranks,seconds,cells_per_s_rank
-                 --rows 2 --positive grains,seconds,cells_per_s_rank,ghosts_per_rank)
-set_tests_properties(bench_tessellation PROPERTIES FIXTURES_REQUIRED bench_tess LABELS bench)
+bench_script(bench_tessellation tessellation_bench.sh
+             "TESS_RUNS=1 3 1/2 4 1;TESS_OUT=${BENCH_TINY}/tess.out"
+             ${BENCH_TINY}/tess.csv --columns grains,ranks,seconds,cells_per_s_rank
+             --rows 2 --positive grains,seconds,cells_per_s_rank,ghosts_per_rank)
+set_tests_properties(bench_tessellation_run PROPERTIES PROCESSORS 2)

@@ -39,11 +39,12 @@ public:
                  const std::vector<std::uint8_t>& keep = {});
 
   /// J's pattern, the pattern of the product G·D (MatMatMult's symbolic product): row i holds
-  /// every cell within two kept faces of i. AIJ (SeqAIJ on one rank), zero values, assembled.
+  /// every cell within two kept faces of i. AIJ (SeqAIJ on one rank), zero values, assembled
+  /// (collective). Before locate() only.
   MatHandle matrix() const;
 
-  /// The places of the terms in J, a matrix with matrix()'s pattern (collective: none, but
-  /// call it on every rank before assemble). Frees the set-up's column codes.
+  /// The places of the terms in J, a matrix with matrix()'s pattern (local to each rank).
+  /// Frees the set-up's column codes.
   void locate(Mat J);
 
   /// J = I − Δt (G·D + H) at evaluation `e` (with fluxes) into J's values (collective: the
