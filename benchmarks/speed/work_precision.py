@@ -9,7 +9,8 @@ WORK/full/CASE/reference) on x, time on y, log-log, one line per method, points 
 the step control. Each point is run --repeats times and the minimum time is kept (the loop
 error is the same in every repeat: the runs are deterministic).
   case a    explicit forward Euler at the time steps of --explicit_dt (up to and past its
-            stability limit) against implicit backward Euler over its step control;
+            stability limit) against the implicit step over its step control: BDF2 (the
+            default since 24 Dec) and backward Euler (variant be);
   hom, bnd  implicit variants, one factor at a time around the default, each at the step
             controls of --settings; explicit placed from its measured cost per simulated time
             unit at a stable step (--explicit_dt, a short run of --explicit_time), marked
@@ -48,13 +49,20 @@ VARIANTS = {
     # 24 Dec: the unknown and the sample step limit, one at a time
     "volume": ["-transport_unknown", "volume"],  # the water volume as the unknown everywhere
     "no_dSr": ["-dt_target_dSr", "0"],  # the cell limit alone
+    # 24 Dec, thirteenth session: the time scheme and the sample limit of the BDF2 default
+    "be": ["-transport_time_scheme", "be"],  # backward Euler (the default before)
+    "dSr03": ["-dt_target_dSr", "0.03"],  # the sample limit of backward Euler's default
 }
+# Case a's lines: the implicit step with each time scheme.
+METHODS_A = {"default": "implicit (BDF2, default)", "be": "implicit (backward Euler)"}
 DEFAULT = "default"
-# Default first (with the default -dt_target_dSr 0.03 since 24 Dec; 0.05/200 without it on
-# 23 Dec, 0.02/50 before issue 10).
+# Default first (with the default -dt_target_dSr: 0.035 with BDF2 since the thirteenth session,
+# 0.03 with backward Euler before; 0.05/200 without it on 23 Dec, 0.02/50 before issue 10).
 SETTINGS_B = [(0.1, 500.0), (0.05, 200.0), (0.02, 50.0)]
-SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 1000.0)]
-EXPLICIT_DT_A = [0.002, 0.005, 0.01, 0.02]
+SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 500.0), (0.2, 1000.0),
+              (0.3, 1000.0)]
+# Forward Euler completes case a's loop at 0.001 and leaves 0 < S < 1 from 0.0015 on.
+EXPLICIT_DT_A = [0.001, 0.0015, 0.002, 0.005, 0.01, 0.02]
 COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", "loop_error",
            "cpu_s", "wall_s", "transport_s", "repeats", "steps", "newton", "krylov", "failed_solves",
            "t_end", "extrapolated", "load_avg", "run_dir", "note"]
@@ -176,7 +184,7 @@ def main():
         ref = args.reference or wb.reference_dir(args.work, case)
         if not wb.finished(ref) and not args.defer_errors:
             raise SystemExit("no reference run in %s: run benchmarks/speed/references.py --cases %s first" % (ref, case))
-        variants = args.variants.split(",") if args.variants else ([DEFAULT] if case == "a" else list(VARIANTS))
+        variants = args.variants.split(",") if args.variants else (list(METHODS_A) if case == "a" else list(VARIANTS))
         settings = parse_settings(args.settings) if args.settings else (SETTINGS_A if case == "a" else SETTINGS_B)
         explicit_dt = ([float(x) for x in args.explicit_dt.split(",")] if args.explicit_dt
                        else (EXPLICIT_DT_A if case == "a" else [0.03]))
@@ -198,7 +206,7 @@ def main():
         for tds, dtm in settings:
             d = os.path.join(base, "%s_dS%g_max%g" % (v, tds, dtm))
             r = timed(args, opts0 + VARIANTS[v] + ["-dt_target_dS", repr(tds), "-dt_max", repr(dtm)], d, args.repeats)
-            row = row_of(case, v if case != "a" else "implicit (backward Euler)", r, ref, window,
+            row = row_of(case, METHODS_A.get(v, v) if case == "a" else v, r, ref, window,
                          dt_target_dS=tds, dt_max=dtm)
             print("%s | %s | dS %g dt_max %g: error %.3g %%, %.1f s cpu, %.1f s wall (min of %d), load %.1f"
                   % (case, v, tds, dtm, 100 * row["loop_error"], row["cpu_s"], row["wall_s"], row["repeats"],
@@ -241,7 +249,7 @@ def main():
     wb.check_csv(out, COLUMNS, len(rows))
     if args.tiny:
         wb.self_error_check(ref)
-        errs = [float(x["loop_error"]) for x in wb.read_csv(out) if x["method"] == DEFAULT and x["loop_error"] not in ("", "nan")]
+        errs = [float(x["loop_error"]) for x in wb.read_csv(out) if x["method"] in (DEFAULT, METHODS_A[DEFAULT]) and x["loop_error"] not in ("", "nan")]
         if not errs or not all(0 <= e < 0.5 for e in errs):
             raise SystemExit("check failed: default loop errors %r not in [0, 0.5)" % errs)
         print("tiny work-precision: CSV and loop errors sane")
@@ -274,7 +282,7 @@ def plot(rows, path, case, which):
         if r["method"] not in methods:
             methods.append(r["method"])
     # The default first (solid, thick, first in the legend), whatever order the merge left.
-    methods.sort(key=lambda m: m != DEFAULT)
+    methods.sort(key=lambda m: m not in (DEFAULT, METHODS_A[DEFAULT]))
     finite = [r["loop_error"] for r in rows if isinstance(r["loop_error"], float) and math.isfinite(r["loop_error"])
               and r["loop_error"] > 0]
     emin = min(finite) if finite else 1e-4

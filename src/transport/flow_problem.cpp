@@ -282,7 +282,10 @@ void FlowProblem::residual(Vec X, Vec F, FlowEval& out, bool in_solve) {
 }
 
 void FlowProblem::fill_residual(Vec F, const FlowEval& out, bool ok, bool in_solve) {
-  const auto V_old = state_->water_local();
+  // V^n, or with BDF2 V^n + c (V^n − V^{n−1}) (set_discretisation)
+  const std::span<const double> V_old =
+      shift_c_ != 0.0 ? std::span<const double>(V_start_) : state_->water_local();
+  const double dt_eff = beta_ * dt_;
   PetscScalar* r = nullptr;
   WP_PETSC(VecGetArray(F, &r));
   bool finite = true;
@@ -291,7 +294,7 @@ void FlowProblem::fill_residual(Vec F, const FlowEval& out, bool ok, bool in_sol
     static const PetscLogEvent storage_event = term_event("WpStorage");
     EventScope scope(storage_event);
     for (std::size_t i = 0; i < graph_->n_owned; ++i) {
-      r[i] = ok ? FlowOperator::residual(out, i, Xloc_[i], V_old[i], dt_)
+      r[i] = ok ? FlowOperator::residual(out, i, Xloc_[i], V_old[i], dt_eff)
                 : std::numeric_limits<double>::quiet_NaN();
       if (ok && fault_ == TestFault::Kind::Residual && graph_->gid[i] == 0)
         r[i] = std::numeric_limits<double>::quiet_NaN();
@@ -318,9 +321,10 @@ void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
   // A non-finite entry is noted and left in: the linear solve then fails on every rank
   // (DIVERGED_LINEAR_SOLVE) and the step is cut.
   if (direct_) {
-    direct_->assemble(*op_, state_->bridges(), scratch_, dt_, J_, nonfinite_, fault_);
+    direct_->assemble(*op_, state_->bridges(), scratch_, beta_ * dt_, J_, nonfinite_, fault_);
   } else {
-    factor_assembly_->assemble(state_->bridges(), scratch_, dt_, *factors_, J_, nonfinite_, fault_);
+    factor_assembly_->assemble(state_->bridges(), scratch_, beta_ * dt_, *factors_, J_, nonfinite_,
+                               fault_);
   }
   if (A != P) {
     WP_PETSC(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY));
@@ -353,6 +357,33 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
     return false;
   WP_PETSC(VecScale(Y, scale));
   return true;
+}
+
+void FlowProblem::set_discretisation(double dt) {
+  beta_ = 1.0;
+  shift_c_ = 0.0;
+  shift_total_ = 0.0;
+  const double last = state_->predictor_dt();
+  if (params_.time_scheme != "bdf2" || !(last > 0.0))
+    return;
+  const double w = dt / last;
+  // The controller grows a step at most 2×; a larger ratio follows a step shortened to land on
+  // a stage or the end time, whose change would be extrapolated by c = ω²/(1+2ω) (50× at
+  // ω = 100) and which breaks BDF2's zero-stability (ω < 1 + √2): such a step is backward Euler.
+  if (w > 2.0)
+    return;
+  beta_ = (1.0 + w) / (1.0 + 2.0 * w);
+  shift_c_ = w * w / (1.0 + 2.0 * w);
+  const auto V = state_->water_local();
+  V_start_.assign(V.begin(), V.begin() + static_cast<long>(graph_->n_owned));
+  const PetscScalar* d = nullptr;
+  WP_PETSC(VecGetArrayRead(state_->predictor_change(), &d));
+  for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+    V_start_[i] += shift_c_ * d[i];
+    shift_total_ += shift_c_ * d[i];
+  }
+  WP_PETSC(VecRestoreArrayRead(state_->predictor_change(), &d));
+  MPI_Allreduce(MPI_IN_PLACE, &shift_total_, 1, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
 void FlowProblem::predict(double dt) {
@@ -407,7 +438,7 @@ void FlowProblem::trial_balance(StepResult& res, const FlowEval& e, bool explici
   }
   MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
-  trial_.inflow = dt_ * inflow;
+  trial_.inflow = explicit_step ? dt_ * inflow : beta_ * dt_ * inflow + shift_total_;
   res.boundary_in = trial_.inflow;
   res.sample_dS = trial_.inflow / op_->void_total();
   res.max_dS = max_dS;
@@ -417,6 +448,7 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
+  set_discretisation(dt);
   predict(dt);
   NonlinearSolver::Outcome out;
   {
@@ -466,6 +498,7 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
+  set_discretisation(0.0); // forward Euler: β = 1, c = 0
   {
     StageGuard stage(stage_residual_);
     const FlowEval& e = diagnostics_->committed_with_fluxes();
@@ -521,6 +554,7 @@ long FlowProblem::bridges_outside_pattern() const {
 void FlowProblem::accept() {
   const bool changed = state_->commit(trial_);
   trial_.ready = false;
+  beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0; // a residual between steps is backward Euler's
   scratch_key_.valid = false;
   // With no bridge formed or ruptured anywhere, the trial's evaluation is the committed
   // state's (same W, V_br^n = V_br and θ^n = θ, so ΔX = 0 and θ stays): no re-evaluation.

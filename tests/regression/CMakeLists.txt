@@ -116,15 +116,16 @@ set_tests_properties(help PROPERTIES ENVIRONMENT "${WETPACK_MPI_ENV}"
 # Solver alternatives give the same retention curve as the analytic Jacobian: finite-difference
 # colouring, Jacobian-free Newton-Krylov preconditioned by the analytic matrix, SNESVI bounds.
 # The VI run takes other steps (no predictor, cut steps at active bounds): at the default step
-# control (0.05/200) the two curves differ by up to 2.4 % pointwise while each lies within
-# 0.35 % (loop error) of a fine reference (-dt_target_dS 0.002 -dt_max 5), so its bound is 3 %.
+# control (BDF2, 0.1/500, sample limit 0.035) the two curves differ by up to 3.2 % pointwise
+# while each lies within 0.53 % and 0.20 % (loop error) of a fine reference (-dt_target_dS 0.002
+# -dt_max 5), so its bound is 4 % (2.4 % and 3 % at the 23 Dec control, 0.05/200).
 # The volume unknown solves the same equations as the default air unknown (the same steps
 # but a cell's Newton path above S_rc), so its curve agrees to the solver's tolerance.
 foreach(alt fd_color mf_operator vi volume)
   set(ALT_TOL 0.02)
   if(alt STREQUAL "vi")
     set(ALT_ARGS -transport_bounds vi)
-    set(ALT_TOL 0.03)
+    set(ALT_TOL 0.04)
   elseif(alt STREQUAL "volume")
     set(ALT_ARGS -transport_unknown volume)
     set(ALT_TOL 1e-4)

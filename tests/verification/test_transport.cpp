@@ -154,46 +154,86 @@ TEST_CASE("a direct solve (preonly LU) is Newton's method: its factors are rebui
   CHECK(newton >= 5 * 2);  // each step took a real Newton solve (not a no-op)
 }
 
+namespace {
+
+/// The water of a smooth fixed-angle problem (4×4×4 lattice, random S in 0.3–0.6) after time
+/// T in fixed steps dt, with the time scheme `scheme` ("be", "bdf2" or "explicit").
+const geometry::CellGraph& smooth_problem_graph() {
+  static geometry::Box box;
+  static const auto g = test::lattice_graph(4, 4, 4, 11, box);
+  return g;
+}
+
+std::vector<double> smooth_problem_start() {
+  return test::random_saturation_water(smooth_problem_graph(), 0.3, 0.6, 5);
+}
+
+std::vector<double> smooth_problem_water(double dt, const std::string& scheme) {
+  const auto& g = smooth_problem_graph();
+  water::WaterParams wp;
+  wp.theta_min = wp.theta_max = water::deg_to_rad(30.0); // smooth problem, no angle kinks
+  transport::TransportParams p;
+  p.scheme = scheme == "explicit" ? "explicit" : "implicit";
+  p.time_scheme = scheme == "bdf2" ? "bdf2" : "be";
+  const double T = 0.4;
+  FlowProblem flow(MPI_COMM_SELF, g, wp, p);
+  flow.set_water(smooth_problem_start(), true);
+  const int steps = static_cast<int>(std::lround(T / dt));
+  for (int k = 0; k < steps; ++k) {
+    auto r = scheme == "explicit" ? flow.try_explicit_step(dt) : flow.try_step(dt);
+    REQUIRE(r.converged);
+    flow.accept();
+  }
+  return owned_water(flow);
+}
+
+double max_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  double e = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    e = std::max(e, std::abs(a[i] - b[i]));
+  return e;
+}
+
+} // namespace
+
 TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at small dt",
           "[transport][verification]") {
   test::ScopedOptions o{
       {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"}, {"-flow_ksp_rtol", "1e-14"}};
-  geometry::Box box;
-  auto g = test::lattice_graph(4, 4, 4, 11, box);
-  water::WaterParams wp;
-  wp.theta_min = wp.theta_max = water::deg_to_rad(30.0); // smooth problem, no angle kinks
-  transport::TransportParams tp;
-  const auto V0 = test::random_saturation_water(g, 0.3, 0.6, 5);
   const double T = 0.4;
-  auto solve = [&](double dt, bool implicit) {
-    transport::TransportParams p = tp;
-    p.scheme = implicit ? "implicit" : "explicit";
-    FlowProblem flow(MPI_COMM_SELF, g, wp, p);
-    flow.set_water(V0, true);
-    const int steps = static_cast<int>(std::lround(T / dt));
-    for (int k = 0; k < steps; ++k) {
-      auto r = implicit ? flow.try_step(dt) : flow.try_explicit_step(dt);
-      REQUIRE(r.converged);
-      flow.accept();
-    }
-    return owned_water(flow);
-  };
-  const auto ref = solve(T / 512, true);
-  auto err = [&](const std::vector<double>& v) {
-    double e = 0;
-    for (std::size_t i = 0; i < v.size(); ++i)
-      e = std::max(e, std::abs(v[i] - ref[i]));
-    return e;
-  };
-  const double e1 = err(solve(T / 8, true)), e2 = err(solve(T / 16, true)),
-               e3 = err(solve(T / 32, true));
+  const auto ref = smooth_problem_water(T / 512, "be");
+  auto err = [&](double dt) { return max_difference(smooth_problem_water(dt, "be"), ref); };
+  const double e1 = err(T / 8), e2 = err(T / 16), e3 = err(T / 32);
   INFO("errors " << e1 << " " << e2 << " " << e3);
   REQUIRE(e1 > 1e-9); // the problem is not trivially steady
   CHECK(e1 / e2 == Approx(2.0).margin(0.35));
   CHECK(e2 / e3 == Approx(2.0).margin(0.3));
   // Forward Euler at a small step agrees with the implicit reference to its own O(dt) error.
-  const double ee = err(solve(T / 512, false));
+  const double ee = max_difference(smooth_problem_water(T / 512, "explicit"), ref);
   CHECK(ee < 0.5 * e3);
+}
+
+TEST_CASE("BDF2 is second order in dt, conserves water, and at a small step agrees with "
+          "backward Euler",
+          "[transport][verification]") {
+  // Variable-step BDF2 with ω = 1 after its first (backward Euler) step: the error falls 4× per
+  // halving of dt; its first step's local error O(dt²) stays O(dt²) globally.
+  test::ScopedOptions o{
+      {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"}, {"-flow_ksp_rtol", "1e-14"}};
+  const double T = 0.4;
+  const auto ref = smooth_problem_water(T / 512, "bdf2");
+  auto err = [&](double dt) { return max_difference(smooth_problem_water(dt, "bdf2"), ref); };
+  const double e1 = err(T / 8), e2 = err(T / 16), e3 = err(T / 32);
+  INFO("errors " << e1 << " " << e2 << " " << e3);
+  REQUIRE(e1 > 1e-10);
+  CHECK(e1 / e2 == Approx(4.0).margin(0.7));
+  CHECK(e2 / e3 == Approx(4.0).margin(0.7));
+  // Far smaller than backward Euler's error at the same step.
+  const double be = max_difference(smooth_problem_water(T / 32, "be"), ref);
+  CHECK(e3 < 0.2 * be);
+  // The closed lattice keeps its water: Σ c (V^n − V^{n−1}) is zero as well.
+  CHECK(total(smooth_problem_water(T / 8, "bdf2")) ==
+        Approx(total(smooth_problem_start())).epsilon(1e-12));
 }
 
 TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]") {

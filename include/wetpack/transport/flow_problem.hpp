@@ -108,7 +108,10 @@ public:
   /// Commits the trial state (WaterState::commit). Throws RunError without one.
   void accept();
   /// Drops the trial state.
-  void reject() { trial_.ready = false; }
+  void reject() {
+    trial_.ready = false;
+    beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0;
+  }
 
   /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
   /// (changes no state: its Jacobian goes to a matrix of its own).
@@ -233,8 +236,9 @@ private:
   /// The water the solver's x stands for (x itself with the volume unknown; else Vy_).
   Vec water_of(Vec X);
   void water_to_unknown(Vec V, Vec Y) const;
-  std::vector<double> Xloc_; ///< owned + ghost values of X_
-  FlowEval scratch_;         ///< evaluations of the solver callbacks (never committed)
+  void set_discretisation(double dt); ///< β, c and V_start_ of the step about to be solved
+  std::vector<double> Xloc_;          ///< owned + ghost values of X_
+  FlowEval scratch_;                  ///< evaluations of the solver callbacks (never committed)
   /// What scratch_ was evaluated at (evaluate_scratch): the water (owned + ghost), the
   /// committed state's revision, the loading generation and the fault.
   struct ScratchKey {
@@ -245,6 +249,12 @@ private:
   } scratch_key_;
   TrialState trial_;
   double dt_ = 0.0; ///< Δt of the step being solved (set by try_step only)
+  /// The step's discretisation, R = V − (V^n + c (V^n − V^{n−1})) − β Δt f(V): β = 1, c = 0
+  /// for backward Euler; variable-step BDF2 with ω = Δt/Δt_{n−1}: β = (1+ω)/(1+2ω),
+  /// c = ω²/(1+2ω). The Jacobian takes β Δt.
+  double beta_ = 1.0, shift_c_ = 0.0;
+  std::vector<double> V_start_; ///< V^n + c (V^n − V^{n−1}) of the owned cells
+  double shift_total_ = 0.0;    ///< Σ c (V^n − V^{n−1}) over all cells
   NonfiniteRecord nonfinite_;
   TestFault::Kind fault_ = TestFault::Kind::None; ///< test-only injection
   PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;

@@ -27,10 +27,13 @@ struct TransportParams {
   double dt_max = 500.0;
   double target_dS = 0.1; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
   /// and at most this |ΔS_r| of the sample per step (0: no such limit)
-  double target_dSr = 0.03;
+  double target_dSr = 0.035;
   int hard_iterations = 8; ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;   ///< initial Newton guess by extrapolating the last step
+  /// Time discretisation of the implicit step: "be" (backward Euler) or "bdf2" (variable-step
+  /// BDF2 from the last step's change; backward Euler where that memory is dropped).
+  std::string time_scheme = "bdf2";
   bool adapt =
       true; ///< false: every step is dt_initial (shortened only to land on a turning point)
   FluxLimits limits; ///< the authors' limiters as smooth flux limiters (capdem scene)
