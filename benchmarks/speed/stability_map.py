@@ -14,7 +14,8 @@ retention.csv, and sign_changes.csv of the opt-in -diag_sign_changes):
               breaking next to them reverses their flow; not a numerical instability)
   left (0,1)  the explicit step left 0 < S < 1 (the run stops: "explicit scheme left")
   diverged    the implicit solve failed after all its step halvings
-Implicit runs are at a fixed step (-dt_adapt 0) and, for comparison, adaptive. Per implicit
+Implicit runs are at a fixed step (-dt_adapt 0; method "implicit" is the default time scheme,
+BDF2, and "implicit-be" backward Euler) and, for comparison, adaptive. Per implicit
 run the safeguards are counted from the run: failed solves (each one halves the step), the
 Newton iterations per step, and line-search steps shorter than the full Newton step
 (-flow_snes_linesearch_monitor, lambda < 0.9). The pre-check's truncations are not reported by wetpack.
@@ -129,7 +130,7 @@ def collect(args):
         plan = ([("explicit", dt, "boundary", 0.01) for dt in AUTHORS_EXPLICIT_DT] if sname == "column2500" else
                 [(m, dt, drv, st) for drv, st in DRIVINGS for m, dt in
                  [("explicit", x) for x in EXPLICIT_DT] + [("implicit", x) for x in IMPLICIT_DT] +
-                 [("implicit-adaptive", 0.1)]])
+                 [("implicit-be", x) for x in IMPLICIT_DT] + [("implicit-adaptive", 0.1)]])
         for method, dt, drv, st in plan:
             d = os.path.join(base, "%s_%s_dt%g_%s%g" % (sname, method, dt, drv, st))
             if not os.path.isfile(d + ".log"):
@@ -140,7 +141,7 @@ def collect(args):
                 continue  # still running
             s = wb.json.load(open(os.path.join(d, "summary.json"))) if done else {}
             t_cap = (args.t_explicit * (2 if sname == "column2500" else 1) if method == "explicit" else
-                     args.implicit_steps * (dt if method == "implicit" else 50.0))
+                     args.implicit_steps * (50.0 if method == "implicit-adaptive" else dt))
             rows.append({"sample": sname, "method": method, "dt": "adaptive" if method == "implicit-adaptive" else "%g" % dt,
                          "driving": drv, "strength": "%g" % st, "status": 0 if done else 1, "t_cap": t_cap,
                          "cpu_s": "nan", "wall_s": s.get("wall_seconds", "nan"), "load_avg": "nan"})
@@ -188,6 +189,7 @@ def main():
         for drv, st in DRIVINGS:
             plan += [("explicit", dt, drv, st) for dt in EXPLICIT_DT]
             plan += [("implicit", dt, drv, st) for dt in IMPLICIT_DT]
+            plan += [("implicit-be", dt, drv, st) for dt in IMPLICIT_DT]
             plan += [("implicit-adaptive", 0.1, drv, st)]
         t_explicit, implicit_steps = args.t_explicit, args.implicit_steps
     if args.authors and wb.authors_packing() and not args.tiny:
@@ -207,10 +209,12 @@ def main():
             if method == "explicit":
                 t_cap = t_explicit * (2 if sname == "column2500" else 1)
                 opts += ["-transport_scheme", "explicit", "-dt_initial", repr(dt), "-dt_max", repr(max(dt, 50.0))]
-            elif method == "implicit":
+            elif method in ("implicit", "implicit-be"):
                 t_cap = implicit_steps * dt
                 opts += ["-dt_adapt", "0", "-dt_initial", repr(dt), "-dt_max", repr(max(dt, 50.0)),
                          "-scan_dt_after_turn", repr(max(dt, 0.1)), "-flow_snes_linesearch_monitor"]
+                if method == "implicit-be":
+                    opts += ["-transport_time_scheme", "be"]
             else:
                 t_cap = implicit_steps * 50.0
                 opts += ["-flow_snes_linesearch_monitor"]
@@ -246,7 +250,6 @@ COLOURS = {"stable": "tab:green", "isolated flips": "yellowgreen", "oscillating"
 
 def plot(rows, path):
     plt = wb.plt()
-    methods = ["explicit", "implicit", "implicit-adaptive"]
     samples = sorted({r["sample"] for r in rows})
     fig, axes = plt.subplots(1, len(samples), figsize=(7.5 * len(samples), 4.6), squeeze=False)
     for ax, sname in zip(axes[0], samples):
@@ -259,8 +262,8 @@ def plot(rows, path):
             if r["method"] == "implicit-adaptive":
                 x, mk, off = 300.0, "s", 0.25
             else:
-                x, mk, off = float(r["dt"]), ("o" if r["method"] == "explicit" else "^"), (
-                    -0.15 if r["method"] == "explicit" else 0.15)
+                x = float(r["dt"])
+                mk, off = {"explicit": ("o", -0.2), "implicit": ("^", 0.05), "implicit-be": ("v", 0.25)}[r["method"]]
             ax.scatter([x], [y + off], c=COLOURS.get(r["outcome"], "grey"), marker=mk, s=60, edgecolors="k")
         g = [r.get("gershgorin_dt") for r in rows if r["sample"] == sname and isinstance(r.get("gershgorin_dt"), float)]
         if g:
@@ -271,7 +274,8 @@ def plot(rows, path):
         ax.set_ylim(-0.6, len(drivings) - 0.4)  # each driving's row centred on its label
         ax.set_yticks(range(len(drivings)))
         ax.set_yticklabels(ylab, fontsize=7)
-        ax.set_xlabel("time step (circles: explicit, triangles: implicit fixed; squares at right: adaptive)")
+        ax.set_xlabel("time step (circles: explicit; triangles up: implicit BDF2, down: backward Euler, fixed;\n"
+                      "squares at right: adaptive)", fontsize=8)
         ax.set_title("stability map, sample %s" % sname, fontsize=9)
     handles = [plt.Line2D([], [], marker="o", ls="", color=c, markeredgecolor="k", label=k) for k, c in COLOURS.items()]
     axes[0][-1].legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
