@@ -262,8 +262,10 @@ def plot(rows, path):
             if r["method"] == "implicit-adaptive":
                 x, mk, off = 300.0, "s", 0.25
             else:
-                x = float(r["dt"])
-                mk, off = {"explicit": ("o", -0.2), "implicit": ("^", 0.05), "implicit-be": ("v", 0.25)}[r["method"]]
+                # side by side at each step: BDF2 just left of it, backward Euler just right
+                mk, off, sx = {"explicit": ("o", -0.2, 1.0), "implicit": ("^", 0.15, 1 / 1.35),
+                               "implicit-be": ("v", 0.15, 1.35)}[r["method"]]
+                x = float(r["dt"]) * sx
             ax.scatter([x], [y + off], c=COLOURS.get(r["outcome"], "grey"), marker=mk, s=60, edgecolors="k")
         g = [r.get("gershgorin_dt") for r in rows if r["sample"] == sname and isinstance(r.get("gershgorin_dt"), float)]
         if g:

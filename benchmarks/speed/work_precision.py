@@ -49,14 +49,14 @@ VARIANTS = {
     # 24 Dec: the unknown and the sample step limit, one at a time
     "volume": ["-transport_unknown", "volume"],  # the water volume as the unknown everywhere
     "no_dSr": ["-dt_target_dSr", "0"],  # the cell limit alone
-    # 24 Dec, thirteenth session: the time scheme and the sample limit of the BDF2 default
+    # 24 Dec, fourteenth session: the time scheme and the sample limit of the BDF2 default
     "be": ["-transport_time_scheme", "be"],  # backward Euler (the default before)
     "dSr03": ["-dt_target_dSr", "0.03"],  # the sample limit of backward Euler's default
 }
 # Case a's lines: the implicit step with each time scheme.
 METHODS_A = {"default": "implicit (BDF2, default)", "be": "implicit (backward Euler)"}
 DEFAULT = "default"
-# Default first (with the default -dt_target_dSr: 0.035 with BDF2 since the thirteenth session,
+# Default first (with the default -dt_target_dSr: 0.035 with BDF2 since the fourteenth session,
 # 0.03 with backward Euler before; 0.05/200 without it on 23 Dec, 0.02/50 before issue 10).
 SETTINGS_B = [(0.1, 500.0), (0.05, 200.0), (0.02, 50.0)]
 SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 500.0), (0.2, 1000.0),
@@ -154,9 +154,9 @@ def typed(r):
 def main():
     ap = wb.common_argparser(__doc__)
     ap.add_argument("--case", required=True, choices=["a", "hom", "bnd"])
-    ap.add_argument("--variants", default=None, help="comma list of variant names (default: all)")
+    ap.add_argument("--variants", default=None, help="comma list of variant names (default: all) (none: explicit points only, case a)")
     ap.add_argument("--settings", default=None, help="step controls dS/dt_max,... (e.g. 0.02/50,0.05/200)")
-    ap.add_argument("--explicit_dt", default=None, help="case a: explicit steps; hom/bnd: the stable step")
+    ap.add_argument("--explicit_dt", default=None, help="case a: explicit steps; hom/bnd: the stable step (none: no explicit run)")
     ap.add_argument("--explicit_time", type=float, default=20.0, help="hom/bnd: simulated time of the explicit cost run")
     ap.add_argument("--explicit_total", default=None, help="simulated time to scale explicit to (default: the reference's)")
     ap.add_argument("--time", default="cpu", choices=["cpu", "wall"], help="y axis of the chart")
@@ -184,10 +184,11 @@ def main():
         ref = args.reference or wb.reference_dir(args.work, case)
         if not wb.finished(ref) and not args.defer_errors:
             raise SystemExit("no reference run in %s: run benchmarks/speed/references.py --cases %s first" % (ref, case))
-        variants = args.variants.split(",") if args.variants else (list(METHODS_A) if case == "a" else list(VARIANTS))
+        variants = ([] if args.variants == "none" else args.variants.split(",")) if args.variants else (
+            list(METHODS_A) if case == "a" else list(VARIANTS))
         settings = parse_settings(args.settings) if args.settings else (SETTINGS_A if case == "a" else SETTINGS_B)
-        explicit_dt = ([float(x) for x in args.explicit_dt.split(",")] if args.explicit_dt
-                       else (EXPLICIT_DT_A if case == "a" else [0.03]))
+        explicit_dt = ([] if args.explicit_dt == "none" else [float(x) for x in args.explicit_dt.split(",")]) if (
+            args.explicit_dt) else (EXPLICIT_DT_A if case == "a" else [0.03])
     for v in variants:
         if v not in VARIANTS:
             raise SystemExit("unknown variant %r; known: %s" % (v, ", ".join(VARIANTS)))

@@ -498,7 +498,7 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
-  set_discretisation(0.0); // forward Euler: β = 1, c = 0
+  beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0; // forward Euler reads V^n and Δt
   {
     StageGuard stage(stage_residual_);
     const FlowEval& e = diagnostics_->committed_with_fluxes();

@@ -1,6 +1,7 @@
 // Verification of the implicit water transport (MODEL.md §4): flow direction and equilibrium,
-// hydrostatics, exact conservation, first-order convergence of backward Euler, agreement with
-// the explicit baseline, bounds, and the analytic Jacobian against finite differences.
+// hydrostatics, exact conservation, first-order convergence of backward Euler and second-order
+// convergence of BDF2, agreement with the explicit baseline, bounds, and the analytic Jacobian
+// against finite differences.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -194,23 +195,37 @@ double max_difference(const std::vector<double>& a, const std::vector<double>& b
   return e;
 }
 
+/// The smooth problem's reference (dt = T/512) and its errors at T/8, T/16, T/32.
+struct ErrorLadder {
+  std::vector<double> ref;
+  double e1 = 0, e2 = 0, e3 = 0;
+};
+
+ErrorLadder error_ladder(const std::string& scheme) {
+  const double T = 0.4;
+  ErrorLadder l;
+  l.ref = smooth_problem_water(T / 512, scheme);
+  auto err = [&](double dt) { return max_difference(smooth_problem_water(dt, scheme), l.ref); };
+  l.e1 = err(T / 8);
+  l.e2 = err(T / 16);
+  l.e3 = err(T / 32);
+  return l;
+}
+
 } // namespace
 
 TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at small dt",
           "[transport][verification]") {
   test::ScopedOptions o{
       {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"}, {"-flow_ksp_rtol", "1e-14"}};
-  const double T = 0.4;
-  const auto ref = smooth_problem_water(T / 512, "be");
-  auto err = [&](double dt) { return max_difference(smooth_problem_water(dt, "be"), ref); };
-  const double e1 = err(T / 8), e2 = err(T / 16), e3 = err(T / 32);
-  INFO("errors " << e1 << " " << e2 << " " << e3);
-  REQUIRE(e1 > 1e-9); // the problem is not trivially steady
-  CHECK(e1 / e2 == Approx(2.0).margin(0.35));
-  CHECK(e2 / e3 == Approx(2.0).margin(0.3));
+  const auto l = error_ladder("be");
+  INFO("errors " << l.e1 << " " << l.e2 << " " << l.e3);
+  REQUIRE(l.e1 > 1e-9); // the problem is not trivially steady
+  CHECK(l.e1 / l.e2 == Approx(2.0).margin(0.35));
+  CHECK(l.e2 / l.e3 == Approx(2.0).margin(0.3));
   // Forward Euler at a small step agrees with the implicit reference to its own O(dt) error.
-  const double ee = max_difference(smooth_problem_water(T / 512, "explicit"), ref);
-  CHECK(ee < 0.5 * e3);
+  const double ee = max_difference(smooth_problem_water(0.4 / 512, "explicit"), l.ref);
+  CHECK(ee < 0.5 * l.e3);
 }
 
 TEST_CASE("BDF2 is second order in dt, conserves water, and at a small step agrees with "
@@ -220,19 +235,16 @@ TEST_CASE("BDF2 is second order in dt, conserves water, and at a small step agre
   // halving of dt; its first step's local error O(dt²) stays O(dt²) globally.
   test::ScopedOptions o{
       {"-flow_snes_rtol", "1e-12"}, {"-flow_snes_atol", "1e-15"}, {"-flow_ksp_rtol", "1e-14"}};
-  const double T = 0.4;
-  const auto ref = smooth_problem_water(T / 512, "bdf2");
-  auto err = [&](double dt) { return max_difference(smooth_problem_water(dt, "bdf2"), ref); };
-  const double e1 = err(T / 8), e2 = err(T / 16), e3 = err(T / 32);
-  INFO("errors " << e1 << " " << e2 << " " << e3);
-  REQUIRE(e1 > 1e-10);
-  CHECK(e1 / e2 == Approx(4.0).margin(0.7));
-  CHECK(e2 / e3 == Approx(4.0).margin(0.7));
+  const auto l = error_ladder("bdf2");
+  INFO("errors " << l.e1 << " " << l.e2 << " " << l.e3);
+  REQUIRE(l.e1 > 1e-10);
+  CHECK(l.e1 / l.e2 == Approx(4.0).margin(0.7));
+  CHECK(l.e2 / l.e3 == Approx(4.0).margin(0.7));
   // Far smaller than backward Euler's error at the same step.
-  const double be = max_difference(smooth_problem_water(T / 32, "be"), ref);
-  CHECK(e3 < 0.2 * be);
+  const double be = max_difference(smooth_problem_water(0.4 / 32, "be"), l.ref);
+  CHECK(l.e3 < 0.2 * be);
   // The closed lattice keeps its water: Σ c (V^n − V^{n−1}) is zero as well.
-  CHECK(total(smooth_problem_water(T / 8, "bdf2")) ==
+  CHECK(total(smooth_problem_water(0.4 / 8, "bdf2")) ==
         Approx(total(smooth_problem_start())).epsilon(1e-12));
 }
 

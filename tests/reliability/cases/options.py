@@ -95,6 +95,8 @@ CASES = [
          pattern=r"option -transport_pc_matrix: unknown value 'diag' \(choose full\|faces\)"),
     dict(name="pc_matrix_faces_fd_color", args=["{small}", "-transport_pc_matrix", "faces", "-flow_snes_fd_color"],
          pattern=r"option -flow_snes_fd_color: needs -transport_pc_matrix full"),
+    dict(name="time_scheme_unknown", args=["{small}", "-transport_time_scheme", "bdf3"],
+         pattern=r"option -transport_time_scheme: unknown value 'bdf3' \(choose be\|bdf2\)"),
     dict(name="jacobian_pattern_unknown", args=["{small}", "-transport_jacobian_pattern", "faces"],
          pattern=r"option -transport_jacobian_pattern: unknown value 'faces' \(choose auto\|formable\|all\)"),
     dict(name="unknown_unknown", args=["{small}", "-transport_unknown", "pressure"],
