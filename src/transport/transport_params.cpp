@@ -82,9 +82,10 @@ TransportParams read_transport_params(OptionReader& opts) {
 
   p.predictor =
       opts.flag("dt_predictor", d.predictor, "start Newton from the extrapolated last step");
-  p.time_scheme = opts.choice("transport_time_scheme", d.time_scheme, {"be", "bdf2"},
+  p.time_scheme = opts.choice("transport_time_scheme", "auto", {"auto", "be", "bdf2"},
                               "implicit step: backward Euler (be) or variable-step BDF2 (bdf2; "
-                              "backward Euler at the start and after turning points)");
+                              "backward Euler at the start and after turning points); auto: "
+                              "bdf2 with frozen grains, be with moving ones");
   p.adapt = opts.flag(
       "dt_adapt", d.adapt,
       "adapt the time step (false: every step is -dt_initial, shortened only to land on a "

@@ -1,7 +1,7 @@
 # Coupled mechanics (README "Coupled mechanics"), reduced 500-grain runs:
 #   mech_frozen_check        the frozen boundary run of ranks_np1: no DEM step, eq. 6 = eq. 7
 #   mech_quasistatic_*       the same run with the grains relaxing after every step: its loop
-#                            within 0.05 % of the frozen one (measured 0.022 %; 0.11 % before
+#                            within 0.05 % of the frozen one (backward Euler, mech_frozen_be) (measured 0.022 %; 0.11 % before
 #                            the settling formed the initial bridges anew), the skeleton
 #                            barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
@@ -18,9 +18,17 @@ add_test(NAME mech_quasistatic_run
           -mech_mode quasistatic -output_dir ${RD}/mech_quasistatic)
 set_tests_properties(mech_quasistatic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_quasistatic
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
+# Moving grains take backward Euler steps (BDF2 needs frozen ones), so the frozen loop they are
+# held to is ranks_np1's run with -transport_time_scheme be: the comparison measures the
+# grains' motion, not the time scheme (BDF2's frozen loop lies 0.27 % from it).
+add_test(NAME mech_frozen_be_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+          -transport_time_scheme be -output_dir ${RD}/mech_frozen_be)
+set_tests_properties(mech_frozen_be_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_frozen_be
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_quasistatic_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/ranks_np1 5e-4 2e-3)
-set_tests_properties(mech_quasistatic_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic;ranks_np1")
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/mech_frozen_be 5e-4 2e-3)
+set_tests_properties(mech_quasistatic_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic;mech_frozen_be")
 foreach(np 1 2)
   add_test(NAME mech_ranks_np${np}
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
@@ -119,8 +127,8 @@ add_test(NAME mech_dynamic_run
 set_tests_properties(mech_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_dynamic
                      LABELS slow ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 600)
 add_test(NAME mech_dynamic_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/ranks_np1 1e-3 2e-3)
-set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;ranks_np1" LABELS slow)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/mech_frozen_be 1e-3 2e-3)
+set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;mech_frozen_be" LABELS slow)
 
 # Restart of a coupled run: mech_ranks_np1 (a snapshot every 10 steps) continued from its
 # second snapshot repeats the uninterrupted run bit for bit (every column).

@@ -32,7 +32,9 @@ struct TransportParams {
   int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;   ///< initial Newton guess by extrapolating the last step
   /// Time discretisation of the implicit step: "be" (backward Euler) or "bdf2" (variable-step
-  /// BDF2 from the last step's change; backward Euler where that memory is dropped).
+  /// BDF2 from the last step's change; backward Euler where that memory is dropped). The
+  /// option's default "auto" is resolved by the application: bdf2 with frozen grains, be with
+  /// moving ones.
   std::string time_scheme = "bdf2";
   bool adapt =
       true; ///< false: every step is dt_initial (shortened only to land on a turning point)
