@@ -360,9 +360,7 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
 }
 
 void FlowProblem::set_discretisation(double dt) {
-  beta_ = 1.0;
-  shift_c_ = 0.0;
-  shift_total_ = 0.0;
+  use_backward_euler();
   const double last = state_->predictor_dt();
   if (params_.time_scheme != "bdf2" || !(last > 0.0))
     return;
@@ -498,7 +496,7 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
-  beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0; // forward Euler reads V^n and Δt
+  use_backward_euler(); // forward Euler reads V^n and Δt
   {
     StageGuard stage(stage_residual_);
     const FlowEval& e = diagnostics_->committed_with_fluxes();
@@ -554,7 +552,7 @@ long FlowProblem::bridges_outside_pattern() const {
 void FlowProblem::accept() {
   const bool changed = state_->commit(trial_);
   trial_.ready = false;
-  beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0; // a residual between steps is backward Euler's
+  use_backward_euler(); // a residual between steps is backward Euler's
   scratch_key_.valid = false;
   // With no bridge formed or ruptured anywhere, the trial's evaluation is the committed
   // state's (same W, V_br^n = V_br and θ^n = θ, so ΔX = 0 and θ stays): no re-evaluation.

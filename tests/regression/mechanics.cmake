@@ -1,9 +1,9 @@
 # Coupled mechanics (README "Coupled mechanics"), reduced 500-grain runs:
 #   mech_frozen_check        the frozen boundary run of ranks_np1: no DEM step, eq. 6 = eq. 7
 #   mech_quasistatic_*       the same run with the grains relaxing after every step: its loop
-#                            within 0.05 % of the frozen one (backward Euler, mech_frozen_be) (measured 0.022 %; 0.11 % before
-#                            the settling formed the initial bridges anew), the skeleton
-#                            barely moving
+#                            within 0.05 % of the frozen one, both with backward Euler
+#                            (mech_frozen_be; measured 0.023 %; 0.11 % before the settling
+#                            formed the initial bridges anew), the skeleton barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
 #                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
 #                            relative (measured at 2/3 ranks 6e-11/1e-10 and 2.4e-8/3.1e-8),
@@ -20,7 +20,7 @@ set_tests_properties(mech_quasistatic_run PROPERTIES FIXTURES_REQUIRED packing F
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 # Moving grains take backward Euler steps (BDF2 needs frozen ones), so the frozen loop they are
 # held to is ranks_np1's run with -transport_time_scheme be: the comparison measures the
-# grains' motion, not the time scheme (BDF2's frozen loop lies 0.27 % from it).
+# grains' motion, not the time scheme (ranks_np1's BDF2 loop lies 0.22 % from it).
 add_test(NAME mech_frozen_be_run
   COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
           -transport_time_scheme be -output_dir ${RD}/mech_frozen_be)

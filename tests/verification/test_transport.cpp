@@ -228,8 +228,8 @@ TEST_CASE("backward Euler is first order in dt and agrees with forward Euler at 
   CHECK(ee < 0.5 * l.e3);
 }
 
-TEST_CASE("BDF2 is second order in dt, conserves water, and at a small step agrees with "
-          "backward Euler",
+TEST_CASE("BDF2 is second order in dt, more accurate than backward Euler at the same step, and "
+          "conserves water",
           "[transport][verification]") {
   // Variable-step BDF2 with ω = 1 after its first (backward Euler) step: the error falls 4× per
   // halving of dt; its first step's local error O(dt²) stays O(dt²) globally.

@@ -110,7 +110,7 @@ public:
   /// Drops the trial state.
   void reject() {
     trial_.ready = false;
-    beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0;
+    use_backward_euler();
   }
 
   /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
@@ -237,8 +237,10 @@ private:
   Vec water_of(Vec X);
   void water_to_unknown(Vec V, Vec Y) const;
   void set_discretisation(double dt); ///< β, c and V_start_ of the step about to be solved
-  std::vector<double> Xloc_;          ///< owned + ghost values of X_
-  FlowEval scratch_;                  ///< evaluations of the solver callbacks (never committed)
+  /// β = 1, c = 0: the residual of backward Euler (and forward Euler's step) from V^n.
+  void use_backward_euler() { beta_ = 1.0, shift_c_ = 0.0, shift_total_ = 0.0; }
+  std::vector<double> Xloc_; ///< owned + ghost values of X_
+  FlowEval scratch_;         ///< evaluations of the solver callbacks (never committed)
   /// What scratch_ was evaluated at (evaluate_scratch): the water (owned + ghost), the
   /// committed state's revision, the loading generation and the fault.
   struct ScratchKey {
