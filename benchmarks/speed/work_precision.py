@@ -52,6 +52,8 @@ VARIANTS = {
     # 24 Dec, fourteenth session: the time scheme and the sample limit of the BDF2 default
     "be": ["-transport_time_scheme", "be"],  # backward Euler (the default before)
     "dSr03": ["-dt_target_dSr", "0.03"],  # the sample limit of backward Euler's default
+    # fifteenth session: Newton's update stopped just past S_rc (the default since) or not
+    "no_chop": ["-transport_chop_air", "0"],
 }
 # Case a's lines: the implicit step with each time scheme.
 METHODS_A = {"default": "implicit (BDF2, default)", "be": "implicit (backward Euler)"}

@@ -333,14 +333,36 @@ void FlowProblem::form_jacobian(Vec X, Mat A, Mat P) {
 }
 
 bool FlowProblem::precheck(Vec X, Vec Y) const {
-  // PETSc's line search tries X − λY. Truncate Y so no cell covers more than the fraction-
-  // to-boundary of its distance to S = 0 or S = 1 (the update keeps its direction, so the
-  // water balance of the Newton step is untouched).
+  // PETSc's line search tries X − λY. First the chop at S_rc (cell by cell), then Y is
+  // scaled so no cell covers more than the fraction-to-boundary of its distance to S = 0 or
+  // S = 1 (that scaling keeps the direction; the chop changes it, for the few cells it stops).
   const PetscScalar *x = nullptr, *y = nullptr;
   WP_PETSC(VecGetArrayRead(X, &x));
   WP_PETSC(VecGetArrayRead(Y, &y));
   double scale = 1.0;
   const double tau = params_.fraction_to_boundary;
+  bool chopped = false;
+  if (params_.chop_air > 0.0 && map_.s_rc < 1.0) {
+    // A cell that this update would carry from below S_rc (where the entrapped air's pressure
+    // starts) to above it goes at most chop_air of the air region's width (in the unknown)
+    // past S_rc: the linearisation below S_rc does not see the air's stiffness.
+    PetscScalar* yw = nullptr;
+    WP_PETSC(VecRestoreArrayRead(Y, &y));
+    WP_PETSC(VecGetArray(Y, &yw));
+    for (std::size_t i = 0; i < graph_->n_owned; ++i) {
+      const double Vv = graph_->void_volume[i], kink = map_.s_rc * Vv, to = x[i] - yw[i];
+      const double reach = params_.chop_air * (1.0 - map_.s_rc) * Vv;
+      if (x[i] <= kink && to > kink + reach) {
+        yw[i] = x[i] - (kink + reach);
+        chopped = true;
+      }
+    }
+    WP_PETSC(VecRestoreArray(Y, &yw));
+    WP_PETSC(VecGetArrayRead(Y, &y));
+    int any = chopped ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, comm_);
+    chopped = any != 0;
+  }
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     // With the air unknown every finite unknown stands for S < 1: only the way to S = 0 is
     // bounded (an update that raises the unknown, −Y > 0, is not truncated).
@@ -354,7 +376,7 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   WP_PETSC(VecRestoreArrayRead(Y, &y));
   MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_MIN, comm_);
   if (!(scale < 1.0))
-    return false;
+    return chopped;
   WP_PETSC(VecScale(Y, scale));
   return true;
 }

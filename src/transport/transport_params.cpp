@@ -64,6 +64,10 @@ TransportParams read_transport_params(OptionReader& opts) {
       opts.real("transport_fraction_to_boundary", d.fraction_to_boundary, "",
                 "pre-check: max share of the distance to S=0 or S=1 one update may cover",
                 Range::open_unit());
+  p.chop_air = opts.real("transport_chop_air", d.chop_air, "",
+                         "pre-check: how far past S_rc one update may carry a cell (share of "
+                         "the air region; 0: no chop)",
+                         Range{0.0, 1.0, false, true});
   p.dt_initial =
       opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
   p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());

@@ -142,6 +142,20 @@ foreach(alt fd_color mf_operator vi volume)
   set_tests_properties(solver_${alt}_compare PROPERTIES FIXTURES_REQUIRED "ranks_np1;solver_${alt}")
 endforeach()
 
+# The chop at S_rc (default -transport_chop_air 0.1) against none, on the 500-grain column's
+# first wetting to S_r 0.9 (the top cells enter the air region): the same steps and curve to
+# the solver's tolerance, fewer Newton iterations (check_air_chop.py).
+foreach(chop 0.1 0)
+  add_test(NAME air_chop_${chop}
+    COMMAND ${WP} ${SMALL} -scan_s_min 0.3 -scan_s_max 0.9 -scan_cycles 0 -output_plots 0
+            -output_dir ${RD}/air_chop_${chop} -transport_chop_air ${chop})
+  set_tests_properties(air_chop_${chop} PROPERTIES FIXTURES_REQUIRED packing
+                       FIXTURES_SETUP air_chop_${chop} ENVIRONMENT "${WETPACK_MPI_ENV}")
+endforeach()
+add_test(NAME air_chop_compare
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_air_chop.py ${RD}/air_chop_0.1 ${RD}/air_chop_0)
+set_tests_properties(air_chop_compare PROPERTIES FIXTURES_REQUIRED "air_chop_0.1;air_chop_0")
+
 # PETSc's own Jacobian test on a wet 2500-grain sample (the first step of a run: bridges,
 # entrapped air, angles resting on theta_min and free ones): every Jacobian's relative
 # Frobenius difference to PETSc's finite-difference one must be small.

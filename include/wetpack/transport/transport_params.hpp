@@ -22,6 +22,9 @@ struct TransportParams {
   double bound_margin = 1e-6; ///< S kept in [margin, 1 − margin] by the VI bounds
   double fraction_to_boundary =
       0.9; ///< pre-check: the update covers at most this share of the way to a bound
+  /// pre-check: an update carrying a cell across S_rc goes at most this share of the air
+  /// region's width (in the unknown) past it (0: no such chop)
+  double chop_air = 0.1;
   double dt_initial = 0.1;
   double dt_min = 1e-8;
   double dt_max = 500.0;

@@ -95,6 +95,8 @@ CASES = [
          pattern=r"option -transport_pc_matrix: unknown value 'diag' \(choose full\|faces\)"),
     dict(name="pc_matrix_faces_fd_color", args=["{small}", "-transport_pc_matrix", "faces", "-flow_snes_fd_color"],
          pattern=r"option -flow_snes_fd_color: needs -transport_pc_matrix full"),
+    dict(name="chop_air_negative", args=["{small}", "-transport_chop_air", "-0.1"],
+         pattern=r"option -transport_chop_air -0.1: must be in \[0, 1\)"),
     dict(name="time_scheme_unknown", args=["{small}", "-transport_time_scheme", "bdf3"],
          pattern=r"option -transport_time_scheme: unknown value 'bdf3' \(choose auto\|be\|bdf2\)"),
     dict(name="time_scheme_bdf2_moving", args=["{small}", "-transport_time_scheme", "bdf2", "-mech_mode", "quasistatic"],

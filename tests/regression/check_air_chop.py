@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""The chop at S_rc (-transport_chop_air) changes Newton's path, not the solution: a run with
+it and one without (-transport_chop_air 0) on the same wetting branch take the same steps,
+their S_r and psi_bar agree to the solver's tolerance, and the chop saves Newton iterations
+(the run without it has steps whose full Newton update carries a cell deep into the air
+region, which the line search then cuts to a tenth, iteration after iteration).
+Usage: check_air_chop.py RUN_WITH RUN_WITHOUT"""
+import csv
+import json
+import sys
+
+
+def rows(run):
+    with open(run + "/retention.csv") as f:
+        return list(csv.DictReader(l for l in f if not l.startswith("#")))
+
+
+def newton(run):
+    with open(run + "/summary.json") as f:
+        return json.load(f)["newton_iterations"]
+
+
+with_chop, without = sys.argv[1], sys.argv[2]
+a, b = rows(with_chop), rows(without)
+failed = []
+if len(a) != len(b):
+    failed.append("%d rows against %d" % (len(a), len(b)))
+else:
+    psi = [float(r["psi_bar"]) for r in b]
+    span = max(psi) - min(psi)
+    d_psi = max(abs(float(x["psi_bar"]) - float(y["psi_bar"])) for x, y in zip(a, b))
+    d_sr = max(abs(float(x["Sr"]) - float(y["Sr"])) for x, y in zip(a, b))
+    print("%d rows; max |d psi_bar| %.3g (%.3g of its range), max |d Sr| %.3g"
+          % (len(a), d_psi, d_psi / span, d_sr))
+    if not d_psi <= 1e-6 * span:
+        failed.append("psi_bar differs by %.3g of its range (bound 1e-6)" % (d_psi / span))
+    if not d_sr <= 1e-8:
+        failed.append("Sr differs by %.3g (bound 1e-8)" % d_sr)
+n_a, n_b = newton(with_chop), newton(without)
+print("Newton iterations: %d with the chop, %d without" % (n_a, n_b))
+if not n_a < n_b:
+    failed.append("the chop saved no Newton iteration (%d against %d)" % (n_a, n_b))
+for f in failed:
+    print("FAILED: " + f)
+print("%d passed, %d failed" % (0 if failed else 1, 1 if failed else 0))
+sys.exit(1 if failed else 0)
