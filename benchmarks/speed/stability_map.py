@@ -18,7 +18,8 @@ Implicit runs are at a fixed step (-dt_adapt 0; method "implicit" is the default
 BDF2, and "implicit-be" backward Euler) and, for comparison, adaptive. Per implicit
 run the safeguards are counted from the run: failed solves (each one halves the step), the
 Newton iterations per step, and line-search steps shorter than the full Newton step
-(-flow_snes_linesearch_monitor, lambda < 0.9). The pre-check's truncations are not reported by wetpack.
+(-flow_snes_linesearch_monitor, lambda < 0.9), and the pre-check's work from summary.json:
+updates scaled to the fraction-to-boundary and cells chopped at S_rc (-transport_chop_air).
 CSV benchmarks/results/stability_map.csv, PNG stability_map.png.
 """
 import math
@@ -32,6 +33,7 @@ import wpbench as wb  # noqa: E402
 COLUMNS = ["sample", "method", "dt", "driving", "strength", "outcome", "status", "steps", "t_end",
            "t_cap", "gershgorin_dt", "oscillating_cells_max", "oscillating_steps", "max_flip_run", "psi_backtrack_rel",
            "S_min", "S_max", "failed_solves", "newton_per_step", "newton_max", "ls_damped_steps",
+           "precheck_scaled", "chopped_cells",
            "cpu_s", "wall_s", "load_avg"]
 
 EXPLICIT_DT = [0.003, 0.01, 0.03, 0.1, 0.3, 1.0]
@@ -97,6 +99,10 @@ def classify(r, run_dir, method):
     s = r["summary"]
     if s:
         out["failed_solves"] = s.get("failed_solves")
+        pc = s.get("precheck")  # since the fifteenth session's build
+        if pc and method != "explicit":
+            out["precheck_scaled"] = pc.get("scaled_updates")
+            out["chopped_cells"] = pc.get("chopped_cells")
     else:
         m = re.findall(r"the water solve failed", log)
         out["failed_solves"] = len(m) or ""

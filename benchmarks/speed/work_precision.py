@@ -80,24 +80,42 @@ def parse_settings(text):
     return out
 
 
+def merge_repeat(best, r):
+    """The minimum times of the repeats of one point so far (best: None before the first)."""
+    load = 0.5 * (r["load0"] + r["load1"])
+    if best is None:
+        best = dict(r)
+        best["transport"] = wb.transport_seconds(r["summary"])
+        best["loads"] = []
+    else:
+        best["cpu"] = min(best["cpu"], r["cpu"])
+        best["wall"] = min(best["wall"], r["wall"])
+        best["transport"] = min(best["transport"], wb.transport_seconds(r["summary"]))
+    best["loads"].append(load)
+    best["load"] = sum(best["loads"]) / len(best["loads"])
+    best["repeats"] = len(best["loads"])
+    return best
+
+
 def timed(args, opts, d, repeats):
     """Run repeats times into d (the first run's directory is kept); min of the times."""
     best = None
-    loads = []
     for k in range(repeats):
-        r = wb.run_wetpack(args.build, opts, d if k == 0 else d + "_rep")
-        loads.append(0.5 * (r["load0"] + r["load1"]))
-        if best is None:
-            best = dict(r)
-            best["transport"] = wb.transport_seconds(r["summary"])
-        else:
-            best["cpu"] = min(best["cpu"], r["cpu"])
-            best["wall"] = min(best["wall"], r["wall"])
-            best["transport"] = min(best["transport"], wb.transport_seconds(r["summary"]))
-        if r["status"] != 0:
+        best = merge_repeat(best, wb.run_wetpack(args.build, opts, d if k == 0 else d + "_rep"))
+        if best["status"] != 0:
             break  # a failed run is not repeated
-    best["load"] = sum(loads) / len(loads)
-    best["repeats"] = len(loads)
+    return best
+
+
+def timed_interleaved(args, points, repeats):
+    """points: (key, opts, directory). Round k runs every point once, in order, so a drift of
+    the machine's speed during the sweep falls on every point alike; min of the rounds."""
+    best = {}
+    for k in range(repeats):
+        for key, opts, d in points:
+            if key in best and best[key]["status"] != 0:
+                continue  # a failed run is not repeated
+            best[key] = merge_repeat(best.get(key), wb.run_wetpack(args.build, opts, d if k == 0 else d + "_rep"))
     return best
 
 
@@ -166,6 +184,8 @@ def main():
     ap.add_argument("--defer_errors", action="store_true",
                     help="run while the reference is still running; --rescore later fills the loop errors")
     ap.add_argument("--fresh", action="store_true", help="do not merge with the rows of an existing CSV")
+    ap.add_argument("--interleave", action="store_true",
+                    help="repeat in rounds over all points (each round runs every point once), not point by point")
     ap.add_argument("--rescore", action="store_true",
                     help="only recompute the loop errors of the existing CSV against the reference, and plot")
     args = ap.parse_args()
@@ -205,18 +225,19 @@ def main():
         plot(old, os.path.join(args.results, name + ".png"), case, args.time)
         return
     rows = []
-    for v in variants:
-        for tds, dtm in settings:
-            d = os.path.join(base, "%s_dS%g_max%g" % (v, tds, dtm))
-            r = timed(args, opts0 + VARIANTS[v] + ["-dt_target_dS", repr(tds), "-dt_max", repr(dtm)], d, args.repeats)
-            row = row_of(case, METHODS_A.get(v, v) if case == "a" else v, r, ref, window,
-                         dt_target_dS=tds, dt_max=dtm)
-            print("%s | %s | dS %g dt_max %g: error %.3g %%, %.1f s cpu, %.1f s wall (min of %d), load %.1f"
-                  % (case, v, tds, dtm, 100 * row["loop_error"], row["cpu_s"], row["wall_s"], row["repeats"],
-                     row["load_avg"]), flush=True)
-            rows.append(row)
-            if not args.tiny:
-                wb.write_csv(out + ".partial", rows, COLUMNS)
+    points = [((v, tds, dtm), opts0 + VARIANTS[v] + ["-dt_target_dS", repr(tds), "-dt_max", repr(dtm)],
+               os.path.join(base, "%s_dS%g_max%g" % (v, tds, dtm))) for v in variants for tds, dtm in settings]
+    interleaved = timed_interleaved(args, points, args.repeats) if args.interleave else {}
+    for (v, tds, dtm), popts, d in points:
+        r = interleaved[(v, tds, dtm)] if args.interleave else timed(args, popts, d, args.repeats)
+        row = row_of(case, METHODS_A.get(v, v) if case == "a" else v, r, ref, window,
+                     dt_target_dS=tds, dt_max=dtm)
+        print("%s | %s | dS %g dt_max %g: error %.3g %%, %.1f s cpu, %.1f s wall (min of %d), load %.1f"
+              % (case, v, tds, dtm, 100 * row["loop_error"], row["cpu_s"], row["wall_s"], row["repeats"],
+                 row["load_avg"]), flush=True)
+        rows.append(row)
+        if not args.tiny:
+            wb.write_csv(out + ".partial", rows, COLUMNS)
     if case == "a":
         for dt in explicit_dt:
             d = os.path.join(base, "explicit_dt%g" % dt)
@@ -226,7 +247,7 @@ def main():
             print("%s | explicit dt %g: status %d, error %.3g %%, %.1f s cpu" % (case, dt, r["status"],
                   100 * row["loop_error"], row["cpu_s"]), flush=True)
             rows.append(row)
-    else:
+    elif explicit_dt:
         # Explicit placed by its cost per simulated time unit at a stable step.
         dt = explicit_dt[0]
         d = os.path.join(base, "explicit_cost_dt%g" % dt)

@@ -475,22 +475,31 @@ void RunRecorder::finish(const std::string& stop_reason) {
   const double share = st.bridge_steps ? static_cast<double>(st.outside_calibration) /
                                              static_cast<double>(st.bridge_steps)
                                        : 0.0;
-  char line[512];
+  const auto pc = flow_.precheck_counts();
+  char line[640];
   std::snprintf(
       line, sizeof line,
       "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld; "
       "bridge-steps %lld, outside the Soulie calibration %.1f %%, toroidal-area fallbacks %lld; "
-      "wall %.1f s",
+      "pre-check: %lld Newton updates scaled to the fraction-to-boundary, %lld cells chopped at "
+      "S_rc; wall %.1f s",
       stop_reason.c_str(), static_cast<long long>(stepper_.state().steps),
       static_cast<long long>(stepper_.state().failures), stepper_.state().time, s.saturation,
       static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
-      static_cast<long long>(st.area_fallbacks), wall_now() - wall_start_);
+      static_cast<long long>(st.area_fallbacks), pc.scaled_updates, pc.chopped_cells,
+      wall_now() - wall_start_);
   log_line(line);
-  write_run_summary(comm_, params_.dir, controller_.records(),
-                    {stop_reason, resolved_options_, stepper_.state().failures,
-                     wall_now() - wall_start_, stage_clock_.elapsed(comm_),
-                     sample_.summary().n_grains, sample_.summary().porosity_cells,
-                     sample_.summary().mean_diameter});
+  RunSummaryInfo info{stop_reason,
+                      resolved_options_,
+                      stepper_.state().failures,
+                      wall_now() - wall_start_,
+                      stage_clock_.elapsed(comm_),
+                      sample_.summary().n_grains,
+                      sample_.summary().porosity_cells,
+                      sample_.summary().mean_diameter};
+  info.precheck_scaled = pc.scaled_updates;
+  info.precheck_chopped = pc.chopped_cells;
+  write_run_summary(comm_, params_.dir, controller_.records(), info);
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";
     if (fs::exists(script) && fs::exists("/usr/bin/python3")) {

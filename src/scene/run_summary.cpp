@@ -191,6 +191,9 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
     << "},\n  \"loop\": " << loop_json(records) << ",\n  \"steps\": " << records.size()
     << ",\n  \"accepted_steps\": " << accepted << ",\n  \"newton_iterations\": " << newton
     << ",\n  \"krylov_iterations\": " << krylov << ",\n  \"failed_solves\": " << info.failed_solves;
+  if (info.precheck_scaled >= 0)
+    o << ",\n  \"precheck\": {\"scaled_updates\": " << info.precheck_scaled
+      << ", \"chopped_cells\": " << info.precheck_chopped << "}";
   if (!records.empty())
     o << ",\n  \"final\": {\"time\": " << json_number(records.back().time)
       << ", \"Sr\": " << json_number(records.back().Sr)

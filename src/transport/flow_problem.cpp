@@ -355,6 +355,7 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
       if (x[i] <= kink && to > kink + reach) {
         yw[i] = x[i] - (kink + reach);
         chopped = true;
+        ++chopped_cells_;
       }
     }
     WP_PETSC(VecRestoreArray(Y, &yw));
@@ -378,7 +379,14 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   if (!(scale < 1.0))
     return chopped;
   WP_PETSC(VecScale(Y, scale));
+  ++scaled_updates_;
   return true;
+}
+
+FlowProblem::PrecheckCounts FlowProblem::precheck_counts() const {
+  long long chopped = chopped_cells_;
+  MPI_Allreduce(MPI_IN_PLACE, &chopped, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  return {scaled_updates_, chopped};
 }
 
 void FlowProblem::set_discretisation(double dt) {

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The chop at S_rc (-transport_chop_air) changes Newton's path, not the solution: a run with
 it and one without (-transport_chop_air 0) on the same wetting branch take the same steps,
-their S_r and psi_bar agree to the solver's tolerance, and the chop saves Newton iterations
+their S_r and psi_bar agree to the solver's tolerance, the chop acts (summary.json's pre-check
+count of chopped cells) and saves Newton iterations
 (the run without it has steps whose full Newton update carries a cell deep into the air
 region, which the line search then cuts to a tenth, iteration after iteration).
 Usage: check_air_chop.py RUN_WITH RUN_WITHOUT"""
@@ -15,9 +16,9 @@ def rows(run):
         return list(csv.DictReader(l for l in f if not l.startswith("#")))
 
 
-def newton(run):
+def summary(run):
     with open(run + "/summary.json") as f:
-        return json.load(f)["newton_iterations"]
+        return json.load(f)
 
 
 with_chop, without = sys.argv[1], sys.argv[2]
@@ -36,10 +37,15 @@ else:
         failed.append("psi_bar differs by %.3g of its range (bound 1e-6)" % (d_psi / span))
     if not d_sr <= 1e-8:
         failed.append("Sr differs by %.3g (bound 1e-8)" % d_sr)
-n_a, n_b = newton(with_chop), newton(without)
-print("Newton iterations: %d with the chop, %d without" % (n_a, n_b))
+sa, sb = summary(with_chop), summary(without)
+n_a, n_b = sa["newton_iterations"], sb["newton_iterations"]
+c_a, c_b = sa["precheck"]["chopped_cells"], sb["precheck"]["chopped_cells"]
+print("Newton iterations: %d with the chop, %d without; cells chopped: %d, %d"
+      % (n_a, n_b, c_a, c_b))
 if not n_a < n_b:
     failed.append("the chop saved no Newton iteration (%d against %d)" % (n_a, n_b))
+if not (c_a > 0 and c_b == 0):
+    failed.append("chopped cells %d with the chop and %d without (expected > 0 and 0)" % (c_a, c_b))
 for f in failed:
     print("FAILED: " + f)
 print("%d passed, %d failed" % (0 if failed else 1, 1 if failed else 0))

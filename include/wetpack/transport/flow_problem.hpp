@@ -134,6 +134,13 @@ public:
   }
   const BridgeEval& committed_bridges() { return diagnostics_->committed_bridges(); }
   BridgeStatistics bridge_statistics() const { return diagnostics_->bridge_statistics(); }
+  /// What the line-search pre-check did since this run started (or continued from a
+  /// snapshot; collective): Newton updates scaled to the fraction-to-boundary, and cells
+  /// chopped at S_rc (-transport_chop_air), summed over the ranks.
+  struct PrecheckCounts {
+    long long scaled_updates = 0, chopped_cells = 0;
+  };
+  PrecheckCounts precheck_counts() const;
 
   /// This rank's share of the statistics (restart: the totals go to rank 0, zero elsewhere).
   const BridgeStatistics& local_statistics() const { return state_->statistics(); }
@@ -258,6 +265,9 @@ private:
   std::vector<double> V_start_; ///< V^n + c (V^n − V^{n−1}) of the owned cells
   double shift_total_ = 0.0;    ///< Σ c (V^n − V^{n−1}) over all cells
   NonfiniteRecord nonfinite_;
+  /// pre-check counters (the pre-check is a const callback): updates scaled (the same on
+  /// every rank), cells of this rank chopped
+  mutable long long scaled_updates_ = 0, chopped_cells_ = 0;
   TestFault::Kind fault_ = TestFault::Kind::None; ///< test-only injection
   PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
   std::unique_ptr<NonlinearSolver> solver_; ///< built last on the matrices and vectors above
