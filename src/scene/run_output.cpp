@@ -482,12 +482,12 @@ void RunRecorder::finish(const std::string& stop_reason) {
       "# end: %s after %lld steps (%lld failed solves), t = %.6g, Sr = %.6f; bridges %lld; "
       "bridge-steps %lld, outside the Soulie calibration %.1f %%, toroidal-area fallbacks %lld; "
       "pre-check: %lld Newton updates scaled to the fraction-to-boundary, %lld cells chopped at "
-      "S_rc; wall %.1f s",
+      "S_rc, %lld steps solved again without the chop; wall %.1f s",
       stop_reason.c_str(), static_cast<long long>(stepper_.state().steps),
       static_cast<long long>(stepper_.state().failures), stepper_.state().time, s.saturation,
       static_cast<long long>(s.bridges), static_cast<long long>(st.bridge_steps), 100.0 * share,
       static_cast<long long>(st.area_fallbacks), pc.scaled_updates, pc.chopped_cells,
-      wall_now() - wall_start_);
+      pc.unchopped_retries, wall_now() - wall_start_);
   log_line(line);
   RunSummaryInfo info{stop_reason,
                       resolved_options_,
@@ -499,6 +499,7 @@ void RunRecorder::finish(const std::string& stop_reason) {
                       sample_.summary().mean_diameter};
   info.precheck_scaled = pc.scaled_updates;
   info.precheck_chopped = pc.chopped_cells;
+  info.precheck_retries = pc.unchopped_retries;
   write_run_summary(comm_, params_.dir, controller_.records(), info);
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";

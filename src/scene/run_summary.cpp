@@ -193,7 +193,8 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
     << ",\n  \"krylov_iterations\": " << krylov << ",\n  \"failed_solves\": " << info.failed_solves;
   if (info.precheck_scaled >= 0)
     o << ",\n  \"precheck\": {\"scaled_updates\": " << info.precheck_scaled
-      << ", \"chopped_cells\": " << info.precheck_chopped << "}";
+      << ", \"chopped_cells\": " << info.precheck_chopped
+      << ", \"unchopped_retries\": " << info.precheck_retries << "}";
   if (!records.empty())
     o << ",\n  \"final\": {\"time\": " << json_number(records.back().time)
       << ", \"Sr\": " << json_number(records.back().Sr)

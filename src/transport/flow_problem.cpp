@@ -342,7 +342,7 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
   double scale = 1.0;
   const double tau = params_.fraction_to_boundary;
   bool chopped = false;
-  if (params_.chop_air > 0.0 && map_.s_rc < 1.0) {
+  if (params_.chop_air > 0.0 && map_.s_rc < 1.0 && !chop_suspended_) {
     // A cell that this update would carry from below S_rc (where the entrapped air's pressure
     // starts) to above it goes at most chop_air of the air region's width (in the unknown)
     // past S_rc: the linearisation below S_rc does not see the air's stiffness.
@@ -363,6 +363,8 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
     int any = chopped ? 1 : 0;
     MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_MAX, comm_);
     chopped = any != 0;
+    if (chopped)
+      ++chop_updates_;
   }
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
     // With the air unknown every finite unknown stands for S < 1: only the way to S = 0 is
@@ -386,7 +388,7 @@ bool FlowProblem::precheck(Vec X, Vec Y) const {
 FlowProblem::PrecheckCounts FlowProblem::precheck_counts() const {
   long long chopped = chopped_cells_;
   MPI_Allreduce(MPI_IN_PLACE, &chopped, 1, MPI_LONG_LONG, MPI_SUM, comm_);
-  return {scaled_updates_, chopped};
+  return {scaled_updates_, chopped, unchopped_retries_};
 }
 
 void FlowProblem::set_discretisation(double dt) {
@@ -477,18 +479,38 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   trial_.ready = false;
   dt_ = dt;
   set_discretisation(dt);
-  predict(dt);
   NonlinearSolver::Outcome out;
   {
     StageGuard stage(stage_solve_);
-    if (air_unknown_) {
-      // The start (the predicted water in trial_.water) stays there during the solve.
-      water_to_unknown(trial_.water, Y0_);
-      WP_PETSC(VecCopy(Y0_, Y_));
-      out = solver_->solve(Y_);
-      WP_PETSC(VecCopy(water_of(Y_), trial_.water));
-    } else {
-      out = solver_->solve(trial_.water);
+    const auto solve_from_prediction = [&] {
+      predict(dt);
+      if (air_unknown_) {
+        // The start (the predicted water in trial_.water) stays there during the solve.
+        water_to_unknown(trial_.water, Y0_);
+        WP_PETSC(VecCopy(Y0_, Y_));
+        const NonlinearSolver::Outcome o = solver_->solve(Y_);
+        WP_PETSC(VecCopy(water_of(Y_), trial_.water));
+        return o;
+      }
+      return solver_->solve(trial_.water);
+    };
+    const long long chops_before = chop_updates_;
+    out = solve_from_prediction();
+    if (!out.converged && chop_updates_ > chops_before) {
+      // A chopped update is not always a descent direction: where the line search then fails,
+      // the same step is solved once more without the chop before the step is cut.
+      ++unchopped_retries_;
+      chop_suspended_ = true;
+      const NonlinearSolver::Outcome first = out;
+      try {
+        out = solve_from_prediction();
+      } catch (...) {
+        chop_suspended_ = false;
+        throw;
+      }
+      chop_suspended_ = false;
+      out.iterations += first.iterations;
+      out.linear_iterations += first.linear_iterations;
     }
   }
   res.snes_iterations = out.iterations;

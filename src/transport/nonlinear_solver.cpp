@@ -194,6 +194,19 @@ NonlinearSolver::Outcome NonlinearSolver::solve(Vec x) {
   out.linear_iterations = static_cast<int>(lits);
   out.reason = SNESConvergedReasons[reason];
   out.converged = reason > 0;
+  if (reason == SNES_CONVERGED_SNORM_RELATIVE) {
+    // PETSc reports a line search that failed with a step shorter than stol·|x| as
+    // convergence by step norm, whatever the residual (seen with 0 iterations and |F| = 4.1
+    // where the start had 4.1): such a solve has not converged.
+    SNESLineSearch ls = nullptr;
+    SNESLineSearchReason lsr = SNES_LINESEARCH_SUCCEEDED;
+    WP_PETSC(SNESGetLineSearch(snes_, &ls));
+    WP_PETSC(SNESLineSearchGetReason(ls, &lsr));
+    if (lsr != SNES_LINESEARCH_SUCCEEDED) {
+      out.converged = false;
+      out.reason = "DIVERGED_LINE_SEARCH";
+    }
+  }
   return out;
 }
 

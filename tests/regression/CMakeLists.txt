@@ -155,6 +155,18 @@ endforeach()
 add_test(NAME air_chop_compare
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_air_chop.py ${RD}/air_chop_0.1 ${RD}/air_chop_0)
 set_tests_properties(air_chop_compare PROPERTIES FIXTURES_REQUIRED "air_chop_0.1;air_chop_0")
+# A failed line search after a chopped update: the step is solved again without the chop, and
+# a line search that PETSc reports as convergence by step norm is a failed solve (before, the
+# step was accepted unchanged and the run stalled at S_r 0.45; stability map, Delta p 0.04).
+add_test(NAME air_chop_retry_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 1 -load_mode boundary
+          -load_delta_p 0.04 -dt_adapt 0 -dt_initial 10 -dt_max 50 -scan_dt_after_turn 10
+          -transport_time_scheme be -output_plots 0 -output_dir ${RD}/air_chop_retry)
+set_tests_properties(air_chop_retry_run PROPERTIES FIXTURES_REQUIRED packing
+                     FIXTURES_SETUP air_chop_retry ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME air_chop_retry
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_air_chop.py --retry ${RD}/air_chop_retry)
+set_tests_properties(air_chop_retry PROPERTIES FIXTURES_REQUIRED air_chop_retry)
 
 # PETSc's own Jacobian test on a wet 2500-grain sample (the first step of a run: bridges,
 # entrapped air, angles resting on theta_min and free ones): every Jacobian's relative

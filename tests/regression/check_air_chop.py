@@ -5,7 +5,13 @@ their S_r and psi_bar agree to the solver's tolerance, the chop acts (summary.js
 count of chopped cells) and saves Newton iterations
 (the run without it has steps whose full Newton update carries a cell deep into the air
 region, which the line search then cuts to a tenth, iteration after iteration).
-Usage: check_air_chop.py RUN_WITH RUN_WITHOUT"""
+Usage: check_air_chop.py RUN_WITH RUN_WITHOUT
+       check_air_chop.py --retry RUN
+--retry: a run where a chopped update was no descent direction and the line search failed
+(500 grains, Delta p 0.04, fixed Delta t 10, backward Euler): PETSc reported that failure as
+convergence by step norm after 0 iterations, the step was accepted unchanged and the run stalled
+at the turning point. The run must end its loop (stop reason cycles, S_r back at 0.55) with at
+least one step solved again without the chop."""
 import csv
 import json
 import sys
@@ -20,6 +26,16 @@ def summary(run):
     with open(run + "/summary.json") as f:
         return json.load(f)
 
+
+if sys.argv[1] == "--retry":
+    s = summary(sys.argv[2])
+    pc = s.get("precheck") or {}
+    ok = (s["stop_reason"] == "cycles" and abs(s["final"]["Sr"] - 0.55) < 1e-6
+          and pc.get("unchopped_retries", 0) >= 1)
+    print("stop reason %s, final S_r %.6f, %s steps solved again without the chop, %d failed solves"
+          % (s["stop_reason"], s["final"]["Sr"], pc.get("unchopped_retries"), s["failed_solves"]))
+    print("%d passed, %d failed" % (1 if ok else 0, 0 if ok else 1))
+    sys.exit(0 if ok else 1)
 
 with_chop, without = sys.argv[1], sys.argv[2]
 a, b = rows(with_chop), rows(without)

@@ -42,8 +42,8 @@ struct RunSummaryInfo {
   /// (getrusage; filled by write_run_summary, 0 = not measured).
   double peak_memory_total = 0.0, peak_memory_max_rank = 0.0;
   /// the line-search pre-check: updates scaled to the fraction-to-boundary, cells chopped at
-  /// S_rc (-1: not reported, e.g. an explicit run)
-  long long precheck_scaled = -1, precheck_chopped = -1;
+  /// S_rc, steps solved again without the chop (-1: not reported)
+  long long precheck_scaled = -1, precheck_chopped = -1, precheck_retries = -1;
 };
 
 /// The last complete loop of `records`: the highest cycle k ≥ 1 with a drainage and a wetting

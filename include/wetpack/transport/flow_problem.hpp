@@ -136,9 +136,10 @@ public:
   BridgeStatistics bridge_statistics() const { return diagnostics_->bridge_statistics(); }
   /// What the line-search pre-check did since this run started (or continued from a
   /// snapshot; collective): Newton updates scaled to the fraction-to-boundary, and cells
-  /// chopped at S_rc (-transport_chop_air), summed over the ranks.
+  /// chopped at S_rc (-transport_chop_air), summed over the ranks, and steps solved again
+  /// without the chop after its solve failed.
   struct PrecheckCounts {
-    long long scaled_updates = 0, chopped_cells = 0;
+    long long scaled_updates = 0, chopped_cells = 0, unchopped_retries = 0;
   };
   PrecheckCounts precheck_counts() const;
 
@@ -268,6 +269,11 @@ private:
   /// pre-check counters (the pre-check is a const callback): updates scaled (the same on
   /// every rank), cells of this rank chopped
   mutable long long scaled_updates_ = 0, chopped_cells_ = 0;
+  /// updates with a chopped cell on some rank (the same on every rank), steps solved again
+  /// without the chop, and whether the chop is off for the solve under way
+  mutable long long chop_updates_ = 0;
+  long long unchopped_retries_ = 0;
+  bool chop_suspended_ = false;
   TestFault::Kind fault_ = TestFault::Kind::None; ///< test-only injection
   PetscLogStage stage_residual_ = 0, stage_jacobian_ = 0, stage_solve_ = 0;
   std::unique_ptr<NonlinearSolver> solver_; ///< built last on the matrices and vectors above
