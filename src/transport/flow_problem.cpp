@@ -478,6 +478,7 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
   StepResult res;
   trial_.ready = false;
   dt_ = dt;
+  chop_suspended_ = false; // also after a retry that threw
   set_discretisation(dt);
   NonlinearSolver::Outcome out;
   {
@@ -500,14 +501,9 @@ FlowProblem::StepResult FlowProblem::try_step(double dt) {
       // A chopped update is not always a descent direction: where the line search then fails,
       // the same step is solved once more without the chop before the step is cut.
       ++unchopped_retries_;
-      chop_suspended_ = true;
+      chop_suspended_ = true; // until the next step (try_step resets it)
       const NonlinearSolver::Outcome first = out;
-      try {
-        out = solve_from_prediction();
-      } catch (...) {
-        chop_suspended_ = false;
-        throw;
-      }
+      out = solve_from_prediction();
       chop_suspended_ = false;
       out.iterations += first.iterations;
       out.linear_iterations += first.linear_iterations;
