@@ -4,7 +4,8 @@
 // distributed in z slabs by parallel::Decomposition with ghosts over the tessellation
 // halo (4 largest diameters, as -tess_halo). Only tessellate() is timed (best of `reps`); a
 // second timing runs the bare voro++ loop of the same container (compute_cell + neighbours +
-// face areas) to show how much of it is voro++.
+// face areas): voro_share is its time over tessellate()'s, which cuts its cells itself (in a
+// rank-independent order) with voro++'s cell class.
 // Usage: wetpack_bench_tess [k=5] [reps=3]   (k = 5, 10, 20 gives N = 2500, 20000, 160000)
 #include <petscsys.h>
 

@@ -67,9 +67,50 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
 
 /// The voro++ container around this rank's subdomain, with every owned and ghost grain put
 /// in: `pos` are the coordinates voro++ sees, `wrapped` the serial ones (for face vectors).
+/// Every placed grain binned on a uniform grid over the container (periodic where it is),
+/// for the search of the grains within a radius of a point.
+struct Bins {
+  double lo[3] = {0, 0, 0}, width[3] = {1, 1, 1};
+  int n[3] = {1, 1, 1};
+  bool periodic[3] = {false, false, false};
+  std::vector<int> start, items; // CSR: the grains of bin b are items[start[b], start[b + 1])
+
+  int index(int d, double x) const {
+    const int i = static_cast<int>(std::floor((x - lo[d]) / width[d]));
+    return periodic[d] ? ((i % n[d]) + n[d]) % n[d] : std::clamp(i, 0, n[d] - 1);
+  }
+  /// Calls f(grain) once for each grain of every bin within `radius` of x (a superset).
+  template <class F> void near(const Vec3& x, double radius, F&& f) const {
+    int a[3], b[3];
+    for (int d = 0; d < 3; ++d) {
+      a[d] = static_cast<int>(std::floor((x[d] - radius - lo[d]) / width[d]));
+      b[d] = static_cast<int>(std::floor((x[d] + radius - lo[d]) / width[d]));
+      if (periodic[d]) {
+        if (b[d] - a[d] + 1 >= n[d])
+          a[d] = 0, b[d] = n[d] - 1;
+      } else {
+        a[d] = std::max(a[d], 0);
+        b[d] = std::min(b[d], n[d] - 1);
+      }
+    }
+    for (int i = a[0]; i <= b[0]; ++i)
+      for (int j = a[1]; j <= b[1]; ++j)
+        for (int k = a[2]; k <= b[2]; ++k) {
+          const int w[3] = {i, j, k};
+          int c[3];
+          for (int d = 0; d < 3; ++d)
+            c[d] = periodic[d] ? ((w[d] % n[d]) + n[d]) % n[d] : w[d];
+          const int bin = (c[2] * n[1] + c[1]) * n[0] + c[0];
+          for (int q = start[bin]; q < start[bin + 1]; ++q)
+            f(items[q]);
+        }
+  }
+};
+
 struct Placed {
   std::unique_ptr<voro::container_poly> con;
   std::vector<Vec3> pos, wrapped;
+  Bins bins;
   double r_max = 0.0; // over all ranks
 };
 
@@ -116,6 +157,27 @@ Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
     out.pos[k] = p;
     out.con->put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
   }
+  Bins& bins = out.bins;
+  for (int d = 0; d < 3; ++d) {
+    bins.lo[d] = lo[d];
+    bins.periodic[d] = d < 2 && periodic[d];
+    bins.n[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / (1.5 * out.r_max)));
+    bins.width[d] = (hi[d] - lo[d]) / bins.n[d];
+  }
+  std::vector<int> bin_of(n_all);
+  bins.start.assign(static_cast<std::size_t>(bins.n[0]) * bins.n[1] * bins.n[2] + 1, 0);
+  for (std::size_t k = 0; k < n_all; ++k) {
+    const Vec3& p = out.pos[k];
+    bin_of[k] =
+        (bins.index(2, p.z) * bins.n[1] + bins.index(1, p.y)) * bins.n[0] + bins.index(0, p.x);
+    ++bins.start[bin_of[k] + 1];
+  }
+  for (std::size_t b = 1; b < bins.start.size(); ++b)
+    bins.start[b] += bins.start[b - 1];
+  bins.items.resize(n_all);
+  std::vector<int> fill(bins.start.begin(), bins.start.end() - 1);
+  for (std::size_t k = 0; k < n_all; ++k)
+    bins.items[fill[bin_of[k]]++] = static_cast<int>(k);
   return out;
 }
 
@@ -128,14 +190,24 @@ struct Face {
 /// Computes every owned cell (centre and volume into `g`, faces into the result) and checks
 /// that the halo made it exact; RunError for a grain without a cell, HaloTooThin (with the halo
 /// every cell would have been exact with) for a cell the halo does not cover. Collective.
-std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& grains,
+std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& grains, const Box& box,
                                              const Subdomain& extent, Placed& placed,
                                              CellGraph& g) {
   const std::size_t n_owned = grains.n_owned;
   std::vector<std::vector<Face>> faces(n_owned);
   std::vector<int> neighbours;
   std::vector<double> areas;
-  voro::voronoicell_neighbor cell;
+  voro::voronoicell_neighbor found, cell;
+  struct Plane {
+    Vec3 d;     // serial face vector to the other grain
+    double rsq; // |d|² + R_k² − R_j²: the radical plane is v·d = rsq / 2
+    double key; // 4 × the plane's squared distance from the centre
+    std::int64_t gid;
+    int particle;
+  };
+  std::vector<Plane> planes;
+  std::vector<std::int64_t> gids;
+  const double cube_cap = 0.5 * std::min({box.length.x, box.length.y, box.length.z});
   voro::c_loop_all loop(*placed.con);
   std::string halo_problem, engulfed;
   double needed_halo = 0.0; // the halo every owned cell here would have been exact with
@@ -144,34 +216,93 @@ std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& gra
       const int k = loop.pid();
       if (k < 0 || static_cast<std::size_t>(k) >= n_owned)
         continue;
-      if (!placed.con->compute_cell(cell, loop)) {
+      // voro++ cuts a cell in the order its block search meets the grains, from a start bounded
+      // by the container, and both depend on the decomposition: its cells came out different in
+      // their last bits at 1 and 2 ranks (5e-15 of the volume in 418 of 500 cells). So the cell
+      // is cut here: from a cube, by every grain within a search radius R, nearest plane first
+      // (ties by grain id), along the serial face vectors. R starts at 3.5 R_max and grows to the
+      // cell's reach (below) until it covers it, so the planes, their order and their
+      // arithmetic are the same on every rank count. Two images of one grain within R (a box
+      // side under 4 diameters) leave the cell to voro++, for the two-face check of build_faces.
+      const Vec3& x = placed.pos[k];
+      const double r_k = grains.radius[k];
+      const double r_k2 = r_k * r_k;
+      bool canonical = true, empty = false;
+      double radius = std::min(cube_cap, 3.5 * placed.r_max);
+      for (;;) {
+        planes.clear();
+        placed.bins.near(x, radius, [&](int j) {
+          if (j == k)
+            return;
+          const Vec3 d =
+              box.minimum_image(placed.wrapped[j] - placed.wrapped[k], true, true, false);
+          const double d2 = d.x * d.x + d.y * d.y + d.z * d.z;
+          if (d2 > radius * radius)
+            return;
+          if (d2 == 0.0) // a grain at the same centre: no plane between them
+            empty = true;
+          const double rsq = d2 + r_k2 - grains.radius[j] * grains.radius[j];
+          planes.push_back({d, rsq, rsq * std::abs(rsq) / d2, grains.id[j], j});
+        });
+        if (empty)
+          break;
+        std::sort(planes.begin(), planes.end(), [](const Plane& a, const Plane& b) {
+          return a.key < b.key || (a.key == b.key && a.gid < b.gid);
+        });
+        gids.assign(1, grains.id[k]); // (an image of the grain itself counts as a second one)
+        for (const Plane& q : planes)
+          gids.push_back(q.gid);
+        std::sort(gids.begin(), gids.end());
+        if (std::adjacent_find(gids.begin(), gids.end()) != gids.end()) {
+          canonical = false;
+          break;
+        }
+        cell.init(-radius, radius, -radius, radius, -radius, radius);
+        for (const Plane& q : planes)
+          if (!cell.nplane(q.d.x, q.d.y, q.d.z, q.rsq, q.particle)) {
+            empty = true;
+            break;
+          }
+        if (empty)
+          break;
+        const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
+        const double reach = rho + std::sqrt(rho * rho - r_k2 + placed.r_max * placed.r_max);
+        if (reach <= radius || radius >= cube_cap)
+          break;
+        radius = std::min(cube_cap, reach);
+      }
+      if (!canonical && !placed.con->compute_cell(found, loop))
+        empty = true;
+      if (empty) {
         engulfed = "grain " + std::to_string(grains.id[k]) +
                    " has an empty radical cell: another grain has the same centre or engulfs it "
                    "(a duplicated grain?)";
         continue;
       }
-      const Vec3& x = placed.pos[k];
+      voro::voronoicell_neighbor& c = canonical ? cell : found;
       g.centre[k] = x;
-      g.volume[k] = cell.volume();
-      cell.neighbors(neighbours);
-      cell.face_areas(areas);
+      g.volume[k] = c.volume();
+      c.neighbors(neighbours);
+      c.face_areas(areas);
       // Exactness: grain j cuts this cell only if at some vertex v its power is lower,
       // |v − x_j|² − R_j² < |v − x_k|² − R_k² ≤ ρ² − R_k², and |v − x_j| ≥ d − ρ, so only
       // grains within ρ + sqrt(ρ² − R_k² + r_max²) of x_k can.
       // voro++ keeps vertices at twice their offsets (max_radius_squared() of the cube
       // [-1, 1]^3 is 12), so ρ is half the root.
-      const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
-      const double r_k = grains.radius[k];
+      const double rho = 0.5 * std::sqrt(c.max_radius_squared());
       const double reach = rho + std::sqrt(rho * rho - r_k * r_k + placed.r_max * placed.r_max);
       double inner = std::numeric_limits<double>::infinity(); // to the nearest subdomain face
       for (int d = 0; d < 3; ++d)
         if (extent.split[d])
           inner = std::min({inner, x[d] - extent.lo[d], extent.hi[d] - x[d]});
       const double room = inner + extent.halo;
-      needed_halo = std::max(needed_halo, reach - inner);
-      if (reach > room && halo_problem.empty())
+      // The search radius too: a grain within it but beyond the halo would be missing here and
+      // present on another rank count.
+      const double searched = canonical ? std::max(reach, radius) : reach;
+      needed_halo = std::max(needed_halo, searched - inner);
+      if (searched > room && halo_problem.empty())
         halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
-                       std::to_string(reach) + " but the ghost halo covers only " +
+                       std::to_string(searched) + " but the ghost halo covers only " +
                        std::to_string(room);
       for (std::size_t f = 0; f < neighbours.size(); ++f) {
         if (neighbours[f] < 0) {
@@ -288,7 +419,7 @@ CellGraph tessellate(MPI_Comm comm, const GrainView& grains, const Box& box,
   g.volume.resize(n_owned);
   g.grain_volume.resize(n_owned);
   g.void_volume.resize(n_owned);
-  std::vector<std::vector<Face>> faces = compute_cells(comm, grains, extent, placed, g);
+  std::vector<std::vector<Face>> faces = compute_cells(comm, grains, box, extent, placed, g);
   build_faces(comm, grains, box, placed, faces, g);
   mark_boundaries(g);
   number_rows(comm, g);

@@ -1,6 +1,7 @@
 // The 3-D rank grid (run at 1, 2, 3 and 4 ranks): on a cubic box and on a wide, short box
 // (one rank along z, so the ranks' own periodic z images meet x and y neighbours at edges and
-// corners), every rank grid that fits tessellates exactly as one rank does (to 1e-12), the grid
+// corners), every rank grid that fits tessellates as one rank does bit for bit (the cells are
+// cut in a rank-independent order, src/geometry/tessellation.cpp), the grid
 // split along most directions gives the same fixed-Δt water field (to 1e-10), and a DEM run on
 // every grid is bit-identical to a serial one.
 #include <catch2/catch.hpp>
@@ -52,8 +53,8 @@ TEST_CASE("grid: every rank grid tessellates as one rank does", "[mpi][grid]") {
       REQUIRE(parallel.size() == static_cast<std::size_t>(l.nx * l.ny * l.nz));
       const test::CellDifference d = test::compare_cells(parallel, serial);
       CHECK(d.face_mismatch == 0);
-      CHECK(d.volume < 1e-12);
-      CHECK(d.area < 1e-12);
+      CHECK(d.volume == 0.0); // bit for bit (5e-15 apart before the cut order was fixed)
+      CHECK(d.area == 0.0);
     }
   }
 }

@@ -1,5 +1,5 @@
 // Agreement across rank counts (run at 1, 2 and 3 ranks): for a given packing, the distributed
-// tessellation gives the same cells and faces as a serial one (to 1e-12), and with a fixed
+// tessellation gives the same cells and faces as a serial one (bit for bit), and with a fixed
 // Δt sequence the distributed implicit transport gives the same water field (to 1e-10).
 // The serial references run on rank 0 with MPI_COMM_SELF (gathering is allowed in tests).
 // The rank grid is the automatic one (z slabs for this column); test_grid_decomposition
@@ -34,8 +34,8 @@ TEST_CASE("ranks: distributed tessellation equals the serial one", "[mpi][ranks]
   REQUIRE(serial.size() == parallel.size());
   const test::CellDifference d = test::compare_cells(parallel, serial);
   CHECK(d.face_mismatch == 0);
-  CHECK(d.volume < 1e-12);
-  CHECK(d.area < 1e-12);
+  CHECK(d.volume == 0.0); // bit for bit (5e-15 apart before the cut order was fixed)
+  CHECK(d.area == 0.0);
 }
 
 TEST_CASE("ranks: fixed-dt implicit transport gives the same water field", "[mpi][ranks]") {

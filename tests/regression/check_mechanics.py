@@ -19,11 +19,13 @@
     check_mechanics.py restart RUN RESTARTED_RUN
         a coupled run continued from one of RUN's snapshots: every row of the continuation,
         every column, equal (as text, i.e. bit for bit) to RUN's row of the same time.
-    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE]
+    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE [--skeleton-tol T]]
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
         the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d;
         with --positions also every grain's DEM position (/mech/position of the last snapshot,
-        matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe).
+        matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe), and
+        with --skeleton-tol every skeleton grain's (/mech/skeleton: >= 4 contacts at the start)
+        within T d.
 Prints what it compared; exits 1 on a failure."""
 import csv
 import glob
@@ -43,9 +45,10 @@ def rows(run):
 
 
 def last_positions(helper, run):
-    """{grain id: (x, y, z)} of the run's last snapshot and its box lengths."""
+    """{grain id: (x, y, z)} of the run's last snapshot, its box lengths and the ids of its
+    skeleton (the grains with >= 4 contacts at the start, /mech/skeleton)."""
     path = sorted(glob.glob(os.path.join(run, "snapshots", "state_*.h5")))[-1]
-    out = subprocess.run([helper, "--values", path, "/grains/id", "/mech/position"],
+    out = subprocess.run([helper, "--values", path, "/grains/id", "/mech/position", "/mech/skeleton"],
                          capture_output=True, text=True, timeout=120, check=True).stdout
     vals = {}
     for line in out.splitlines():
@@ -53,6 +56,7 @@ def last_positions(helper, run):
         vals[name] = text.split()
     ids = [int(float(v)) for v in vals["/grains/id"]]
     x = [float(v) for v in vals["/mech/position"]]
+    skeleton = {g for g, s in zip(ids, vals["/mech/skeleton"]) if int(float(s))}
     listing = subprocess.run([helper, "--list", path], capture_output=True, text=True,
                              timeout=120, check=True).stdout
     attrs = {}
@@ -61,7 +65,7 @@ def last_positions(helper, run):
         if len(parts) > 3 and parts[1] == "/" and parts[2] == "attributes":
             attrs = dict(kv.split("=", 1) for kv in parts[3].split())
     box = [float(attrs["box_" + c]) for c in "xyz"]
-    return {g: x[3 * k:3 * k + 3] for k, g in enumerate(ids)}, box
+    return {g: x[3 * k:3 * k + 3] for k, g in enumerate(ids)}, box, skeleton
 
 
 def identities(table, failures):
@@ -190,21 +194,28 @@ def main(argv):
             failures.append("the rank counts disagree beyond the tolerances")
         if "--positions" in argv:
             helper = argv[argv.index("--positions") + 1]
-            xa, box = last_positions(helper, argv[2])
-            xb, _ = last_positions(helper, argv[3])
+            xa, box, skeleton = last_positions(helper, argv[2])
+            xb, _, _ = last_positions(helper, argv[3])
             if set(xa) != set(xb):
                 failures.append("the last snapshots hold different grains")
-            worst, grain = 0.0, None
+            worst = {True: (0.0, None), False: (0.0, None)}  # skeleton or not
             for g in xa:
                 d = [xa[g][c] - xb[g][c] for c in range(3)]
                 d = [v - box[c] * round(v / box[c]) for c, v in enumerate(d)]
                 dist = math.sqrt(sum(v * v for v in d))
-                if dist > worst:
-                    worst, grain = dist, g
-            print(f"positions of the last snapshot: {len(xa)} grains, largest difference {worst:.3g} d "
-                  f"(grain {grain})")
-            if worst > pos_tol:
-                failures.append(f"grain {grain} differs by {worst:.3g} d")
+                if dist > worst[g in skeleton][0]:
+                    worst[g in skeleton] = (dist, g)
+            (w_s, g_s), (w_r, g_r) = worst[True], worst[False]
+            print(f"positions of the last snapshot: {len(xa)} grains; largest difference {w_s:.3g} d "
+                  f"over the {len(skeleton)} skeleton grains (grain {g_s}), {w_r:.3g} d over the "
+                  f"{len(xa) - len(skeleton)} others (grain {g_r})")
+            if max(w_s, w_r) > pos_tol:
+                g = g_s if w_s >= w_r else g_r
+                failures.append(f"grain {g} differs by {max(w_s, w_r):.3g} d")
+            if "--skeleton-tol" in argv:
+                skel_tol = float(argv[argv.index("--skeleton-tol") + 1])
+                if w_s > skel_tol:
+                    failures.append(f"skeleton grain {g_s} differs by {w_s:.3g} d (bound {skel_tol:g})")
     else:
         failures.append("unknown mode " + mode)
     for f in failures:

@@ -6,11 +6,13 @@
 #                            formed the initial bridges anew), the skeleton barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
 #                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
-#                            relative (measured at 2/3 ranks 6e-11/1e-10 and 2.4e-8/3.1e-8),
+#                            relative (measured at 2/3 ranks 1.3e-10/7.8e-10 and 2.2e-9/2.9e-8),
 #                            the largest displacement and every grain's position in the last
-#                            snapshot within 5e-6 d (measured 4.6e-8/2.3e-8 d and 9.2e-8/9.4e-8
-#                            d; 2.8e-5 d with the kinetic-energy rest test alone; the issue's
-#                            1e-8 d is not met: README "Coupled mechanics", Known limitations)
+#                            snapshot within 5e-6 d (measured 5.1e-9/6.4e-8 d and 5.1e-9/9.6e-8
+#                            d, with the tessellation the same bit for bit at every rank count;
+#                            9.2e-8/9.4e-8 d before it was; 2.8e-5 d with the kinetic-energy
+#                            rest test alone; the issue's 1e-8 d is not met at 3 ranks: README
+#                            "Coupled mechanics", Known limitations)
 add_test(NAME mech_frozen_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py frozen ${RD}/ranks_np1)
 set_tests_properties(mech_frozen_check PROPERTIES FIXTURES_REQUIRED ranks_np1)
 add_test(NAME mech_quasistatic_run
@@ -168,8 +170,10 @@ set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_r
 # distances follow the grains between tessellations (MechanicsRun::move_faces_with_grains),
 # those position differences (4e-7 d after the settling, measured face by face) reach the
 # bridge forces and psi: psi_bar then differs by 2.5e-7 of its range (1.1e-10 before) and the
-# largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound is 1e-5 d here. The issue's
-# 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
+# largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound was 1e-5 d here. Since the
+# tessellation is the same bit for bit at every rank count (sixteenth session) psi_bar differs
+# by 1.9e-8 of its range, the largest displacement by 5.0e-7 d and the grains by at most
+# 9.5e-7 d, so the bound is 5e-6 d again. The issue's 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
 # relaxations: at the default tolerances grain 236 differs by 2.5e-6 d with the product-form
 # Jacobian on 2 ranks and by 1.17e-5 d with the direct assembly (24 Dec; J equal to rounding,
 # another rounding of the Newton iterates); with -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
@@ -196,7 +200,7 @@ foreach(np 1 2)
                        PROCESSORS ${np})
 endforeach()
 add_test(NAME mech_grid_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 1e-5
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 5e-6
           --positions $<TARGET_FILE:wetpack_h5_describe>)
 set_tests_properties(mech_grid_compare PROPERTIES FIXTURES_REQUIRED "mech_grid_np1;mech_grid_np2")
 
