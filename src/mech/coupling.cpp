@@ -172,6 +172,10 @@ void MechCoupling::start() {
   if (mech_.mode == MechMode::Quasistatic)
     at_rest();
   solver_.setup(grains_);
+  // The setup's force evaluation advanced the contact histories; the grains hold them now, as
+  // the next neighbour-list build would store them, so a snapshot written before that build
+  // holds what the run goes on from (a continuation from it was off in the last bits).
+  solver_.store_springs(grains_);
   long long n = static_cast<long long>(grains_.n_owned);
   MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_LONG_LONG, MPI_SUM, decomp_.comm());
   n_global_ = n;

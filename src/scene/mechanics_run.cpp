@@ -120,8 +120,10 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     ++retessellations_;
     redistribute_overfill(flow);
     r.retessellated = true;
+    faces_moved_ = false;
   } else {
     move_faces_with_grains(flow);
+    faces_moved_ = true;
   }
   // Largest displacement since the run began (the grains' wrapped positions, minimum image),
   // of all grains and of the load-bearing ones (the rattlers are free to be pulled far).
@@ -421,6 +423,7 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put_int("moved_bridge_changes", moved_bridge_changes_);
   put_int("last_substeps", last_substeps_);
   put_int("servo_phase", coupling_->servo_phase());
+  put_int("faces_moved", faces_moved_ ? 1 : 0);
 }
 
 void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem& flow) {
@@ -535,7 +538,14 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }
-  move_faces_with_grains(flow); // the faces where the grains were when the snapshot was written
+  // The faces where the grains were when the snapshot was written, as the run had them: moved
+  // with the grains since the tessellation, or the tessellation's own when the snapshot's step
+  // ended with one. (The two compute a face across the periodic z boundary in another order, so
+  // moving faces the run had not moved made its continuation differ in the last bits.)
+  // Snapshots written before the flag was kept: moved, as before.
+  faces_moved_ = !f.has_attribute(md::kGroup, "faces_moved") || get_int("faces_moved") != 0;
+  if (faces_moved_)
+    move_faces_with_grains(flow);
   resumed_ = true;
 }
 

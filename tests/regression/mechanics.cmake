@@ -220,6 +220,20 @@ add_test(NAME mech_retess_snapshots
           ${RD}/mech_retess --moving --max-bytes-per-grain 1000)
 set_tests_properties(mech_retess_snapshots PROPERTIES FIXTURES_REQUIRED mech_retess
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
+# A continuation from a snapshot whose step ended with a re-tessellation repeats the run bit
+# for bit (sixteenth session; 132-234 values differed, from the first row): the restart keeps
+# the tessellation's faces instead of moving them with the grains (the run had not), and the
+# snapshot holds the contact histories the re-tessellation's DEM set-up advanced.
+add_test(NAME mech_retess_restart_run
+  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
+          -mech_retess_fraction 1e-5 -output_snapshot_every 5
+          -initial_state ${RD}/mech_retess/snapshots/state_0002.h5 -output_dir ${RD}/mech_retess_restart)
+set_tests_properties(mech_retess_restart_run PROPERTIES FIXTURES_REQUIRED mech_retess
+                     FIXTURES_SETUP mech_retess_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_retess_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_retess ${RD}/mech_retess_restart)
+set_tests_properties(mech_retess_restart_check PROPERTIES FIXTURES_REQUIRED "mech_retess;mech_retess_restart")
 # A coupled snapshot copied without its geometry file is refused before any work, in one line
 # naming the missing file (exit status 2): its restart tessellates at the positions there.
 add_test(NAME mech_retess_lone_copy

@@ -91,6 +91,7 @@ private:
   double max_displacement_ = 0.0;          ///< since the run began [length]
   double max_displacement_skeleton_ = 0.0; ///< the same over the load-bearing grains
   std::int64_t last_substeps_ = 0, retessellations_ = 0;
+  bool faces_moved_ = false; ///< the faces followed the grains since the last tessellation
   std::int64_t settle_substeps_ = 0;
   std::int64_t overfilled_cells_ = 0;     ///< cells whose excess water moved (re-tessellations)
   std::int64_t moved_bridge_changes_ = 0; ///< bridges ruptured or formed by the gaps' motion
