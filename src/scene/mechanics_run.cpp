@@ -424,6 +424,13 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put_int("last_substeps", last_substeps_);
   put_int("servo_phase", coupling_->servo_phase());
   put_int("faces_moved", faces_moved_ ? 1 : 0);
+  // The stress sums of the last relaxation, which the snapshot's row reports: a restart has no
+  // force evaluation of that relaxation to sum them from (a dynamic run's re-tessellation
+  // advances the tangential springs once more after them).
+  for (std::size_t c = 0; c < 9; ++c) {
+    put(("stress_contact_" + std::to_string(c)).c_str(), sums_.contact[c]);
+    put(("stress_bonds_" + std::to_string(c)).c_str(), sums_.bonds[c]);
+  }
 }
 
 void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem& flow) {
@@ -537,6 +544,11 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
           geometry::Box{{get("tess_box_x"), get("tess_box_y"), get("tess_box_z")}});
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
+    if (f.has_attribute(md::kGroup, "stress_contact_0")) // (older snapshots: as summed here)
+      for (std::size_t c = 0; c < 9; ++c) {
+        sums_.contact[c] = get(("stress_contact_" + std::to_string(c)).c_str());
+        sums_.bonds[c] = get(("stress_bonds_" + std::to_string(c)).c_str());
+      }
   }
   // The faces where the grains were when the snapshot was written, as the run had them: moved
   // with the grains since the tessellation, or the tessellation's own when the snapshot's step

@@ -234,6 +234,26 @@ set_tests_properties(mech_retess_restart_run PROPERTIES FIXTURES_REQUIRED mech_r
 add_test(NAME mech_retess_restart_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_retess ${RD}/mech_retess_restart)
 set_tests_properties(mech_retess_restart_check PROPERTIES FIXTURES_REQUIRED "mech_retess;mech_retess_restart")
+# The same in dynamic mode (every DEM step a force evaluation, the tangential springs advanced
+# once more by each re-tessellation's set-up): the snapshot keeps the stress sums its row
+# reports, so the continuation's first row too is the run's (q_eff and sigma_zz_net differed by
+# 1.5e-5 and 1.8e-7 relative; 148 values of the later rows before the fixes above).
+set(DYN_RETESS ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+    -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode dynamic
+    -mech_retess_fraction 1e-5 -output_snapshot_every 3 -scan_max_time 18)
+add_test(NAME mech_retess_dynamic_run COMMAND ${WP} ${DYN_RETESS} -output_dir ${RD}/mech_retess_dyn)
+set_tests_properties(mech_retess_dynamic_run PROPERTIES FIXTURES_REQUIRED packing
+                     FIXTURES_SETUP mech_retess_dyn ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_retess_dynamic_restart_run
+  COMMAND ${WP} ${DYN_RETESS} -initial_state ${RD}/mech_retess_dyn/snapshots/state_0002.h5
+          -output_dir ${RD}/mech_retess_dyn_restart)
+set_tests_properties(mech_retess_dynamic_restart_run PROPERTIES FIXTURES_REQUIRED mech_retess_dyn
+                     FIXTURES_SETUP mech_retess_dyn_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_retess_dynamic_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_retess_dyn
+          ${RD}/mech_retess_dyn_restart)
+set_tests_properties(mech_retess_dynamic_restart_check PROPERTIES
+                     FIXTURES_REQUIRED "mech_retess_dyn;mech_retess_dyn_restart")
 # A coupled snapshot copied without its geometry file is refused before any work, in one line
 # naming the missing file (exit status 2): its restart tessellates at the positions there.
 add_test(NAME mech_retess_lone_copy
