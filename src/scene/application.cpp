@@ -227,13 +227,11 @@ AppConfig read_config(OptionReader& opts) {
   // face may come to hold a bridge: J then keeps every face.
   if (c.transport.jacobian_pattern == "auto")
     c.transport.jacobian_pattern = c.moving() ? "all" : "formable";
-  // BDF2 reads each cell's last change V^n − V^{n−1}; moving grains reshape the cells between
-  // steps (and a restart re-tessellates), so coupled runs take backward Euler steps.
+  // BDF2 reads each grain's last change V^n − V^{n−1}, which follows the grain through a
+  // re-tessellation and a restart; coupled runs still take backward Euler steps unless asked
+  // (their loops were measured with it; README "Coupled mechanics").
   if (c.transport.time_scheme == "auto")
     c.transport.time_scheme = c.moving() ? "be" : "bdf2";
-  else if (c.transport.time_scheme == "bdf2" && c.moving())
-    throw InputError("option -transport_time_scheme bdf2: needs frozen grains (-mech_mode "
-                     "frozen); with moving grains the implicit step is backward Euler");
   c.out = read_output_params(opts, "out/" + c.scene);
   return c;
 }

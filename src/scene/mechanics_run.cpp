@@ -198,6 +198,10 @@ void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
     throw RunError("coupled mechanics: after a re-tessellation " + std::to_string(cells) +
                    " cells hold more water than their void allows (-mech_fill_margin) and " +
                    std::to_string(amounts[1]) + " of it has no room in their neighbours");
+  // BDF2 would read the moved water as part of the last step's change: its next step is
+  // backward Euler's (backward Euler keeps its extrapolated Newton start, as before).
+  if (flow.bdf2())
+    s.last_dt = 0.0;
   flow.restore_state(s); // bridges and angles kept, V_br^n rebuilt with the moved water
   overfilled_cells_ += cells;
   overfill_moved_ += amounts[0];

@@ -31,6 +31,31 @@ set_tests_properties(mech_frozen_be_run PROPERTIES FIXTURES_REQUIRED packing FIX
 add_test(NAME mech_quasistatic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/mech_frozen_be 5e-4 2e-3)
 set_tests_properties(mech_quasistatic_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic;mech_frozen_be")
+# BDF2 with moving grains (sixteenth session; refused before): each grain's last change
+# V^n - V^{n-1} follows it through re-tessellations and restarts. The quasistatic loop with
+# BDF2 lies as far from the frozen BDF2 loop (ranks_np1) as backward Euler's pair above
+# (measured 0.023 % both; BDF2 against frozen backward Euler 0.214 %), and its continuation
+# from the fourth snapshot (17 rows, adaptive steps and a turning point) repeats it bit for bit.
+add_test(NAME mech_quasistatic_bdf2_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+          -mech_mode quasistatic -transport_time_scheme bdf2 -output_dir ${RD}/mech_quasistatic_bdf2)
+set_tests_properties(mech_quasistatic_bdf2_run PROPERTIES FIXTURES_REQUIRED packing
+                     FIXTURES_SETUP mech_quasistatic_bdf2 ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_quasistatic_bdf2_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic_bdf2 ${RD}/ranks_np1 5e-4 2e-3)
+set_tests_properties(mech_quasistatic_bdf2_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic_bdf2;ranks_np1")
+add_test(NAME mech_quasistatic_bdf2_restart_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+          -mech_mode quasistatic -transport_time_scheme bdf2
+          -initial_state ${RD}/mech_quasistatic_bdf2/snapshots/state_0003.h5
+          -output_dir ${RD}/mech_quasistatic_bdf2_restart)
+set_tests_properties(mech_quasistatic_bdf2_restart_run PROPERTIES FIXTURES_REQUIRED mech_quasistatic_bdf2
+                     FIXTURES_SETUP mech_quasistatic_bdf2_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_quasistatic_bdf2_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_quasistatic_bdf2
+          ${RD}/mech_quasistatic_bdf2_restart)
+set_tests_properties(mech_quasistatic_bdf2_restart_check PROPERTIES
+                     FIXTURES_REQUIRED "mech_quasistatic_bdf2;mech_quasistatic_bdf2_restart")
 foreach(np 1 2)
   add_test(NAME mech_ranks_np${np}
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001

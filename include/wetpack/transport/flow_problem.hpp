@@ -180,6 +180,8 @@ public:
   SNES snes() const { return solver_->snes(); }
   /// Whether J is assembled directly (DirectJacobian) rather than as the product form.
   bool direct_jacobian() const { return direct_ != nullptr; }
+  /// The implicit step takes V^n − V^{n−1} (BDF2, -transport_time_scheme bdf2).
+  bool bdf2() const { return params_.time_scheme == "bdf2"; }
   /// The committed water (ghosted).
   Vec water() const { return state_->water(); }
 

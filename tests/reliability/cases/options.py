@@ -99,8 +99,6 @@ CASES = [
          pattern=r"option -transport_chop_air -0.1: must be in \[0, 1\)"),
     dict(name="time_scheme_unknown", args=["{small}", "-transport_time_scheme", "bdf3"],
          pattern=r"option -transport_time_scheme: unknown value 'bdf3' \(choose auto\|be\|bdf2\)"),
-    dict(name="time_scheme_bdf2_moving", args=["{small}", "-transport_time_scheme", "bdf2", "-mech_mode", "quasistatic"],
-         pattern=r"option -transport_time_scheme bdf2: needs frozen grains"),
     dict(name="jacobian_pattern_unknown", args=["{small}", "-transport_jacobian_pattern", "faces"],
          pattern=r"option -transport_jacobian_pattern: unknown value 'faces' \(choose auto\|formable\|all\)"),
     dict(name="unknown_unknown", args=["{small}", "-transport_unknown", "pressure"],
