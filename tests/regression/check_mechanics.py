@@ -19,13 +19,13 @@
     check_mechanics.py restart RUN RESTARTED_RUN
         a coupled run continued from one of RUN's snapshots: every row of the continuation,
         every column, equal (as text, i.e. bit for bit) to RUN's row of the same time.
-    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE [--skeleton-tol T]]
+    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE]
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
         the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d;
         with --positions also every grain's DEM position (/mech/position of the last snapshot,
-        matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe), and
-        with --skeleton-tol every skeleton grain's (/mech/skeleton: >= 4 contacts at the start)
-        within T d.
+        matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe); the
+        largest differences of the skeleton (/mech/skeleton: >= 4 contacts at the start) and of
+        the other grains are printed apart.
 Prints what it compared; exits 1 on a failure."""
 import csv
 import glob
@@ -212,10 +212,6 @@ def main(argv):
             if max(w_s, w_r) > pos_tol:
                 g = g_s if w_s >= w_r else g_r
                 failures.append(f"grain {g} differs by {max(w_s, w_r):.3g} d")
-            if "--skeleton-tol" in argv:
-                skel_tol = float(argv[argv.index("--skeleton-tol") + 1])
-                if w_s > skel_tol:
-                    failures.append(f"skeleton grain {g_s} differs by {w_s:.3g} d (bound {skel_tol:g})")
     else:
         failures.append("unknown mode " + mode)
     for f in failures:

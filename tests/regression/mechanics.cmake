@@ -13,6 +13,18 @@
 #                            9.2e-8/9.4e-8 d before it was; 2.8e-5 d with the kinetic-energy
 #                            rest test alone; the issue's 1e-8 d is not met at 3 ranks: README
 #                            "Coupled mechanics", Known limitations)
+# A continuation of a coupled run (fixture BASE_FIXTURE, output ${RD}/BASE_DIR) from its snapshot
+# SNAPSHOT with the run's arguments ARGN (NAME_run), and the check that every row of it repeats
+# the run's bit for bit (NAME_check, check_mechanics.py restart).
+function(mech_restart_case name base_fixture base_dir snapshot)
+  add_test(NAME ${name}_run
+    COMMAND ${WP} ${ARGN} -initial_state ${RD}/${base_dir}/snapshots/${snapshot} -output_dir ${RD}/${name})
+  set_tests_properties(${name}_run PROPERTIES FIXTURES_REQUIRED ${base_fixture} FIXTURES_SETUP ${name}
+                       ENVIRONMENT "${WETPACK_MPI_ENV}")
+  add_test(NAME ${name}_check
+    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/${base_dir} ${RD}/${name})
+  set_tests_properties(${name}_check PROPERTIES FIXTURES_REQUIRED "${base_fixture};${name}")
+endfunction()
 add_test(NAME mech_frozen_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py frozen ${RD}/ranks_np1)
 set_tests_properties(mech_frozen_check PROPERTIES FIXTURES_REQUIRED ranks_np1)
 add_test(NAME mech_quasistatic_run
@@ -44,18 +56,9 @@ set_tests_properties(mech_quasistatic_bdf2_run PROPERTIES FIXTURES_REQUIRED pack
 add_test(NAME mech_quasistatic_bdf2_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic_bdf2 ${RD}/ranks_np1 5e-4 2e-3)
 set_tests_properties(mech_quasistatic_bdf2_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic_bdf2;ranks_np1")
-add_test(NAME mech_quasistatic_bdf2_restart_run
-  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
-          -mech_mode quasistatic -transport_time_scheme bdf2
-          -initial_state ${RD}/mech_quasistatic_bdf2/snapshots/state_0003.h5
-          -output_dir ${RD}/mech_quasistatic_bdf2_restart)
-set_tests_properties(mech_quasistatic_bdf2_restart_run PROPERTIES FIXTURES_REQUIRED mech_quasistatic_bdf2
-                     FIXTURES_SETUP mech_quasistatic_bdf2_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_quasistatic_bdf2_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_quasistatic_bdf2
-          ${RD}/mech_quasistatic_bdf2_restart)
-set_tests_properties(mech_quasistatic_bdf2_restart_check PROPERTIES
-                     FIXTURES_REQUIRED "mech_quasistatic_bdf2;mech_quasistatic_bdf2_restart")
+mech_restart_case(mech_quasistatic_bdf2_restart mech_quasistatic_bdf2 mech_quasistatic_bdf2 state_0003.h5
+  ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0 -mech_mode quasistatic
+  -transport_time_scheme bdf2)
 foreach(np 1 2)
   add_test(NAME mech_ranks_np${np}
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
@@ -249,16 +252,10 @@ set_tests_properties(mech_retess_snapshots PROPERTIES FIXTURES_REQUIRED mech_ret
 # for bit (sixteenth session; 132-234 values differed, from the first row): the restart keeps
 # the tessellation's faces instead of moving them with the grains (the run had not), and the
 # snapshot holds the contact histories the re-tessellation's DEM set-up advanced.
-add_test(NAME mech_retess_restart_run
-  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
-          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
-          -mech_retess_fraction 1e-5 -output_snapshot_every 5
-          -initial_state ${RD}/mech_retess/snapshots/state_0002.h5 -output_dir ${RD}/mech_retess_restart)
-set_tests_properties(mech_retess_restart_run PROPERTIES FIXTURES_REQUIRED mech_retess
-                     FIXTURES_SETUP mech_retess_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_retess_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_retess ${RD}/mech_retess_restart)
-set_tests_properties(mech_retess_restart_check PROPERTIES FIXTURES_REQUIRED "mech_retess;mech_retess_restart")
+mech_restart_case(mech_retess_restart mech_retess mech_retess state_0002.h5
+  ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0
+  -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic -mech_retess_fraction 1e-5
+  -output_snapshot_every 5)
 # The same in dynamic mode (every DEM step a force evaluation, the tangential springs advanced
 # once more by each re-tessellation's set-up): the snapshot keeps the stress sums its row
 # reports, so the continuation's first row too is the run's (q_eff and sigma_zz_net differed by
@@ -269,16 +266,7 @@ set(DYN_RETESS ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45
 add_test(NAME mech_retess_dynamic_run COMMAND ${WP} ${DYN_RETESS} -output_dir ${RD}/mech_retess_dyn)
 set_tests_properties(mech_retess_dynamic_run PROPERTIES FIXTURES_REQUIRED packing
                      FIXTURES_SETUP mech_retess_dyn ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_retess_dynamic_restart_run
-  COMMAND ${WP} ${DYN_RETESS} -initial_state ${RD}/mech_retess_dyn/snapshots/state_0002.h5
-          -output_dir ${RD}/mech_retess_dyn_restart)
-set_tests_properties(mech_retess_dynamic_restart_run PROPERTIES FIXTURES_REQUIRED mech_retess_dyn
-                     FIXTURES_SETUP mech_retess_dyn_restart ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_retess_dynamic_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_retess_dyn
-          ${RD}/mech_retess_dyn_restart)
-set_tests_properties(mech_retess_dynamic_restart_check PROPERTIES
-                     FIXTURES_REQUIRED "mech_retess_dyn;mech_retess_dyn_restart")
+mech_restart_case(mech_retess_dynamic_restart mech_retess_dyn mech_retess_dyn state_0002.h5 ${DYN_RETESS})
 # A coupled snapshot copied without its geometry file is refused before any work, in one line
 # naming the missing file (exit status 2): its restart tessellates at the positions there.
 add_test(NAME mech_retess_lone_copy
