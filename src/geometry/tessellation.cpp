@@ -65,8 +65,6 @@ void number_rows(MPI_Comm comm, CellGraph& g) {
     g.row[k] = ghost_rows[k - g.n_owned];
 }
 
-/// The voro++ container around this rank's subdomain, with every owned and ghost grain put
-/// in: `pos` are the coordinates voro++ sees, `wrapped` the serial ones (for face vectors).
 /// Every placed grain binned on a uniform grid over the container (periodic where it is),
 /// for the search of the grains within a radius of a point.
 struct Bins {
@@ -107,6 +105,10 @@ struct Bins {
   }
 };
 
+/// Every owned and ghost grain of this rank: `pos` the coordinates of the container around the
+/// subdomain, `wrapped` the serial ones (for face vectors); binned in `bins`, and put in the
+/// voro++ container, which computes a cell only when two images of one grain are within its
+/// search radius.
 struct Placed {
   std::unique_ptr<voro::container_poly> con;
   std::vector<Vec3> pos, wrapped;
