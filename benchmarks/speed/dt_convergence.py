@@ -11,7 +11,8 @@ suspect at a time:
   free      theta 0-170: angles move but (almost) never reach a clamp in this window;
   fixed45   theta 45-45: no angle dynamics, no clamp;
   free-from-0.45  theta 0-170 starting at S = 0.45: the angles start at 0 and grow in the
-            first wetting, so the lower clamp is reached only near the end of the drainage.
+            first wetting, so the lower clamp is reached only near the end of the drainage;
+  mid-45    theta 0-170 starting at 45 deg (-water_theta_initial): no bridge reaches a clamp.
 Per run the number of bridges whose angle sits on a clamp cannot be read from the outputs;
 the variants separate the causes instead. Bridge counts at the end are in run.log.
 Loop error (src/plot/loop_error.py) of DT against DT/2 and against the finest DT.
@@ -28,7 +29,8 @@ import wpbench as wb  # noqa: E402
 VARIANTS = {"dynamic 5-60": ["-water_theta_min", "5", "-water_theta_max", "60"],
             "free 0-170": ["-water_theta_min", "0", "-water_theta_max", "170"],
             "fixed 45": ["-water_theta_min", "45", "-water_theta_max", "45"],
-            "free-from-0.45 0-170": ["-water_theta_min", "0", "-water_theta_max", "170", "-scan_s_initial", "0.45"]}
+            "free-from-0.45 0-170": ["-water_theta_min", "0", "-water_theta_max", "170", "-scan_s_initial", "0.45"],
+            "mid-45 0-170": ["-water_theta_min", "0", "-water_theta_max", "170", "-water_theta_initial", "45"]}
 COLUMNS = ["variant", "dt", "status", "steps", "bridges_end", "error_vs_half", "error_vs_finest",
            "ratio_vs_previous", "cpu_s", "load_avg"]
 

@@ -27,6 +27,15 @@ WaterParams read_water_params(OptionReader& opts) {
   p.theta_max =
       deg_to_rad(opts.real("water_theta_max", water::kDefaultThetaMaxDeg, "deg",
                            "advancing contact angle theta_max", Range{0.0, 180.0, false, true}));
+  // Default θ_min (what the paper's bridges start at); only a given value is kept, so that
+  // a changed -water_theta_min moves the default with it.
+  const double theta_initial = opts.real(
+      "water_theta_initial", water::rad_to_deg(p.theta_min), "deg",
+      "contact angle of the bridges present at the start (default: -water_theta_min; bridges "
+      "formed later start at theta_min)",
+      Range{0.0, 180.0, false, true});
+  if (opts.was_set("water_theta_initial"))
+    p.theta_initial = deg_to_rad(theta_initial);
   p.u_a = opts.real("water_air_pressure", d.u_a, "pressure", "air pressure u_a of eq. 4",
                     Range::non_negative());
   p.s_rc = opts.real("water_s_rc", d.s_rc, "",

@@ -133,7 +133,7 @@ void BridgeNetwork::form_initial(std::span<const double> V) {
     const int i = owner_cell_[f], j = graph_->face_cell[f];
     active_[f] = water::forms_bridge(params_.formation, gap_[f], R_i_[f], R_j_[f], V[i], V[j],
                                      params_.formation_gap, params_.formation_water);
-    theta_[f] = params_.theta_min;
+    theta_[f] = params_.initial_angle();
   }
   index_topology();
 }

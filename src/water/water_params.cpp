@@ -42,6 +42,11 @@ void validate(const WaterParams& p) {
   check_angle(p.theta_max, "-water_theta_max");
   require(p.theta_min <= p.theta_max, "-water_theta_min (" + deg(p.theta_min) +
                                           ") > -water_theta_max (" + deg(p.theta_max) + ")");
+  require(std::isnan(p.theta_initial) ||
+              (p.theta_initial >= p.theta_min && p.theta_initial <= p.theta_max),
+          "-water_theta_initial (" + deg(p.theta_initial) +
+              ") must lie between -water_theta_min (" + deg(p.theta_min) +
+              ") and -water_theta_max (" + deg(p.theta_max) + ")");
   require_finite(p.u_a, "-water_air_pressure");
   require(p.u_a >= 0.0, "-water_air_pressure (" + format_g(p.u_a) + ") must be >= 0");
   require_finite(p.s_rc, "-water_s_rc");

@@ -155,6 +155,23 @@ endforeach()
 add_test(NAME air_chop_compare
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_air_chop.py ${RD}/air_chop_0.1 ${RD}/air_chop_0)
 set_tests_properties(air_chop_compare PROPERTIES FIXTURES_REQUIRED "air_chop_0.1;air_chop_0")
+# Fixed-step time convergence with moving angles started mid-range (-water_theta_initial 45 in
+# 0-170 deg, so no bridge reaches a clamp in this window): the loop error between DT and DT/2
+# falls >= 2.5x per halving (measured 3.8x, 3.5x; from theta_min, at the clamp, 1.7x and 1.8x).
+foreach(dt 4 2 1 0.5)
+  add_test(NAME time_order_dt${dt}
+    COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
+            -scan_cycles 1 -dt_adapt 0 -dt_initial ${dt} -dt_max 50 -scan_dt_after_turn 100
+            -water_theta_min 0 -water_theta_max 170 -water_theta_initial 45 -output_plots 0
+            -output_dir ${RD}/time_order_dt${dt})
+  set_tests_properties(time_order_dt${dt} PROPERTIES FIXTURES_REQUIRED packing
+                       FIXTURES_SETUP time_order_dt${dt} ENVIRONMENT "${WETPACK_MPI_ENV}")
+endforeach()
+add_test(NAME time_order_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_time_order.py 2.5 ${RD}/time_order_dt4
+          ${RD}/time_order_dt2 ${RD}/time_order_dt1 ${RD}/time_order_dt0.5)
+set_tests_properties(time_order_check PROPERTIES
+                     FIXTURES_REQUIRED "time_order_dt4;time_order_dt2;time_order_dt1;time_order_dt0.5")
 # A failed line search after a chopped update: the step is solved again without the chop, and
 # a line search that PETSc reports as convergence by step norm is a failed solve (before, the
 # step was accepted unchanged and the run stalled at S_r 0.45; stability map, Delta p 0.04).

@@ -2,6 +2,9 @@
 // validation. Filled by the options reader (PETSc options, outside this module); angles are
 // given in degrees on the command line and stored here in radians.
 #pragma once
+
+#include <cmath>
+#include <limits>
 #include <numbers>
 #include <string_view>
 
@@ -31,6 +34,10 @@ struct WaterParams {
   double alpha = 10.0; ///< contact-angle coefficient α, θ in rad [-water_alpha]
   double theta_min = deg_to_rad(kDefaultThetaMinDeg); ///< θ_min [rad] [-water_theta_min, deg]
   double theta_max = deg_to_rad(kDefaultThetaMaxDeg); ///< θ_max [rad] [-water_theta_max, deg]
+  /// Angle of the bridges present at the start [rad] [-water_theta_initial, deg]; NaN: θ_min.
+  /// Bridges formed later start at θ_min (MODEL.md §2).
+  double theta_initial = std::numeric_limits<double>::quiet_NaN();
+  double initial_angle() const { return std::isnan(theta_initial) ? theta_min : theta_initial; }
   double u_a = 0.01;  ///< atmospheric air pressure u_a [-water_air_pressure]
   double s_rc = 0.98; ///< air-entrapment saturation S_rc [-water_s_rc]
   double formation_gap = kDefaultFormationGap; ///< f in δ ≤ f min(R) [-bridge_formation_gap]

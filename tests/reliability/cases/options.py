@@ -114,6 +114,8 @@ CASES = [
     dict(name="box_small", args=["{small}", "-packing_n", "50"], pattern=r"under 4 mean diameters"),
     dict(name="theta_order", args=["{small}", "-water_theta_min", "70", "-water_theta_max", "60"],
          pattern=r"-water_theta_min .* -water_theta_max"),
+    dict(name="theta_initial_outside", args=["{small}", "-water_theta_initial", "70"],
+         pattern=r"-water_theta_initial \(70 deg\) must lie between -water_theta_min \(5 deg\) and -water_theta_max \(60 deg\)"),
     dict(name="gamma_zero", args=["{small}", "-water_gamma", "0"], pattern=r"-water_gamma 0: must be > 0"),
     dict(name="gamma_nan", args=["{small}", "-water_gamma", "nan"], pattern=r"-water_gamma nan: expected a real number"),
     dict(name="alpha_inf", args=["{small}", "-water_alpha", "inf"], pattern=r"-water_alpha inf: expected a real number"),
