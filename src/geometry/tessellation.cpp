@@ -222,15 +222,19 @@ std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& gra
       // by the container, and both depend on the decomposition: its cells came out different in
       // their last bits at 1 and 2 ranks (5e-15 of the volume in 418 of 500 cells). So the cell
       // is cut here: from a cube, by every grain within a search radius R, nearest plane first
-      // (ties by grain id), along the serial face vectors. R starts at 3.5 R_max and grows to the
-      // cell's reach (below) until it covers it, so the planes, their order and their
+      // (ties by grain id), along the serial face vectors. R starts from the grain's radius and
+      // grows to the cell's reach (below) until it covers it, so the planes, their order and their
       // arithmetic are the same on every rank count. Two images of one grain within R (a box
       // side under 4 diameters) leave the cell to voro++, for the two-face check of build_faces.
       const Vec3& x = placed.pos[k];
       const double r_k = grains.radius[k];
       const double r_k2 = r_k * r_k;
       bool canonical = true, empty = false;
-      double radius = std::min(cube_cap, 3.5 * placed.r_max);
+      // Start: 1.6 times the reach of a cell whose farthest vertex lies 1.1 R_k out (3.5 R_max
+      // for a grain of R_max, less for smaller ones); a cell that reaches farther is cut again.
+      const double rho0 = 1.1 * r_k;
+      double radius = std::min(
+          cube_cap, 1.6 * (rho0 + std::sqrt(rho0 * rho0 - r_k2 + placed.r_max * placed.r_max)));
       for (;;) {
         planes.clear();
         placed.bins.near(x, radius, [&](int j) {
