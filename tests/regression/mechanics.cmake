@@ -6,9 +6,9 @@
 #                            formed the initial bridges anew), the skeleton barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
 #                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
-#                            relative (measured at 2/3 ranks 1.3e-10/7.8e-10 and 2.2e-9/2.9e-8),
+#                            relative (measured at 2/3 ranks 1.6e-10/1.8e-10 and 4.2e-9/2.8e-8),
 #                            the largest displacement and every grain's position in the last
-#                            snapshot within 5e-6 d (measured 5.1e-9/6.4e-8 d and 5.1e-9/9.6e-8
+#                            snapshot within 5e-6 d (measured 3.4e-8/4.7e-8 d and 2.2e-8/9.8e-8
 #                            d, with the tessellation the same bit for bit at every rank count;
 #                            9.2e-8/9.4e-8 d before it was; 2.8e-5 d with the kinetic-energy
 #                            rest test alone; the issue's 1e-8 d is not met at 3 ranks: README
@@ -200,8 +200,8 @@ set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_r
 # bridge forces and psi: psi_bar then differs by 2.5e-7 of its range (1.1e-10 before) and the
 # largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound was 1e-5 d here. Since the
 # tessellation is the same bit for bit at every rank count (sixteenth session) psi_bar differs
-# by 1.9e-8 of its range, the largest displacement by 5.0e-7 d and the grains by at most
-# 9.5e-7 d, so the bound is 5e-6 d again. The issue's 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
+# by 3.3e-8 of its range, the largest displacement by 5.3e-8 d and the grains by at most
+# 1.4e-6 d, so the bound is 5e-6 d again. The issue's 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
 # relaxations: at the default tolerances grain 236 differs by 2.5e-6 d with the product-form
 # Jacobian on 2 ranks and by 1.17e-5 d with the direct assembly (24 Dec; J equal to rounding,
 # another rounding of the Newton iterates); with -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
