@@ -105,15 +105,36 @@ struct Bins {
   }
 };
 
-/// Every owned and ghost grain of this rank: `pos` the coordinates of the container around the
-/// subdomain, `wrapped` the serial ones (for face vectors); binned in `bins`, and put in the
-/// voro++ container, which computes a cell only when two images of one grain are within its
-/// search radius.
+/// Every owned and ghost grain of this rank: `pos` the coordinates of the box around the
+/// subdomain (periodic along an unsplit x or y, the halo's window along a split direction),
+/// `wrapped` the serial ones (for face vectors); binned in `bins`. A voro++ container over the
+/// same box is filled only for a cell with two images of one grain within its search radius.
 struct Placed {
-  std::unique_ptr<voro::container_poly> con;
   std::vector<Vec3> pos, wrapped;
   Bins bins;
   double r_max = 0.0; // over all ranks
+  double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  int n_blocks[3] = {1, 1, 1};
+  bool periodic[3] = {false, false, false};
+  std::unique_ptr<voro::container_poly> con; // on first need (voro_cell)
+
+  /// voro++'s own cell of grain k (false: empty).
+  bool voro_cell(const GrainView& grains, int k, voro::voronoicell_neighbor& cell) {
+    if (!con) {
+      con = std::make_unique<voro::container_poly>(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2],
+                                                   n_blocks[0], n_blocks[1], n_blocks[2],
+                                                   periodic[0], periodic[1], false, 8);
+      for (std::size_t j = 0; j < pos.size(); ++j)
+        con->put(static_cast<int>(j), pos[j].x, pos[j].y, pos[j].z, grains.radius[j]);
+    }
+    voro::c_loop_all loop(*con);
+    if (loop.start())
+      do
+        if (loop.pid() == k)
+          return con->compute_cell(cell, loop);
+      while (loop.inc());
+    return false;
+  }
 };
 
 Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
@@ -128,9 +149,10 @@ Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
   // a split direction (always z). A ghost along a split x or y arrives at its owner's wrapped
   // coordinate and is unwrapped into the window here; `wrapped` keeps the serial coordinates
   // so that face vectors are computed exactly as on one rank.
-  double lo[3], hi[3];
-  bool periodic[3];
-  int n_blocks[3];
+  double* lo = out.lo;
+  double* hi = out.hi;
+  bool* periodic = out.periodic;
+  int* n_blocks = out.n_blocks;
   const double block = std::max(2.0 * out.r_max, 1e-3);
   for (int d = 0; d < 3; ++d) {
     periodic[d] = !extent.split[d];
@@ -139,9 +161,6 @@ Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
     hi[d] = periodic[d] ? box.length[d] : extent.hi[d] + extent.halo + margin;
     n_blocks[d] = std::max(1, static_cast<int>((hi[d] - lo[d]) / block));
   }
-  out.con = std::make_unique<voro::container_poly>(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2],
-                                                   n_blocks[0], n_blocks[1], n_blocks[2],
-                                                   periodic[0], periodic[1], false, 8);
   out.pos.resize(n_all);
   out.wrapped.resize(n_all);
   for (std::size_t k = 0; k < n_all; ++k) {
@@ -157,7 +176,6 @@ Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
         p[d] -= box.length[d] * std::floor((p[d] - start) / box.length[d]);
       }
     out.pos[k] = p;
-    out.con->put(static_cast<int>(k), p.x, p.y, p.z, grains.radius[k]);
   }
   Bins& bins = out.bins;
   for (int d = 0; d < 3; ++d) {
@@ -209,118 +227,119 @@ std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& gra
   };
   std::vector<Plane> planes;
   std::vector<std::int64_t> gids;
-  const double cube_cap = 0.5 * std::min({box.length.x, box.length.y, box.length.z});
-  voro::c_loop_all loop(*placed.con);
+  // From half the smallest box side on, a neighbour's second periodic image, which the
+  // minimum-image face vectors do not give, could cut a cell: such a cell is voro++'s.
+  const double half_box = 0.5 * std::min({box.length.x, box.length.y, box.length.z});
   std::string halo_problem, engulfed;
   double needed_halo = 0.0; // the halo every owned cell here would have been exact with
-  if (loop.start())
-    do {
-      const int k = loop.pid();
-      if (k < 0 || static_cast<std::size_t>(k) >= n_owned)
-        continue;
-      // voro++ cuts a cell in the order its block search meets the grains, from a start bounded
-      // by the container, and both depend on the decomposition: its cells came out different in
-      // their last bits at 1 and 2 ranks (5e-15 of the volume in 418 of 500 cells). So the cell
-      // is cut here: from a cube, by every grain within a search radius R, nearest plane first
-      // (ties by grain id), along the serial face vectors. R starts from the grain's radius and
-      // grows to the cell's reach (below) until it covers it, so the planes, their order and their
-      // arithmetic are the same on every rank count. Two images of one grain within R (a box
-      // side under 4 diameters) leave the cell to voro++, for the two-face check of build_faces.
-      const Vec3& x = placed.pos[k];
-      const double r_k = grains.radius[k];
-      const double r_k2 = r_k * r_k;
-      bool canonical = true, empty = false;
-      // Start: 1.6 times the reach of a cell whose farthest vertex lies 1.1 R_k out (3.5 R_max
-      // for a grain of R_max, less for smaller ones); a cell that reaches farther is cut again.
-      const double rho0 = 1.1 * r_k;
-      double radius = std::min(
-          cube_cap, 1.6 * (rho0 + std::sqrt(rho0 * rho0 - r_k2 + placed.r_max * placed.r_max)));
-      for (;;) {
-        planes.clear();
-        placed.bins.near(x, radius, [&](int j) {
-          if (j == k)
-            return;
-          const Vec3 d =
-              box.minimum_image(placed.wrapped[j] - placed.wrapped[k], true, true, false);
-          const double d2 = d.x * d.x + d.y * d.y + d.z * d.z;
-          if (d2 > radius * radius)
-            return;
-          if (d2 == 0.0) // a grain at the same centre: no plane between them
-            empty = true;
-          const double rsq = d2 + r_k2 - grains.radius[j] * grains.radius[j];
-          planes.push_back({d, rsq, rsq * std::abs(rsq) / d2, grains.id[j], j});
-        });
-        if (empty)
-          break;
-        std::sort(planes.begin(), planes.end(), [](const Plane& a, const Plane& b) {
-          return a.key < b.key || (a.key == b.key && a.gid < b.gid);
-        });
-        gids.assign(1, grains.id[k]); // (an image of the grain itself counts as a second one)
-        for (const Plane& q : planes)
-          gids.push_back(q.gid);
-        std::sort(gids.begin(), gids.end());
-        if (std::adjacent_find(gids.begin(), gids.end()) != gids.end()) {
-          canonical = false;
+  for (std::size_t owned = 0; owned < n_owned; ++owned) {
+    const int k = static_cast<int>(owned);
+    // voro++ cuts a cell in the order its block search meets the grains, from a start bounded
+    // by the container, and both depend on the decomposition: its cells came out different in
+    // their last bits at 1 and 2 ranks (5e-15 of the volume in 418 of 500 cells). So the cell
+    // is cut here: from a cube, by every grain within a search radius R, nearest plane first
+    // (ties by grain id), along the serial face vectors. R starts from the grain's radius and
+    // grows to the cell's reach (below) until it covers it, so the planes, their order and their
+    // arithmetic are the same on every rank count. A search radius of half the smallest box
+    // side or more (a box side under about 4 diameters), or two images of one grain within it,
+    // leave the cell to voro++ (not rank-independent; its two-face check is build_faces').
+    const Vec3& x = placed.pos[k];
+    const double r_k = grains.radius[k];
+    const double r_k2 = r_k * r_k;
+    bool canonical = true, empty = false;
+    // Start: 1.6 times the reach of a cell whose farthest vertex lies 1.1 R_k out (3.5 R_max
+    // for a grain of R_max, less for smaller ones); a cell that reaches farther is cut again.
+    const double rho0 = 1.1 * r_k;
+    double radius = 1.6 * (rho0 + std::sqrt(rho0 * rho0 - r_k2 + placed.r_max * placed.r_max));
+    for (;;) {
+      if (radius >= half_box) {
+        canonical = false;
+        break;
+      }
+      planes.clear();
+      placed.bins.near(x, radius, [&](int j) {
+        if (j == k)
+          return;
+        const Vec3 d = box.minimum_image(placed.wrapped[j] - placed.wrapped[k], true, true, false);
+        const double d2 = d.x * d.x + d.y * d.y + d.z * d.z;
+        if (d2 > radius * radius)
+          return;
+        if (d2 == 0.0) // a grain at the same centre: no plane between them
+          empty = true;
+        const double rsq = d2 + r_k2 - grains.radius[j] * grains.radius[j];
+        planes.push_back({d, rsq, rsq * std::abs(rsq) / d2, grains.id[j], j});
+      });
+      if (empty)
+        break;
+      std::sort(planes.begin(), planes.end(), [](const Plane& a, const Plane& b) {
+        return a.key < b.key || (a.key == b.key && a.gid < b.gid);
+      });
+      gids.assign(1, grains.id[k]); // (an image of the grain itself counts as a second one)
+      for (const Plane& q : planes)
+        gids.push_back(q.gid);
+      std::sort(gids.begin(), gids.end());
+      if (std::adjacent_find(gids.begin(), gids.end()) != gids.end()) {
+        canonical = false;
+        break;
+      }
+      cell.init(-radius, radius, -radius, radius, -radius, radius);
+      for (const Plane& q : planes)
+        if (!cell.nplane(q.d.x, q.d.y, q.d.z, q.rsq, q.particle)) {
+          empty = true;
           break;
         }
-        cell.init(-radius, radius, -radius, radius, -radius, radius);
-        for (const Plane& q : planes)
-          if (!cell.nplane(q.d.x, q.d.y, q.d.z, q.rsq, q.particle)) {
-            empty = true;
-            break;
-          }
-        if (empty)
-          break;
-        const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
-        const double reach = rho + std::sqrt(rho * rho - r_k2 + placed.r_max * placed.r_max);
-        if (reach <= radius || radius >= cube_cap)
-          break;
-        radius = std::min(cube_cap, reach);
-      }
-      if (!canonical && !placed.con->compute_cell(found, loop))
-        empty = true;
-      if (empty) {
-        engulfed = "grain " + std::to_string(grains.id[k]) +
-                   " has an empty radical cell: another grain has the same centre or engulfs it "
-                   "(a duplicated grain?)";
+      if (empty)
+        break;
+      const double rho = 0.5 * std::sqrt(cell.max_radius_squared());
+      const double reach = rho + std::sqrt(rho * rho - r_k2 + placed.r_max * placed.r_max);
+      if (reach <= radius)
+        break;
+      radius = reach;
+    }
+    if (!canonical && !placed.voro_cell(grains, k, found))
+      empty = true;
+    if (empty) {
+      engulfed = "grain " + std::to_string(grains.id[k]) +
+                 " has an empty radical cell: another grain has the same centre or engulfs it "
+                 "(a duplicated grain?)";
+      continue;
+    }
+    voro::voronoicell_neighbor& c = canonical ? cell : found;
+    g.centre[k] = x;
+    g.volume[k] = c.volume();
+    c.neighbors(neighbours);
+    c.face_areas(areas);
+    // Exactness: grain j cuts this cell only if at some vertex v its power is lower,
+    // |v − x_j|² − R_j² < |v − x_k|² − R_k² ≤ ρ² − R_k², and |v − x_j| ≥ d − ρ, so only
+    // grains within ρ + sqrt(ρ² − R_k² + r_max²) of x_k can.
+    // voro++ keeps vertices at twice their offsets (max_radius_squared() of the cube
+    // [-1, 1]^3 is 12), so ρ is half the root.
+    const double rho = 0.5 * std::sqrt(c.max_radius_squared());
+    const double reach = rho + std::sqrt(rho * rho - r_k * r_k + placed.r_max * placed.r_max);
+    double inner = std::numeric_limits<double>::infinity(); // to the nearest subdomain face
+    for (int d = 0; d < 3; ++d)
+      if (extent.split[d])
+        inner = std::min({inner, x[d] - extent.lo[d], extent.hi[d] - x[d]});
+    const double room = inner + extent.halo;
+    // The search radius too: a grain within it but beyond the halo would be missing here and
+    // present on another rank count.
+    const double searched = canonical ? std::max(reach, radius) : reach;
+    needed_halo = std::max(needed_halo, searched - inner);
+    if (searched > room && halo_problem.empty())
+      halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
+                     std::to_string(searched) + " but the ghost halo covers only " +
+                     std::to_string(room);
+    for (std::size_t f = 0; f < neighbours.size(); ++f) {
+      if (neighbours[f] < 0) {
+        if (halo_problem.empty())
+          halo_problem = "the cell of grain " + std::to_string(grains.id[k]) +
+                         " touches the edge of the ghost halo";
+        needed_halo = std::max(needed_halo, 2.0 * extent.halo);
         continue;
       }
-      voro::voronoicell_neighbor& c = canonical ? cell : found;
-      g.centre[k] = x;
-      g.volume[k] = c.volume();
-      c.neighbors(neighbours);
-      c.face_areas(areas);
-      // Exactness: grain j cuts this cell only if at some vertex v its power is lower,
-      // |v − x_j|² − R_j² < |v − x_k|² − R_k² ≤ ρ² − R_k², and |v − x_j| ≥ d − ρ, so only
-      // grains within ρ + sqrt(ρ² − R_k² + r_max²) of x_k can.
-      // voro++ keeps vertices at twice their offsets (max_radius_squared() of the cube
-      // [-1, 1]^3 is 12), so ρ is half the root.
-      const double rho = 0.5 * std::sqrt(c.max_radius_squared());
-      const double reach = rho + std::sqrt(rho * rho - r_k * r_k + placed.r_max * placed.r_max);
-      double inner = std::numeric_limits<double>::infinity(); // to the nearest subdomain face
-      for (int d = 0; d < 3; ++d)
-        if (extent.split[d])
-          inner = std::min({inner, x[d] - extent.lo[d], extent.hi[d] - x[d]});
-      const double room = inner + extent.halo;
-      // The search radius too: a grain within it but beyond the halo would be missing here and
-      // present on another rank count.
-      const double searched = canonical ? std::max(reach, radius) : reach;
-      needed_halo = std::max(needed_halo, searched - inner);
-      if (searched > room && halo_problem.empty())
-        halo_problem = "the cell of grain " + std::to_string(grains.id[k]) + " reaches " +
-                       std::to_string(searched) + " but the ghost halo covers only " +
-                       std::to_string(room);
-      for (std::size_t f = 0; f < neighbours.size(); ++f) {
-        if (neighbours[f] < 0) {
-          if (halo_problem.empty())
-            halo_problem = "the cell of grain " + std::to_string(grains.id[k]) +
-                           " touches the edge of the ghost halo";
-          needed_halo = std::max(needed_halo, 2.0 * extent.halo);
-          continue;
-        }
-        faces[k].push_back({neighbours[f], areas[f]});
-      }
-    } while (loop.inc());
+      faces[k].push_back({neighbours[f], areas[f]});
+    }
+  }
   // A grain without a cell is the packing's fault; a cell beyond the halo the halo's.
   if (const std::string e = collective_failure(comm, engulfed.empty(), engulfed); !e.empty())
     throw RunError("tessellation: " + e);

@@ -70,6 +70,20 @@ TEST_CASE("tessellation of a jittered lattice: volumes, symmetry, grain + void =
   CHECK(!g2.boundary.at("bottom").empty());
 }
 
+TEST_CASE("a box two grains wide: voro++ computes the cells and a second face to one grain is "
+          "refused",
+          "[tessellation][verification]") {
+  // Two images of each neighbour lie within the search radius (about 1.8 here, box side 2.12),
+  // so the cell is left to voro++, whose cell meets the neighbour's two images through two
+  // faces; build_faces refuses that (a box side under 4 diameters).
+  geometry::Box box;
+  CHECK_THROWS_WITH(test::lattice_graph(2, 2, 6, 3, box, 1.06, 0.03),
+                    Catch::Matchers::Contains("through two faces"));
+  // Three grains wide (3.18): one image each within the search radius, the cut is wetpack's.
+  geometry::Box box3;
+  check_graph(test::lattice_graph(3, 3, 6, 3, box3, 1.06, 0.03), box3);
+}
+
 TEST_CASE("radical cap volume: closed forms", "[tessellation][unit]") {
   CHECK(geometry::radical_cap_volume(0.5, 0.5, 1.2) == 0.0);
   // Equal spheres at distance ℓ: the plane is halfway, h = R − ℓ/2.
