@@ -11,7 +11,7 @@
 #                            snapshot within 5e-6 d (measured 3.4e-8/4.7e-8 d and 2.2e-8/9.8e-8
 #                            d, with the tessellation the same bit for bit at every rank count;
 #                            9.2e-8/9.4e-8 d before it was; 2.8e-5 d with the kinetic-energy
-#                            rest test alone; the issue's 1e-8 d is not met at 3 ranks: README
+#                            rest test alone; the issue's 1e-8 d is not met: README
 #                            "Coupled mechanics", Known limitations)
 # A continuation of a coupled run (fixture BASE_FIXTURE, output ${RD}/BASE_DIR) from its snapshot
 # SNAPSHOT with the run's arguments ARGN (NAME_run), and the check that every row of it repeats
