@@ -394,7 +394,7 @@ FlowProblem::PrecheckCounts FlowProblem::precheck_counts() const {
 void FlowProblem::set_discretisation(double dt) {
   use_backward_euler();
   const double last = state_->predictor_dt();
-  if (params_.time_scheme != "bdf2" || !(last > 0.0))
+  if (!bdf2() || !(last > 0.0))
     return;
   const double w = dt / last;
   // The controller grows a step at most 2×; a larger ratio follows a step shortened to land on
