@@ -326,6 +326,8 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
     mechanics.annotate(first, flow.sample_state());
     recorder.resume(resumed, first);
   }
+  if (op.curve_dSr > 0.0)
+    controller.set_curve_hook(op.curve_dSr, [&](const StepRecord& r) { recorder.on_curve(r); });
   SignChangeDiagnostic diag(comm, c.diag_sign_changes, op.dir);
   try {
     controller.run(

@@ -52,6 +52,11 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
   p.stages = opts.reals("output_stages", {0.3, 0.5, 0.7}, "",
                         "S_r at which per-cell and per-bridge stage files are written",
                         Range::open_unit());
+  p.curve_dSr = opts.real(
+      "output_curve_dSr", p.curve_dSr, "",
+      "also write retention_curve.csv: every step and the sample at each multiple of this "
+      "S_r inside a step, evaluated at the step's interpolated water (0: off)",
+      Range::closed(0.0, 0.5));
   p.plots = opts.flag("output_plots", true, "make PNG figures at the end (python3-matplotlib)");
   p.quiet = opts.flag("quiet", false, "no progress line");
   if (p.dir.empty())
@@ -167,6 +172,13 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
                                        "max_displacement",
                                        "max_displacement_skeleton",
                                        "dem_steps"});
+  if (params.curve_dSr > 0.0) {
+    if (rank_ == 0)
+      io::manifest_add(params.dir, "retention_curve.csv");
+    curve_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/retention_curve.csv",
+                                          {"time", "phase", "cycle", "Sr", "psi", "psi_bar",
+                                           "Theta", "water_volume", "inflow_cumulative", "point"});
+  }
   stage_index_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/stages/index.csv",
                                               {"label", "phase", "cycle", "Sr", "psi_bar", "time"});
   series_ = std::make_unique<io::XdmfSeries>(comm, params.dir + "/snapshots/series.xmf");
@@ -207,12 +219,31 @@ void RunRecorder::progress(const StepRecord& r, bool force) {
   std::fflush(stdout);
 }
 
+void RunRecorder::write_curve(const StepRecord& r, bool step) {
+  if (curve_)
+    curve_->write_row({r.time, std::string(phase_name(r.phase)), std::int64_t{r.cycle}, r.Sr, r.psi,
+                       r.psi_bar, r.Theta, r.water, r.inflow_cumulative,
+                       std::string(step ? "step" : "within")});
+}
+
+void RunRecorder::on_curve(const StepRecord& r) {
+  std::string failure;
+  try {
+    write_curve(r, false);
+  } catch (const OutputError& e) {
+    failure = e.what();
+  }
+  if (const std::string f = collective_failure(comm_, failure.empty(), failure); !f.empty())
+    throw OutputError(f);
+}
+
 void RunRecorder::on_step(const StepRecord& r) {
   // Only rank 0 writes the table: a failed write (full disk) is agreed on, so every rank stops.
   std::string failure;
   if (csv_)
     try {
       csv_->write_row(retention_row(r));
+      write_curve(r, true);
     } catch (const OutputError& e) {
       failure = e.what();
     }
@@ -273,8 +304,10 @@ void RunRecorder::step_boundary() {
 }
 
 void RunRecorder::resume(const RecorderCounters& c, const StepRecord& r) {
-  if (csv_)
+  if (csv_) {
     csv_->write_row(retention_row(r));
+    write_curve(r, true);
+  }
   steps_ = c.steps;
   n_snapshots_ = static_cast<int>(c.snapshots);
   path_ = c.path;

@@ -239,6 +239,40 @@ std::string stall_message(const ScanParams& params, transport::Phase phase, cons
 
 } // namespace
 
+void ScanController::curve_points(const transport::SampleState& s,
+                                  const transport::TimeStepper::Trial& trial) {
+  const double S0 = s.saturation;
+  const double S1 = (s.water + trial.result.boundary_in) / s.void_volume;
+  if (!(std::abs(S1 - S0) > 0.0))
+    return;
+  const double h = curve_dSr_;
+  const double up = S1 > S0 ? 1.0 : -1.0;
+  // Multiples k h strictly inside (S0, S1), a margin of 1e-9 h from either end (those points
+  // are the steps' own records).
+  const double margin = 1e-9 * h;
+  const double lo = std::min(S0, S1) + margin, hi = std::max(S0, S1) - margin;
+  const long k_lo = static_cast<long>(std::ceil(lo / h)),
+             k_hi = static_cast<long>(std::floor(hi / h));
+  const double t0 = stepper_.state().time;
+  const double inflow0 = flow_.inflow_cumulative();
+  for (long n = 0; n <= k_hi - k_lo; ++n) {
+    const long k = up > 0 ? k_lo + n : k_hi - n;
+    const double tau = (static_cast<double>(k) * h - S0) / (S1 - S0);
+    const transport::SampleState c = flow_.sample_within_step(tau);
+    StepRecord r;
+    r.time = t0 + tau * trial.dt;
+    r.phase = state_.phase;
+    r.cycle = state_.cycle;
+    r.Sr = c.saturation;
+    r.psi = c.psi;
+    r.psi_bar = water::normalised_suction(c.psi, d_mean_, gamma_);
+    r.Theta = c.water / c.cell_volume;
+    r.water = c.water;
+    r.inflow_cumulative = inflow0 + tau * trial.result.boundary_in;
+    on_curve_(r);
+  }
+}
+
 void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
@@ -306,6 +340,8 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
       const double dS = S_trial - s.saturation;
       dt_limit = trial.dt * std::clamp((target - s.saturation) / dS, 0.05, 0.999);
     }
+    if (curve_dSr_ > 0.0 && on_curve_)
+      curve_points(s, trial);
     stepper_.accept(trial);
     if (after_accept_)
       after_accept_(trial.dt);

@@ -56,10 +56,13 @@ void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& p
 }
 
 SampleState FlowDiagnostics::sample_state() {
-  FlowEval& e = committed_with_fluxes();
+  return sample_of(committed_with_fluxes(), state_->water_local(), true);
+}
+
+SampleState FlowDiagnostics::sample_of(const FlowEval& e, std::span<const double> V,
+                                       bool fluxes) const {
   const geometry::CellGraph& g = state_->graph();
   const BridgeNetwork& net = state_->bridges();
-  const auto V = state_->water_local();
   SampleState s;
   double sums[4] = {0, 0, 0, 0}; // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
   long long bridges = 0;
@@ -67,7 +70,8 @@ SampleState FlowDiagnostics::sample_state() {
   for (std::size_t i = 0; i < g.n_owned; ++i) {
     sums[0] += V[i];
     sums[2] += e.du[i] * g.volume[i];
-    sums[3] += e.flux[i];
+    if (fluxes)
+      sums[3] += e.flux[i];
     const double Si = V[i] / g.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);

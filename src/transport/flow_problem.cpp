@@ -597,6 +597,20 @@ long FlowProblem::bridges_outside_pattern() const {
   return outside;
 }
 
+SampleState FlowProblem::sample_within_step(double tau) {
+  if (!trial_.ready)
+    throw RunError("internal: sample_within_step() without a solved step");
+  const auto V0 = state_->water_local();
+  const std::vector<double>& V1 = trial_.water_local;
+  within_water_.resize(V0.size());
+  for (std::size_t i = 0; i < V0.size(); ++i)
+    within_water_[i] = V0[i] + tau * (V1[i] - V0[i]);
+  StageGuard stage(stage_residual_);
+  op_->evaluate_suction(state_->base(), within_water_, within_eval_, TestFault::Kind::None,
+                        Derivatives::Without);
+  return diagnostics_->sample_of(within_eval_, within_water_, false);
+}
+
 void FlowProblem::accept() {
   const bool changed = state_->commit(trial_);
   trial_.ready = false;

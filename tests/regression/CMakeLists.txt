@@ -172,6 +172,34 @@ add_test(NAME time_order_check
           ${RD}/time_order_dt2 ${RD}/time_order_dt1 ${RD}/time_order_dt0.5)
 set_tests_properties(time_order_check PROPERTIES
                      FIXTURES_REQUIRED "time_order_dt4;time_order_dt2;time_order_dt1;time_order_dt0.5")
+# The retention curve inside the steps (-output_curve_dSr, README "The retention curve between
+# steps"): long steps (no sample limit, cell limit 0.2, dt_max 1000) on the 500-grain column,
+# window 0.3-0.7. The curve changes no step (retention.csv byte for byte), its points sit at
+# multiples of 0.01 inside their steps, and against a small-step reference its loop error is
+# at most 0.2 of the steps' (measured 0.30 % against 4.4 %) and below 0.6 %. At 2 ranks the
+# curve is one rank's within 1e-6 (loop error of one against the other).
+set(CURVE_OPTS ${SMALL} -scan_s_min 0.3 -scan_s_max 0.7 -scan_cycles 1 -output_plots 0)
+set(CURVE_LONG -dt_target_dSr 0 -dt_target_dS 0.2 -dt_max 1000)
+add_test(NAME curve_reference
+  COMMAND ${WP} ${CURVE_OPTS} -dt_target_dS 0.01 -dt_target_dSr 0.002 -dt_max 20 -output_dir ${RD}/curve_reference)
+add_test(NAME curve_plain COMMAND ${WP} ${CURVE_OPTS} ${CURVE_LONG} -output_dir ${RD}/curve_plain)
+foreach(np 1 2)
+  add_test(NAME curve_np${np}
+    COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${CURVE_OPTS} ${CURVE_LONG}
+            -output_curve_dSr 0.01 -output_dir ${RD}/curve_np${np})
+  set_tests_properties(curve_np${np} PROPERTIES PROCESSORS ${np})
+endforeach()
+foreach(t curve_reference curve_plain curve_np1 curve_np2)
+  set_tests_properties(${t} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP ${t}
+                       ENVIRONMENT "${WETPACK_MPI_ENV}")
+endforeach()
+add_test(NAME curve_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_curve.py ${RD}/curve_np1 ${RD}/curve_plain
+          ${RD}/curve_reference 0.01 0.2 0.006 0.3,0.7)
+set_tests_properties(curve_check PROPERTIES FIXTURES_REQUIRED "curve_reference;curve_plain;curve_np1")
+add_test(NAME curve_ranks
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_curve.py --ranks ${RD}/curve_np2 ${RD}/curve_np1 1e-6 0.3,0.7)
+set_tests_properties(curve_ranks PROPERTIES FIXTURES_REQUIRED "curve_np1;curve_np2")
 # A failed line search after a chopped update: the step is solved again without the chop, and
 # a line search that PETSc reports as convergence by step norm is a failed solve (before, the
 # step was accepted unchanged and the run stalled at S_r 0.45; stability map, Delta p 0.04).

@@ -36,6 +36,9 @@ struct OutputParams {
   bool quiet = false;
   double progress_seconds = 2.0; ///< wall-clock interval of the progress line
   double snapshot_seconds = 0.0; ///< also snapshot every this many wall seconds (0: off)
+  /// retention_curve.csv: the steps' rows and the sample at every multiple of this S_r
+  /// inside a step (0: no file)
+  double curve_dSr = 0.0;
 };
 
 /// Reads -output_* options, -overwrite and -quiet.
@@ -59,6 +62,8 @@ public:
               ScanController& controller, double gamma);
 
   void on_step(const StepRecord& r);
+  /// A point of the retention curve inside a step (ScanController::set_curve_hook).
+  void on_curve(const StepRecord& r);
   void on_turn(const StepRecord& r);
   /// Final snapshot, summary lines in run.log, summary.json, figures.
   void finish(const std::string& stop_reason);
@@ -98,7 +103,9 @@ private:
   transport::TimeStepper& stepper_; // not owned
   ScanController& controller_;      // not owned
   double gamma_;
-  std::optional<io::CsvWriter> csv_, stage_index_;
+  std::optional<io::CsvWriter> csv_, stage_index_, curve_;
+  /// Writes r to retention_curve.csv (if open) as a step's row or a point inside a step.
+  void write_curve(const StepRecord& r, bool step);
   std::unique_ptr<io::XdmfSeries> series_;
   int n_snapshots_ = 0;
   std::int64_t steps_ = 0;

@@ -105,6 +105,14 @@ public:
   const std::string& stop_reason() const { return stop_reason_; }
 
   void set_accept_hook(AcceptHook h) { after_accept_ = std::move(h); }
+  /// Between the states of every accepted step, the sample at each multiple of `dSr` that S_r
+  /// passes strictly inside the step (FlowProblem::sample_within_step), in the order passed,
+  /// goes to `h` before the step's own record; its dt, iteration and mechanics fields are 0.
+  /// dSr = 0: none. Collective.
+  void set_curve_hook(double dSr, StepHook h) {
+    curve_dSr_ = dSr;
+    on_curve_ = std::move(h);
+  }
   void set_record_hook(RecordHook h) { annotate_ = std::move(h); }
 
   /// Sets the flow's loading for the current phase (run() does; a restart does it
@@ -126,6 +134,10 @@ private:
   bool state_now_valid_ = false;     ///< false after the loading changed
   AcceptHook after_accept_;
   RecordHook annotate_;
+  double curve_dSr_ = 0.0;
+  StepHook on_curve_;
+  /// The curve points of the solved step `trial` from the committed state `s` (set_curve_hook).
+  void curve_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
 };
 
 } // namespace wetpack::scene

@@ -6,6 +6,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "wetpack/transport/flow_operator.hpp"
@@ -31,6 +32,10 @@ public:
 
   /// Sample numbers at the committed state (collective).
   SampleState sample_state();
+  /// Sample numbers of the water V (owned + ghost values) on the committed topology, with its
+  /// evaluation `e` (bridges and Δu; boundary_rate from e.flux when `fluxes`, else 0).
+  /// Collective.
+  SampleState sample_of(const FlowEval& e, std::span<const double> V, bool fluxes) const;
   /// Per-owned-cell saturation, suction ψ_i and air pressure Δu_i at the committed state.
   void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du);
   /// Bridge evaluation at the committed state (per face of owned cells; collective on first use).

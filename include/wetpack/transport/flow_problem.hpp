@@ -105,6 +105,12 @@ public:
   StepResult try_step(double dt);
   /// Forward-Euler trial step (baseline): V^{n+1} = V^n + dt (ΣQ + B)(V^n).
   StepResult try_explicit_step(double dt);
+  /// Sample numbers at the fraction `tau` in [0, 1] of the trial step, before accept(): the
+  /// water V^n + tau (V^{n+1} − V^n) of every cell, evaluated against the committed state as
+  /// a Newton iterate of the step is (θ and V_br from θ^n and V_br^n by the step's angle law,
+  /// the step's topology and geometry), values only. What the retention curve between two
+  /// steps is made of (-output_curve_dSr). Throws RunError without a trial. Collective.
+  SampleState sample_within_step(double tau);
   /// Commits the trial state (WaterState::commit). Throws RunError without one.
   void accept();
   /// Drops the trial state.
@@ -260,6 +266,9 @@ private:
     TestFault::Kind fault = TestFault::Kind::None;
   } scratch_key_;
   TrialState trial_;
+  /// sample_within_step's water (owned + ghost) and evaluation (values only)
+  std::vector<double> within_water_;
+  FlowEval within_eval_;
   double dt_ = 0.0; ///< Δt of the step being solved (set by try_step only)
   /// The step's discretisation, R = V − (V^n + c (V^n − V^{n−1})) − β Δt f(V): β = 1, c = 0
   /// for backward Euler; variable-step BDF2 with ω = Δt/Δt_{n−1}: β = (1+ω)/(1+2ω),
