@@ -3,7 +3,8 @@
 
 Commands
   retention -o OUT.png [--label L]... [--measured FILE.csv]... RUN [RUN ...]
-      Retention loop(s): psi_bar = psi d/gamma (y) against S_r (x) from RUN/retention.csv,
+      Retention loop(s): psi_bar = psi d/gamma (y) against S_r (x) from RUN/retention_curve.csv
+      (RUN/retention.csv when the run has no curve),
       branches coloured by phase (wetting blue, drainage red), one line style per run, small
       arrows giving the direction. --measured overlays normalised measured points from a CSV
       with columns S_eff (or S), psi_bar, branch (wetting|drainage).
@@ -130,8 +131,13 @@ def save(fig, out):
 # ----------------------------------------------------------------------------- retention
 
 
-def retention_path(run):
-    return run if os.path.isfile(run) and run.endswith(".csv") else os.path.join(run, "retention.csv")
+def retention_path(run, curve=True):
+    """A CSV named directly, else the run's retention_curve.csv (the steps and the points
+    inside them, -output_curve_dSr) when it has one and `curve`, else its retention.csv."""
+    if os.path.isfile(run) and run.endswith(".csv"):
+        return run
+    path = os.path.join(run, "retention_curve.csv")
+    return path if curve and os.path.isfile(path) else os.path.join(run, "retention.csv")
 
 
 def run_name(run):
@@ -537,7 +543,7 @@ MECH_COLUMNS = ("Sr", "phase", "Theta", "p_eff", "p_cap", "p_air", "p_net", "chi
 def cmd_mechanics(args):
     """Coupled mechanics of a run: porosity, stresses, Bishop's chi, the shrinkage curve and the
     box strains against S_r (README "Coupled mechanics")."""
-    _, rows = read_table(retention_path(args.run), MECH_COLUMNS)
+    _, rows = read_table(retention_path(args.run, curve=False), MECH_COLUMNS)
     S = numeric_column(rows, "Sr")
     n = numeric_column(rows, "porosity")
     e = numeric_column(rows, "void_ratio")

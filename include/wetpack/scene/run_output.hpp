@@ -37,8 +37,8 @@ struct OutputParams {
   double progress_seconds = 2.0; ///< wall-clock interval of the progress line
   double snapshot_seconds = 0.0; ///< also snapshot every this many wall seconds (0: off)
   /// retention_curve.csv: the steps' rows and the sample at every multiple of this S_r
-  /// inside a step (0: no file)
-  double curve_dSr = 0.0;
+  /// inside a step (0: no file; README "The retention curve between steps")
+  double curve_dSr = 0.01;
 };
 
 /// Reads -output_* options, -overwrite and -quiet.
