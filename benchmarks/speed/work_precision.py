@@ -54,6 +54,9 @@ VARIANTS = {
     "dSr03": ["-dt_target_dSr", "0.03"],  # the sample limit of backward Euler's default
     # fifteenth session: Newton's update stopped just past S_rc (the default since) or not
     "no_chop": ["-transport_chop_air", "0"],
+    # seventeenth session: without the curve inside the steps (on by default since), scored on
+    # its rows as every run was before
+    "no_curve": ["-output_curve_dSr", "0"],
 }
 # Case a's lines: the implicit step with each time scheme.
 METHODS_A = {"default": "implicit (BDF2, default)", "be": "implicit (backward Euler)"}
@@ -65,7 +68,7 @@ SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 500
               (0.3, 1000.0)]
 # Forward Euler completes case a's loop at 0.001 and leaves 0 < S < 1 from 0.0015 on.
 EXPLICIT_DT_A = [0.001, 0.0015, 0.002, 0.005, 0.01, 0.02]
-COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", "loop_error",
+COLUMNS = ["case", "method", "dt_target_dS", "dt_max", "dt_explicit", "status", "loop_error", "loop_error_rows",
            "cpu_s", "wall_s", "transport_s", "repeats", "steps", "newton", "krylov", "failed_solves",
            "t_end", "extrapolated", "load_avg", "run_dir", "note"]
 
@@ -126,7 +129,11 @@ def row_of(case, method, r, ref, window, **kw):
            "steps": s.get("steps"), "newton": s.get("newton_iterations"), "krylov": s.get("krylov_iterations"),
            "failed_solves": s.get("failed_solves"), "t_end": (s.get("final") or {}).get("time"),
            "extrapolated": 0, "run_dir": r["dir"]}
-    row["loop_error"] = wb.loop_error(r["dir"], ref, window) if r["status"] == 0 and wb.finished(ref) else math.nan
+    ok = r["status"] == 0 and wb.finished(ref)
+    # The run's curve (retention_curve.csv, on by default since the seventeenth session) and its
+    # rows alone (what loop_error was before; the same where the run has no curve).
+    row["loop_error"] = wb.loop_error(r["dir"], ref, window, curve=True) if ok else math.nan
+    row["loop_error_rows"] = wb.loop_error(r["dir"], ref, window) if ok else math.nan
     if r["status"] != 0:
         if not s:  # a run stopped by an error writes no summary.json: steps and end time from retention.csv
             ret = os.path.join(r["dir"], "retention.csv")
@@ -220,7 +227,8 @@ def main():
     if args.rescore:
         for r in old:
             if r.get("run_dir") and r["status"] == 0:
-                r["loop_error"] = wb.loop_error(r["run_dir"], ref, window)
+                r["loop_error"] = wb.loop_error(r["run_dir"], ref, window, curve=True)
+                r["loop_error_rows"] = wb.loop_error(r["run_dir"], ref, window)
         wb.write_csv(out, old, COLUMNS)
         plot(old, os.path.join(args.results, name + ".png"), case, args.time)
         return

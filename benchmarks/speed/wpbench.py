@@ -84,10 +84,13 @@ def transport_seconds(summary):
     return sum(st.get(k, 0.0) for k in ("Bridges", "Residual", "Jacobian", "Solve"))
 
 
-def loop_error(run_dir, ref_dir, window=None):
-    """The project's loop error (src/plot/loop_error.py) of run_dir against ref_dir."""
+def loop_error(run_dir, ref_dir, window=None, curve=False):
+    """The project's loop error (src/plot/loop_error.py) of run_dir against ref_dir (the
+    reference's rows, retention.csv). curve: the run's retention_curve.csv (its steps and the
+    points inside them, README "The retention curve between steps") when it has one."""
     try:
-        run = _le.read_records(run_dir)
+        path = os.path.join(run_dir, "retention_curve.csv")
+        run = _le.read_records(path if curve and os.path.isfile(path) else run_dir)
         ref = _le.read_records(ref_dir)
     except (OSError, KeyError, ValueError):
         return math.nan
