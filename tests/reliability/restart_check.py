@@ -5,7 +5,8 @@ Usage: restart_check.py MODE WETPACK CACHE FULL_DIR [WORK_DIR MPIEXEC]
   reference  the uninterrupted run (snapshots every 10 steps) into FULL_DIR
   kill9      a second run is killed with SIGKILL once its step-40 snapshot (mid-drainage)
              exists; the run restarted from that snapshot ends with the same last row of
-             retention.csv, bit for bit, and repeats every row from the snapshot on
+             retention.csv, bit for bit, and repeats every row from the snapshot on (and every
+             row of retention_curve.csv)
   sigterm    SIGTERM stops a run: exit status 3, one "stopped by SIGTERM" line naming the
              final snapshot and how to continue, run.log says so; continuing from it ends
              bit for bit where the uninterrupted run ends (with wall-time snapshots every
@@ -54,8 +55,8 @@ def run(args, env=None, ranks=0):
     return p.returncode, p.stdout + p.stderr
 
 
-def rows(d):
-    with open(os.path.join(d, "retention.csv")) as f:
+def rows(d, name="retention.csv"):
+    with open(os.path.join(d, name)) as f:
         return f.read().splitlines()[1:]
 
 
@@ -112,6 +113,9 @@ def same_tail(restarted, what):
     a, b = rows(FULL), rows(restarted)
     check(len(b) >= 2 and a[-len(b):] == b, what + ": rows differ from the uninterrupted run's")
     check(b[-1] == a[-1], what + ": last row %r, uninterrupted %r" % (b[-1], a[-1]))
+    # and so does the curve inside the steps (retention_curve.csv, on by default)
+    a, b = rows(FULL, "retention_curve.csv"), rows(restarted, "retention_curve.csv")
+    check(len(b) >= 2 and a[-len(b):] == b, what + ": retention_curve.csv differs from the uninterrupted run's")
 
 
 def mode_reference():
