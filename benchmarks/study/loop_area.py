@@ -13,7 +13,8 @@ enters and a branch whose S_r is not strictly monotone is still integrated consi
 
 Command line:
   loop_area.py RUN [--loop K] [--at S ...] [--compare K1 K2]
-RUN is a run directory (containing retention.csv) or a retention CSV file. --loop defaults to
+RUN is a run directory (its retention_curve.csv when it has one, else its retention.csv) or a
+retention CSV file. --loop defaults to
 the last complete loop. --at prints psi_bar of each branch of the loop at the given S_r.
 --compare prints the largest |delta psi_bar| between loops K1 and K2 at matched S_r.
 Exit status 2 with one line on stderr for a missing file/column or a loop that does not exist.
@@ -35,9 +36,15 @@ class LoopError(Exception):
 
 
 def read_run(run):
-    """Rows of RUN/retention.csv (or of the CSV file RUN) as a list of dicts with keys
-    time (float), phase (str), cycle (int), Sr (float), psi_bar (float), in file order."""
-    path = os.path.join(run, "retention.csv") if os.path.isdir(run) else run
+    """Rows of RUN/retention_curve.csv (the steps and the points inside them, written by
+    default since the seventeenth session), else of RUN/retention.csv (or of the CSV file RUN),
+    as a list of dicts with keys time (float), phase (str), cycle (int), Sr (float), psi_bar
+    (float), in file order."""
+    path = run
+    if os.path.isdir(run):
+        path = os.path.join(run, "retention_curve.csv")
+        if not os.path.isfile(path):
+            path = os.path.join(run, "retention.csv")
     if not os.path.isfile(path):
         raise LoopError("%s: no such file" % path)
     with open(path, newline="") as f:

@@ -110,7 +110,8 @@ def main():
     failures = []
     if summary.get("schema") != "wetpack-run-summary":
         failures.append(f"schema {summary.get('schema')!r}")
-    check_loop(la, la.read_run(args.run), summary, failures)
+    # summary.json's loop is read off the steps' rows (retention.csv), not the curve
+    check_loop(la, la.read_run(os.path.join(args.run, "retention.csv")), summary, failures)
     check_counts(args.run, summary, failures)
     if args.material:
         check_material(args.run, args.material, failures)

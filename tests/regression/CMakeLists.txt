@@ -144,10 +144,14 @@ endforeach()
 
 # The chop at S_rc (default -transport_chop_air 0.1) against none, on the 500-grain column's
 # first wetting to S_r 0.9 (the top cells enter the air region): the same steps and curve to
-# the solver's tolerance, fewer Newton iterations (check_air_chop.py).
+# the solver's tolerance, fewer Newton iterations (check_air_chop.py). At the step control of
+# the sixteenth session (0.1/500, sample limit 0.035): with today's longer steps the two runs'
+# solver-tolerance differences move one step-size decision (16 against 17 steps), and the
+# test compares Newton's path, not the step control.
 foreach(chop 0.1 0)
   add_test(NAME air_chop_${chop}
     COMMAND ${WP} ${SMALL} -scan_s_min 0.3 -scan_s_max 0.9 -scan_cycles 0 -output_plots 0
+            -dt_target_dS 0.1 -dt_max 500 -dt_target_dSr 0.035
             -output_dir ${RD}/air_chop_${chop} -transport_chop_air ${chop})
   set_tests_properties(air_chop_${chop} PROPERTIES FIXTURES_REQUIRED packing
                        FIXTURES_SETUP air_chop_${chop} ENVIRONMENT "${WETPACK_MPI_ENV}")

@@ -2,18 +2,27 @@
 """Checks a run's retention.csv: the columns the README promises, the water balance on every
 row (water_volume - water_volume(0) = inflow_cumulative to solver tolerance), 0 < Sr < 1,
 landing on the turning points, and alternating phases.
+--compare: every point of the run's curve (retention_curve.csv, else its rows) lies within TOL
+(relative) of the other run's curve interpolated at its S_r.
 Usage: check_retention.py RUN_DIR S_MIN S_MAX [--compare OTHER_RUN_DIR TOL]"""
 import csv
+import os
 import sys
 
 REQUIRED = ["time", "phase", "cycle", "Sr", "psi", "psi_bar", "Theta", "water_volume",
             "inflow_cumulative", "dt", "snes_its", "ksp_its"]
 
 
-def load(run):
-    with open(run + "/retention.csv") as f:
+def load(run, name="retention.csv"):
+    with open(run + "/" + name) as f:
         rows = list(csv.DictReader(f))
     return rows
+
+
+def curve(run):
+    """The run's retention_curve.csv (its steps and the points inside them) if it has one,
+    else its rows: what --compare compares."""
+    return load(run, "retention_curve.csv") if os.path.isfile(run + "/retention_curve.csv") else load(run)
 
 
 def branches(rows):
@@ -57,8 +66,8 @@ def main():
             if abs(float(a["Sr"]) - target) > 2e-6:
                 failures.append("branch ends at Sr %.8f, not %g" % (float(a["Sr"]), target))
     if len(sys.argv) > 5 and sys.argv[4] == "--compare":
-        other, tol = branches(load(sys.argv[5])), float(sys.argv[6])
-        mine = branches(rows)
+        other, tol = branches(curve(sys.argv[5])), float(sys.argv[6])
+        mine = branches(curve(run))
         for key, pts in mine.items():
             if key not in other or len(pts) < 3:
                 continue

@@ -101,18 +101,19 @@ set_tests_properties(mech_stress_check PROPERTIES FIXTURES_REQUIRED mech_stress)
 # the last porosity within 1e-4 of the quasistatic run's (measured 2.7e-6).
 add_test(NAME mech_stress_dynamic_run
   COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
-          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 5 -output_dir ${RD}/mech_stress_dynamic)
+          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 3 -output_dir ${RD}/mech_stress_dynamic)
 set_tests_properties(mech_stress_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_stress_dynamic
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_stress_dynamic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/mech_stress_dynamic 0.02 2e-4 1e12
           --min-steps 100 --like ${RD}/mech_stress 1e-4)
 set_tests_properties(mech_stress_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_stress_dynamic;mech_stress")
-# Its continuation from the second snapshot (the servo's DEM-step count since its last update,
+# Its continuation from the second snapshot (step 3; every 3 steps since the longer default steps
+# of the seventeenth session left 4 rows after step 5) (the servo's DEM-step count since its last update,
 # /mech attribute servo_phase, and the box come back) repeats it bit for bit.
 add_test(NAME mech_stress_dynamic_restart
   COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
-          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 5
+          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 3
           -initial_state ${RD}/mech_stress_dynamic/snapshots/state_0001.h5 -output_dir ${RD}/mech_stress_dynamic_b)
 set_tests_properties(mech_stress_dynamic_restart PROPERTIES FIXTURES_REQUIRED mech_stress_dynamic
                      FIXTURES_SETUP mech_stress_dynamic_b ENVIRONMENT "${WETPACK_MPI_ENV}")

@@ -267,12 +267,17 @@ TEST_CASE("neither bound strategy leaves 0 < S < 1", "[transport][verification]"
       L.delta_p = 0.5;
       flow.set_loading(L);
       transport::TimeStepper stepper(flow, tp);
-      for (int k = 0; k < 40; ++k) {
+      // Up to t = 2.5 (about 50 steps of the step control before the seventeenth session, 15
+      // of today's; it was 40 steps before): at t ≈ 2.93 a top cell reaches S = 1 − 1e-6 under this
+      // fixed-flux inflow (400× the default driving) and every step fails down to dt_min with
+      // either strategy and either step control (README "Known limitations").
+      for (int k = 0; k < 400 && stepper.state().time < 2.5; ++k) {
         stepper.accept(stepper.try_step(5.0));
         auto s = flow.sample_state();
         REQUIRE(s.max_S < 1.0);
         REQUIRE(s.min_S > 0.0);
       }
+      CHECK(stepper.state().time >= 2.5);
     }
   }
 }
