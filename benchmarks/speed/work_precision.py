@@ -57,13 +57,18 @@ VARIANTS = {
     # seventeenth session: without the curve inside the steps (on by default since), scored on
     # its rows as every run was before
     "no_curve": ["-output_curve_dSr", "0"],
+    # the sample limit of the sixteenth session's default (at 0.1/500: those defaults)
+    "dSr035": ["-dt_target_dSr", "0.035"],
 }
 # Case a's lines: the implicit step with each time scheme.
 METHODS_A = {"default": "implicit (BDF2, default)", "be": "implicit (backward Euler)"}
 DEFAULT = "default"
 # Default first (with the default -dt_target_dSr: 0.035 with BDF2 since the fourteenth session,
 # 0.03 with backward Euler before; 0.05/200 without it on 23 Dec, 0.02/50 before issue 10).
-SETTINGS_B = [(0.1, 500.0), (0.05, 200.0), (0.02, 50.0)]
+# Since the seventeenth session the default is 0.3/2000 without the sample limit (the curve
+# inside the steps carries the accuracy; 0.5/5000 fails solves on the default scene); 0.1/500
+# with the sample limit 0.035 before (variant dSr035 at 0.1/500).
+SETTINGS_B = [(0.3, 2000.0), (0.2, 1000.0), (0.1, 500.0)]
 SETTINGS_A = [(0.005, 5.0), (0.01, 20.0), (0.02, 50.0), (0.05, 200.0), (0.1, 500.0), (0.2, 1000.0),
               (0.3, 1000.0)]
 # Forward Euler completes case a's loop at 0.001 and leaves 0 < S < 1 from 0.0015 on.

@@ -27,10 +27,13 @@ struct TransportParams {
   double chop_air = 0.1;
   double dt_initial = 0.1;
   double dt_min = 1e-8;
-  double dt_max = 500.0;
-  double target_dS = 0.1; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
+  /// The step control since the seventeenth session (README "The retention curve between
+  /// steps"): the curve inside the steps (-output_curve_dSr) carries the accuracy, so the
+  /// sample limit went and the steps grew; 0.1, 500 and 0.035 before.
+  double dt_max = 2000.0;
+  double target_dS = 0.3; ///< aim at this max |ΔS_i| per step (README "Speed against accuracy")
   /// and at most this |ΔS_r| of the sample per step (0: no such limit)
-  double target_dSr = 0.035;
+  double target_dSr = 0.0;
   int hard_iterations = 8; ///< a step needing more Newton iterations shrinks the next one
   int max_retries = 16;    ///< halvings of Δt after a diverged solve before giving up
   bool predictor = true;   ///< initial Newton guess by extrapolating the last step
