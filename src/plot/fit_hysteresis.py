@@ -7,9 +7,9 @@ names of MOOSE PorousFlow (hysteretic capillary pressure), PFLOTRAN and HYDRUS.
                       [--s-res X | --s-res-bounds LO,HI] [--s-max X] [--shared-n]
                       [--fit-window 0.1,0.9] [--out DIR] [--no-plot]
 
-RUN_DIR is a run directory (its retention.csv holds the fitted loop) or a scene directory
-whose sub-directories w<Smin>-<Smax>_t<a>-<b>/ hold the windows (fig3b): the --fit-window
-loop is fitted and the other windows found there are predicted.
+RUN_DIR is a run directory (its retention_curve.csv, else its retention.csv, holds the fitted
+loop) or a scene directory whose sub-directories w<Smin>-<Smax>_t<a>-<b>/ hold the windows
+(fig3b): the --fit-window loop is fitted and the other windows found there are predicted.
 
 Model (S the degree of saturation, psi_bar = psi d/gamma >= 0 the normalised suction):
     S(psi) = S_res + (S_max - S_res) [1 + (alpha psi)^n]^(-m),  m = 1 - 1/n,
@@ -319,7 +319,7 @@ def run(o):
     else:
         raise InputError("no retention.csv in %s" % rd)
     try:
-        records = le.read_records(fit_dir)
+        records = le.read_curve(fit_dir)
     except (OSError, KeyError, ValueError) as e:
         raise InputError("cannot read %s/retention.csv: %s" % (fit_dir, e))
     cycle, loop = main_branches(records)
@@ -350,7 +350,7 @@ def run(o):
         if (s1, s2) == tuple(o["fit_window"]):
             continue
         try:
-            wrec = le.read_records(wd)
+            wrec = le.read_curve(wd)
             wc, wloop = main_branches(wrec)
         except (InputError, OSError, KeyError, ValueError):
             continue

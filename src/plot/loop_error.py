@@ -8,7 +8,7 @@ error is the relative RMS difference of psi_bar on both branches of the last loo
 completed, at 41 points from SMIN + 0.02 to SMAX - 0.02, divided by the reference's RMS
 psi_bar. Without --window the window is the reference loop's S_r range. Prints the error
 (%.17g); one line and exit status 2 on bad input. As a module: read_records, extract_loop,
-branch_value, last_common_loop, loop_error, loop_error_points.
+branch_value, last_common_loop, loop_error, loop_error_points, read_curve.
 """
 import csv
 import math
@@ -27,6 +27,14 @@ def read_records(path):
         rows = list(csv.DictReader(l for l in f if not l.startswith("#")))
     return [(int(r["cycle"]), 1 if r["phase"] == "wetting" else -1, float(r["Sr"]), float(r["psi_bar"]))
             for r in rows]
+
+
+def read_curve(path):
+    """read_records of a run's curve: RUN/retention_curve.csv (the steps and the points inside
+    them, written by default since the seventeenth session) when RUN is a directory that has
+    one, else read_records(path)."""
+    curve = os.path.join(path, "retention_curve.csv")
+    return read_records(curve if os.path.isdir(path) and os.path.isfile(curve) else path)
 
 
 def extract_loop(records, cycle):

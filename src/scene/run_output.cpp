@@ -533,6 +533,8 @@ void RunRecorder::finish(const std::string& stop_reason) {
   info.precheck_scaled = pc.scaled_updates;
   info.precheck_chopped = pc.chopped_cells;
   info.precheck_retries = pc.unchopped_retries;
+  if (!controller_.curve_records().empty())
+    info.curve = &controller_.curve_records();
   write_run_summary(comm_, params_.dir, controller_.records(), info);
   if (rank_ == 0 && params_.plots) {
     const std::string script = std::string(WETPACK_SOURCE_DIR) + "/src/plot/wetpack_plot.py";

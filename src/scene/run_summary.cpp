@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/io/xdmf.hpp"
@@ -99,14 +100,32 @@ double polyline_integral(const std::vector<double>& S, const std::vector<double>
   return !S.empty() && S.back() < S.front() ? -total : total;
 }
 
-std::string loop_json(const std::vector<StepRecord>& records) {
-  const auto loop = last_complete_loop(records);
+/// The same S_r ranges on both branches of a and b (the curve holds the rows' loop whole).
+bool same_ranges(const Loop& a, const Loop& b) {
+  const auto range = [](const std::vector<double>& S) {
+    const auto [lo, hi] = std::minmax_element(S.begin(), S.end());
+    return std::pair{*lo, *hi};
+  };
+  return range(a.S_drain) == range(b.S_drain) && range(a.S_wet) == range(b.S_wet);
+}
+
+std::string loop_json(const std::vector<StepRecord>& records,
+                      const std::vector<StepRecord>* curve) {
+  auto loop = last_complete_loop(records);
   if (!loop)
     return "null";
+  const char* from = "retention.csv";
+  if (curve) {
+    Loop c = extract_loop(*curve, loop->cycle);
+    if (c.S_drain.size() >= 2 && c.S_wet.size() >= 2 && same_ranges(c, *loop)) {
+      loop = std::move(c);
+      from = "retention_curve.csv";
+    }
+  }
   const auto [dl, dh] = std::minmax_element(loop->S_drain.begin(), loop->S_drain.end());
   const auto [wl, wh] = std::minmax_element(loop->S_wet.begin(), loop->S_wet.end());
   std::ostringstream o;
-  o << "{\n    \"cycle\": " << loop->cycle
+  o << "{\n    \"cycle\": " << loop->cycle << ",\n    \"from\": " << json_string(from)
     << ",\n    \"area\": " << json_number(polyline_loop_area(*loop)) << ",\n    \"Sr_range\": ["
     << json_number(std::max(*dl, *wl)) << ", " << json_number(std::min(*dh, *wh))
     << "],\n    \"psi_bar\": [";
@@ -188,7 +207,7 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
     << ",\n  \"sample\": {\"grains\": " << info.n_grains
     << ", \"porosity\": " << json_number(info.porosity)
     << ", \"mean_diameter\": " << json_number(info.mean_diameter)
-    << "},\n  \"loop\": " << loop_json(records) << ",\n  \"steps\": " << records.size()
+    << "},\n  \"loop\": " << loop_json(records, info.curve) << ",\n  \"steps\": " << records.size()
     << ",\n  \"accepted_steps\": " << accepted << ",\n  \"newton_iterations\": " << newton
     << ",\n  \"krylov_iterations\": " << krylov << ",\n  \"failed_solves\": " << info.failed_solves;
   if (info.precheck_scaled >= 0)

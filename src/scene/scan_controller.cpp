@@ -269,6 +269,7 @@ void ScanController::curve_points(const transport::SampleState& s,
     r.Theta = c.water / c.cell_volume;
     r.water = c.water;
     r.inflow_cumulative = inflow0 + tau * trial.result.boundary_in;
+    curve_records_.push_back(r);
     on_curve_(r);
   }
 }
@@ -277,7 +278,11 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
     records_.push_back(record(nullptr));
+    if (curve_dSr_ > 0.0)
+      curve_records_.push_back(records_.back());
     on_step(records_.back());
+  } else if (curve_dSr_ > 0.0 && curve_records_.empty()) {
+    curve_records_.push_back(records_.back()); // a restart: the curve starts at its state
   }
   const double tol = params_.land_tolerance;
   for (;;) {
@@ -346,6 +351,8 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     if (after_accept_)
       after_accept_(trial.dt);
     records_.push_back(record(&trial));
+    if (curve_dSr_ > 0.0)
+      curve_records_.push_back(records_.back());
     // Counted before on_step, which may stop the run and snapshot this state.
     state_.stalled = std::abs(records_.back().Sr - s.saturation) < 1e-14 ? state_.stalled + 1 : 0;
     on_step(records_.back());

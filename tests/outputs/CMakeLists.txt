@@ -36,7 +36,8 @@ set_tests_properties(outputs_snapshots PROPERTIES FIXTURES_REQUIRED outputs_run
                      ENVIRONMENT "${WETPACK_MPI_ENV}" TIMEOUT 60)
 
 add_test(NAME outputs_summary COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_summary.py
-         ${CMAKE_SOURCE_DIR}/benchmarks/study/loop_area.py ${OD}/run --material my_sand,0.5e-3,0.072,998)
+         ${CMAKE_SOURCE_DIR}/benchmarks/study/loop_area.py ${OD}/run --material my_sand,0.5e-3,0.072,998
+         --loop-from retention_curve.csv)
 set_tests_properties(outputs_summary PROPERTIES FIXTURES_REQUIRED outputs_run TIMEOUT 60)
 
 add_test(NAME outputs_paraview COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_paraview.py ${OD}/run 500)

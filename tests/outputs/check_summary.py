@@ -101,6 +101,7 @@ def main():
     p.add_argument("loop_area_py")
     p.add_argument("run")
     p.add_argument("--material", default="")
+    p.add_argument("--loop-from", default="", help="the file summary.json's loop must name")
     args = p.parse_args()
     spec = importlib.util.spec_from_file_location("loop_area", args.loop_area_py)
     la = importlib.util.module_from_spec(spec)
@@ -110,8 +111,15 @@ def main():
     failures = []
     if summary.get("schema") != "wetpack-run-summary":
         failures.append(f"schema {summary.get('schema')!r}")
-    # summary.json's loop is read off the steps' rows (retention.csv), not the curve
-    check_loop(la, la.read_run(os.path.join(args.run, "retention.csv")), summary, failures)
+    # summary.json's loop is read off the file its "from" names: the curve (retention_curve.csv)
+    # when it holds the loop whole, else the steps' rows (retention.csv)
+    source = (summary.get("loop") or {}).get("from", "retention.csv")
+    if source not in ("retention.csv", "retention_curve.csv"):
+        failures.append(f"loop from {source!r}")
+        source = "retention.csv"
+    if args.loop_from and source != args.loop_from:
+        failures.append(f"loop from {source}, expected {args.loop_from}")
+    check_loop(la, la.read_run(os.path.join(args.run, source)), summary, failures)
     check_counts(args.run, summary, failures)
     if args.material:
         check_material(args.run, args.material, failures)

@@ -4,6 +4,7 @@
 // refusals name the file and line); the user's own material options.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -149,6 +150,54 @@ TEST_CASE("outputs: summary loop numbers of a loop known in closed form", "[outp
   CHECK(json.find("\"packing_file\": \"\"") != std::string::npos);
   CHECK(json.find("\"Solve\": 1.5") != std::string::npos);
   CHECK(json.find("\"DEM\"") == std::string::npos); // not entered during the run
+}
+
+TEST_CASE("outputs: the summary's loop is read off the curve when it holds the loop whole",
+          "[outputs][summary]") {
+  // psi_bar = 2/S draining and 1/S wetting over 0.2-0.8, each branch starting at the other's
+  // turning point (as a run's do): the polyline area is 1.0928571 through rows every 0.1 and
+  // 1.3707182 through a curve every 0.005, which tends to ln 4 = 1.3862944 as the points
+  // close up (the turning segments shrink with them).
+  const auto scan = [](double h) {
+    std::vector<scene::StepRecord> r;
+    auto add = [&](int dir, int cycle, double S) {
+      scene::StepRecord x;
+      x.phase = dir > 0 ? transport::Phase::Wetting : transport::Phase::Drainage;
+      x.cycle = cycle;
+      x.Sr = S;
+      x.psi_bar = (dir > 0 ? 1.0 : 2.0) / S;
+      x.dt = r.empty() ? 0.0 : 1.0;
+      r.push_back(x);
+    };
+    const int n = static_cast<int>(std::lround(0.1 / h));
+    for (int k = 5 * n; k <= 8 * n; ++k)
+      add(+1, 0, k * h);
+    for (int k = 8 * n - 1; k >= 2 * n; --k)
+      add(-1, 1, k * h);
+    for (int k = 2 * n + 1; k <= 8 * n; ++k)
+      add(+1, 1, k * h);
+    return r;
+  };
+  const auto area_of = [](const std::string& json) {
+    const auto at = json.find("\"area\": ");
+    REQUIRE(at != std::string::npos);
+    return std::stod(json.substr(at + 8));
+  };
+  const auto rows = scan(0.1), curve = scan(0.005);
+  scene::RunSummaryInfo info;
+  const std::string plain = scene::run_summary_json(rows, info);
+  CHECK(plain.find("\"from\": \"retention.csv\"") != std::string::npos);
+  CHECK(area_of(plain) == Approx(1.0928571428571425).epsilon(1e-12));
+  info.curve = &curve;
+  const std::string fine = scene::run_summary_json(rows, info);
+  CHECK(fine.find("\"from\": \"retention_curve.csv\"") != std::string::npos);
+  CHECK(area_of(fine) == Approx(1.3707181860033655).epsilon(1e-12));
+  CHECK(std::abs(area_of(fine) - std::log(4.0)) < 0.02);
+  // A curve that starts inside the loop (a restarted run's) does not hold it whole: the rows.
+  const std::vector<scene::StepRecord> part(curve.begin() + 100, curve.end());
+  info.curve = &part;
+  CHECK(scene::run_summary_json(rows, info).find("\"from\": \"retention.csv\"") !=
+        std::string::npos);
 }
 
 TEST_CASE("outputs: LAMMPS dump import reads the box from its header and refuses what it cannot",

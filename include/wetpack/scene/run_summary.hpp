@@ -44,6 +44,10 @@ struct RunSummaryInfo {
   /// the line-search pre-check: updates scaled to the fraction-to-boundary, cells chopped at
   /// S_rc, steps solved again without the chop (-1: not reported)
   long long precheck_scaled = -1, precheck_chopped = -1, precheck_retries = -1;
+  /// The run's curve (ScanController::curve_records: its steps and the points inside them)
+  /// or null. The loop is read off it when it holds the rows' last complete loop whole (the
+  /// same S_r ranges on both branches), else off the rows; "loop"."from" says which.
+  const std::vector<StepRecord>* curve = nullptr;
 };
 
 /// The last complete loop of `records`: the highest cycle k ≥ 1 with a drainage and a wetting

@@ -97,6 +97,9 @@ public:
   void run(const StepHook& on_step, const TurnHook& on_turn);
 
   const std::vector<StepRecord>& records() const { return records_; }
+  /// With set_curve_hook: this process's records and the curve points between them, in order
+  /// (a restarted run's starts at its first record). Empty without the curve.
+  const std::vector<StepRecord>& curve_records() const { return curve_records_; }
   /// Restores the records of a restarted run (loop comparisons, material tables).
   void set_records(std::vector<StepRecord> records) { records_ = std::move(records); }
   const ControllerState& state() const { return state_; }
@@ -136,6 +139,7 @@ private:
   RecordHook annotate_;
   double curve_dSr_ = 0.0;
   StepHook on_curve_;
+  std::vector<StepRecord> curve_records_;
   /// The curve points of the solved step `trial` from the committed state `s` (set_curve_hook).
   void curve_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
 };
