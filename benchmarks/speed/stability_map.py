@@ -164,6 +164,9 @@ def main():
     ap.add_argument("--only_authors", action="store_true", help="only the runs on the authors' packing")
     ap.add_argument("--authors_dt", default=None, help="explicit steps on the authors' packing (default 0.002,0.005,0.01,0.02)")
     ap.add_argument("--reclassify", action="store_true", help="classify the runs of the existing CSV again, and plot")
+    ap.add_argument("--only_adaptive", action="store_true",
+                    help="run only the adaptive implicit points (the default step control) and replace "
+                         "them in the existing CSV")
     args = ap.parse_args()
     if args.reclassify:
         out = os.path.join(args.results, "stability_map.csv")
@@ -197,6 +200,8 @@ def main():
             plan += [("implicit", dt, drv, st) for dt in IMPLICIT_DT]
             plan += [("implicit-be", dt, drv, st) for dt in IMPLICIT_DT]
             plan += [("implicit-adaptive", 0.1, drv, st)]
+        if args.only_adaptive:
+            plan = [p for p in plan if p[0] == "implicit-adaptive"]
         t_explicit, implicit_steps = args.t_explicit, args.implicit_steps
     if args.authors and wb.authors_packing() and not args.tiny:
         samples.append(("column2500", ["-packing_file", wb.authors_packing()]))
@@ -238,6 +243,14 @@ def main():
                 wb.self_error_check(d)
     name = "stability_map_tiny" if args.tiny else "stability_map"
     out = os.path.join(args.work if args.tiny else args.results, name + ".csv")
+    if args.only_adaptive and os.path.isfile(out):
+        new_keys = {(r["sample"], r["method"], r["driving"], float(r["strength"])) for r in rows}
+        kept = [r for r in wb.read_csv(out)
+                if (r["sample"], r["method"], r["driving"], float(r["strength"])) not in new_keys]
+        for r in kept:
+            for k in ("cpu_s", "wall_s", "load_avg", "t_cap", "strength"):
+                r[k] = float(r[k])
+        rows = kept + rows
     wb.write_csv(out, rows, COLUMNS)
     got = wb.check_csv(out, COLUMNS, len(rows))
     if args.tiny:
