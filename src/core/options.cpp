@@ -249,6 +249,12 @@ std::vector<double> OptionReader::reals(const std::string& name,
   return value;
 }
 
+void OptionReader::set_resolved_real(const std::string& name, double value) {
+  for (std::size_t k = 0; k < names_.size(); ++k)
+    if (names_[k] == name)
+      values_[k] = format_real(value);
+}
+
 std::string OptionReader::resolved() const {
   std::ostringstream out;
   for (std::size_t k = 0; k < names_.size(); ++k)

@@ -5,6 +5,7 @@
 
 #include <petscsnes.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -232,6 +233,20 @@ AppConfig read_config(OptionReader& opts) {
   // (their loops were measured with it; README "Coupled mechanics").
   if (c.transport.time_scheme == "auto")
     c.transport.time_scheme = c.moving() ? "be" : "bdf2";
+  // The step control: the curve inside the steps (-output_curve_dSr) carries the retention
+  // curve's accuracy since the seventeenth session, but the mechanics columns (p_eff, porosity,
+  // strains) exist only at the steps, and the grains relax once per step. Coupled runs keep the
+  // step control they were measured with, each value unless given (README "The retention
+  // curve between steps").
+  if (c.moving()) {
+    if (!opts.was_set("dt_target_dS"))
+      opts.set_resolved_real("dt_target_dS", c.transport.target_dS = 0.1);
+    if (!opts.was_set("dt_max"))
+      opts.set_resolved_real("dt_max", c.transport.dt_max = std::max(
+                                           {500.0, c.transport.dt_min, c.transport.dt_initial}));
+    if (!opts.was_set("dt_target_dSr"))
+      opts.set_resolved_real("dt_target_dSr", c.transport.target_dSr = 0.035);
+  }
   c.out = read_output_params(opts, "out/" + c.scene);
   return c;
 }

@@ -179,18 +179,15 @@ void ScanController::apply_loading() {
   state_now_valid_ = false; // the boundary rate depends on the loading
 }
 
-StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
-  state_now_ = flow_.sample_state();
-  state_now_valid_ = true;
-  const auto& s = state_now_;
-  // Nothing non-finite reaches retention.csv or a snapshot.
-  for (double v : {s.water, s.saturation, s.psi, s.boundary_rate, flow_.inflow_cumulative(),
-                   stepper_.state().time})
+StepRecord ScanController::sample_record(const transport::SampleState& s, double time,
+                                         double inflow) const {
+  // Nothing non-finite reaches retention.csv, its curve or a snapshot.
+  for (double v : {s.water, s.saturation, s.psi, s.boundary_rate, inflow, time})
     if (!std::isfinite(v))
-      throw RunError("non-finite sample numbers at t = " + std::to_string(stepper_.state().time) +
+      throw RunError("non-finite sample numbers at t = " + std::to_string(time) +
                      " (water, S_r, suction or inflow)");
   StepRecord r;
-  r.time = stepper_.state().time;
+  r.time = time;
   r.phase = state_.phase;
   r.cycle = state_.cycle;
   r.Sr = s.saturation;
@@ -198,14 +195,21 @@ StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
   r.psi_bar = water::normalised_suction(s.psi, d_mean_, gamma_);
   r.Theta = s.water / s.cell_volume;
   r.water = s.water;
-  r.inflow_cumulative = flow_.inflow_cumulative();
+  r.inflow_cumulative = inflow;
+  return r;
+}
+
+StepRecord ScanController::record(const transport::TimeStepper::Trial* trial) {
+  state_now_ = flow_.sample_state();
+  state_now_valid_ = true;
+  StepRecord r = sample_record(state_now_, stepper_.state().time, flow_.inflow_cumulative());
   if (trial) {
     r.dt = trial->dt;
     r.snes_its = trial->result.snes_iterations;
     r.ksp_its = trial->result.ksp_iterations;
   }
   if (annotate_)
-    annotate_(r, s);
+    annotate_(r, state_now_);
   return r;
 }
 
@@ -258,17 +262,8 @@ void ScanController::curve_points(const transport::SampleState& s,
   for (long n = 0; n <= k_hi - k_lo; ++n) {
     const long k = up > 0 ? k_lo + n : k_hi - n;
     const double tau = (static_cast<double>(k) * h - S0) / (S1 - S0);
-    const transport::SampleState c = flow_.sample_within_step(tau);
-    StepRecord r;
-    r.time = t0 + tau * trial.dt;
-    r.phase = state_.phase;
-    r.cycle = state_.cycle;
-    r.Sr = c.saturation;
-    r.psi = c.psi;
-    r.psi_bar = water::normalised_suction(c.psi, d_mean_, gamma_);
-    r.Theta = c.water / c.cell_volume;
-    r.water = c.water;
-    r.inflow_cumulative = inflow0 + tau * trial.result.boundary_in;
+    const StepRecord r = sample_record(flow_.sample_within_step(tau), t0 + tau * trial.dt,
+                                       inflow0 + tau * trial.result.boundary_in);
     curve_records_.push_back(r);
     on_curve_(r);
   }

@@ -71,11 +71,14 @@ TransportParams read_transport_params(OptionReader& opts) {
   p.dt_initial =
       opts.real("dt_initial", d.dt_initial, "time", "first hydraulic time step", Range::positive());
   p.dt_min = opts.real("dt_min", d.dt_min, "time", "smallest time step", Range::positive());
-  p.dt_max = opts.real("dt_max", d.dt_max, "time", "largest time step", Range::positive());
+  p.dt_max = opts.real("dt_max", d.dt_max, "time",
+                       "largest time step (moving grains: 500 unless given)", Range::positive());
   p.target_dSr = opts.real("dt_target_dSr", d.target_dSr, "",
-                           "largest |dS_r| of the sample per step (0: no limit)",
+                           "largest |dS_r| of the sample per step (0: no limit; moving grains: "
+                           "0.035 unless given)",
                            Range{0.0, 1.0, false, true});
-  p.target_dS = opts.real("dt_target_dS", d.target_dS, "", "target max |dS| of a cell per step",
+  p.target_dS = opts.real("dt_target_dS", d.target_dS, "",
+                          "target max |dS| of a cell per step (moving grains: 0.1 unless given)",
                           Range::open_unit());
   p.hard_iterations = static_cast<int>(
       opts.integer("dt_hard_iterations", d.hard_iterations,

@@ -35,17 +35,27 @@ set_tests_properties(mech_quasistatic_run PROPERTIES FIXTURES_REQUIRED packing F
 # Moving grains take backward Euler steps (BDF2 needs frozen ones), so the frozen loop they are
 # held to is ranks_np1's run with -transport_time_scheme be: the comparison measures the
 # grains' motion, not the time scheme (ranks_np1's BDF2 loop lies 0.22 % from it).
+# Since the seventeenth session frozen grains take longer default steps while coupled runs keep
+# 0.1/500/0.035 (README "The retention curve between steps"): the frozen references here are
+# run at that step control, so that the comparisons measure the grains' motion alone.
+set(MECH_STEPS -dt_target_dS 0.1 -dt_max 500 -dt_target_dSr 0.035)
 add_test(NAME mech_frozen_be_run
   COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
-          -transport_time_scheme be -output_dir ${RD}/mech_frozen_be)
+          -transport_time_scheme be ${MECH_STEPS} -output_dir ${RD}/mech_frozen_be)
 set_tests_properties(mech_frozen_be_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_frozen_be
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_frozen_bdf2_run
+  COMMAND ${WP} ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0
+          ${MECH_STEPS} -output_dir ${RD}/mech_frozen_bdf2)
+set_tests_properties(mech_frozen_bdf2_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_frozen_bdf2
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_quasistatic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic ${RD}/mech_frozen_be 5e-4 2e-3)
 set_tests_properties(mech_quasistatic_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic;mech_frozen_be")
 # BDF2 with moving grains (sixteenth session; refused before): each grain's last change
 # V^n - V^{n-1} follows it through re-tessellations and restarts. The quasistatic loop with
-# BDF2 lies as far from the frozen BDF2 loop (ranks_np1) as backward Euler's pair above
+# BDF2 lies as far from the frozen BDF2 loop (mech_frozen_bdf2, ranks_np1 before the seventeenth
+# session) as backward Euler's pair above
 # (measured 0.023 % both; BDF2 against frozen backward Euler 0.214 %), and its continuation
 # from the fourth snapshot (17 rows, adaptive steps and a turning point) repeats it bit for bit.
 add_test(NAME mech_quasistatic_bdf2_run
@@ -54,8 +64,8 @@ add_test(NAME mech_quasistatic_bdf2_run
 set_tests_properties(mech_quasistatic_bdf2_run PROPERTIES FIXTURES_REQUIRED packing
                      FIXTURES_SETUP mech_quasistatic_bdf2 ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_quasistatic_bdf2_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic_bdf2 ${RD}/ranks_np1 5e-4 2e-3)
-set_tests_properties(mech_quasistatic_bdf2_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic_bdf2;ranks_np1")
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_quasistatic_bdf2 ${RD}/mech_frozen_bdf2 5e-4 2e-3)
+set_tests_properties(mech_quasistatic_bdf2_check PROPERTIES FIXTURES_REQUIRED "mech_quasistatic_bdf2;mech_frozen_bdf2")
 mech_restart_case(mech_quasistatic_bdf2_restart mech_quasistatic_bdf2 mech_quasistatic_bdf2 state_0003.h5
   ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0 -mech_mode quasistatic
   -transport_time_scheme bdf2)
@@ -101,19 +111,18 @@ set_tests_properties(mech_stress_check PROPERTIES FIXTURES_REQUIRED mech_stress)
 # the last porosity within 1e-4 of the quasistatic run's (measured 2.7e-6).
 add_test(NAME mech_stress_dynamic_run
   COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
-          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 3 -output_dir ${RD}/mech_stress_dynamic)
+          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 5 -output_dir ${RD}/mech_stress_dynamic)
 set_tests_properties(mech_stress_dynamic_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_stress_dynamic
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_stress_dynamic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py stress ${RD}/mech_stress_dynamic 0.02 2e-4 1e12
           --min-steps 100 --like ${RD}/mech_stress 1e-4)
 set_tests_properties(mech_stress_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_stress_dynamic;mech_stress")
-# Its continuation from the second snapshot (step 3; every 3 steps since the longer default steps
-# of the seventeenth session left 4 rows after step 5) (the servo's DEM-step count since its last update,
+# Its continuation from the second snapshot (the servo's DEM-step count since its last update,
 # /mech attribute servo_phase, and the box come back) repeats it bit for bit.
 add_test(NAME mech_stress_dynamic_restart
   COMMAND ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
-          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 3
+          -mech_box stress -mech_stress_target 0.02 -output_snapshot_every 5
           -initial_state ${RD}/mech_stress_dynamic/snapshots/state_0001.h5 -output_dir ${RD}/mech_stress_dynamic_b)
 set_tests_properties(mech_stress_dynamic_restart PROPERTIES FIXTURES_REQUIRED mech_stress_dynamic
                      FIXTURES_SETUP mech_stress_dynamic_b ENVIRONMENT "${WETPACK_MPI_ENV}")
@@ -281,3 +290,19 @@ add_test(NAME mech_retess_missing_geometry
           -output_dir ${RD}/mech_retess_lone_out)
 set_tests_properties(mech_retess_missing_geometry PROPERTIES FIXTURES_REQUIRED mech_retess_lone
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
+
+# The step control of coupled runs (README "The retention curve between steps"): moving grains
+# keep 0.1/500/0.035 unless given, frozen ones take the defaults 0.3/2000/0, and a value given
+# (mech_ranks_np1's -dt_max 2) is kept; run.log's resolved options show what the run used.
+add_test(NAME mech_step_control_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_resolved.py ${RD}/mech_quasistatic
+          dt_target_dS=0.1 dt_max=500 dt_target_dSr=0.035)
+set_tests_properties(mech_step_control_check PROPERTIES FIXTURES_REQUIRED mech_quasistatic)
+add_test(NAME mech_step_control_given
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_resolved.py ${RD}/mech_ranks_np1
+          dt_target_dS=0.1 dt_max=2 dt_target_dSr=0.035)
+set_tests_properties(mech_step_control_given PROPERTIES FIXTURES_REQUIRED mech_ranks_np1)
+add_test(NAME frozen_step_control_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_resolved.py ${RD}/ranks_np1
+          dt_target_dS=0.3 dt_max=2000 dt_target_dSr=0)
+set_tests_properties(frozen_step_control_check PROPERTIES FIXTURES_REQUIRED ranks_np1)

@@ -74,6 +74,9 @@ public:
 
   /// Every option read so far as `-name value` lines, for run.log and file provenance.
   std::string resolved() const;
+  /// Replaces the resolved value of an option already read (a default that depends on other
+  /// options, e.g. the coupled runs' step control), so that resolved() shows what the run uses.
+  void set_resolved_real(const std::string& name, double value);
 
   /// Throws InputError for any set option that nothing has read so far and that PETSc does
   /// not read later (see late_petsc_option): a misspelt wetpack option (with a "did you

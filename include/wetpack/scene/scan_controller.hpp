@@ -125,6 +125,9 @@ public:
 private:
   /// Record of the committed state; its SampleState is kept for the next iteration.
   StepRecord record(const transport::TimeStepper::Trial* trial);
+  /// The sample columns of a record of `s` at `time` with the cumulative inflow `inflow`
+  /// (RunError if one is not finite).
+  StepRecord sample_record(const transport::SampleState& s, double time, double inflow) const;
 
   transport::FlowProblem& flow_;    // not owned
   transport::TimeStepper& stepper_; // not owned
