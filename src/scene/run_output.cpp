@@ -14,6 +14,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/process.hpp"
@@ -61,6 +62,12 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
   p.quiet = opts.flag("quiet", false, "no progress line");
   if (p.dir.empty())
     throw InputError("option -output_dir must not be empty");
+  // Each point costs one bridge and suction evaluation: a typo such as 1e-7 would ask for
+  // millions of them.
+  if (p.curve_dSr > 0.0 && p.curve_dSr < 1e-4)
+    throw InputError("option -output_curve_dSr " + format_g(p.curve_dSr) +
+                     ": must be 0 (no curve) or at least 1e-4 (each point costs a bridge "
+                     "evaluation)");
   if (p.snapshot_every < 0)
     throw InputError("option -output_snapshot_every must be non-negative");
   if (!(p.snapshot_seconds >= 0.0 && std::isfinite(p.snapshot_seconds)))

@@ -86,6 +86,8 @@ CASES = [
     dict(name="dt_range", args=["{small}", "-dt_min", "1", "-dt_max", "0.1"], pattern=r"-dt_max"),
     dict(name="target_ds", args=["{small}", "-dt_target_dS", "1.5"], pattern=r"-dt_target_dS 1.5: must be in \(0, 1\)"),
     dict(name="target_dsr", args=["{small}", "-dt_target_dSr", "1.5"], pattern=r"-dt_target_dSr 1.5: must be in \[0, 1\)"),
+    dict(name="curve_dsr_tiny", args=["{small}", "-output_curve_dSr", "1e-7"],
+         pattern=r"-output_curve_dSr 1e-07: must be 0 \(no curve\) or at least 1e-4"),
     dict(name="curve_dsr_negative", args=["{small}", "-output_curve_dSr", "-0.01"],
          pattern=r"-output_curve_dSr -0.01: must be in \[0, 0.5\]"),
     dict(name="target_dsr_negative", args=["{small}", "-dt_target_dSr", "-0.1"], pattern=r"-dt_target_dSr -0.1: must be in \[0, 1\)"),
