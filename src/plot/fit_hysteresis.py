@@ -321,7 +321,7 @@ def run(o):
     try:
         records = le.read_curve(fit_dir)
     except (OSError, KeyError, ValueError) as e:
-        raise InputError("cannot read %s/retention.csv: %s" % (fit_dir, e))
+        raise InputError("cannot read the retention table of %s: %s" % (fit_dir, e))
     cycle, loop = main_branches(records)
     p = fit(loop, o["s_res"], o["s_res_bounds"], o["s_max"], o["shared_n"])
     p["fit_dir"] = fit_dir
