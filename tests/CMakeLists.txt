@@ -49,6 +49,10 @@ endif()
 add_test(NAME plot_python
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/test_plot.py ${CMAKE_CURRENT_BINARY_DIR}/plot_tmp)
 set_tests_properties(plot_python PROPERTIES TIMEOUT 300 ENVIRONMENT "MPLBACKEND=Agg")
+# The stage frames the ParaView render draws (src/plot/wetpack_render.py; no ParaView needed).
+add_test(NAME render_frames
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot/check_render_frames.py ${CMAKE_CURRENT_BINARY_DIR}/render_tmp)
+set_tests_properties(render_frames PROPERTIES TIMEOUT 60)
 # Continuum hysteresis fit (src/plot/fit_hysteresis.py, SciPy): known van Genuchten
 # parameters recovered from a synthetic loop to 1 %.
 add_test(NAME fit_hysteresis

@@ -9,7 +9,7 @@ Commands
       arrows giving the direction. --measured overlays normalised measured points from a CSV
       with columns S_eff (or S), psi_bar, branch (wetting|drainage).
   stages -o OUT.png [--angles-output A.png | --no-angles] RUN
-      Fig. 7: the stages of RUN/stages/index.csv (label,phase,cycle,Sr[,psi_bar,time]) of the
+      Fig. 7: the stages of RUN/stages/index.csv (label,phase,cycle,Sr[,psi_bar,time,...]) of the
       last cycle with both phases, drainage in the first row (S_r falling), wetting in the
       second (S_r rising); per stage S_i against z from cells_<label>.csv
       (z,S,psi,sigma_cap,sigma_air) with its mean in z bins, and histograms of sigma_cap and

@@ -6,7 +6,8 @@ Usage (optional Debian packages paraview, python3-paraview, xvfb):
       [--reader Xdmf3ReaderS|Xdmf3ReaderT|XDMFReader]
 
 RUN is a run directory with snapshots/series.xmf (and stages/index.csv). Every frame of the
-series whose time is that of a stage in stages/index.csv (the stage snapshots) is drawn as the
+series whose time is that of a stage's snapshot in stages/index.csv (the state at the end of
+the step that passed the stage; the title says when its S_r is not the stage's) is drawn as the
 column seen from the side (x across, z up): each grain a sphere of its radius, coloured by the
 saturation S of its cell on a fixed 0-1 scale, one PNG per stage, OUTDIR/render_<label>.png
 (OUTDIR defaults to RUN/render). With --all every frame is drawn (frame_<k>.png). When
@@ -27,7 +28,10 @@ class RenderError(Exception):
 
 
 def stage_times(run):
-    """(time, label, phase, Sr) of each stage in RUN/stages/index.csv (empty if absent)."""
+    """(time, label, phase, Sr) of each stage's snapshot in RUN/stages/index.csv (empty if
+    absent). The stage tables are at the stage's S_r, inside the step that passed it; its
+    snapshot is the state at that step's end (columns snapshot_time, snapshot_Sr; files of
+    earlier versions have only time and Sr, the snapshot's)."""
     path = os.path.join(run, "stages", "index.csv")
     if not os.path.isfile(path):
         return []
@@ -36,7 +40,9 @@ def stage_times(run):
     out = []
     for r in rows:
         try:
-            out.append((float(r["time"]), r["label"], r["phase"], float(r["Sr"])))
+            t = r.get("snapshot_time") or r["time"]
+            sr = r.get("snapshot_Sr") or r["Sr"]
+            out.append((float(t), r["label"], r["phase"], float(sr)))
         except (KeyError, ValueError):
             raise RenderError(f"{path}: expected columns label,phase,...,Sr,...,time") from None
     return out
@@ -57,8 +63,14 @@ def frames_to_draw(times, stages, draw_all):
     for t_stage, label, phase, sr in stages:
         match = [t for t in times if abs(t - t_stage) <= 1e-9 * max(1.0, abs(t_stage))]
         if match:
-            out.append((match[0], f"render_{label}", f"{phase}, S_r = {sr:.2f}",
-                        cycle_of(label) == last))
+            title = f"{phase}, S_r = {sr:.2f}"
+            asked = label.rsplit("_S", 1)[-1]
+            try:
+                if abs(float(asked) - sr) >= 0.005:
+                    title += f"\n(step past the {asked} stage)"
+            except ValueError:
+                pass
+            out.append((match[0], f"render_{label}", title, cycle_of(label) == last))
     return out
 
 

@@ -343,6 +343,10 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   }
   if (op.curve_dSr > 0.0)
     controller.set_curve_hook(op.curve_dSr, [&](const StepRecord& r) { recorder.on_curve(r); });
+  if (!recorder.stages().empty())
+    controller.set_stage_hook(recorder.stages(), [&](const StepRecord& at, double S_stage) {
+      recorder.on_stage(at, S_stage);
+    });
   SignChangeDiagnostic diag(comm, c.diag_sign_changes, op.dir);
   try {
     controller.run(

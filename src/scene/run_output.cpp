@@ -186,8 +186,9 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
                                           {"time", "phase", "cycle", "Sr", "psi", "psi_bar",
                                            "Theta", "water_volume", "inflow_cumulative", "point"});
   }
-  stage_index_ = io::CsvWriter::open_on_rank0(comm, params.dir + "/stages/index.csv",
-                                              {"label", "phase", "cycle", "Sr", "psi_bar", "time"});
+  stage_index_ = io::CsvWriter::open_on_rank0(
+      comm, params.dir + "/stages/index.csv",
+      {"label", "phase", "cycle", "Sr", "psi_bar", "time", "snapshot_time", "snapshot_Sr"});
   series_ = std::make_unique<io::XdmfSeries>(comm, params.dir + "/snapshots/series.xmf");
   if (rank_ == 0) {
     std::ofstream log(params.dir + "/run.log");
@@ -256,14 +257,18 @@ void RunRecorder::on_step(const StepRecord& r) {
     }
   if (const std::string f = collective_failure(comm_, failure.empty(), failure); !f.empty())
     throw OutputError(f);
-  // Stage files when S_r crosses a requested value.
-  if (steps_ > 0)
-    for (std::size_t k = 0; k < params_.stages.size(); ++k) {
-      const double s = params_.stages[k];
-      if ((last_.Sr - s) * (r.Sr - s) <= 0.0 && last_.Sr != r.Sr && last_.cycle == r.cycle &&
-          last_.phase == r.phase)
-        write_stage(r, s);
-    }
+  // The stages passed inside this step (on_stage wrote their tables): index rows, and the
+  // step's state as their snapshot (a state a run can continue from).
+  if (!pending_stages_.empty()) {
+    const auto pending = std::move(pending_stages_);
+    pending_stages_.clear();
+    if (stage_index_)
+      for (const auto& [label, at] : pending)
+        stage_index_->write_row({label, std::string(phase_name(at.phase)), std::int64_t{at.cycle},
+                                 at.Sr, at.psi_bar, at.time, r.time, r.Sr});
+    for (const auto& [label, at] : pending)
+      snapshot("stage_" + label); // the frame src/plot/wetpack_render.py draws
+  }
   if (steps_ > 0)
     path_ += std::abs(r.Sr - last_.Sr);
   ++steps_;
@@ -326,42 +331,37 @@ void RunRecorder::on_turn(const StepRecord& r) {
   progress(r, true);
 }
 
-void RunRecorder::write_stage(const StepRecord& r, double S_stage) {
+void RunRecorder::on_stage(const StepRecord& at, double S_stage) {
   char label[96];
-  std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(r.phase), r.cycle, S_stage);
-  flow_.release_scratch(); // its room holds the stage's report and rows
-  {
-    // The report and the rows are freed before the snapshot below makes its own report: both
-    // alive at once set the run's peak memory.
-    const transport::BridgeReport rep = transport::bridge_report(flow_);
-    const auto& g = flow_.graph();
-    // Each rank writes its own rows into the shared file (nothing gathered on one rank).
-    const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
-    const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
-    if (rank_ == 0) {
-      io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
-      io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
-    }
-    std::string rows;
-    char line[160];
-    for (std::size_t b = 0; b < rep.i.size(); ++b) {
-      std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]),
-                    rep.V[b], rep.F[b]);
-      rows += line;
-    }
-    io::write_rank_blocks(comm_, bridges, "theta_deg,V,F\n", rows);
-    rows.clear();
-    for (std::size_t i = 0; i < g.n_owned; ++i) {
-      std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i],
-                    rep.psi[i], rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
-      rows += line;
-    }
-    io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
+  std::snprintf(label, sizeof label, "%s_c%d_S%.2f", phase_name(at.phase), at.cycle, S_stage);
+  // The report is of the state inside the step (FlowProblem::within_water, within_eval). The
+  // solver's scratch holds nothing the commit reads: its room holds the report and rows.
+  flow_.release_scratch();
+  const transport::BridgeReport rep = transport::bridge_report_within_step(flow_);
+  const auto& g = flow_.graph();
+  // Each rank writes its own rows into the shared file (nothing gathered on one rank).
+  const std::string cells = params_.dir + "/stages/cells_" + label + ".csv";
+  const std::string bridges = params_.dir + "/stages/bridges_" + label + ".csv";
+  if (rank_ == 0) {
+    io::manifest_add(params_.dir, std::string("stages/cells_") + label + ".csv");
+    io::manifest_add(params_.dir, std::string("stages/bridges_") + label + ".csv");
   }
-  if (stage_index_)
-    stage_index_->write_row({std::string(label), std::string(phase_name(r.phase)),
-                             std::int64_t{r.cycle}, r.Sr, r.psi_bar, r.time});
-  snapshot(std::string("stage_") + label); // the frame src/plot/wetpack_render.py draws
+  std::string rows;
+  char line[160];
+  for (std::size_t b = 0; b < rep.i.size(); ++b) {
+    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g\n", water::rad_to_deg(rep.theta[b]), rep.V[b],
+                  rep.F[b]);
+    rows += line;
+  }
+  io::write_rank_blocks(comm_, bridges, "theta_deg,V,F\n", rows);
+  rows.clear();
+  for (std::size_t i = 0; i < g.n_owned; ++i) {
+    std::snprintf(line, sizeof line, "%.6g,%.6g,%.6g,%.6g,%.6g\n", g.centre[i].z, rep.S[i],
+                  rep.psi[i], rep.sigma_cap_mean[i], rep.sigma_air_mean[i]);
+    rows += line;
+  }
+  io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
+  pending_stages_.emplace_back(label, at);
 }
 
 namespace {

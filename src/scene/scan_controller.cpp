@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/water/suction.hpp"
@@ -269,6 +270,30 @@ void ScanController::curve_points(const transport::SampleState& s,
   }
 }
 
+void ScanController::stage_points(const transport::SampleState& s,
+                                  const transport::TimeStepper::Trial& trial) {
+  const double S0 = s.saturation;
+  const double S1 = (s.water + trial.result.boundary_in) / s.void_volume;
+  if (!(std::abs(S1 - S0) > 0.0))
+    return;
+  // (τ, stage) of the stages in (S0, S1] (or [S1, S0)), in the order S_r passes them; the
+  // run's first step also takes a stage its initial state is on.
+  const bool first = stepper_.state().steps == 0;
+  std::vector<std::pair<double, double>> passed;
+  for (const double st : stages_) {
+    const double tau = (st - S0) / (S1 - S0);
+    if ((tau > 0.0 || (first && tau == 0.0)) && tau <= 1.0)
+      passed.emplace_back(tau, st);
+  }
+  std::sort(passed.begin(), passed.end());
+  const double t0 = stepper_.state().time;
+  const double inflow0 = flow_.inflow_cumulative();
+  for (const auto& [tau, st] : passed)
+    on_stage_(sample_record(flow_.sample_within_step(tau), t0 + tau * trial.dt,
+                            inflow0 + tau * trial.result.boundary_in),
+              st);
+}
+
 void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
   apply_loading();
   if (records_.empty()) {
@@ -342,6 +367,8 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     }
     if (curve_dSr_ > 0.0 && on_curve_)
       curve_points(s, trial);
+    if (!stages_.empty() && on_stage_)
+      stage_points(s, trial);
     stepper_.accept(trial);
     if (after_accept_)
       after_accept_(trial.dt);

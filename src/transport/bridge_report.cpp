@@ -1,14 +1,19 @@
-// The read-only output report of the committed state (see bridge_report.hpp).
+// The read-only output report of the committed state or of a state inside a step (see
+// bridge_report.hpp).
 #include "wetpack/transport/bridge_report.hpp"
 
+#include <cstddef>
+#include <span>
+
+#include "wetpack/core/error.hpp"
 #include "wetpack/water/stress.hpp"
 
 namespace wetpack::transport {
 
-BridgeReport bridge_report(FlowProblem& flow) {
-  BridgeReport r;
-  flow.cell_fields(r.S, r.psi, r.du);
-  const BridgeEval& be = flow.committed_bridges();
+namespace {
+
+/// The stresses and bridge rows of `r` (its S, ψ, Δu set) from the bridge values `be`.
+void fill_report(FlowProblem& flow, const BridgeEval& be, BridgeReport& r) {
   const geometry::CellGraph& g = flow.graph();
   const BridgeNetwork& net = flow.bridges();
   const std::size_t n = g.n_owned;
@@ -47,6 +52,30 @@ BridgeReport bridge_report(FlowProblem& flow) {
     r.sigma_cap_mean[c] = water::mean_stress(cap);
     r.sigma_air_mean[c] = water::mean_stress(air);
   }
+}
+
+} // namespace
+
+BridgeReport bridge_report(FlowProblem& flow) {
+  BridgeReport r;
+  flow.cell_fields(r.S, r.psi, r.du);
+  fill_report(flow, flow.committed_bridges(), r);
+  return r;
+}
+
+BridgeReport bridge_report_within_step(FlowProblem& flow) {
+  BridgeReport r;
+  const geometry::CellGraph& g = flow.graph();
+  const FlowEval& e = flow.within_eval();
+  const std::span<const double> V = flow.within_water();
+  if (V.size() < g.n_owned || e.psi.size() < g.n_owned || e.du.size() < g.n_owned)
+    throw RunError("internal: bridge_report_within_step() without sample_within_step()");
+  r.S.resize(g.n_owned);
+  r.psi.assign(e.psi.begin(), e.psi.begin() + static_cast<std::ptrdiff_t>(g.n_owned));
+  r.du.assign(e.du.begin(), e.du.begin() + static_cast<std::ptrdiff_t>(g.n_owned));
+  for (std::size_t i = 0; i < g.n_owned; ++i)
+    r.S[i] = V[i] / g.void_volume[i];
+  fill_report(flow, e.bridges, r);
   return r;
 }
 

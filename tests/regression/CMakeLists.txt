@@ -204,6 +204,15 @@ set_tests_properties(curve_check PROPERTIES FIXTURES_REQUIRED "curve_reference;c
 add_test(NAME curve_ranks
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_curve.py --ranks ${RD}/curve_np2 ${RD}/curve_np1 1e-6 0.3,0.7)
 set_tests_properties(curve_ranks PROPERTIES FIXTURES_REQUIRED "curve_np1;curve_np2")
+# Stage files inside the steps (README "Stage files"): the long-step run's stages sit at their
+# S_r (the state interpolated inside the step that passed it, as the curve's points), their
+# snapshots at that step's end; each stage's cells within 0.01 RMS of S of the small-step
+# reference's (measured 0.0015-0.0045), and the same at 2 ranks (to 1e-6).
+add_test(NAME stages_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_stages.py ${RD}/curve_np1 ${RD}/curve_reference
+          0.01 wetting_c0_S0.70,drainage_c1_S0.50,wetting_c1_S0.50 --ranks ${RD}/curve_np2)
+set_tests_properties(stages_check PROPERTIES
+                     FIXTURES_REQUIRED "curve_reference;curve_np1;curve_np2")
 # A failed line search after a chopped update: the step is solved again without the chop, and
 # a line search that PETSc reports as convergence by step norm is a failed solve (before, the
 # step was accepted unchanged and the run stalled at S_r 0.45; stability map, Delta p 0.04).

@@ -65,6 +65,12 @@ public:
   /// A point of the retention curve inside a step (ScanController::set_curve_hook).
   void on_curve(const StepRecord& r);
   void on_turn(const StepRecord& r);
+  /// A requested stage (-output_stages) passed inside a step, at the sample `at`
+  /// (ScanController::set_stage_hook): writes its cell and bridge tables from the state there;
+  /// its index row and snapshot follow with the step's record (on_step). Collective.
+  void on_stage(const StepRecord& at, double S_stage);
+  /// The stages on_stage is to be called for (the -output_stages values).
+  const std::vector<double>& stages() const { return params_.stages; }
   /// Final snapshot, summary lines in run.log, summary.json, figures.
   void finish(const std::string& stop_reason);
 
@@ -89,7 +95,9 @@ public:
   void log_line(const std::string& line);
 
 private:
-  void write_stage(const StepRecord& r, double S_stage);
+  /// The stages passed in the step being recorded: label and sample (on_stage), waiting for
+  /// the step's record and snapshot.
+  std::vector<std::pair<std::string, StepRecord>> pending_stages_;
   /// Writes snapshots/geometry_NNNN.h5 of the current cells if no file holds them yet.
   void write_geometry_if_new();
   void progress(const StepRecord& r, bool force);

@@ -117,6 +117,17 @@ public:
     on_curve_ = std::move(h);
   }
   void set_record_hook(RecordHook h) { annotate_ = std::move(h); }
+  /// Called inside an accepted step for each of `stages` that S_r passes in (S_r^n, S_r^{n+1}]
+  /// ([S_r^0, S_r^1] in the run's first step; before the commit, in the order passed), with
+  /// the sample there
+  /// (FlowProblem::sample_within_step; its dt, iteration and mechanics fields are 0) and the
+  /// stage's value: FlowProblem::within_water and within_eval then hold that state. The
+  /// step's own record follows in on_step. Collective.
+  using StageHook = std::function<void(const StepRecord& at, double S_stage)>;
+  void set_stage_hook(std::vector<double> stages, StageHook h) {
+    stages_ = std::move(stages);
+    on_stage_ = std::move(h);
+  }
 
   /// Sets the flow's loading for the current phase (run() does; a restart does it
   /// before restoring the predictor, which a change of loading drops).
@@ -143,6 +154,11 @@ private:
   double curve_dSr_ = 0.0;
   StepHook on_curve_;
   std::vector<StepRecord> curve_records_;
+  std::vector<double> stages_;
+  StageHook on_stage_;
+  /// The stages S_r passes in the solved step `trial` from the committed state `s`
+  /// (set_stage_hook).
+  void stage_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
   /// The curve points of the solved step `trial` from the committed state `s` (set_curve_hook).
   void curve_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
 };

@@ -111,6 +111,10 @@ public:
   /// the step's topology and geometry), values only. What the retention curve between two
   /// steps is made of (-output_curve_dSr). Throws RunError without a trial. Collective.
   SampleState sample_within_step(double tau);
+  /// The water (owned + ghost) and evaluation (values only) of the last sample_within_step:
+  /// what a stage table at a sample saturation inside a step is made of (bridge_report.hpp).
+  std::span<const double> within_water() const { return within_water_; }
+  const FlowEval& within_eval() const { return within_eval_; }
   /// Commits the trial state (WaterState::commit). Throws RunError without one.
   void accept();
   /// Drops the trial state.
