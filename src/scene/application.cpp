@@ -381,6 +381,12 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   }
   recorder.log_line("# " + mechanics.summary());
   PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());
+  for (const auto& lc : controller.loop_comparisons()) {
+    char line[160];
+    std::snprintf(line, sizeof line, "# loop change: loop %d against loop %d %.17g (%s)", lc.cycle,
+                  lc.cycle - 1, lc.change, lc.curve ? "retention_curve.csv" : "retention.csv");
+    recorder.log_line(line);
+  }
   recorder.finish(controller.stop_reason());
   for (const auto& line : write_material_tables(comm, op.dir, controller.records(), c.materials,
                                                 sample.summary().porosity_cells))

@@ -100,15 +100,6 @@ double polyline_integral(const std::vector<double>& S, const std::vector<double>
   return !S.empty() && S.back() < S.front() ? -total : total;
 }
 
-/// The same S_r ranges on both branches of a and b (the curve holds the rows' loop whole).
-bool same_ranges(const Loop& a, const Loop& b) {
-  const auto range = [](const std::vector<double>& S) {
-    const auto [lo, hi] = std::minmax_element(S.begin(), S.end());
-    return std::pair{*lo, *hi};
-  };
-  return range(a.S_drain) == range(b.S_drain) && range(a.S_wet) == range(b.S_wet);
-}
-
 std::string loop_json(const std::vector<StepRecord>& records,
                       const std::vector<StepRecord>* curve) {
   auto loop = last_complete_loop(records);

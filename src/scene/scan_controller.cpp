@@ -157,6 +157,29 @@ double loop_change(const Loop& a, const Loop& b) {
   return diff / std::max(range_hi - range_lo, 1e-300);
 }
 
+bool same_ranges(const Loop& a, const Loop& b) {
+  const auto range = [](const std::vector<double>& S) {
+    if (S.empty())
+      return std::pair{0.0, -1.0};
+    const auto [lo, hi] = std::minmax_element(S.begin(), S.end());
+    return std::pair{*lo, *hi};
+  };
+  return range(a.S_drain) == range(b.S_drain) && range(a.S_wet) == range(b.S_wet);
+}
+
+Loop ScanController::loop_of(int cycle, bool& curve) const {
+  Loop rows = extract_loop(records_, cycle);
+  curve = false;
+  if (curve_dSr_ > 0.0) {
+    Loop c = extract_loop(curve_records_, cycle);
+    if (c.S_drain.size() >= 2 && c.S_wet.size() >= 2 && same_ranges(c, rows)) {
+      curve = true;
+      return c;
+    }
+  }
+  return rows;
+}
+
 ScanController::ScanController(transport::FlowProblem& flow, transport::TimeStepper& stepper,
                                const ScanParams& params, double d_mean, double gamma)
     : flow_(flow), stepper_(stepper), params_(params), d_mean_(d_mean), gamma_(gamma) {}
@@ -323,11 +346,20 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
           stop_reason_ = "cycles";
           return;
         }
-        if (params_.loop_tolerance > 0 && state_.cycle >= 2 &&
-            loop_change(extract_loop(records_, state_.cycle),
-                        extract_loop(records_, state_.cycle - 1)) < params_.loop_tolerance) {
-          stop_reason_ = "converged";
-          return;
+        if (params_.loop_tolerance > 0 && state_.cycle >= 2) {
+          // Read off the curve where it holds both loops (the rows' straight lines between
+          // long steps differ from loop to loop by more than the loops do).
+          bool curve_a = false, curve_b = false;
+          const Loop a = loop_of(state_.cycle, curve_a), b = loop_of(state_.cycle - 1, curve_b);
+          const bool curve = curve_a && curve_b;
+          const double change = curve ? loop_change(a, b)
+                                      : loop_change(extract_loop(records_, state_.cycle),
+                                                    extract_loop(records_, state_.cycle - 1));
+          loop_comparisons_.push_back({state_.cycle, change, curve});
+          if (change < params_.loop_tolerance) {
+            stop_reason_ = "converged";
+            return;
+          }
         }
       }
       if (wetting && params_.cycles == 0) {

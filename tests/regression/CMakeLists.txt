@@ -213,6 +213,16 @@ add_test(NAME stages_check
           0.01 wetting_c0_S0.70,drainage_c1_S0.50,wetting_c1_S0.50 --ranks ${RD}/curve_np2)
 set_tests_properties(stages_check PROPERTIES
                      FIXTURES_REQUIRED "curve_reference;curve_np1;curve_np2")
+# -scan_loop_tol on the curve (README "Loop change"): the 500-grain column, window 0.3-0.7,
+# six cycles asked at a tolerance of 1e-4. The loop changes (7.3e-3, then 1.2e-6) are read off
+# retention_curve.csv and logged in run.log, and the run stops as converged after loop 3.
+add_test(NAME loop_tol_run
+  COMMAND ${WP} ${CURVE_OPTS} -scan_cycles 6 -scan_loop_tol 1e-4 -output_dir ${RD}/loop_tol)
+set_tests_properties(loop_tol_run PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP loop_tol
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME loop_tol_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_loop_tol.py ${RD}/loop_tol 1e-4 3)
+set_tests_properties(loop_tol_check PROPERTIES FIXTURES_REQUIRED loop_tol)
 # A failed line search after a chopped update: the step is solved again without the chop, and
 # a line search that PETSc reports as convergence by step norm is a failed solve (before, the
 # step was accepted unchanged and the run stalled at S_r 0.45; stability map, Delta p 0.04).

@@ -78,6 +78,8 @@ double loop_area(const Loop& loop);
 /// The loop change: max |ψ̄_a − ψ̄_b| over both branches at matched S_r, relative to loop a's ψ̄
 /// range (what -scan_loop_tol compares; the loop error of loop_error.hpp is the RMS measure).
 double loop_change(const Loop& a, const Loop& b);
+/// Both branches of a and b cover the same S_r ranges (a curve's loop holds the rows' whole).
+bool same_ranges(const Loop& a, const Loop& b);
 
 class ScanController {
 public:
@@ -106,6 +108,13 @@ public:
   void set_state(const ControllerState& s) { state_ = s; }
   /// Why run() stopped: "cycles", "converged" or "time".
   const std::string& stop_reason() const { return stop_reason_; }
+  /// With -scan_loop_tol: each loop compared with the one before it, at its end.
+  struct LoopComparison {
+    int cycle = 0;       ///< the newer loop
+    double change = 0.0; ///< loop_change(loop cycle, loop cycle − 1)
+    bool curve = false;  ///< read off the curve (else the steps' rows)
+  };
+  const std::vector<LoopComparison>& loop_comparisons() const { return loop_comparisons_; }
 
   void set_accept_hook(AcceptHook h) { after_accept_ = std::move(h); }
   /// Between the states of every accepted step, the sample at each multiple of `dSr` that S_r
@@ -155,6 +164,10 @@ private:
   StepHook on_curve_;
   std::vector<StepRecord> curve_records_;
   std::vector<double> stages_;
+  std::vector<LoopComparison> loop_comparisons_;
+  /// Loop `cycle` from the curve when it holds the rows' loop whole (the same S_r ranges on
+  /// both branches: not so for a loop before a restart), else from the rows; `curve` says which.
+  Loop loop_of(int cycle, bool& curve) const;
   StageHook on_stage_;
   /// The stages S_r passes in the solved step `trial` from the committed state `s`
   /// (set_stage_hook).
