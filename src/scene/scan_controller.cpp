@@ -281,13 +281,10 @@ void ScanController::curve_points(const transport::SampleState& s,
   const double lo = std::min(S0, S1) + margin, hi = std::max(S0, S1) - margin;
   const long k_lo = static_cast<long>(std::ceil(lo / h)),
              k_hi = static_cast<long>(std::floor(hi / h));
-  const double t0 = stepper_.state().time;
-  const double inflow0 = flow_.inflow_cumulative();
   for (long n = 0; n <= k_hi - k_lo; ++n) {
     const long k = up > 0 ? k_lo + n : k_hi - n;
     const double tau = (static_cast<double>(k) * h - S0) / (S1 - S0);
-    const StepRecord r = sample_record(flow_.sample_within_step(tau), t0 + tau * trial.dt,
-                                       inflow0 + tau * trial.result.boundary_in);
+    const StepRecord r = within_record(tau, trial);
     curve_records_.push_back(r);
     on_curve_(r);
   }
@@ -309,12 +306,13 @@ void ScanController::stage_points(const transport::SampleState& s,
       passed.emplace_back(tau, st);
   }
   std::sort(passed.begin(), passed.end());
-  const double t0 = stepper_.state().time;
-  const double inflow0 = flow_.inflow_cumulative();
   for (const auto& [tau, st] : passed)
-    on_stage_(sample_record(flow_.sample_within_step(tau), t0 + tau * trial.dt,
-                            inflow0 + tau * trial.result.boundary_in),
-              st);
+    on_stage_(within_record(tau, trial), st);
+}
+
+StepRecord ScanController::within_record(double tau, const transport::TimeStepper::Trial& trial) {
+  return sample_record(flow_.sample_within_step(tau), stepper_.state().time + tau * trial.dt,
+                       flow_.inflow_cumulative() + tau * trial.result.boundary_in);
 }
 
 void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {

@@ -172,6 +172,9 @@ private:
   /// The stages S_r passes in the solved step `trial` from the committed state `s`
   /// (set_stage_hook).
   void stage_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
+  /// The record of the sample at the fraction `tau` of the solved step `trial`
+  /// (FlowProblem::sample_within_step), its time and inflow interpolated as its water is.
+  StepRecord within_record(double tau, const transport::TimeStepper::Trial& trial);
   /// The curve points of the solved step `trial` from the committed state `s` (set_curve_hook).
   void curve_points(const transport::SampleState& s, const transport::TimeStepper::Trial& trial);
 };
