@@ -280,6 +280,12 @@ std::string state_geometry_path(const H5File& f, const std::string& path) {
 }
 
 void require_state_schema(H5File& f, const std::string& path) {
+  if (f.has_attribute("/", "schema_name") &&
+      f.read_string_attribute("/", "schema_name") == kStageFrameSchemaName)
+    throw InputError(path +
+                     ": is a stage frame (the state at a stage inside a step, for viewing), not "
+                     "a snapshot a run continues from; use the stage's snapshot, "
+                     "snapshots/state_NNNN.h5 at its snapshot_time in stages/index.csv");
   try {
     require_schema(f, kStateSchemaName, kStateSchemaVersion, path);
   } catch (const InputError& err) {

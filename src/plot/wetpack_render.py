@@ -5,10 +5,12 @@ Usage (optional Debian packages paraview, python3-paraview, xvfb):
   xvfb-run -a pvbatch src/plot/wetpack_render.py RUN [-o OUTDIR] [--all] [--size W H]
       [--reader Xdmf3ReaderS|Xdmf3ReaderT|XDMFReader]
 
-RUN is a run directory with snapshots/series.xmf (and stages/index.csv). Every frame of the
-series whose time is that of a stage's snapshot in stages/index.csv (the state at the end of
-the step that passed the stage; the title says when its S_r is not the stage's) is drawn as the
-column seen from the side (x across, z up): each grain a sphere of its radius, coloured by the
+RUN is a run directory with snapshots/series.xmf (and stages/index.csv). Each stage of
+stages/index.csv is drawn from its frame in stages/series.xmf (the state at the stage's S_r,
+inside the step that passed it: what the stage tables hold); a run of an earlier version has
+no frames, and its stage snapshots in snapshots/series.xmf are drawn instead (the state at the
+end of the step that passed the stage; the title says when its S_r is not the stage's). A
+frame is the column seen from the side (x across, z up): each grain a sphere of its radius, coloured by the
 saturation S of its cell on a fixed 0-1 scale, one PNG per stage, OUTDIR/render_<label>.png
 (OUTDIR defaults to RUN/render). With --all every frame is drawn (frame_<k>.png). When
 matplotlib is importable, the stage images are also put side by side, drainage then wetting,
@@ -27,11 +29,12 @@ class RenderError(Exception):
     """A user-facing error: one line, exit status 2."""
 
 
-def stage_times(run):
-    """(time, label, phase, Sr) of each stage's snapshot in RUN/stages/index.csv (empty if
-    absent). The stage tables are at the stage's S_r, inside the step that passed it; its
-    snapshot is the state at that step's end (columns snapshot_time, snapshot_Sr; files of
-    earlier versions have only time and Sr, the snapshot's)."""
+def stage_times(run, frames=False):
+    """(time, label, phase, Sr) of each stage in RUN/stages/index.csv (empty if absent). With
+    `frames`: the stage's own, the state at its S_r inside the step that passed it (what its
+    tables and stages/frame_<label>.h5 hold, columns time and Sr). Else its snapshot's, the
+    state at that step's end (columns snapshot_time, snapshot_Sr; in files of earlier versions,
+    which have neither frames nor those columns, time and Sr are the snapshot's)."""
     path = os.path.join(run, "stages", "index.csv")
     if not os.path.isfile(path):
         return []
@@ -40,8 +43,8 @@ def stage_times(run):
     out = []
     for r in rows:
         try:
-            t = r.get("snapshot_time") or r["time"]
-            sr = r.get("snapshot_Sr") or r["Sr"]
+            t = r["time"] if frames else (r.get("snapshot_time") or r["time"])
+            sr = r["Sr"] if frames else (r.get("snapshot_Sr") or r["Sr"])
             out.append((float(t), r["label"], r["phase"], float(sr)))
         except (KeyError, ValueError):
             raise RenderError(f"{path}: expected columns label,phase,...,Sr,...,time") from None
@@ -172,7 +175,12 @@ def main(argv=None):
                    choices=["Xdmf3ReaderS", "Xdmf3ReaderT", "XDMFReader"])
     args = p.parse_args(argv)
     try:
-        series = os.path.join(args.run, "snapshots", "series.xmf")
+        # The stage frames (the states at the stages' S_r) when the run has them, else the
+        # stage snapshots of the run's series.
+        series = os.path.join(args.run, "stages", "series.xmf")
+        frames_series = not args.all and os.path.isfile(series)
+        if not frames_series:
+            series = os.path.join(args.run, "snapshots", "series.xmf")
         if not os.path.isfile(series):
             raise RenderError(f"{series}: no such file")
         outdir = args.outdir or os.path.join(args.run, "render")
@@ -180,7 +188,7 @@ def main(argv=None):
         import paraview.simple as pv
 
         view, reader, times = build_pipeline(series, args.reader, args.size)
-        frames = frames_to_draw(times, stage_times(args.run), args.all)
+        frames = frames_to_draw(times, stage_times(args.run, frames_series), args.all)
         if not frames:
             raise RenderError(f"{series}: no frame at the times of stages/index.csv (use --all)")
         written = []

@@ -328,6 +328,8 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   const bool moving = c.moving();
   if (!moving)
     recorder.set_geometry_extra([&](io::H5File& f) { mechanics.write_cell_stress(f); });
+  if (moving)
+    recorder.set_frame_positions([&](io::H5File& f) { mechanics.write_positions(f); });
   recorder.set_snapshot_extra([&, moving](io::H5File& f) {
     if (moving)
       mechanics.write_cell_stress(f);

@@ -359,6 +359,19 @@ void MechanicsRun::restore_tessellation_positions(MPI_Comm comm, const std::stri
   }
 }
 
+void MechanicsRun::write_positions(io::H5File& f) {
+  if (mech_.mode == mech::MechMode::Frozen)
+    return;
+  const dem::Particles& p = sample_.grains();
+  const geometry::CellGraph& g = sample_.graph();
+  bool same = p.n_owned == g.n_owned;
+  for (std::size_t i = 0; same && i < g.n_owned; ++i)
+    same = p.id[i] == g.gid[i];
+  require_collective(comm_, same,
+                     "coupled mechanics: the DEM's grains are not the cells' at a stage frame");
+  f.write_vec3(md::kPosition, std::span<const Vec3>(p.x.data(), g.n_owned), "length");
+}
+
 void MechanicsRun::write_restart(io::H5File& f) {
   if (mech_.mode == mech::MechMode::Frozen)
     return;

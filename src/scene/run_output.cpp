@@ -361,6 +361,9 @@ void RunRecorder::on_stage(const StepRecord& at, double S_stage) {
     rows += line;
   }
   io::write_rank_blocks(comm_, cells, "z,S,psi,sigma_cap,sigma_air\n", rows);
+  rows.clear();
+  rows.shrink_to_fit();
+  write_stage_frame(label, at, rep);
   pending_stages_.emplace_back(label, at);
 }
 
@@ -389,6 +392,71 @@ std::string write_timing(const std::string& name, std::uintmax_t bytes, double s
 }
 
 } // namespace
+
+void RunRecorder::write_stage_frame(const std::string& label, const StepRecord& at,
+                                    const transport::BridgeReport& rep) {
+  StageGuard stage(log_stage("Output"));
+  write_geometry_if_new(); // the cells of this step (the same as at its start)
+  const std::string name = "frame_" + label + ".h5";
+  const std::string path = params_.dir + "/stages/" + name;
+  const std::string xmf = params_.dir + "/stages/frame_" + label + ".xmf";
+  if (rank_ == 0) {
+    io::manifest_add(params_.dir, "stages/" + name);
+    io::manifest_add(params_.dir, "stages/frame_" + label + ".xmf");
+  }
+  const auto& g = flow_.graph();
+  const double t0 = wall_now(), c0 = cpu_now();
+  io::H5File f = io::H5File::create_atomic(comm_, path, true);
+  f.write_1d("/grains/id", std::span<const std::int64_t>(g.gid.data(), g.n_owned));
+  f.write_1d("/cells/S", rep.S);
+  f.write_1d("/cells/psi", rep.psi, "pressure");
+  f.write_1d("/cells/du_air", rep.du, "pressure");
+  f.write_1d("/cells/sigma_cap_mean", rep.sigma_cap_mean, "pressure");
+  f.write_1d("/cells/sigma_air_mean", rep.sigma_air_mean, "pressure");
+  if (frame_positions_)
+    frame_positions_(f);
+  // Not a state a run continues from (no restart part): the state inside a step.
+  f.write_attribute("/", "tag", "stage_" + label);
+  f.write_attribute("/", io::kGeometryAttribute, "../snapshots/" + geometry_name_);
+  f.write_attribute("/", "Sr", at.Sr);
+  f.write_attribute("/", "time", at.time);
+  io::write_provenance(
+      f, io::make_provenance(comm_, {io::kStageFrameSchemaName, 1}, resolved_options_));
+  const auto state = io::describe_snapshot(f, name, "",
+                                           {"/grains/id", "/cells/S", "/cells/psi", "/cells/du_air",
+                                            "/cells/sigma_cap_mean", "/cells/sigma_air_mean"},
+                                           at.time);
+  const bool current_positions = f.exists(io::mech_dataset::kPosition);
+  f.commit();
+  // The geometry file as seen from stages/.
+  io::XdmfSnapshot geometry = geometry_xdmf_;
+  const auto from_stages = [](std::string& ref) {
+    if (!ref.empty())
+      ref = "../snapshots/" + ref;
+  };
+  from_stages(geometry.h5_reference);
+  from_stages(geometry.geometry_reference);
+  from_stages(geometry.position_reference);
+  for (io::XdmfAttribute& a : geometry.attributes)
+    from_stages(a.h5_reference);
+  std::vector<std::string> order = {"radius", "id",     "volume",         "void_volume",   "S",
+                                    "psi",    "du_air", "sigma_cap_mean", "sigma_air_mean"};
+  auto snap = io::with_geometry(state, geometry, order);
+  if (current_positions) {
+    snap.position_dataset = io::mech_dataset::kPosition;
+    snap.position_reference = state.h5_reference;
+  }
+  if (!stage_series_) {
+    if (rank_ == 0)
+      io::manifest_add(params_.dir, "stages/series.xmf");
+    stage_series_ = std::make_unique<io::XdmfSeries>(comm_, params_.dir + "/stages/series.xmf");
+  }
+  stage_series_->add(snap);
+  io::write_xdmf_snapshot(comm_, xmf, snap, true);
+  if (rank_ == 0)
+    log_line("# stage frame " +
+             write_timing(name, file_bytes(path), wall_now() - t0, cpu_now() - c0));
+}
 
 void RunRecorder::write_geometry_if_new() {
   const std::shared_ptr<const geometry::CellGraph> cells = sample_.graph_ptr();

@@ -3,11 +3,14 @@
 as XML; the series' times are unique and increasing; every grid has Polyvertex topology with
 a connectivity DataItem of NumberOfElements x 1 integers; every HDF5 DataItem names a file
 that exists and a dataset with the declared dimensions, number type and precision (read with
-the wetpack_h5_describe helper in one process, no h5py needed).
+the wetpack_h5_describe helper in one process, no h5py needed). The same for the stage frames
+(stages/series.xmf, one frame per row of stages/index.csv at its time, each frame's /cells/S
+that of its cells table).
 
 Usage: check_xdmf.py H5_DESCRIBE RUN_DIR
 Exit status 0 when every check holds, 1 with one line per failure otherwise.
 """
+import csv
 import glob
 import os
 import subprocess
@@ -82,6 +85,43 @@ def check_file(xmf, items, failures):
     return times
 
 
+def check_stage_frames(helper, run, items, failures):
+    """The stage frames (stages/series.xmf, stages/frame_<label>.xmf): one per row of
+    stages/index.csv, at its time, each a grid like the snapshots', and its /cells/S the cells
+    table's S (written with 6 digits). Returns the number of frames."""
+    index_path = os.path.join(run, "stages", "index.csv")
+    if not os.path.isfile(index_path):
+        return 0
+    with open(index_path) as f:
+        index = list(csv.DictReader(f))
+    series = os.path.join(run, "stages", "series.xmf")
+    if not index:
+        return 0
+    if not os.path.isfile(series):
+        failures.append(f"{series}: missing, with {len(index)} stages in {index_path}")
+        return 0
+    times = check_file(series, items, failures)
+    want = sorted(float(r["time"]) for r in index)
+    if times != want:
+        failures.append(f"{series}: times {times}, the stages' {want}")
+    for r in index:
+        xmf = os.path.join(run, "stages", f"frame_{r['label']}.xmf")
+        if not os.path.isfile(xmf):
+            failures.append(f"{xmf}: missing")
+            continue
+        if len(check_file(xmf, items, failures)) != 1:
+            failures.append(f"{xmf}: expected one grid")
+        h5 = os.path.join(run, "stages", f"frame_{r['label']}.h5")
+        out = subprocess.run([helper, "--values", h5, "/cells/S"], capture_output=True, text=True,
+                             timeout=120)
+        S = [float(v) for v in out.stdout.partition("\t")[2].split()] if out.returncode == 0 else []
+        with open(os.path.join(run, "stages", f"cells_{r['label']}.csv")) as f:
+            table = [float(c["S"]) for c in csv.DictReader(f)]
+        if len(S) != len(table) or any(abs(a - b) > 1e-5 * max(abs(b), 1e-3) for a, b in zip(S, table)):
+            failures.append(f"{h5}: /cells/S is not the S of cells_{r['label']}.csv")
+    return len(index)
+
+
 def main():
     helper, run = sys.argv[1], sys.argv[2]
     failures, items = [], []
@@ -99,10 +139,12 @@ def main():
     for xmf in states:
         if len(check_file(xmf, items, failures)) != 1:
             failures.append(f"{xmf}: expected one grid")
+    n_stages = check_stage_frames(helper, run, items, failures)
     check_items(describe(helper, {(i[1], i[2]) for i in items}), items, failures)
     for f in failures:
         print(f)
-    print(f"check_xdmf: {len(times)} frames, {len(states)} state files, {len(failures)} failures")
+    print(f"check_xdmf: {len(times)} frames, {len(states)} state files, {n_stages} stage frames, "
+          f"{len(failures)} failures")
     return 1 if failures else 0
 
 

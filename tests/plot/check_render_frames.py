@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Which frames src/plot/wetpack_render.py draws for the stages (no ParaView needed: the frame
-selection is plain Python). A stage's frame is its snapshot's, at stages/index.csv's
-snapshot_time (the end of the step that passed the stage), titled with the snapshot's S_r and,
-when that is 0.005 or more from the stage's, the stage it stands for; an index of an earlier
-version (no snapshot columns) is read by its time and Sr. The montage holds the last cycle with
+selection is plain Python). From the stage frames (stages/series.xmf) a stage is drawn at its
+own time and S_r. From the snapshots (a run without frames) a stage is drawn at
+stages/index.csv's snapshot_time (the end of the step that passed the stage), titled with the
+snapshot's S_r and, when that is 0.005 or more from the stage's, the stage it stands for; an
+index of an earlier version (no snapshot columns) is read by its time and Sr. The montage holds the last cycle with
 both phases.
 Usage: check_render_frames.py TMPDIR"""
 import os
@@ -39,6 +40,15 @@ def main(argv):
             (341.0, "render_wetting_c2_S0.30", "wetting, S_r = 0.30", True)]
     if got != want:
         failures.append(f"index with snapshot columns: frames {got}, expected {want}")
+    # The stage frames (stages/series.xmf): each stage at its own time and S_r.
+    frames = wetpack_render.frames_to_draw([0.0, 40.5, 140.0, 240.5, 340.0],
+                                           wetpack_render.stage_times(new, frames=True), False)
+    want = [(40.5, "render_drainage_c1_S0.70", "drainage, S_r = 0.70", False),
+            (140.0, "render_wetting_c1_S0.30", "wetting, S_r = 0.30", False),
+            (240.5, "render_drainage_c2_S0.70", "drainage, S_r = 0.70", True),
+            (340.0, "render_wetting_c2_S0.30", "wetting, S_r = 0.30", True)]
+    if frames != want:
+        failures.append(f"stage frames: {frames}, expected {want}")
     old = os.path.join(tmp, "old")
     write(old, "label,phase,cycle,Sr,psi_bar,time",
           [("drainage_c1_S0.70", "drainage", 1, 0.6732, 6.5, 42.0),

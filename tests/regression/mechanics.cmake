@@ -283,7 +283,7 @@ add_test(NAME mech_retess_lone_copy
   COMMAND ${CMAKE_COMMAND} -E copy ${RD}/mech_retess/snapshots/state_0003.h5 ${RD}/mech_retess_lone_state.h5)
 set_tests_properties(mech_retess_lone_copy PROPERTIES FIXTURES_REQUIRED mech_retess FIXTURES_SETUP mech_retess_lone)
 add_test(NAME mech_retess_missing_geometry
-  COMMAND ${EXPECT} 2 "mech_retess_lone_state.h5: its geometry file .*geometry_0003.h5 is missing"
+  COMMAND ${EXPECT} 2 "mech_retess_lone_state.h5: its geometry file .*geometry_[0-9]+.h5 is missing"
           ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
           -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
           -mech_retess_fraction 1e-5 -initial_state ${RD}/mech_retess_lone_state.h5

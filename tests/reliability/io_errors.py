@@ -54,9 +54,10 @@ def one_error(output, pattern):
 def check_enospc(wetpack, cache, tmp, _mpiexec):
     out = os.path.join(tmp, "out")
     args = small(cache, out) + ["-scan_s_min", "0.4", "-scan_s_max", "0.6", "-scan_cycles", "1"]
-    # The first snapshot takes about 35 dataset writes (with /grains/vertex and /restart); the
-    # 41st is in the second (checked: 30 fails in the first, 40-60 in the second).
-    rc, output = run([wetpack] + args, env={"WETPACK_TEST_ENOSPC_AFTER": "40"})
+    # The geometry file, the stage frame of the initial state (S_r 0.5 = the stage) and the
+    # first snapshot take about 45 dataset writes (with /grains/vertex and /restart); the 56th
+    # is in the second snapshot (checked: 40 fails in the first, 50-60 in the second).
+    rc, output = run([wetpack] + args, env={"WETPACK_TEST_ENOSPC_AFTER": "55"})
     errors = []
     if rc != 1:
         errors.append("exit status %d, expected 1" % rc)

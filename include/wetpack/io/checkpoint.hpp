@@ -37,6 +37,9 @@ namespace wetpack::io {
 
 /// Schema of the state snapshots (bump on any change of the names or layout below).
 inline constexpr const char* kStateSchemaName = "wetpack-state";
+/// Schema of a stage frame (stages/frame_<label>.h5): per-cell fields of the state inside a
+/// step, for viewing; no restart part.
+inline constexpr const char* kStageFrameSchemaName = "wetpack-stage-frame";
 inline constexpr int kStateSchemaVersion = 5;
 
 /// Columns of /restart/records: time, direction, cycle, Sr, psi, psi_bar, Theta, water,

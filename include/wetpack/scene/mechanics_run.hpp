@@ -49,6 +49,9 @@ public:
   /// Coupled runs: the DEM state a restart needs (io/checkpoint.hpp, mech_dataset) into a
   /// snapshot. Frozen: nothing. Collective.
   void write_restart(io::H5File& f);
+  /// Coupled runs: the grains' current positions (mech_dataset::kPosition) alone, what a stage
+  /// frame draws them at. Frozen: nothing. Collective.
+  void write_positions(io::H5File& f);
   /// Restart of a coupled run: the DEM state of snapshot `path` (after
   /// restore_tessellation_positions and the sample's tessellation); the run then continues
   /// without settling. InputError naming the file for a snapshot without it. Collective.

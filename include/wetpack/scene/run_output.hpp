@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "wetpack/core/options.hpp"
@@ -22,6 +23,7 @@
 #include "wetpack/scene/run_summary.hpp"
 #include "wetpack/scene/sample.hpp"
 #include "wetpack/scene/scan_controller.hpp"
+#include "wetpack/transport/bridge_report.hpp"
 #include "wetpack/transport/flow_problem.hpp"
 #include "wetpack/transport/time_stepper.hpp"
 
@@ -86,6 +88,8 @@ public:
 
   /// Writes more per-cell datasets into every snapshot (the mechanics' stress tensors).
   void set_snapshot_extra(std::function<void(io::H5File&)> f) { snapshot_extra_ = std::move(f); }
+  /// Writes the grains' current positions into every stage frame (moving grains).
+  void set_frame_positions(std::function<void(io::H5File&)> f) { frame_positions_ = std::move(f); }
   /// Writes more per-cell datasets into every geometry file (what is static with the cells,
   /// e.g. a frozen packing's contact stress).
   void set_geometry_extra(std::function<void(io::H5File&)> f) { geometry_extra_ = std::move(f); }
@@ -98,6 +102,13 @@ private:
   /// The stages passed in the step being recorded: label and sample (on_stage), waiting for
   /// the step's record and snapshot.
   std::vector<std::pair<std::string, StepRecord>> pending_stages_;
+  /// stages/frame_<label>.h5 (+ .xmf, listed in stages/series.xmf): the per-cell fields of
+  /// `rep`, the state at the stage inside its step, drawn on the grains of the current
+  /// geometry file. Collective.
+  void write_stage_frame(const std::string& label, const StepRecord& at,
+                         const transport::BridgeReport& rep);
+  std::unique_ptr<io::XdmfSeries> stage_series_;
+  std::function<void(io::H5File&)> frame_positions_;
   /// Writes snapshots/geometry_NNNN.h5 of the current cells if no file holds them yet.
   void write_geometry_if_new();
   void progress(const StepRecord& r, bool force);

@@ -27,6 +27,13 @@ def edited(*edits, where="state.h5"):
     return setup
 
 
+def stage_frame(tmp):
+    """A stage frame of the reference run (stages/frame_<label>.h5: the state inside a step,
+    no restart part) copied to tmp/state.h5."""
+    frame = os.path.join(os.path.dirname(os.path.dirname(BASE)), "stages", "frame_drainage_c1_S0.50.h5")
+    shutil.copyfile(frame, os.path.join(tmp, "state.h5"))
+
+
 def no_packing_built(tmp, output):
     return "a packing was built before the state file was refused" if "sample of" in output else None
 
@@ -43,6 +50,8 @@ STATE = ["{small}", "-scan_s_min", "0.45", "-scan_s_max", "0.55", "-initial_stat
 CASES = [
     dict(name="snapshot_seconds_negative", args=["{small}", "-output_snapshot_seconds", "-5"],
          pattern=r"option -output_snapshot_seconds -5: must be >= 0"),
+    dict(name="state_stage_frame", args=STATE, setup=stage_frame,
+         pattern=r"state\.h5: is a stage frame .*not a snapshot a run continues from", check=no_packing_built),
     dict(name="state_nan_water", args=STATE, setup=edited(("data", "/water/V", 3, "nan")),
          pattern=r"/water/V of grain \d+ = nan must lie strictly between 0 and the cell's void volume",
          check=no_packing_built),
