@@ -213,6 +213,12 @@ add_test(NAME stages_check
           0.01 wetting_c0_S0.70,drainage_c1_S0.50,wetting_c1_S0.50 --ranks ${RD}/curve_np2)
 set_tests_properties(stages_check PROPERTIES
                      FIXTURES_REQUIRED "curve_reference;curve_np1;curve_np2")
+# The same comparison by the benchmark script (benchmarks/study/stage_profiles.py), its CSV.
+add_test(NAME bench_stage_profiles
+  COMMAND ${PY} ${CMAKE_SOURCE_DIR}/benchmarks/study/stage_profiles.py ${RD}/curve_reference
+          ${RD}/curve_np1 --csv ${RD}/stage_profiles.csv)
+set_tests_properties(bench_stage_profiles PROPERTIES FIXTURES_REQUIRED "curve_reference;curve_np1"
+                     LABELS bench)
 # -scan_loop_tol on the curve (README "Loop change"): the 500-grain column, window 0.3-0.7,
 # six cycles asked at a tolerance of 1e-4. The loop changes (7.3e-3, then 1.2e-6) are read off
 # retention_curve.csv and logged in run.log, and the run stops as converged after loop 3.
