@@ -390,8 +390,9 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
     recorder.log_line(line);
   }
   recorder.finish(controller.stop_reason());
-  for (const auto& line : write_material_tables(comm, op.dir, controller.records(), c.materials,
-                                                sample.summary().porosity_cells))
+  for (const auto& line :
+       write_material_tables(comm, op.dir, controller.records(), controller.curve_records(),
+                             c.materials, sample.summary().porosity_cells))
     PetscPrintf(comm, "wetpack: %s\n", line.c_str() + 2);
   return 0;
 }

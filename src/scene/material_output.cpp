@@ -95,13 +95,20 @@ MaterialOptions read_material_options(OptionReader& opts) {
 }
 
 std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string& dir,
-                                               const std::vector<StepRecord>& records,
+                                               const std::vector<StepRecord>& run_records,
+                                               const std::vector<StepRecord>& curve,
                                                const MaterialOptions& options, double porosity) {
   std::vector<std::string> lines;
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   if (options.materials.empty())
     return lines;
+  // The curve when it holds the whole run (not so after a restart: it starts there).
+  const bool whole = !curve.empty() && !run_records.empty() &&
+                     curve.front().time == run_records.front().time &&
+                     curve.back().time == run_records.back().time;
+  const std::vector<StepRecord>& records = whole ? curve : run_records;
+  const char* source = whole ? "retention_curve.csv" : "retention.csv";
   int last_cycle = 0;
   for (const auto& r : records)
     last_cycle = std::max(last_cycle, r.cycle);
@@ -113,9 +120,10 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
       io::manifest_add(dir, "materials/" + name + ".csv");
       std::filesystem::create_directories(dir + "/materials");
     }
-    char preamble[256];
-    std::snprintf(preamble, sizeof preamble, "# %s: rho %g kg/m3, gamma %g N/m, d_mean %g m\n",
-                  name.c_str(), m.rho, m.gamma, m.d_mean);
+    char preamble[320];
+    std::snprintf(preamble, sizeof preamble,
+                  "# %s: rho %g kg/m3, gamma %g N/m, d_mean %g m\n# rows: those of %s\n",
+                  name.c_str(), m.rho, m.gamma, m.d_mean, source);
     auto table = io::CsvWriter::open_on_rank0(
         comm, dir + "/materials/" + name + ".csv",
         {"time", "phase", "cycle", "Sr", "psi_bar", "psi_Pa", "head_m", "Theta"}, true, preamble);
@@ -130,8 +138,8 @@ std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string&
       const double r_wet = branch_correlation({loop.S_wet, loop.psi_wet}, points, kWetting);
       const double r_drain = branch_correlation({loop.S_drain, loop.psi_drain}, points, kDrainage);
       char buf[256];
-      std::snprintf(buf, sizeof buf, "# r_c %s (loop %d): wetting %.3f, drainage %.3f",
-                    name.c_str(), last_cycle, r_wet, r_drain);
+      std::snprintf(buf, sizeof buf, "# r_c %s (loop %d): wetting %.3f, drainage %.3f (%s)",
+                    name.c_str(), last_cycle, r_wet, r_drain, source);
       lines.push_back(buf);
     }
   }

@@ -3,7 +3,8 @@
 of the last complete loop, the loop area and its S_r range recomputed with
 benchmarks/study/loop_area.py (an independent reading of the CSV); steps, Newton and Krylov
 iterations summed from the rows; failed solves as run.log states them; the options as in
-run.log. With --material NAME,D,GAMMA,RHO also checks RUN/materials/NAME.csv (ψ = ψ̄ γ/d,
+run.log. With --material NAME,D,GAMMA,RHO also checks RUN/materials/NAME.csv (its rows those
+of retention_curve.csv when the run wrote one, else of retention.csv; ψ = ψ̄ γ/d,
 head = ψ/(ρ g)) and that run.log reports r_c for NAME.
 
 Usage: check_summary.py LOOP_AREA_PY RUN [--material NAME,D,GAMMA,RHO]
@@ -82,7 +83,17 @@ def check_material(run, spec, failures):
         failures.append(f"{path}: not written")
         return
     with open(path, newline="") as fh:
-        rows = list(csv.DictReader(ln for ln in fh if not ln.startswith("#")))
+        text = fh.read()
+    rows = list(csv.DictReader(ln for ln in text.splitlines() if not ln.startswith("#")))
+    # The rows are the curve's (the steps and the points inside them) when the run wrote one.
+    curve_path = os.path.join(run, "retention_curve.csv")
+    source = "retention_curve.csv" if os.path.isfile(curve_path) else "retention.csv"
+    if f"# rows: those of {source}" not in text:
+        failures.append(f"{path}: its preamble does not name {source} as the rows' source")
+    with open(os.path.join(run, source), newline="") as fh:
+        want = [r["Sr"] for r in csv.DictReader(ln for ln in fh if not ln.startswith("#"))]
+    if [float(r["Sr"]) for r in rows] != [float(x) for x in want]:
+        failures.append(f"{path}: {len(rows)} rows, not the {len(want)} rows of {source}")
     for r in rows[:: max(1, len(rows) // 20)]:
         psi = float(r["psi_bar"]) * gamma / d
         if not (close(float(r["psi_Pa"]), psi, 1e-12) and close(float(r["head_m"]), psi / (rho * 9.81), 1e-12)):

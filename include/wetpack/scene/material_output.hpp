@@ -26,9 +26,13 @@ struct MaterialOptions {
 MaterialOptions read_material_options(OptionReader& opts);
 
 /// Writes DIR/materials/<name>.csv for every material (Table 2 or own) and, with measured data,
-/// appends the per-branch r_c to DIR/run.log and returns them as text lines. Rank 0 writes.
+/// appends the per-branch r_c of the last loop to DIR/run.log and returns them as text lines.
+/// The tables and r_c are of `curve` (the steps and the points inside them,
+/// ScanController::curve_records) when it spans the records' whole run, else of `records`; the
+/// preamble names which. Rank 0 writes.
 std::vector<std::string> write_material_tables(MPI_Comm comm, const std::string& dir,
                                                const std::vector<StepRecord>& records,
+                                               const std::vector<StepRecord>& curve,
                                                const MaterialOptions& options, double porosity);
 
 } // namespace wetpack::scene
