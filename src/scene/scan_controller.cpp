@@ -348,11 +348,13 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
           // Read off the curve where it holds both loops (the rows' straight lines between
           // long steps differ from loop to loop by more than the loops do).
           bool curve_a = false, curve_b = false;
-          const Loop a = loop_of(state_.cycle, curve_a), b = loop_of(state_.cycle - 1, curve_b);
+          Loop a = loop_of(state_.cycle, curve_a), b = loop_of(state_.cycle - 1, curve_b);
           const bool curve = curve_a && curve_b;
-          const double change = curve ? loop_change(a, b)
-                                      : loop_change(extract_loop(records_, state_.cycle),
-                                                    extract_loop(records_, state_.cycle - 1));
+          if (!curve) { // both off the rows
+            a = extract_loop(records_, state_.cycle);
+            b = extract_loop(records_, state_.cycle - 1);
+          }
+          const double change = loop_change(a, b);
           loop_comparisons_.push_back({state_.cycle, change, curve});
           if (change < params_.loop_tolerance) {
             stop_reason_ = "converged";
