@@ -51,7 +51,8 @@ OutputParams read_output_params(OptionReader& opts, const std::string& default_d
                 "also write a state snapshot every this many wall-clock seconds (0: off)",
                 Range::non_negative());
   p.stages = opts.reals("output_stages", {0.3, 0.5, 0.7}, "",
-                        "S_r at which per-cell and per-bridge stage files are written",
+                        "S_r at which per-cell and per-bridge stage files and frames are "
+                        "written (the state inside the step that passes each)",
                         Range::open_unit());
   p.curve_dSr = opts.real(
       "output_curve_dSr", p.curve_dSr, "",
