@@ -82,7 +82,9 @@ def build_pipeline(series, reader_name, size):
     (view, reader, times)."""
     import paraview.simple as pv
 
-    reader = getattr(pv, reader_name)(FileName=[series] if reader_name != "XDMFReader" else series)
+    # The legacy reader's property is FileNames (ParaView 5.11), the Xdmf3 readers' FileName.
+    key = "FileNames" if reader_name == "XDMFReader" else "FileName"
+    reader = getattr(pv, reader_name)(**{key: [series]})
     reader.UpdatePipelineInformation()
     times = list(reader.TimestepValues) if reader.TimestepValues else [0.0]
     glyph = pv.Glyph(Input=reader, GlyphType="Sphere")
