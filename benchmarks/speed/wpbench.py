@@ -89,8 +89,7 @@ def loop_error(run_dir, ref_dir, window=None, curve=False):
     reference's rows, retention.csv). curve: the run's retention_curve.csv (its steps and the
     points inside them, README "The retention curve between steps") when it has one."""
     try:
-        path = os.path.join(run_dir, "retention_curve.csv")
-        run = _le.read_records(path if curve and os.path.isfile(path) else run_dir)
+        run = _le.read_curve(run_dir) if curve else _le.read_records(run_dir)
         ref = _le.read_records(ref_dir)
     except (OSError, KeyError, ValueError):
         return math.nan

@@ -370,6 +370,25 @@ void RunRecorder::on_stage(const StepRecord& at, double S_stage) {
 
 namespace {
 
+/// The arrays ParaView shows of a snapshot or stage frame, in the order of earlier versions
+/// (the static ones from the geometry file).
+const std::vector<std::string> kShownArrays = {
+    "radius", "id",     "volume",         "void_volume",   "S",
+    "psi",    "du_air", "sigma_cap_mean", "sigma_air_mean"};
+
+/// The state file `state` drawn on the grains of `geometry` with the arrays `order`: at the
+/// state file's own positions when it holds them (a coupled run's DEM positions,
+/// mech_dataset::kPosition), else at the geometry file's.
+io::XdmfSnapshot drawn_on(const io::XdmfSnapshot& state, const io::XdmfSnapshot& geometry,
+                          const std::vector<std::string>& order, bool own_positions) {
+  io::XdmfSnapshot snap = io::with_geometry(state, geometry, order);
+  if (own_positions) {
+    snap.position_dataset = io::mech_dataset::kPosition;
+    snap.position_reference = state.h5_reference;
+  }
+  return snap;
+}
+
 /// Size of a file just written (rank 0's view; 0 if it cannot be read).
 std::uintmax_t file_bytes(const std::string& path) {
   std::error_code ec;
@@ -440,13 +459,7 @@ void RunRecorder::write_stage_frame(const std::string& label, const StepRecord& 
   from_stages(geometry.position_reference);
   for (io::XdmfAttribute& a : geometry.attributes)
     from_stages(a.h5_reference);
-  std::vector<std::string> order = {"radius", "id",     "volume",         "void_volume",   "S",
-                                    "psi",    "du_air", "sigma_cap_mean", "sigma_air_mean"};
-  auto snap = io::with_geometry(state, geometry, order);
-  if (current_positions) {
-    snap.position_dataset = io::mech_dataset::kPosition;
-    snap.position_reference = state.h5_reference;
-  }
+  const io::XdmfSnapshot snap = drawn_on(state, geometry, kShownArrays, current_positions);
   if (!stage_series_) {
     if (rank_ == 0)
       io::manifest_add(params_.dir, "stages/series.xmf");
@@ -556,19 +569,13 @@ std::string RunRecorder::snapshot(const std::string& tag) {
   const bool current_positions = f.exists(io::mech_dataset::kPosition);
   f.commit();
   const double seconds = wall_now() - t0, cpu = cpu_now() - c0;
-  // The arrays ParaView shows, in the order of earlier versions (the static ones from the
-  // geometry file).
-  std::vector<std::string> order = {"radius", "id",     "volume",         "void_volume",   "S",
-                                    "psi",    "du_air", "sigma_cap_mean", "sigma_air_mean"};
+  // The shown arrays and, where the state or the geometry file holds it, the contact stress.
+  std::vector<std::string> order = kShownArrays;
   for (const io::XdmfSnapshot* d : {&state, static_cast<const io::XdmfSnapshot*>(&geometry_xdmf_)})
     for (const io::XdmfAttribute& a : d->attributes)
       if (a.name == "sigma_eff_mean" && order.back() != a.name)
         order.push_back(a.name);
-  auto snap = io::with_geometry(state, geometry_xdmf_, order);
-  if (current_positions) {
-    snap.position_dataset = io::mech_dataset::kPosition;
-    snap.position_reference = state.h5_reference;
-  }
+  const io::XdmfSnapshot snap = drawn_on(state, geometry_xdmf_, order, current_positions);
   series_->add(snap);
   io::write_xdmf_snapshot(comm_, path.substr(0, path.size() - 3) + ".xmf", snap, true);
   if (rank_ == 0)

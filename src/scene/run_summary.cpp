@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
-#include <utility>
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/io/xdmf.hpp"
@@ -105,14 +104,9 @@ std::string loop_json(const std::vector<StepRecord>& records,
   auto loop = last_complete_loop(records);
   if (!loop)
     return "null";
-  const char* from = "retention.csv";
-  if (curve) {
-    Loop c = extract_loop(*curve, loop->cycle);
-    if (c.S_drain.size() >= 2 && c.S_wet.size() >= 2 && same_ranges(c, *loop)) {
-      loop = std::move(c);
-      from = "retention_curve.csv";
-    }
-  }
+  bool from_curve = false;
+  loop = curve_loop_or(*loop, curve, from_curve);
+  const char* from = from_curve ? "retention_curve.csv" : "retention.csv";
   const auto [dl, dh] = std::minmax_element(loop->S_drain.begin(), loop->S_drain.end());
   const auto [wl, wh] = std::minmax_element(loop->S_wet.begin(), loop->S_wet.end());
   std::ostringstream o;

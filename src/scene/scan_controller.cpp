@@ -157,27 +157,22 @@ double loop_change(const Loop& a, const Loop& b) {
   return diff / std::max(range_hi - range_lo, 1e-300);
 }
 
-bool same_ranges(const Loop& a, const Loop& b) {
+Loop curve_loop_or(const Loop& rows, const std::vector<StepRecord>* curve, bool& from_curve) {
+  from_curve = false;
+  if (!curve)
+    return rows;
   const auto range = [](const std::vector<double>& S) {
     if (S.empty())
       return std::pair{0.0, -1.0};
     const auto [lo, hi] = std::minmax_element(S.begin(), S.end());
     return std::pair{*lo, *hi};
   };
-  return range(a.S_drain) == range(b.S_drain) && range(a.S_wet) == range(b.S_wet);
-}
-
-Loop ScanController::loop_of(int cycle, bool& curve) const {
-  Loop rows = extract_loop(records_, cycle);
-  curve = false;
-  if (curve_dSr_ > 0.0) {
-    Loop c = extract_loop(curve_records_, cycle);
-    if (c.S_drain.size() >= 2 && c.S_wet.size() >= 2 && same_ranges(c, rows)) {
-      curve = true;
-      return c;
-    }
-  }
-  return rows;
+  Loop c = extract_loop(*curve, rows.cycle);
+  if (c.S_drain.size() < 2 || c.S_wet.size() < 2 || range(c.S_drain) != range(rows.S_drain) ||
+      range(c.S_wet) != range(rows.S_wet))
+    return rows;
+  from_curve = true;
+  return c;
 }
 
 ScanController::ScanController(transport::FlowProblem& flow, transport::TimeStepper& stepper,
@@ -267,10 +262,19 @@ std::string stall_message(const ScanParams& params, transport::Phase phase, cons
 
 } // namespace
 
+namespace {
+
+/// The sample's S_r at the end of the solved step `trial` from the committed state `s`.
+double saturation_after(const transport::SampleState& s,
+                        const transport::TimeStepper::Trial& trial) {
+  return (s.water + trial.result.boundary_in) / s.void_volume;
+}
+
+} // namespace
+
 void ScanController::curve_points(const transport::SampleState& s,
                                   const transport::TimeStepper::Trial& trial) {
-  const double S0 = s.saturation;
-  const double S1 = (s.water + trial.result.boundary_in) / s.void_volume;
+  const double S0 = s.saturation, S1 = saturation_after(s, trial);
   if (!(std::abs(S1 - S0) > 0.0))
     return;
   const double h = curve_dSr_;
@@ -292,8 +296,7 @@ void ScanController::curve_points(const transport::SampleState& s,
 
 void ScanController::stage_points(const transport::SampleState& s,
                                   const transport::TimeStepper::Trial& trial) {
-  const double S0 = s.saturation;
-  const double S1 = (s.water + trial.result.boundary_in) / s.void_volume;
+  const double S0 = s.saturation, S1 = saturation_after(s, trial);
   if (!(std::abs(S1 - S0) > 0.0))
     return;
   // (τ, stage) of the stages in (S0, S1] (or [S1, S0)), in the order S_r passes them; the
@@ -347,14 +350,13 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
         if (params_.loop_tolerance > 0 && state_.cycle >= 2) {
           // Read off the curve where it holds both loops (the rows' straight lines between
           // long steps differ from loop to loop by more than the loops do).
+          const Loop rows_a = extract_loop(records_, state_.cycle),
+                     rows_b = extract_loop(records_, state_.cycle - 1);
+          const std::vector<StepRecord>* c = curve_dSr_ > 0.0 ? &curve_records_ : nullptr;
           bool curve_a = false, curve_b = false;
-          Loop a = loop_of(state_.cycle, curve_a), b = loop_of(state_.cycle - 1, curve_b);
+          const Loop a = curve_loop_or(rows_a, c, curve_a), b = curve_loop_or(rows_b, c, curve_b);
           const bool curve = curve_a && curve_b;
-          if (!curve) { // both off the rows
-            a = extract_loop(records_, state_.cycle);
-            b = extract_loop(records_, state_.cycle - 1);
-          }
-          const double change = loop_change(a, b);
+          const double change = curve ? loop_change(a, b) : loop_change(rows_a, rows_b);
           loop_comparisons_.push_back({state_.cycle, change, curve});
           if (change < params_.loop_tolerance) {
             stop_reason_ = "converged";
@@ -389,7 +391,7 @@ void ScanController::run(const StepHook& on_step, const TurnHook& on_turn) {
     transport::TimeStepper::Trial trial;
     for (int attempt = 0;; ++attempt) {
       trial = stepper_.try_step(dt_limit);
-      const double S_trial = (s.water + trial.result.boundary_in) / s.void_volume;
+      const double S_trial = saturation_after(s, trial);
       const double over = sense * (S_trial - target);
       if (over <= tol || attempt >= 30)
         break;

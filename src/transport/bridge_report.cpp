@@ -2,7 +2,6 @@
 // bridge_report.hpp).
 #include "wetpack/transport/bridge_report.hpp"
 
-#include <cstddef>
 #include <span>
 
 #include "wetpack/core/error.hpp"
@@ -70,11 +69,7 @@ BridgeReport bridge_report_within_step(FlowProblem& flow) {
   const std::span<const double> V = flow.within_water();
   if (V.size() < g.n_owned || e.psi.size() < g.n_owned || e.du.size() < g.n_owned)
     throw RunError("internal: bridge_report_within_step() without sample_within_step()");
-  r.S.resize(g.n_owned);
-  r.psi.assign(e.psi.begin(), e.psi.begin() + static_cast<std::ptrdiff_t>(g.n_owned));
-  r.du.assign(e.du.begin(), e.du.begin() + static_cast<std::ptrdiff_t>(g.n_owned));
-  for (std::size_t i = 0; i < g.n_owned; ++i)
-    r.S[i] = V[i] / g.void_volume[i];
+  flow.diagnostics().cell_fields_of(e, V, r.S, r.psi, r.du);
   fill_report(flow, e.bridges, r);
   return r;
 }

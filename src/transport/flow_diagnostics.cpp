@@ -42,9 +42,13 @@ void FlowDiagnostics::adopt(FlowEval& e, bool with_fluxes) {
 
 void FlowDiagnostics::cell_fields(std::vector<double>& S, std::vector<double>& psi,
                                   std::vector<double>& du) {
-  const FlowEval& e = committed();
+  cell_fields_of(committed(), state_->water_local(), S, psi, du);
+}
+
+void FlowDiagnostics::cell_fields_of(const FlowEval& e, std::span<const double> V,
+                                     std::vector<double>& S, std::vector<double>& psi,
+                                     std::vector<double>& du) const {
   const geometry::CellGraph& g = state_->graph();
-  const auto V = state_->water_local();
   S.resize(g.n_owned);
   psi.resize(g.n_owned);
   du.resize(g.n_owned);

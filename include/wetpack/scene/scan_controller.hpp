@@ -78,8 +78,11 @@ double loop_area(const Loop& loop);
 /// The loop change: max |ψ̄_a − ψ̄_b| over both branches at matched S_r, relative to loop a's ψ̄
 /// range (what -scan_loop_tol compares; the loop error of loop_error.hpp is the RMS measure).
 double loop_change(const Loop& a, const Loop& b);
-/// Both branches of a and b cover the same S_r ranges (a curve's loop holds the rows' whole).
-bool same_ranges(const Loop& a, const Loop& b);
+/// The loop of `curve` (a run's steps and the points inside them) of `rows`' cycle when it
+/// holds `rows` whole (both branches, each over the same S_r range as in `rows`: not so for a
+/// loop before a restart, where the curve starts), else `rows`; `from_curve` says which. What
+/// -scan_loop_tol and summary.json's loop read.
+Loop curve_loop_or(const Loop& rows, const std::vector<StepRecord>* curve, bool& from_curve);
 
 class ScanController {
 public:
@@ -165,9 +168,6 @@ private:
   std::vector<StepRecord> curve_records_;
   std::vector<double> stages_;
   std::vector<LoopComparison> loop_comparisons_;
-  /// Loop `cycle` from the curve when it holds the rows' loop whole (the same S_r ranges on
-  /// both branches: not so for a loop before a restart), else from the rows; `curve` says which.
-  Loop loop_of(int cycle, bool& curve) const;
   StageHook on_stage_;
   /// The stages S_r passes in the solved step `trial` from the committed state `s`
   /// (set_stage_hook).

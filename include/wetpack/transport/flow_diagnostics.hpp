@@ -38,6 +38,10 @@ public:
   SampleState sample_of(const FlowEval& e, std::span<const double> V, bool fluxes) const;
   /// Per-owned-cell saturation, suction ψ_i and air pressure Δu_i at the committed state.
   void cell_fields(std::vector<double>& S, std::vector<double>& psi, std::vector<double>& du);
+  /// The same of the water V (owned + ghost values) with its evaluation `e` (a state inside a
+  /// step: FlowProblem::within_water, within_eval). Local: no communication.
+  void cell_fields_of(const FlowEval& e, std::span<const double> V, std::vector<double>& S,
+                      std::vector<double>& psi, std::vector<double>& du) const;
   /// Bridge evaluation at the committed state (per face of owned cells; collective on first use).
   const BridgeEval& committed_bridges() { return committed().bridges; }
   /// Totals of the state's bridge statistics over all ranks (collective).
