@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """Stage profiles against a reference (README "Stage files inside the steps").
 
-Usage: stage_profiles.py REF RUN [RUN ...] [--csv OUT.csv]
+Usage: stage_profiles.py REF RUN [RUN ...] [--csv OUT.csv] [--max-rms X]
 
 For every stage of RUN/stages/index.csv that REF also has (same label), the RMS and the largest
 difference over the cells of S_i between RUN/stages/cells_<label>.csv and REF's, row by row
 (the two runs must be of the same packing at the same rank count: the rows are the same cells,
 checked by their z). Prints one line per stage with the S_r the run's stage holds, and the mean
-RMS per run; with --csv also writes run,label,Sr,rms_S,max_S. Errors print one line naming the
-file and exit with status 2.
+RMS per run; with --csv also writes run,label,Sr,rms_S,max_S. With --max-rms X the exit status
+is 1 when a stage's RMS exceeds X or a run has no stage in common with REF. Errors print one
+line naming the file and exit with status 2.
 """
 import argparse
 import csv
@@ -67,7 +68,9 @@ def main(argv=None):
     p.add_argument("ref")
     p.add_argument("runs", nargs="+")
     p.add_argument("--csv", default="")
+    p.add_argument("--max-rms", type=float, default=None)
     args = p.parse_args(argv)
+    failed = False
     try:
         table = []
         for run in args.runs:
@@ -80,6 +83,11 @@ def main(argv=None):
                 print("  mean RMS over %d stages %.4f" % (len(rows), sum(r[2] for r in rows) / len(rows)))
             else:
                 print("  no stage in common with the reference")
+                failed = args.max_rms is not None
+            for label, _, rms, _ in rows:
+                if args.max_rms is not None and not rms <= args.max_rms:
+                    print("  FAIL: stage %s RMS %.4g above %g" % (label, rms, args.max_rms))
+                    failed = True
         if args.csv:
             with open(args.csv, "w", newline="") as f:
                 w = csv.writer(f)
@@ -88,7 +96,7 @@ def main(argv=None):
     except StageError as exc:
         print(f"stage_profiles: error: {exc}", file=sys.stderr)
         return 2
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

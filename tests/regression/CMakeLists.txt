@@ -213,10 +213,11 @@ add_test(NAME stages_check
           0.01 wetting_c0_S0.70,drainage_c1_S0.50,wetting_c1_S0.50 --ranks ${RD}/curve_np2)
 set_tests_properties(stages_check PROPERTIES
                      FIXTURES_REQUIRED "curve_reference;curve_np1;curve_np2")
-# The same comparison by the benchmark script (benchmarks/study/stage_profiles.py), its CSV.
+# The same comparison by the benchmark script (benchmarks/study/stage_profiles.py), its CSV:
+# the reference against itself (RMS 0) and the long-step run, each stage within 0.01.
 add_test(NAME bench_stage_profiles
   COMMAND ${PY} ${CMAKE_SOURCE_DIR}/benchmarks/study/stage_profiles.py ${RD}/curve_reference
-          ${RD}/curve_np1 --csv ${RD}/stage_profiles.csv)
+          ${RD}/curve_reference ${RD}/curve_np1 --max-rms 0.01 --csv ${RD}/stage_profiles.csv)
 set_tests_properties(bench_stage_profiles PROPERTIES FIXTURES_REQUIRED "curve_reference;curve_np1"
                      LABELS bench)
 # -scan_loop_tol on the curve (README "Loop change"): the 500-grain column, window 0.3-0.7,
