@@ -86,7 +86,7 @@ wetpack_layer(parallel LINK wetpack_core_petsc wetpack_geometry)
 wetpack_layer(dem LINK wetpack_core_petsc wetpack_geometry wetpack_parallel)
 # The DEM force loop: sqrt of a non-negative number needs no errno check (results unchanged).
 set_source_files_properties(${CMAKE_SOURCE_DIR}/src/dem/dem_solver.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-wetpack_layer(transport LINK wetpack_core_petsc wetpack_geometry wetpack_water)
+wetpack_layer(transport LINK wetpack_core_petsc wetpack_geometry wetpack_water wetpack_parallel)
 wetpack_layer(mech LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpack_parallel
   wetpack_dem wetpack_transport)
 wetpack_layer(io LINK wetpack_core_petsc ${HDF5_C_LIBRARIES})

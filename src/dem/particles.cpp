@@ -103,6 +103,7 @@ void Particles::unpack_owned(std::span<const char> bytes) {
       r = get<ContactRoll>(bytes, pos);
   }
   n_owned = size();
+  ghost_home_z.clear();
 }
 
 void Particles::sort_owned_by_id() {
@@ -131,7 +132,10 @@ void Particles::pack_ghost(std::size_t i, std::vector<double>& out) const {
 }
 
 void Particles::append_ghost(std::int64_t gid, const double* r, double z_shift) {
+  if (ghost_home_z.size() != n_ghost())
+    ghost_home_z.resize(n_ghost());
   push_back(gid, {r[0], r[1], r[2] + z_shift}, {r[3], r[4], r[5]}, {r[6], r[7], r[8]}, r[9], r[10]);
+  ghost_home_z.push_back(r[2]);
 }
 
 void Particles::pack_motion(std::size_t i, std::vector<double>& out) const {
@@ -141,6 +145,8 @@ void Particles::pack_motion(std::size_t i, std::vector<double>& out) const {
 
 void Particles::unpack_motion(std::size_t i, const double* r, double z_shift) {
   x[i] = {r[0], r[1], r[2] + z_shift};
+  if (i >= n_owned && i - n_owned < ghost_home_z.size())
+    ghost_home_z[i - n_owned] = r[2];
   v[i] = {r[3], r[4], r[5]};
   omega[i] = {r[6], r[7], r[8]};
 }

@@ -111,6 +111,10 @@ struct Bins {
 /// same box is filled only for a cell with two images of one grain within its search radius.
 struct Placed {
   std::vector<Vec3> pos, wrapped;
+  /// z of entry k's image relative to `wrapped` (a multiple of Lz; 0 for owned grains), so that
+  /// a face vector is (wrapped_j − wrapped_k) + image_z_j: the two faces of a pair across the z
+  /// cut then are exact negations, as those of every other pair (rank-independent bridges).
+  std::vector<double> image_z;
   Bins bins;
   double r_max = 0.0; // over all ranks
   double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
@@ -136,6 +140,14 @@ struct Placed {
     return false;
   }
 };
+
+/// The face vector from owned grain k to grain j: minimum image along x and y, j's image
+/// offset along z. Exactly the negation of the vector from j to k on j's owner.
+Vec3 face_vector(const Placed& placed, const Box& box, int k, int j) {
+  Vec3 d = box.minimum_image(placed.wrapped[j] - placed.wrapped[k], true, true, false);
+  d.z += placed.image_z[j];
+  return d;
+}
 
 Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
                     const Subdomain& extent) {
@@ -163,13 +175,22 @@ Placed place_grains(MPI_Comm comm, const GrainView& grains, const Box& box,
   }
   out.pos.resize(n_all);
   out.wrapped.resize(n_all);
+  out.image_z.assign(n_all, 0.0);
+  const bool homes = grains.ghost_home_z.size() == n_all - n_owned;
+  const double lz = box.length.z;
   for (std::size_t k = 0; k < n_all; ++k) {
     Vec3 p = grains.x[k];
     p.x -= box.length.x * std::floor(p.x / box.length.x);
     p.y -= box.length.y * std::floor(p.y / box.length.y);
     if (k < n_owned)
-      p.z -= box.length.z * std::floor(p.z / box.length.z);
+      p.z -= lz * std::floor(p.z / lz);
     out.wrapped[k] = p;
+    if (k >= n_owned && homes) {
+      // The owner's wrapped z, computed as the owner computes it, and the image's offset.
+      const double home = grains.ghost_home_z[k - n_owned];
+      out.wrapped[k].z = home - lz * std::floor(home / lz);
+      out.image_z[k] = lz * std::nearbyint((p.z - out.wrapped[k].z) / lz);
+    }
     for (int d = 0; d < 2; ++d)
       if (extent.split[d] && k >= n_owned) {
         const double start = extent.lo[d] - extent.halo;
@@ -260,7 +281,7 @@ std::vector<std::vector<Face>> compute_cells(MPI_Comm comm, const GrainView& gra
       placed.bins.near(x, radius, [&](int j) {
         if (j == k)
           return;
-        const Vec3 d = box.minimum_image(placed.wrapped[j] - placed.wrapped[k], true, true, false);
+        const Vec3 d = face_vector(placed, box, k, j);
         const double d2 = d.x * d.x + d.y * d.y + d.z * d.z;
         if (d2 > radius * radius)
           return;
@@ -394,7 +415,7 @@ void build_faces(MPI_Comm comm, const GrainView& grains, const Box& box, const P
       } else {
         c = it->second;
       }
-      Vec3 d = box.minimum_image(placed.wrapped[p] - placed.wrapped[i], true, true, false);
+      const Vec3 d = face_vector(placed, box, static_cast<int>(i), p);
       const double ell = norm(d);
       g.face_cell.push_back(c);
       g.face_area.push_back(faces[i][f].area);

@@ -15,6 +15,7 @@
 #include "wetpack/io/checkpoint.hpp"
 #include "wetpack/mech/overfill.hpp"
 #include "wetpack/mech/owner_rows.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::scene {
 
@@ -30,10 +31,10 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
     sums_ = coupling_->stress_sums();
     keep_cell_terms();
   }
-  double solid = 0.0;
+  std::vector<double> solid(p.n_owned);
   for (std::size_t i = 0; i < p.n_owned; ++i)
-    solid += sphere_volume(p.radius[i]);
-  MPI_Allreduce(&solid, &solid_volume_, 1, MPI_DOUBLE, MPI_SUM, comm);
+    solid[i] = sphere_volume(p.radius[i]);
+  solid_volume_ = parallel::reproducible_sum(comm, solid); // the same bits on any rank count
   if (mech.mode == mech::MechMode::Frozen) {
     // Nothing more is computed: the grains as they were, the DEM (its list) freed, no
     // per-grain displacement tracking.
@@ -162,7 +163,11 @@ void MechanicsRun::move_faces_with_grains(transport::FlowProblem& flow) {
       const auto b = gj == g.gid[i] ? at.end() : at.find(gj);
       if (b == at.end()) // beyond the DEM's halo (no bridge reaches it), or its own image
         continue;
-      const Vec3 d = box.minimum_image(p.x[b->second] - p.x[a->second]);
+      // From the home positions (a ghost's z before its image shift): the two faces of a pair
+      // across the z cut are then exact negations, as on one rank.
+      const std::size_t ka = a->second, kb = b->second;
+      const Vec3 d = box.minimum_image(Vec3{p.x[kb].x, p.x[kb].y, p.home_z(kb)} -
+                                       Vec3{p.x[ka].x, p.x[ka].y, p.home_z(ka)});
       const double len = std::sqrt(dot(d, d));
       g.face_distance[f] = len;
       g.face_normal[f] = (1.0 / len) * d;

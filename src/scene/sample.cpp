@@ -670,18 +670,21 @@ void Sample::tessellate() {
   graph_ = std::move(graph);
   const geometry::CellGraph& g = *graph_;
 
-  double sums[5] = {0, 0, 0, 0, 0}; // V_cell, V_void, 4/3πR³, contacts, diameters
+  // V_cell, V_void, 4/3πR³, contacts, diameters per cell; reproducible sums (the mean diameter
+  // scales ψ̄ and the retessellation threshold: the same bits on every rank count).
+  std::vector<double> terms(5 * g.n_owned, 0.0);
   for (std::size_t i = 0; i < g.n_owned; ++i) {
-    sums[0] += g.volume[i];
-    sums[1] += g.void_volume[i];
-    sums[2] += sphere_volume(g.radius[i]);
-    sums[4] += 2.0 * g.radius[i];
+    double* t = terms.data() + 5 * i;
+    t[0] = g.volume[i];
+    t[1] = g.void_volume[i];
+    t[2] = sphere_volume(g.radius[i]);
+    t[4] = 2.0 * g.radius[i];
     for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f)
       if (g.face_distance[f] < g.radius[i] + g.radius[g.face_cell[f]])
-        sums[3] += 1;
+        t[3] += 1;
   }
   long long faces = static_cast<long long>(g.n_faces());
-  MPI_Allreduce(MPI_IN_PLACE, sums, 5, MPI_DOUBLE, MPI_SUM, comm_);
+  const std::vector<double> sums = parallel::reproducible_sums(comm_, terms, 5);
   MPI_Allreduce(MPI_IN_PLACE, &faces, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   summary_.n_grains = g.n_global;
   summary_.n_faces = faces / 2;

@@ -81,7 +81,9 @@ BridgeNetwork::BridgeNetwork(const geometry::CellGraph& graph, const water::Wate
 
 void BridgeNetwork::set_gap(std::size_t f) {
   const double ri = R_i_[f], rj = R_j_[f];
-  gap_[f] = graph_->face_distance[f] - ri - rj;
+  // ℓ − (R_i + R_j), not ℓ − R_i − R_j: the same bits from either grain's face, so a pair
+  // seen from two ranks has the gap a mirrored pair has on one.
+  gap_[f] = graph_->face_distance[f] - (ri + rj);
   soulie_[f] = water::soulie_constants(ri, rj, gap_[f], params_.gamma);
   if (params_.force_at_contact)
     soulie_[f].D = 0.0; // the authors' code: every bridge at its contact force

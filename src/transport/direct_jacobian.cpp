@@ -73,17 +73,20 @@ DirectJacobian::DirectJacobian(MPI_Comm comm, const geometry::CellGraph& graph,
 void DirectJacobian::face_pattern(const std::vector<std::uint8_t>& keep) {
   const geometry::CellGraph& graph = graph_;
   const std::size_t n = graph.n_owned;
-  // The face-graph pattern, rows in local cell order, columns sorted by global row.
+  // The face-graph pattern, rows in local cell order, columns sorted by grain id: the order
+  // G·D sums its terms in (assemble), which is then the same on every rank count (the global
+  // rows are numbered rank by rank).
   dptr_.assign(n + 1, 0);
   insert_ptr_.assign(n + 1, 0);
-  std::vector<std::pair<PetscInt, int>> cols, sorted; // (global row, local cell)
+  std::vector<std::pair<std::int64_t, int>> cols, sorted; // (grain id, local cell)
   std::vector<char> kept;
   const auto first_less = [](const auto& a, const auto& b) { return a.first < b.first; };
   for (std::size_t i = 0; i < n; ++i) {
-    cols.assign(1, {graph.row[i], static_cast<int>(i)});
+    cols.assign(1, {graph.gid[i], static_cast<int>(i)});
     kept.assign(1, 1);
     for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
-      cols.emplace_back(graph.row[graph.face_cell[f]], graph.face_cell[f]);
+      cols.emplace_back(graph.gid[static_cast<std::size_t>(graph.face_cell[f])],
+                        graph.face_cell[f]);
       kept.push_back(keep.empty() || keep[static_cast<std::size_t>(f)] ? 1 : 0);
     }
     sorted.clear();
@@ -359,7 +362,7 @@ void DirectJacobian::assemble(const FlowOperator& op, const BridgeNetwork& bridg
     const auto len = la + static_cast<std::size_t>(b_start_[i + 1] - b_start_[i]);
     PetscScalar* row = b ? row_.data() : a + a_start_[i];
     std::fill(row, row + len, 0.0);
-    // G·D: for each entry (i,j) of G in ascending column order, G_ij times D's row j.
+    // G·D: for each entry (i,j) of G in ascending grain-id order, G_ij times D's row j.
     const std::uint16_t* off = prod_off_.data() + prod_ptr_[i];
     for (int p = dptr_[i]; p < dptr_[i + 1]; ++p) {
       const double gij = gv_[static_cast<std::size_t>(p)];

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <utility>
 
+#include "wetpack/parallel/reproducible_sum.hpp"
 #include "wetpack/water/suction.hpp"
 
 namespace wetpack::transport {
@@ -68,25 +69,29 @@ SampleState FlowDiagnostics::sample_of(const FlowEval& e, std::span<const double
   const geometry::CellGraph& g = state_->graph();
   const BridgeNetwork& net = state_->bridges();
   SampleState s;
-  double sums[4] = {0, 0, 0, 0}; // water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B)
+  // Sums of water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B), reproducible (rank-independent bits):
+  // cell rows (V, 0, Δu V_cell, Q + B), then face rows (0, s F ℓ, 0, 0).
+  std::vector<double>& terms = sum_terms_;
+  terms.assign(4 * (g.n_owned + net.active_faces().size()), 0.0);
   long long bridges = 0;
   double max_S = 0.0, min_S = 1.0;
   for (std::size_t i = 0; i < g.n_owned; ++i) {
-    sums[0] += V[i];
-    sums[2] += e.du[i] * g.volume[i];
+    terms[4 * i] = V[i];
+    terms[4 * i + 2] = e.du[i] * g.volume[i];
     if (fluxes)
-      sums[3] += e.flux[i];
+      terms[4 * i + 3] = e.flux[i];
     const double Si = V[i] / g.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
   }
   // Σ s F ℓ over the active faces in face order (cell by cell), the bridges counted once.
+  std::size_t row = g.n_owned;
   for (const int f : net.active_faces())
-    sums[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
+    terms[4 * row++ + 1] = net.share(f) * e.bridges.F[f] * g.face_distance[f];
   for (const int f : net.counted_faces())
     if (g.gid[net.owner(f)] != g.gid[g.face_cell[f]]) // counted_faces holds gid_i <= gid_j
       ++bridges;
-  MPI_Allreduce(MPI_IN_PLACE, sums, 4, MPI_DOUBLE, MPI_SUM, comm_);
+  const std::vector<double> sums = parallel::reproducible_sums(comm_, terms, 4);
   MPI_Allreduce(MPI_IN_PLACE, &bridges, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &max_S, 1, MPI_DOUBLE, MPI_MAX, comm_);
   MPI_Allreduce(MPI_IN_PLACE, &min_S, 1, MPI_DOUBLE, MPI_MIN, comm_);

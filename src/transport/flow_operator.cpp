@@ -7,6 +7,7 @@
 
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
 #include "wetpack/water/bridge_rules.hpp"
 #include "wetpack/water/entrapped_air.hpp"
 #include "wetpack/water/suction.hpp"
@@ -100,12 +101,14 @@ FlowOperator::FlowOperator(MPI_Comm comm, const geometry::CellGraph& graph,
     : comm_(comm), graph_(graph), water_(water), params_(params), faces_(graph),
       internal_(graph, faces_, params.K0, params.rho_g, params.limits) {
   stage_bridges_ = log_stage("Bridges");
-  double totals[2] = {0.0, 0.0};
+  // Reproducible sums: the homogeneous source reads the void total, so its bits must not
+  // depend on the rank count.
+  std::vector<double> terms(2 * graph.n_owned);
   for (std::size_t i = 0; i < graph.n_owned; ++i) {
-    totals[0] += graph.void_volume[i];
-    totals[1] += graph.volume[i];
+    terms[2 * i] = graph.void_volume[i];
+    terms[2 * i + 1] = graph.volume[i];
   }
-  MPI_Allreduce(MPI_IN_PLACE, totals, 2, MPI_DOUBLE, MPI_SUM, comm);
+  const std::vector<double> totals = parallel::reproducible_sums(comm, terms, 2);
   void_total_ = totals[0];
   cell_total_ = totals[1];
   const PetscInt n = static_cast<PetscInt>(graph.n_owned);

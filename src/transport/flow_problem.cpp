@@ -14,6 +14,8 @@
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
+#include "wetpack/transport/grain_ordering.hpp"
 #include "wetpack/transport/residual_terms.hpp"
 
 namespace wetpack::transport {
@@ -69,6 +71,8 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   static const PetscLogEvent ev_pattern = term_event("WpSetupPattern");
   static const PetscLogEvent ev_assembly = term_event("WpSetupAssembly");
   graph_ = &graph;
+  if (params_.reproducible)
+    set_grain_ordering_rows(comm_, graph);
   {
     EventScope e(ev_operator);
     op_ = std::make_unique<FlowOperator>(comm_, graph, water_, params_);
@@ -219,6 +223,7 @@ NonlinearSolver::Setup FlowProblem::solver_setup() {
   s.precheck = [this](Vec X, Vec Y) { return precheck(X, Y); };
   s.pc_reuse = params_.pc_reuse;
   s.preconditioning = P_.get();
+  s.reproducible = params_.reproducible;
   return s;
 }
 
@@ -408,12 +413,13 @@ void FlowProblem::set_discretisation(double dt) {
   V_start_.assign(V.begin(), V.begin() + static_cast<long>(graph_->n_owned));
   const PetscScalar* d = nullptr;
   WP_PETSC(VecGetArrayRead(state_->predictor_change(), &d));
+  std::vector<double> shifts(graph_->n_owned);
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
-    V_start_[i] += shift_c_ * d[i];
-    shift_total_ += shift_c_ * d[i];
+    shifts[i] = shift_c_ * d[i];
+    V_start_[i] += shifts[i];
   }
   WP_PETSC(VecRestoreArrayRead(state_->predictor_change(), &d));
-  MPI_Allreduce(MPI_IN_PLACE, &shift_total_, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  shift_total_ += parallel::reproducible_sum(comm_, shifts); // rank-independent bits
 }
 
 void FlowProblem::predict(double dt) {
@@ -459,14 +465,14 @@ bool FlowProblem::evaluate_trial() {
 
 void FlowProblem::trial_balance(StepResult& res, const FlowEval& e, bool explicit_step) {
   const auto V_old = state_->water_local();
-  double inflow = 0.0, max_dS = 0.0;
+  double max_dS = 0.0;
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
-    inflow += e.flux[i];
     const double dV =
         explicit_step ? dt_ * std::abs(e.flux[i]) : std::abs(trial_.water_local[i] - V_old[i]);
     max_dS = std::max(max_dS, dV / graph_->void_volume[i]);
   }
-  MPI_Allreduce(MPI_IN_PLACE, &inflow, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  const double inflow = parallel::reproducible_sum(
+      comm_, std::span<const double>(e.flux.data(), graph_->n_owned)); // rank-independent bits
   MPI_Allreduce(MPI_IN_PLACE, &max_dS, 1, MPI_DOUBLE, MPI_MAX, comm_);
   trial_.inflow = explicit_step ? dt_ * inflow : beta_ * dt_ * inflow + shift_total_;
   res.boundary_in = trial_.inflow;

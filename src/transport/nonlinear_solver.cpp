@@ -2,10 +2,12 @@
 #include "wetpack/transport/nonlinear_solver.hpp"
 
 #include <algorithm>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include "wetpack/core/petsc_error.hpp"
+#include "wetpack/transport/grain_ordering.hpp"
 
 namespace wetpack::transport {
 
@@ -66,6 +68,26 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
   // Options override the default line search (one residual evaluation per Newton iteration).
   WP_PETSC(SNESGetLineSearch(snes_, &ls));
   WP_PETSC(SNESLineSearchSetType(ls, default_line_search));
+  if (setup.reproducible) {
+    // Defaults that options override: a direct solve of the gathered system on every rank, in
+    // grain-id order, so the factors and each solve are the same bits at any rank count.
+    register_grain_ordering();
+    KSP k = nullptr;
+    PC pc = nullptr;
+    WP_PETSC(SNESGetKSP(snes_, &k));
+    WP_PETSC(KSPSetType(k, KSPPREONLY));
+    WP_PETSC(KSPGetPC(k, &pc));
+    WP_PETSC(PCSetType(pc, PCREDUNDANT));
+    for (const auto& [name, value] :
+         {std::pair<std::string, std::string>{"redundant_pc_type", "lu"},
+          {"redundant_pc_factor_mat_ordering_type", grain_ordering_name}}) {
+      const std::string key = "-" + setup.prefix + name;
+      PetscBool set = PETSC_FALSE;
+      WP_PETSC(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set));
+      if (set == PETSC_FALSE)
+        WP_PETSC(PetscOptionsSetValue(nullptr, key.c_str(), value.c_str()));
+    }
+  }
   WP_PETSC(SNESSetFromOptions(snes_));
   // A direct solve (-flow_ksp_type preonly: one application of the factors) always reports
   // one iteration, so the reuse policy would keep the first factors for the whole step: the

@@ -8,6 +8,7 @@
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
 #include "wetpack/core/rendezvous.hpp"
+#include "wetpack/parallel/reproducible_sum.hpp"
 
 namespace wetpack::transport {
 namespace {
@@ -140,11 +141,7 @@ std::vector<DirectedBridge> surviving_bridges(const TransportState& state,
 }
 
 double total_water(MPI_Comm comm, const TransportState& state) {
-  double sum = 0.0;
-  for (double v : state.water)
-    sum += v;
-  MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_DOUBLE, MPI_SUM, comm);
-  return sum;
+  return parallel::reproducible_sum(comm, state.water); // rank-independent bits
 }
 
 } // namespace wetpack::transport

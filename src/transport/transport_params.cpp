@@ -130,6 +130,11 @@ TransportParams read_transport_params(OptionReader& opts) {
       "transport_unknown", vi ? "volume" : d.primary, {"volume", "air"},
       "unknown of the implicit solve per cell: the water volume, or above S_rc a variable "
       "linear in the entrapped-air pressure (air; volume with -transport_bounds vi)");
+  p.reproducible = opts.flag(
+      "transport_reproducible", d.reproducible,
+      "the same numbers bit for bit on any rank count: every Newton step solved by a direct "
+      "solve of the whole system on each rank (-flow_ksp_type preonly -flow_pc_type redundant, "
+      "LU in grain-id order); for checking results across rank counts, not for large samples");
   read_flux_limits(opts, p.limits);
   if (!(p.K0 > 0.0))
     throw InputError("option -transport_K0 must be positive");
@@ -164,6 +169,15 @@ TransportParams read_transport_params(OptionReader& opts) {
                      " (the VI bounds are on the water volume; use -transport_unknown volume)");
   if (p.max_retries < 0)
     throw InputError("option -dt_max_retries must be non-negative");
+  if (p.reproducible && p.jacobian == "product")
+    throw InputError("option -transport_reproducible: not with -transport_jacobian product (the "
+                     "product sums in global row order, which depends on the rank count; use "
+                     "direct or auto)");
+  if (p.reproducible && vi)
+    throw InputError(std::string("option -transport_reproducible: not with ") +
+                     (vi_type ? "-flow_snes_type " + std::string(snes_type)
+                              : std::string("-transport_bounds vi")) +
+                     " (the VI solver's reduced systems have no grain-id ordering)");
   return p;
 }
 

@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <map>
 #include <random>
 #include <tuple>
@@ -251,4 +253,25 @@ TEST_CASE("Reproducible sum is the same for any split of the terms over ranks",
       parallel::reproducible_sums(MPI_COMM_WORLD, std::vector<double>{1.0, 0.0}, 2);
   CHECK(two[0] == static_cast<double>(size));
   CHECK(two[1] == 0.0);
+  // Terms on a grid of 2^-40 (exact in the fixed point): the sum is the exact sum rounded once,
+  // at any split and any number of terms; a plain double sum of the same terms is not.
+  std::vector<double> grid, grid_mine;
+  std::int64_t exact = 0;
+  for (std::int64_t k = 0; k < 20000; ++k) {
+    const std::int64_t m = (k * 2654435761LL) % (std::int64_t{1} << 46) - (std::int64_t{1} << 45);
+    exact += m;
+    grid.push_back(std::ldexp(static_cast<double>(m), -40));
+    if (k % size == rank)
+      grid_mine.push_back(grid.back());
+  }
+  const double want = std::ldexp(static_cast<double>(exact), -40);
+  CHECK(parallel::reproducible_sum(MPI_COMM_WORLD, grid_mine) == want);
+  CHECK(parallel::reproducible_sum(MPI_COMM_SELF, grid) == want);
+  double plain = 0.0;
+  for (double g : grid)
+    plain += g;
+  CHECK(plain != want); // the case is one a plain sum gets wrong
+  // A non-finite term gives a non-finite sum (no fixed point for it).
+  const std::vector<double> bad{1.0, std::numeric_limits<double>::infinity()};
+  CHECK(std::isinf(parallel::reproducible_sum(MPI_COMM_SELF, bad)));
 }

@@ -19,13 +19,14 @@
     check_mechanics.py restart RUN RESTARTED_RUN
         a coupled run continued from one of RUN's snapshots: every row of the continuation,
         every column, equal (as text, i.e. bit for bit) to RUN's row of the same time.
-    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE]
+    check_mechanics.py ranks RUN OTHER_RUN PSI_TOL POS_TOL [--positions H5_DESCRIBE] [--bitwise]
         two fixed-step runs at different rank counts: the same steps, psi_bar within PSI_TOL of
         the psi_bar range, p_eff within 10 PSI_TOL relative, max_displacement within POS_TOL d;
         with --positions also every grain's DEM position (/mech/position of the last snapshot,
         matched by grain id, minimum image) within POS_TOL d (read with wetpack_h5_describe); the
         largest differences of the skeleton (/mech/skeleton: >= 4 contacts at the start) and of
-        the other grains are printed apart.
+        the other grains are printed apart. With --bitwise also every row of retention.csv equal
+        as text (the same bits; -transport_reproducible runs).
 Prints what it compared; exits 1 on a failure."""
 import csv
 import glob
@@ -42,6 +43,12 @@ def rows(run):
     with open(os.path.join(run, "retention.csv")) as f:
         return [{k: (v if k == "phase" else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(l for l in f if not l.startswith("#"))]
+
+
+def text_rows(run):
+    """retention.csv's rows as text (for comparisons bit for bit)."""
+    with open(os.path.join(run, "retention.csv")) as f:
+        return list(csv.DictReader(l for l in f if not l.startswith("#")))
 
 
 def last_positions(helper, run):
@@ -153,10 +160,7 @@ def main(argv):
         if tie > 1e-12:
             failures.append(f"volumetric strain and porosity disagree by {tie:.3g}")
     elif mode == "restart":
-        with open(os.path.join(argv[2], "retention.csv")) as f:
-            ra = list(csv.DictReader(l for l in f if not l.startswith("#")))
-        with open(os.path.join(argv[3], "retention.csv")) as f:
-            rb = list(csv.DictReader(l for l in f if not l.startswith("#")))
+        ra, rb = text_rows(argv[2]), text_rows(argv[3])
         start = [k for k, r in enumerate(ra) if r["time"] == rb[0]["time"]]
         if not start:
             failures.append("the continuation starts at a time the run never had")
@@ -192,6 +196,13 @@ def main(argv):
               f"relative, max_displacement {d_x:.3g} d")
         if d_t > 1e-9 or d_psi > psi_tol or d_p > 10 * psi_tol or d_x > pos_tol:
             failures.append("the rank counts disagree beyond the tolerances")
+        if "--bitwise" in argv:
+            ta, tb = text_rows(argv[2]), text_rows(argv[3])
+            differing = [k for k in ta[0] if any(r[k] != s[k] for r, s in zip(ta, tb))] if ta and tb else []
+            print(f"bitwise: {len(ta)} and {len(tb)} rows, columns that differ in any bit: "
+                  f"{', '.join(differing) if differing else 'none'}")
+            if len(ta) != len(tb) or differing:
+                failures.append("the runs are not the same bit for bit")
         if "--positions" in argv:
             helper = argv[argv.index("--positions") + 1]
             xa, box, skeleton = last_positions(helper, argv[2])

@@ -5,14 +5,14 @@
 #                            (mech_frozen_be; measured 0.023 %; 0.11 % before the settling
 #                            formed the initial bridges anew), the skeleton barely moving
 #   mech_ranks_np1|np2|np3   fixed-step homogeneous quasistatic wetting (0.5 to 0.55) at 1, 2
-#                            and 3 ranks: psi_bar within 1e-6 of its range and p_eff within 1e-5
-#                            relative (measured at 2/3 ranks 1.6e-10/1.8e-10 and 4.2e-9/2.8e-8),
-#                            the largest displacement and every grain's position in the last
-#                            snapshot within 5e-6 d (measured 3.4e-8/4.7e-8 d and 2.2e-8/9.8e-8
-#                            d, with the tessellation the same bit for bit at every rank count;
-#                            9.2e-8/9.4e-8 d before it was; 2.8e-5 d with the kinetic-energy
-#                            rest test alone; the issue's 1e-8 d is not met: README
-#                            "Coupled mechanics", Known limitations)
+#                            and 3 ranks with -transport_reproducible: the issue's psi_bar
+#                            within 1e-6 of its range and every grain's position within 1e-8 d,
+#                            and beyond that every row of retention.csv the same bit for bit
+#                            (measured: identical at 2 and 3 ranks)
+#   mech_ranks_default_*     the same at 1 and 2 ranks with the default solver (GMRES and block
+#                            Jacobi ILU, rank-numbered): within 1e-6 of the psi_bar range and
+#                            5e-6 d (measured 2.0e-10 and 3.2e-9 d at 2 ranks, 9.5e-8 d at 3:
+#                            README "Where the rank dependence comes from")
 # A continuation of a coupled run (fixture BASE_FIXTURE, output ${RD}/BASE_DIR) from its snapshot
 # SNAPSHOT with the run's arguments ARGN (NAME_run), and the check that every row of it repeats
 # the run's bit for bit (NAME_check, check_mechanics.py restart).
@@ -69,31 +69,33 @@ set_tests_properties(mech_quasistatic_bdf2_check PROPERTIES FIXTURES_REQUIRED "m
 mech_restart_case(mech_quasistatic_bdf2_restart mech_quasistatic_bdf2 mech_quasistatic_bdf2 state_0003.h5
   ${SMALL} -scan_s_min 0.4 -scan_s_max 0.6 -scan_cycles 1 -output_plots 0 -mech_mode quasistatic
   -transport_time_scheme bdf2)
-foreach(np 1 2)
+set(MECH_RANKS ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0
+    -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic -output_snapshot_every 10)
+foreach(np 1 2 3)
   add_test(NAME mech_ranks_np${np}
-    COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
-            -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
-            -mech_mode quasistatic -output_snapshot_every 10 -output_dir ${RD}/mech_ranks_np${np})
+    COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${MECH_RANKS} -transport_reproducible
+            -output_dir ${RD}/mech_ranks_np${np})
   set_tests_properties(mech_ranks_np${np} PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_ranks_np${np}
                        ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np})
 endforeach()
-add_test(NAME mech_ranks_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np2 1e-6 5e-6
-          --positions $<TARGET_FILE:wetpack_h5_describe>)
-set_tests_properties(mech_ranks_compare PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np2"
-                     ENVIRONMENT "${WETPACK_MPI_ENV}")
-# The same at 3 ranks.
-add_test(NAME mech_ranks_np3
-  COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 3 ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
-          -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
-          -mech_mode quasistatic -output_dir ${RD}/mech_ranks_np3)
-set_tests_properties(mech_ranks_np3 PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP mech_ranks_np3
-                     ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 3)
-add_test(NAME mech_ranks_compare_np3
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np3 1e-6 5e-6
-          --positions $<TARGET_FILE:wetpack_h5_describe>)
-set_tests_properties(mech_ranks_compare_np3 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np3"
-                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+foreach(np 2 3)
+  add_test(NAME mech_ranks_compare_np${np}
+    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_np1 ${RD}/mech_ranks_np${np}
+            1e-6 1e-8 --positions $<TARGET_FILE:wetpack_h5_describe> --bitwise)
+  set_tests_properties(mech_ranks_compare_np${np} PROPERTIES FIXTURES_REQUIRED "mech_ranks_np1;mech_ranks_np${np}"
+                       ENVIRONMENT "${WETPACK_MPI_ENV}")
+endforeach()
+foreach(np 1 2)
+  add_test(NAME mech_ranks_default_np${np}
+    COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${MECH_RANKS} -output_dir ${RD}/mech_ranks_default_np${np})
+  set_tests_properties(mech_ranks_default_np${np} PROPERTIES FIXTURES_REQUIRED packing
+                       FIXTURES_SETUP mech_ranks_default_np${np} ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np})
+endforeach()
+add_test(NAME mech_ranks_default_compare
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_ranks_default_np1
+          ${RD}/mech_ranks_default_np2 1e-6 5e-6 --positions $<TARGET_FILE:wetpack_h5_describe>)
+set_tests_properties(mech_ranks_default_compare PROPERTIES
+                     FIXTURES_REQUIRED "mech_ranks_default_np1;mech_ranks_default_np2" ENVIRONMENT "${WETPACK_MPI_ENV}")
 
 # A stress-controlled box (isotropic servo) on a short wetting, 0.5 to 0.55: p_net held at the
 # target on every step at rest, the box swelling, strain and porosity tied.
@@ -170,13 +172,11 @@ add_test(NAME mech_dynamic_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py quasistatic ${RD}/mech_dynamic ${RD}/mech_frozen_be 1e-3 2e-3)
 set_tests_properties(mech_dynamic_check PROPERTIES FIXTURES_REQUIRED "mech_dynamic;mech_frozen_be" LABELS slow)
 
-# Restart of a coupled run: mech_ranks_np1 (a snapshot every 10 steps) continued from its
-# second snapshot repeats the uninterrupted run bit for bit (every column).
+# Restart of a coupled run: mech_ranks_np1 (a snapshot every 10 steps, -transport_reproducible)
+# continued from its second snapshot repeats the uninterrupted run bit for bit (every column).
 add_test(NAME mech_restart_continue
-  COMMAND ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55
-          -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0 -mech_mode quasistatic
-          -output_snapshot_every 10 -initial_state ${RD}/mech_ranks_np1/snapshots/state_0001.h5
-          -output_dir ${RD}/mech_restart_b)
+  COMMAND ${WP} ${MECH_RANKS} -transport_reproducible
+          -initial_state ${RD}/mech_ranks_np1/snapshots/state_0001.h5 -output_dir ${RD}/mech_restart_b)
 set_tests_properties(mech_restart_continue PROPERTIES FIXTURES_REQUIRED mech_ranks_np1 FIXTURES_SETUP mech_restart_b
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME mech_restart_check
@@ -186,9 +186,7 @@ set_tests_properties(mech_restart_check PROPERTIES FIXTURES_REQUIRED "mech_ranks
 # /mech table and of the geometry file's positions and sends the rows to the grains' owners
 # (mech/owner_rows.hpp), so the continuation must still repeat the 2-rank run bit for bit.
 add_test(NAME mech_restart_continue_np2
-  COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 2 ${WP} ${SMALL} -load_mode homogeneous -load_rate 0.001
-          -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2 -dt_min 2 -dt_max 2 -output_plots 0
-          -mech_mode quasistatic -output_snapshot_every 10
+  COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} 2 ${WP} ${MECH_RANKS} -transport_reproducible
           -initial_state ${RD}/mech_ranks_np2/snapshots/state_0001.h5 -output_dir ${RD}/mech_restart_np2)
 set_tests_properties(mech_restart_continue_np2 PROPERTIES FIXTURES_REQUIRED mech_ranks_np2
                      FIXTURES_SETUP mech_restart_np2 ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS 2)
@@ -197,26 +195,14 @@ add_test(NAME mech_restart_check_np2
 set_tests_properties(mech_restart_check_np2 PROPERTIES FIXTURES_REQUIRED "mech_ranks_np2;mech_restart_np2")
 
 # The coupled mechanics on a rank grid split along x (the 3-D decomposition): a wide 400-grain
-# sample (8.7 x 8.7 x 4.4 diameters) at 1 rank and at 2 ranks cut 2x1x1. The DEM keeps its
-# owners between tessellations (DemSolver::set_keep_owners), so both runs re-tessellate at the
-# same steps: psi_bar within 1e-6 of its range, p_eff within 1e-5 relative. With the energy-only
-# rest test positions agreed to 1.1e-12 d; with the force-balance rest test the relaxations stop
-# at different checks (9725 against 9700 DEM steps: the hydraulic states differ at rounding, as
-# on the column) and the largest displacement differs by 6.8e-7 d on the merged main (9.4e-16 d
-# on the mechanics branch alone, by luck of which grain is largest), so the bound was 5e-6 d as
-# on the column, and every grain's final position is compared too. Since the transport's face
-# distances follow the grains between tessellations (MechanicsRun::move_faces_with_grains),
-# those position differences (4e-7 d after the settling, measured face by face) reach the
-# bridge forces and psi: psi_bar then differs by 2.5e-7 of its range (1.1e-10 before) and the
-# largest displacement by 6.1e-6 d (2.5e-6 d before), so the bound was 1e-5 d here. Since the
-# tessellation is the same bit for bit at every rank count (sixteenth session) psi_bar differs
-# by 3.3e-8 of its range, the largest displacement by 5.3e-8 d and the grains by at most
-# 1.4e-6 d, so the bound is 5e-6 d again. The issue's 1e-8 d is not met. The final positions also follow Newton's tolerance, amplified by the
-# relaxations: at the default tolerances grain 236 differs by 2.5e-6 d with the product-form
-# Jacobian on 2 ranks and by 1.17e-5 d with the direct assembly (24 Dec; J equal to rounding,
-# another rounding of the Newton iterates); with -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
-# by 8.3e-7 and 7.1e-7 d. So both runs solve to these tolerances (+0.05 s each), and what is
-# compared is the rank count, not where a Newton iteration happened to stop.
+# sample (8.7 x 8.7 x 4.4 diameters) at 1 rank and at 2 ranks cut 2x1x1, both with
+# -transport_reproducible: the issue's 1e-6 of the psi_bar range and 1e-8 d on every grain, and
+# every row the same bit for bit (measured: identical). The DEM keeps its owners between
+# tessellations (DemSolver::set_keep_owners), so both runs re-tessellate at the same steps.
+# History: with the default solver the relaxations stopped at different checks and the final
+# positions followed Newton's tolerance (grain 236: 1.17e-5 d at the default tolerances with the
+# direct assembly, 7.1e-7 d with -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13, which this case
+# used until the twentieth session; 1.17e-5 d again after that session's changes of rounding).
 set(WIDE -packing_n 400 -packing_aspect 2,2,1 -packing_cache_dir ${RD}/packings -quiet -overwrite)
 add_test(NAME mech_grid_packing COMMAND ${WP} -run dry ${WIDE} -output_dir ${RD}/mech_grid_dry)
 set_tests_properties(mech_grid_packing PROPERTIES FIXTURES_SETUP mech_grid_packing
@@ -231,15 +217,14 @@ foreach(np 1 2)
     COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${WIDE} -load_mode homogeneous
             -load_rate 0.001 -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -dt_initial 2
             -dt_min 2 -dt_max 2 -scan_max_time 20 -output_plots 0 -mech_mode quasistatic
-            -flow_snes_rtol 1e-12 -flow_ksp_rtol 1e-13
-            -decomp_grid ${grid} -output_dir ${RD}/mech_grid_np${np})
+            -transport_reproducible -decomp_grid ${grid} -output_dir ${RD}/mech_grid_np${np})
   set_tests_properties(mech_grid_np${np} PROPERTIES FIXTURES_REQUIRED mech_grid_packing
                        FIXTURES_SETUP mech_grid_np${np} ENVIRONMENT "${WETPACK_MPI_ENV}"
                        PROCESSORS ${np})
 endforeach()
 add_test(NAME mech_grid_compare
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 5e-6
-          --positions $<TARGET_FILE:wetpack_h5_describe>)
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/mech_grid_np1 ${RD}/mech_grid_np2 1e-6 1e-8
+          --positions $<TARGET_FILE:wetpack_h5_describe> --bitwise)
 set_tests_properties(mech_grid_compare PROPERTIES FIXTURES_REQUIRED "mech_grid_np1;mech_grid_np2")
 
 # Snapshots of a re-tessellating coupled run (issue 11, item 3; -mech_retess_fraction 1e-5

@@ -51,6 +51,9 @@ struct Particles final : parallel::GrainRecords {
   std::vector<std::vector<ContactSpring>> springs; ///< per owned grain, sorted by other_id
   std::vector<std::vector<GrainBond>> bonds;       ///< per owned grain, sorted by other_id
   std::vector<std::vector<ContactRoll>> rolls;     ///< per owned grain, sorted by other_id
+  /// Per ghost (entry n_owned + g at g): its owner's z before the image shift (the owner's
+  /// x.z bit for bit; a shifted z minus the shift need not give it back).
+  std::vector<double> ghost_home_z;
   std::size_t n_owned = 0;
 
   std::size_t size() const { return id.size(); }
@@ -73,6 +76,7 @@ struct Particles final : parallel::GrainRecords {
     springs.shrink_to_fit();
     bonds.shrink_to_fit();
     rolls.shrink_to_fit();
+    ghost_home_z.shrink_to_fit();
   }
 
   /// Resizes every per-grain array to n entries (new entries default-initialised).
@@ -88,6 +92,7 @@ struct Particles final : parallel::GrainRecords {
     springs.resize(n);
     bonds.resize(n);
     rolls.resize(n);
+    ghost_home_z.resize(n > n_owned ? n - n_owned : 0);
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
@@ -107,7 +112,18 @@ struct Particles final : parallel::GrainRecords {
   }
 
   /// Ids, centres and radii of every entry, for the tessellation. Valid until the next resize.
-  geometry::GrainView view() const { return {id, x, radius, n_owned}; }
+  geometry::GrainView view() const {
+    geometry::GrainView g{id, x, radius, n_owned, {}};
+    if (ghost_home_z.size() == n_ghost())
+      g.ghost_home_z = ghost_home_z;
+    return g;
+  }
+
+  /// Entry i's z before any image shift: its owner's x.z (x.z itself for an owned entry, and
+  /// for a ghost whose home z is not recorded).
+  double home_z(std::size_t i) const {
+    return i >= n_owned && i - n_owned < ghost_home_z.size() ? ghost_home_z[i - n_owned] : x[i].z;
+  }
 
   // parallel::GrainRecords: migration record = every field and the spring and rolling
   // history; ghost

@@ -18,6 +18,10 @@ struct GrainView {
   std::span<const Vec3> x;          ///< centre [length]
   std::span<const double> radius;   ///< [length]
   std::size_t n_owned = 0;
+  /// Per ghost (entry n_owned + g at g): its owner's z before the image shift, so that a pair's
+  /// face vectors can be formed as exact negations of each other (tessellation.cpp). Empty:
+  /// every ghost's z is taken as it is.
+  std::span<const double> ghost_home_z;
 
   std::size_t size() const { return id.size(); }
 };

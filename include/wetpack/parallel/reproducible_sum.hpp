@@ -1,9 +1,11 @@
 // Reductions whose result does not depend on how the terms are split over ranks, so that a
-// quantity driving control flow (kinetic-energy threshold, porosity) gives the same decision
-// at any rank count. Each term is rounded to a common fixed-point grid, 2^-k with k chosen
-// from the global maximum so that the int64 sum cannot overflow; integer addition is
-// associative, so MPI_SUM is exact and order-free. Absolute error ≤ n · 2^-(k+1), i.e. a
-// relative error of about n · 2^-62 of the largest term.
+// quantity driving control flow (kinetic-energy threshold, porosity) or entering the
+// residual (the void total of the homogeneous source) has the same bits at any rank count.
+// Each term is rounded to a common fixed-point grid 2^-k, k chosen from the global largest
+// magnitude M so that every term fits 61 bits; each fixed-point term is split into a high and
+// a low 31-bit part, summed as int64 (exact and order-free for up to 2^31 terms per sum) and
+// recombined in 128 bits. Absolute error ≤ n · M · 2^-62 over n terms: relative to the sum of
+// n terms of similar size about 2^-62, below double rounding, whatever n is.
 #pragma once
 #include <mpi.h>
 

@@ -69,7 +69,8 @@ private:
   std::uint64_t cache_revision_ = 0;
   bool cache_valid_ = false;
   bool fluxes_valid_ = false;
-  std::uint64_t fluxes_loading_ = 0; ///< the loading generation of the cached fluxes
+  std::uint64_t fluxes_loading_ = 0;      ///< the loading generation of the cached fluxes
+  mutable std::vector<double> sum_terms_; ///< sample_of's terms (kept: no allocation per call)
 };
 
 } // namespace wetpack::transport

@@ -57,6 +57,10 @@ public:
     /// The preconditioner is then built on J's entries within that pattern (the others left
     /// out), copied from J whenever the preconditioner is rebuilt. Not owned.
     Mat preconditioning = nullptr;
+    /// The linear solve rank-count independent (TransportParams::reproducible): preonly,
+    /// PCREDUNDANT, its LU in the grain-id ordering (set_grain_ordering_rows first), unless
+    /// options say otherwise.
+    bool reproducible = false;
   };
 
   /// Builds the SNES on `f` (residual layout) and `J` (the Jacobian and preconditioning

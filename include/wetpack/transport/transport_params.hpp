@@ -65,6 +65,10 @@ struct TransportParams {
   /// The implicit solve's unknown per cell: "volume" (V) or "air" (above S_rc a variable
   /// linear in the entrapped-air pressure; primary_variable.hpp).
   std::string primary = "air";
+  /// Results the same bit for bit on any rank count: each Newton step's linear system solved
+  /// whole on every rank (PCREDUNDANT, LU in grain-id order; grain_ordering.hpp). PETSc
+  /// options given for the solver still override it. For checks across rank counts.
+  bool reproducible = false;
 };
 
 /// Reads the transport options (-transport_*, -dt_*), validated.
