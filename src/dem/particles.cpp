@@ -132,8 +132,10 @@ void Particles::pack_ghost(std::size_t i, std::vector<double>& out) const {
 }
 
 void Particles::append_ghost(std::int64_t gid, const double* r, double z_shift) {
-  if (ghost_home_z.size() != n_ghost())
-    ghost_home_z.resize(n_ghost());
+  // Ghosts appended otherwise (none today) count their own z as home.
+  ghost_home_z.resize(std::min(ghost_home_z.size(), n_ghost()));
+  while (ghost_home_z.size() < n_ghost())
+    ghost_home_z.push_back(x[n_owned + ghost_home_z.size()].z);
   push_back(gid, {r[0], r[1], r[2] + z_shift}, {r[3], r[4], r[5]}, {r[6], r[7], r[8]}, r[9], r[10]);
   ghost_home_z.push_back(r[2]);
 }

@@ -4,6 +4,7 @@
 // records for migration and ghosts (parallel::GrainRecords), so its field list is written
 // down here and in particles.cpp only.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -92,7 +93,9 @@ struct Particles final : parallel::GrainRecords {
     springs.resize(n);
     bonds.resize(n);
     rolls.resize(n);
-    ghost_home_z.resize(n > n_owned ? n - n_owned : 0);
+    // Truncated only: a ghost added otherwise than by append_ghost has no recorded home z
+    // (view() then gives none and home_z() its x.z), never a made-up one.
+    ghost_home_z.resize(std::min(ghost_home_z.size(), n > n_owned ? n - n_owned : 0));
   }
 
   /// Appends one grain (owned or ghost depending on where the caller is in the array).
