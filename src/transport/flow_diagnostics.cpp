@@ -69,25 +69,27 @@ SampleState FlowDiagnostics::sample_of(const FlowEval& e, std::span<const double
   const geometry::CellGraph& g = state_->graph();
   const BridgeNetwork& net = state_->bridges();
   SampleState s;
-  // Sums of water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B), reproducible (rank-independent bits):
-  // cell rows (V, 0, Δu V_cell, Q + B), then face rows (0, s F ℓ, 0, 0).
+  // Sums of water, Σ s F ℓ, Σ Δu V_cell, Σ (Q + B), reproducible (rank-independent bits): one
+  // row of four terms per owned cell, s F ℓ summed over the cell's active faces in face order.
   std::vector<double>& terms = sum_terms_;
-  terms.assign(4 * (g.n_owned + net.active_faces().size()), 0.0);
+  terms.assign(4 * g.n_owned, 0.0);
   long long bridges = 0;
   double max_S = 0.0, min_S = 1.0;
+  const std::span<const int> active = net.active_faces();
   for (std::size_t i = 0; i < g.n_owned; ++i) {
-    terms[4 * i] = V[i];
-    terms[4 * i + 2] = e.du[i] * g.volume[i];
+    double* t = terms.data() + 4 * i;
+    t[0] = V[i];
+    for (int k = net.active_begin(i); k < net.active_begin(i + 1); ++k) {
+      const int f = active[static_cast<std::size_t>(k)];
+      t[1] += net.share(f) * e.bridges.F[f] * g.face_distance[f];
+    }
+    t[2] = e.du[i] * g.volume[i];
     if (fluxes)
-      terms[4 * i + 3] = e.flux[i];
+      t[3] = e.flux[i];
     const double Si = V[i] / g.void_volume[i];
     max_S = std::max(max_S, Si);
     min_S = std::min(min_S, Si);
   }
-  // Σ s F ℓ over the active faces in face order (cell by cell), the bridges counted once.
-  std::size_t row = g.n_owned;
-  for (const int f : net.active_faces())
-    terms[4 * row++ + 1] = net.share(f) * e.bridges.F[f] * g.face_distance[f];
   for (const int f : net.counted_faces())
     if (g.gid[net.owner(f)] != g.gid[g.face_cell[f]]) // counted_faces holds gid_i <= gid_j
       ++bridges;
