@@ -78,15 +78,23 @@ NonlinearSolver::NonlinearSolver(MPI_Comm comm, Vec f, Mat J, Residual residual,
     WP_PETSC(KSPSetType(k, KSPPREONLY));
     WP_PETSC(KSPGetPC(k, &pc));
     WP_PETSC(PCSetType(pc, PCREDUNDANT));
-    for (const auto& [name, value] :
-         {std::pair<std::string, std::string>{"redundant_pc_type", "lu"},
-          {"redundant_pc_factor_mat_ordering_type", grain_ordering_name}}) {
-      const std::string key = "-" + setup.prefix + name;
-      PetscBool set = PETSC_FALSE;
-      WP_PETSC(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set));
-      if (set == PETSC_FALSE)
-        WP_PETSC(PetscOptionsSetValue(nullptr, key.c_str(), value.c_str()));
-    }
+    // The inner solver's defaults go into the options database (PCREDUNDANT makes its KSP at
+    // set-up), unless the options name another outer preconditioner, which would leave them
+    // unused (-options_left would list them).
+    char outer[64] = "";
+    PetscBool outer_set = PETSC_FALSE;
+    WP_PETSC(PetscOptionsGetString(nullptr, setup.prefix.c_str(), "-pc_type", outer, sizeof outer,
+                                   &outer_set));
+    if (outer_set == PETSC_FALSE || std::string(outer) == PCREDUNDANT)
+      for (const auto& [name, value] :
+           {std::pair<std::string, std::string>{"redundant_pc_type", "lu"},
+            {"redundant_pc_factor_mat_ordering_type", grain_ordering_name}}) {
+        const std::string key = "-" + setup.prefix + name;
+        PetscBool set = PETSC_FALSE;
+        WP_PETSC(PetscOptionsHasName(nullptr, nullptr, key.c_str(), &set));
+        if (set == PETSC_FALSE)
+          WP_PETSC(PetscOptionsSetValue(nullptr, key.c_str(), value.c_str()));
+      }
   }
   WP_PETSC(SNESSetFromOptions(snes_));
   // A direct solve (-flow_ksp_type preonly: one application of the factors) always reports
