@@ -62,6 +62,9 @@ MechParams read_mech_params(OptionReader& opts) {
                             "none: the entrapped air acts through sigma_air only (MODEL.md); "
                             "faces: each Voronoi face pushes its two grains apart by "
                             "(du_i + du_j)/2 A_ij (after the authors' code)") == "faces";
+  p.settle = opts.flag("mech_settle", d.settle,
+                       "relax the grains under the initial bridges before the first hydraulic "
+                       "step (false: start from the packing as read, as the authors' code does)");
   p.global_damping = opts.real("mech_damping", d.global_damping, "",
                                "Cundall global damping of the quasistatic relaxation, in [0, 1)",
                                Range{0.0, 1.0, false, true});

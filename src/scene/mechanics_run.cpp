@@ -65,7 +65,11 @@ void MechanicsRun::mark_start() {
 
 void MechanicsRun::settle(transport::FlowProblem& flow) {
   if (mech_.mode == mech::MechMode::Frozen || resumed_)
-    return; // dynamic runs start from the same settled state as quasistatic ones
+    return;            // dynamic runs start from the same settled state as quasistatic ones
+  if (!mech_.settle) { // from the packing as it was read (-mech_settle false)
+    mark_start();
+    return;
+  }
   // Up to ten relaxations: the packing's own residual motion and the pull of the first bridges,
   // until one ends at rest under the bridges of the current tessellation: a re-tessellation
   // rebinds the bridges to new cells (V_br rebased), so their forces change and the grains

@@ -291,3 +291,11 @@ add_test(NAME frozen_step_control_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_resolved.py ${RD}/ranks_np1
           dt_target_dS=0.3 dt_max=2000 dt_target_dSr=0)
 set_tests_properties(frozen_step_control_check PROPERTIES FIXTURES_REQUIRED ranks_np1)
+
+# -mech_settle false: the run starts from the packing as read (no settling relaxation; the
+# reduced column's settling takes 3775 DEM steps and moves it 0.06 d), and the grains still
+# move in the first hydraulic steps.
+add_test(NAME mech_no_settle
+  COMMAND ${WP} ${MECH_RANKS} -mech_settle false -scan_max_time 4 -output_dir ${RD}/mech_no_settle)
+set_tests_properties(mech_no_settle PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}"
+  PASS_REGULAR_EXPRESSION "settling 0 DEM steps, 0 d; then largest displacement [1-9][0-9.e-]* d")

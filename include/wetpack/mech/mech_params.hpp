@@ -39,6 +39,10 @@ struct MechParams {
   /// Face-based air force (-mech_air_force faces; the authors' code has one, README): each face
   /// (i,j) of the last tessellation pushes grain i away from j by ½(Δu_i + Δu_j) A_ij.
   bool air_force = false;
+  /// Relax the grains under the initial bridges before the first hydraulic step (-mech_settle);
+  /// false starts the run from the packing as it was read, at rest with no contact history
+  /// (as the authors' code does when restarted from a packing file alone).
+  bool settle = true;
   double global_damping = 0.3; ///< Cundall damping of the relaxation [-]
   double fill_margin = 0.01;   ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
   BoxControl box = BoxControl::Fixed;

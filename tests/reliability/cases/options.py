@@ -111,6 +111,8 @@ CASES = [
          pattern=r"option -transport_unknown air: not with -transport_bounds vi"),
     dict(name="unknown_air_vi_snes", args=["{small}", "-transport_unknown", "air", "-flow_snes_type", "vinewtonrsls"],
          pattern=r"option -transport_unknown air: not with -flow_snes_type vinewtonrsls"),
+    dict(name="mech_settle_not_bool", args=["{small}", "-mech_mode", "quasistatic", "-mech_settle", "maybe"],
+         pattern=r"option -mech_settle: expected true or false"),
     dict(name="reproducible_product", args=["{small}", "-transport_reproducible", "-transport_jacobian", "product"],
          pattern=r"option -transport_reproducible: not with -transport_jacobian product"),
     dict(name="reproducible_vi", args=["{small}", "-transport_reproducible", "-transport_bounds", "vi"],
