@@ -14,34 +14,51 @@ OverfillResult redistribute_overfill(std::span<const int> face_begin,
   const std::size_t n = V.size();
   OverfillResult out;
   const double keep = 1.0 - margin;
+  // Ring by ring over the owned cells: ring 1 the face neighbours, ring k + 1 the unvisited
+  // neighbours of ring k. The excess goes to the nearest ring with free void, in proportion to
+  // it (as if passed on through the full cells between, which keep their water).
+  std::vector<int> seen(n, 0);
+  std::vector<std::size_t> frontier, ring, visited;
   for (std::size_t i = 0; i < n; ++i) {
     const double cap = keep * void_volume[i];
     if (!(V[i] > cap))
       continue;
     ++out.cells;
     double excess = V[i] - cap;
-    double free_total = 0.0;
-    for (int f = face_begin[i]; f < face_begin[i + 1]; ++f) {
-      const auto j = static_cast<std::size_t>(face_cell[f]);
-      if (j < n && j != i)
+    frontier.assign(1, i);
+    visited.assign(1, i);
+    seen[i] = 1;
+    for (int k = 1; k <= kOverfillRings && excess > 0.0 && !frontier.empty(); ++k) {
+      ring.clear();
+      for (const std::size_t c : frontier)
+        for (int f = face_begin[c]; f < face_begin[c + 1]; ++f) {
+          const auto j = static_cast<std::size_t>(face_cell[f]);
+          if (j < n && !seen[j]) {
+            seen[j] = 1;
+            ring.push_back(j);
+            visited.push_back(j);
+          }
+        }
+      double free_total = 0.0;
+      for (const std::size_t j : ring)
         free_total += std::max(0.0, keep * void_volume[j] - V[j]);
-    }
-    const double give = std::min(excess, free_total);
-    if (give > 0.0) {
-      double given = 0.0;
-      for (int f = face_begin[i]; f < face_begin[i + 1]; ++f) {
-        const auto j = static_cast<std::size_t>(face_cell[f]);
-        if (j >= n || j == i)
-          continue;
-        const double free_j = std::max(0.0, keep * void_volume[j] - V[j]);
-        const double share = give * (free_j / free_total);
-        V[j] += share;
-        given += share;
+      const double give = std::min(excess, free_total);
+      if (give > 0.0) {
+        double given = 0.0;
+        for (const std::size_t j : ring) {
+          const double free_j = std::max(0.0, keep * void_volume[j] - V[j]);
+          const double share = give * (free_j / free_total);
+          V[j] += share;
+          given += share;
+        }
+        V[i] -= given; // exactly what the ring received: water is conserved
+        out.moved += given;
+        excess -= given;
       }
-      V[i] -= given; // exactly what the neighbours received: water is conserved
-      out.moved += given;
-      excess -= given;
+      frontier.swap(ring);
     }
+    for (const std::size_t c : visited)
+      seen[c] = 0;
     out.left += std::max(0.0, V[i] - cap);
   }
   return out;
