@@ -7,6 +7,17 @@
 #include "wetpack/mech/owner_rows.hpp"
 
 namespace wetpack::mech {
+namespace {
+
+/// What is left above a cell's cap after its excess was given away: the shares sum to the
+/// excess only to rounding, so a rest below 1e-12 of the cap counts as placed (it stays in the
+/// cell, water conserved).
+double unplaced(double V, double cap) {
+  const double rest = V - cap;
+  return rest > 1e-12 * cap ? rest : 0.0;
+}
+
+} // namespace
 
 OverfillResult redistribute_overfill(std::span<const int> face_begin,
                                      std::span<const int> face_cell, std::span<double> V,
@@ -59,7 +70,7 @@ OverfillResult redistribute_overfill(std::span<const int> face_begin,
     }
     for (const std::size_t c : visited)
       seen[c] = 0;
-    out.left += std::max(0.0, V[i] - cap);
+    out.left += unplaced(V[i], cap);
   }
   return out;
 }
@@ -164,7 +175,7 @@ OverfillResult redistribute_overfill_across(MPI_Comm comm, std::span<const int> 
     out.cells += given > 0.0 ? 1 : 0;
   }
   for (std::size_t i = 0; i < n; ++i)
-    out.left += std::max(0.0, V[i] - keep * void_volume[i]);
+    out.left += unplaced(V[i], keep * void_volume[i]);
   return out;
 }
 

@@ -8,6 +8,7 @@
 
 #include "wetpack/core/collective.hpp"
 #include "wetpack/core/error.hpp"
+#include "wetpack/core/format.hpp"
 #include "wetpack/core/petsc_error.hpp"
 #include "wetpack/core/petsc_handle.hpp"
 #include "wetpack/core/rendezvous.hpp"
@@ -206,7 +207,7 @@ void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
   if (amounts[1] > 0.0)
     throw RunError("coupled mechanics: after a re-tessellation " + std::to_string(cells) +
                    " cells hold more water than their void allows (-mech_fill_margin) and " +
-                   std::to_string(amounts[1]) + " of it has no room in their neighbours");
+                   format_g(amounts[1], 3) + " of it has no room in their neighbours");
   // BDF2 would read the moved water as part of the last step's change: its next step is
   // backward Euler's (backward Euler keeps its extrapolated Newton start, as before).
   if (flow.bdf2())
