@@ -10,6 +10,27 @@
 
 using namespace wetpack;
 
+namespace {
+
+/// The faces (CSR) of a chain of n cells, 0 - 1 - ... - (n - 1).
+struct Chain {
+  std::vector<int> begin, cell;
+};
+Chain chain(int n) {
+  Chain c;
+  c.begin.assign(1, 0);
+  for (int i = 0; i < n; ++i) {
+    if (i > 0)
+      c.cell.push_back(i - 1);
+    if (i < n - 1)
+      c.cell.push_back(i + 1);
+    c.begin.push_back(static_cast<int>(c.cell.size()));
+  }
+  return c;
+}
+
+} // namespace
+
 TEST_CASE("overfill: the excess goes to the owned neighbours by free void, conserved",
           "[mech][overfill]") {
   // Cell 0 (void 1.0, water 1.2) with neighbours 1 (void 2, water 0.5), 2 (void 1, water 0.8),
@@ -46,21 +67,14 @@ TEST_CASE("overfill: through a saturated region to the nearest cells with room",
   // 0.99, cell k has room 0.6. The excess 0.51 lands on cell k (ring k), exactly.
   for (const int k : {1, 3, mech::kOverfillRings}) {
     const int n = 12;
-    std::vector<int> begin(1, 0), cell;
-    for (int i = 0; i < n; ++i) {
-      if (i > 0)
-        cell.push_back(i - 1);
-      if (i < n - 1)
-        cell.push_back(i + 1);
-      begin.push_back(static_cast<int>(cell.size()));
-    }
+    const Chain c = chain(n);
     std::vector<double> V(n, 0.99), voids(n, 1.0);
     V[0] = 1.5;
     V[static_cast<std::size_t>(k)] = 0.39;
     for (int i = k + 1; i < n; ++i)
       V[static_cast<std::size_t>(i)] = 0.2;
     const double before = std::accumulate(V.begin(), V.end(), 0.0);
-    const mech::OverfillResult r = mech::redistribute_overfill(begin, cell, V, voids, 0.01);
+    const mech::OverfillResult r = mech::redistribute_overfill(c.begin, c.cell, V, voids, 0.01);
     CHECK(std::accumulate(V.begin(), V.end(), 0.0) == Approx(before).epsilon(1e-15));
     CHECK(r.left == 0.0);
     CHECK(V[0] == Approx(0.99).epsilon(1e-15));
@@ -71,18 +85,11 @@ TEST_CASE("overfill: through a saturated region to the nearest cells with room",
   }
   // Beyond kOverfillRings the excess stays and is reported.
   const int n = mech::kOverfillRings + 3;
-  std::vector<int> begin(1, 0), cell;
-  for (int i = 0; i < n; ++i) {
-    if (i > 0)
-      cell.push_back(i - 1);
-    if (i < n - 1)
-      cell.push_back(i + 1);
-    begin.push_back(static_cast<int>(cell.size()));
-  }
+  const Chain c = chain(n);
   std::vector<double> V(static_cast<std::size_t>(n), 0.99), voids(static_cast<std::size_t>(n), 1.0);
   V[0] = 1.5;
   V[static_cast<std::size_t>(mech::kOverfillRings + 1)] = 0.2; // one ring too far
-  const mech::OverfillResult r = mech::redistribute_overfill(begin, cell, V, voids, 0.01);
+  const mech::OverfillResult r = mech::redistribute_overfill(c.begin, c.cell, V, voids, 0.01);
   CHECK(r.left == Approx(0.51).epsilon(1e-14));
   CHECK(V[0] == 1.5);
 }
