@@ -299,3 +299,19 @@ add_test(NAME mech_no_settle
   COMMAND ${WP} ${MECH_RANKS} -mech_settle false -scan_max_time 4 -output_dir ${RD}/mech_no_settle)
 set_tests_properties(mech_no_settle PROPERTIES FIXTURES_REQUIRED packing ENVIRONMENT "${WETPACK_MPI_ENV}"
   PASS_REGULAR_EXPRESSION "settling 0 DEM steps, 0 d; then largest displacement [1-9][0-9.e-]* d")
+
+# The explicit scheme has no linear solve, so with the face vectors, gaps, sums and J order of
+# the twentieth session it is the same bit for bit at 1 and 2 ranks without
+# -transport_reproducible (frozen grains, boundary wetting, 20 time units; --bitwise).
+foreach(np 1 2)
+  add_test(NAME explicit_ranks_np${np}
+    COMMAND ${WETPACK_MPIEXEC} ${MPIEXEC_NUMPROC_FLAG} ${np} ${WP} ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55
+            -scan_cycles 0 -output_plots 0 -transport_scheme explicit -scan_max_time 20
+            -output_dir ${RD}/explicit_ranks_np${np})
+  set_tests_properties(explicit_ranks_np${np} PROPERTIES FIXTURES_REQUIRED packing
+                       FIXTURES_SETUP explicit_ranks_np${np} ENVIRONMENT "${WETPACK_MPI_ENV}" PROCESSORS ${np})
+endforeach()
+add_test(NAME explicit_ranks_compare
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py ranks ${RD}/explicit_ranks_np1
+          ${RD}/explicit_ranks_np2 1e-12 1e-12 --bitwise)
+set_tests_properties(explicit_ranks_compare PROPERTIES FIXTURES_REQUIRED "explicit_ranks_np1;explicit_ranks_np2")
