@@ -413,13 +413,13 @@ void FlowProblem::set_discretisation(double dt) {
   V_start_.assign(V.begin(), V.begin() + static_cast<long>(graph_->n_owned));
   const PetscScalar* d = nullptr;
   WP_PETSC(VecGetArrayRead(state_->predictor_change(), &d));
-  std::vector<double> shifts(graph_->n_owned);
+  shifts_.resize(graph_->n_owned); // kept: no allocation per step
   for (std::size_t i = 0; i < graph_->n_owned; ++i) {
-    shifts[i] = shift_c_ * d[i];
-    V_start_[i] += shifts[i];
+    shifts_[i] = shift_c_ * d[i];
+    V_start_[i] += shifts_[i];
   }
   WP_PETSC(VecRestoreArrayRead(state_->predictor_change(), &d));
-  shift_total_ += parallel::reproducible_sum(comm_, shifts); // rank-independent bits
+  shift_total_ += parallel::reproducible_sum(comm_, shifts_); // rank-independent bits
 }
 
 void FlowProblem::predict(double dt) {

@@ -279,6 +279,7 @@ private:
   /// c = ω²/(1+2ω). The Jacobian takes β Δt.
   double beta_ = 1.0, shift_c_ = 0.0;
   std::vector<double> V_start_; ///< V^n + c (V^n − V^{n−1}) of the owned cells
+  std::vector<double> shifts_;  ///< c (V^n − V^{n−1}) per owned cell, for its reproducible sum
   double shift_total_ = 0.0;    ///< Σ c (V^n − V^{n−1}) over all cells
   NonfiniteRecord nonfinite_;
   /// pre-check counters (the pre-check is a const callback): updates scaled (the same on
