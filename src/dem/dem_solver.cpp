@@ -177,10 +177,21 @@ void DemSolver::set_bonds(Particles& p, BondLaw law, double range, bool friction
   bond_range_ = bond_law_ ? range : 0.0;
   bond_friction_ = friction && static_cast<bool>(bond_law_);
   rebuild(p);
-  if (evaluate)
+  if (evaluate) {
+    // The grains have not moved since the evaluation that advanced the contact histories for
+    // their last step: this one (new bonds, so new forces and Coulomb limits) holds them, with
+    // no increment dt · v_t, or every call would add one step's slip to each spring (and
+    // rolling and twisting angle) of moving grains. dt_ enters an evaluation only there.
+    struct Hold {
+      double& dt;
+      double kept;
+      ~Hold() { dt = kept; }
+    } hold{dt_, dt_};
+    dt_ = 0.0;
     compute_forces(p);
-  else if (bond_law_)
+  } else if (bond_law_) {
     bond_forces_into(p);
+  }
 }
 
 // Each bond of owned grain i finds its partner among the entries of p (owned or ghost): the

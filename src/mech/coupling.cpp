@@ -270,11 +270,19 @@ void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow, bool evaluate)
 
 RelaxResult MechCoupling::advance(transport::FlowProblem& flow, double duration) {
   RelaxResult r;
-  const std::vector<std::int64_t> owners_before = owned_ids();
-  set_bridge_bonds(flow);
   clock_lag_ += duration;
   const double dt = solver_.dt();
   const auto n = static_cast<std::int64_t>(std::floor(clock_lag_ / dt));
+  if (n == 0) {
+    // A hydraulic step shorter than what is left of the DEM step (explicit transport): no DEM
+    // step is due, so nothing moves; the bonds are set from the water of the step that takes
+    // the next DEM step (setting them now would only rebuild the list and re-evaluate).
+    r.kinetic_energy_per_grain = solver_.kinetic_energy(grains_) / static_cast<double>(n_global_);
+    ++relaxations_;
+    return r;
+  }
+  const std::vector<std::int64_t> owners_before = owned_ids();
+  set_bridge_bonds(flow);
   // A stress-controlled box: the servo acts every check_every DEM steps of the DEM clock (the
   // count carries over from one hydraulic step to the next), on the held water's air pressure.
   const bool servoed = mech_.box == BoxControl::Stress;

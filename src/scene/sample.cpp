@@ -178,7 +178,8 @@ void read_dem_options(OptionReader& opts, SampleOptions& o) {
                 Range{0.0, 1.0, true, false});
   o.dem.skin = opts.real("dem_skin", 0.1, "length", "Verlet skin", Range::positive());
   o.dem.global_damping =
-      opts.real("dem_global_damping", 0.1, "", "Cundall global damping during packing",
+      opts.real("dem_global_damping", 0.1, "",
+                "Cundall global damping during packing and of -mech_mode dynamic",
                 Range{0.0, 1.0, false, true});
   o.compaction.target_porosity = o.packing.porosity;
   o.compaction.friction = c.friction;

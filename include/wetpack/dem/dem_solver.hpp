@@ -191,7 +191,8 @@ public:
   /// [length] is the largest gap at which a bond can still pull (the ghost halo grows by it);
   /// with `friction` the bond force adds to the normal force of the Coulomb limit μ (F_n + F_b)
   /// of a touching pair. Call it whenever p.bonds changed: it rebuilds the list and
-  /// re-evaluates the forces. An empty law switches bonds off. Collective.
+  /// re-evaluates the forces at the contact histories held (not advanced: the grains did not
+  /// move since the last evaluation). An empty law switches bonds off. Collective.
   void set_bonds(Particles& p, BondLaw law, double range, bool friction) {
     set_bonds(p, std::move(law), range, friction, true);
   }
