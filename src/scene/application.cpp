@@ -220,6 +220,10 @@ AppConfig read_config(OptionReader& opts) {
   c.sample = read_sample_options(opts);
   c.water = read_water_params(opts);
   c.transport = transport::read_transport_params(opts);
+  if (int size = 1;
+      c.transport.limits.literal && (MPI_Comm_size(PETSC_COMM_WORLD, &size), size > 1))
+    throw InputError("option -transport_limit_literal: one rank only (the pass takes the pairs "
+                     "one after another, each reading what the last one left)");
   c.scan = read_scan_params(opts);
   c.runs = scene_runs(opts, c.scan, c.water);
   c.materials = read_material_options(opts);
@@ -383,6 +387,16 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   }
   recorder.log_line("# " + mechanics.summary());
   PetscPrintf(comm, "wetpack: %s\n", mechanics.summary().c_str());
+  if (c.transport.limits.literal) {
+    char line[200];
+    std::snprintf(line, sizeof line,
+                  "literal limiters: %.6g of water destroyed by the boundary clamps (%.4g of "
+                  "the void)",
+                  flow.literal_destroyed(),
+                  flow.literal_destroyed() / flow.sample_state().void_volume);
+    recorder.log_line(std::string("# ") + line);
+    PetscPrintf(comm, "wetpack: %s\n", line);
+  }
   for (const auto& lc : controller.loop_comparisons()) {
     char line[160];
     std::snprintf(line, sizeof line, "# loop change: loop %d against loop %d %.17g (%s)", lc.cycle,

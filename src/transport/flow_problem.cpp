@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -71,6 +72,17 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
   static const PetscLogEvent ev_pattern = term_event("WpSetupPattern");
   static const PetscLogEvent ev_assembly = term_event("WpSetupAssembly");
   graph_ = &graph;
+  if (params_.limits.literal) {
+    int size = 1;
+    MPI_Comm_size(comm_, &size);
+    if (size > 1) // read_config refuses it (a bad input); FlowProblem's own users too
+      throw RunError("internal: -transport_limit_literal on more than one rank");
+    literal_order_.resize(graph.n_owned);
+    for (std::size_t i = 0; i < graph.n_owned; ++i)
+      literal_order_[i] = i;
+    std::sort(literal_order_.begin(), literal_order_.end(),
+              [&](std::size_t a, std::size_t b) { return graph.gid[a] < graph.gid[b]; });
+  }
   if (params_.reproducible)
     set_grain_ordering_rows(comm_, graph);
   {
@@ -559,6 +571,8 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
     WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
     trial_.water_local = Xloc_; // V^n: trial_balance reads only the fluxes here
     trial_balance(res, e, true);
+    if (params_.limits.literal)
+      literal_step(res, e);
   }
   load(trial_.water);
   res.converged = all_ok(comm_, in_domain(Xloc_));
@@ -576,6 +590,50 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
   trial_.ready = true;
   trial_.fluxes = false;
   return res;
+}
+
+void FlowProblem::literal_step(StepResult& res, const FlowEval& e) {
+  // One rank (bind refuses more): every neighbour is an owned cell, found by its grain id.
+  const geometry::CellGraph& g = *graph_;
+  const std::size_t n = g.n_owned;
+  std::unordered_map<std::int64_t, std::size_t> owned;
+  owned.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    owned.emplace(g.gid[i], i);
+  // The pairs in grain-id order, each once (from its lower id), as the authors' contact list
+  // holds them; a boundary pair where its flux is (the top cell's cut face on wetting, the
+  // bottom cell's on drainage).
+  literal_transfers_.clear();
+  for (const std::size_t i : literal_order_)
+    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
+      const auto fu = static_cast<std::size_t>(f);
+      const double q = e.faces.Q[fu];
+      if (q == 0.0)
+        continue;
+      if (g.face_cut[fu] != 0) {
+        literal_transfers_.push_back({i, LiteralTransfer::kBoundary, q});
+        continue;
+      }
+      const std::size_t j = owned.at(g.gid[static_cast<std::size_t>(g.face_cell[fu])]);
+      if (g.gid[j] > g.gid[i])
+        literal_transfers_.push_back({i, j, q});
+    }
+  std::vector<double> V(Xloc_.begin(), Xloc_.begin() + static_cast<std::ptrdiff_t>(n));
+  const LiteralOutcome o = literal_pass(V, std::span<const double>(g.void_volume.data(), n),
+                                        literal_transfers_, dt_, params_.limits);
+  PetscScalar* x = nullptr;
+  WP_PETSC(VecGetArray(trial_.water, &x));
+  double max_dS = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    max_dS = std::max(max_dS, std::abs(V[i] - Xloc_[i]) / g.void_volume[i]);
+    x[i] = V[i];
+  }
+  WP_PETSC(VecRestoreArray(trial_.water, &x));
+  trial_.inflow = o.boundary - o.destroyed; // what the sample gained
+  res.boundary_in = trial_.inflow;
+  res.sample_dS = trial_.inflow / op_->void_total();
+  res.max_dS = max_dS;
+  literal_pending_ = o.destroyed;
 }
 
 int FlowProblem::refresh_face_geometry() {
@@ -618,6 +676,8 @@ SampleState FlowProblem::sample_within_step(double tau) {
 }
 
 void FlowProblem::accept() {
+  literal_destroyed_ += literal_pending_;
+  literal_pending_ = 0.0;
   const bool changed = state_->commit(trial_);
   trial_.ready = false;
   use_backward_euler(); // a residual between steps is backward Euler's

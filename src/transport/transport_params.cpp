@@ -40,6 +40,14 @@ void read_flux_limits(OptionReader& opts, FluxLimits& L) {
   L.blend = opts.real("transport_limit_blend", L.blend, "volume/time",
                       "limiter: flux scale over which the receiving cell's switch takes over",
                       Range::positive());
+  L.literal = opts.flag(
+      "transport_limit_literal", false,
+      "the authors' limiters taken literally instead (CapDEM's pass, pair by pair in grain-id "
+      "order: hard link cap, giver floor, receiver cap at the fill end, boundary inflow cut "
+      "back there with the excess destroyed; explicit scheme, one rank; replaces "
+      "-transport_limit)");
+  if (L.literal)
+    L.on = false; // the pass limits the unlimited fluxes
 }
 
 } // namespace
@@ -169,6 +177,9 @@ TransportParams read_transport_params(OptionReader& opts) {
                      " (the VI bounds are on the water volume; use -transport_unknown volume)");
   if (p.max_retries < 0)
     throw InputError("option -dt_max_retries must be non-negative");
+  if (p.limits.literal && p.scheme != "explicit")
+    throw InputError("option -transport_limit_literal: needs -transport_scheme explicit (it is a "
+                     "sequence of hard limits on one forward-Euler step)");
   if (p.reproducible && p.jacobian == "product")
     throw InputError("option -transport_reproducible: not with -transport_jacobian product (the "
                      "product sums in global row order, which depends on the rank count; use "

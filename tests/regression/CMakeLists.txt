@@ -91,6 +91,24 @@ foreach(sch explicit implicit)
   endforeach()
 endforeach()
 
+# The authors' limiters taken literally (-transport_limit_literal: explicit, one rank) on a
+# strongly driven first wetting (Δp 0.2, about 1 s): the boundary clamp destroys water (the run
+# says how much), the sample's water follows inflow_cumulative (what came in minus what was
+# destroyed) to rounding, and no cell ends above the receiver cap or below the floor.
+add_test(NAME literal_limits
+  COMMAND ${WP} ${SMALL} -water_s_rc 0.95 -water_angle_driver pair -bridge_rupture authors
+          -bridge_force_gap contact -bridge_formation_gap 0.2 -load_mode boundary -load_delta_p 0.2
+          -transport_scheme explicit -dt_initial 0.003 -dt_min 0.003 -dt_max 0.003
+          -transport_limit_literal -scan_s_min 0.45 -scan_s_max 0.6 -scan_cycles 0 -output_plots 0
+          -output_dir ${RD}/literal_limits)
+set_tests_properties(literal_limits PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP literal_limits
+                     ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME literal_limits_balance COMMAND ${PY} ${CHECK} ${RD}/literal_limits 0.45 0.6)
+add_test(NAME literal_limits_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_literal.py ${RD}/literal_limits
+          $<TARGET_FILE:wetpack_h5_describe>)
+set_tests_properties(literal_limits_balance literal_limits_check PROPERTIES FIXTURES_REQUIRED literal_limits)
+
 foreach(np 2 3)
   add_test(NAME ranks_compare_np${np}
     COMMAND ${PY} ${CHECK} ${RD}/ranks_np${np} 0.4 0.6 --compare ${RD}/ranks_np1 0.02)

@@ -156,3 +156,93 @@ TEST_CASE("flux limits: the flat-switch shortcut is the blended flux bit for bit
   CHECK(compared > 1000);
   CHECK(flat > compared / 3); // the shortcut was taken on a good part of them
 }
+
+namespace {
+using T = LiteralTransfer;
+double total(const std::vector<double>& V) {
+  double s = 0.0;
+  for (double v : V)
+    s += v;
+  return s;
+}
+} // namespace
+
+TEST_CASE("literal pass: each of the authors' limits, in the order of the transfers") {
+  FluxLimits L; // link cap 0.05, floor 0.01, fill end 0.995
+  const double dt = 0.1;
+  const std::vector<double> Vv = {1.0, 1.0, 1.0};
+  SECTION("an unlimited transfer moves q dt, and interior transfers conserve water exactly") {
+    std::vector<double> V = {0.5, 0.4, 0.3};
+    const std::vector<T> t = {{0, 1, 0.02}, {1, 2, -0.03}, {2, 0, 0.01}};
+    const double before = total(V);
+    const LiteralOutcome o = literal_pass(V, Vv, t, dt, L);
+    CHECK(V[0] == Approx(0.5 + 0.002 - 0.001).epsilon(1e-15));
+    CHECK(V[1] == Approx(0.4 - 0.002 - 0.003).epsilon(1e-15));
+    CHECK(V[2] == Approx(0.3 + 0.003 + 0.001).epsilon(1e-15));
+    CHECK(total(V) == Approx(before).epsilon(1e-15));
+    CHECK(o.boundary == 0.0);
+    CHECK(o.destroyed == 0.0);
+  }
+  SECTION("the link cap: |d| <= 0.05 dt whatever q") {
+    std::vector<double> V = {0.5, 0.5, 0.5};
+    literal_pass(V, Vv, std::vector<T>{{0, 1, 7.0}, {2, 1, -7.0}}, dt, L);
+    CHECK(V[0] == Approx(0.505));
+    CHECK(V[1] == Approx(0.5 - 0.005 + 0.005));
+    CHECK(V[2] == Approx(0.495));
+  }
+  SECTION("the giver keeps the floor (an absolute 0.01 of water), on either side of the pair") {
+    std::vector<double> V = {0.5, 0.012, 0.5};
+    literal_pass(V, Vv, std::vector<T>{{0, 1, 0.04}}, dt, L); // j gives
+    CHECK(V[1] == Approx(0.01).epsilon(1e-14));
+    CHECK(V[0] == Approx(0.502).epsilon(1e-14));
+    std::vector<double> W = {0.013, 0.5, 0.5};
+    literal_pass(W, Vv, std::vector<T>{{0, 1, -0.04}}, dt, L); // i gives
+    CHECK(W[0] == Approx(0.01).epsilon(1e-14));
+    CHECK(W[1] == Approx(0.503).epsilon(1e-14));
+  }
+  SECTION("the receiver fills to 0.995 of its void; one above it gives back down to it") {
+    std::vector<double> V = {0.994, 0.5, 0.5};
+    literal_pass(V, Vv, std::vector<T>{{0, 1, 0.04}}, dt, L);
+    CHECK(V[0] == Approx(0.995).epsilon(1e-15));
+    CHECK(V[1] == Approx(0.499).epsilon(1e-15));
+    std::vector<double> W = {0.998, 0.5, 0.5}; // above the cap (the grains moved): d < 0
+    literal_pass(W, Vv, std::vector<T>{{0, 1, 0.001}}, dt, L);
+    CHECK(W[0] == Approx(0.995).epsilon(1e-15));
+    CHECK(W[1] == Approx(0.503).epsilon(1e-15));
+  }
+  SECTION("later transfers see what earlier ones left (the order matters)") {
+    std::vector<double> A = {0.9945, 0.5, 0.5}, B = A;
+    const std::vector<T> one = {{0, 1, 0.004}, {0, 2, 0.004}};
+    const std::vector<T> other = {{0, 2, 0.004}, {0, 1, 0.004}};
+    literal_pass(A, Vv, one, dt, L);
+    literal_pass(B, Vv, other, dt, L);
+    CHECK(A[0] == Approx(0.995));
+    CHECK(B[0] == Approx(0.995));
+    // The first giver's 0.0004 fits (0.9949); the second's would pass 0.995: it gives 0.0001.
+    CHECK(A[1] == Approx(0.4996).epsilon(1e-14));
+    CHECK(A[2] == Approx(0.4999).epsilon(1e-14));
+    CHECK(B[2] == Approx(0.4996).epsilon(1e-14));
+    CHECK(B[1] == Approx(0.4999).epsilon(1e-14));
+  }
+  SECTION("boundary inflow is capped, then cut back to 0.995 with the excess destroyed") {
+    std::vector<double> V = {0.993, 0.5, 0.5};
+    const LiteralOutcome o = literal_pass(V, Vv, std::vector<T>{{0, T::kBoundary, 0.04}}, dt, L);
+    CHECK(o.boundary == Approx(0.004));
+    CHECK(o.destroyed == Approx(0.002));
+    CHECK(V[0] == Approx(0.995).epsilon(1e-15));
+    std::vector<double> W = {0.5, 0.5, 0.5};
+    const LiteralOutcome p = literal_pass(W, Vv, std::vector<T>{{1, T::kBoundary, 3.0}}, dt, L);
+    CHECK(p.boundary == Approx(0.005)); // the link cap
+    CHECK(p.destroyed == 0.0);
+    CHECK(W[1] == Approx(0.505));
+  }
+  SECTION("boundary outflow is floored at 0.01: water is created, counted as destroyed < 0") {
+    std::vector<double> V = {0.5, 0.012, 0.5};
+    const LiteralOutcome o = literal_pass(V, Vv, std::vector<T>{{1, T::kBoundary, -0.04}}, dt, L);
+    CHECK(o.boundary == Approx(-0.004));
+    CHECK(o.destroyed == Approx(-0.002));
+    CHECK(V[1] == Approx(0.01).epsilon(1e-15));
+    // The sample gains boundary − destroyed, exactly what its water changed by.
+    CHECK(total(V) - 1.012 == Approx(o.boundary - o.destroyed).margin(1e-15));
+  }
+}

@@ -123,6 +123,10 @@ public:
     use_backward_euler();
   }
 
+  /// Water removed so far by the boundary clamps of -transport_limit_literal in accepted
+  /// steps (LiteralOutcome::destroyed summed; 0 without the option).
+  double literal_destroyed() const { return literal_destroyed_; }
+
   /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
   /// (changes no state: its Jacobian goes to a matrix of its own).
   double explicit_stability_limit();
@@ -278,9 +282,16 @@ private:
   /// for backward Euler; variable-step BDF2 with ω = Δt/Δt_{n−1}: β = (1+ω)/(1+2ω),
   /// c = ω²/(1+2ω). The Jacobian takes β Δt.
   double beta_ = 1.0, shift_c_ = 0.0;
-  std::vector<double> V_start_; ///< V^n + c (V^n − V^{n−1}) of the owned cells
-  std::vector<double> shifts_;  ///< c (V^n − V^{n−1}) per owned cell, for its reproducible sum
-  double shift_total_ = 0.0;    ///< Σ c (V^n − V^{n−1}) over all cells
+  std::vector<double> V_start_;    ///< V^n + c (V^n − V^{n−1}) of the owned cells
+  double literal_pending_ = 0.0;   ///< the trial step's LiteralOutcome::destroyed
+  double literal_destroyed_ = 0.0; ///< summed over accepted steps
+  /// -transport_limit_literal: owned cells in grain-id order, their transfers of one step
+  std::vector<std::size_t> literal_order_;
+  std::vector<LiteralTransfer> literal_transfers_;
+  /// Applies the literal pass to trial_.water (V^n + the pass); one rank.
+  void literal_step(StepResult& res, const FlowEval& e);
+  std::vector<double> shifts_; ///< c (V^n − V^{n−1}) per owned cell, for its reproducible sum
+  double shift_total_ = 0.0;   ///< Σ c (V^n − V^{n−1}) over all cells
   NonfiniteRecord nonfinite_;
   /// pre-check counters (the pre-check is a const callback): updates scaled (the same on
   /// every rank), cells of this rank chopped

@@ -17,8 +17,16 @@
 //       which is antisymmetric (g_ji(−q) = −g_ij(q)), so internal transfer stays exactly
 //       conservative, and is C¹ across q = 0.
 // Pure functions: no PETSc, MPI or I/O.
+//
+// Taken literally instead (`literal`, the explicit scheme on one rank only): CapDEM's
+// liquid_transfer() pass, pair by pair in a fixed order, each transfer changing both cells'
+// water at once before the next is limited (literal_pass below). Its boundary clamp destroys
+// water; nothing here is smooth.
 #pragma once
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <span>
 
 namespace wetpack::transport {
 
@@ -31,6 +39,9 @@ struct FluxLimits {
   double floor = 0.01;       ///< V_f: boundary outflow stops at this cell water [volume]
   double floor_band = 0.005; ///< the outflow switch opens over this much water above V_f [volume]
   double blend = 1e-5;       ///< ε of the receiver blend w(q) [volume/time]
+  /// The authors' pass taken literally (literal_pass; `on` is then false: the pass acts on
+  /// the unlimited fluxes) with link_cap, floor and fill_end as its hard limits.
+  bool literal = false;
 };
 
 /// A value and its derivative in its argument.
@@ -117,6 +128,74 @@ inline LimitedFlux limit_boundary(const FluxLimits& L, double q, bool inflow, do
   }
   const Limited h = floor_switch(V_i, L.floor, L.floor_band);
   return {c.v * h.v, c.d * h.v, c.v * h.d, 0.0};
+}
+
+/// One transfer of the literal pass: an interior pair (the unlimited flux q into cell i from
+/// cell j) or, with j = kBoundary, a boundary pair of cell i (q > 0 inflow, q < 0 outflow).
+struct LiteralTransfer {
+  static constexpr std::size_t kBoundary = static_cast<std::size_t>(-1);
+  std::size_t i = 0;
+  std::size_t j = kBoundary;
+  double q = 0.0; ///< [volume/time]
+};
+
+/// What the literal pass did to the sample's water: `boundary` came in through the boundary
+/// pairs (negative: went out) before their clamps, `destroyed` was removed by those clamps
+/// (negative: created, by the outflow floor). The sample gains boundary − destroyed.
+struct LiteralOutcome {
+  double boundary = 0.0, destroyed = 0.0;
+};
+
+/// The authors' liquid_transfer() taken literally, on the cell waters V (updated in place),
+/// the transfers in the order given, each with the waters its predecessors left:
+///   interior pair: d = q dt capped at ±link_cap dt; the giver keeps at least `floor` of water;
+///     the receiver fills to at most fill_end of its void (d = fill_end V_void − V when it would
+///     pass it, which takes water back from a receiver already above it); V_i += d, V_j −= d
+///     (exactly conservative);
+///   boundary pair: d = min(|q| dt, link_cap dt); inflow adds d and cuts the cell back to
+///     fill_end of its void (the excess is destroyed); outflow removes d, floored at `floor`.
+inline LiteralOutcome literal_pass(std::span<double> V, std::span<const double> Vvoid,
+                                   std::span<const LiteralTransfer> transfers, double dt,
+                                   const FluxLimits& L) {
+  LiteralOutcome out;
+  const double cap = L.link_cap * dt;
+  for (const LiteralTransfer& t : transfers) {
+    const std::size_t i = t.i;
+    if (t.j == LiteralTransfer::kBoundary) {
+      const double d = std::min(std::abs(t.q) * dt, cap);
+      if (t.q > 0.0) {
+        V[i] += d;
+        out.boundary += d;
+        const double full = L.fill_end * Vvoid[i];
+        if (V[i] > full) {
+          out.destroyed += V[i] - full;
+          V[i] = full;
+        }
+      } else if (t.q < 0.0) {
+        V[i] -= d;
+        out.boundary -= d;
+        if (V[i] < L.floor) {
+          out.destroyed -= L.floor - V[i];
+          V[i] = L.floor;
+        }
+      }
+      continue;
+    }
+    const std::size_t j = t.j;
+    double d = std::clamp(t.q * dt, -cap, cap); // into i
+    if (d > 0.0 && V[j] - L.floor < d)
+      d = V[j] - L.floor;
+    if (d < 0.0 && V[i] - L.floor < -d)
+      d = -(V[i] - L.floor);
+    const double full_i = L.fill_end * Vvoid[i], full_j = L.fill_end * Vvoid[j];
+    if (d > 0.0 && V[i] >= full_i - d)
+      d = full_i - V[i];
+    if (d < 0.0 && V[j] >= full_j + d)
+      d = -(full_j - V[j]);
+    V[i] += d;
+    V[j] -= d;
+  }
+  return out;
 }
 
 } // namespace wetpack::transport
