@@ -621,6 +621,14 @@ void FlowProblem::literal_step(StepResult& res, const FlowEval& e) {
   std::vector<double> V(Xloc_.begin(), Xloc_.begin() + static_cast<std::ptrdiff_t>(n));
   const LiteralOutcome o = literal_pass(V, std::span<const double>(g.void_volume.data(), n),
                                         literal_transfers_, dt_, params_.limits);
+  // Sources (homogeneous loading, which the authors' code has commented out) add dt B_i after
+  // the pass, unlimited.
+  double sourced = 0.0;
+  if (!e.faces.source.empty())
+    for (std::size_t i = 0; i < n; ++i) {
+      V[i] += dt_ * e.faces.source[i];
+      sourced += dt_ * e.faces.source[i];
+    }
   PetscScalar* x = nullptr;
   WP_PETSC(VecGetArray(trial_.water, &x));
   double max_dS = 0.0;
@@ -629,7 +637,7 @@ void FlowProblem::literal_step(StepResult& res, const FlowEval& e) {
     x[i] = V[i];
   }
   WP_PETSC(VecRestoreArray(trial_.water, &x));
-  trial_.inflow = o.boundary - o.destroyed; // what the sample gained
+  trial_.inflow = o.boundary - o.destroyed + sourced; // what the sample gained
   res.boundary_in = trial_.inflow;
   res.sample_dS = trial_.inflow / op_->void_total();
   res.max_dS = max_dS;
