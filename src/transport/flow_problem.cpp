@@ -77,11 +77,31 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
     MPI_Comm_size(comm_, &size);
     if (size > 1) // read_config refuses it (a bad input); FlowProblem's own users too
       throw RunError("internal: -transport_limit_literal on more than one rank");
-    literal_order_.resize(graph.n_owned);
+    // The pairs in grain-id order, each once (from its lower id), as the authors' contact list
+    // holds them; a boundary pair at the cell whose cut face carries its flux (the top cell's
+    // on wetting, the bottom cell's on drainage). One rank: every neighbour is an owned cell,
+    // found by its grain id.
+    std::vector<std::size_t> order(graph.n_owned);
     for (std::size_t i = 0; i < graph.n_owned; ++i)
-      literal_order_[i] = i;
-    std::sort(literal_order_.begin(), literal_order_.end(),
+      order[i] = i;
+    std::sort(order.begin(), order.end(),
               [&](std::size_t a, std::size_t b) { return graph.gid[a] < graph.gid[b]; });
+    std::unordered_map<std::int64_t, std::size_t> owned;
+    owned.reserve(graph.n_owned);
+    for (std::size_t i = 0; i < graph.n_owned; ++i)
+      owned.emplace(graph.gid[i], i);
+    literal_faces_.clear();
+    for (const std::size_t i : order)
+      for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
+        const auto fu = static_cast<std::size_t>(f);
+        if (graph.face_cut[fu] != 0) {
+          literal_faces_.push_back({i, LiteralTransfer::kBoundary, fu});
+          continue;
+        }
+        const std::size_t j = owned.at(graph.gid[static_cast<std::size_t>(graph.face_cell[fu])]);
+        if (graph.gid[j] > graph.gid[i])
+          literal_faces_.push_back({i, j, fu});
+      }
   }
   if (params_.reproducible)
     set_grain_ordering_rows(comm_, graph);
@@ -593,32 +613,14 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
 }
 
 void FlowProblem::literal_step(StepResult& res, const FlowEval& e) {
-  // One rank (bind refuses more): every neighbour is an owned cell, found by its grain id.
   const geometry::CellGraph& g = *graph_;
   const std::size_t n = g.n_owned;
-  std::unordered_map<std::int64_t, std::size_t> owned;
-  owned.reserve(n);
-  for (std::size_t i = 0; i < n; ++i)
-    owned.emplace(g.gid[i], i);
-  // The pairs in grain-id order, each once (from its lower id), as the authors' contact list
-  // holds them; a boundary pair where its flux is (the top cell's cut face on wetting, the
-  // bottom cell's on drainage).
   literal_transfers_.clear();
-  for (const std::size_t i : literal_order_)
-    for (int f = g.face_begin[i]; f < g.face_begin[i + 1]; ++f) {
-      const auto fu = static_cast<std::size_t>(f);
-      const double q = e.faces.Q[fu];
-      if (q == 0.0)
-        continue;
-      if (g.face_cut[fu] != 0) {
-        literal_transfers_.push_back({i, LiteralTransfer::kBoundary, q});
-        continue;
-      }
-      const std::size_t j = owned.at(g.gid[static_cast<std::size_t>(g.face_cell[fu])]);
-      if (g.gid[j] > g.gid[i])
-        literal_transfers_.push_back({i, j, q});
-    }
-  std::vector<double> V(Xloc_.begin(), Xloc_.begin() + static_cast<std::ptrdiff_t>(n));
+  for (const LiteralFace& lf : literal_faces_)
+    if (const double q = e.faces.Q[lf.face]; q != 0.0)
+      literal_transfers_.push_back({lf.i, lf.j, q});
+  std::vector<double>& V = literal_water_;
+  V.assign(Xloc_.begin(), Xloc_.begin() + static_cast<std::ptrdiff_t>(n));
   const LiteralOutcome o = literal_pass(V, std::span<const double>(g.void_volume.data(), n),
                                         literal_transfers_, dt_, params_.limits);
   // Sources (homogeneous loading, which the authors' code has commented out) add dt B_i after

@@ -285,9 +285,14 @@ private:
   std::vector<double> V_start_;    ///< V^n + c (V^n − V^{n−1}) of the owned cells
   double literal_pending_ = 0.0;   ///< the trial step's LiteralOutcome::destroyed
   double literal_destroyed_ = 0.0; ///< summed over accepted steps
-  /// -transport_limit_literal: owned cells in grain-id order, their transfers of one step
-  std::vector<std::size_t> literal_order_;
+  /// -transport_limit_literal: its pairs in their order (set by bind), the transfers of one
+  /// step and the water they act on
+  struct LiteralFace {
+    std::size_t i, j, face; ///< j = LiteralTransfer::kBoundary for a boundary pair
+  };
+  std::vector<LiteralFace> literal_faces_;
   std::vector<LiteralTransfer> literal_transfers_;
+  std::vector<double> literal_water_;
   /// Applies the literal pass to trial_.water (V^n + the pass); one rank.
   void literal_step(StepResult& res, const FlowEval& e);
   std::vector<double> shifts_; ///< c (V^n − V^{n−1}) per owned cell, for its reproducible sum
