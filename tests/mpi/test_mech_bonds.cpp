@@ -211,3 +211,38 @@ TEST_CASE("Linear momentum of a periodic sample with bonds is conserved", "[mpi]
     CHECK(std::abs(after[c] - before[c]) < 1e-12 * before[3]);
   }
 }
+
+TEST_CASE("Setting the bonds again holds the contact springs; a step advances them",
+          "[mpi][mech]") {
+  // Grain 1 slides along x over grain 0 (they overlap): the setup's evaluation starts the
+  // tangential spring at dt v_t. Re-setting the bonds (what the dynamic coupling does before
+  // each hydraulic step's DEM steps) re-evaluates the forces at the same positions, so the
+  // spring must stay as it is; before 25 Dec each call added another dt v_t.
+  const geometry::Box box{{4.0, 4.0, 12.0}};
+  parallel::Decomposition decomp(MPI_COMM_WORLD, box, 1.5);
+  Particles p = two_grains(MPI_COMM_WORLD, -0.01);
+  for (std::size_t i = 0; i < p.n_owned; ++i)
+    if (p.id[i] == 1)
+      p.v[i] = {0.01, 0.0, 0.0};
+  DemParams dp;
+  DemSolver solver(box, decomp, dp);
+  solver.setup(p);
+  const auto longest_spring = [&] {
+    solver.store_springs(p);
+    double local = 0.0, global = 0.0;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+      for (const ContactSpring& s : p.springs[i])
+        local = std::max(local, std::sqrt(dot(s.spring, s.spring)));
+    MPI_Allreduce(&local, &global, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    return global;
+  };
+  const double started = longest_spring();
+  REQUIRE(started > 0.0);
+  const water::WaterParams wp = bridge_params();
+  const double reach = mech::bridge_reach(wp, kV, kTheta, kR, kR);
+  solver.set_bonds(p, mech::bridge_bond_law(wp), reach, true);
+  solver.set_bonds(p, mech::bridge_bond_law(wp), reach, true);
+  CHECK(longest_spring() == started);
+  solver.run(p, 1);
+  CHECK(longest_spring() > started);
+}

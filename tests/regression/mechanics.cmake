@@ -132,6 +132,27 @@ add_test(NAME mech_stress_dynamic_restart_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_stress_dynamic ${RD}/mech_stress_dynamic_b)
 set_tests_properties(mech_stress_dynamic_restart_check PROPERTIES FIXTURES_REQUIRED "mech_stress_dynamic;mech_stress_dynamic_b")
 
+# Dynamic grains under explicit transport (hydraulic steps of 0.005, mostly shorter than the DEM
+# step: those take no DEM step and set no bonds; 116 DEM steps in 400 hydraulic ones), and its
+# continuation from the second snapshot, which must repeat it bit for bit (the DEM clock's lag
+# comes back, and a step that takes DEM steps sets the bonds the same way in both). About 5 s.
+set(XDYN ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots 0 -mech_mode dynamic
+    -transport_scheme explicit -dt_initial 0.005 -dt_min 0.005 -dt_max 0.005 -scan_max_time 2
+    -output_snapshot_every 150)
+add_test(NAME mech_explicit_dynamic COMMAND ${WP} ${XDYN} -output_dir ${RD}/mech_explicit_dynamic)
+set_tests_properties(mech_explicit_dynamic PROPERTIES FIXTURES_REQUIRED packing
+                     FIXTURES_SETUP mech_explicit_dynamic ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_explicit_dynamic_restart
+  COMMAND ${WP} ${XDYN} -initial_state ${RD}/mech_explicit_dynamic/snapshots/state_0001.h5
+          -output_dir ${RD}/mech_explicit_dynamic_b)
+set_tests_properties(mech_explicit_dynamic_restart PROPERTIES FIXTURES_REQUIRED mech_explicit_dynamic
+                     FIXTURES_SETUP mech_explicit_dynamic_b ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME mech_explicit_dynamic_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_explicit_dynamic
+          ${RD}/mech_explicit_dynamic_b)
+set_tests_properties(mech_explicit_dynamic_restart_check PROPERTIES
+                     FIXTURES_REQUIRED "mech_explicit_dynamic;mech_explicit_dynamic_b")
+
 # The drying and collapse scenes, reduced (500 grains); slow (30-60 s each): ctest -L slow.
 foreach(scene drying collapse)
   add_test(NAME scene_${scene}_reduced
