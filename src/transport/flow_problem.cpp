@@ -587,12 +587,14 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
     StageGuard stage(stage_residual_);
     const FlowEval& e = diagnostics_->committed_with_fluxes();
     Xloc_.assign(state_->water_local().begin(), state_->water_local().end());
-    fill_residual(F_, e, in_domain(Xloc_), false); // F = −dt f(V^n)
-    WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
-    trial_.water_local = Xloc_; // V^n: trial_balance reads only the fluxes here
-    trial_balance(res, e, true);
-    if (params_.limits.literal)
-      literal_step(res, e);
+    if (params_.limits.literal) {
+      literal_step(res, e); // the pass on V^n writes the new water and the step's balance
+    } else {
+      fill_residual(F_, e, in_domain(Xloc_), false); // F = −dt f(V^n)
+      WP_PETSC(VecWAXPY(trial_.water, -1.0, F_, state_->water()));
+      trial_balance(res, e, true);
+    }
+    trial_.water_local = Xloc_; // V^n: the balance reads only the fluxes here
   }
   load(trial_.water);
   res.converged = all_ok(comm_, in_domain(Xloc_));
@@ -613,6 +615,8 @@ FlowProblem::StepResult FlowProblem::try_explicit_step(double dt) {
 }
 
 void FlowProblem::literal_step(StepResult& res, const FlowEval& e) {
+  // Instead of the forward-Euler update and its balance (trial_balance): every owned entry of
+  // trial_.water and every balance field of res is written here.
   const geometry::CellGraph& g = *graph_;
   const std::size_t n = g.n_owned;
   literal_transfers_.clear();
