@@ -25,6 +25,14 @@ void NeighborList::build(const Particles& p, const geometry::Box& box, double sk
 
   double r_max = 0.0, z_min = p.x[0].z, z_max = p.x[0].z;
   for (std::size_t i = 0; i < n_all; ++i) {
+    // A non-finite position would index no bin (and a diverged force has no grain-scale
+    // meaning): one line naming the grain instead of a crash.
+    if (!std::isfinite(p.x[i].x) || !std::isfinite(p.x[i].y) || !std::isfinite(p.x[i].z)) {
+      std::ostringstream msg;
+      msg << "DEM: grain " << p.id[i] << " has a non-finite position (" << p.x[i].x << ", "
+          << p.x[i].y << ", " << p.x[i].z << "): a force on it diverged";
+      throw RunError(msg.str());
+    }
     r_max = std::max(r_max, p.radius[i]);
     z_min = std::min(z_min, p.x[i].z);
     z_max = std::max(z_max, p.x[i].z);

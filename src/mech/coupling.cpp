@@ -100,18 +100,25 @@ double bonds_from_bridges(transport::FlowProblem& flow, dem::Particles& p,
   return reach;
 }
 
-std::vector<Vec3> face_air_forces(transport::FlowProblem& flow, const water::WaterParams& wp) {
+std::vector<Vec3> face_air_forces(transport::FlowProblem& flow) {
   const geometry::CellGraph& g = flow.graph();
-  // Δu of every local cell (owned and ghost) from the committed, ghosted water.
-  std::vector<double> du(g.n_local(), 0.0);
-  Vec local = nullptr;
-  WP_PETSC(VecGhostGetLocalForm(flow.water(), &local));
-  const PetscScalar* w = nullptr;
-  WP_PETSC(VecGetArrayRead(local, &w));
-  for (std::size_t c = 0; c < g.n_local(); ++c)
-    du[c] = water::entrapped_air_pressure(w[c] / g.void_volume[c], wp.s_rc, wp.u_a).du;
-  WP_PETSC(VecRestoreArrayRead(local, &w));
-  WP_PETSC(VecGhostRestoreLocalForm(flow.water(), &local));
+  // Δu of every local cell (owned and ghost): the committed evaluation's (what the suction
+  // read: eq. (4) at S_i, clamped at the fill end under -transport_limit_literal), the ghosts'
+  // by one exchange. (Before 25 Dec it was recomputed here from the ghosted water, reading a
+  // ghost's void volume past the owned cells' array on more than one rank, and unclamped: a
+  // cell overfilled under -mech_overfill keep gave an infinite force.)
+  std::vector<double> S, psi, du_owned;
+  flow.cell_fields(S, psi, du_owned);
+  const VecHandle exchange = duplicate(flow.water());
+  {
+    PetscScalar* a = nullptr;
+    WP_PETSC(VecGetArray(exchange, &a));
+    std::copy(du_owned.begin(), du_owned.end(), a);
+    WP_PETSC(VecRestoreArray(exchange, &a));
+  }
+  transport::ghost_update(exchange);
+  std::vector<double> du;
+  transport::local_values(exchange, g.n_local(), du);
   std::vector<Vec3> out(g.n_owned);
   std::vector<int> faces;
   for (std::size_t i = 0; i < g.n_owned; ++i) {
@@ -257,7 +264,7 @@ void MechCoupling::set_bridge_bonds(transport::FlowProblem& flow, bool evaluate)
   if (mech_.air_force) {
     // Held with the water until the next call; the owned grains are the graph's owned cells
     // in order (bonds_from_bridges checked it) and stay so until the next re-tessellation.
-    auto air = std::make_shared<const std::vector<Vec3>>(face_air_forces(flow, water_));
+    auto air = std::make_shared<const std::vector<Vec3>>(face_air_forces(flow));
     solver_.extra_forces.push_back(
         {"face-based air force", [air](const dem::Particles& p, std::vector<Vec3>& add) {
            const std::size_t n = std::min(p.n_owned, air->size());

@@ -4,6 +4,7 @@
 #include <mpi.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -90,4 +91,15 @@ TEST_CASE("Neighbour list refuses a box narrower than twice the interaction rang
   p.n_owned = 1;
   NeighborList list;
   CHECK_THROWS_AS(list.build(p, box, 0.1, 1.0), InputError);
+}
+
+TEST_CASE("Neighbour list refuses a non-finite position, naming the grain", "[dem][neighbor]") {
+  const geometry::Box box{{5.0, 5.0, 5.0}};
+  Particles p;
+  p.push_back(0, {0.5, 0.5, 0.5}, {}, {}, 0.5, 1.0);
+  p.push_back(7, {2.5, std::numeric_limits<double>::quiet_NaN(), 0.5}, {}, {}, 0.5, 1.0);
+  p.n_owned = 2;
+  NeighborList list;
+  CHECK_THROWS_WITH(list.build(p, box, 0.1, 1.0),
+                    Catch::Contains("grain 7 has a non-finite position"));
 }

@@ -44,20 +44,20 @@ TEST_CASE("face-based air force: zero for uniform air pressure, sums to zero, of
     const double du = water::entrapped_air_pressure(0.97, wp.s_rc, wp.u_a).du;
     REQUIRE(du > 0.0);
     double worst = 0.0;
-    for (const Vec3& F : mech::face_air_forces(flow, wp))
+    for (const Vec3& F : mech::face_air_forces(flow))
       worst = std::max(worst, norm(F));
     CHECK(worst <= 1e-12 * du * area_max);
   }
   SECTION("every S below S_rc: no force") {
     uniform(0.9);
-    for (const Vec3& F : mech::face_air_forces(flow, wp))
+    for (const Vec3& F : mech::face_air_forces(flow))
       CHECK(norm(F) == 0.0);
   }
   SECTION("random S above S_rc: forces of the grains sum to zero, single ones do not") {
     flow.set_water(test::random_saturation_water(g, 0.955, 0.99, 29), true);
     Vec3 total{};
     double largest = 0.0, sum_abs = 0.0;
-    for (const Vec3& F : mech::face_air_forces(flow, wp)) {
+    for (const Vec3& F : mech::face_air_forces(flow)) {
       total += F;
       largest = std::max(largest, norm(F));
       sum_abs += norm(F);

@@ -39,11 +39,12 @@ double bonds_from_bridges(transport::FlowProblem& flow, dem::Particles& p,
 /// The face-based air force on each owned grain of `flow`'s graph, in cell order, from the
 /// committed water (-mech_air_force faces): every face f = (i,j) pushes grain i away from j,
 /// F_i = −Σ_f ½(Δu_i + Δu_j) A_f n_f, n_f the unit vector from i to j, Δu of eq. 4 at each
-/// cell's S. A uniform Δu gives Σ_f A_f n_f = 0 on a closed radical cell (its faces are normal
-/// to the centre lines), and the two directed faces of a pair give opposite forces, so the
-/// forces sum to zero (to the rounding of the two face areas). Summed in the order of the
-/// neighbours' ids (rank-independent). Local.
-std::vector<Vec3> face_air_forces(transport::FlowProblem& flow, const water::WaterParams& wp);
+/// cell's S (the committed evaluation's Δu: under -transport_limit_literal S is clamped at the
+/// fill end, as for the suction). A uniform Δu gives Σ_f A_f n_f = 0 on a closed radical cell
+/// (its faces are normal to the centre lines), and the two directed faces of a pair give
+/// opposite forces, so the forces sum to zero (to the rounding of the two face areas). Summed
+/// in the order of the neighbours' ids (rank-independent). Collective (the ghosts' Δu).
+std::vector<Vec3> face_air_forces(transport::FlowProblem& flow);
 
 /// One quasistatic relaxation.
 struct RelaxResult {
