@@ -73,6 +73,11 @@ MechParams read_mech_params(OptionReader& opts) {
       "after a re-tessellation a cell keeps at most (1 - this) of its void; the excess moves to "
       "its neighbours",
       Range{0.0, 1.0, true, true});
+  p.overfill_keep =
+      opts.choice("mech_overfill", "redistribute", {"redistribute", "keep"},
+                  "a cell a re-tessellation overfilled: redistribute its excess to its neighbours "
+                  "(-mech_fill_margin), or keep it, as the authors' code does (needs "
+                  "-transport_limit_literal)") == "keep";
   const std::string box = opts.choice(
       "mech_box", "fixed", {"fixed", "stress"},
       "fixed: periodic box at constant volume (the paper); stress: servo-controlled box lengths");

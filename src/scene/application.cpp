@@ -228,6 +228,9 @@ AppConfig read_config(OptionReader& opts) {
   c.runs = scene_runs(opts, c.scan, c.water);
   c.materials = read_material_options(opts);
   c.mech = mech::read_mech_params(opts);
+  if (c.mech.overfill_keep && !c.transport.limits.literal)
+    throw InputError("option -mech_overfill keep: needs -transport_limit_literal (its pass takes "
+                     "water back from an overfilled cell; the other schemes need every S_i < 1)");
   // Moving grains change the gaps, and re-tessellations carry bridges onto new faces, so a
   // face may come to hold a bridge: J then keeps every face.
   if (c.transport.jacobian_pattern == "auto")
@@ -309,6 +312,8 @@ int run_one(MPI_Comm comm, const AppConfig& c, const OptionReader& opts, Sample&
   transport::FlowProblem flow(comm, sample.graph_ptr(), wp, c.transport);
   transport::TimeStepper stepper(flow, c.transport);
   ScanController controller(flow, stepper, sp, sample.summary().mean_diameter, wp.gamma);
+  if (c.mech.overfill_keep)
+    flow.allow_overfull();
   MechanicsRun mechanics(comm, sample, c.mech, wp);
   controller.set_accept_hook([&](double dt) { mechanics.after_accept(flow, dt); });
   controller.set_record_hook(

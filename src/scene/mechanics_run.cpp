@@ -185,8 +185,25 @@ void MechanicsRun::move_faces_with_grains(transport::FlowProblem& flow) {
 }
 
 void MechanicsRun::redistribute_overfill(transport::FlowProblem& flow) {
-  transport::TransportState s = flow.state();
   const geometry::CellGraph& g = flow.graph();
+  if (mech_.overfill_keep) { // the authors' code: the water stays; counted only
+    const PetscScalar* a = nullptr;
+    WP_PETSC(VecGetArrayRead(flow.water(), &a));
+    long long cells = 0;
+    double excess = 0.0;
+    for (std::size_t i = 0; i < g.n_owned; ++i)
+      if (const double full = (1.0 - mech_.fill_margin) * g.void_volume[i]; a[i] > full) {
+        ++cells;
+        excess += a[i] - full;
+      }
+    WP_PETSC(VecRestoreArrayRead(flow.water(), &a));
+    MPI_Allreduce(MPI_IN_PLACE, &cells, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+    MPI_Allreduce(MPI_IN_PLACE, &excess, 1, MPI_DOUBLE, MPI_SUM, comm_);
+    overfilled_cells_ += cells;
+    overfill_kept_ += excess;
+    return;
+  }
+  transport::TransportState s = flow.state();
   const std::span<const double> voids(g.void_volume.data(), g.n_owned);
   const mech::OverfillResult r =
       mech::redistribute_overfill(g.face_begin, g.face_cell, s.water, voids, mech_.fill_margin);
@@ -440,6 +457,7 @@ void MechanicsRun::write_restart(io::H5File& f) {
   put("max_displacement_skeleton", max_displacement_skeleton_);
   put("settle_displacement", settle_displacement_);
   put("overfill_moved", overfill_moved_);
+  put("overfill_kept", overfill_kept_);
   put("clock_lag", coupling_->clock_lag());
   put_int("relaxations", coupling_->relaxations());
   put_int("substeps", coupling_->total_substeps());
@@ -551,6 +569,7 @@ void MechanicsRun::read_restart(const std::string& path, transport::FlowProblem&
   max_displacement_skeleton_ = get("max_displacement_skeleton");
   settle_displacement_ = get("settle_displacement");
   overfill_moved_ = get("overfill_moved");
+  overfill_kept_ = f.has_attribute(md::kGroup, "overfill_kept") ? get("overfill_kept") : 0.0;
   retessellations_ = get_int("retessellations");
   settle_substeps_ = get_int("settle_substeps");
   overfilled_cells_ = get_int("overfilled_cells");
@@ -616,23 +635,25 @@ std::string MechanicsRun::summary() const {
     std::snprintf(line, sizeof line,
                   "mechanics: frozen (no DEM step; contact stress computed once)");
   else
-    std::snprintf(line, sizeof line,
-                  "mechanics: %s, %lld relaxations, %lld DEM steps, %lld stopped at "
-                  "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
-                  "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
-                  "%lld overfilled cells gave %.3g of water to their neighbours; %lld bridges "
-                  "ruptured or formed as the grains moved between tessellations",
-                  std::string(mech::to_string(mech_.mode)).c_str(),
-                  static_cast<long long>(coupling_->relaxations()),
-                  static_cast<long long>(coupling_->total_substeps()),
-                  static_cast<long long>(coupling_->not_at_rest()),
-                  static_cast<long long>(retessellations_),
-                  static_cast<long long>(settle_substeps_),
-                  settle_displacement_ / sample_.summary().mean_diameter,
-                  max_displacement_ / sample_.summary().mean_diameter,
-                  max_displacement_skeleton_ / sample_.summary().mean_diameter,
-                  static_cast<long long>(overfilled_cells_), overfill_moved_,
-                  static_cast<long long>(moved_bridge_changes_));
+    std::snprintf(
+        line, sizeof line,
+        "mechanics: %s, %lld relaxations, %lld DEM steps, %lld stopped at "
+        "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
+        "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
+        "%lld overfilled cells %s %.3g of water; %lld bridges "
+        "ruptured or formed as the grains moved between tessellations",
+        std::string(mech::to_string(mech_.mode)).c_str(),
+        static_cast<long long>(coupling_->relaxations()),
+        static_cast<long long>(coupling_->total_substeps()),
+        static_cast<long long>(coupling_->not_at_rest()), static_cast<long long>(retessellations_),
+        static_cast<long long>(settle_substeps_),
+        settle_displacement_ / sample_.summary().mean_diameter,
+        max_displacement_ / sample_.summary().mean_diameter,
+        max_displacement_skeleton_ / sample_.summary().mean_diameter,
+        static_cast<long long>(overfilled_cells_),
+        mech_.overfill_keep ? "kept (above 1 - margin of their void)" : "gave their neighbours",
+        mech_.overfill_keep ? overfill_kept_ : overfill_moved_,
+        static_cast<long long>(moved_bridge_changes_));
   return line;
 }
 

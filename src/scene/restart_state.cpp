@@ -109,7 +109,7 @@ RecorderCounters load_state(MPI_Comm comm, const std::string& path, transport::F
   std::string problem;
   // The bounds by the void volume (the file's checks could not: the cells are the rebuilt ones).
   for (std::size_t i = 0; i < g.n_owned && problem.empty(); ++i)
-    if (!(c.grains.water[i] < g.void_volume[i]))
+    if (!(c.grains.water[i] < g.void_volume[i]) && !flow.overfull_allowed())
       problem = path + ": the water of grain " + std::to_string(g.gid[i]) +
                 " exceeds its cell's void volume";
     else if (!(std::abs(c.grains.last_change[i]) < g.void_volume[i]))

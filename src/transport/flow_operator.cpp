@@ -194,9 +194,10 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
           terms_.push_back({be.F[f], graph_.face_distance[f], base.bridges.share(f), be.dF_i[f],
                             be.dF_j[f], static_cast<std::size_t>(f)});
       dpsi_other_.assign(terms_.size(), 0.0);
-      const water::CellWater cw{graph_.volume[i], graph_.void_volume[i], V[i]};
+      const water::CellWater cw{graph_.volume[i], graph_.void_volume[i],
+                                pressure_water(V[i], graph_.void_volume[i])};
       const water::AirPressure air =
-          water::entrapped_air_pressure(V[i] / cw.V_void, water_.s_rc, water_.u_a);
+          water::entrapped_air_pressure(cw.V_w / cw.V_void, water_.s_rc, water_.u_a);
       const water::CellSuction cs = water::cell_suction(cw, air, terms_, dpsi_other_);
       psi[i] = cs.psi;
       out.dpsi_self[i] = cs.dpsi_dVw_self;
@@ -223,7 +224,7 @@ void FlowOperator::evaluate_suction(const StepBase& base, std::span<const double
         T += capillary_weight_[f] * be.F[f];
       }
       const bool bridged = k1 > k0;
-      const double S = V[i] / graph_.void_volume[i];
+      const double S = pressure_water(V[i], graph_.void_volume[i]) / graph_.void_volume[i];
       const double du = water::entrapped_air_pressure(S, water_.s_rc, water_.u_a).du;
       psi[i] = water::cell_suction_value(T, du, S, bridged);
       out.du[i] = du;

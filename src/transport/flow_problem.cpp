@@ -273,10 +273,16 @@ void FlowProblem::set_loading(const Loading& loading) {
   op_->set_loading(loading);
 }
 
+void FlowProblem::allow_overfull() {
+  if (!params_.limits.literal)
+    throw RunError("internal: overfull cells without -transport_limit_literal");
+  overfull_allowed_ = true;
+}
+
 bool FlowProblem::in_domain(std::span<const double> V) const {
   bool ok = true;
   for (std::size_t i = 0; i < graph_->n_owned && ok; ++i)
-    ok = std::isfinite(V[i]) && V[i] > 0.0 && V[i] < graph_->void_volume[i];
+    ok = std::isfinite(V[i]) && V[i] > 0.0 && (overfull_allowed_ || V[i] < graph_->void_volume[i]);
   return ok;
 }
 

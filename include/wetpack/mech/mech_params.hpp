@@ -45,6 +45,10 @@ struct MechParams {
   bool settle = true;
   double global_damping = 0.3; ///< Cundall damping of the relaxation [-]
   double fill_margin = 0.01;   ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
+  /// -mech_overfill keep: a cell the re-tessellation overfilled keeps its water, as in the
+  /// authors' code (only with -transport_limit_literal, whose pass drains such a cell and
+  /// whose pressures read S clamped at 0.995); redistribute (false) moves the excess.
+  bool overfill_keep = false;
   BoxControl box = BoxControl::Fixed;
   StressPath path = StressPath::Isotropic;
   double stress_target = 0.0;     ///< net stress to hold, compression positive [stress]

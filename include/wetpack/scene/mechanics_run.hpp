@@ -99,7 +99,10 @@ private:
   std::int64_t overfilled_cells_ = 0;     ///< cells whose excess water moved (re-tessellations)
   std::int64_t moved_bridge_changes_ = 0; ///< bridges ruptured or formed by the gaps' motion
   double overfill_moved_ = 0.0;           ///< water moved so [length³]
-  double settle_displacement_ = 0.0;      ///< largest displacement of the settling [length]
+  /// -mech_overfill keep: the water above (1 − fill_margin) V_void those cells kept, summed
+  /// over the re-tessellations (a cell overfull at several is counted at each) [length³]
+  double overfill_kept_ = 0.0;
+  double settle_displacement_ = 0.0; ///< largest displacement of the settling [length]
   std::unordered_map<std::int64_t, Vec3> x_run_start_;
   std::unordered_set<std::int64_t> skeleton_; ///< grains with ≥ 4 contacts at the start
   bool resumed_ = false;                      ///< restarted: no settling

@@ -10,6 +10,7 @@
 // whatever evaluated last decides nothing (the committed state lives in WaterState). Its only
 // PETSc object is the ghosted ψ it exchanges.
 #pragma once
+#include <algorithm>
 #include <petscmat.h>
 
 #include <cstdint>
@@ -146,6 +147,12 @@ public:
 private:
   void configure_terms();
   void set_capillary_weights();
+  /// The cell water the pressures read: under -transport_limit_literal at most fill_end of the
+  /// void (the authors' code clamps S at 0.995 for its pressures only; a cell that moving grains
+  /// overfilled keeps its water, -mech_overfill keep), else V itself.
+  double pressure_water(double V, double V_void) const {
+    return params_.limits.literal ? std::min(V, params_.limits.fill_end * V_void) : V;
+  }
 
   MPI_Comm comm_;
   const geometry::CellGraph& graph_; // not owned

@@ -126,6 +126,12 @@ public:
   /// Water removed so far by the boundary clamps of -transport_limit_literal in accepted
   /// steps (LiteralOutcome::destroyed summed; 0 without the option).
   double literal_destroyed() const { return literal_destroyed_; }
+  /// Cells may hold more water than their void (moving grains shrank them; -mech_overfill
+  /// keep): the state then only needs V > 0, and the pressures read S clamped at fill_end.
+  /// Only with -transport_limit_literal, whose pass takes water back from such a cell (RunError
+  /// otherwise).
+  void allow_overfull();
+  bool overfull_allowed() const { return overfull_allowed_; }
 
   /// Estimate of the forward-Euler stability limit 2 / ‖J_flux‖_∞ at the committed state
   /// (changes no state: its Jacobian goes to a matrix of its own).
@@ -285,6 +291,7 @@ private:
   std::vector<double> V_start_;    ///< V^n + c (V^n − V^{n−1}) of the owned cells
   double literal_pending_ = 0.0;   ///< the trial step's LiteralOutcome::destroyed
   double literal_destroyed_ = 0.0; ///< summed over accepted steps
+  bool overfull_allowed_ = false;  ///< allow_overfull()
   /// -transport_limit_literal: its pairs in their order (set by bind), the transfers of one
   /// step and the water they act on
   struct LiteralFace {

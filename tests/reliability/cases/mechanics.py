@@ -29,6 +29,10 @@ CASES = [
          pattern=r"-mech_stress_target needs -mech_box stress"),
     dict(name="mech_friction_capillary_value", args=["{small}", "-dem_friction_capillary", "maybe"],
          pattern=r"-dem_friction_capillary"),
+    dict(name="mech_overfill_keep_smooth", args=["{small}", "-mech_overfill", "keep"],
+         pattern=r"option -mech_overfill keep: needs -transport_limit_literal"),
+    dict(name="mech_overfill_unknown", args=["{small}", "-mech_overfill", "spill"],
+         pattern=r"-mech_overfill: unknown value"),
     dict(name="mech_restart_missing", args=["{small}", "-mech_mode", "quasistatic", "-initial_state", "{tmp}/s.h5"],
          pattern=r"s.h5"),
 ]
