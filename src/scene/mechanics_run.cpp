@@ -112,8 +112,13 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
   {
     StageGuard stage(log_stage("DEM"));
     r = dt < 0.0 ? coupling_->relax(flow) : coupling_->advance(flow, dt);
-    sums_ = coupling_->stress_sums();
-    keep_cell_terms();
+    // A dynamic hydraulic step that took no DEM step moved nothing and set no bonds: the
+    // stresses stay those of the last DEM evaluation (the same numbers; a continuation, whose
+    // restart set the bonds from the water it read, reports them from the snapshot too).
+    if (r.substeps > 0 || dt < 0.0) {
+      sums_ = coupling_->stress_sums();
+      keep_cell_terms();
+    }
   }
   if (r.box_changed)
     sample_.set_box(coupling_->box()); // the decomposition changed with the DEM's box

@@ -111,13 +111,13 @@ set_tests_properties(literal_limits_balance literal_limits_check PROPERTIES FIXT
 # The same with moving grains (dynamic, the authors' face air force) and -mech_overfill keep:
 # cells the re-tessellations overfill keep their water, as in the authors' code (about 3 s);
 # the balance still closes, and psi stays finite (the pressures read S clamped at 0.995).
-add_test(NAME literal_keep
-  COMMAND ${WP} ${SMALL} -water_s_rc 0.95 -water_angle_driver pair -bridge_rupture authors
+set(LITERAL_KEEP ${SMALL} -water_s_rc 0.95 -water_angle_driver pair -bridge_rupture authors
           -bridge_force_gap contact -bridge_formation_gap 0.2 -load_mode boundary -load_delta_p 0.2
           -transport_scheme explicit -dt_initial 0.003 -dt_min 0.003 -dt_max 0.003
           -transport_limit_literal -scan_s_min 0.45 -scan_s_max 0.6 -scan_cycles 0 -output_plots 0
           -mech_mode dynamic -mech_overfill keep -mech_settle false -mech_air_force faces
-          -dem_friction_capillary 0 -output_dir ${RD}/literal_keep)
+          -dem_friction_capillary 0 -output_snapshot_every 600)
+add_test(NAME literal_keep COMMAND ${WP} ${LITERAL_KEEP} -output_dir ${RD}/literal_keep)
 set_tests_properties(literal_keep PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP literal_keep
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME literal_keep_balance COMMAND ${PY} ${CHECK} ${RD}/literal_keep 0.45 0.6)
@@ -125,6 +125,17 @@ add_test(NAME literal_keep_check
   COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_literal.py ${RD}/literal_keep
           $<TARGET_FILE:wetpack_h5_describe> --kept)
 set_tests_properties(literal_keep_balance literal_keep_check PROPERTIES FIXTURES_REQUIRED literal_keep)
+# Continued from its second snapshot (overfilled cells kept in the state it reads): bit for bit.
+add_test(NAME literal_keep_restart
+  COMMAND ${WP} ${LITERAL_KEEP} -initial_state ${RD}/literal_keep/snapshots/state_0001.h5
+          -output_dir ${RD}/literal_keep_b)
+set_tests_properties(literal_keep_restart PROPERTIES FIXTURES_REQUIRED literal_keep
+                     FIXTURES_SETUP literal_keep_b ENVIRONMENT "${WETPACK_MPI_ENV}")
+add_test(NAME literal_keep_restart_check
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/literal_keep
+          ${RD}/literal_keep_b)
+set_tests_properties(literal_keep_restart_check PROPERTIES
+                     FIXTURES_REQUIRED "literal_keep;literal_keep_b")
 
 foreach(np 2 3)
   add_test(NAME ranks_compare_np${np}
