@@ -75,7 +75,8 @@ private:
   /// the last tessellation. Collective.
   void move_faces_with_grains(transport::FlowProblem& flow);
   /// After a rebind: moves the water of cells above (1 − margin) of their void to their
-  /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. Collective.
+  /// neighbours (mech/overfill.hpp); RunError when it cannot be placed. With -mech_overfill
+  /// keep the cells keep it (counted only). Collective.
   void redistribute_overfill(transport::FlowProblem& flow);
   /// The DEM's box (frozen: the sample's).
   const geometry::Box& current_box() const;
@@ -96,7 +97,7 @@ private:
   std::int64_t last_substeps_ = 0, retessellations_ = 0;
   bool faces_moved_ = false; ///< the faces followed the grains since the last tessellation
   std::int64_t settle_substeps_ = 0;
-  std::int64_t overfilled_cells_ = 0;     ///< cells whose excess water moved (re-tessellations)
+  std::int64_t overfilled_cells_ = 0;     ///< cells whose excess water moved (or was kept)
   std::int64_t moved_bridge_changes_ = 0; ///< bridges ruptured or formed by the gaps' motion
   double overfill_moved_ = 0.0;           ///< water moved so [length³]
   /// -mech_overfill keep: the water above (1 − fill_margin) V_void those cells kept, summed
