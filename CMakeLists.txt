@@ -24,13 +24,40 @@ find_path(VORO_INCLUDE_DIR voro++.hh PATH_SUFFIXES voro++ REQUIRED)
 find_library(VORO_LIBRARY voro++ REQUIRED)
 find_package(Catch2 2 REQUIRED)
 
-# Provenance: version and git commit are baked into the binary.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE WETPACK_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT WETPACK_GIT_COMMIT)
-  set(WETPACK_GIT_COMMIT "unknown")
+# Provenance: version and git commit are baked into the binary. The commit is read at every
+# build, not only at configure time (a build after new commits used to stamp its outputs with
+# the commit it was configured at), and marked "-dirty" when tracked files differ from it. The
+# generated source is rewritten only when the text changes, so an unchanged commit rebuilds
+# nothing.
+set(WETPACK_COMMIT_SOURCE ${CMAKE_BINARY_DIR}/generated/build_commit.cpp)
+set(WETPACK_COMMIT_SCRIPT ${CMAKE_BINARY_DIR}/generated/build_commit.cmake)
+file(WRITE ${WETPACK_COMMIT_SCRIPT} [=[
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY "${SRC}"
+  OUTPUT_VARIABLE commit OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0 OR NOT commit)
+  set(commit "unknown")
+else()
+  execute_process(COMMAND git diff --quiet HEAD -- WORKING_DIRECTORY "${SRC}"
+    RESULT_VARIABLE dirty OUTPUT_QUIET ERROR_QUIET)
+  if(NOT dirty EQUAL 0)
+    set(commit "${commit}-dirty")
+  endif()
 endif()
+set(text "// Generated at build time (CMakeLists.txt, provenance): the git commit of the build.\n#include \"wetpack/io/provenance.hpp\"\n\nconst char* wetpack::io::build_commit() { return \"${commit}\"; }\n")
+set(old "")
+if(EXISTS "${OUT}")
+  file(READ "${OUT}" old)
+endif()
+if(NOT old STREQUAL text)
+  file(WRITE "${OUT}" "${text}")
+endif()
+]=])
+execute_process(COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${WETPACK_COMMIT_SOURCE}
+  -P ${WETPACK_COMMIT_SCRIPT})
+add_custom_target(wetpack_build_commit ALL
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${WETPACK_COMMIT_SOURCE}
+          -P ${WETPACK_COMMIT_SCRIPT}
+  BYPRODUCTS ${WETPACK_COMMIT_SOURCE} COMMENT "" VERBATIM)
 
 set(WETPACK_WARNINGS -Wall -Wextra)
 
@@ -92,8 +119,9 @@ wetpack_layer(mech LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpac
 wetpack_layer(io LINK wetpack_core_petsc ${HDF5_C_LIBRARIES})
 target_include_directories(wetpack_io SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_definitions(wetpack_io PUBLIC
-  WETPACK_VERSION="${PROJECT_VERSION}" WETPACK_GIT_COMMIT="${WETPACK_GIT_COMMIT}"
-  WETPACK_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  WETPACK_VERSION="${PROJECT_VERSION}" WETPACK_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_sources(wetpack_io PRIVATE ${WETPACK_COMMIT_SOURCE})
+add_dependencies(wetpack_io wetpack_build_commit)
 wetpack_layer(scene LINK wetpack_core_petsc wetpack_water wetpack_geometry wetpack_parallel
   wetpack_dem wetpack_transport wetpack_mech wetpack_io)
 

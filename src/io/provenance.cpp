@@ -8,9 +8,6 @@
 #ifndef WETPACK_VERSION
 #define WETPACK_VERSION "unknown"
 #endif
-#ifndef WETPACK_GIT_COMMIT
-#define WETPACK_GIT_COMMIT "unknown"
-#endif
 
 namespace wetpack::io {
 
@@ -31,7 +28,7 @@ Provenance make_provenance(MPI_Comm comm, const SchemaId& schema, const std::str
   MPI_Bcast(&len, 1, MPI_INT, 0, comm);
   created.resize(static_cast<std::size_t>(len));
   MPI_Bcast(created.data(), len, MPI_CHAR, 0, comm);
-  return {schema.name, schema.version, WETPACK_VERSION, WETPACK_GIT_COMMIT, options, created};
+  return {schema.name, schema.version, WETPACK_VERSION, build_commit(), options, created};
 }
 
 void write_provenance(H5File& file, const Provenance& p) {

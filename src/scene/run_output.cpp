@@ -193,7 +193,7 @@ RunRecorder::RunRecorder(MPI_Comm comm, const OutputParams& params, const std::s
   series_ = std::make_unique<io::XdmfSeries>(comm, params.dir + "/snapshots/series.xmf");
   if (rank_ == 0) {
     std::ofstream log(params.dir + "/run.log");
-    log << "# wetpack " << WETPACK_VERSION << " (" << WETPACK_GIT_COMMIT
+    log << "# wetpack " << WETPACK_VERSION << " (" << io::build_commit()
         << ")\n# resolved options\n"
         << resolved;
     const auto& s = sample.summary();

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "wetpack/core/error.hpp"
+#include "wetpack/io/provenance.hpp"
 #include "wetpack/io/xdmf.hpp"
 
 namespace wetpack::scene {
@@ -187,7 +188,7 @@ std::string run_summary_json(const std::vector<StepRecord>& records, const RunSu
   }
   std::ostringstream o;
   o << "{\n  \"schema\": \"wetpack-run-summary\",\n  \"version\": 1,\n  \"wetpack_version\": "
-    << json_string(WETPACK_VERSION) << ",\n  \"git_commit\": " << json_string(WETPACK_GIT_COMMIT)
+    << json_string(WETPACK_VERSION) << ",\n  \"git_commit\": " << json_string(io::build_commit())
     << ",\n  \"stop_reason\": " << json_string(info.stop_reason)
     << ",\n  \"sample\": {\"grains\": " << info.n_grains
     << ", \"porosity\": " << json_number(info.porosity)

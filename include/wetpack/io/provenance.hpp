@@ -30,7 +30,11 @@ struct Provenance {
 /// must agree between ranks (make_provenance does).
 std::string utc_now_iso8601();
 
-/// Provenance of this build (WETPACK_VERSION, WETPACK_GIT_COMMIT) for `schema`, with the
+/// The git commit this binary was built from (12 hex digits, "-dirty" when tracked files
+/// differed from it; "unknown" outside a git checkout), read at build time.
+const char* build_commit();
+
+/// Provenance of this build (WETPACK_VERSION, build_commit()) for `schema`, with the
 /// given options text and rank 0's current time on every rank of `comm`. Collective.
 Provenance make_provenance(MPI_Comm comm, const SchemaId& schema, const std::string& options);
 
