@@ -113,8 +113,9 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
     StageGuard stage(log_stage("DEM"));
     r = dt < 0.0 ? coupling_->relax(flow) : coupling_->advance(flow, dt);
     // A dynamic hydraulic step that took no DEM step moved nothing and set no bonds: the
-    // stresses stay those of the last DEM evaluation (the same numbers; a continuation, whose
-    // restart set the bonds from the water it read, reports them from the snapshot too).
+    // stresses stay those of the last DEM evaluation, even when a re-tessellation has since
+    // re-set the bonds from the rebased bridges (the DEM evaluates them at its next step). A
+    // continuation, whose restart set the bonds from the water it read, reports the snapshot's.
     if (r.substeps > 0 || dt < 0.0) {
       sums_ = coupling_->stress_sums();
       keep_cell_terms();
