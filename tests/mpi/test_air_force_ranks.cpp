@@ -12,6 +12,7 @@
 #include <map>
 #include <vector>
 
+#include "support/rank_compare.hpp"
 #include "support/slab_lattice.hpp"
 #include "wetpack/mech/coupling.hpp"
 
@@ -30,7 +31,7 @@ std::vector<double> water_by_id(const geometry::CellGraph& g) {
   return V;
 }
 
-/// Forces by grain id of `comm`'s sample (gathered on every rank).
+/// Forces by grain id of `comm`'s sample, gathered on its rank 0 (empty elsewhere).
 std::map<std::int64_t, Vec3> forces_by_id(MPI_Comm comm) {
   const auto g = test::tessellate_lattice(comm, test::lattice_box(), 0.0);
   water::WaterParams wp;
@@ -41,19 +42,7 @@ std::map<std::int64_t, Vec3> forces_by_id(MPI_Comm comm) {
   std::vector<double> mine;
   for (std::size_t i = 0; i < g->n_owned; ++i)
     mine.insert(mine.end(), {static_cast<double>(g->gid[i]), F[i].x, F[i].y, F[i].z});
-  int size = 1;
-  MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(mine.size());
-  std::vector<int> counts(static_cast<std::size_t>(size)), displs(static_cast<std::size_t>(size));
-  MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
-  int total = 0;
-  for (int r = 0; r < size; ++r) {
-    displs[static_cast<std::size_t>(r)] = total;
-    total += counts[static_cast<std::size_t>(r)];
-  }
-  std::vector<double> all(static_cast<std::size_t>(total));
-  MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE,
-                 comm);
+  const std::vector<double> all = test::gather_to_root(comm, mine);
   std::map<std::int64_t, Vec3> out;
   for (std::size_t k = 0; k + 3 < all.size(); k += 4)
     out[static_cast<std::int64_t>(all[k])] = {all[k + 1], all[k + 2], all[k + 3]};
@@ -64,6 +53,10 @@ std::map<std::int64_t, Vec3> forces_by_id(MPI_Comm comm) {
 
 TEST_CASE("face air forces agree across rank counts", "[mpi][mech][air]") {
   const std::map<std::int64_t, Vec3> dist = forces_by_id(PETSC_COMM_WORLD);
+  int rank = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  if (rank != 0)
+    return; // rank 0 holds the gathered forces and computes the one-rank reference
   const std::map<std::int64_t, Vec3> one = forces_by_id(PETSC_COMM_SELF);
   REQUIRE(dist.size() == static_cast<std::size_t>(test::NX * test::NY * test::NZ));
   REQUIRE(one.size() == dist.size());
