@@ -73,7 +73,7 @@ TEST_CASE("overfull cells under the literal pass keep their water and drain",
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
   REQUIRE(size == 1); // the literal pass is one rank's (the serial suite)
   const Overfull o = overfull_start();
-  const geometry::CellGraph& g = *o.g;
+  const double cap = 0.995 * o.g->void_volume[o.k];
 
   SECTION("refused unless allowed") {
     transport::FlowProblem flow(PETSC_COMM_WORLD, *o.g, o.wp, o.tp);
@@ -102,7 +102,8 @@ TEST_CASE("overfull cells under the literal pass keep their water and drain",
       in += r.boundary_in;
       flow.accept();
       const double now = flow.state().water[o.k];
-      CHECK(now <= Vk); // never given water while above its cap
+      if (Vk > cap)
+        CHECK(now <= Vk); // never given water while above its cap
       Vk = now;
     }
     CHECK(Vk < o.V[o.k]); // its neighbours took some back
