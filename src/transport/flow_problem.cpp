@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -79,17 +78,13 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
       throw RunError("internal: -transport_limit_literal on more than one rank");
     // The pairs in grain-id order, each once (from its lower id), as the authors' contact list
     // holds them; a boundary pair at the cell whose cut face carries its flux (the top cell's
-    // on wetting, the bottom cell's on drainage). One rank: every neighbour is an owned cell,
-    // found by its grain id.
+    // on wetting, the bottom cell's on drainage). One rank: every neighbour is an owned cell
+    // (a periodic image maps to its owned cell, CellGraph), so face_cell is its index.
     std::vector<std::size_t> order(graph.n_owned);
     for (std::size_t i = 0; i < graph.n_owned; ++i)
       order[i] = i;
     std::sort(order.begin(), order.end(),
               [&](std::size_t a, std::size_t b) { return graph.gid[a] < graph.gid[b]; });
-    std::unordered_map<std::int64_t, std::size_t> owned;
-    owned.reserve(graph.n_owned);
-    for (std::size_t i = 0; i < graph.n_owned; ++i)
-      owned.emplace(graph.gid[i], i);
     literal_faces_.clear();
     for (const std::size_t i : order)
       for (int f = graph.face_begin[i]; f < graph.face_begin[i + 1]; ++f) {
@@ -98,7 +93,9 @@ void FlowProblem::bind(const geometry::CellGraph& graph) {
           literal_faces_.push_back({i, LiteralTransfer::kBoundary, fu});
           continue;
         }
-        const std::size_t j = owned.at(graph.gid[static_cast<std::size_t>(graph.face_cell[fu])]);
+        const auto j = static_cast<std::size_t>(graph.face_cell[fu]);
+        if (j >= graph.n_owned)
+          throw RunError("internal: -transport_limit_literal met a ghost cell on one rank");
         if (graph.gid[j] > graph.gid[i])
           literal_faces_.push_back({i, j, fu});
       }
