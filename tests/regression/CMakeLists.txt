@@ -91,6 +91,19 @@ foreach(sch explicit implicit)
   endforeach()
 endforeach()
 
+# A continuation of a coupled run (fixture BASE_FIXTURE, output ${RD}/BASE_DIR) from its snapshot
+# SNAPSHOT with the run's arguments ARGN (NAME_run), and the check that every row of it repeats
+# the run's bit for bit (NAME_check, check_mechanics.py restart).
+function(mech_restart_case name base_fixture base_dir snapshot)
+  add_test(NAME ${name}_run
+    COMMAND ${WP} ${ARGN} -initial_state ${RD}/${base_dir}/snapshots/${snapshot} -output_dir ${RD}/${name})
+  set_tests_properties(${name}_run PROPERTIES FIXTURES_REQUIRED ${base_fixture} FIXTURES_SETUP ${name}
+                       ENVIRONMENT "${WETPACK_MPI_ENV}")
+  add_test(NAME ${name}_check
+    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/${base_dir} ${RD}/${name})
+  set_tests_properties(${name}_check PROPERTIES FIXTURES_REQUIRED "${base_fixture};${name}")
+endfunction()
+
 # The authors' limiters taken literally (-transport_limit_literal: explicit, one rank) on a
 # strongly driven first wetting (Δp 0.2, about 1 s): the boundary clamp destroys water (the run
 # says how much), the sample's water follows inflow_cumulative (what came in minus what was
@@ -126,16 +139,7 @@ add_test(NAME literal_keep_check
           $<TARGET_FILE:wetpack_h5_describe> --kept)
 set_tests_properties(literal_keep_balance literal_keep_check PROPERTIES FIXTURES_REQUIRED literal_keep)
 # Continued from its second snapshot (overfilled cells kept in the state it reads): bit for bit.
-add_test(NAME literal_keep_restart
-  COMMAND ${WP} ${LITERAL_KEEP} -initial_state ${RD}/literal_keep/snapshots/state_0001.h5
-          -output_dir ${RD}/literal_keep_b)
-set_tests_properties(literal_keep_restart PROPERTIES FIXTURES_REQUIRED literal_keep
-                     FIXTURES_SETUP literal_keep_b ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME literal_keep_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/literal_keep
-          ${RD}/literal_keep_b)
-set_tests_properties(literal_keep_restart_check PROPERTIES
-                     FIXTURES_REQUIRED "literal_keep;literal_keep_b")
+mech_restart_case(literal_keep_restart literal_keep literal_keep state_0001.h5 ${LITERAL_KEEP})
 
 foreach(np 2 3)
   add_test(NAME ranks_compare_np${np}

@@ -13,18 +13,6 @@
 #                            Jacobi ILU, rank-numbered): within 1e-6 of the psi_bar range and
 #                            5e-6 d (measured 2.0e-10 and 3.2e-9 d at 2 ranks, 9.5e-8 d at 3:
 #                            README "Where the rank dependence comes from")
-# A continuation of a coupled run (fixture BASE_FIXTURE, output ${RD}/BASE_DIR) from its snapshot
-# SNAPSHOT with the run's arguments ARGN (NAME_run), and the check that every row of it repeats
-# the run's bit for bit (NAME_check, check_mechanics.py restart).
-function(mech_restart_case name base_fixture base_dir snapshot)
-  add_test(NAME ${name}_run
-    COMMAND ${WP} ${ARGN} -initial_state ${RD}/${base_dir}/snapshots/${snapshot} -output_dir ${RD}/${name})
-  set_tests_properties(${name}_run PROPERTIES FIXTURES_REQUIRED ${base_fixture} FIXTURES_SETUP ${name}
-                       ENVIRONMENT "${WETPACK_MPI_ENV}")
-  add_test(NAME ${name}_check
-    COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/${base_dir} ${RD}/${name})
-  set_tests_properties(${name}_check PROPERTIES FIXTURES_REQUIRED "${base_fixture};${name}")
-endfunction()
 add_test(NAME mech_frozen_check COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py frozen ${RD}/ranks_np1)
 set_tests_properties(mech_frozen_check PROPERTIES FIXTURES_REQUIRED ranks_np1)
 add_test(NAME mech_quasistatic_run
@@ -142,16 +130,8 @@ set(XDYN ${SMALL} -scan_s_min 0.45 -scan_s_max 0.55 -scan_cycles 0 -output_plots
 add_test(NAME mech_explicit_dynamic COMMAND ${WP} ${XDYN} -output_dir ${RD}/mech_explicit_dynamic)
 set_tests_properties(mech_explicit_dynamic PROPERTIES FIXTURES_REQUIRED packing
                      FIXTURES_SETUP mech_explicit_dynamic ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_explicit_dynamic_restart
-  COMMAND ${WP} ${XDYN} -initial_state ${RD}/mech_explicit_dynamic/snapshots/state_0001.h5
-          -output_dir ${RD}/mech_explicit_dynamic_b)
-set_tests_properties(mech_explicit_dynamic_restart PROPERTIES FIXTURES_REQUIRED mech_explicit_dynamic
-                     FIXTURES_SETUP mech_explicit_dynamic_b ENVIRONMENT "${WETPACK_MPI_ENV}")
-add_test(NAME mech_explicit_dynamic_restart_check
-  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py restart ${RD}/mech_explicit_dynamic
-          ${RD}/mech_explicit_dynamic_b)
-set_tests_properties(mech_explicit_dynamic_restart_check PROPERTIES
-                     FIXTURES_REQUIRED "mech_explicit_dynamic;mech_explicit_dynamic_b")
+mech_restart_case(mech_explicit_dynamic_restart mech_explicit_dynamic mech_explicit_dynamic
+                  state_0001.h5 ${XDYN})
 
 # The drying and collapse scenes, reduced (500 grains); slow (30-60 s each): ctest -L slow.
 foreach(scene drying collapse)
