@@ -30,8 +30,10 @@ DampingModel damping_model_from_name(std::string_view name) {
     return DampingModel::none;
   if (name == "viscous")
     return DampingModel::viscous;
+  if (name == "linear")
+    return DampingModel::linear;
   throw InputError("unknown contact damping model '" + std::string(name) +
-                   "' (valid: none, viscous)");
+                   "' (valid: none, viscous, linear)");
 }
 
 RollingModel rolling_model_from_name(std::string_view name) {
@@ -39,8 +41,10 @@ RollingModel rolling_model_from_name(std::string_view name) {
     return RollingModel::none;
   if (name == "spring")
     return RollingModel::spring;
+  if (name == "capdem")
+    return RollingModel::capdem;
   throw InputError("unknown rolling resistance model '" + std::string(name) +
-                   "' (valid: none, spring)");
+                   "' (valid: none, spring, capdem)");
 }
 
 TwistingModel twisting_model_from_name(std::string_view name) {
@@ -48,8 +52,10 @@ TwistingModel twisting_model_from_name(std::string_view name) {
     return TwistingModel::none;
   if (name == "marshall")
     return TwistingModel::marshall;
+  if (name == "capdem")
+    return TwistingModel::capdem;
   throw InputError("unknown twisting resistance model '" + std::string(name) +
-                   "' (valid: none, marshall)");
+                   "' (valid: none, marshall, capdem)");
 }
 
 std::string to_string(NormalModel) {
@@ -59,13 +65,13 @@ std::string to_string(TangentialModel m) {
   return m == TangentialModel::none ? "none" : "spring";
 }
 std::string to_string(DampingModel m) {
-  return m == DampingModel::none ? "none" : "viscous";
+  return m == DampingModel::none ? "none" : m == DampingModel::viscous ? "viscous" : "linear";
 }
 std::string to_string(RollingModel m) {
-  return m == RollingModel::none ? "none" : "spring";
+  return m == RollingModel::none ? "none" : m == RollingModel::spring ? "spring" : "capdem";
 }
 std::string to_string(TwistingModel m) {
-  return m == TwistingModel::none ? "none" : "marshall";
+  return m == TwistingModel::none ? "none" : m == TwistingModel::marshall ? "marshall" : "capdem";
 }
 
 ContactModel make_contact_model(const ContactParams& params) {
@@ -87,6 +93,12 @@ ContactModel make_contact_model(const ContactParams& params) {
                      std::to_string(params.rolling_friction));
   if (params.rolling == RollingModel::spring && !(params.kr_over_kt > 0.0))
     throw InputError("kr/kt must be positive, got " + std::to_string(params.kr_over_kt));
+  if (params.damping == DampingModel::linear && !(params.damping_coefficient >= 0.0))
+    throw InputError("linear damping coefficient must be >= 0, got " +
+                     std::to_string(params.damping_coefficient));
+  if ((params.rolling == RollingModel::capdem || params.twisting == TwistingModel::capdem) &&
+      !(params.roll_constant >= 0.0))
+    throw InputError("rolling constant must be >= 0, got " + std::to_string(params.roll_constant));
   ContactModel m;
   m.params = params;
   m.pair_modulus = pair_modulus(params.grain_modulus, params.grain_modulus);

@@ -98,6 +98,8 @@ DemSolver::DemSolver(const geometry::Box& box, parallel::Decomposition& decomp,
     throw InputError("DEM time step must be >= 0 (0 = automatic)");
   if (!(params.global_damping >= 0.0 && params.global_damping < 1.0))
     throw InputError("global damping must be in [0, 1)");
+  if (!(params.velocity_decay >= 0.0))
+    throw InputError("velocity decay rate must be >= 0");
 }
 
 int DemSolver::max_vector_width() {
@@ -131,6 +133,10 @@ void DemSolver::setup(Particles& p, bool evaluate) {
       parallel::reproducible_sum(decomp_.comm(), std::span<const double>(p.mass.data(), p.n_owned));
   if (params_.dt == 0.0 && dt_ == 0.0)
     dt_ = global[1];
+  if (!(params_.velocity_decay * dt_ < 1.0))
+    throw InputError("option -dem_velocity_decay: " + std::to_string(params_.velocity_decay) +
+                     " times the DEM step " + std::to_string(dt_) +
+                     " must be below 1 (velocities would reverse)");
   springs_in_list_ = false; // p comes from outside: its springs are the history
   rebuild(p);
   if (evaluate)
@@ -252,6 +258,8 @@ void DemSolver::resolve_bonds(const Particles& p) {
 
 void DemSolver::bond_forces_into(const Particles& p) {
   const double s = radius_scale_;
+  const bool bond_dashpot = linear_damped();
+  const double c_lin = model_.params.damping_coefficient;
   for (std::size_t i = 0; i < p.n_owned; ++i) {
     Vec3 sum{};
     const double ri = p.radius[i] * s;
@@ -262,8 +270,15 @@ void DemSolver::bond_forces_into(const Particles& p) {
         const Vec3 d = (p.x[j] + bond_image_[b]) - p.x[i];
         const double dist = std::sqrt(dot(d, d));
         const double rj = p.radius[j] * s;
-        F = bond_law_.force(bond_coef_[b], dist - ri - rj);
+        const double gap = dist - ri - rj;
+        F = bond_law_.force(bond_coef_[b], gap);
         sum += (F / dist) * d; // attraction: towards j
+        // The linear dashpot also acts on a bond that pulls at a gap (the authors' code damps
+        // every pair of its list); a touching pair has it from the contact pass.
+        if (bond_dashpot && gap > 0.0 && F > 0.0) {
+          const Vec3 nrm = (1.0 / dist) * d;
+          sum += (c_lin * dot(p.v[j] - p.v[i], nrm)) * nrm;
+        }
       }
       bond_force_[b] = F;
       if (bond_entry_[b] >= 0)
@@ -392,6 +407,14 @@ void DemSolver::step(Particles& p) {
     decomp_.refresh_ghosts(p);
   compute_forces(p);
   kick(p);
+  if (params_.velocity_decay > 0.0) {
+    // The authors' global damping: v, ω ← (1 − γ Δt) v, ω after every step.
+    const double keep = 1.0 - params_.velocity_decay * dt_;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+      p.v[i] *= keep;
+      p.omega[i] *= keep;
+    }
+  }
   if (zero_momentum_)
     remove_mean_velocity(p);
   ++n_steps_;
@@ -577,6 +600,8 @@ void DemSolver::evaluate_contacts(const Particles& p, std::size_t n_work,
 #endif
     for (; c < b.n; ++c)
       normal_x1(b, c);
+    if (linear_damped()) // a constant dashpot in place of Tsuji's factor (every entry touches)
+      std::fill(b.damping, b.damping + b.n, model_.params.damping_coefficient);
     c = 0; // 3
 #if defined(WETPACK_DEM_AVX2)
     if (spring && !cap && vector_width_ >= 4)
@@ -637,7 +662,7 @@ std::size_t DemSolver::normal_x2(ContactBlock& b, std::size_t c) const {
 void DemSolver::contact_x1(const ContactBlock& b, std::size_t c, const std::int32_t* mirror,
                            const double* cap, const Particles& p) {
   const double dt = dt_;
-  const bool damp = tsuji_damped();
+  const bool damp = contact_damped();
   const bool spring = model_.params.tangential == TangentialModel::spring;
   const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
   std::uint8_t* has = has_spring_.data();
@@ -814,7 +839,7 @@ void DemSolver::springs_x2(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* nb = list_.neighbors();
   const std::uint32_t* owner = entry_owner_.data();
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
-  const bool damp = tsuji_damped();
+  const bool damp = contact_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
   const std::uint32_t k0 = wk[c], k1 = wk[c + 1];
   const std::uint32_t i0 = owner[k0], i1 = owner[k1], j0 = nb[k0], j1 = nb[k1];
@@ -985,7 +1010,7 @@ void DemSolver::springs_x4(const ContactBlock& b, std::size_t c, const std::int3
   const std::uint32_t* nb = list_.neighbors();
   const std::uint32_t* owner = entry_owner_.data();
   const double *invv = b.inv_dist, *fnv = b.f_n, *stiffv = b.stiffness, *dampv = b.damping;
-  const bool damp = tsuji_damped();
+  const bool damp = contact_damped();
   Vec3 *EF = entry_f_.data(), *ET = entry_t_.data(), *EQ = entry_q_.data();
   std::uint32_t k[4], i[4], j[4];
   std::int32_t m[4];
@@ -1314,8 +1339,8 @@ void DemSolver::find_mirrors(const Particles& p) {
 // Rolling and twisting history per list entry exists only while one resistance is on
 // (switched on: fresh springs). Returns whether either is on.
 bool DemSolver::size_moment_history() {
-  const bool moments = model_.params.rolling == RollingModel::spring ||
-                       model_.params.twisting == TwistingModel::marshall;
+  const bool moments =
+      model_.params.rolling != RollingModel::none || model_.params.twisting != TwistingModel::none;
   if (moments && roll_.size() != list_.n_pairs()) {
     roll_.assign(list_.n_pairs(), Vec3{});
     twist_.assign(list_.n_pairs(), 0.0);
@@ -1333,9 +1358,10 @@ bool DemSolver::size_moment_history() {
 // out of contact loses its history. Returns the moment on grain i.
 Vec3 DemSolver::moment_pass(const Particles& p, std::size_t i, const std::uint32_t* touch,
                             std::size_t n_touch) {
-  const bool rolling = model_.params.rolling == RollingModel::spring;
-  const bool twisting = model_.params.twisting == TwistingModel::marshall;
+  const RollingModel rolling = model_.params.rolling;
+  const TwistingModel twisting = model_.params.twisting;
   const double mu_r = model_.params.rolling_friction, beta_r = model_.params.kr_over_kt;
+  const double c_r = model_.params.roll_constant;
   const double s = radius_scale_, dt = dt_, e_star = model_.pair_modulus;
   const double mu = model_.params.friction, kappa = model_.params.kt_over_kn;
   const bool cached_r_star = r_star_scale_ == s;
@@ -1366,22 +1392,31 @@ Vec3 DemSolver::moment_pass(const Particles& p, std::size_t i, const std::uint32
     const double r_star = cached_r_star ? r_star_k[k] : reduced_radius(ri, rj);
     const HertzForce hz = hertz_normal(e_star, r_star, sum_r - dist);
     const Vec3 w_rel = wi - W[j];
-    if (rolling) {
+    const double a2 = r_star * (sum_r - dist); // Hertz contact radius a² = R* δ
+    if (rolling != RollingModel::none) {
       Vec3 th{};
       if (has_r[k])
         th = rotate_spring(theta[k], nrm);
       th += dt * rolling_spin(w_rel, nrm);
-      const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
-      m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
+      if (rolling == RollingModel::spring) {
+        const double k_r = beta_r * kappa * hz.stiffness * r_star * r_star;
+        m += rolling_spring(k_r, mu_r * r_star * hz.force, th);
+      } else { // capdem: (4/3) (dF_n/dδ) a², limit c_r μ a_c F_n
+        const double k_r = capdem_moment_stiffness(hz.stiffness, a2);
+        m += rolling_spring(k_r, c_r * mu * capdem_contact_radius(a2) * hz.force, th);
+      }
       theta[k] = th;
     }
-    if (twisting) {
-      // Contact radius a² = R* δ: k_tw = ½ κ (dF_n/dδ) a², limit ⅔ μ a F_n.
-      const double a2 = r_star * (sum_r - dist);
+    if (twisting != TwistingModel::none) {
       double ps = has_r[k] ? psi[k] : 0.0;
       ps += dt * dot(w_rel, nrm);
-      const double k_tw = 0.5 * kappa * hz.stiffness * a2;
-      m += twisting_spring(k_tw, (2.0 / 3.0) * mu * std::sqrt(a2) * hz.force, ps) * nrm;
+      if (twisting == TwistingModel::marshall) { // k_tw = ½ κ (dF_n/dδ) a², limit ⅔ μ a F_n
+        const double k_tw = 0.5 * kappa * hz.stiffness * a2;
+        m += twisting_spring(k_tw, (2.0 / 3.0) * mu * std::sqrt(a2) * hz.force, ps) * nrm;
+      } else { // capdem: (4/3) (dF_n/dδ) a², limit c_r a_c F_n
+        const double k_tw = capdem_moment_stiffness(hz.stiffness, a2);
+        m += twisting_spring(k_tw, c_r * capdem_contact_radius(a2) * hz.force, ps) * nrm;
+      }
       psi[k] = ps;
     }
     has_r[k] = 1;

@@ -68,6 +68,12 @@ MechParams read_mech_params(OptionReader& opts) {
   p.global_damping = opts.real("mech_damping", d.global_damping, "",
                                "Cundall global damping of the quasistatic relaxation, in [0, 1)",
                                Range{0.0, 1.0, false, true});
+  p.grain_density = opts.real("mech_grain_density", d.grain_density, "mass/length^3",
+                              "grain density of the moving grains (the authors' code: 6/pi = "
+                              "1.909859, a grain of unit diameter of unit mass)",
+                              Range{0.0, 1e6, true, true});
+  if (p.mode == MechMode::Frozen && opts.was_set("mech_grain_density"))
+    throw InputError("option -mech_grain_density has no effect with -mech_mode frozen");
   p.fill_margin = opts.real(
       "mech_fill_margin", d.fill_margin, "",
       "after a re-tessellation a cell keeps at most (1 - this) of its void; the excess moves to "

@@ -24,6 +24,9 @@ MechanicsRun::MechanicsRun(MPI_Comm comm, Sample& sample, const mech::MechParams
                            const water::WaterParams& water)
     : comm_(comm), sample_(sample), mech_(mech) {
   dem::Particles& p = sample.grains_for_motion();
+  if (mech.grain_density != 1.0) // the packing's grains have density 1
+    for (std::size_t i = 0; i < p.x.size(); ++i)
+      p.mass[i] = mech.grain_density * sphere_volume(p.radius[i]);
   coupling_ = std::make_unique<mech::MechCoupling>(p, sample.decomposition(), sample.box(),
                                                    sample.options().dem, mech, water);
   {

@@ -152,11 +152,24 @@ void read_dem_options(OptionReader& opts, SampleOptions& o) {
   c.restitution =
       opts.real("dem_restitution", 0.5, "", "normal restitution coefficient (viscous damping)",
                 Range{0.0, 1.0, true, false});
+  c.damping = dem::damping_model_from_name(
+      opts.choice("dem_damping", "viscous", {"none", "viscous", "linear"},
+                  "normal contact damping: viscous (Tsuji, set by -dem_restitution), linear (a "
+                  "dashpot -c v_n on every touching pair and every bridge pulling at a gap, as "
+                  "in the authors' code; c = -dem_damping_coefficient) or none"));
+  c.damping_coefficient =
+      opts.real("dem_damping_coefficient", 0.1, "force time/length",
+                "c of -dem_damping linear (the authors' code: 0.1)", Range::closed(0.0, 1e6));
+  if (c.damping != dem::DampingModel::linear && opts.was_set("dem_damping_coefficient"))
+    throw InputError("option -dem_damping_coefficient has no effect without -dem_damping linear");
+  if (c.damping != dem::DampingModel::viscous && opts.was_set("dem_restitution"))
+    throw InputError("option -dem_restitution has no effect without -dem_damping viscous");
   c.rolling = dem::rolling_model_from_name(
-      opts.choice("dem_rolling", "none", {"none", "spring"},
-                  "rolling resistance sub-model: none, or spring (elastic-plastic rolling "
-                  "spring, torque -k_r theta limited to mu_r R* F_n; during relaxation, and "
-                  "during growth with -packing_protocol loose)"));
+      opts.choice("dem_rolling", "none", {"none", "spring", "capdem"},
+                  "rolling resistance sub-model: none, spring (elastic-plastic rolling "
+                  "spring, torque -k_r theta limited to mu_r R* F_n), or capdem (the authors' "
+                  "code: k_r = (4/3) k_n a^2, limit c_r mu a_c F_n); during relaxation, and "
+                  "during growth with -packing_protocol loose"));
   c.rolling_friction = opts.real("dem_rolling_friction", 0.1, "",
                                  "rolling resistance coefficient mu_r (-dem_rolling spring): "
                                  "rolling torque limit mu_r R* F_n",
@@ -165,14 +178,22 @@ void read_dem_options(OptionReader& opts, SampleOptions& o) {
                            "rolling stiffness k_r / (k_t R*^2) (-dem_rolling spring)",
                            Range{0.0, 100.0, true, false});
   c.twisting = dem::twisting_model_from_name(
-      opts.choice("dem_twisting", "none", {"none", "marshall"},
-                  "twisting resistance sub-model: none, or marshall (twisting spring k_t a^2/2 "
-                  "with limit 2/3 mu a F_n on the Hertz contact radius a; active like "
-                  "-dem_rolling)"));
+      opts.choice("dem_twisting", "none", {"none", "marshall", "capdem"},
+                  "twisting resistance sub-model: none, marshall (twisting spring k_t a^2/2 "
+                  "with limit 2/3 mu a F_n on the Hertz contact radius a), or capdem (the "
+                  "authors' code: (4/3) k_n a^2, limit c_r a_c F_n); active like -dem_rolling"));
+  c.roll_constant = opts.real("dem_roll_constant", 1.0, "",
+                              "c_r of the capdem rolling and twisting limits (the authors' "
+                              "ROLL_CONSTANT, 1)",
+                              Range::closed(0.0, 100.0));
   for (const char* name : {"dem_rolling_friction", "dem_rolling_stiffness"})
-    if (c.rolling == dem::RollingModel::none && opts.was_set(name))
+    if (c.rolling != dem::RollingModel::spring && opts.was_set(name))
       throw InputError(std::string("option -") + name +
                        " has no effect without -dem_rolling spring");
+  if (c.rolling != dem::RollingModel::capdem && c.twisting != dem::TwistingModel::capdem &&
+      opts.was_set("dem_roll_constant"))
+    throw InputError(
+        "option -dem_roll_constant has no effect without -dem_rolling or -dem_twisting capdem");
   o.dem.dt_safety =
       opts.real("dem_dt_safety", 0.2, "", "DEM step as a fraction of the Rayleigh time",
                 Range{0.0, 1.0, true, false});
@@ -181,6 +202,11 @@ void read_dem_options(OptionReader& opts, SampleOptions& o) {
       opts.real("dem_global_damping", 0.1, "",
                 "Cundall global damping during packing and of -mech_mode dynamic",
                 Range{0.0, 1.0, false, true});
+  o.dem.velocity_decay =
+      opts.real("dem_velocity_decay", 0.0, "1/time",
+                "the authors' global damping: every DEM step multiplies each velocity and spin by "
+                "(1 - this dt) (the authors' code: 1; 0: off)",
+                Range::closed(0.0, 1e6));
   o.compaction.target_porosity = o.packing.porosity;
   o.compaction.friction = c.friction;
   o.compaction.protocol = dem::packing_protocol_from_name(
@@ -316,6 +342,12 @@ void set_packing_keys(SampleOptions& o) {
         << c.kr_over_kt;
   if (c.twisting != dem::TwistingModel::none)
     key << " twist=" << dem::to_string(c.twisting);
+  if (c.rolling == dem::RollingModel::capdem || c.twisting == dem::TwistingModel::capdem)
+    key << " cr=" << c.roll_constant;
+  if (c.damping != dem::DampingModel::viscous)
+    key << " damping=" << dem::to_string(c.damping) << "," << c.damping_coefficient;
+  if (o.dem.velocity_decay > 0.0)
+    key << " decay=" << o.dem.velocity_decay;
   if (o.compaction.protocol != dem::PackingProtocol::dense)
     key << " protocol=" << dem::to_string(o.compaction.protocol)
         << " jam=" << o.compaction.jam_checks << "," << o.compaction.jam_relax;

@@ -10,6 +10,9 @@
 //               ODE u'' = −u^{3/2} − α u^{1/4} u', u(0) = 0, u'(0) = 1, e = −u'(t_end)
 //               (tsuji_restitution), inverted by bisection (tsuji_alpha). Tsuji's polynomial
 //               fit α(e) is kept for reference (tsuji_alpha_fit).
+//               | linear: F_d = −c v_n with a constant c (damping_coefficient), the normal
+//               dashpot of the authors' code (CapDEM, c = 0.1), on every touching pair and on
+//               every bond that pulls at a gap (DemSolver).
 //   tangential  none | spring: incremental spring ξ (history, rotated into the current tangent
 //               plane with its length kept), F_t = −k_t ξ, k_t = κ dF_n/dδ (κ = kt_over_kn,
 //               default 2/3, Mindlin's 2(1−ν)/(2−ν) for ν = 0.5); Coulomb cone |F_t| ≤ μ F_n
@@ -28,6 +31,12 @@
 //               |M_tw| ≤ ⅔ μ a F_n, a = √(R* δ) the Hertz contact radius (no parameters of its
 //               own: the tangential stiffness and friction on the contact disc); beyond the
 //               limit ψ is truncated.
+//   rolling and twisting capdem: the authors' code's moment springs (CapDEM `contact.cpp`):
+//               k_r = k_tw = (4/3) (dF_n/dδ) a² = (8/3) E* a³ (for their normal law
+//               F_n = E a_c δ, a_c = √(2R*δ) = √2 a, this is their E a_c³); limits
+//               c_r μ a_c F_n (rolling) and c_r a_c F_n (twist, without μ), c_r = roll_constant
+//               (their ROLL_CONSTANT, 1), F_n the elastic Hertz force. The torque is k θ on the
+//               accumulated rotation (theirs adds k dθ each step: the same at a steady overlap).
 //
 // Pair moduli: E* = 1/(1/E1' + 1/E2') with E' = E/(1−ν²) per grain (1000 in the paper's
 // units, so E* = 500 for equal grains), R* = RiRj/(Ri+Rj), m* = mimj/(mi+mj).
@@ -42,19 +51,19 @@ namespace wetpack::dem {
 
 enum class NormalModel { hertz };
 enum class TangentialModel { none, spring };
-enum class DampingModel { none, viscous };
-enum class RollingModel { none, spring };
-enum class TwistingModel { none, marshall };
+enum class DampingModel { none, viscous, linear };
+enum class RollingModel { none, spring, capdem };
+enum class TwistingModel { none, marshall, capdem };
 
 /// Parses "hertz"; throws InputError naming the valid choices otherwise.
 NormalModel normal_model_from_name(std::string_view name);
 /// Parses "none" | "spring"; throws InputError otherwise.
 TangentialModel tangential_model_from_name(std::string_view name);
-/// Parses "none" | "viscous"; throws InputError otherwise.
+/// Parses "none" | "viscous" | "linear"; throws InputError otherwise.
 DampingModel damping_model_from_name(std::string_view name);
-/// Parses "none" | "spring"; throws InputError otherwise.
+/// Parses "none" | "spring" | "capdem"; throws InputError otherwise.
 RollingModel rolling_model_from_name(std::string_view name);
-/// Parses "none" | "marshall"; throws InputError otherwise.
+/// Parses "none" | "marshall" | "capdem"; throws InputError otherwise.
 TwistingModel twisting_model_from_name(std::string_view name);
 std::string to_string(NormalModel m);
 std::string to_string(TangentialModel m);
@@ -67,15 +76,17 @@ struct ContactParams {
   NormalModel normal = NormalModel::hertz;
   TangentialModel tangential = TangentialModel::spring;
   DampingModel damping = DampingModel::viscous;
-  double grain_modulus = 1000.0; ///< E/(1−ν²) of one grain [stress]
-  double poisson = 0.3;          ///< ν, used only for the shear modulus in the Rayleigh time
-  double friction = 0.5;         ///< Coulomb coefficient μ [-]
-  double kt_over_kn = 2.0 / 3.0; ///< κ = k_t / (dF_n/dδ) [-]
-  double restitution = 0.5;      ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
+  double grain_modulus = 1000.0;    ///< E/(1−ν²) of one grain [stress]
+  double poisson = 0.3;             ///< ν, used only for the shear modulus in the Rayleigh time
+  double friction = 0.5;            ///< Coulomb coefficient μ [-]
+  double kt_over_kn = 2.0 / 3.0;    ///< κ = k_t / (dF_n/dδ) [-]
+  double restitution = 0.5;         ///< normal coefficient of restitution e ∈ (0, 1] (viscous)
+  double damping_coefficient = 0.1; ///< c of the linear dashpot F_d = −c v_n [force·time/length]
   RollingModel rolling = RollingModel::none;
   double rolling_friction = 0.1; ///< μ_r: |M_r| ≤ μ_r R* F_n (rolling spring) [-]
   double kr_over_kt = 1.0;       ///< β_r = k_r / (k_t R*²) (rolling spring) [-]
   TwistingModel twisting = TwistingModel::none;
+  double roll_constant = 1.0; ///< c_r of the capdem rolling and twisting limits [-]
 };
 
 /// Contact model ready to evaluate: parameters plus derived constants. Build with
@@ -186,6 +197,16 @@ inline double twisting_spring(double k_tw, double limit, double& psi) {
     psi = -m / k_tw;
   }
   return m;
+}
+
+/// Stiffness of the capdem rolling and twisting springs, (4/3) (dF_n/dδ) a² with a² = R* δ
+/// [torque/rad]: the authors' E a_c³ (a_c = √(2 R* δ)) for their normal law.
+inline double capdem_moment_stiffness(double hertz_stiffness, double a2) {
+  return (4.0 / 3.0) * hertz_stiffness * a2;
+}
+/// The authors' contact radius a_c = √(2 R* δ) from a² = R* δ [length].
+inline double capdem_contact_radius(double a2) {
+  return std::sqrt(2.0 * a2);
 }
 
 /// Elastic energy ½ k_r |θ|² held by a rolling spring [energy].

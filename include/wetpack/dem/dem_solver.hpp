@@ -69,7 +69,9 @@ struct DemParams {
   double dt_safety = 0.2;      ///< fraction of the Rayleigh time
   double skin = 0.1;           ///< Verlet skin [length]
   double global_damping = 0.0; ///< Cundall coefficient γ: F_k −= γ |F_k| sign(v_k) [-]
-  Vec3 gravity{};              ///< body acceleration [length/time²]
+  /// The authors' global damping: v, ω ← (1 − rate Δt) v, ω after every step [1/time]
+  double velocity_decay = 0.0;
+  Vec3 gravity{}; ///< body acceleration [length/time²]
 };
 
 /// Global diagnostics (collective, reproducible across rank counts).
@@ -266,8 +268,12 @@ private:
                   const Particles& p); // pass 3, four contacts (AVX2)
   void sum_springs_x4(const std::uint32_t* touch, std::size_t n, Vec3& f,
                       Vec3& t) const; // pass 4's sums of one grain (AVX2)
-  bool tsuji_damped() const {         // the contacts carry Tsuji's viscous damping
-    return model_.params.damping == DampingModel::viscous && model_.alpha > 0.0;
+  bool linear_damped() const {        // the pairs carry the linear dashpot
+    return model_.params.damping == DampingModel::linear && model_.params.damping_coefficient > 0.0;
+  }
+  bool contact_damped() const { // the contacts carry Tsuji's viscous damping or the dashpot
+    return (model_.params.damping == DampingModel::viscous && model_.alpha > 0.0) ||
+           linear_damped();
   }
   void mirror_spring(std::size_t m, const Vec3& nrm, const Vec3& v_rel, double v_n, double k_t,
                      double f_el, double rj); // a mirror's own spring

@@ -44,7 +44,10 @@ struct MechParams {
   /// (as the authors' code does when restarted from a packing file alone).
   bool settle = true;
   double global_damping = 0.3; ///< Cundall damping of the relaxation [-]
-  double fill_margin = 0.01;   ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
+  /// Grain density of the coupled mechanics' DEM (the packing's grains have density 1; the
+  /// authors' code 6/π, a grain of unit diameter of unit mass) [mass/length³]
+  double grain_density = 1.0;
+  double fill_margin = 0.01; ///< after a re-tessellation S_i is kept ≤ 1 − this [-]
   /// -mech_overfill keep: a cell the re-tessellation overfilled keeps its water, as in the
   /// authors' code (only with -transport_limit_literal, whose pass drains such a cell and
   /// whose pressures read S clamped at 0.995); redistribute (false) moves the excess.
