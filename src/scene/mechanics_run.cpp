@@ -646,14 +646,14 @@ std::string MechanicsRun::summary() const {
   else
     std::snprintf(
         line, sizeof line,
-        "mechanics: %s, %lld relaxations, %lld DEM steps, %lld stopped at "
+        "mechanics: %s, %lld relaxations, %lld DEM steps of %.4g, %lld stopped at "
         "-mech_max_substeps, %lld re-tessellations; settling %lld DEM steps, %.3g d; "
         "then largest displacement %.3g d (%.3g d of the grains with >= 4 contacts); "
         "%lld overfilled cells %s %.3g of water; %lld bridges "
         "ruptured or formed as the grains moved between tessellations",
         std::string(mech::to_string(mech_.mode)).c_str(),
         static_cast<long long>(coupling_->relaxations()),
-        static_cast<long long>(coupling_->total_substeps()),
+        static_cast<long long>(coupling_->total_substeps()), coupling_->solver().dt(),
         static_cast<long long>(coupling_->not_at_rest()), static_cast<long long>(retessellations_),
         static_cast<long long>(settle_substeps_),
         settle_displacement_ / sample_.summary().mean_diameter,
