@@ -54,6 +54,13 @@ MechParams read_mech_params(OptionReader& opts) {
   p.retess_fraction = opts.real("mech_retess_fraction", d.retess_fraction, "",
                                 "re-tessellate once a grain moved this fraction of the mean radius",
                                 Range::positive());
+  p.retess_every = opts.integer(
+      "mech_retess_every", d.retess_every,
+      "also re-tessellate after every this many hydraulic steps once a grain moved (0: only "
+      "on -mech_retess_fraction; the authors' code: every 50 steps)",
+      IntRange{0, 1000000000});
+  if (p.mode == MechMode::Frozen && opts.was_set("mech_retess_every"))
+    throw InputError("option -mech_retess_every has no effect with -mech_mode frozen");
   p.friction_capillary =
       opts.flag("dem_friction_capillary", d.friction_capillary,
                 "the bridge force adds to the normal force of the Coulomb limit (YADE, Scholtes "

@@ -127,7 +127,12 @@ mech::RelaxResult MechanicsRun::relax_and_retessellate(transport::FlowProblem& f
   if (r.box_changed)
     sample_.set_box(coupling_->box()); // the decomposition changed with the DEM's box
   const double mean_radius = 0.5 * sample_.summary().mean_diameter;
-  if (r.owners_changed || coupling_->max_displacement() > mech_.retess_fraction * mean_radius) {
+  // The step count is the coupling's relaxation count (every accepted hydraulic step; a
+  // restart reads it back), so a continuation re-tessellates on the same steps.
+  const double moved = coupling_->max_displacement(); // since the last tessellation
+  const bool cadence =
+      mech_.retess_every > 0 && coupling_->relaxations() % mech_.retess_every == 0 && moved > 0.0;
+  if (r.owners_changed || cadence || moved > mech_.retess_fraction * mean_radius) {
     coupling_->drop_ghosts();
     sample_.tessellate(); // its own log stage
     flow.rebind(sample_.graph_ptr());

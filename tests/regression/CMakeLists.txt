@@ -142,16 +142,22 @@ set_tests_properties(literal_keep_balance literal_keep_check PROPERTIES FIXTURES
 mech_restart_case(literal_keep_restart literal_keep literal_keep state_0001.h5 ${LITERAL_KEEP})
 # The same run with the rest of the authors' contact law (their rolling and twisting springs,
 # the linear dashpot on contacts and bridges, the velocity decay in place of Cundall's damping,
-# their grain density; README "The authors' contact law"): the balance, and a continuation
-# from the second snapshot bit for bit (the rolling and twisting histories, the decayed
-# velocities and the masses come back).
+# their grain density; README "The authors' contact law") and their re-tessellation every 50
+# steps: the balance, the cadence (at least one re-tessellation per 50 steps, at most that plus
+# literal_keep's three), and a continuation from the second snapshot bit for bit (the rolling and
+# twisting histories, the decayed velocities, the masses and the cadence come back).
 set(LITERAL_CAPDEM_LAW ${LITERAL_KEEP} -dem_modulus 2121.32 -dem_rolling capdem -dem_twisting capdem
-          -dem_damping linear -dem_velocity_decay 1 -dem_global_damping 0 -mech_grain_density 1.909859)
+          -dem_damping linear -dem_velocity_decay 1 -dem_global_damping 0 -mech_grain_density 1.909859
+          -mech_retess_every 50)
 add_test(NAME literal_capdem_law COMMAND ${WP} ${LITERAL_CAPDEM_LAW} -output_dir ${RD}/literal_capdem_law)
 set_tests_properties(literal_capdem_law PROPERTIES FIXTURES_REQUIRED packing FIXTURES_SETUP literal_capdem_law
                      ENVIRONMENT "${WETPACK_MPI_ENV}")
 add_test(NAME literal_capdem_law_balance COMMAND ${PY} ${CHECK} ${RD}/literal_capdem_law 0.45 0.6)
+add_test(NAME literal_capdem_law_cadence
+  COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_mechanics.py cadence ${RD}/literal_capdem_law 50
+          ${RD}/literal_keep)
 set_tests_properties(literal_capdem_law_balance PROPERTIES FIXTURES_REQUIRED literal_capdem_law)
+set_tests_properties(literal_capdem_law_cadence PROPERTIES FIXTURES_REQUIRED "literal_capdem_law;literal_keep")
 mech_restart_case(literal_capdem_law_restart literal_capdem_law literal_capdem_law state_0001.h5
                   ${LITERAL_CAPDEM_LAW})
 

@@ -27,6 +27,10 @@
         largest differences of the skeleton (/mech/skeleton: >= 4 contacts at the start) and of
         the other grains are printed apart. With --bitwise also every row of retention.csv equal
         as text (the same bits; -transport_reproducible runs).
+    check_mechanics.py cadence RUN N [BASE_RUN]
+        a run with -mech_retess_every N: its summary line counts at least one re-tessellation per
+        N hydraulic steps (less one), and with BASE_RUN (the same run without it) at most that
+        plus BASE_RUN's own.
 Prints what it compared; exits 1 on a failure."""
 import csv
 import glob
@@ -223,6 +227,28 @@ def main(argv):
             if max(w_s, w_r) > pos_tol:
                 g = g_s if w_s >= w_r else g_r
                 failures.append(f"grain {g} differs by {max(w_s, w_r):.3g} d")
+    elif mode == "cadence":
+        # -mech_retess_every N: the summary's re-tessellations at least one per N hydraulic
+        # steps (relaxations) once grains move, and no more than that plus the displacement-
+        # triggered ones the run without it had (BASE_RUN's count) plus one per N.
+        every = int(argv[3])
+        base = argv[4] if len(argv) > 4 else None
+
+        def summary(d):
+            with open(os.path.join(d, "run.log")) as f:
+                line = [l for l in f if l.startswith("# mechanics:")][-1]
+            words = line.replace(",", " ").split()
+            return (int(words[words.index("relaxations") - 1]),
+                    int(words[words.index("re-tessellations;") - 1]))
+        steps, retess = summary(argv[2])
+        print(f"cadence: {steps} hydraulic steps, {retess} re-tessellations, every {every}")
+        if retess < steps // every - 1:
+            failures.append(f"{retess} re-tessellations in {steps} steps: fewer than one per {every}")
+        if base:
+            _, base_retess = summary(base)
+            if retess > steps // every + base_retess + 1:
+                failures.append(f"{retess} re-tessellations: more than one per {every} plus the {base_retess} "
+                                "of the run without the cadence")
     else:
         failures.append("unknown mode " + mode)
     for f in failures:

@@ -34,7 +34,10 @@ struct MechParams {
   std::int64_t check_every = 25;    ///< DEM steps between kinetic-energy checks
   /// rest: largest unbalanced force of a grain ≤ this × mean contact force [-]
   double force_tolerance = 1e-3;
-  double retess_fraction = 0.05;  ///< re-tessellate beyond this × mean radius of motion [-]
+  double retess_fraction = 0.05; ///< re-tessellate beyond this × mean radius of motion [-]
+  /// Also re-tessellate after every this many hydraulic steps while anything moved (0: off;
+  /// the authors' code re-tessellates every 50 steps, whatever moved)
+  std::int64_t retess_every = 0;
   bool friction_capillary = true; ///< bridge force raises the Coulomb limit μ (F_n + F_cap)
   /// Face-based air force (-mech_air_force faces; the authors' code has one, README): each face
   /// (i,j) of the last tessellation pushes grain i away from j by ½(Δu_i + Δu_j) A_ij.

@@ -33,6 +33,10 @@ CASES = [
          pattern=r"option -mech_overfill keep: needs -transport_limit_literal"),
     dict(name="mech_overfill_unknown", args=["{small}", "-mech_overfill", "spill"],
          pattern=r"-mech_overfill: unknown value"),
+    dict(name="mech_retess_every_frozen", args=["{small}", "-mech_retess_every", "50"],
+         pattern=r"option -mech_retess_every has no effect with -mech_mode frozen"),
+    dict(name="mech_retess_every_negative", args=["{small}", "-mech_mode", "dynamic", "-mech_retess_every", "-5"],
+         pattern=r"option -mech_retess_every -5: must be an integer in \[0,"),
     dict(name="mech_restart_missing", args=["{small}", "-mech_mode", "quasistatic", "-initial_state", "{tmp}/s.h5"],
          pattern=r"s.h5"),
 ]
