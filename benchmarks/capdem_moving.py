@@ -141,10 +141,12 @@ def main(argv):
             ax.plot(S, psi, color="k", lw=1.5, zorder=5, label="authors' code, run here (first wetting)")
         ax2.plot(t, S, color="k", lw=1.5, zorder=5, label="authors' code, run here")
     for ax in (ax1, ax3):
-        ax.plot(list(FIRST_WETTING), list(FIRST_WETTING.values()), "^", color="red", ms=8, zorder=6, label="authors: first wetting")
-        ax.plot(list(DRAINAGE), list(DRAINAGE.values()), "v", color="red", ms=8, zorder=6, label="authors: drainage")
-    for label, wet, dry in runs:
-        line, = ax1.plot([r["Sr"] for r in wet], [r["psi_bar"] for r in wet], lw=1.2, label=label)
+        ax.plot(list(FIRST_WETTING), list(FIRST_WETTING.values()), "^", color="k", mfc="w", mew=1.5, ms=8, zorder=6, label="authors: first wetting")
+        ax.plot(list(DRAINAGE), list(DRAINAGE.values()), "v", color="k", mfc="w", mew=1.5, ms=8, zorder=6, label="authors: drainage")
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:cyan"]
+    for n, (label, wet, dry) in enumerate(runs):
+        line, = ax1.plot([r["Sr"] for r in wet], [r["psi_bar"] for r in wet], lw=1.2, label=label,
+                         color=colors[n % len(colors)])
         ax3.plot([r["Sr"] for r in wet], [r["psi_bar"] for r in wet], lw=1.2, color=line.get_color(), label=label)
         t0 = wet[0]["time"] if wet else 0.0
         ax2.plot([r["time"] - t0 for r in wet], [r["Sr"] for r in wet], lw=1.2, color=line.get_color(), label=label)
@@ -157,7 +159,7 @@ def main(argv):
     ax1.set_ylabel("psi_bar / gamma")
     ax1.set_ylim(-1.5, 35)
     ax1.set_title("retention: first wetting (solid), drainage (dashed)")
-    ax1.legend(fontsize=7)
+    ax1.legend(fontsize=7, loc="upper right")
     ax3.set_xlim(0.55, 0.91)
     ax3.set_ylim(-1.0, 4.5)
     ax3.axhline(0.0, color="k", lw=0.5)
@@ -167,7 +169,7 @@ def main(argv):
     ax2.set_xlabel("time since the run's start (dotted: the authors' branch ends)")
     ax2.set_ylabel("S_r")
     ax2.set_title("saturation against time")
-    ax2.legend(fontsize=7)
+    ax2.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     png = os.path.join(a.out, "capdem_moving.png")
     fig.savefig(png, dpi=110)
