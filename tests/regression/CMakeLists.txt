@@ -160,6 +160,12 @@ set_tests_properties(literal_capdem_law_balance PROPERTIES FIXTURES_REQUIRED lit
 set_tests_properties(literal_capdem_law_cadence PROPERTIES FIXTURES_REQUIRED "literal_capdem_law;literal_keep")
 mech_restart_case(literal_capdem_law_restart literal_capdem_law literal_capdem_law state_0001.h5
                   ${LITERAL_CAPDEM_LAW})
+# benchmarks/capdem_moving.py on the two reduced runs (their window ends before the authors'
+# S_r points: every row written, the points left empty): it reads them, writes its table with
+# one row per run and point, and draws its figure.
+add_test(NAME capdem_moving_script
+  COMMAND sh -c "rm -rf '${RD}/capdem_moving' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/capdem_moving.py' 'law=${RD}/literal_capdem_law' 'keep=${RD}/literal_keep,${RD}/literal_capdem_law' --out '${RD}/capdem_moving' && test -s '${RD}/capdem_moving/capdem_moving.png' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/check_bench_csv.py' '${RD}/capdem_moving/capdem_moving.csv' --columns run,branch,Sr,time,psi_bar,authors_psi,relative --rows 18")
+set_tests_properties(capdem_moving_script PROPERTIES FIXTURES_REQUIRED "literal_capdem_law;literal_keep")
 
 foreach(np 2 3)
   add_test(NAME ranks_compare_np${np}
