@@ -8,7 +8,8 @@ DIR holds the first wetting (`-scan_cycles 0`), DIR2, when given, its drainage c
 the turning snapshot (`-scan_cycles 1 -initial_state DIR/snapshots/state_NNNN.h5`). Prints
 and writes capdem_moving.csv: per run psi_bar and the time at the first-wetting points S_r
 0.6, 0.7, 0.8, 0.85 and the drainage points 0.85, 0.7, 0.5, 0.3, 0.15, the branch durations,
-and the RMS of (simulated/authors' - 1) over the seven psi points of issue 13 (first wetting
+the number of row-to-row rises of psi_bar above 0.05 along the first wetting, and the
+RMS of (simulated/authors' - 1) over the seven psi points of issue 13 (first wetting
 0.7 and 0.85, drainage 0.85 to 0.15; S_r 0.5 of the first wetting is its starting transient
 and left out, as benchmarks/capdem_compare.py does). Writes capdem_moving.png: psi_bar
 against S_r and S_r against time, with the authors' points and, with --capdem-history, the
@@ -70,6 +71,9 @@ def evaluate(wet, dry):
     if dry:
         end = first_crossing(dry, 0.1 + 1e-6, False)
         dur["drainage"] = (end[0] - dry[0]["time"]) if end else None
+    # Row-to-row rises of psi_bar above 0.05 along the first wetting (README: one per
+    # re-tessellation on -mech_retess_fraction).
+    dur["jumps"] = sum(1 for a, b in zip(wet, wet[1:]) if b["psi_bar"] - a["psi_bar"] > 0.05)
     errs = [out["first_wetting"][S][1] / FIRST_WETTING[S] - 1.0 for S in RMS_WETTING
             if out["first_wetting"][S]]
     errs += [out["drainage"][S][1] / DRAINAGE[S] - 1.0 for S in DRAINAGE if out["drainage"][S]]
@@ -121,6 +125,9 @@ def main(argv):
                         continue
                     w.writerow([label, br, S, f"{v[0]:.1f}", f"{v[1]:.4g}", ref[S], f"{v[1] / ref[S] - 1:+.4f}"])
                     line.append(f"{br[0]}{S}: {v[1]:.3g} at t {v[0]:.0f}")
+            jumps = dur.pop("jumps")
+            w.writerow([label, "psi_jumps_first_wetting", "", "", jumps, "", ""])
+            line.append(f"{jumps} psi jumps > 0.05")
             for br, d in dur.items():
                 if d is not None:
                     w.writerow([label, "duration_" + br, "", f"{d:.1f}", "", DURATION[br], f"{d / DURATION[br] - 1:+.4f}"])

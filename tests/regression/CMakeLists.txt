@@ -162,9 +162,9 @@ mech_restart_case(literal_capdem_law_restart literal_capdem_law literal_capdem_l
                   ${LITERAL_CAPDEM_LAW})
 # benchmarks/capdem_moving.py on the two reduced runs (their window ends before the authors'
 # S_r points: every row written, the points left empty): it reads them, writes its table with
-# one row per run and point, and draws its figure.
+# one row per run and point plus its count of psi jumps, and draws its figure.
 add_test(NAME capdem_moving_script
-  COMMAND sh -c "rm -rf '${RD}/capdem_moving' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/capdem_moving.py' 'law=${RD}/literal_capdem_law' 'keep=${RD}/literal_keep,${RD}/literal_capdem_law' --out '${RD}/capdem_moving' && test -s '${RD}/capdem_moving/capdem_moving.png' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/check_bench_csv.py' '${RD}/capdem_moving/capdem_moving.csv' --columns run,branch,Sr,time,psi_bar,authors_psi,relative --rows 18")
+  COMMAND sh -c "rm -rf '${RD}/capdem_moving' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/capdem_moving.py' 'law=${RD}/literal_capdem_law' 'keep=${RD}/literal_keep,${RD}/literal_capdem_law' --out '${RD}/capdem_moving' && test -s '${RD}/capdem_moving/capdem_moving.png' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/check_bench_csv.py' '${RD}/capdem_moving/capdem_moving.csv' --columns run,branch,Sr,time,psi_bar,authors_psi,relative --rows 20")
 set_tests_properties(capdem_moving_script PROPERTIES FIXTURES_REQUIRED "literal_capdem_law;literal_keep")
 
 foreach(np 2 3)
