@@ -11,7 +11,9 @@ and writes capdem_moving.csv: per run psi_bar and the time at the first-wetting 
 the number of row-to-row rises of psi_bar above 0.05 along the first wetting, and the
 RMS of (simulated/authors' - 1) over the seven psi points of issue 13 (first wetting
 0.7 and 0.85, drainage 0.85 to 0.15; S_r 0.5 of the first wetting is its starting transient
-and left out, as benchmarks/capdem_compare.py does). Writes capdem_moving.png: psi_bar
+and left out, as benchmarks/capdem_compare.py does). With --h5-describe and --packing also the grain displacement at
+S_r 0.7 (median, 99th percentile, largest; from the run's stage frame against the packing
+file). Writes capdem_moving.png: psi_bar
 against S_r and S_r against time, with the authors' points and, with --capdem-history, the
 first wetting of the authors' code run here (its `ahistory` file: time in column 1, S in 7,
 psi/gamma in 8).
@@ -82,6 +84,32 @@ def evaluate(wet, dry):
     return out, dur, rms
 
 
+def displacement_at_07(run, describe, packing):
+    """median, 99th percentile and largest |x - x_packing| of the grains in RUN's stage frame at
+    S_r 0.7 (runs with -mech_settle false start from the packing file), minimum image in the
+    packing's periodic box, or None without that frame."""
+    import subprocess
+    import numpy as np
+    frame = os.path.join(run, "stages", "frame_wetting_c0_S0.70.h5")
+    if not os.path.isfile(frame):
+        return None
+
+    def values(dataset):
+        out = subprocess.run([describe, "--values", frame, dataset], check=True, capture_output=True,
+                             text=True).stdout
+        return out.split("\t", 1)[1].split()
+    ids = np.array(values("/grains/id"), dtype=int)
+    x = np.array(values("/mech/position"), dtype=float).reshape(-1, 3)
+    with open(packing) as f:
+        head = f.readline().split()
+    box = np.array([float(v) for v in head[head.index("box") + 1:head.index("box") + 4]])
+    p = np.loadtxt(packing, delimiter=",", skiprows=2)[:, :3]
+    d = x - p[ids]
+    d -= box * np.round(d / box)
+    n = np.linalg.norm(d, axis=1)
+    return float(np.median(n)), float(np.percentile(n, 99)), float(n.max())
+
+
 def read_history(path):
     t, S, psi = [], [], []
     with open(path) as f:
@@ -99,6 +127,9 @@ def main(argv):
     ap.add_argument("runs", nargs="+", help="LABEL=DIR[,DIR2]")
     ap.add_argument("--capdem-history", help="the authors' code's ahistory of the same window")
     ap.add_argument("--out", default=".", help="directory of capdem_moving.csv and .png")
+    ap.add_argument("--h5-describe", help="wetpack_h5_describe (build/tests/outputs/): with --packing, "
+                    "the grain displacement at S_r 0.7 of each run's stage frame")
+    ap.add_argument("--packing", help="the packing file the runs started from (its '# box Lx Ly Lz' line)")
     a = ap.parse_args(argv)
     runs = []
     for spec in a.runs:
@@ -110,12 +141,14 @@ def main(argv):
             if not os.path.isfile(os.path.join(d, "retention.csv")):
                 sys.exit(f"capdem_moving.py: {d}: no retention.csv")
         runs.append((label, *branches(dirs)))
+        disp = displacement_at_07(dirs[0], a.h5_describe, a.packing) if a.h5_describe and a.packing else None
+        runs[-1] = runs[-1] + (disp,)
     os.makedirs(a.out, exist_ok=True)
     table = os.path.join(a.out, "capdem_moving.csv")
     with open(table, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["run", "branch", "Sr", "time", "psi_bar", "authors_psi", "relative"])
-        for label, wet, dry in runs:
+        for label, wet, dry, disp in runs:
             out, dur, rms = evaluate(wet, dry)
             line = [label]
             for br, ref in (("first_wetting", FIRST_WETTING), ("drainage", DRAINAGE)):
@@ -132,6 +165,10 @@ def main(argv):
                 if d is not None:
                     w.writerow([label, "duration_" + br, "", f"{d:.1f}", "", DURATION[br], f"{d / DURATION[br] - 1:+.4f}"])
                     line.append(f"{br} {d:.0f} ({d / DURATION[br] - 1:+.0%})")
+            if disp is not None:
+                for name, v in zip(("median", "p99", "max"), disp):
+                    w.writerow([label, f"displacement_S0.7_{name}", 0.7, "", f"{v:.4f}", "", ""])
+                line.append("displacement at 0.7 (median / 99th percentile / max) %.3f / %.3f / %.3f d" % disp)
             if rms is not None:
                 w.writerow([label, "rms", "", "", f"{rms:.4f}", "", ""])
                 line.append(f"RMS {rms:.3f}")
@@ -151,7 +188,7 @@ def main(argv):
         ax.plot(list(FIRST_WETTING), list(FIRST_WETTING.values()), "^", color="k", mfc="w", mew=1.5, ms=8, zorder=6, label="authors: first wetting")
         ax.plot(list(DRAINAGE), list(DRAINAGE.values()), "v", color="k", mfc="w", mew=1.5, ms=8, zorder=6, label="authors: drainage")
     colors = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:cyan"]
-    for n, (label, wet, dry) in enumerate(runs):
+    for n, (label, wet, dry, _) in enumerate(runs):
         line, = ax1.plot([r["Sr"] for r in wet], [r["psi_bar"] for r in wet], lw=1.2, label=label,
                          color=colors[n % len(colors)])
         ax3.plot([r["Sr"] for r in wet], [r["psi_bar"] for r in wet], lw=1.2, color=line.get_color(), label=label)
