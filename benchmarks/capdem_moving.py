@@ -140,9 +140,8 @@ def main(argv):
         for d in dirs:
             if not os.path.isfile(os.path.join(d, "retention.csv")):
                 sys.exit(f"capdem_moving.py: {d}: no retention.csv")
-        runs.append((label, *branches(dirs)))
         disp = displacement_at_07(dirs[0], a.h5_describe, a.packing) if a.h5_describe and a.packing else None
-        runs[-1] = runs[-1] + (disp,)
+        runs.append((label, *branches(dirs), disp))
     os.makedirs(a.out, exist_ok=True)
     table = os.path.join(a.out, "capdem_moving.csv")
     with open(table, "w", newline="") as f:

@@ -144,7 +144,8 @@ mech_restart_case(literal_keep_restart literal_keep literal_keep state_0001.h5 $
 # the linear dashpot on contacts and bridges, the velocity decay in place of Cundall's damping,
 # their grain density; README "The authors' contact law") and their re-tessellation every 50
 # steps: the balance, the cadence (at least one re-tessellation per 50 steps, at most that plus
-# literal_keep's three), and a continuation from the second snapshot bit for bit (the rolling and
+# literal_keep's three: the same run on the default contact law, whose grains move further, 3
+# re-tessellations on displacement against this law's 1 without the cadence), and a continuation from the second snapshot bit for bit (the rolling and
 # twisting histories, the decayed velocities, the masses and the cadence come back).
 set(LITERAL_CAPDEM_LAW ${LITERAL_KEEP} -dem_modulus 2121.32 -dem_rolling capdem -dem_twisting capdem
           -dem_damping linear -dem_velocity_decay 1 -dem_global_damping 0 -mech_grain_density 1.909859
@@ -164,7 +165,7 @@ mech_restart_case(literal_capdem_law_restart literal_capdem_law literal_capdem_l
 # S_r points: every row written, the points left empty): it reads them, writes its table with
 # one row per run and point plus its count of psi jumps, and draws its figure.
 add_test(NAME capdem_moving_script
-  COMMAND sh -c "rm -rf '${RD}/capdem_moving' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/capdem_moving.py' 'law=${RD}/literal_capdem_law' 'keep=${RD}/literal_keep,${RD}/literal_capdem_law' --out '${RD}/capdem_moving' && test -s '${RD}/capdem_moving/capdem_moving.png' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/check_bench_csv.py' '${RD}/capdem_moving/capdem_moving.csv' --columns run,branch,Sr,time,psi_bar,authors_psi,relative --rows 20")
+  COMMAND sh -c "rm -rf '${RD}/capdem_moving' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/capdem_moving.py' 'law=${RD}/literal_capdem_law' 'keep=${RD}/literal_keep' --out '${RD}/capdem_moving' && test -s '${RD}/capdem_moving/capdem_moving.png' && /usr/bin/python3 '${CMAKE_SOURCE_DIR}/benchmarks/check_bench_csv.py' '${RD}/capdem_moving/capdem_moving.csv' --columns run,branch,Sr,time,psi_bar,authors_psi,relative --rows 20")
 set_tests_properties(capdem_moving_script PROPERTIES FIXTURES_REQUIRED "literal_capdem_law;literal_keep")
 
 foreach(np 2 3)

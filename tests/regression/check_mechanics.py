@@ -29,8 +29,9 @@
         as text (the same bits; -transport_reproducible runs).
     check_mechanics.py cadence RUN N [BASE_RUN]
         a run with -mech_retess_every N: its summary line counts at least one re-tessellation per
-        N hydraulic steps (less one), and with BASE_RUN (the same run without it) at most that
-        plus BASE_RUN's own.
+        N hydraulic steps (less one), and with BASE_RUN (a run without the cadence whose
+        displacement-triggered re-tessellations are at least this run's) at most that plus
+        BASE_RUN's count.
 Prints what it compared; exits 1 on a failure."""
 import csv
 import glob
@@ -229,8 +230,8 @@ def main(argv):
                 failures.append(f"grain {g} differs by {max(w_s, w_r):.3g} d")
     elif mode == "cadence":
         # -mech_retess_every N: the summary's re-tessellations at least one per N hydraulic
-        # steps (relaxations) once grains move, and no more than that plus the displacement-
-        # triggered ones the run without it had (BASE_RUN's count) plus one per N.
+        # steps (relaxations) once grains move, and no more than one per N plus BASE_RUN's count
+        # (a run without the cadence that re-tessellates on displacement at least as often).
         every = int(argv[3])
         base = argv[4] if len(argv) > 4 else None
 
